@@ -1,0 +1,398 @@
+// ringleader._core: NumPy <-> core translation only; no control logic lives here.
+//
+// Arrays: positions and vectors are float64 arrays of shape (2,); sample buffers are float64
+// C-contiguous (n_samples, n_bodies, 5) with columns x, y, vx, vy, status; ids are int64.
+// The hot path (World.run) writes straight into a NumPy buffer: no copy.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ringleader/ringleader.hpp"
+
+namespace py = pybind11;
+using namespace ringleader;
+
+namespace {
+
+constexpr int kMaxObs = 16;
+
+template <class S>
+Vec2<S> vec2(const py::handle& h, const char* what) {
+  auto a = py::array_t<double, py::array::forcecast>::ensure(h);
+  if (!a || a.ndim() != 1 || a.shape(0) != 2)
+    throw py::value_error(std::string(what) + ": expected a sequence of 2 numbers");
+  const double* d = a.data();
+  if (!std::isfinite(d[0]) || !std::isfinite(d[1]))
+    throw py::value_error(std::string(what) + ": not finite");
+  return Vec2<S>(static_cast<S>(d[0]), static_cast<S>(d[1]));
+}
+
+/// A program given as a sequence of (opcode, operand) pairs (ringleader.expr bytecode).
+template <class S>
+Program<S> program(const py::handle& h, const char* what) {
+  std::vector<std::int32_t> ops;
+  std::vector<S> args;
+  for (auto item : h) {
+    auto t = py::reinterpret_borrow<py::sequence>(item);
+    if (py::len(t) != 2) throw py::value_error(std::string(what) + ": expected (opcode, operand) pairs");
+    ops.push_back(t[0].cast<std::int32_t>());
+    args.push_back(static_cast<S>(t[1].cast<double>()));
+  }
+  Program<S> p;
+  if (!p.assign(ops.data(), args.data(), static_cast<int>(ops.size())))
+    throw py::value_error(std::string(what) + ": invalid program (opcodes, stack depth or length)");
+  return p;
+}
+
+template <class S>
+ForceProgram<S> force_program(const py::handle& h, const char* what) {
+  ForceProgram<S> f;
+  if (h.is_none()) return f;
+  auto seq = py::reinterpret_borrow<py::sequence>(h);
+  if (py::len(seq) != 2) throw py::value_error(std::string(what) + ": expected two programs (x, y)");
+  f.fx = program<S>(seq[0], what);
+  f.fy = program<S>(seq[1], what);
+  return f;
+}
+
+FieldKind field_kind(const std::string& s) {
+  if (s == "rotational") return FieldKind::kRotational;
+  if (s == "traditional") return FieldKind::kTraditional;
+  throw py::value_error("field: expected 'rotational' or 'traditional', got '" + s + "'");
+}
+
+template <class S>
+class PyWorld {
+ public:
+  using W = Stepper<S, kMaxObs>;
+
+  PyWorld(double mass, double damping, double kd, double alpha, double kr, double max_force,
+          double ra, double tau, double kp, double r_floor, double min_distance,
+          const std::string& field, bool has_leader, bool leader_fixed, py::object leader_force,
+          double dt) {
+    WorldParams<S> p;
+    p.model = {static_cast<S>(mass), static_cast<S>(damping), static_cast<S>(kd)};
+    p.formation.alpha = static_cast<S>(alpha);
+    p.formation.kr = static_cast<S>(kr);
+    p.formation.min_distance = static_cast<S>(min_distance);
+    p.max_force = static_cast<S>(max_force);
+    p.ra = static_cast<S>(ra);
+    p.tau = static_cast<S>(tau);
+    p.r_floor = static_cast<S>(r_floor);
+    p.field = field_kind(field);
+    p.has_leader = has_leader;
+    p.leader.fixed = leader_fixed;
+    p.leader.kp = static_cast<S>(kp);
+    p.leader.tau = p.tau;
+    p.leader.ra = p.ra;
+    p.leader.program = force_program<S>(leader_force, "leader_force");
+    if (w_.configure(p) != kOk)
+      throw py::value_error("World: a parameter is out of range (mass > 0, damping >= 0, kd >= 0, "
+                            "alpha > 0, kr >= 0, ra > 0, tau > 0, kp >= 0, r_floor > 0, "
+                            "min_distance > 0, all finite)");
+    if (w_.set_dt(static_cast<S>(dt)) != kOk) throw py::value_error("World: dt must be > 0");
+  }
+
+  void add_robot(int id, py::handle pos, py::handle vel, double charge, double ks, py::object force) {
+    const bool own = !force.is_none();
+    const ForceProgram<S> prog = force_program<S>(force, "force");
+    const Status st = w_.add_robot(id, vec2<S>(pos, "position"), vec2<S>(vel, "velocity"),
+                                   static_cast<S>(charge), static_cast<S>(ks),
+                                   own ? DesiredMode::kOwnForce : DesiredMode::kFormation, prog);
+    if (st != kOk)
+      throw py::value_error("add_robot: id " + std::to_string(id) +
+                            " is a duplicate or < 1, or charge/ks is negative");
+  }
+  void remove_robot(int id) {
+    if (w_.remove_robot(id) != kOk) throw py::key_error("no robot with id " + std::to_string(id));
+  }
+  void freeze_robot(int id) {
+    if (w_.freeze_robot(id) != kOk) throw py::key_error("no robot with id " + std::to_string(id));
+  }
+  void add_obstacle(py::handle c, py::handle h) {
+    if (w_.add_obstacle(vec2<S>(c, "center"), vec2<S>(h, "half_size")) != kOk)
+      throw py::value_error("add_obstacle: half sizes must be > 0 and at most " +
+                            std::to_string(kMaxObs) + " obstacles");
+  }
+  void set_leader(py::handle p, py::handle v) {
+    w_.set_leader_state({vec2<S>(p, "position"), vec2<S>(v, "velocity")});
+  }
+
+  int n_bodies() const { return w_.size() + (w_.params().has_leader ? 1 : 0); }
+
+  py::array_t<std::int64_t> ids() const {
+    py::array_t<std::int64_t> a(n_bodies());
+    auto m = a.mutable_unchecked<1>();
+    int k = 0;
+    if (w_.params().has_leader) m(k++) = 0;
+    for (int i = 0; i < w_.size(); ++i) m(k++) = w_.id(i);
+    return a;
+  }
+
+  void write_sample(double* row) const {
+    int k = 0;
+    if (w_.params().has_leader) {
+      const auto& l = w_.leader_state();
+      double* r = row + 5 * k++;
+      r[0] = double(l.p.x()); r[1] = double(l.p.y()); r[2] = double(l.v.x()); r[3] = double(l.v.y());
+      r[4] = 0.0;
+    }
+    for (int i = 0; i < w_.size(); ++i) {
+      const auto s = w_.state(i);
+      double* r = row + 5 * k++;
+      r[0] = double(s.p.x()); r[1] = double(s.p.y()); r[2] = double(s.v.x()); r[3] = double(s.v.y());
+      r[4] = double(static_cast<int>(w_.status(i)));
+    }
+  }
+
+  /// (n_bodies, 5): x, y, vx, vy, status of the leader (if any) then the robots, now.
+  py::array_t<double> snapshot() const {
+    py::array_t<double> a({n_bodies(), 5});
+    write_sample(a.mutable_data());
+    return a;
+  }
+
+  /// Advance n_steps; after every sample_every-th step (counted on the world's global step
+  /// number) write a sample. Returns (n_samples, n_bodies, 5) float64; `out`, if given, must be
+  /// exactly that (C-contiguous float64), and is filled in place.
+  py::array_t<double> run(long long n_steps, long long sample_every, py::object out) {
+    if (n_steps < 0 || sample_every < 1) throw py::value_error("run: n_steps >= 0, sample_every >= 1");
+    const long long s0 = w_.steps();
+    const long long n_samples = (s0 + n_steps) / sample_every - s0 / sample_every;
+    const int nb = n_bodies();
+    py::array_t<double> buf;
+    if (out.is_none()) {
+      buf = py::array_t<double>({static_cast<py::ssize_t>(n_samples), static_cast<py::ssize_t>(nb),
+                                 static_cast<py::ssize_t>(5)});
+    } else {
+      if (!py::isinstance<py::array_t<double>>(out))
+        throw py::type_error("run: out must be a float64 numpy array");
+      buf = py::reinterpret_borrow<py::array_t<double>>(out);
+      if (buf.ndim() != 3 || buf.shape(0) != n_samples || buf.shape(1) != nb || buf.shape(2) != 5 ||
+          !(buf.flags() & py::array::c_style) || !buf.writeable())
+        throw py::value_error("run: out must be a writeable C-contiguous float64 array of shape (" +
+                              std::to_string(n_samples) + ", " + std::to_string(nb) + ", 5)");
+    }
+    double* d = buf.mutable_data();
+    {
+      py::gil_scoped_release nogil;
+      long long k = 0;
+      for (long long i = 0; i < n_steps; ++i) {
+        w_.step();
+        if (w_.steps() % sample_every == 0) write_sample(d + 5 * nb * k++);
+      }
+    }
+    return buf;
+  }
+
+  unsigned step(long long n) {
+    Status all = kOk;
+    py::gil_scoped_release nogil;
+    for (long long i = 0; i < n; ++i) all |= w_.step();
+    return all;
+  }
+
+  /// Robots' positions (N, 2), a copy.
+  py::array_t<double> positions() const {
+    py::array_t<double> a({w_.size(), 2});
+    auto m = a.mutable_unchecked<2>();
+    for (int i = 0; i < w_.size(); ++i) {
+      m(i, 0) = double(w_.state(i).p.x());
+      m(i, 1) = double(w_.state(i).p.y());
+    }
+    return a;
+  }
+  py::array_t<double> forces() const {
+    py::array_t<double> a({w_.size(), 2});
+    auto m = a.mutable_unchecked<2>();
+    for (int i = 0; i < w_.size(); ++i) {
+      m(i, 0) = double(w_.force(i).x());
+      m(i, 1) = double(w_.force(i).y());
+    }
+    return a;
+  }
+
+  py::dict stats() const {
+    py::dict d;
+    d["min_pair_distance"] = double(w_.min_pair_distance());
+    py::list c;
+    for (int j = 0; j < w_.num_obstacles(); ++j) c.append(double(w_.min_clearance(j)));
+    d["min_clearance"] = c;
+    d["inside_ellipse_steps"] = w_.inside_ellipse_steps();
+    d["nonfinite_steps"] = w_.nonfinite_steps();
+    d["saturated_steps"] = w_.saturated_steps();
+    d["coincident_steps"] = w_.coincident_steps();
+    return d;
+  }
+
+  /// Latched sense per robot and obstacle, (N, n_obstacles) int8: 1 cw, -1 ccw, 0 none.
+  py::array_t<std::int8_t> rotations() const {
+    py::array_t<std::int8_t> a({w_.size(), w_.num_obstacles()});
+    auto m = a.mutable_unchecked<2>();
+    for (int i = 0; i < w_.size(); ++i)
+      for (int j = 0; j < w_.num_obstacles(); ++j)
+        m(i, j) = static_cast<std::int8_t>(w_.controller(i).rotation(j));
+    return a;
+  }
+
+  W w_;
+};
+
+template <class S>
+void bind_world(py::module_& m, const char* name) {
+  using PW = PyWorld<S>;
+  py::class_<PW>(m, name, "The centralized N-robot stepper (structure of arrays, all pairs).")
+      .def(py::init<double, double, double, double, double, double, double, double, double, double,
+                    double, const std::string&, bool, bool, py::object, double>(),
+           py::kw_only(), py::arg("mass") = 1.0, py::arg("damping") = 1.0, py::arg("kd") = 9.0,
+           py::arg("alpha") = 3.0, py::arg("kr") = 10.0, py::arg("max_force") = 0.0,
+           py::arg("ra") = 1.0, py::arg("tau") = 4.0, py::arg("kp") = 0.0,
+           py::arg("r_floor") = 1e-2, py::arg("min_distance") = 1e-6,
+           py::arg("field") = "rotational", py::arg("has_leader") = true,
+           py::arg("leader_fixed") = false, py::arg("leader_force") = py::none(),
+           py::arg("dt") = 1e-3)
+      .def("add_robot", &PW::add_robot, py::arg("id"), py::arg("position"),
+           py::arg("velocity") = std::vector<double>{0.0, 0.0}, py::arg("charge") = 10.0,
+           py::arg("ks") = 100.0, py::arg("force") = py::none())
+      .def("remove_robot", &PW::remove_robot, py::arg("id"))
+      .def("freeze_robot", &PW::freeze_robot, py::arg("id"))
+      .def("add_obstacle", &PW::add_obstacle, py::arg("center"), py::arg("half_size"))
+      .def("set_leader", &PW::set_leader, py::arg("position"),
+           py::arg("velocity") = std::vector<double>{0.0, 0.0})
+      .def("ids", &PW::ids)
+      .def("snapshot", &PW::snapshot)
+      .def("run", &PW::run, py::arg("n_steps"), py::arg("sample_every"), py::arg("out") = py::none())
+      .def("step", &PW::step, py::arg("n") = 1)
+      .def("positions", &PW::positions)
+      .def("forces", &PW::forces)
+      .def("rotations", &PW::rotations)
+      .def("stats", &PW::stats)
+      .def("reset_stats", [](PW& w) { w.w_.reset_stats(); })
+      .def("sum_repulsion", [](PW& w, int repeat) {
+             py::gil_scoped_release nogil;
+             for (int i = 0; i < repeat; ++i) w.w_.sum_repulsion();
+           }, py::arg("repeat") = 1)
+      .def_property_readonly("time", [](const PW& w) { return double(w.w_.time()); })
+      .def_property_readonly("steps", [](const PW& w) { return w.w_.steps(); })
+      .def_property_readonly("size", [](const PW& w) { return w.w_.size(); })
+      .def_property_readonly("n_bodies", &PW::n_bodies)
+      .def_property_readonly("dt", [](const PW& w) { return double(w.w_.dt()); });
+}
+
+/// One robot's controller, as a robot process runs it (double precision).
+class PyController {
+ public:
+  PyController(double alpha, double kr, double ks, double charge, double max_force, double ra,
+               double tau, double r_floor, double min_distance, const std::string& field,
+               py::object force) {
+    ControllerParams<double> p;
+    p.formation.alpha = alpha;
+    p.formation.kr = kr;
+    p.formation.min_distance = min_distance;
+    p.ks = ks;
+    p.q = charge;
+    p.max_force = max_force;
+    p.ra = ra;
+    p.tau = tau;
+    p.r_floor = r_floor;
+    p.field = field_kind(field);
+    if (!force.is_none()) {
+      p.mode = DesiredMode::kOwnForce;
+      p.own_force = force_program<double>(force, "force");
+    }
+    if (c_.set_params(p) != kOk) throw py::value_error("Controller: a parameter is out of range");
+  }
+
+  void set_obstacles(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+    if (a.ndim() != 2 || a.shape(1) != 4 || a.shape(0) > kMaxObs)
+      throw py::value_error("set_obstacles: expected shape (m, 4) [cx, cy, v1, v2], m <= 16");
+    std::vector<Obstacle<double>> obs;
+    auto r = a.unchecked<2>();
+    for (py::ssize_t j = 0; j < a.shape(0); ++j) {
+      Obstacle<double> o;
+      if (!o.set({r(j, 0), r(j, 1)}, {r(j, 2), r(j, 3)}) || !std::isfinite(r(j, 0)) ||
+          !std::isfinite(r(j, 1)))
+        throw py::value_error("set_obstacles: row " + std::to_string(j) + " is invalid");
+      obs.push_back(o);
+    }
+    obs_ = std::move(obs);
+    c_.reset();
+  }
+
+  /// neighbours: (n, 3) float64 [x, y, q]. Returns (force (2,), status flags).
+  std::pair<py::array_t<double>, unsigned> update(py::handle p, py::handle v, double t,
+                                                  py::handle leader,
+                                                  py::array_t<double, py::array::c_style> nb) {
+    if (nb.ndim() != 2 || (nb.shape(0) > 0 && nb.shape(1) != 3))
+      throw py::value_error("update: neighbours must be float64 of shape (n, 3) [x, y, q]");
+    BodyState<double> s{vec2<double>(p, "position"), vec2<double>(v, "velocity")};
+    auto la = py::array_t<double, py::array::forcecast>::ensure(leader);
+    if (!la || la.ndim() != 1 || la.shape(0) != 2) throw py::value_error("leader: 2 numbers");
+    const Vec2<double> lp(la.data()[0], la.data()[1]);
+    static_assert(sizeof(Neighbour<double>) == 3 * sizeof(double) ||
+                  sizeof(Neighbour<double>) == 4 * sizeof(double), "layout");
+    buf_.resize(static_cast<std::size_t>(nb.shape(0)));
+    auto r = nb.unchecked<2>();
+    for (py::ssize_t i = 0; i < nb.shape(0); ++i) buf_[static_cast<std::size_t>(i)] = {{r(i, 0), r(i, 1)}, r(i, 2)};
+    const Status st = c_.update(s, t, lp, buf_.data(), static_cast<int>(buf_.size()), obs_.data(),
+                                static_cast<int>(obs_.size()));
+    py::array_t<double> f(2);
+    f.mutable_data()[0] = c_.force().x();
+    f.mutable_data()[1] = c_.force().y();
+    return {f, st};
+  }
+
+  Controller<double, kMaxObs> c_;
+  std::vector<Obstacle<double>> obs_;
+  std::vector<Neighbour<double>> buf_;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "ringleader core (C++17/Eigen): the control law of Rezaee & Abdollahi (2014).";
+  bind_world<double>(m, "World");
+  bind_world<float>(m, "WorldF32");
+
+  py::class_<PyController>(m, "Controller", "One robot's controller (double precision).")
+      .def(py::init<double, double, double, double, double, double, double, double, double,
+                    const std::string&, py::object>(),
+           py::kw_only(), py::arg("alpha") = 3.0, py::arg("kr") = 10.0, py::arg("ks") = 100.0,
+           py::arg("charge") = 10.0, py::arg("max_force") = 0.0, py::arg("ra") = 1.0,
+           py::arg("tau") = 4.0, py::arg("r_floor") = 1e-2, py::arg("min_distance") = 1e-6,
+           py::arg("field") = "rotational", py::arg("force") = py::none())
+      .def("set_obstacles", &PyController::set_obstacles, py::arg("obstacles"))
+      .def("update", &PyController::update, py::arg("position"), py::arg("velocity"), py::arg("t"),
+           py::arg("leader"), py::arg("neighbours"))
+      .def("reset", [](PyController& c) { c.c_.reset(); })
+      .def("rotation", [](const PyController& c, int j) { return static_cast<int>(c.c_.rotation(j)); })
+      .def_property_readonly("inside_active_region",
+                             [](const PyController& c) { return c.c_.inside_active_region(); });
+
+  m.def("ellipse_of_rectangle", [](py::handle c, py::handle h) {
+          Obstacle<double> o;
+          if (!o.set(vec2<double>(c, "center"), vec2<double>(h, "half_size")))
+            throw py::value_error("half_size must be > 0");
+          return std::make_pair(o.A2, o.B2);
+        }, py::arg("center"), py::arg("half_size"),
+        "Lemma 2: (A^2, B^2) = (1/(2 v1^2), 1/(2 v2^2)).");
+
+  py::dict flags;
+  flags["inside_ellipse"] = static_cast<unsigned>(kInsideEllipse);
+  flags["nonfinite_input"] = static_cast<unsigned>(kNonFiniteInput);
+  flags["expression_nonfinite"] = static_cast<unsigned>(kExpressionNonFinite);
+  flags["saturated"] = static_cast<unsigned>(kSaturated);
+  flags["at_centre"] = static_cast<unsigned>(kAtCentre);
+  flags["coincident"] = static_cast<unsigned>(kCoincident);
+  flags["capacity_exceeded"] = static_cast<unsigned>(kCapacityExceeded);
+  flags["nonfinite_output"] = static_cast<unsigned>(kNonFiniteOutput);
+  flags["invalid_argument"] = static_cast<unsigned>(kInvalidArgument);
+  m.attr("STATUS_FLAGS") = flags;
+}

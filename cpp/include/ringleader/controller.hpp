@@ -1,0 +1,216 @@
+// ringleader: the per-robot controller. Everything one robot needs to compute its own control
+// force from what it knows: its own state, the positions and charges of the others it knows of,
+// the leader's position, and the obstacles. Parameters (ControllerParams) are kept apart from the
+// latch state the controller carries between steps (direction per obstacle, frozen formation
+// force). update() allocates nothing and throws nothing; it returns status flags.
+//
+// The law, with the paper's equation numbers (Rezaee & Abdollahi 2014):
+//   f_VS = sum_i kr q_k q_i (p_k - p_i) / r_ki^3 - ks (p_k - p_v)(|p_k - p_v|^2 - alpha^2)  (6), (9)
+//   away from obstacles:            f = f_VS                                               (9)
+//   inside an active region:        f = f_snap + sum_j g(|f_snap|) f_rn,j / r_j^2 (1/r_j - 1/r_a) (22)
+//   after leaving:                  f = f_snap e^{-tau r} + f_VS (1 - e^{-tau r})          (23)
+//   |f| <= max_force                                                          (NOTES item 7)
+// A robot with its own desired force (Example 2) uses (21) with f_des in place of f_snap, live.
+//
+// Several obstacles (beyond the paper): each obstacle j has its own active region r_j <= r_a and
+// its own direction latch, chosen when the robot enters that region (NOTES items 1-4) and dropped
+// when it leaves. The formation force is frozen once, when the robot enters the union of the
+// active regions from outside all of them; while inside any, the field terms of all the active
+// obstacles add up on top of the one snapshot; after leaving all of them, (23) blends back with
+// r = min_j r_j. A robot passing two obstacles in a row thus takes a fresh snapshot at each.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "ringleader/behaviour.hpp"
+#include "ringleader/dynamics.hpp"
+#include "ringleader/ellipse.hpp"
+#include "ringleader/expression.hpp"
+#include "ringleader/formation.hpp"
+#include "ringleader/obstacle_field.hpp"
+
+namespace ringleader {
+
+/// What a robot's desired force is: the virtual structure (eq. 9, the formation) or its own force
+/// program (Example 2).
+enum class DesiredMode : std::int8_t { kFormation = 0, kOwnForce = 1 };
+
+/// Parameters of one robot's controller.
+template <class S>
+struct ControllerParams {
+  FormationParams<S> formation{};  ///< alpha, kr, min_distance (eq. 5, 6)
+  S ks{100};                       ///< this robot's circle gain (eq. 5)
+  S q{10};                         ///< this robot's charge (eq. 6)
+  S max_force{0};                  ///< |f| limit; <= 0: none (NOTES item 7)
+  S ra{1};                         ///< active-region radius r_a (eq. 21-22)
+  S tau{4};                        ///< blend constant (eq. 23)
+  S r_floor{S(1e-2)};              ///< floor on r_k at/inside the ellipse (NOTES item 5)
+  FieldKind field{FieldKind::kRotational};
+  DesiredMode mode{DesiredMode::kFormation};
+  ForceProgram<S> own_force{};     ///< used when mode == kOwnForce
+};
+
+/// What a robot knows of another robot.
+template <class S>
+struct Neighbour {
+  Vec2<S> p{Vec2<S>::Zero()};
+  S q{0};
+};
+
+template <class S>
+inline bool all_finite(const Vec2<S>& v) {
+  return std::isfinite(v.x()) && std::isfinite(v.y());
+}
+
+/// The per-robot controller, with room for at most MaxObstacles obstacles' latches.
+template <class S, int MaxObstacles = 16>
+class Controller {
+ public:
+  static constexpr int kMaxObstacles = MaxObstacles;
+
+  Controller() { reset(); }
+  explicit Controller(const ControllerParams<S>& p) : params_(p) { reset(); }
+
+  /// Replace the parameters; returns kInvalidArgument (and keeps the old ones) if out of range.
+  Status set_params(const ControllerParams<S>& p) {
+    if (!(p.formation.alpha > S(0)) || !(p.formation.kr >= S(0)) || !(p.ks >= S(0)) ||
+        !(p.q >= S(0)) || !(p.ra > S(0)) || !(p.tau > S(0)) || !(p.r_floor > S(0)) ||
+        !(p.formation.min_distance > S(0)) || !std::isfinite(p.max_force))
+      return kInvalidArgument;
+    params_ = p;
+    return kOk;
+  }
+  const ControllerParams<S>& params() const { return params_; }
+
+  /// Forget all latch state (as at power-on).
+  void reset() {
+    latch_.fill(Rotation::kNone);
+    inside_ = false;
+    has_snapshot_ = false;
+    snapshot_.setZero();
+    force_.setZero();
+    r_min_ = std::numeric_limits<S>::infinity();
+  }
+
+  /// One control step from what the robot knows of the others: n neighbours in `nb` (a buffer
+  /// the caller owns; NaN/Inf entries are skipped). Computes the charges' push (6) and calls
+  /// update_with_repulsion().
+  Status update(const BodyState<S>& self, S t, const Vec2<S>& leader, const Neighbour<S>* nb, int n,
+                const Obstacle<S>* obs, int n_obs) {
+    Status st = kOk;
+    Vec2<S> rep = Vec2<S>::Zero();
+    if (params_.mode == DesiredMode::kFormation) {
+      for (int i = 0; i < n; ++i) {
+        if (!all_finite(nb[i].p) || !std::isfinite(nb[i].q)) {
+          st |= kNonFiniteInput;
+          continue;
+        }
+        rep += charge_push(self.p, params_.q, nb[i].p, nb[i].q, params_.formation.kr,
+                           params_.formation.min_distance, st);
+      }
+    }
+    return st | update_with_repulsion(self, t, leader, rep, obs, n_obs);
+  }
+
+  /// One control step given the charges' push already summed (the centralized stepper sums it
+  /// for all robots at once). Returns status flags; force() holds the result, always finite.
+  Status update_with_repulsion(const BodyState<S>& self, S t, const Vec2<S>& leader,
+                               const Vec2<S>& repulsion, const Obstacle<S>* obs, int n_obs) {
+    Status st = kOk;
+    r_min_ = std::numeric_limits<S>::infinity();
+    if (!all_finite(self.p) || !all_finite(self.v)) {
+      force_.setZero();
+      return kNonFiniteInput;
+    }
+    // Desired force: the virtual structure (9) or the robot's own programme.
+    Vec2<S> f_des;
+    if (params_.mode == DesiredMode::kOwnForce) {
+      f_des = params_.own_force.eval(self.p, self.v, t, st);
+    } else {
+      f_des = all_finite(repulsion) ? repulsion : Vec2<S>::Zero();
+      if (!all_finite(repulsion)) st |= kNonFiniteInput;
+      if (all_finite(leader))
+        f_des += circle_pull(self.p, leader, params_.formation.alpha, params_.ks, st);
+      else
+        st |= kNonFiniteInput;
+    }
+    Vec2<S> f = f_des;
+    if (n_obs > MaxObstacles) {
+      st |= kCapacityExceeded;
+      n_obs = MaxObstacles;
+    }
+    if (n_obs > 0) {
+      std::array<S, MaxObstacles> r{};
+      bool any = false;
+      for (int j = 0; j < n_obs; ++j) {
+        const auto ju = static_cast<std::size_t>(j);
+        r[ju] = obs[j].radius(self.p);
+        if (r[ju] < r_min_) r_min_ = r[ju];
+        if (r[ju] <= params_.ra) {
+          any = true;
+          if (latch_[ju] == Rotation::kNone) {
+            // Chosen once, on entry (NOTES item 3); a robot at rest uses its desired force (4).
+            const Vec2<S> heading = self.v.squaredNorm() > S(0) ? self.v : f_des;
+            latch_[ju] = choose_rotation(self.p, heading, obs[j].center);
+          }
+        } else {
+          latch_[ju] = Rotation::kNone;
+        }
+      }
+      const bool formation = params_.mode == DesiredMode::kFormation;
+      if (any && !inside_ && formation) {  // fresh entry: fresh snapshot (NOTES item 6)
+        snapshot_ = f_des;
+        has_snapshot_ = true;
+      }
+      inside_ = any;
+      if (any) {
+        const Vec2<S> base = formation ? snapshot_ : f_des;  // (22) or (21)
+        const S g = base.norm();                             // g(|f|) = |f|
+        f = base;
+        for (int j = 0; j < n_obs; ++j) {
+          const auto ju = static_cast<std::size_t>(j);
+          if (r[ju] > params_.ra) continue;
+          const Vec2<S> dir = params_.field == FieldKind::kRotational
+                                  ? rotational_direction(obs[j], self.p, latch_[ju])
+                                  : traditional_direction(obs[j], self.p);
+          f += (g * field_gain(r[ju], params_.ra, params_.r_floor, st)) * dir;
+        }
+      } else if (formation && has_snapshot_) {
+        f = blend_out(snapshot_, f_des, params_.tau, r_min_);  // (23)
+      }
+    }
+    f = saturate(f, params_.max_force, st);
+    if (!all_finite(f)) {
+      st |= kNonFiniteOutput;
+      f.setZero();
+    }
+    force_ = f;
+    return st;
+  }
+
+  /// The force of the last update (finite).
+  const Vec2<S>& force() const { return force_; }
+  /// min_j r_j at the last update (+inf without obstacles): r_m of the leader feedback.
+  S min_obstacle_radius() const { return r_min_; }
+  /// Whether the robot was inside some active region at the last update.
+  bool inside_active_region() const { return inside_; }
+  /// The latched sense for obstacle j (kNone outside its active region).
+  Rotation rotation(int j) const {
+    return (j >= 0 && j < MaxObstacles) ? latch_[static_cast<std::size_t>(j)] : Rotation::kNone;
+  }
+  const Vec2<S>& snapshot() const { return snapshot_; }
+  bool has_snapshot() const { return has_snapshot_; }
+
+ private:
+  ControllerParams<S> params_{};
+  std::array<Rotation, MaxObstacles> latch_{};
+  bool inside_{false};
+  bool has_snapshot_{false};
+  Vec2<S> snapshot_{Vec2<S>::Zero()};
+  Vec2<S> force_{Vec2<S>::Zero()};
+  S r_min_{std::numeric_limits<S>::infinity()};
+};
+
+}  // namespace ringleader

@@ -1,0 +1,61 @@
+// ringleader: the virtual structure, eq. (2)-(9) of Rezaee & Abdollahi (2014).
+#pragma once
+
+#include <cmath>
+
+#include "ringleader/types.hpp"
+
+namespace ringleader {
+
+/// Gains of the virtual structure: circle radius alpha (eq. 2), repulsion gain kr (eq. 6),
+/// and the softening distance below which the charges' push stops growing.
+template <class S>
+struct FormationParams {
+  S alpha{3};
+  S kr{10};
+  S min_distance{S(1e-6)};  ///< pairs closer than this push as if they were this far apart
+};
+
+/// Pull toward the circle of radius alpha about c, eq. (5) / (9):
+///   f = -ks (p - c) (|p - c|^2 - alpha^2).
+/// At p == c it is zero (Lemma 1 excludes that point) and kAtCentre is reported.
+template <class S>
+inline Vec2<S> circle_pull(const Vec2<S>& p, const Vec2<S>& c, S alpha, S ks, Status& st) {
+  const Vec2<S> d = p - c;
+  const S d2 = d.squaredNorm();
+  if (d2 == S(0)) st |= kAtCentre;
+  return -ks * (d2 - alpha * alpha) * d;
+}
+
+/// Push on charge k from charge i, eq. (6): kr q_k q_i / r^2 along (p_k - p_i) / r.
+/// Closer than min_distance the distance is floored (finite, never NaN); two robots at exactly
+/// the same point push nothing on each other here (the stepper separates them by id).
+template <class S>
+inline Vec2<S> charge_push(const Vec2<S>& pk, S qk, const Vec2<S>& pi, S qi, S kr,
+                           S min_distance, Status& st) {
+  using std::sqrt;
+  const Vec2<S> d = pk - pi;
+  S r2 = d.squaredNorm();
+  const S m2 = min_distance * min_distance;
+  if (r2 < m2) {
+    st |= kCoincident;
+    r2 = m2;
+  }
+  const S inv_r3 = S(1) / (r2 * sqrt(r2));
+  return (kr * qk * qi * inv_r3) * d;
+}
+
+/// Saturation |f| <= max_force (NOTES item 7), scaling the vector. max_force <= 0 means none.
+template <class S>
+inline Vec2<S> saturate(const Vec2<S>& f, S max_force, Status& st) {
+  using std::sqrt;
+  if (!(max_force > S(0))) return f;
+  const S n2 = f.squaredNorm();
+  if (n2 > max_force * max_force) {
+    st |= kSaturated;
+    return f * (max_force / sqrt(n2));
+  }
+  return f;
+}
+
+}  // namespace ringleader

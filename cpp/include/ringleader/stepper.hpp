@@ -1,0 +1,343 @@
+// ringleader: the centralized N-robot stepper. All robots, the virtual leader and the obstacles
+// of one world, advanced together with the exact ZOH step of eq. (1) (see dynamics.hpp).
+//
+// Layout: structure of arrays (x, y, vx, vy, q, ks in separate contiguous buffers), so that the
+// all-pairs charge sum of eq. (6), the O(N^2) part, is one vectorizable loop per robot. The rest of
+// the law (circle pull, obstacles, blend, saturation) is the per-robot Controller, the same object
+// a robot process runs, fed with the summed push: one law, one code path.
+//
+// Memory: buffers grow only in add_robot()/add_obstacle()/reserve(); step() allocates nothing and
+// throws nothing.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "ringleader/controller.hpp"
+#include "ringleader/leader.hpp"
+
+#if defined(_MSC_VER)
+#define RINGLEADER_RESTRICT __restrict
+#else
+#define RINGLEADER_RESTRICT __restrict__
+#endif
+
+namespace ringleader {
+
+/// What happened to a robot of the stepper.
+enum class RobotStatus : std::uint8_t { kActive = 0, kFrozen = 1 };
+
+/// World-wide parameters of the stepper.
+template <class S>
+struct WorldParams {
+  BodyModel<S> model{};            ///< eq. (1), shared by the robots and the leader
+  FormationParams<S> formation{};  ///< alpha, kr, min_distance
+  S max_force{0};                  ///< <= 0: no saturation
+  S ra{1}, tau{4}, r_floor{S(1e-2)};
+  FieldKind field{FieldKind::kRotational};
+  bool has_leader{true};
+  LeaderParams<S> leader{};
+};
+
+template <class S, int MaxObstacles = 16>
+class Stepper {
+ public:
+  using Ctl = Controller<S, MaxObstacles>;
+
+  /// Set the world parameters; kInvalidArgument if out of range (nothing changed then).
+  Status configure(const WorldParams<S>& p) {
+    ZohStep<S> z;
+    if (!z.set(p.model, dt_)) return kInvalidArgument;
+    if (!(p.formation.alpha > S(0)) || !(p.formation.kr >= S(0)) ||
+        !(p.formation.min_distance > S(0)) || !(p.ra > S(0)) || !(p.tau > S(0)) ||
+        !(p.r_floor > S(0)) || !std::isfinite(p.max_force) || !(p.leader.kp >= S(0)))
+      return kInvalidArgument;
+    params_ = p;
+    zoh_ = z;
+    for (std::size_t i = 0; i < ctl_.size(); ++i) ctl_[i].set_params(controller_params(cp_[i]));
+    return kOk;
+  }
+  const WorldParams<S>& params() const { return params_; }
+
+  /// Integration step h > 0.
+  Status set_dt(S dt) {
+    ZohStep<S> z;
+    if (!z.set(params_.model, dt)) return kInvalidArgument;
+    dt_ = dt;
+    zoh_ = z;
+    return kOk;
+  }
+  S dt() const { return dt_; }
+
+  /// Pre-size all buffers for n robots (add_robot() then allocates nothing up to n).
+  void reserve(int n) {
+    const auto u = static_cast<std::size_t>(n);
+    for (auto* v : {&x_, &y_, &vx_, &vy_, &q_, &fx_, &fy_}) v->reserve(u);
+    id_.reserve(u);
+    status_.reserve(u);
+    ctl_.reserve(u);
+    cp_.reserve(u);
+  }
+
+  /// Add a robot at rest or moving. kInvalidArgument for a duplicate id, id < 1, non-finite
+  /// state, q < 0 or ks < 0.
+  Status add_robot(int id, const Vec2<S>& p, const Vec2<S>& v, S q, S ks,
+                   DesiredMode mode = DesiredMode::kFormation,
+                   const ForceProgram<S>& own = ForceProgram<S>{}) {
+    if (id < 1 || index_of(id) >= 0 || !all_finite(p) || !all_finite(v) || !(q >= S(0)) ||
+        !(ks >= S(0)) || !std::isfinite(q) || !std::isfinite(ks))
+      return kInvalidArgument;
+    id_.push_back(id);
+    x_.push_back(p.x());
+    y_.push_back(p.y());
+    vx_.push_back(v.x());
+    vy_.push_back(v.y());
+    q_.push_back(q);
+    fx_.push_back(S(0));
+    fy_.push_back(S(0));
+    status_.push_back(RobotStatus::kActive);
+    cp_.push_back(PerRobot{q, ks, mode, own});
+    ctl_.emplace_back();
+    ctl_.back().set_params(controller_params(cp_.back()));
+    return kOk;
+  }
+
+  /// Remove a robot from the world (a kill): its charge stops acting at once.
+  Status remove_robot(int id) {
+    const int i = index_of(id);
+    if (i < 0) return kInvalidArgument;
+    const auto off = static_cast<std::ptrdiff_t>(i);
+    for (auto* v : {&x_, &y_, &vx_, &vy_, &q_, &fx_, &fy_}) v->erase(v->begin() + off);
+    id_.erase(id_.begin() + off);
+    status_.erase(status_.begin() + off);
+    ctl_.erase(ctl_.begin() + off);
+    cp_.erase(cp_.begin() + off);
+    return kOk;
+  }
+
+  /// Freeze a robot (Scenario 2): it stops where it is, velocity zero, and still repels.
+  Status freeze_robot(int id) {
+    const int i = index_of(id);
+    if (i < 0) return kInvalidArgument;
+    const auto u = static_cast<std::size_t>(i);
+    status_[u] = RobotStatus::kFrozen;
+    vx_[u] = vy_[u] = S(0);
+    fx_[u] = fy_[u] = S(0);
+    return kOk;
+  }
+
+  Status add_obstacle(const Vec2<S>& center, const Vec2<S>& half) {
+    Obstacle<S> o;
+    if (obstacles_.size() >= static_cast<std::size_t>(MaxObstacles) || !all_finite(center) ||
+        !o.set(center, half))
+      return kInvalidArgument;
+    obstacles_.push_back(o);
+    min_clearance_.push_back(std::numeric_limits<S>::infinity());
+    return kOk;
+  }
+
+  void set_leader_state(const BodyState<S>& s) { leader_ = s; }
+  const BodyState<S>& leader_state() const { return leader_; }
+
+  /// Advance the world by one step dt: every robot's force from the state at t, then every body
+  /// integrated by ZOH. Never allocates or throws; returns the OR of all controllers' flags.
+  Status step() {
+    const int n = size();
+    Status all = kOk;
+    const S t = time();
+    sum_repulsion();
+    // Robots' forces (state at t).
+    S r_m = std::numeric_limits<S>::infinity();
+    S mx = S(0), my = S(0);
+    int n_mean = 0;
+    const Vec2<S> lp = params_.has_leader ? leader_.p : Vec2<S>::Zero();
+    for (int i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      if (status_[u] != RobotStatus::kActive) continue;
+      const BodyState<S> s{Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
+      const Vec2<S> rep(fx_[u], fy_[u]);
+      all |= ctl_[u].update_with_repulsion(s, t, lp, rep, obstacles_.data(), num_obstacles());
+      if (cp_[u].mode == DesiredMode::kFormation) {
+        r_m = std::min(r_m, ctl_[u].min_obstacle_radius());
+        mx += x_[u];
+        my += y_[u];
+        ++n_mean;
+      }
+    }
+    // Leader force (section IV-B), from the same instant.
+    Vec2<S> fl = Vec2<S>::Zero();
+    if (params_.has_leader && !params_.leader.fixed) {
+      const Vec2<S> mean = n_mean > 0 ? Vec2<S>(mx / S(n_mean), my / S(n_mean)) : leader_.p;
+      fl = leader_force(params_.leader, leader_, t, r_m, mean, n_mean > 0, all);
+    }
+    // Integrate.
+    for (int i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      if (status_[u] != RobotStatus::kActive) continue;
+      BodyState<S> s{Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
+      zoh_.apply(s, ctl_[u].force());
+      x_[u] = s.p.x();
+      y_[u] = s.p.y();
+      vx_[u] = s.v.x();
+      vy_[u] = s.v.y();
+    }
+    if (params_.has_leader && !params_.leader.fixed) zoh_.apply(leader_, fl);
+    ++steps_;
+    track(all);
+    return all;
+  }
+
+  // --- state access (structure of arrays; index 0..size()-1 in insertion order) ---
+  int size() const { return static_cast<int>(id_.size()); }
+  int index_of(int id) const {
+    for (std::size_t i = 0; i < id_.size(); ++i)
+      if (id_[i] == id) return static_cast<int>(i);
+    return -1;
+  }
+  int id(int i) const { return id_[static_cast<std::size_t>(i)]; }
+  RobotStatus status(int i) const { return status_[static_cast<std::size_t>(i)]; }
+  BodyState<S> state(int i) const {
+    const auto u = static_cast<std::size_t>(i);
+    return {Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
+  }
+  Vec2<S> force(int i) const { return ctl_[static_cast<std::size_t>(i)].force(); }
+  const Ctl& controller(int i) const { return ctl_[static_cast<std::size_t>(i)]; }
+  int num_obstacles() const { return static_cast<int>(obstacles_.size()); }
+  const Obstacle<S>& obstacle(int j) const { return obstacles_[static_cast<std::size_t>(j)]; }
+
+  /// Mission time t = steps * dt (an integer count, so no drift).
+  S time() const { return static_cast<S>(steps_) * dt_; }
+  long long steps() const { return steps_; }
+  void set_steps(long long k) { steps_ = k; }
+
+  // --- whole-run figures, measured at every step ---
+  /// Least distance between two robots seen so far (+inf with fewer than two).
+  S min_pair_distance() const { return std::sqrt(min_pair_d2_); }
+  /// Least distance from a robot to obstacle j's rectangle seen so far.
+  S min_clearance(int j) const { return min_clearance_[static_cast<std::size_t>(j)]; }
+  long long inside_ellipse_steps() const { return inside_steps_; }
+  long long nonfinite_steps() const { return nonfinite_steps_; }
+  long long saturated_steps() const { return saturated_steps_; }
+  long long coincident_steps() const { return coincident_steps_; }
+  /// Start the whole-run figures afresh from the current state.
+  void reset_stats() {
+    min_pair_d2_ = std::numeric_limits<S>::infinity();
+    std::fill(min_clearance_.begin(), min_clearance_.end(), std::numeric_limits<S>::infinity());
+    inside_steps_ = nonfinite_steps_ = saturated_steps_ = coincident_steps_ = 0;
+    track(kOk);
+  }
+
+  /// The all-pairs charge sum (6) for every robot into the repulsion buffers; also updates the
+  /// least pair distance. Public so benchmarks can time the O(N^2) kernel alone.
+  void sum_repulsion() {
+    const int n = size();
+    const S* RINGLEADER_RESTRICT x = x_.data();
+    const S* RINGLEADER_RESTRICT y = y_.data();
+    const S* RINGLEADER_RESTRICT q = q_.data();
+    const S md2 = params_.formation.min_distance * params_.formation.min_distance;
+    const S kr = params_.formation.kr;
+    const S inf = std::numeric_limits<S>::infinity();
+    S m2all = inf;
+    for (int k = 0; k < n; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      const S xk = x[k], yk = y[k];
+      S ax = S(0), ay = S(0), m2 = inf;
+#if defined(_OPENMP) || defined(RINGLEADER_OMP_SIMD)
+#pragma omp simd reduction(+ : ax, ay) reduction(min : m2)
+#endif
+      for (int i = 0; i < n; ++i) {
+        const S dx = xk - x[i];
+        const S dy = yk - y[i];
+        const S r2 = dx * dx + dy * dy;
+        const S r2s = r2 > md2 ? r2 : md2;  // softening; the self term has dx = dy = 0
+        const S w = q[i] / (r2s * std::sqrt(r2s));
+        ax += dx * w;
+        ay += dy * w;
+        const S r2o = i == k ? inf : r2;
+        m2 = r2o < m2 ? r2o : m2;
+      }
+      const S c = kr * q[k];
+      fx_[uk] = c * ax;
+      fy_[uk] = c * ay;
+      if (m2 < m2all) m2all = m2;
+    }
+    last_min_pair_d2_ = m2all;
+    if (m2all < md2) separate_coincident(md2);
+  }
+
+ private:
+  struct PerRobot {
+    S q, ks;
+    DesiredMode mode;
+    ForceProgram<S> own;
+  };
+
+  ControllerParams<S> controller_params(const PerRobot& r) const {
+    ControllerParams<S> c;
+    c.formation = params_.formation;
+    c.ks = r.ks;
+    c.q = r.q;
+    c.max_force = params_.max_force;
+    c.ra = params_.ra;
+    c.tau = params_.tau;
+    c.r_floor = params_.r_floor;
+    c.field = params_.field;
+    c.mode = r.mode;
+    c.own_force = r.own;
+    return c;
+  }
+
+  /// Robots closer than min_distance: the softened push (6) is ~0 along a ~0 vector, so push
+  /// them apart along +-x, the one with the larger id toward +x, at the floored magnitude.
+  void separate_coincident(S md2) {
+    const int n = size();
+    const S mag_base = params_.formation.kr / md2;
+    for (int k = 0; k < n; ++k)
+      for (int i = 0; i < n; ++i) {
+        if (i == k) continue;
+        const auto uk = static_cast<std::size_t>(k), ui = static_cast<std::size_t>(i);
+        const S dx = x_[uk] - x_[ui], dy = y_[uk] - y_[ui];
+        if (dx * dx + dy * dy >= md2) continue;
+        const S sgn = id_[uk] > id_[ui] ? S(1) : S(-1);
+        fx_[uk] += sgn * mag_base * q_[uk] * q_[ui];
+        coincident_flag_ = true;
+      }
+  }
+
+  void track(Status st) {
+    if (last_min_pair_d2_ < min_pair_d2_) min_pair_d2_ = last_min_pair_d2_;
+    const int n = size();
+    for (std::size_t j = 0; j < obstacles_.size(); ++j)
+      for (int i = 0; i < n; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        const S c = obstacles_[j].clearance(Vec2<S>(x_[u], y_[u]));
+        if (c < min_clearance_[j]) min_clearance_[j] = c;
+      }
+    if (st & kInsideEllipse) ++inside_steps_;
+    if (st & (kNonFiniteInput | kNonFiniteOutput | kExpressionNonFinite)) ++nonfinite_steps_;
+    if (st & kSaturated) ++saturated_steps_;
+    if (coincident_flag_) ++coincident_steps_;
+    coincident_flag_ = false;
+  }
+
+  WorldParams<S> params_{};
+  S dt_{S(1e-3)};
+  ZohStep<S> zoh_{};
+  long long steps_{0};
+  BodyState<S> leader_{};
+  std::vector<int> id_;
+  std::vector<S> x_, y_, vx_, vy_, q_, fx_, fy_;
+  std::vector<RobotStatus> status_;
+  std::vector<PerRobot> cp_;
+  std::vector<Ctl> ctl_;
+  std::vector<Obstacle<S>> obstacles_;
+  std::vector<S> min_clearance_;
+  S min_pair_d2_{std::numeric_limits<S>::infinity()};
+  S last_min_pair_d2_{std::numeric_limits<S>::infinity()};
+  long long inside_steps_{0}, nonfinite_steps_{0}, saturated_steps_{0}, coincident_steps_{0};
+  bool coincident_flag_{false};
+};
+
+}  // namespace ringleader

@@ -1,0 +1,11 @@
+# One behaviour-named test program per header; each runs its checks for float and double.
+file(GLOB RINGLEADER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${RINGLEADER_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE ringleader::core ringleader_fast)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+endforeach()

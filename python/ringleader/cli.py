@@ -1,0 +1,124 @@
+"""The ``ringleader`` command line.
+
+    ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot]
+    ringleader demo [--out DIR]
+
+Exit status: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
+wrong; no traceback); 1 an unexpected internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Optional, Sequence
+
+from .errors import ScenarioError
+
+__all__ = ["main"]
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # exit 2 with one line, as for bad scenario input
+        self.exit(EXIT_BAD_INPUT, f"ringleader: {message}\n")
+
+
+def _number(flag: str):
+    def conv(s: str) -> float:
+        try:
+            v = float(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag}: not a number: {s!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{flag}: must be finite, got {s!r}")
+        return v
+
+    return conv
+
+
+def _default_scenario(name: str) -> Path:
+    """A bundled scenario (the paper's, shipped inside the package)."""
+    here = Path(__file__).resolve().parent / "scenarios" / f"{name}.toml"
+    if here.exists():
+        return here
+    repo = Path(__file__).resolve().parents[2] / "scenarios" / "paper" / f"{name}.toml"
+    return repo
+
+
+def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
+    sides = m.get("final_sides") or []
+    lines = [
+        f"{m['scenario']}: t = 0 .. {t_end:g} in {wall:.3f} s of compute "
+        f"({t_end / wall if wall > 0 else float('inf'):.0f}x real time)",
+        f"  robots at the end: {m['final_robot_ids']} (active {m['final_active_ids']})",
+        "  final sides: " + ", ".join(f"{s:.3f}" for s in sides)
+        + (f"  (spread {m['final_side_spread']:.3%})" if m.get("final_side_spread") is not None else ""),
+    ]
+    if m.get("final_radius_mean") is not None:
+        lines.append(f"  mean radius: {m['final_radius_mean']:.4f}")
+    if m.get("min_clearance"):
+        lines.append("  least clearance to each obstacle: "
+                     + ", ".join(f"{c:.3f}" for c in m["min_clearance"])
+                     + ("  (COLLIDED)" if m.get("collided") else "  (never touched)"))
+    if m.get("min_pair_distance") is not None:
+        lines.append(f"  least distance between two robots: {m['min_pair_distance']:.3f}")
+    ttf = m.get("time_to_formation")
+    lines.append(f"  time to formation (error <= {m['formation_tol']:.0%}): "
+                 + (f"{ttf:.2f}" if ttf is not None else "not reached"))
+    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, plot.png")
+    return "\n".join(lines)
+
+
+def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
+              plot: bool) -> int:
+    from .output import write_results
+    from .scenario import load_scenario
+    from .sim import simulate
+
+    scn = load_scenario(path)
+    if t_end is not None or dt is not None:
+        scn = scn.with_run(t_end=t_end, dt=dt)
+    res = simulate(scn)
+    out_dir = Path(out) if out else Path("out") / scn.name
+    m = write_results(res, out_dir, plot=plot)
+    print(_summary(m, out_dir, res.wall_s, res.t_end))
+    if res.stats.get("nonfinite_steps"):
+        print(f"ringleader: warning: {res.stats['nonfinite_steps']} steps had a non-finite force "
+              "program value or input (set to 0); see metrics.json", file=sys.stderr)
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    p = _Parser(prog="ringleader", description="Decentralized formation control of mobile robots "
+                "(Rezaee & Abdollahi, IEEE TIE 2014).")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    s = sub.add_parser("simulate", help="run a scenario file in one process (deterministic)")
+    s.add_argument("scenario", help="scenario TOML file (docs/scenarios.md)")
+    s.add_argument("--out", help="output folder (default out/<name>/)")
+    s.add_argument("--t-end", type=_number("--t-end"), help="override run.t_end")
+    s.add_argument("--dt", type=_number("--dt"), help="override run.dt")
+    s.add_argument("--no-plot", action="store_true", help="skip plot.png")
+    d = sub.add_parser("demo", help="the main job: the paper's Scenario 3, with a summary")
+    d.add_argument("--out", help="output folder (default out/demo/)")
+    args = p.parse_args(argv)
+    try:
+        if args.cmd == "simulate":
+            return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot)
+        if args.cmd == "demo":
+            return _simulate(str(_default_scenario("scenario3")), args.out or "out/demo", None, None,
+                             True)
+    except ScenarioError as e:
+        print(f"ringleader: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as e:
+        print(f"ringleader: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,434 @@
+"""Metrics of a simulated run: formation shape, distances, clearances, convergence time.
+
+Everything here is pure NumPy and reads only what the simulator recorded (a `Trajectory` plus the
+core's whole-run `run_stats`); it computes no control forces. All quantities are nondimensional,
+as in the paper. Exact definitions: docs/metrics.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Iterator, Sequence
+
+import numpy as np
+
+__all__ = [
+    "Trajectory",
+    "compute_metrics",
+    "formation_error_series",
+    "time_to_formation",
+    "closed_form_radius",
+    "formation_shape",
+    "parse_obstacles",
+    "ellipse_semi_axes",
+    "ACTIVE",
+    "FROZEN",
+]
+
+ACTIVE = 0
+FROZEN = 1
+LEADER_ID = 0
+
+
+# --------------------------------------------------------------------------------------------
+# Trajectory
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """Sampled run, one row per present body per sample, rows sorted by (t, id).
+
+    id 0 is the virtual leader / fixed centre (absent when the scenario has none); ids >= 1 are
+    robots. status: 0 active, 1 frozen.
+    """
+
+    t: np.ndarray
+    ids: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    status: np.ndarray
+    _starts: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        t = np.ascontiguousarray(self.t, dtype=np.float64).reshape(-1)
+        ids = np.ascontiguousarray(self.ids, dtype=np.int64).reshape(-1)
+        pos = np.ascontiguousarray(self.pos, dtype=np.float64)
+        vel = np.ascontiguousarray(self.vel, dtype=np.float64)
+        status = np.ascontiguousarray(self.status, dtype=np.int8).reshape(-1)
+        r = t.shape[0]
+        if pos.shape != (r, 2) or vel.shape != (r, 2) or ids.shape != (r,) or status.shape != (r,):
+            raise ValueError(
+                f"Trajectory: inconsistent shapes t{t.shape} ids{ids.shape} pos{pos.shape} "
+                f"vel{vel.shape} status{status.shape}"
+            )
+        if r and not np.all(np.isfinite(t)):
+            raise ValueError("Trajectory: non-finite sample time")
+        if r > 1:
+            dt = np.diff(t)
+            same = dt == 0
+            if np.any(dt < 0) or np.any(np.diff(ids)[same] <= 0):
+                raise ValueError("Trajectory: rows must be sorted by (t, id) without duplicates")
+        if np.any(ids < 0):
+            raise ValueError("Trajectory: negative id")
+        if np.any((status != ACTIVE) & (status != FROZEN)):
+            raise ValueError("Trajectory: status must be 0 (active) or 1 (frozen)")
+        for a in (t, ids, pos, vel, status):
+            a.setflags(write=False)
+        starts = np.flatnonzero(np.r_[True, t[1:] != t[:-1]]) if r else np.zeros(0, np.int64)
+        starts = np.r_[starts, r].astype(np.int64)
+        starts.setflags(write=False)
+        for name, val in (("t", t), ("ids", ids), ("pos", pos), ("vel", vel), ("status", status),
+                          ("_starts", starts)):
+            object.__setattr__(self, name, val)
+
+    # -- access ---------------------------------------------------------------------------
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def n_samples(self) -> int:
+        return int(self._starts.shape[0] - 1)
+
+    def times(self) -> np.ndarray:
+        """Unique sample times, increasing."""
+        return self.t[self._starts[:-1]]
+
+    def _sample_index(self, t: float) -> int:
+        times = self.times()
+        if times.size == 0:
+            raise KeyError("Trajectory is empty")
+        k = int(np.searchsorted(times, t))
+        best = None
+        for j in (k - 1, k):
+            if 0 <= j < times.size and (best is None or abs(times[j] - t) < abs(times[best] - t)):
+                best = j
+        assert best is not None
+        if abs(times[best] - t) > 1e-9 * max(1.0, abs(t)):
+            raise KeyError(f"no sample at t={t!r}")
+        return best
+
+    def _rows(self, k: int) -> slice:
+        return slice(int(self._starts[k]), int(self._starts[k + 1]))
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(ids, pos, vel, status) at sample time t (matched to within 1e-9 relative)."""
+        s = self._rows(self._sample_index(t))
+        return self.ids[s], self.pos[s], self.vel[s], self.status[s]
+
+    def samples(self) -> Iterator[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """Iterate (t, ids, pos, vel, status) over samples in time order."""
+        for k in range(self.n_samples):
+            s = self._rows(k)
+            yield float(self.t[s.start]), self.ids[s], self.pos[s], self.vel[s], self.status[s]
+
+    def body_ids(self) -> np.ndarray:
+        """All ids that ever appear, increasing."""
+        return np.unique(self.ids)
+
+    def path(self, body_id: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, pos, status) of one body over the samples where it is present."""
+        m = self.ids == body_id
+        return self.t[m], self.pos[m], self.status[m]
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _f(x: Any) -> float | None:
+    """Plain float, or None when undefined / non-finite (JSON has no NaN or Inf)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _flist(xs: Any) -> list[float | None]:
+    return [_f(x) for x in xs]
+
+
+def parse_obstacles(obstacles: Any) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """Normalise obstacles to [((cx, cy), (v1, v2)), ...].
+
+    Accepts pairs (center, half_size), or mappings with keys 'center' and 'half_size'.
+    """
+    out = []
+    for ob in obstacles or ():
+        if isinstance(ob, dict):
+            c, h = ob["center"], ob["half_size"]
+        else:
+            c, h = ob
+        cx, cy = (float(v) for v in c)
+        v1, v2 = (float(v) for v in h)
+        if not (v1 > 0 and v2 > 0):
+            raise ValueError(f"obstacle half sizes must be > 0, got {(v1, v2)}")
+        out.append(((cx, cy), (v1, v2)))
+    return out
+
+
+def ellipse_semi_axes(half_size: Sequence[float], level: float = 1.0) -> tuple[float, float]:
+    """Semi-axes of A^2 dx^2 + B^2 dy^2 = level with A^2 = 1/(2 v1^2), B^2 = 1/(2 v2^2).
+
+    level = 1 is the minimum-area ellipse (Lemma 2); level = 1 + r_a^2 the active-region boundary.
+    """
+    v1, v2 = float(half_size[0]), float(half_size[1])
+    s = math.sqrt(level * 2.0)
+    return s * v1, s * v2
+
+
+def _rect_distance(p: np.ndarray, center: Sequence[float], half: Sequence[float]) -> np.ndarray:
+    dx = np.maximum(np.abs(p[:, 0] - center[0]) - half[0], 0.0)
+    dy = np.maximum(np.abs(p[:, 1] - center[1]) - half[1], 0.0)
+    return np.hypot(dx, dy)
+
+
+def _spread(x: np.ndarray) -> float:
+    """(max - min) / mean; 0 for one value; nan when empty or mean <= 0."""
+    if x.size == 0:
+        return math.nan
+    if x.size == 1:
+        return 0.0
+    m = float(np.mean(x))
+    if not (m > 0.0):
+        return math.nan
+    return float((np.max(x) - np.min(x)) / m)
+
+
+def _min_pair_distance(p: np.ndarray) -> float:
+    if p.shape[0] < 2:
+        return math.inf
+    d = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
+    iu = np.triu_indices(p.shape[0], 1)
+    return float(np.min(d[iu]))
+
+
+@dataclass(frozen=True)
+class Shape:
+    """Polygon of the active robots at one sample, in angular order about `centre`."""
+
+    centre: np.ndarray  # (2,)
+    ids: np.ndarray  # (N,) active robot ids in angular order
+    pos: np.ndarray  # (N, 2) same order
+    sides: np.ndarray  # (N,) for N >= 3, (1,) for N = 2, (0,) for N <= 1
+    radii: np.ndarray  # (N,)
+
+    @property
+    def side_spread(self) -> float:
+        return _spread(self.sides)
+
+    @property
+    def radius_spread(self) -> float:
+        return _spread(self.radii)
+
+    @property
+    def error(self) -> float:
+        """e = max(side_spread, radius_spread); side spread ignored when there are no sides."""
+        r = self.radius_spread
+        if self.sides.size == 0:
+            return r
+        s = self.side_spread
+        if math.isnan(s) or math.isnan(r):
+            return math.nan
+        return max(s, r)
+
+
+def formation_shape(ids: np.ndarray, pos: np.ndarray, status: np.ndarray,
+                    has_leader: bool | None = None) -> Shape:
+    """Shape of one sample's ACTIVE robots (ids >= 1, status 0).
+
+    Centre: the leader (id 0) if has_leader is True (required present) or None (used if present);
+    otherwise the centroid of the active robots. Order: increasing atan2 angle about the centre,
+    mapped to [-pi, pi), ties broken by id.
+    """
+    ids = np.asarray(ids)
+    pos = np.asarray(pos, dtype=np.float64)
+    status = np.asarray(status)
+    lead = np.flatnonzero(ids == LEADER_ID)
+    robots = (ids >= 1) & (status == ACTIVE)
+    rid, rpos = ids[robots], pos[robots]
+    use_leader = bool(lead.size) if has_leader is None else bool(has_leader)
+    if use_leader:
+        if lead.size == 0:
+            raise ValueError("has_leader=True but the leader (id 0) is absent at this sample")
+        centre = pos[lead[0]].copy()
+    elif rid.size:
+        centre = rpos.mean(axis=0)
+    else:
+        centre = np.full(2, np.nan)
+    d = rpos - centre
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    ang = np.where(ang >= math.pi, ang - 2.0 * math.pi, ang)
+    order = np.lexsort((rid, ang))
+    rid, rpos, d = rid[order], rpos[order], d[order]
+    radii = np.hypot(d[:, 0], d[:, 1])
+    n = rid.size
+    if n >= 3:
+        nxt = np.roll(rpos, -1, axis=0)
+        sides = np.hypot(nxt[:, 0] - rpos[:, 0], nxt[:, 1] - rpos[:, 1])
+    elif n == 2:
+        sides = np.array([float(np.hypot(*(rpos[1] - rpos[0])))])
+    else:
+        sides = np.zeros(0)
+    return Shape(centre=centre, ids=rid, pos=rpos, sides=sides, radii=radii)
+
+
+# --------------------------------------------------------------------------------------------
+# Time series
+# --------------------------------------------------------------------------------------------
+
+
+def formation_error_series(traj: Trajectory, has_leader: bool | None = None
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """(times, e) with e(t) = max(side_spread(t), radius_spread(t)) of the active robots.
+
+    e is nan at samples where it is undefined (no active robot, or all radii zero).
+    """
+    times = traj.times()
+    e = np.empty(times.shape[0])
+    for k, (_, ids, pos, _vel, st) in enumerate(traj.samples()):
+        e[k] = formation_shape(ids, pos, st, has_leader).error
+    return times, e
+
+
+def _settle_time(times: np.ndarray, e: np.ndarray, tol: float) -> float | None:
+    if times.size == 0:
+        return None
+    ok = e <= tol  # nan compares False
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    k = 0 if bad.size == 0 else int(bad[-1]) + 1
+    return float(times[k])
+
+
+def time_to_formation(traj: Trajectory, since: float = -math.inf, tol: float = 0.02,
+                      has_leader: bool | None = None) -> float | None:
+    """Earliest sample time t* >= since with e(t) <= tol at every sample from t* to the end.
+
+    None if e at the final sample exceeds tol (or is undefined) or no sample is >= since.
+    Use since = time of the last event (fault, obstacle exit, ...) to time a re-formation.
+    """
+    times, e = formation_error_series(traj, has_leader)
+    m = times >= since
+    return _settle_time(times[m], e[m], tol)
+
+
+# --------------------------------------------------------------------------------------------
+# Closed form
+# --------------------------------------------------------------------------------------------
+
+
+def closed_form_radius(n: int, alpha: float, ks: float, kr: float, q: float) -> float:
+    """Radius R > alpha of the regular n-gon at rest about a fixed centre.
+
+    Solves ks R (R^2 - alpha^2) = kr q^2 / (4 R^2) * sum_{j=1}^{n-1} 1/sin(pi j/n)
+    (NOTES.md, "A closed form"). n = 1 returns alpha.
+    """
+    n = int(n)
+    alpha, ks, kr, q = float(alpha), float(ks), float(kr), float(q)
+    if n < 1:
+        raise ValueError("n must be >= 1")
+    if not (alpha >= 0 and ks > 0 and kr >= 0):
+        raise ValueError("need alpha >= 0, ks > 0, kr >= 0")
+    if n == 1:
+        return alpha
+    s = math.fsum(1.0 / math.sin(math.pi * j / n) for j in range(1, n))
+    c = kr * q * q * s / 4.0  # ks R^3 (R^2 - alpha^2) = c
+    if c == 0.0:
+        return alpha
+    a2 = alpha * alpha
+
+    def g(r: float) -> float:
+        return ks * r ** 3 * (r * r - a2) - c
+
+    lo = alpha
+    hi = max(alpha, 1.0)
+    while g(hi) <= 0.0:
+        hi *= 2.0
+    for _ in range(200):  # bisection: g is increasing on (alpha, inf)
+        mid = 0.5 * (lo + hi)
+        if g(mid) > 0.0:
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= 1e-15 * hi:
+            break
+    r = 0.5 * (lo + hi)
+    for _ in range(3):  # Newton polish
+        dg = ks * (5.0 * r ** 4 - 3.0 * a2 * r * r)
+        if dg <= 0:
+            break
+        r_new = r - g(r) / dg
+        if not (lo <= r_new <= hi):
+            break
+        r = r_new
+    return float(r)
+
+
+# --------------------------------------------------------------------------------------------
+# compute_metrics
+# --------------------------------------------------------------------------------------------
+
+
+def compute_metrics(traj: Trajectory, run_stats: dict | None, *, radius_alpha: float | None,
+                    obstacles: Any, has_leader: bool, tol: float = 0.02) -> dict:
+    """Whole-run and final-sample metrics as a JSON-serialisable dict (null where undefined)."""
+    run_stats = dict(run_stats or {})
+    obs = parse_obstacles(obstacles)
+    times = traj.times()
+    out: dict[str, Any] = {"n_samples": int(times.size), "formation_tol": float(tol)}
+    if times.size == 0:
+        raise ValueError("compute_metrics: empty trajectory")
+    t_end = float(times[-1])
+    ids, pos, _vel, st = traj.at(t_end)
+    robots = ids >= 1
+    shape = formation_shape(ids, pos, st, has_leader)
+    n_active = int(shape.ids.size)
+
+    out["final_time"] = t_end
+    out["final_robot_ids"] = [int(i) for i in ids[robots]]
+    out["final_active_ids"] = [int(i) for i in shape.ids]
+    out["final_frozen_ids"] = [int(i) for i in ids[robots & (st == FROZEN)]]
+    out["final_sides"] = _flist(shape.sides)
+    out["final_radii"] = _flist(shape.radii)
+    out["final_side_mean"] = _f(np.mean(shape.sides)) if shape.sides.size else None
+    out["final_side_spread"] = _f(shape.side_spread) if shape.sides.size else None
+    out["final_radius_mean"] = _f(np.mean(shape.radii)) if n_active else None
+    out["final_radius_spread"] = _f(shape.radius_spread) if n_active else None
+    out["final_formation_error"] = _f(shape.error) if n_active else None
+
+    out["final_min_pair_distance"] = _f(_min_pair_distance(pos[robots]))
+    out["min_pair_distance"] = _f(run_stats.get("min_pair_distance"))
+    mc = run_stats.get("min_clearance")
+    out["min_clearance"] = None if mc is None else _flist(mc)
+    out["collided"] = bool(mc is not None and any(float(c) <= 0.0 for c in mc))
+    out["n_obstacles"] = len(obs)
+    # Cross-check from the samples only (coarser than run_stats, which sees every step).
+    rpos_all = traj.pos[traj.ids >= 1]
+    out["sampled_min_clearance"] = [
+        _f(np.min(_rect_distance(rpos_all, c, h))) if rpos_all.size else None for c, h in obs
+    ]
+
+    t_times, e = formation_error_series(traj, has_leader)
+    out["time_to_formation"] = _settle_time(t_times, e, tol)
+
+    lead = np.flatnonzero(ids == LEADER_ID)
+    out["leader_final_position"] = (
+        _flist(pos[lead[0]]) if has_leader and lead.size else None
+    )
+    rmean = out["final_radius_mean"]
+    out["expected_regular_side"] = (
+        _f(2.0 * rmean * math.sin(math.pi / n_active)) if n_active >= 2 and rmean is not None
+        else None
+    )
+    out["radius_alpha"] = _f(radius_alpha)
+    out["final_radius_excess"] = (
+        _f(rmean - float(radius_alpha)) if radius_alpha is not None and rmean is not None else None
+    )
+    out["inside_ellipse_steps"] = int(run_stats.get("inside_ellipse_steps", 0))
+    out["nonfinite_steps"] = int(run_stats.get("nonfinite_steps", 0))
+    return out

@@ -1,0 +1,147 @@
+"""The deterministic one-process simulator: a scenario driven through the core's stepper.
+
+All control forces are computed by the C++ core (``ringleader._core.World``); this module only
+builds the world from a :class:`~ringleader.scenario.Scenario`, runs it from event to event, and
+collects the samples into a :class:`~ringleader.metrics.Trajectory`.
+
+Time is counted in integer steps of ``dt`` (t = k dt), so runs are reproducible to the bit.
+An event at time t acts at step round(t / dt), just after the sample of that instant (so the
+row at the event time still shows the world before the event).
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .metrics import Trajectory
+from .scenario import Scenario
+
+__all__ = ["SimResult", "build_world", "simulate"]
+
+
+@dataclass
+class SimResult:
+    """What one run produced."""
+
+    scenario: Scenario
+    traj: Trajectory
+    stats: dict[str, Any]
+    dt: float
+    t_end: float
+    events: list[dict[str, Any]] = field(default_factory=list)
+    wall_s: float = 0.0
+
+
+def _code(e) -> list[tuple[int, float]]:
+    return [(int(op), float(arg)) for op, arg in e.code]
+
+
+def build_world(scn: Scenario, dt: float, *, single: bool = False):
+    """A core World (double, or float with single=True) holding the scenario's initial state."""
+    from . import _core
+
+    cls = _core.WorldF32 if single else _core.World
+    av = scn.avoidance
+    lead = scn.leader
+    world = cls(
+        mass=scn.robot.mass,
+        damping=scn.robot.damping,
+        kd=scn.robot.kd,
+        alpha=scn.formation.radius if scn.formation else 1.0,
+        kr=scn.formation.kr if scn.formation else 0.0,
+        max_force=scn.robot.max_force or 0.0,
+        ra=av.ra if av else 1.0,
+        tau=av.tau if av else 4.0,
+        kp=av.kp if av else 0.0,
+        field=av.field if av else "rotational",
+        has_leader=lead is not None,
+        leader_fixed=bool(lead.fixed) if lead else False,
+        leader_force=[_code(lead.force[0]), _code(lead.force[1])] if lead else None,
+        dt=dt,
+    )
+    if lead is not None:
+        world.set_leader(lead.position, lead.velocity)
+    for ob in scn.obstacles:
+        world.add_obstacle(ob.center, ob.half_size)
+    for r in scn.robots:
+        force = [_code(r.force[0]), _code(r.force[1])] if r.force is not None else None
+        world.add_robot(r.id, r.position, r.velocity, r.charge, r.ks, force)
+    world.reset_stats()
+    return world
+
+
+class _Collector:
+    """Accumulates (times, ids, samples) chunks and builds one sorted Trajectory."""
+
+    def __init__(self) -> None:
+        self.t: list[np.ndarray] = []
+        self.ids: list[np.ndarray] = []
+        self.data: list[np.ndarray] = []
+
+    def add(self, times: np.ndarray, ids: np.ndarray, samples: np.ndarray) -> None:
+        if times.size == 0:
+            return
+        order = np.argsort(ids, kind="stable")
+        nb = ids.size
+        self.t.append(np.repeat(times, nb))
+        self.ids.append(np.tile(ids[order], times.size))
+        self.data.append(samples[:, order, :].reshape(-1, 5))
+
+    def trajectory(self) -> Trajectory:
+        d = np.concatenate(self.data) if self.data else np.zeros((0, 5))
+        return Trajectory(
+            t=np.concatenate(self.t) if self.t else np.zeros(0),
+            ids=np.concatenate(self.ids) if self.ids else np.zeros(0, np.int64),
+            pos=d[:, 0:2],
+            vel=d[:, 2:4],
+            status=d[:, 4].astype(np.int8),
+        )
+
+
+def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = None,
+             single: bool = False) -> SimResult:
+    """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt)."""
+    if t_end is not None or dt is not None:
+        scn = scn.with_run(t_end=t_end, dt=dt)
+    dt = scn.run.dt
+    t_end = scn.run.t_end
+    n_total = int(round(t_end / dt))
+    every = max(1, int(round(scn.run.sample / dt)))
+    wall0 = _time.perf_counter()
+    world = build_world(scn, dt, single=single)
+    col = _Collector()
+    col.add(np.array([0.0]), world.ids(), world.snapshot()[None, :, :])
+    applied: list[dict[str, Any]] = []
+    formation = scn.formation
+
+    def advance(to_step: int) -> None:
+        n = to_step - world.steps
+        if n <= 0:
+            return
+        s0 = world.steps
+        ids = world.ids()
+        samples = world.run(n, every)
+        first = (s0 // every + 1) * every
+        steps = np.arange(first, to_step + 1, every, dtype=np.int64)
+        col.add(steps * dt, ids, samples)
+
+    for ev in scn.events:
+        k = min(n_total, int(round(ev.t / dt)))
+        advance(k)
+        if ev.action == "freeze":
+            world.freeze_robot(ev.robot)
+        elif ev.action == "kill":
+            world.remove_robot(ev.robot)
+        elif ev.action == "add":
+            q = formation.charge if formation else 0.0
+            ks = formation.ks if formation else 0.0
+            world.add_robot(ev.robot, ev.position, (0.0, 0.0), q, ks, None)
+        applied.append({"t": k * dt, "action": ev.action, "robot": ev.robot})
+    advance(n_total)
+    stats = world.stats()
+    return SimResult(scenario=scn, traj=col.trajectory(), stats=stats, dt=dt, t_end=n_total * dt,
+                     events=applied, wall_s=_time.perf_counter() - wall0)
