@@ -7,3 +7,6 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(_core PRIVATE -O3 -Wall -Wextra)
 endif()
 install(TARGETS _core LIBRARY DESTINATION ringleader)
+# The paper's scenarios ship inside the package, so `ringleader demo` works after `pip install`.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios/paper/ DESTINATION ringleader/scenarios
+        FILES_MATCHING PATTERN "*.toml")

@@ -254,7 +254,7 @@ void bind_world(py::module_& m, const char* name) {
            py::kw_only(), py::arg("mass") = 1.0, py::arg("damping") = 1.0, py::arg("kd") = 9.0,
            py::arg("alpha") = 3.0, py::arg("kr") = 10.0, py::arg("max_force") = 0.0,
            py::arg("ra") = 1.0, py::arg("tau") = 4.0, py::arg("kp") = 0.0,
-           py::arg("r_floor") = 1e-2, py::arg("min_distance") = 1e-6,
+           py::arg("r_floor") = 1e-2, py::arg("min_distance") = 1e-3,
            py::arg("field") = "rotational", py::arg("has_leader") = true,
            py::arg("leader_fixed") = false, py::arg("leader_force") = py::none(),
            py::arg("dt") = 1e-3)
@@ -366,7 +366,7 @@ PYBIND11_MODULE(_core, m) {
                     const std::string&, py::object>(),
            py::kw_only(), py::arg("alpha") = 3.0, py::arg("kr") = 10.0, py::arg("ks") = 100.0,
            py::arg("charge") = 10.0, py::arg("max_force") = 0.0, py::arg("ra") = 1.0,
-           py::arg("tau") = 4.0, py::arg("r_floor") = 1e-2, py::arg("min_distance") = 1e-6,
+           py::arg("tau") = 4.0, py::arg("r_floor") = 1e-2, py::arg("min_distance") = 1e-3,
            py::arg("field") = "rotational", py::arg("force") = py::none())
       .def("set_obstacles", &PyController::set_obstacles, py::arg("obstacles"))
       .def("update", &PyController::update, py::arg("position"), py::arg("velocity"), py::arg("t"),

@@ -178,7 +178,7 @@ def test_example1_values():
     assert [r.id for r in s.robots] == [1, 2, 3, 4]
     assert all(r.charge == 10.0 and r.ks == 1.0 and r.force is None
                and r.velocity == (0.0, 0.0) for r in s.robots)
-    assert s.run.t_end == 30.0
+    assert s.run.t_end == 150.0  # long enough to converge to the closed form (docs/reproduction.md)
 
 
 @pytest.mark.parametrize("name,field", [("example2", "rotational"),

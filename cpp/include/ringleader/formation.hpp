@@ -13,7 +13,7 @@ template <class S>
 struct FormationParams {
   S alpha{3};
   S kr{10};
-  S min_distance{S(1e-6)};  ///< pairs closer than this push as if they were this far apart
+  S min_distance{S(1e-3)};  ///< pairs closer than this push as if they were this far apart
 };
 
 /// Pull toward the circle of radius alpha about c, eq. (5) / (9):

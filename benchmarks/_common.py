@@ -1,0 +1,84 @@
+"""Shared helpers of the benchmark scripts (not a test; see docs/performance.md)."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+RESULTS = HERE / "results"
+
+
+def use_repo_python() -> None:
+    """Put the working tree's python/ first on sys.path (it holds ringleader.sim, .output and a
+    copy of the compiled _core); without it the installed package is used."""
+    p = REPO / "python"
+    if (p / "ringleader" / "__init__.py").exists() and str(p) not in sys.path:
+        sys.path.insert(0, str(p))
+
+
+def median(xs):
+    return statistics.median(xs)
+
+
+def timer(fn, *args):
+    t0 = time.perf_counter()
+    fn(*args)
+    return time.perf_counter() - t0
+
+
+def machine() -> dict:
+    info = {"python": platform.python_version(), "platform": platform.platform(),
+            "cpus": os.cpu_count()}
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    info["cpu"] = line.split(":", 1)[1].strip()
+                if line.startswith("cpu MHz"):
+                    info["cpu_mhz_reported"] = float(line.split(":", 1)[1])
+                if line.startswith("flags"):
+                    fl = line.split(":", 1)[1].split()
+                    info["avx512f"] = "avx512f" in fl
+                    info["fma"] = "fma" in fl
+                    break
+    except OSError:
+        pass
+    try:
+        import numpy
+
+        info["numpy"] = numpy.__version__
+    except ImportError:
+        pass
+    try:
+        info["git_head"] = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                                          capture_output=True, text=True).stdout.strip() or None
+    except OSError:
+        pass
+    return info
+
+
+def save(name: str, data: dict) -> Path:
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    path = RESULTS / f"{name}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = {"machine": machine(), "unix_time": int(time.time()), **data}
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2, sort_keys=False)
+        f.write("\n")
+    return path
+
+
+def table(headers, rows) -> str:
+    cells = [[str(h) for h in headers]] + [[str(c) for c in r] for r in rows]
+    w = [max(len(r[i]) for r in cells) for i in range(len(headers))]
+    out = ["  ".join(c.rjust(w[i]) for i, c in enumerate(r)) for r in cells]
+    out.insert(1, "  ".join("-" * x for x in w))
+    return "\n".join(out)

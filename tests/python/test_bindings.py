@@ -1,0 +1,145 @@
+"""ringleader._core: shapes, dtypes, errors, and agreement with the laws it implements."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ringleader import _core
+from ringleader.expr import compile_expr
+
+
+def _world(**kw):
+    base = dict(mass=1.0, damping=1.0, kd=9.0, alpha=3.0, kr=0.15, leader_fixed=True, dt=1e-3)
+    base.update(kw)
+    return _core.World(**base)
+
+
+def test_snapshot_and_ids_have_documented_shapes_and_dtypes():
+    w = _world()
+    w.set_leader([0.0, 0.0])
+    w.add_robot(1, [3.0, 0.0], charge=10.0, ks=1.0)
+    w.add_robot(5, [0.0, 3.0], charge=10.0, ks=1.0)
+    ids = w.ids()
+    assert ids.dtype == np.int64 and ids.tolist() == [0, 1, 5]
+    snap = w.snapshot()
+    assert snap.dtype == np.float64 and snap.shape == (3, 5)
+    assert snap[1, :2].tolist() == [3.0, 0.0]
+
+
+def test_run_samples_every_k_steps_and_fills_out_in_place():
+    w = _world()
+    w.add_robot(1, [3.0, 0.0], charge=10.0, ks=1.0)
+    a = w.run(100, 10)
+    assert a.shape == (10, 2, 5) and a.dtype == np.float64
+    assert w.steps == 100 and math.isclose(w.time, 0.1)
+    out = np.zeros((5, 2, 5))
+    r = w.run(50, 10, out=out)
+    assert r is out or np.shares_memory(r, out)
+    assert np.all(out[:, 1, 0] != 0.0)
+
+
+@pytest.mark.parametrize("bad", [np.zeros((5, 2, 5), np.float32), np.zeros((4, 2, 5)),
+                                 np.zeros((5, 2, 5))[:, :, ::-1]])
+def test_run_rejects_a_wrong_out_buffer_instead_of_copying(bad):
+    w = _world()
+    w.add_robot(1, [3.0, 0.0])
+    with pytest.raises((TypeError, ValueError)):
+        w.run(50, 10, out=bad)
+
+
+def test_bad_parameters_and_inputs_raise_clear_errors():
+    with pytest.raises(ValueError, match="out of range"):
+        _world(mass=0.0)
+    with pytest.raises(ValueError, match="dt"):
+        _world(dt=0.0)
+    with pytest.raises(ValueError, match="field"):
+        _world(field="magnetic")
+    w = _world()
+    w.add_robot(1, [1.0, 1.0])
+    with pytest.raises(ValueError, match="duplicate"):
+        w.add_robot(1, [2.0, 2.0])
+    with pytest.raises(ValueError, match="not finite"):
+        w.add_robot(2, [math.nan, 0.0])
+    with pytest.raises(ValueError, match="2 numbers"):
+        w.add_robot(3, [1.0, 2.0, 3.0])
+    with pytest.raises(KeyError):
+        w.remove_robot(42)
+    with pytest.raises(ValueError, match="half"):
+        w.add_obstacle([0, 0], [0, 1])
+    with pytest.raises(ValueError, match="invalid program"):
+        _world(leader_force=[[(5, 0.0)], [(0, 1.0)]])  # DIV on an empty stack
+
+
+def test_leader_force_program_drives_the_leader_by_eq_10():
+    # f = (8, 0): terminal velocity f / (B + kd) = 0.8 along x.
+    fx = compile_expr("8")
+    fy = compile_expr("0*sin(x/4)")
+    w = _world(leader_fixed=False, leader_force=[list(fx.code), list(fy.code)], kr=0.0)
+    w.set_leader([0.0, 0.0])
+    w.add_robot(1, [3.0, 0.0], charge=0.0, ks=1.0)
+    w.step(20000)
+    lead = w.snapshot()[0]
+    assert lead[2] == pytest.approx(0.8, rel=1e-6) and abs(lead[3]) < 1e-12
+
+
+def test_float_and_double_worlds_agree_on_example_1():
+    pts = [(-3, 3), (1, 1), (5, 2), (5, 5)]
+    out = []
+    for cls in (_core.World, _core.WorldF32):
+        w = cls(mass=1, damping=1, kd=9, alpha=3, kr=0.15, leader_fixed=True, dt=1e-3)
+        for i, p in enumerate(pts):
+            w.add_robot(i + 1, p, charge=10.0, ks=1.0)
+        w.step(5000)
+        out.append(w.positions())
+    assert np.allclose(out[0], out[1], rtol=0, atol=1e-3)
+
+
+def test_controller_matches_the_stepper_for_one_step():
+    """The per-robot controller (what a robot process runs) and the stepper give the same force."""
+    w = _world(kr=10.0, leader_fixed=True)
+    pts = [(5.0, 5.0), (2.0, 4.0), (4.0, 4.0), (5.0, 1.0)]
+    for i, p in enumerate(pts):
+        w.add_robot(i + 1, p, charge=10.0, ks=100.0)
+    w.set_leader([4.0, 5.0])
+    w.step(1)  # forces computed from the initial state
+    forces = w.forces()
+    for k, p in enumerate(pts):
+        c = _core.Controller(alpha=3.0, kr=10.0, ks=100.0, charge=10.0)
+        nb = np.array([[q[0], q[1], 10.0] for j, q in enumerate(pts) if j != k])
+        f, status = c.update(p, [0.0, 0.0], 0.0, [4.0, 5.0], nb)
+        assert f.shape == (2,) and f.dtype == np.float64
+        assert np.allclose(f, forces[k], rtol=1e-12, atol=1e-9)
+
+
+def test_controller_survives_garbage_neighbours_without_nan():
+    c = _core.Controller(alpha=3.0, kr=10.0, ks=100.0, charge=10.0)
+    nb = np.array([[math.nan, 1.0, 10.0], [math.inf, 0.0, 10.0], [1.0, 1.0, math.nan],
+                   [4.0, 0.0, 10.0]])
+    f, status = c.update([3.0, 0.0], [0.0, 0.0], 0.0, [0.0, 0.0], nb)
+    assert np.all(np.isfinite(f))
+    assert status & _core.STATUS_FLAGS["nonfinite_input"]
+    with pytest.raises(ValueError):
+        c.update([3.0, 0.0], [0.0, 0.0], 0.0, [0.0, 0.0], np.zeros((2, 2)))
+
+
+def test_ellipse_of_rectangle_is_lemma_2():
+    a2, b2 = _core.ellipse_of_rectangle([25.0, 25.0], [4.0, 3.0])
+    assert a2 == pytest.approx(1 / 32) and b2 == pytest.approx(1 / 18)
+
+
+@pytest.mark.parametrize("max_force", [0.0, 20.0])
+def test_world_releases_nothing_nan_with_robots_at_one_point(max_force):
+    w = _world(kr=10.0, max_force=max_force)
+    w.add_robot(1, [1.0, 1.0], charge=10.0, ks=100.0)
+    w.add_robot(2, [1.0, 1.0 + 1e-12], charge=10.0, ks=100.0)
+    w.add_robot(3, [0.0, 0.0], charge=10.0, ks=100.0)  # exactly at the fixed centre
+    w.step(2000)
+    snap = w.snapshot()
+    assert np.all(np.isfinite(snap))
+    p = snap[1:, :2]
+    d = [np.hypot(*(p[i] - p[j])) for i in range(3) for j in range(i)]
+    assert min(d) > 0.5  # separated, deterministically
+    if max_force:
+        # saturated: the robots settle on the circle (radius >= alpha) as a triangle
+        assert np.allclose(np.hypot(p[:, 0], p[:, 1]), 3.0, rtol=0.05)
