@@ -56,7 +56,7 @@ class NumpyWorld:
     def __init__(self, pos, vel, q, ks, *, mass=1.0, damping=1.0, kd=9.0, alpha=3.0, kr=10.0,
                  max_force=0.0, min_distance=1e-6, dt=1e-3, leader=(0.0, 0.0),
                  leader_vel=(0.0, 0.0), leader_fixed=True, leader_force=(0.0, 0.0),
-                 block: int | None = 256, dtype=np.float64):
+                 block: int | str | None = "auto", dtype=np.float64):
         self.dtype = dt_ = np.dtype(dtype)
         pos = np.asarray(pos, dt_)
         vel = np.asarray(vel, dt_)
@@ -79,6 +79,8 @@ class NumpyWorld:
         self.lf = np.array(leader_force, dt_)
         self.steps = 0
         self.dt = dt
+        if block == "auto":  # rows per block: the four (b, N) buffers stay about 1 MB (L2)
+            block = max(8, 32768 // max(n, 1))
         b = n if (block is None or block >= n) else int(block)
         self.block = b
         # (b, N) work buffers, allocated once.
@@ -173,33 +175,24 @@ class NumpyWorld:
 
 # --- a common initial state for the core and the reference ---
 
-def initial_state(n: int, seed: int = 1, radius: float = 3.0, jitter: float | None = None):
-    """N robots on a jittered ring of the given radius about the origin, slowly moving.
+def initial_state(n: int, seed: int = 1, spacing: float = 0.5):
+    """A smooth (non-chaotic, non-stiff at dt = 1e-3) test world of n robots about a leader at
+    the origin: a jittered ring of radius R = max(3, n spacing / 2 pi), alpha = R, charges
+    q ~ U(0.5, 1.5), gains ks ~ U(50, 150) (3 / R)^2 (the paper's stiffness 2 ks alpha^2 at any R),
+    small random velocities. Returns (pos, vel, q, ks, alpha).
 
-    (A spread-out start with paper-size charges is chaotic: the core and the reference then part
-    at the rounding level and diverge, which says nothing about the law. The ring is not.)"""
+    (A cramped start with the paper's q = 10 is chaotic or, for large n, stiff: the core and the
+    reference then part at the rounding level and diverge, which says nothing about the law.)"""
     rng = np.random.default_rng(seed)
-    if jitter is None:  # radial jitter: at most 0.3 of the spacing along the ring
-        jitter = min(0.3, 0.3 * 2 * np.pi * radius / max(n, 1))
-    th = 2 * np.pi * (np.arange(n) + rng.uniform(-0.3, 0.3, n)) / n
-    r = radius + rng.uniform(-jitter, jitter, n)
+    radius = max(3.0, n * spacing / (2 * np.pi))
+    step = 2 * np.pi * radius / max(n, 1)
+    th = 2 * np.pi * (np.arange(n) + rng.uniform(-0.2, 0.2, n)) / max(n, 1)
+    r = radius + rng.uniform(-0.2, 0.2, n) * min(step, 1.0)
     pos = np.column_stack([r * np.cos(th), r * np.sin(th)])
     vel = rng.normal(0.0, 0.1, size=(n, 2))
-    return pos, vel
-
-
-def equilibrium_radius(n: int, q: float, ks: float, kr: float, alpha: float) -> float:
-    """Rough radius where the ring's pull balances the push of n charges (for test states)."""
-    # A ring of n charges q pushes each one out by about kr q^2 n / (2 R)^2 * (order 1); the pull
-    # is ks R (R^2 - alpha^2). Solve ks R^3 (R^2 - alpha^2) ~ kr q^2 n / 4 by bisection.
-    lo, hi = alpha, alpha + 10 * (kr * q * q * n / max(ks, 1e-12)) ** 0.2 + 1
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        if ks * mid ** 3 * (mid * mid - alpha * alpha) < kr * q * q * n / 4:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    q = rng.uniform(0.5, 1.5, n)
+    ks = rng.uniform(50.0, 150.0, n) * (3.0 / radius) ** 2
+    return pos, vel, q, ks, radius
 
 
 def core_world(pos, vel, q, ks, *, single=False, leader=(0.0, 0.0), leader_vel=(0.0, 0.0),
@@ -220,18 +213,15 @@ def core_world(pos, vel, q, ks, *, single=False, leader=(0.0, 0.0), leader_vel=(
 
 
 def check(n: int = 50, steps: int = 500, *, max_force: float = 0.0, leader_fixed: bool = True,
-          leader_force=(0.0, 0.0), block=256, seed: int = 1, tol: float = 1e-9) -> dict:
+          leader_force=(0.0, 0.0), block="auto", seed: int = 1, tol: float = 1e-9) -> dict:
     """Same initial state through the core World and the reference for `steps` steps."""
-    rng = np.random.default_rng(seed + 100)
-    q = rng.uniform(0.5, 1.5, n)
-    ks = rng.uniform(50.0, 150.0, n)
-    pos, vel = initial_state(n, seed, radius=equilibrium_radius(n, 1.0, 100.0, 10.0, 3.0))
-    kw = dict(mass=1.0, damping=1.0, kd=9.0, alpha=3.0, kr=10.0, max_force=max_force,
+    pos, vel, q, ks, alpha = initial_state(n, seed)
+    kw = dict(mass=1.0, damping=1.0, kd=9.0, alpha=alpha, kr=10.0, max_force=max_force,
               min_distance=1e-6, dt=1e-3)
     lv = (0.3, -0.2)
-    w = core_world(pos, vel, q, ks, leader=(0.5, -0.25), leader_vel=lv, leader_fixed=leader_fixed,
+    w = core_world(pos, vel, q, ks, leader=(0.05, -0.025), leader_vel=lv, leader_fixed=leader_fixed,
                    leader_force=leader_force, **kw)
-    ref = NumpyWorld(pos, vel, q, ks, leader=(0.5, -0.25), leader_vel=lv,
+    ref = NumpyWorld(pos, vel, q, ks, leader=(0.05, -0.025), leader_vel=lv,
                      leader_fixed=leader_fixed, leader_force=leader_force, block=block, **kw)
     w.step(steps)
     ref.step(steps)
