@@ -40,28 +40,43 @@ template <class S>
 struct ZohStep {
   S ev{1}, vf{0}, xv{0}, xf{0};
 
+  static constexpr S fact(int n) {
+    S f = S(1);
+    for (int i = 2; i <= n; ++i) f *= S(i);
+    return f;
+  }
+
   /// Coefficients for a step h > 0 of the model. Returns false (and leaves *this unchanged)
-  /// if the model or h is invalid.
+  /// if the model or h is invalid. With z = a h:
+  ///   ev = e^{-z},  xv = h phi1(z),  vf = h phi1(z) / M,  xf = h^2 phi2(z) / M,
+  ///   phi1(z) = (1 - e^{-z}) / z,  phi2(z) = (e^{-z} - 1 + z) / z^2,
+  /// each evaluated without cancellation (phi2 by its Taylor series below z = 1), so float and
+  /// double are both accurate for any damping, zero included.
   bool set(const BodyModel<S>& m, S h) {
     using std::exp;
     using std::expm1;
-    if (!(m.mass > S(0)) || !(m.damping >= S(0)) || !(m.kd >= S(0)) || !(h > S(0))) return false;
-    const S c = m.damping + m.kd;  // total damping
-    const S a = c / m.mass;
-    const S ah = a * h;
-    if (ah < S(1e-4)) {
-      // Series: avoids the cancellation in h - (1 - e^{-ah})/a for small a h.
-      ev = S(1) - ah + ah * ah / S(2);
-      xv = h * (S(1) - ah / S(2) + ah * ah / S(6));
-      vf = h / m.mass * (S(1) - ah / S(2) + ah * ah / S(6));
-      xf = h * h / (S(2) * m.mass) * (S(1) - ah / S(3) + ah * ah / S(12));
+    if (!(m.mass > S(0)) || !(m.damping >= S(0)) || !(m.kd >= S(0)) || !(h > S(0)) ||
+        !std::isfinite(m.mass) || !std::isfinite(m.damping) || !std::isfinite(m.kd) ||
+        !std::isfinite(h))
+      return false;
+    const S z = (m.damping + m.kd) / m.mass * h;
+    S phi1, phi2;
+    if (z < S(1)) {
+      // phi1 = sum (-z)^n / (n+1)!,  phi2 = sum (-z)^n / (n+2)!  (Horner, 18 terms: < 1e-16)
+      phi1 = S(0);
+      phi2 = S(0);
+      for (int n = 17; n >= 0; --n) {
+        phi1 = S(1) / fact(n + 1) - z * phi1;
+        phi2 = S(1) / fact(n + 2) - z * phi2;
+      }
     } else {
-      const S om = -expm1(-ah);  // 1 - e^{-ah}
-      ev = S(1) - om;
-      xv = om / a;
-      vf = om / c;
-      xf = (h - xv) / c;
+      phi1 = -expm1(-z) / z;
+      phi2 = (expm1(-z) + z) / (z * z);
     }
+    ev = exp(-z);
+    xv = h * phi1;
+    vf = h * phi1 / m.mass;
+    xf = h * h * phi2 / m.mass;
     return true;
   }
 
