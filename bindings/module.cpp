@@ -7,6 +7,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
@@ -354,6 +356,92 @@ class PyController {
   std::vector<Neighbour<double>> buf_;
 };
 
+/// One robot's onboard loop (double precision): what `ringleader agent` runs.
+class PyOnboard {
+ public:
+  static constexpr int kMaxNb = 256;
+  using O = Onboard<double, kMaxNb, kMaxObs>;
+
+  PyOnboard(double mass, double damping, double kd, double alpha, double kr, double ks,
+            double charge, double max_force, double ra, double tau, double kp, double r_floor,
+            double min_distance, const std::string& field, py::object force, bool has_leader,
+            bool leader_fixed, py::object leader_force, double dt) {
+    ControllerParams<double> p;
+    p.formation.alpha = alpha;
+    p.formation.kr = kr;
+    p.formation.min_distance = min_distance;
+    p.ks = ks;
+    p.q = charge;
+    p.max_force = max_force;
+    p.ra = ra;
+    p.tau = tau;
+    p.r_floor = r_floor;
+    p.field = field_kind(field);
+    if (!force.is_none()) {
+      p.mode = DesiredMode::kOwnForce;
+      p.own_force = force_program<double>(force, "force");
+    }
+    LeaderParams<double> lp;
+    lp.program = force_program<double>(leader_force, "leader_force");
+    lp.fixed = leader_fixed;
+    lp.kp = kp;
+    lp.tau = tau;
+    lp.ra = ra;
+    if (o_.configure(p, {mass, damping, kd}, lp, has_leader, dt) != kOk || !(kp >= 0.0))
+      throw py::value_error("Onboard: a parameter is out of range");
+  }
+
+  void set_state(py::handle p, py::handle v) {
+    o_.set_state({vec2<double>(p, "position"), vec2<double>(v, "velocity")});
+  }
+  void set_leader(py::handle p, py::handle v) {
+    o_.set_leader({vec2<double>(p, "position"), vec2<double>(v, "velocity")});
+  }
+  static py::array_t<double> four(const BodyState<double>& s) {
+    py::array_t<double> a(4);
+    double* d = a.mutable_data();
+    d[0] = s.p.x(); d[1] = s.p.y(); d[2] = s.v.x(); d[3] = s.v.y();
+    return a;
+  }
+  void set_obstacles(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+    if (a.ndim() != 2 || a.shape(1) != 4 || a.shape(0) > kMaxObs)
+      throw py::value_error("set_obstacles: expected shape (m, 4) [cx, cy, v1, v2], m <= 16");
+    std::vector<Obstacle<double>> obs;
+    auto r = a.unchecked<2>();
+    for (py::ssize_t j = 0; j < a.shape(0); ++j) {
+      Obstacle<double> ob;
+      if (!ob.set({r(j, 0), r(j, 1)}, {r(j, 2), r(j, 3)}))
+        throw py::value_error("set_obstacles: row " + std::to_string(j) + " is invalid");
+      obs.push_back(ob);
+    }
+    o_.set_obstacles(obs.data(), static_cast<int>(obs.size()));
+  }
+  /// neighbours: float64 (n, 5) [x, y, q, r_min, active]; rows with NaN/Inf are dropped.
+  unsigned set_neighbours(py::array_t<double, py::array::c_style> nb) {
+    if (nb.ndim() != 2 || nb.shape(1) != 5)
+      throw py::value_error("set_neighbours: expected float64 of shape (n, 5) [x, y, q, r_min, active]");
+    const auto n = static_cast<int>(std::min<py::ssize_t>(nb.shape(0), kMaxNb));
+    auto r = nb.unchecked<2>();
+    for (int i = 0; i < n; ++i) {
+      nbuf_[static_cast<std::size_t>(i)] = {{r(i, 0), r(i, 1)}, r(i, 2)};
+      rbuf_[static_cast<std::size_t>(i)] = r(i, 3);
+      abuf_[static_cast<std::size_t>(i)] = r(i, 4) != 0.0;
+    }
+    Status st = o_.set_neighbours(nbuf_.data(), rbuf_.data(), abuf_.data(), n);
+    if (nb.shape(0) > kMaxNb) st |= kCapacityExceeded;
+    return st;
+  }
+  unsigned advance(int n_sub, double t0) {
+    if (n_sub < 0) throw py::value_error("advance: n_sub >= 0");
+    return o_.advance(n_sub, t0);
+  }
+
+  O o_;
+  std::array<Neighbour<double>, kMaxNb> nbuf_{};
+  std::array<double, kMaxNb> rbuf_{};
+  std::array<bool, kMaxNb> abuf_{};
+};
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -375,6 +463,40 @@ PYBIND11_MODULE(_core, m) {
       .def("rotation", [](const PyController& c, int j) { return static_cast<int>(c.c_.rotation(j)); })
       .def_property_readonly("inside_active_region",
                              [](const PyController& c) { return c.c_.inside_active_region(); });
+
+  py::class_<PyOnboard>(m, "Onboard",
+                        "One robot's onboard loop: own dynamics, controller, leader copy.")
+      .def(py::init<double, double, double, double, double, double, double, double, double,
+                    double, double, double, double, const std::string&, py::object, bool, bool,
+                    py::object, double>(),
+           py::kw_only(), py::arg("mass") = 1.0, py::arg("damping") = 1.0, py::arg("kd") = 9.0,
+           py::arg("alpha") = 3.0, py::arg("kr") = 10.0, py::arg("ks") = 100.0,
+           py::arg("charge") = 10.0, py::arg("max_force") = 0.0, py::arg("ra") = 1.0,
+           py::arg("tau") = 4.0, py::arg("kp") = 0.0, py::arg("r_floor") = 1e-2,
+           py::arg("min_distance") = 1e-3, py::arg("field") = "rotational",
+           py::arg("force") = py::none(), py::arg("has_leader") = true,
+           py::arg("leader_fixed") = false, py::arg("leader_force") = py::none(),
+           py::arg("dt") = 1e-3)
+      .def("set_state", &PyOnboard::set_state, py::arg("position"), py::arg("velocity"))
+      .def("set_leader", &PyOnboard::set_leader, py::arg("position"), py::arg("velocity"))
+      .def("set_obstacles", &PyOnboard::set_obstacles, py::arg("obstacles"))
+      .def("set_neighbours", &PyOnboard::set_neighbours, py::arg("neighbours"))
+      .def("advance", &PyOnboard::advance, py::arg("n_sub"), py::arg("t0"))
+      .def("set_frozen", [](PyOnboard& o, bool f) { o.o_.set_frozen(f); }, py::arg("frozen"))
+      .def("reset", [](PyOnboard& o) { o.o_.reset(); })
+      .def_property_readonly("frozen", [](const PyOnboard& o) { return o.o_.frozen(); })
+      .def_property_readonly("state", [](const PyOnboard& o) { return PyOnboard::four(o.o_.state()); },
+                             "(4,) float64: x, y, vx, vy")
+      .def_property_readonly("leader", [](const PyOnboard& o) { return PyOnboard::four(o.o_.leader()); },
+                             "(4,) float64: this robot's copy of the leader")
+      .def_property_readonly("force", [](const PyOnboard& o) {
+             py::array_t<double> a(2);
+             a.mutable_data()[0] = o.o_.controller().force().x();
+             a.mutable_data()[1] = o.o_.controller().force().y();
+             return a;
+           })
+      .def_property_readonly("obstacle_radius", [](const PyOnboard& o) { return o.o_.own_obstacle_radius(); })
+      .def_property_readonly("num_neighbours", [](const PyOnboard& o) { return o.o_.num_neighbours(); });
 
   m.def("ellipse_of_rectangle", [](py::handle c, py::handle h) {
           Obstacle<double> o;

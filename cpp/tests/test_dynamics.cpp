@@ -104,6 +104,44 @@ void series_branch_matches_exp_branch() {
   }
 }
 
+// Accuracy of all four coefficients for a h from 1e-8 to 50, including either side of any branch
+// switch (1e-4, 1e-2, 1): float and double within a few hundred ulp of the exact values.
+template <class S>
+void coefficients_accurate_for_all_damping() {
+  const bool dbl = std::is_same<S, double>::value;
+  const S tol = dbl ? S(1e-13) : S(2e-6);
+  const long double zs[] = {1e-8L, 1e-6L, 0.99e-4L, 1.01e-4L, 1e-3L, 0.99e-2L, 1.01e-2L, 0.1L,
+                            0.5L, 0.999L, 1.001L, 2, 5, 20, 50};
+  for (long double zz : zs) {
+    const S h = S(0.01);
+    const BodyModel<S> m{S(2), static_cast<S>(zz * 2 / 0.01L), S(0)};
+    ZohStep<S> z;
+    CHECK(z.set(m, h));
+    const long double M = 2, c = static_cast<long double>(m.damping), hl = static_cast<long double>(h);
+    const long double a = c / M, ah = a * hl;
+    const long double om = -std::expm1(-ah);
+    long double phi2 = 0;  // (e^{-z} - 1 + z) / z^2
+    if (ah < 0.5L) {
+      for (int n = 30; n >= 0; --n) {
+        long double f = 1;
+        for (int i = 2; i <= n + 2; ++i) f *= i;
+        phi2 = 1 / f - ah * phi2;
+      }
+    } else {
+      phi2 = (std::expm1(-ah) + ah) / (ah * ah);
+    }
+    const long double ev = std::exp(-ah), xv = om / a, vf = om / c, xf = hl * hl * phi2 / M;
+    const long double e[4] = {std::fabs(z.ev - ev) / ev, std::fabs(z.xv - xv) / xv,
+                              std::fabs(z.vf - vf) / vf, std::fabs(z.xf - xf) / xf};
+    for (int i = 0; i < 4; ++i) {
+      CHECK(e[i] < tol);
+      if (!(e[i] < tol))
+        std::printf("  [%s] a h = %.4Lg: coefficient %d relative error %.3Lg\n",
+                    dbl ? "double" : "float", ah, i, e[i]);
+    }
+  }
+}
+
 template <class S>
 void zero_damping() {
   const BodyModel<S> m{S(2), S(0), S(0)};
@@ -151,6 +189,7 @@ void run() {
   closed_form<S>();
   terminal_velocity<S>();
   series_branch_matches_exp_branch<S>();
+  coefficients_accurate_for_all_damping<S>();
   zero_damping<S>();
   invalid_model_rejected<S>();
 }

@@ -11,3 +11,4 @@
 #include "ringleader/leader.hpp"
 #include "ringleader/controller.hpp"
 #include "ringleader/stepper.hpp"
+#include "ringleader/onboard.hpp"

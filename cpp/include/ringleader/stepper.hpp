@@ -172,6 +172,8 @@ class Stepper {
       const Vec2<S> mean = n_mean > 0 ? Vec2<S>(mx / S(n_mean), my / S(n_mean)) : leader_.p;
       fl = leader_force(params_.leader, leader_, t, r_m, mean, n_mean > 0, all);
     }
+    if (coincident_flag_) all |= kCoincident;
+    track(all);  // whole-run figures of the state at t (the current state is folded in on query)
     // Integrate.
     for (int i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
@@ -185,7 +187,6 @@ class Stepper {
     }
     if (params_.has_leader && !params_.leader.fixed) zoh_.apply(leader_, fl);
     ++steps_;
-    track(all);
     return all;
   }
 
@@ -202,7 +203,11 @@ class Stepper {
     const auto u = static_cast<std::size_t>(i);
     return {Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
   }
-  Vec2<S> force(int i) const { return ctl_[static_cast<std::size_t>(i)].force(); }
+  /// The control force of robot i at the last step (zero for a frozen robot).
+  Vec2<S> force(int i) const {
+    const auto u = static_cast<std::size_t>(i);
+    return status_[u] == RobotStatus::kActive ? ctl_[u].force() : Vec2<S>::Zero();
+  }
   const Ctl& controller(int i) const { return ctl_[static_cast<std::size_t>(i)]; }
   int num_obstacles() const { return static_cast<int>(obstacles_.size()); }
   const Obstacle<S>& obstacle(int j) const { return obstacles_[static_cast<std::size_t>(j)]; }
@@ -213,10 +218,25 @@ class Stepper {
   void set_steps(long long k) { steps_ = k; }
 
   // --- whole-run figures, measured at every step ---
-  /// Least distance between two robots seen so far (+inf with fewer than two).
-  S min_pair_distance() const { return std::sqrt(min_pair_d2_); }
-  /// Least distance from a robot to obstacle j's rectangle seen so far.
-  S min_clearance(int j) const { return min_clearance_[static_cast<std::size_t>(j)]; }
+  /// Least distance between two robots over every state since reset_stats(), the current one
+  /// included (+inf with fewer than two robots).
+  S min_pair_distance() const {
+    using std::sqrt;
+    const S cur = current_min_pair_d2();
+    return sqrt(cur < min_pair_d2_ ? cur : min_pair_d2_);
+  }
+  /// Least distance from a robot to obstacle j's rectangle over every state since reset_stats(),
+  /// the current one included.
+  S min_clearance(int j) const {
+    const auto uj = static_cast<std::size_t>(j);
+    S m = min_clearance_[uj];
+    for (int i = 0; i < size(); ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      const S c = obstacles_[uj].clearance(Vec2<S>(x_[u], y_[u]));
+      if (c < m) m = c;
+    }
+    return m;
+  }
   long long inside_ellipse_steps() const { return inside_steps_; }
   long long nonfinite_steps() const { return nonfinite_steps_; }
   long long saturated_steps() const { return saturated_steps_; }
@@ -226,7 +246,6 @@ class Stepper {
     min_pair_d2_ = std::numeric_limits<S>::infinity();
     std::fill(min_clearance_.begin(), min_clearance_.end(), std::numeric_limits<S>::infinity());
     inside_steps_ = nonfinite_steps_ = saturated_steps_ = coincident_steps_ = 0;
-    track(kOk);
   }
 
   /// The all-pairs charge sum (6) for every robot into the repulsion buffers; also updates the
@@ -290,7 +309,10 @@ class Stepper {
   }
 
   /// Robots closer than min_distance: the softened push (6) is ~0 along a ~0 vector, so push
-  /// them apart along +-x, the one with the larger id toward +x, at the floored magnitude.
+  /// them apart along +-x, the one with the larger id toward +x, at the floored magnitude
+  /// kr q_k q_i / min_distance^2 (the law's own value there). The law is singular at r = 0; the
+  /// floor keeps it finite, and saturation (max_force) is what keeps it physical: without it two
+  /// coincident robots fly apart as far as an inverse-square push at min_distance sends them.
   void separate_coincident(S md2) {
     const int n = size();
     const S mag_base = params_.formation.kr / md2;
@@ -304,6 +326,19 @@ class Stepper {
         fx_[uk] += sgn * mag_base * q_[uk] * q_[ui];
         coincident_flag_ = true;
       }
+  }
+
+  /// Least squared pair distance of the current state (O(N^2), for queries only).
+  S current_min_pair_d2() const {
+    S m = std::numeric_limits<S>::infinity();
+    const auto n = id_.size();
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t i = k + 1; i < n; ++i) {
+        const S dx = x_[k] - x_[i], dy = y_[k] - y_[i];
+        const S r2 = dx * dx + dy * dy;
+        if (r2 < m) m = r2;
+      }
+    return m;
   }
 
   void track(Status st) {
