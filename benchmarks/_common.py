@@ -17,11 +17,13 @@ RESULTS = HERE / "results"
 
 
 def use_repo_python() -> None:
-    """Put the working tree's python/ first on sys.path (it holds ringleader.sim, .output and a
-    copy of the compiled _core); without it the installed package is used."""
-    p = REPO / "python"
-    if (p / "ringleader" / "__init__.py").exists() and str(p) not in sys.path:
-        sys.path.insert(0, str(p))
+    """The benchmarks time the INSTALLED package (pip install . / ./run.sh test builds it);
+    fail early with a clear message if it is missing."""
+    try:
+        import ringleader._core  # noqa: F401
+    except ImportError as e:  # pragma: no cover
+        raise SystemExit(f"benchmarks: the ringleader package is not installed ({e}); "
+                         "run ./run.sh test or pip install . first") from None
 
 
 def median(xs):

@@ -32,29 +32,26 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 
 def zoh_coefficients(mass: float, damping: float, kd: float, h: float):
-    """(ev, vf, xv, xf) of ZohStep::set in dynamics.hpp."""
-    c = damping + kd
-    a = c / mass
-    ah = a * h
-    if ah < 1e-4:
-        ev = 1 - ah + ah * ah / 2
-        xv = h * (1 - ah / 2 + ah * ah / 6)
-        vf = h / mass * (1 - ah / 2 + ah * ah / 6)
-        xf = h * h / (2 * mass) * (1 - ah / 3 + ah * ah / 12)
+    """(ev, vf, xv, xf) of ZohStep::set in dynamics.hpp (phi1/phi2 form, z = (B + kd) h / M):
+    ev = e^-z, xv = h phi1, vf = h phi1 / M, xf = h^2 phi2 / M, phi1 = (1 - e^-z)/z,
+    phi2 = (z - 1 + e^-z)/z^2 (Horner series of 18 terms for z < 1)."""
+    z = (damping + kd) / mass * h
+    if z < 1.0:
+        phi1 = phi2 = 0.0
+        for n in range(17, -1, -1):
+            phi1 = 1.0 / math.factorial(n + 1) - z * phi1
+            phi2 = 1.0 / math.factorial(n + 2) - z * phi2
     else:
-        om = -math.expm1(-ah)
-        ev = 1 - om
-        xv = om / a
-        vf = om / c
-        xf = (h - xv) / c
-    return ev, vf, xv, xf
+        phi1 = -math.expm1(-z) / z
+        phi2 = (math.expm1(-z) + z) / (z * z)
+    return math.exp(-z), h * phi1 / mass, h * phi1, h * h * phi2 / mass
 
 
 class NumpyWorld:
     """N robots about a leader; state in float64 arrays x, y, vx, vy (N,), q, ks (N,)."""
 
     def __init__(self, pos, vel, q, ks, *, mass=1.0, damping=1.0, kd=9.0, alpha=3.0, kr=10.0,
-                 max_force=0.0, min_distance=1e-6, dt=1e-3, leader=(0.0, 0.0),
+                 max_force=0.0, min_distance=1e-3, dt=1e-3, leader=(0.0, 0.0),
                  leader_vel=(0.0, 0.0), leader_fixed=True, leader_force=(0.0, 0.0),
                  block: int | str | None = "auto", dtype=np.float64):
         self.dtype = dt_ = np.dtype(dtype)
@@ -217,7 +214,7 @@ def check(n: int = 50, steps: int = 500, *, max_force: float = 0.0, leader_fixed
     """Same initial state through the core World and the reference for `steps` steps."""
     pos, vel, q, ks, alpha = initial_state(n, seed)
     kw = dict(mass=1.0, damping=1.0, kd=9.0, alpha=alpha, kr=10.0, max_force=max_force,
-              min_distance=1e-6, dt=1e-3)
+              min_distance=1e-3, dt=1e-3)
     lv = (0.3, -0.2)
     w = core_world(pos, vel, q, ks, leader=(0.05, -0.025), leader_vel=lv, leader_fixed=leader_fixed,
                    leader_force=leader_force, **kw)
@@ -233,7 +230,7 @@ def check(n: int = 50, steps: int = 500, *, max_force: float = 0.0, leader_fixed
     lead_err = float(np.max(np.abs(snap[0, :2] - ref.lp))) / max(1.0, float(np.max(np.abs(ref.lp))))
     moved = float(np.max(np.abs(pr - pos))) / scale
     md = math.sqrt(ref.min_pair_distance2())
-    ok = err <= tol and lead_err <= tol and md > 1e-6
+    ok = err <= tol and lead_err <= tol and md > kw["min_distance"]
     return {"n": n, "steps": steps, "max_force": max_force, "leader_fixed": leader_fixed,
             "leader_force": list(leader_force), "block": block, "max_rel_pos_err": err,
             "leader_rel_err": lead_err, "rel_motion": moved, "min_pair_distance": md, "tol": tol,

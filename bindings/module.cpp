@@ -517,4 +517,9 @@ PYBIND11_MODULE(_core, m) {
   flags["nonfinite_output"] = static_cast<unsigned>(kNonFiniteOutput);
   flags["invalid_argument"] = static_cast<unsigned>(kInvalidArgument);
   m.attr("STATUS_FLAGS") = flags;
+#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
+  m.attr("PAIRS_KERNEL") = "avx512-symmetric";
+#else
+  m.attr("PAIRS_KERNEL") = "portable";
+#endif
 }

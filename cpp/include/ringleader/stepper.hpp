@@ -13,10 +13,16 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include "ringleader/controller.hpp"
 #include "ringleader/leader.hpp"
+
+#if defined(__AVX512F__) && !defined(RINGLEADER_PORTABLE_PAIRS)
+#include "ringleader/detail/pairs_avx512.hpp"
+#define RINGLEADER_HAVE_AVX512_PAIRS 1
+#endif
 
 #if defined(_MSC_VER)
 #define RINGLEADER_RESTRICT __restrict
@@ -203,6 +209,11 @@ class Stepper {
     const auto u = static_cast<std::size_t>(i);
     return {Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
   }
+  /// The charges' push (6) on robot i from the last sum_repulsion().
+  Vec2<S> repulsion(int i) const {
+    const auto u = static_cast<std::size_t>(i);
+    return Vec2<S>(fx_[u], fy_[u]);
+  }
   /// The control force of robot i at the last step (zero for a frozen robot).
   Vec2<S> force(int i) const {
     const auto u = static_cast<std::size_t>(i);
@@ -218,6 +229,8 @@ class Stepper {
   void set_steps(long long k) { steps_ = k; }
 
   // --- whole-run figures, measured at every step ---
+  /// Least squared pair distance seen by the last sum_repulsion().
+  S last_min_pair_d2() const { return last_min_pair_d2_; }
   /// Least distance between two robots over every state since reset_stats(), the current one
   /// included (+inf with fewer than two robots).
   S min_pair_distance() const {
@@ -250,7 +263,32 @@ class Stepper {
 
   /// The all-pairs charge sum (6) for every robot into the repulsion buffers; also updates the
   /// least pair distance. Public so benchmarks can time the O(N^2) kernel alone.
+  /// Double precision on an AVX-512 target uses detail::pairs_avx512 (each pair once, Newton's
+  /// third law); everything else the portable loop below (sum_repulsion_portable).
   void sum_repulsion() {
+#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
+    if constexpr (std::is_same_v<S, double>) {
+      const int n = size();
+      const S md2 = params_.formation.min_distance * params_.formation.min_distance;
+      const S m2all = detail::pairs_avx512(x_.data(), y_.data(), q_.data(), n, md2, fx_.data(),
+                                           fy_.data());
+      const S kr = params_.formation.kr;
+      for (int k = 0; k < n; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        const S c = kr * q_[uk];
+        fx_[uk] *= c;
+        fy_[uk] *= c;
+      }
+      last_min_pair_d2_ = m2all;
+      if (m2all < md2) separate_coincident(md2);
+      return;
+    }
+#endif
+    sum_repulsion_portable();
+  }
+
+  /// The portable all-pairs loop (ordered pairs, one vectorizable inner loop per robot).
+  void sum_repulsion_portable() {
     const int n = size();
     const S* RINGLEADER_RESTRICT x = x_.data();
     const S* RINGLEADER_RESTRICT y = y_.data();

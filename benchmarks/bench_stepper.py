@@ -1,0 +1,186 @@
+#!/usr/bin/env python3
+"""The core's all-pairs stepper (ringleader._core.World.step) against the NumPy reference.
+
+For N = 10, 100, 1000, 5000 robots about a leader (no obstacles, dt = 1e-3), times, side by side
+in one run, interleaved and repeated (median):
+  * World.step(k)    double, one thread (the core is single-threaded)
+  * WorldF32.step(k) single precision, for comparison
+  * NumpyWorld.step(k) (benchmarks/numpy_reference.py), one thread
+and reports seconds per simulated second (1000 steps; extrapolated from k < 1000 steps for large
+N), the ratio, pair interactions per second (N (N - 1) ordered pairs per step) and GFLOP/s at
+FLOPS_PER_PAIR flops per pair (see below), as a share of this machine's MEASURED single-core
+FP64 peak (benchmarks/peak_flops.py, run in the same process). Also the O(N^2) kernel alone,
+World.sum_repulsion(repeat), for N = 1000 and 5000.
+
+Flops per ORDERED pair (the law's N (N - 1) interactions per step), counted from the kernel the
+module was built with (ringleader._core.PAIRS_KERNEL):
+  "avx512-symmetric" (cpp/include/ringleader/detail/pairs_avx512.hpp; each unordered pair once):
+    dx, dy 2 sub; r2 1 mul + 1 FMA (3); rsqrt14 1; 0.5 r2 1 mul; two Newton steps
+    2 x (mul + FNMA + mul) (8); y^3 2 mul; q_i u and q_k u 2 mul; four FMA/FNMA accumulations (8)
+    -> 27 flops per unordered pair = 13.5 per ordered pair;
+  "portable" (Stepper::sum_repulsion_portable, ordered pairs): 2 sub, 1 mul + 1 FMA, sqrt, mul,
+    div, 2 FMA -> 12 flops per ordered pair, sqrt and div counted as one flop each.
+An FMA counts 2; the softening max and the pair-distance min are not counted.
+
+    python3 benchmarks/bench_stepper.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one thread for NumPy too (BLAS is unused)
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _common import median, save, table, use_repo_python  # noqa: E402
+
+use_repo_python()
+
+import numpy as np  # noqa: E402
+
+import numpy_reference as ref  # noqa: E402
+import peak_flops  # noqa: E402
+
+FLOPS_PER_ORDERED_PAIR = {"avx512-symmetric": 13.5, "portable": 12.0}
+FLOPS_PER_PAIR = 12.0  # set in main() from the module's kernel
+DT = 1e-3
+STEPS_PER_SIM_SECOND = int(round(1.0 / DT))
+
+
+def _steps_for(seconds_per_step: float, budget: float, cap: int = STEPS_PER_SIM_SECOND) -> int:
+    return int(max(1, min(cap, budget / max(seconds_per_step, 1e-9))))
+
+
+def bench_n(n: int, reps: int, budget: float, with_numpy: bool = True) -> dict:
+    pos, vel, q, ks, alpha = ref.initial_state(n)
+    kw = dict(alpha=alpha, dt=DT, min_distance=1e-3)
+    core = ref.core_world(pos, vel, q, ks, **kw)
+    core32 = ref.core_world(pos, vel, q, ks, single=True, **kw)
+    npw = ref.NumpyWorld(pos, vel, q, ks, **kw) if with_numpy else None
+    bodies = {"core_f64": core.step, "core_f32": core32.step}
+    if npw is not None:
+        bodies["numpy_f64"] = npw.step
+    # Calibrate steps per sample from one warm-up step each.
+    k = {}
+    for name, f in bodies.items():
+        f(1)
+        t0 = time.perf_counter()
+        f(1)
+        k[name] = _steps_for(time.perf_counter() - t0, budget)
+    samples = {name: [] for name in bodies}
+    names = list(bodies)
+    for r in range(reps):  # interleaved, order rotated every repetition
+        for name in names[r % len(names):] + names[:r % len(names)]:
+            t0 = time.perf_counter()
+            bodies[name](k[name])
+            samples[name].append((time.perf_counter() - t0) / k[name])
+    pairs = n * (n - 1)
+    out = {"n": n, "reps": reps, "steps_per_sample": k}
+    for name, s in samples.items():
+        per_step = median(s)
+        out[name] = {
+            "s_per_step_median": per_step,
+            "s_per_step_all": s,
+            "s_per_sim_second": per_step * STEPS_PER_SIM_SECOND,
+            "pairs_per_s": pairs / per_step if pairs else 0.0,
+            "gflops": pairs * FLOPS_PER_PAIR / per_step / 1e9,
+        }
+    if npw is not None:
+        out["numpy_over_core_f64"] = out["numpy_f64"]["s_per_step_median"] / out["core_f64"]["s_per_step_median"]
+    out["f64_over_f32"] = out["core_f64"]["s_per_step_median"] / out["core_f32"]["s_per_step_median"]
+    # Sanity: the two double runs did not blow up (same law, same start).
+    if npw is not None:
+        out["finite"] = bool(np.all(np.isfinite(core.positions())) and np.all(np.isfinite(npw.positions())))
+    return out
+
+
+def bench_kernel(n: int, reps: int, budget: float) -> dict:
+    pos, vel, q, ks, alpha = ref.initial_state(n)
+    w = {"core_f64": ref.core_world(pos, vel, q, ks, alpha=alpha),
+         "core_f32": ref.core_world(pos, vel, q, ks, single=True, alpha=alpha)}
+    npw = ref.NumpyWorld(pos, vel, q, ks, alpha=alpha)
+    fs = {"core_f64": w["core_f64"].sum_repulsion, "core_f32": w["core_f32"].sum_repulsion,
+          "numpy_f64": lambda m: [npw.sum_repulsion() for _ in range(m)]}
+    k = {}
+    for name, f in fs.items():
+        f(1)
+        t0 = time.perf_counter()
+        f(1)
+        k[name] = _steps_for(time.perf_counter() - t0, budget, cap=10**6)
+    samples = {name: [] for name in fs}
+    names = list(fs)
+    for r in range(reps):
+        for name in names[r % len(names):] + names[:r % len(names)]:
+            t0 = time.perf_counter()
+            fs[name](k[name])
+            samples[name].append((time.perf_counter() - t0) / k[name])
+    pairs = n * (n - 1)
+    out = {"n": n, "reps": reps, "repeat": k}
+    for name, s in samples.items():
+        t = median(s)
+        out[name] = {"s_per_call_median": t, "s_per_call_all": s, "pairs_per_s": pairs / t,
+                     "gflops": pairs * FLOPS_PER_PAIR / t / 1e9,
+                     "ns_per_pair": t / pairs * 1e9}
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="small N, few steps (CI smoke, < 20 s)")
+    args = ap.parse_args()
+    if args.quick:
+        plan = [(10, 5, 0.02), (100, 5, 0.02), (300, 3, 0.05)]
+        kplan = [(300, 3, 0.02)]
+    else:
+        plan = [(10, 9, 0.3), (100, 7, 0.3), (1000, 5, 0.6), (5000, 3, 1.2)]
+        kplan = [(1000, 7, 0.4), (5000, 5, 0.8)]
+
+    from ringleader import _core
+
+    global FLOPS_PER_PAIR
+    kernel = getattr(_core, "PAIRS_KERNEL", "portable")
+    FLOPS_PER_PAIR = FLOPS_PER_ORDERED_PAIR[kernel]
+    print(f"pairs kernel: {kernel}, {FLOPS_PER_PAIR} flops per ordered pair")
+    peak = peak_flops.measure(quick=args.quick)
+    pk = peak["peak_gflops"]
+    res = [bench_n(n, reps, budget) for n, reps, budget in plan]
+    kres = [bench_kernel(n, reps, budget) for n, reps, budget in kplan]
+    peak_after = peak_flops.measure(quick=True)  # was the machine as fast at the end?
+
+    print(f"ringleader._core: {_core.__file__}")
+    print(f"measured single-core FP64 peak: {pk:.1f} GFLOP/s (clock {peak['clock_ghz_measured']:.2f} GHz); "
+          f"after the run (quick): {peak_after['peak_gflops']:.1f}")
+    print(f"World.step, dt = {DT:g}: seconds per simulated second (= 1000 steps), median; "
+          f"GFLOP/s at {FLOPS_PER_PAIR} flop/pair")
+    rows = []
+    for r in res:
+        c, f, nm = r["core_f64"], r["core_f32"], r.get("numpy_f64")
+        rows.append([r["n"], f"{c['s_per_sim_second']:.4g}", f"{nm['s_per_sim_second']:.4g}",
+                     f"{r['numpy_over_core_f64']:.1f}x", f"{c['pairs_per_s']:.3g}",
+                     f"{c['gflops']:.2f}", f"{100 * c['gflops'] / pk:.1f}%",
+                     f"{f['s_per_sim_second']:.4g}", f"{r['f64_over_f32']:.1f}x",
+                     f"{r['reps']}"])
+    print(table(["N", "core s/sim-s", "numpy s/sim-s", "numpy/core", "pairs/s", "GFLOP/s",
+                 "of peak", "f32 s/sim-s", "f64/f32", "reps"], rows))
+    print("\nWorld.sum_repulsion alone (the O(N^2) kernel), median")
+    krows = []
+    for r in kres:
+        for name in ("core_f64", "core_f32", "numpy_f64"):
+            d = r[name]
+            krows.append([r["n"], name, f"{d['s_per_call_median'] * 1e3:.3f}", f"{d['ns_per_pair']:.3f}",
+                          f"{d['pairs_per_s']:.3g}", f"{d['gflops']:.2f}",
+                          f"{100 * d['gflops'] / pk:.1f}%"])
+    print(table(["N", "what", "ms/call", "ns/pair", "pairs/s", "GFLOP/s", "of FP64 peak"], krows))
+    path = save("quick/bench_stepper" if args.quick else "bench_stepper",
+                {"flops_per_ordered_pair": FLOPS_PER_PAIR, "pairs_kernel": kernel, "dt": DT, "core_file": _core.__file__,
+                 "peak": peak, "peak_after_quick": peak_after, "step": res, "kernel": kres})
+    print("saved", path)
+    return 0 if all(r.get("finite", True) for r in res) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
