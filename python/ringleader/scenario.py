@@ -27,6 +27,11 @@ __all__ = [
     "RobotSpec",
     "EventCfg",
     "RunCfg",
+    "BurstCfg",
+    "LinkSpecCfg",
+    "LinkOverrideCfg",
+    "NetworkCfg",
+    "NO_BURST",
     "Scenario",
     "ScenarioError",
     "load_scenario",
@@ -35,12 +40,25 @@ __all__ = [
     "ACTIONS",
     "DEFAULT_DT",
     "DEFAULT_SAMPLE",
+    "ROBOT_ACTIONS",
+    "NETWORK_ACTIONS",
+    "LINK_SPEC_KEYS",
+    "DEFAULT_CONTROL_PERIOD",
+    "DEFAULT_SILENT_TIMEOUT",
+    "DEFAULT_LEADER_CONSENSUS",
 ]
 
 Vec2 = tuple[float, float]
 
 FIELDS = ("rotational", "traditional")
-ACTIONS = ("freeze", "kill", "add")
+# actions on one robot (key `robot`), then actions on the network (no `robot`; EventCfg.robot = 0)
+ROBOT_ACTIONS = ("freeze", "kill", "add", "stop", "resume", "restart", "unfreeze")
+NETWORK_ACTIONS = ("partition", "heal", "impair")
+ACTIONS = ROBOT_ACTIONS + NETWORK_ACTIONS
+LINK_SPEC_KEYS = ("loss", "latency", "jitter", "duplicate", "reorder", "burst")
+DEFAULT_CONTROL_PERIOD = 0.02
+DEFAULT_SILENT_TIMEOUT = 1.0
+DEFAULT_LEADER_CONSENSUS = 0.1
 DEFAULT_DT = 0.001
 DEFAULT_SAMPLE = 0.01
 MULTIPLE_RTOL = 1e-9
@@ -110,11 +128,105 @@ class RobotSpec:
 
 
 @dataclass(frozen=True)
+class BurstCfg:
+    """Gilbert-Elliott two-state loss: per message the channel goes good -> bad with probability
+    ``p_enter`` and bad -> good with ``p_exit``; a message is lost with ``loss_bad`` in the bad
+    state and ``loss_good`` in the good state."""
+
+    p_enter: float
+    p_exit: float
+    loss_bad: float
+    loss_good: float
+
+
+# ``burst = false`` in a link override or an ``impair`` event: "no burst model on these links".
+# In a *resolved* LinkSpecCfg (NetworkCfg.default, LinkOverrideCfg.spec) it is stored as
+# burst = None; in a *partial* one (EventCfg.spec) it is this sentinel, so that None can keep
+# meaning "not given". As a Gilbert-Elliott model it is harmless: it never enters the bad state
+# and the good state loses nothing.
+NO_BURST = BurstCfg(p_enter=0.0, p_exit=1.0, loss_bad=0.0, loss_good=0.0)
+
+
+@dataclass(frozen=True)
+class LinkSpecCfg:
+    """Impairments of a (sender -> receiver) link; durations in mission seconds.
+
+    Resolved (``NetworkCfg.default``, ``LinkOverrideCfg.spec``): every field set, ``burst`` None
+    = no burst model. Partial (``EventCfg.spec`` of ``impair``): None = not given (keep the
+    current value); ``burst`` may be :data:`NO_BURST` = turn bursts off.
+    """
+
+    loss: Optional[float] = None
+    latency: Optional[float] = None
+    jitter: Optional[float] = None
+    duplicate: Optional[float] = None
+    reorder: Optional[float] = None
+    burst: Optional[BurstCfg] = None
+
+    def given(self) -> tuple[str, ...]:
+        """The names of the fields that are set (not None), in LINK_SPEC_KEYS order."""
+        return tuple(k for k in LINK_SPEC_KEYS if getattr(self, k) is not None)
+
+    def merged_over(self, base: "LinkSpecCfg") -> "LinkSpecCfg":
+        """``base`` with this (partial) spec's set fields replacing its own; NO_BURST -> None."""
+        out = dataclasses.replace(base, **{k: getattr(self, k) for k in self.given()})
+        if out.burst == NO_BURST:
+            out = dataclasses.replace(out, burst=None)
+        return out
+
+
+@dataclass(frozen=True)
+class LinkOverrideCfg:
+    """One ``[[network.links]]``: ``spec`` applies to every link from a sender to a receiver.
+
+    ``spec`` is resolved: the keys given in the file (``keys``) replace the ``[network]``
+    defaults, the others are those defaults.
+    """
+
+    senders: tuple[int, ...]
+    receivers: tuple[int, ...]
+    spec: LinkSpecCfg
+    keys: tuple[str, ...] = ()  # the LINK_SPEC_KEYS given in this [[network.links]] table
+
+    def matches(self, sender: int, receiver: int) -> bool:
+        return sender in self.senders and receiver in self.receivers
+
+
+@dataclass(frozen=True)
+class NetworkCfg:
+    """``[network]``: the decentralized runtime (times in mission seconds)."""
+
+    control_period: float
+    silent_timeout: float
+    seed: int
+    leader_consensus: float
+    default: LinkSpecCfg
+    links: tuple[LinkOverrideCfg, ...]
+    skew: tuple[tuple[int, float], ...]  # (robot id, clock offset), sorted by id
+
+    def spec_for(self, sender: int, receiver: int) -> LinkSpecCfg:
+        """The link's impairments at t = 0: the last matching override (file order), else the
+        default."""
+        for o in reversed(self.links):
+            if o.matches(sender, receiver):
+                return o.spec
+        return self.default
+
+    def skew_of(self, robot: int) -> float:
+        return dict(self.skew).get(robot, 0.0)
+
+
+@dataclass(frozen=True)
 class EventCfg:
     t: float
     action: str
-    robot: int
-    position: Optional[Vec2]  # add only
+    robot: int  # 0 for partition, heal, impair
+    position: Optional[Vec2]  # add (required), restart (optional)
+    groups: Optional[tuple[tuple[int, ...], ...]] = None  # partition
+    oneway: bool = False  # partition
+    spec: Optional[LinkSpecCfg] = None  # impair: partial (None = not given)
+    senders: Optional[tuple[int, ...]] = None  # impair: `from`; None = every robot
+    receivers: Optional[tuple[int, ...]] = None  # impair: `to`; None = every robot
 
 
 @dataclass(frozen=True)
@@ -136,6 +248,7 @@ class Scenario:
     robots: tuple[RobotSpec, ...]
     events: tuple[EventCfg, ...]
     run: RunCfg
+    network: Optional[NetworkCfg] = None  # None: the centralized stepper
 
     def with_run(self, t_end: Optional[float] = None, dt: Optional[float] = None) -> "Scenario":
         """A re-validated copy with ``run.t_end`` and/or ``run.dt`` replaced (CLI overrides).
@@ -156,6 +269,9 @@ class Scenario:
         run = _check_run(v, new_t_end, new_dt, self.run.sample, t_key, dt_key, "run.sample",
                          sample_tend_key=t_key if t_end is not None else "run.sample",
                          sample_dt_key=dt_key if dt is not None else "run.sample")
+        if self.network is not None:
+            _check_control_period(v, self.network.control_period, run.dt,
+                                  dt_key if dt is not None else "network.control_period")
         events = tuple(e for e in self.events if e.t <= run.t_end)
         return dataclasses.replace(self, run=run, events=events)
 
@@ -220,6 +336,32 @@ class _V:
             raise self.err(key, f"must be >= 0, got {_fmt(f)}")
         return f
 
+    def probability(self, value: Any, key: str) -> float:
+        f = self.number(value, key)
+        if not 0.0 <= f <= 1.0:
+            raise self.err(key, f"must be a probability in [0, 1], got {_fmt(f)}")
+        return f
+
+    def duration(self, value: Any, key: str) -> float:
+        """A duration in mission seconds: a number of seconds, or a string with a unit
+        (``"250us"``, ``"20ms"``, ``"1.5s"``); must be >= 0."""
+        if isinstance(value, str):
+            m = _DURATION_RE.fullmatch(value)
+            if m is None:
+                raise self.err(key, f"not a duration: {value[:40]!r} (use e.g. \"20ms\", \"1s\" "
+                               "or a number of seconds)")
+            f = float(m.group(1)) * _DURATION_UNITS[m.group(2)]
+            if not math.isfinite(f):
+                raise self.err(key, f"duration {value[:40]!r} is too large")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.err(key, f"must be a duration (a string such as \"20ms\" or a number of "
+                           f"seconds), got {_typename(value)}")
+        else:
+            f = self.number(value, key)
+        if not f >= 0.0:
+            raise self.err(key, f"must be >= 0, got {value!r}")
+        return f
+
     def integer(self, value: Any, key: str) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.err(key, f"must be an integer, got {_typename(value)}")
@@ -263,6 +405,11 @@ class _V:
             except ExprError as e:
                 raise self.err(k, f"bad expression {str(src)[:60]!r}: {e.message}") from None
         return (out[0], out[1])
+
+
+_DURATION_RE = re.compile(r"\s*([+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
+                          r"\s*(us|ms|s)\s*")
+_DURATION_UNITS = {"us": 1e-6, "ms": 1e-3, "s": 1.0}
 
 
 def _join(prefix: str, key: str) -> str:
@@ -315,6 +462,64 @@ def _check_run(v: _V, t_end: float, dt: float, sample: float,
     return RunCfg(t_end=t_end, dt=dt, sample=sample)
 
 
+def _check_control_period(v: _V, period: float, dt: float, key: str) -> None:
+    if not _is_multiple(period, dt):
+        raise v.err(key, f"network.control_period ({_fmt(period)}) must be an integer multiple "
+                    f"of run.dt ({_fmt(dt)})")
+
+
+def _burst(v: _V, value: Any, key: str) -> BurstCfg:
+    if value is False:
+        return NO_BURST
+    if not isinstance(value, dict):
+        raise v.err(key, "must be a table { p_enter, p_exit, loss_bad, loss_good } or false, "
+                    f"got {_typename(value)}")
+    v.keys(value, key, ("p_enter", "p_exit"), ("loss_bad", "loss_good"))
+    out = []
+    for k in ("p_enter", "p_exit"):
+        f = v.number(value[k], f"{key}.{k}")
+        if not 0.0 < f <= 1.0:
+            raise v.err(f"{key}.{k}", f"must be in (0, 1], got {_fmt(f)}")
+        out.append(f)
+    return BurstCfg(p_enter=out[0], p_exit=out[1],
+                    loss_bad=v.probability(value.get("loss_bad", 1.0), f"{key}.loss_bad"),
+                    loss_good=v.probability(value.get("loss_good", 0.0), f"{key}.loss_good"))
+
+
+def _partial_spec(v: _V, d: dict, prefix: str) -> LinkSpecCfg:
+    """The LINK_SPEC_KEYS present in table ``d`` (others None)."""
+    vals: dict[str, Any] = {}
+    for k in ("loss", "duplicate", "reorder"):
+        if k in d:
+            vals[k] = v.probability(d[k], _join(prefix, k))
+    for k in ("latency", "jitter"):
+        if k in d:
+            vals[k] = v.duration(d[k], _join(prefix, k))
+    if "burst" in d:
+        vals["burst"] = _burst(v, d["burst"], _join(prefix, "burst"))
+    return LinkSpecCfg(**vals)
+
+
+def _id_list(v: _V, value: Any, key: str, known: set[int]) -> tuple[int, ...]:
+    """A non-empty array of distinct robot ids, each one of ``known``."""
+    if not isinstance(value, list) or not value:
+        raise v.err(key, "must be a non-empty array of robot ids, got "
+                    + ("an empty array" if isinstance(value, list) else _typename(value)))
+    out: list[int] = []
+    for j, x in enumerate(value):
+        k = f"{key}[{j}]"
+        rid = v.integer(x, k)
+        if rid < 1:
+            raise v.err(k, f"must be a robot id >= 1 (0 is the leader), got {rid}")
+        if rid in out:
+            raise v.err(k, f"duplicate robot id {rid} (also {key}[{out.index(rid)}])")
+        if rid not in known:
+            raise v.err(k, f"robot {rid} never exists in this scenario (robots: "
+                        + ", ".join(str(i) for i in sorted(known)) + ")")
+        out.append(rid)
+    return tuple(out)
+
+
 def _inside_ellipse(p: Vec2, ob: ObstacleCfg) -> bool:
     """True if p is inside or on the minimum-area ellipse of the rectangle (Lemma 2,
     A^2 = 1/(2 v1^2), B^2 = 1/(2 v2^2)), where r_k of eq. (14) is not real."""
@@ -349,7 +554,7 @@ def load_scenario(path: Union[str, os.PathLike]) -> Scenario:
 
 
 _TOP_REQUIRED = ("name", "robot", "robots", "run")
-_TOP_OPTIONAL = ("formation", "leader", "avoidance", "obstacles", "events")
+_TOP_OPTIONAL = ("formation", "leader", "avoidance", "obstacles", "events", "network")
 
 
 def parse_scenario(data: dict, file: str) -> Scenario:
@@ -482,53 +687,135 @@ def parse_scenario(data: dict, file: str) -> Scenario:
 
     # [[events]]
     raw_events: list[tuple[int, EventCfg]] = []
+    raw_tables: dict[int, dict] = {}
     for i, d in enumerate(v.table_array(data.get("events", []), "events")):
         p = f"events[{i}]"
-        v.keys(d, p, ("t", "action", "robot"), ("position",))
+        v.keys(d, p, ("t", "action"), _EVENT_ANY_KEYS)
         t = v.number(d["t"], f"{p}.t")
         if t < 0.0 or t > run.t_end:
             raise v.err(f"{p}.t", f"must be in [0, run.t_end = {_fmt(run.t_end)}], got {_fmt(t)}")
         action = v.string(d["action"], f"{p}.action")
         if action not in ACTIONS:
             raise v.err(f"{p}.action", f"must be one of {', '.join(ACTIONS)}, got {action!r}")
-        rid = v.integer(d["robot"], f"{p}.robot")
+        required, optional = _EVENT_KEYS[action]
+        for k in d:
+            if k not in ("t", "action") and k not in required and k not in optional:
+                if k == "position":  # (the historical message)
+                    raise v.err(f"{p}.position", f"only allowed for add and restart, not {action}")
+                allowed = ", ".join(("t", "action") + required + optional)
+                raise v.err(f"{p}.{k}", f"not allowed for {action} (allowed: {allowed})")
+        for k in required:
+            if k not in d:
+                raise v.err(f"{p}.{k}", f"missing required key (required for {action})")
+        rid = v.integer(d["robot"], f"{p}.robot") if "robot" in d else 0
         position = None
-        if action == "add":
-            if "position" not in d:
-                raise v.err(f"{p}.position", "missing required key (required for add)")
+        if "position" in d:
             position = v.vec2(d["position"], f"{p}.position")
             for j, ob in enumerate(obstacles):
                 if _inside_ellipse(position, ob):
                     raise v.err(f"{p}.position",
                                 f"inside the avoidance ellipse of obstacles[{j}]")
-        elif "position" in d:
-            raise v.err(f"{p}.position", f"only allowed for add, not {action}")
-        raw_events.append((i, EventCfg(t=t, action=action, robot=rid, position=position)))
+        extra: dict[str, Any] = {}
+        if action == "partition":
+            extra["oneway"] = v.boolean(d.get("oneway", False), f"{p}.oneway")
+            # the shape here; the ids are checked against the robots alive at t below
+            g = d["groups"]
+            if not isinstance(g, list) or len(g) < 2:
+                raise v.err(f"{p}.groups", "must be an array of at least 2 groups (arrays of "
+                            "robot ids), got " + (f"{len(g)} group{'s' * (len(g) != 1)}"
+                                                  if isinstance(g, list) else _typename(g)))
+            groups = []
+            for gi, grp in enumerate(g):
+                gk = f"{p}.groups[{gi}]"
+                if not isinstance(grp, list) or not grp:
+                    raise v.err(gk, "must be a non-empty array of robot ids, got "
+                                + ("an empty array" if isinstance(grp, list) else _typename(grp)))
+                ids = []
+                for j, x in enumerate(grp):
+                    k = f"{gk}[{j}]"
+                    r = v.integer(x, k)
+                    if r < 1:
+                        raise v.err(k, f"must be a robot id >= 1 (0 is the leader), got {r}")
+                    if r in ids:
+                        raise v.err(k, f"robot {r} is listed twice in {gk}")
+                    for gj, other in enumerate(groups):
+                        if r in other:
+                            raise v.err(k, f"robot {r} is already in {p}.groups[{gj}] "
+                                        "(groups must be disjoint)")
+                    ids.append(r)
+                groups.append(tuple(ids))
+            extra["groups"] = tuple(groups)
+        elif action == "impair":
+            spec = _partial_spec(v, d, p)
+            if not spec.given():
+                raise v.err(p, "impair needs at least one of " + ", ".join(LINK_SPEC_KEYS))
+            extra["spec"] = spec
+        raw_events.append((i, EventCfg(t=t, action=action, robot=rid, position=position,
+                                       **extra)))
+        raw_tables[i] = d
     raw_events.sort(key=lambda ie: ie[1].t)  # stable: same t keeps file order
 
+    # every robot id that exists at some time (for skew, [[network.links]], impair from/to)
+    ever = {r.id for r in robots} | {e.robot for _, e in raw_events if e.action == "add"}
+
     # replay the events on the set of robots to check that each one makes sense then
-    state = {r.id: "active" for r in robots}  # id -> active | frozen | killed
-    for i, e in raw_events:
+    state = {r.id: _Life() for r in robots}
+    for n, (i, e) in enumerate(raw_events):
         k = f"events[{i}].robot"
         s = state.get(e.robot)
+        at = f"at t = {_fmt(e.t)}"
+        if e.action in NETWORK_ACTIONS:
+            if e.action == "partition":
+                for gi, grp in enumerate(e.groups):
+                    for j, r in enumerate(grp):
+                        life = state.get(r)
+                        if life is None or life.killed:
+                            raise v.err(f"events[{i}].groups[{gi}][{j}]",
+                                        f"robot {r} does not exist {at} ("
+                                        + ("it was killed" if life else "no such robot") + ")")
+            elif e.action == "impair":
+                d = raw_tables[i]
+                senders = _id_list(v, d["from"], f"events[{i}].from", ever) if "from" in d \
+                    else None
+                receivers = _id_list(v, d["to"], f"events[{i}].to", ever) if "to" in d \
+                    else None
+                raw_events[n] = (i, dataclasses.replace(e, senders=senders, receivers=receivers))
+            continue
         if e.action == "add":
             if e.robot < 1:
                 raise v.err(k, f"must be >= 1 (0 is the leader), got {e.robot}")
             if s is not None:
-                raise v.err(k, f"cannot add robot {e.robot} at t = {_fmt(e.t)}: the id is "
-                            + ("already in use" if s != "killed" else "of a killed robot"))
-            state[e.robot] = "active"
-        else:
-            if s is None:
-                raise v.err(k, f"cannot {e.action} robot {e.robot} at t = {_fmt(e.t)}: "
-                            "no such robot")
-            if s == "killed":
-                raise v.err(k, f"cannot {e.action} robot {e.robot} at t = {_fmt(e.t)}: "
-                            "it was killed")
-            if e.action == "freeze" and s == "frozen":
-                raise v.err(k, f"cannot freeze robot {e.robot} at t = {_fmt(e.t)}: "
-                            "already frozen")
-            state[e.robot] = "frozen" if e.action == "freeze" else "killed"
+                raise v.err(k, f"cannot add robot {e.robot} {at}: the id is "
+                            + ("already in use" if not s.killed else "of a killed robot"))
+            state[e.robot] = _Life()
+            continue
+        if s is None:
+            raise v.err(k, f"cannot {e.action} robot {e.robot} {at}: no such robot")
+        if s.killed:
+            raise v.err(k, f"cannot {e.action} robot {e.robot} {at}: it was killed")
+        why = None
+        if e.action in ("freeze", "unfreeze", "stop") and s.stopped:
+            why = "it is stopped (resume it first)" if e.action != "stop" else "already stopped"
+        elif e.action == "freeze" and s.frozen:
+            why = "already frozen"
+        elif e.action == "unfreeze" and not s.frozen:
+            why = "it is not frozen"
+        elif e.action == "resume" and not s.stopped:
+            why = "it is not stopped (resume must follow a stop of that robot)"
+        if why:
+            raise v.err(k, f"cannot {e.action} robot {e.robot} {at}: {why}")
+        if e.action == "freeze":
+            s.frozen = True
+        elif e.action == "unfreeze":
+            s.frozen = False
+        elif e.action == "stop":
+            s.stopped = True
+        elif e.action == "resume":
+            s.stopped = False
+        elif e.action == "restart":  # a new process: running, following its law again
+            s.frozen = s.stopped = False
+        else:  # kill
+            s.killed = True
     events = tuple(e for _, e in raw_events)
 
     # formation and leader: needed by any robot that follows the formation
@@ -539,6 +826,11 @@ def parse_scenario(data: dict, file: str) -> Scenario:
             why = (f"robots[{followers[0]}] has no force of its own" if followers
                    else f"events[{adds[0]}] adds a robot that follows the formation")
             raise v.err(section, f"missing required section [{section}] ({why})")
+
+    # [network]
+    network: Optional[NetworkCfg] = None
+    if "network" in data:
+        network = _parse_network(v, v.table(data["network"], "network"), run, ever)
 
     return Scenario(
         name=name,
@@ -551,4 +843,80 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         robots=tuple(robots),
         events=events,
         run=run,
+        network=network,
     )
+
+
+_NETWORK_KEYS = ("control_period", "silent_timeout", "seed", "leader_consensus", "links",
+                 "skew") + LINK_SPEC_KEYS
+
+
+def _parse_network(v: _V, d: dict, run: RunCfg, ever: set[int]) -> NetworkCfg:
+    v.keys(d, "network", (), _NETWORK_KEYS)
+    period = v.positive(d.get("control_period", DEFAULT_CONTROL_PERIOD),
+                        "network.control_period")
+    _check_control_period(v, period, run.dt, "network.control_period")
+    timeout = v.number(d.get("silent_timeout", DEFAULT_SILENT_TIMEOUT), "network.silent_timeout")
+    if not timeout > period:
+        raise v.err("network.silent_timeout", f"must be > network.control_period "
+                    f"({_fmt(period)}), got {_fmt(timeout)}")
+    seed = v.integer(d.get("seed", 0), "network.seed")
+    if not 0 <= seed < 2 ** 63:
+        raise v.err("network.seed", f"must be in [0, 2^63), got {seed}")
+    consensus = v.probability(d.get("leader_consensus", DEFAULT_LEADER_CONSENSUS),
+                              "network.leader_consensus")
+    default = _partial_spec(v, d, "network").merged_over(
+        LinkSpecCfg(loss=0.0, latency=0.0, jitter=0.0, duplicate=0.0, reorder=0.0, burst=None))
+
+    links = []
+    for i, ld in enumerate(v.table_array(d.get("links", []), "network.links")):
+        p = f"network.links[{i}]"
+        v.keys(ld, p, ("from", "to"), LINK_SPEC_KEYS)
+        senders = _id_list(v, ld["from"], f"{p}.from", ever)
+        receivers = _id_list(v, ld["to"], f"{p}.to", ever)
+        part = _partial_spec(v, ld, p)
+        if not part.given():
+            raise v.err(p, "needs at least one of " + ", ".join(LINK_SPEC_KEYS))
+        links.append(LinkOverrideCfg(senders=senders, receivers=receivers,
+                                     spec=part.merged_over(default), keys=part.given()))
+
+    skew = []
+    raw_skew = v.table(d.get("skew", {}), "network.skew")
+    for k, val in raw_skew.items():
+        key = f"network.skew.{k}"
+        if not re.fullmatch(r"[1-9][0-9]*", k):
+            raise v.err(key, "must be a robot id (a decimal integer >= 1, as a string key: "
+                        '"3" = 0.05)')
+        rid = int(k)
+        if rid not in ever:
+            raise v.err(key, f"robot {rid} never exists in this scenario (robots: "
+                        + ", ".join(str(i) for i in sorted(ever)) + ")")
+        skew.append((rid, v.number(val, key)))
+    return NetworkCfg(control_period=period, silent_timeout=timeout, seed=seed,
+                      leader_consensus=consensus, default=default, links=tuple(links),
+                      skew=tuple(sorted(skew)))
+
+
+class _Life:
+    """A robot's state while the events are replayed."""
+
+    __slots__ = ("killed", "frozen", "stopped")
+
+    def __init__(self) -> None:
+        self.killed = self.frozen = self.stopped = False
+
+
+# per action: (required, optional) keys besides t and action
+_EVENT_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "freeze": (("robot",), ()),
+    "kill": (("robot",), ()),
+    "add": (("robot", "position"), ()),
+    "stop": (("robot",), ()),
+    "resume": (("robot",), ()),
+    "restart": (("robot",), ("position",)),
+    "unfreeze": (("robot",), ()),
+    "partition": (("groups",), ("oneway",)),
+    "heal": ((), ()),
+    "impair": ((), LINK_SPEC_KEYS + ("from", "to")),
+}
+_EVENT_ANY_KEYS = tuple(dict.fromkeys(k for r, o in _EVENT_KEYS.values() for k in r + o))

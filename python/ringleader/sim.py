@@ -17,8 +17,12 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ScenarioError
 from .metrics import Trajectory
 from .scenario import Scenario
+
+#: What the centralized stepper can do (it models no network and no processes).
+CENTRAL_ACTIONS = ("freeze", "kill", "add")
 
 __all__ = ["SimResult", "build_world", "simulate"]
 
@@ -111,6 +115,11 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     t_end = scn.run.t_end
     n_total = int(round(t_end / dt))
     every = max(1, int(round(scn.run.sample / dt)))
+    for i, ev in enumerate(scn.events):
+        if ev.action not in CENTRAL_ACTIONS:
+            raise ScenarioError(scn.path, f"events[{i}].action",
+                                f"'{ev.action}' needs the network simulation: the centralized "
+                                f"stepper supports {', '.join(CENTRAL_ACTIONS)} only")
     wall0 = _time.perf_counter()
     world = build_world(scn, dt, single=single)
     col = _Collector()

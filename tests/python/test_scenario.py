@@ -347,7 +347,7 @@ def test_parse_scenario_on_a_dict():
     s = parse_scenario(base(), "mem.toml")
     assert s.path == "mem.toml"
     with pytest.raises(ScenarioError) as info:
-        parse_scenario({**base(), "network": {}}, "mem.toml")
+        parse_scenario({**base(), "network": 5}, "mem.toml")
     assert (info.value.file, info.value.key) == ("mem.toml", "network")
 
 
@@ -365,8 +365,8 @@ def test_dataclasses_are_frozen(tmp_path):
 # --- bad input: ScenarioError with the right file and key --------------------------------
 
 BAD = [
-    # unknown keys at every level ([network] is reserved for later: unknown for now)
-    ("unknown-top", SET(("network",), {"mode": "udp"}), "network"),
+    # unknown keys at every level
+    ("unknown-top", SET(("network",), {"mode": "udp"}), "network.mode"),
     ("unknown-top-scalar", SET(("seed",), 1), "seed"),
     ("unknown-robot", SET(("robot", "inertia"), 1.0), "robot.inertia"),
     ("unknown-formation", SET(("formation", "alpha"), 3.0), "formation.alpha"),
@@ -673,3 +673,536 @@ def test_example_in_docs_loads(tmp_path):
     p.write_text(block)
     s = load_scenario(p)
     assert s.name == "scenario1" and len(s.robots) == 4 and len(s.events) == 1
+
+
+# --- [network]: the decentralized runtime -------------------------------------------------
+
+from ringleader.scenario import (  # noqa: E402
+    ACTIONS,
+    NO_BURST,
+    BurstCfg,
+    LinkOverrideCfg,
+    LinkSpecCfg,
+    NetworkCfg,
+)
+
+
+def net_base():
+    """base() with a [network] section using every key."""
+    d = base()
+    d["network"] = {
+        "control_period": 0.02,
+        "silent_timeout": 1.0,
+        "seed": 7,
+        "leader_consensus": 0.2,
+        "loss": 0.1,
+        "latency": "20ms",
+        "jitter": "5ms",
+        "duplicate": 0.01,
+        "reorder": 0.02,
+        "burst": {"p_enter": 0.05, "p_exit": 0.3, "loss_bad": 1.0, "loss_good": 0.0},
+        "skew": {"3": 0.05, "1": -0.01, "5": 0.5},  # 5 is added by an event
+        "links": [
+            {"from": [1], "to": [2, 3], "loss": 0.5},
+            {"from": [2, 5], "to": [1], "latency": 0.1, "burst": False},
+        ],
+    }
+    return d
+
+
+def test_network_absent_is_none(tmp_path):
+    assert load(tmp_path, base()).network is None
+
+
+def test_network_full_section(tmp_path):
+    s = load(tmp_path, net_base())
+    n = s.network
+    assert isinstance(n, NetworkCfg)
+    assert (n.control_period, n.silent_timeout, n.seed, n.leader_consensus) == (0.02, 1.0, 7, 0.2)
+    burst = BurstCfg(p_enter=0.05, p_exit=0.3, loss_bad=1.0, loss_good=0.0)
+    assert n.default == LinkSpecCfg(loss=0.1, latency=0.02, jitter=0.005, duplicate=0.01,
+                                    reorder=0.02, burst=burst)
+    assert n.skew == ((1, -0.01), (3, 0.05), (5, 0.5))
+    assert n.links == (
+        LinkOverrideCfg(senders=(1,), receivers=(2, 3),
+                        spec=LinkSpecCfg(0.5, 0.02, 0.005, 0.01, 0.02, burst), keys=("loss",)),
+        LinkOverrideCfg(senders=(2, 5), receivers=(1,),
+                        spec=LinkSpecCfg(0.1, 0.1, 0.005, 0.01, 0.02, None),
+                        keys=("latency", "burst")),
+    )
+    assert n.spec_for(1, 3).loss == 0.5 and n.spec_for(3, 1) == n.default
+    assert n.spec_for(5, 1).burst is None and n.spec_for(5, 1).latency == 0.1
+    assert n.skew_of(3) == 0.05 and n.skew_of(2) == 0.0
+    for obj in (n, n.default, n.default.burst, n.links[0]):
+        with pytest.raises(Exception):
+            setattr(obj, next(iter(obj.__dataclass_fields__)), None)
+
+
+def test_network_defaults(tmp_path):
+    d = base()
+    d["network"] = {}
+    n = load(tmp_path, d).network
+    assert n == NetworkCfg(control_period=0.02, silent_timeout=1.0, seed=0, leader_consensus=0.1,
+                           default=LinkSpecCfg(0.0, 0.0, 0.0, 0.0, 0.0, None), links=(), skew=())
+    assert type(n.default.latency) is float
+
+
+def test_burst_defaults_and_false(tmp_path):
+    d = base()
+    d["network"] = {"burst": {"p_enter": 1, "p_exit": 0.5}}
+    assert load(tmp_path, d).network.default.burst == BurstCfg(1.0, 0.5, 1.0, 0.0)
+    d["network"] = {"burst": False}
+    assert load(tmp_path, d).network.default.burst is None
+
+
+def test_last_matching_link_override_wins(tmp_path):
+    d = base()
+    d["network"] = {"links": [{"from": [1, 2], "to": [3], "loss": 0.5},
+                              {"from": [2], "to": [3, 4], "loss": 0.7}]}
+    n = load(tmp_path, d).network
+    assert [n.spec_for(a, 3).loss for a in (1, 2, 4)] == [0.5, 0.7, 0.0]
+
+
+@pytest.mark.parametrize("text,seconds", [
+    ("20ms", 0.02), ("250us", 250e-6), ("1s", 1.0), ("1.5s", 1.5), (" 20 ms ", 0.02),
+    ("0ms", 0.0), ("0s", 0.0), ("1e-3s", 1e-3), (".5s", 0.5), ("5.ms", 0.005), ("+2ms", 0.002),
+    (0, 0.0), (0.02, 0.02), (1, 1.0),
+])
+def test_durations(tmp_path, text, seconds):
+    d = base()
+    d["network"] = {"latency": text, "jitter": text}
+    n = load(tmp_path, d).network
+    assert n.default.latency == pytest.approx(seconds, rel=1e-15)
+    assert type(n.default.jitter) is float
+
+
+def test_control_period_multiple_of_dt(tmp_path):
+    d = base()
+    d["network"] = {"control_period": 0.05}
+    d["run"]["dt"] = 0.01
+    assert load(tmp_path, d).network.control_period == 0.05
+    d["network"]["control_period"] = 0.01  # one step
+    assert load(tmp_path, d).network.control_period == 0.01
+
+
+def test_with_run_keeps_network_and_checks_control_period(tmp_path):
+    p = write(tmp_path, net_base())
+    s = load_scenario(p)
+    assert s.with_run(t_end=25.0).network == s.network
+    assert s.with_run(dt=0.0005).network == s.network
+    with pytest.raises(ScenarioError) as info:
+        s.with_run(dt=0.003)  # 0.02 is not a multiple (and sample 0.01 neither)
+    assert info.value.key == "--dt"
+    d = net_base()
+    d["run"]["sample"] = 0.05
+    s = load(tmp_path, d)
+    assert s.with_run(dt=0.005).network == s.network
+    with pytest.raises(ScenarioError) as info:
+        s.with_run(dt=0.025)  # t_end and sample ok, control_period 0.02 not a multiple
+    assert info.value.key == "--dt" and "control_period" in info.value.message
+
+
+def test_existing_constructors_still_work():
+    ev = EventCfg(1.0, "freeze", 2, None)
+    assert ev.groups is None and ev.oneway is False and ev.spec is None
+    assert ev.senders is None and ev.receivers is None
+    assert "network" in Scenario.__dataclass_fields__
+    assert list(Scenario.__dataclass_fields__)[-1] == "network"
+
+
+def test_link_spec_merge():
+    base_spec = LinkSpecCfg(0.1, 0.02, 0.0, 0.0, 0.0, BurstCfg(0.1, 0.2, 1.0, 0.0))
+    assert LinkSpecCfg(loss=0.5).merged_over(base_spec) == LinkSpecCfg(
+        0.5, 0.02, 0.0, 0.0, 0.0, BurstCfg(0.1, 0.2, 1.0, 0.0))
+    assert LinkSpecCfg(burst=NO_BURST).merged_over(base_spec).burst is None
+    assert LinkSpecCfg().given() == () and LinkSpecCfg(jitter=0.0).given() == ("jitter",)
+
+
+NET_BAD = [
+    ("network-not-table", SET(("network",), [1, 2]), "network"),
+    ("network-unknown", SET(("network", "mode"), "udp"), "network.mode"),
+    ("control-period-zero", SET(("network", "control_period"), 0.0), "network.control_period"),
+    ("control-period-negative", SET(("network", "control_period"), -0.02),
+     "network.control_period"),
+    ("control-period-string", SET(("network", "control_period"), "20ms"),
+     "network.control_period"),
+    ("control-period-not-multiple", SET(("network", "control_period"), 0.0205),
+     "network.control_period"),
+    ("control-period-below-dt", SET(("network", "control_period"), 0.0004),
+     "network.control_period"),
+    ("control-period-nan", SET(("network", "control_period"), math.nan),
+     "network.control_period"),
+    ("silent-timeout-equal", SET(("network", "silent_timeout"), 0.02), "network.silent_timeout"),
+    ("silent-timeout-below", SET(("network", "silent_timeout"), 0.01), "network.silent_timeout"),
+    ("silent-timeout-vs-default-period", DO(DEL(("network", "control_period")),
+                                            SET(("network", "silent_timeout"), 0.015)),
+     "network.silent_timeout"),
+    ("silent-timeout-bool", SET(("network", "silent_timeout"), True), "network.silent_timeout"),
+    ("silent-timeout-inf", SET(("network", "silent_timeout"), math.inf),
+     "network.silent_timeout"),
+    ("seed-negative", SET(("network", "seed"), -1), "network.seed"),
+    ("seed-float", SET(("network", "seed"), 1.0), "network.seed"),
+    ("seed-bool", SET(("network", "seed"), True), "network.seed"),
+    ("consensus-above-1", SET(("network", "leader_consensus"), 1.5), "network.leader_consensus"),
+    ("consensus-negative", SET(("network", "leader_consensus"), -0.1),
+     "network.leader_consensus"),
+    ("consensus-string", SET(("network", "leader_consensus"), "0.1"),
+     "network.leader_consensus"),
+    ("loss-above-1", SET(("network", "loss"), 1.01), "network.loss"),
+    ("loss-negative", SET(("network", "loss"), -0.1), "network.loss"),
+    ("loss-string", SET(("network", "loss"), "10%"), "network.loss"),
+    ("loss-nan", SET(("network", "loss"), math.nan), "network.loss"),
+    ("duplicate-above-1", SET(("network", "duplicate"), 2), "network.duplicate"),
+    ("reorder-negative", SET(("network", "reorder"), -1e-9), "network.reorder"),
+    ("latency-parsecs", SET(("network", "latency"), "5 parsecs"), "network.latency"),
+    ("latency-no-unit", SET(("network", "latency"), "20"), "network.latency"),
+    ("latency-minutes", SET(("network", "latency"), "1min"), "network.latency"),
+    ("latency-upper-unit", SET(("network", "latency"), "20MS"), "network.latency"),
+    ("latency-empty", SET(("network", "latency"), ""), "network.latency"),
+    ("latency-negative-string", SET(("network", "latency"), "-5ms"), "network.latency"),
+    ("latency-negative-number", SET(("network", "latency"), -0.01), "network.latency"),
+    ("latency-inf", SET(("network", "latency"), math.inf), "network.latency"),
+    ("latency-bool", SET(("network", "latency"), True), "network.latency"),
+    ("latency-array", SET(("network", "latency"), [20, "ms"]), "network.latency"),
+    ("latency-huge", SET(("network", "latency"), "1e400s"), "network.latency"),
+    ("jitter-bad", SET(("network", "jitter"), "5 ms ms"), "network.jitter"),
+    ("jitter-negative", SET(("network", "jitter"), "-1us"), "network.jitter"),
+    # burst
+    ("burst-not-table", SET(("network", "burst"), 0.05), "network.burst"),
+    ("burst-true", SET(("network", "burst"), True), "network.burst"),
+    ("burst-unknown", SET(("network", "burst", "p_stay"), 0.5), "network.burst.p_stay"),
+    ("burst-missing-p-enter", DEL(("network", "burst", "p_enter")), "network.burst.p_enter"),
+    ("burst-missing-p-exit", DEL(("network", "burst", "p_exit")), "network.burst.p_exit"),
+    ("burst-p-enter-zero", SET(("network", "burst", "p_enter"), 0.0), "network.burst.p_enter"),
+    ("burst-p-exit-above-1", SET(("network", "burst", "p_exit"), 1.1), "network.burst.p_exit"),
+    ("burst-p-exit-string", SET(("network", "burst", "p_exit"), "0.3"), "network.burst.p_exit"),
+    ("burst-loss-bad-above-1", SET(("network", "burst", "loss_bad"), 1.5),
+     "network.burst.loss_bad"),
+    ("burst-loss-good-negative", SET(("network", "burst", "loss_good"), -0.5),
+     "network.burst.loss_good"),
+    # skew
+    ("skew-not-table", SET(("network", "skew"), [0.05]), "network.skew"),
+    ("skew-unknown-robot", SET(("network", "skew", "9"), 0.1), "network.skew.9"),
+    ("skew-leader", SET(("network", "skew", "0"), 0.1), "network.skew.0"),
+    ("skew-not-int", SET(("network", "skew", "abc"), 0.1), "network.skew.abc"),
+    ("skew-leading-zero", SET(("network", "skew", "03"), 0.1), "network.skew.03"),
+    ("skew-negative-id", SET(("network", "skew", "-1"), 0.1), "network.skew.-1"),
+    ("skew-string-value", SET(("network", "skew", "3"), "50ms"), "network.skew.3"),
+    ("skew-nan", SET(("network", "skew", "3"), math.nan), "network.skew.3"),
+    # links
+    ("links-table", SET(("network", "links"), {"from": [1], "to": [2], "loss": 1.0}),
+     "network.links"),
+    ("links-unknown", SET(("network", "links", 0, "delay"), 0.1), "network.links[0].delay"),
+    ("links-missing-from", DEL(("network", "links", 1, "from")), "network.links[1].from"),
+    ("links-missing-to", DEL(("network", "links", 0, "to")), "network.links[0].to"),
+    ("links-no-impairment", DEL(("network", "links", 0, "loss")), "network.links[0]"),
+    ("links-from-empty", SET(("network", "links", 0, "from"), []), "network.links[0].from"),
+    ("links-from-int", SET(("network", "links", 0, "from"), 1), "network.links[0].from"),
+    ("links-to-unknown", SET(("network", "links", 0, "to"), [2, 9]), "network.links[0].to[1]"),
+    ("links-from-unknown", SET(("network", "links", 1, "from"), [6]), "network.links[1].from[0]"),
+    ("links-to-zero", SET(("network", "links", 0, "to"), [0]), "network.links[0].to[0]"),
+    ("links-to-float", SET(("network", "links", 0, "to"), [2.0]), "network.links[0].to[0]"),
+    ("links-to-duplicate", SET(("network", "links", 0, "to"), [2, 3, 2]),
+     "network.links[0].to[2]"),
+    ("links-loss-bad", SET(("network", "links", 0, "loss"), 1.5), "network.links[0].loss"),
+    ("links-latency-bad", SET(("network", "links", 1, "latency"), "fast"),
+     "network.links[1].latency"),
+    ("links-burst-bad", SET(("network", "links", 1, "burst"), {"p_enter": 0.1}),
+     "network.links[1].burst.p_exit"),
+]
+
+
+@pytest.mark.parametrize("mutate,key", [b[1:] for b in NET_BAD], ids=[b[0] for b in NET_BAD])
+def test_bad_network_names_file_and_key(tmp_path, mutate, key):
+    d = net_base()
+    mutate(d)
+    path = write(tmp_path, d)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    e = info.value
+    assert (e.file, e.key) == (str(path), key), e.message
+    assert e.message and "\n" not in str(e)
+
+
+def test_bad_duration_message(tmp_path):
+    d = base()
+    d["network"] = {"latency": "5 parsecs"}
+    with pytest.raises(ScenarioError) as info:
+        load(tmp_path, d)
+    assert str(info.value).endswith(
+        "network.latency: not a duration: '5 parsecs' (use e.g. \"20ms\", \"1s\" or a number of "
+        "seconds)")
+
+
+# --- the new event actions ------------------------------------------------------------------
+
+
+def ev_base():
+    """base() without the add, and five robots; events are appended by the tests."""
+    d = base()
+    d["robots"].append({"position": [8.0, 8.0]})  # id 5
+    d["events"] = []
+    return d
+
+
+def _events(tmp_path, *events, network=None):
+    d = ev_base()
+    d["events"] = list(events)
+    if network is not None:
+        d["network"] = network
+    return load(tmp_path, d).events
+
+
+def test_all_actions_listed():
+    assert set(ACTIONS) == {"freeze", "kill", "add", "stop", "resume", "restart", "partition",
+                            "heal", "impair", "unfreeze"}
+
+
+def test_stop_resume(tmp_path):
+    evs = _events(tmp_path,
+                  {"t": 1.0, "action": "stop", "robot": 2},
+                  {"t": 2.0, "action": "resume", "robot": 2},
+                  {"t": 3.0, "action": "stop", "robot": 2},   # again, after the resume
+                  {"t": 4.0, "action": "kill", "robot": 2})   # a stopped robot can be killed
+    assert evs == (EventCfg(1.0, "stop", 2, None), EventCfg(2.0, "resume", 2, None),
+                   EventCfg(3.0, "stop", 2, None), EventCfg(4.0, "kill", 2, None))
+
+
+def test_stop_of_a_frozen_robot_and_resume_keeps_it_frozen(tmp_path):
+    evs = _events(tmp_path,
+                  {"t": 1.0, "action": "freeze", "robot": 2},
+                  {"t": 2.0, "action": "stop", "robot": 2},
+                  {"t": 3.0, "action": "resume", "robot": 2},
+                  {"t": 4.0, "action": "unfreeze", "robot": 2})
+    assert [e.action for e in evs] == ["freeze", "stop", "resume", "unfreeze"]
+
+
+def test_freeze_unfreeze_freeze(tmp_path):
+    evs = _events(tmp_path,
+                  {"t": 1.0, "action": "freeze", "robot": 1},
+                  {"t": 2.0, "action": "unfreeze", "robot": 1},
+                  {"t": 3.0, "action": "freeze", "robot": 1})
+    assert evs[1] == EventCfg(2.0, "unfreeze", 1, None)
+
+
+def test_restart(tmp_path):
+    evs = _events(tmp_path,
+                  {"t": 1.0, "action": "restart", "robot": 1},
+                  {"t": 2.0, "action": "restart", "robot": 2, "position": [0, -3]},
+                  {"t": 3.0, "action": "stop", "robot": 3},
+                  {"t": 4.0, "action": "restart", "robot": 3},  # a stopped robot: runs again
+                  {"t": 5.0, "action": "stop", "robot": 3},
+                  {"t": 6.0, "action": "freeze", "robot": 4},
+                  {"t": 7.0, "action": "restart", "robot": 4},  # a frozen robot: follows again
+                  {"t": 8.0, "action": "freeze", "robot": 4},
+                  {"t": 9.0, "action": "kill", "robot": 1})     # the id stayed alive
+    assert evs[0] == EventCfg(1.0, "restart", 1, None)
+    assert evs[1] == EventCfg(2.0, "restart", 2, (0.0, -3.0))
+
+
+def test_partition_and_heal(tmp_path):
+    evs = _events(tmp_path,
+                  {"t": 1.0, "action": "partition", "groups": [[1, 2], [3, 4]]},
+                  {"t": 2.0, "action": "heal"},
+                  {"t": 3.0, "action": "partition", "groups": [[5], [1], [2, 3]],
+                   "oneway": True},
+                  {"t": 4.0, "action": "heal"},
+                  {"t": 5.0, "action": "heal"})  # no partition: nothing to end, accepted
+    assert evs[0] == EventCfg(1.0, "partition", 0, None, groups=((1, 2), (3, 4)), oneway=False)
+    assert evs[1] == EventCfg(2.0, "heal", 0, None)
+    assert evs[2].groups == ((5,), (1,), (2, 3)) and evs[2].oneway is True
+
+
+def test_partition_of_frozen_stopped_and_added_robots(tmp_path):
+    evs = _events(tmp_path,
+                  {"t": 1.0, "action": "freeze", "robot": 1},
+                  {"t": 1.0, "action": "stop", "robot": 2},
+                  {"t": 1.5, "action": "add", "robot": 9, "position": [1.0, 9.0]},
+                  {"t": 2.0, "action": "partition", "groups": [[1, 9], [2]]})
+    assert evs[-1].groups == ((1, 9), (2,))
+
+
+def test_impair(tmp_path):
+    evs = _events(tmp_path,
+                  {"t": 1.0, "action": "impair", "loss": 0.3, "latency": "50ms"},
+                  {"t": 2.0, "action": "impair", "from": [1], "to": [2, 3], "jitter": 0.01,
+                   "burst": {"p_enter": 0.1, "p_exit": 0.5}},
+                  {"t": 3.0, "action": "impair", "to": [4], "duplicate": 0.5, "reorder": 0.25},
+                  {"t": 4.0, "action": "impair", "burst": False},
+                  {"t": 5.0, "action": "impair", "from": [9], "loss": 0.0},
+                  {"t": 6.0, "action": "add", "robot": 9, "position": [1.0, 9.0]})
+    assert evs[0] == EventCfg(1.0, "impair", 0, None, spec=LinkSpecCfg(loss=0.3, latency=0.05))
+    assert evs[1].spec == LinkSpecCfg(jitter=0.01, burst=BurstCfg(0.1, 0.5, 1.0, 0.0))
+    assert (evs[1].senders, evs[1].receivers) == ((1,), (2, 3))
+    assert evs[2].spec.given() == ("duplicate", "reorder")
+    assert (evs[2].senders, evs[2].receivers) == (None, (4,))
+    assert evs[3].spec == LinkSpecCfg(burst=NO_BURST)
+    assert evs[4].senders == (9,)  # robot 9 exists later in the run
+
+
+def test_new_events_valid_with_or_without_network(tmp_path):
+    evs = [{"t": 1.0, "action": "partition", "groups": [[1], [2]]},
+           {"t": 2.0, "action": "stop", "robot": 3}]
+    assert _events(tmp_path, *evs) == _events(tmp_path, *evs, network={})
+
+
+def test_with_run_drops_late_new_events(tmp_path):
+    d = ev_base()
+    d["events"] = [{"t": 10.0, "action": "stop", "robot": 1},
+                   {"t": 30.0, "action": "resume", "robot": 1}]
+    s = load(tmp_path, d).with_run(t_end=20.0)
+    assert [e.action for e in s.events] == ["stop"]
+
+
+def _ev(*events):
+    def f(d):
+        d["events"] = list(events)
+    return f
+
+
+E = lambda t, action, **kw: {"t": t, "action": action, **kw}  # noqa: E731
+
+EVENT_BAD = [
+    # robot actions on the timeline
+    ("resume-without-stop", _ev(E(1.0, "resume", robot=2)), "events[0].robot"),
+    ("resume-after-resume", _ev(E(1.0, "stop", robot=2), E(2.0, "resume", robot=2),
+                                E(3.0, "resume", robot=2)), "events[2].robot"),
+    ("resume-of-other-robot", _ev(E(1.0, "stop", robot=2), E(2.0, "resume", robot=3)),
+     "events[1].robot"),
+    ("resume-before-stop", _ev(E(2.0, "stop", robot=2), E(1.0, "resume", robot=2)),
+     "events[1].robot"),
+    ("stop-twice", _ev(E(1.0, "stop", robot=2), E(2.0, "stop", robot=2)), "events[1].robot"),
+    ("freeze-stopped", _ev(E(1.0, "stop", robot=2), E(2.0, "freeze", robot=2)),
+     "events[1].robot"),
+    ("unfreeze-stopped", _ev(E(0.5, "freeze", robot=2), E(1.0, "stop", robot=2),
+                             E(2.0, "unfreeze", robot=2)), "events[2].robot"),
+    ("unfreeze-not-frozen", _ev(E(1.0, "unfreeze", robot=2)), "events[0].robot"),
+    ("unfreeze-twice", _ev(E(1.0, "freeze", robot=2), E(2.0, "unfreeze", robot=2),
+                           E(3.0, "unfreeze", robot=2)), "events[2].robot"),
+    ("stop-unknown", _ev(E(1.0, "stop", robot=9)), "events[0].robot"),
+    ("stop-killed", _ev(E(1.0, "kill", robot=2), E(2.0, "stop", robot=2)), "events[1].robot"),
+    ("resume-killed", _ev(E(1.0, "stop", robot=2), E(2.0, "kill", robot=2),
+                          E(3.0, "resume", robot=2)), "events[2].robot"),
+    ("restart-killed", _ev(E(1.0, "kill", robot=2), E(2.0, "restart", robot=2)),
+     "events[1].robot"),
+    ("restart-unknown", _ev(E(1.0, "restart", robot=0)), "events[0].robot"),
+    ("add-restarted", _ev(E(1.0, "restart", robot=2), E(2.0, "add", robot=2, position=[0, 0])),
+     "events[1].robot"),
+    ("add-stopped", _ev(E(1.0, "stop", robot=2), E(2.0, "add", robot=2, position=[0, 0])),
+     "events[1].robot"),
+    ("stop-missing-robot", _ev(E(1.0, "stop")), "events[0].robot"),
+    ("resume-missing-robot", _ev(E(1.0, "resume")), "events[0].robot"),
+    ("restart-missing-robot", _ev(E(1.0, "restart", position=[0, 0])), "events[0].robot"),
+    ("unfreeze-missing-robot", _ev(E(1.0, "unfreeze")), "events[0].robot"),
+    ("stop-with-position", _ev(E(1.0, "stop", robot=2, position=[0, 0])), "events[0].position"),
+    ("stop-with-groups", _ev(E(1.0, "stop", robot=2, groups=[[1], [2]])), "events[0].groups"),
+    ("resume-with-loss", _ev(E(1.0, "stop", robot=2), E(2.0, "resume", robot=2, loss=0.5)),
+     "events[1].loss"),
+    ("restart-position-bad", _ev(E(1.0, "restart", robot=2, position=[0])),
+     "events[0].position"),
+    ("restart-inside-obstacle", _ev(E(1.0, "restart", robot=2, position=[25.0, 25.0])),
+     "events[0].position"),
+    ("restart-robot-float", _ev(E(1.0, "restart", robot=2.0)), "events[0].robot"),
+    ("freeze-with-oneway", _ev(E(1.0, "freeze", robot=2, oneway=True)), "events[0].oneway"),
+    # partition
+    ("partition-missing-groups", _ev(E(1.0, "partition")), "events[0].groups"),
+    ("partition-one-group", _ev(E(1.0, "partition", groups=[[1, 2]])), "events[0].groups"),
+    ("partition-no-groups", _ev(E(1.0, "partition", groups=[])), "events[0].groups"),
+    ("partition-groups-table", _ev(E(1.0, "partition", groups={"a": [1]})), "events[0].groups"),
+    ("partition-flat", _ev(E(1.0, "partition", groups=[1, 2])), "events[0].groups[0]"),
+    ("partition-empty-group", _ev(E(1.0, "partition", groups=[[1], []])), "events[0].groups[1]"),
+    ("partition-overlap", _ev(E(1.0, "partition", groups=[[1, 2], [3, 2]])),
+     "events[0].groups[1][1]"),
+    ("partition-duplicate-in-group", _ev(E(1.0, "partition", groups=[[1, 1], [2]])),
+     "events[0].groups[0][1]"),
+    ("partition-unknown-robot", _ev(E(1.0, "partition", groups=[[1], [2, 9]])),
+     "events[0].groups[1][1]"),
+    ("partition-killed-robot", _ev(E(1.0, "kill", robot=3), E(2.0, "partition",
+                                                              groups=[[1], [3]])),
+     "events[1].groups[1][0]"),
+    ("partition-not-yet-added", _ev(E(1.0, "partition", groups=[[1], [9]]),
+                                    E(2.0, "add", robot=9, position=[1, 9])),
+     "events[0].groups[1][0]"),
+    ("partition-same-t-after-kill", _ev(E(1.0, "kill", robot=3), E(1.0, "partition",
+                                                                   groups=[[1], [3]])),
+     "events[1].groups[1][0]"),
+    ("partition-leader", _ev(E(1.0, "partition", groups=[[0], [1]])), "events[0].groups[0][0]"),
+    ("partition-id-string", _ev(E(1.0, "partition", groups=[[1], ["2"]])),
+     "events[0].groups[1][0]"),
+    ("partition-oneway-int", _ev(E(1.0, "partition", groups=[[1], [2]], oneway=1)),
+     "events[0].oneway"),
+    ("partition-robot-key", _ev(E(1.0, "partition", robot=1, groups=[[1], [2]])),
+     "events[0].robot"),
+    ("partition-loss", _ev(E(1.0, "partition", groups=[[1], [2]], loss=1.0)), "events[0].loss"),
+    # heal
+    ("heal-robot-key", _ev(E(1.0, "heal", robot=1)), "events[0].robot"),
+    ("heal-groups", _ev(E(1.0, "heal", groups=[[1], [2]])), "events[0].groups"),
+    ("heal-oneway", _ev(E(1.0, "heal", oneway=False)), "events[0].oneway"),
+    ("heal-position", _ev(E(1.0, "heal", position=[0, 0])), "events[0].position"),
+    ("heal-unknown-key", _ev(E(1.0, "heal", everything=True)), "events[0].everything"),
+    # impair
+    ("impair-nothing", _ev(E(1.0, "impair")), "events[0]"),
+    ("impair-only-links", _ev(E(1.0, "impair", to=[2])), "events[0]"),
+    ("impair-robot-key", _ev(E(1.0, "impair", robot=1, loss=0.5)), "events[0].robot"),
+    ("impair-groups", _ev(E(1.0, "impair", loss=0.5, groups=[[1], [2]])), "events[0].groups"),
+    ("impair-loss-bad", _ev(E(1.0, "impair", loss=2.0)), "events[0].loss"),
+    ("impair-latency-bad", _ev(E(1.0, "impair", latency="soon")), "events[0].latency"),
+    ("impair-jitter-negative", _ev(E(1.0, "impair", jitter=-0.001)), "events[0].jitter"),
+    ("impair-duplicate-bool", _ev(E(1.0, "impair", duplicate=True)), "events[0].duplicate"),
+    ("impair-reorder-nan", _ev(E(1.0, "impair", reorder=math.nan)), "events[0].reorder"),
+    ("impair-burst-unknown", _ev(E(1.0, "impair", burst={"p_enter": 0.1, "p_exit": 0.1,
+                                                         "rate": 1})), "events[0].burst.rate"),
+    ("impair-burst-p-enter", _ev(E(1.0, "impair", burst={"p_enter": -0.1, "p_exit": 0.1})),
+     "events[0].burst.p_enter"),
+    ("impair-from-unknown", _ev(E(1.0, "impair", loss=0.5, **{"from": [1, 8]})),
+     "events[0].from[1]"),
+    ("impair-to-empty", _ev(E(1.0, "impair", loss=0.5, to=[])), "events[0].to"),
+    ("impair-to-scalar", _ev(E(1.0, "impair", loss=0.5, to=2)), "events[0].to"),
+    ("impair-to-zero", _ev(E(1.0, "impair", loss=0.5, to=[0])), "events[0].to[0]"),
+    ("impair-to-duplicate", _ev(E(1.0, "impair", loss=0.5, to=[2, 2])), "events[0].to[1]"),
+    ("impair-t-after-end", _ev(E(51.0, "impair", loss=0.5)), "events[0].t"),
+    ("action-typo", _ev(E(1.0, "pause", robot=1)), "events[0].action"),
+]
+
+
+@pytest.mark.parametrize("mutate,key", [b[1:] for b in EVENT_BAD],
+                         ids=[b[0] for b in EVENT_BAD])
+def test_bad_new_events_name_file_and_key(tmp_path, mutate, key):
+    d = ev_base()
+    mutate(d)
+    path = write(tmp_path, d)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    e = info.value
+    assert (e.file, e.key) == (str(path), key), e.message
+    assert e.message and "\n" not in str(e)
+
+
+def test_new_bad_cases_are_valid_toml():
+    import tomllib
+    for cases, make in ((NET_BAD, net_base), (EVENT_BAD, ev_base)):
+        for name, mutate, _ in cases:
+            d = make()
+            mutate(d)
+            tomllib.loads(to_toml(d))
+
+
+def test_resume_without_stop_message(tmp_path):
+    d = ev_base()
+    d["events"] = [E(1.0, "resume", robot=2)]
+    with pytest.raises(ScenarioError) as info:
+        load(tmp_path, d)
+    assert "not stopped" in info.value.message
+
+
+def test_every_toml_example_in_docs_loads(tmp_path):
+    text = (ROOT / "docs" / "scenarios.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in text.split("```toml\n")[1:]]
+    full = [b for b in blocks if b.lstrip().startswith(("name =", "# "))]
+    assert len(full) >= 2
+    for i, block in enumerate(full):
+        p = tmp_path / f"doc{i}.toml"
+        p.write_text(block)
+        load_scenario(p)
+    net = [b for b in full if "[network]" in b]
+    assert net and load_scenario(tmp_path / f"doc{full.index(net[0])}.toml").network is not None
