@@ -93,6 +93,19 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("agent", "swarm", "router"):  # own parsers, own flags
+        if argv[0] == "agent":
+            from .agent import main as agent_main
+
+            return agent_main(argv[1:])
+        if argv[0] == "swarm":
+            from .swarm import main as swarm_main
+
+            return swarm_main(argv[1:])
+        from .router import main as router_main
+
+        return router_main(argv[1:])
     p = _Parser(prog="ringleader", description="Decentralized formation control of mobile robots "
                 "(Rezaee & Abdollahi, IEEE TIE 2014).")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
@@ -102,6 +115,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     s.add_argument("--t-end", type=_number("--t-end"), help="override run.t_end")
     s.add_argument("--dt", type=_number("--dt"), help="override run.dt")
     s.add_argument("--no-plot", action="store_true", help="skip plot.png")
+    sub.add_parser("swarm", help="one process per robot over Zenoh (ringleader swarm -h)")
+    sub.add_parser("agent", help="one robot process (started by swarm; ringleader agent -h)")
+    sub.add_parser("router", help="a Zenoh router for robots on several machines")
     d = sub.add_parser("demo", help="the main job: the paper's Scenario 3, with a summary")
     d.add_argument("--out", help="output folder (default out/demo/)")
     args = p.parse_args(argv)

@@ -1,0 +1,250 @@
+"""``ringleader agent``: one robot, as its own OS process, over Zenoh.
+
+    ringleader agent --scenario FILE --id K --swarm NAME --listen tcp/127.0.0.1:PORT
+                     [--connect EP ...] [--t0 EPOCH] [--speed X] [--incarnation N]
+                     [--position X,Y] [--joining] [--stats-out FILE] [impairment flags]
+
+It integrates its own dynamics with the core every physics sub-step (its own state is always
+fresh) and runs the same per-robot controller as ``simulate``; what it knows of the others comes
+only from Zenoh messages, through its seeded receive path (docs/protocol.md). It exits by itself
+at the end of the mission (``run.t_end`` of the scenario, on its own clock), so no robot outlives
+its mission even if the orchestrator is gone.
+
+Mission time: t = (time.time() - t0) * speed + skew, with t0 the wall-clock instant of t = 0,
+given by --t0 or by the orchestrator's ``start`` command. Control ticks every
+``network.control_period`` of mission time. A process that was hung (SIGSTOP) for more than a few
+ticks and half a second does not replay them on resume: the robot stood still meanwhile and goes
+on from now. Shorter delays (a busy machine) are caught up tick by tick.
+
+Exit status: 0 at the end of the mission or when told to leave; 2 bad input; 1 an internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Optional, Sequence
+
+from .errors import ScenarioError
+
+__all__ = ["main", "add_impairment_flags", "impairment_overrides"]
+
+EXIT_BAD_INPUT = 2
+HANG_WALL_S = 0.5  # later than this (wall seconds, and > 5 ticks): we were hung (SIGSTOP)
+HANG_TICKS = 5
+
+
+class _Leave(Exception):
+    pass
+
+
+def add_impairment_flags(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("impairments (override the scenario's [network] defaults)")
+    g.add_argument("--loss", help="Bernoulli loss probability per message, e.g. 0.3")
+    g.add_argument("--latency", help="latency, mission time, e.g. 50ms")
+    g.add_argument("--jitter", help="jitter on top of latency, e.g. 10ms")
+    g.add_argument("--duplicate", help="duplication probability")
+    g.add_argument("--reorder", help="reordering probability")
+    g.add_argument("--burst", help="Gilbert-Elliott loss: P_ENTER,P_EXIT[,LOSS_BAD]")
+    g.add_argument("--seed", type=int, help="seed of every link's random stream")
+
+
+def impairment_overrides(args) -> tuple[dict, Optional[int]]:
+    """The impairment flags as LinkSpecCfg field overrides (ValueError with the flag named)."""
+    from .scenario import BurstCfg
+    from .transport.impair import parse_duration, parse_probability
+
+    out: dict = {}
+    for name, conv in (("loss", parse_probability), ("duplicate", parse_probability),
+                       ("reorder", parse_probability), ("latency", parse_duration),
+                       ("jitter", parse_duration)):
+        v = getattr(args, name, None)
+        if v is None:
+            continue
+        try:
+            out[name] = conv(v)
+        except ValueError as e:
+            raise ValueError(f"--{name}: {e}") from None
+    if getattr(args, "burst", None):
+        try:
+            parts = [parse_probability(x) for x in args.burst.split(",")]
+            if len(parts) not in (2, 3) or parts[0] <= 0 or parts[1] <= 0:
+                raise ValueError("expected P_ENTER,P_EXIT[,LOSS_BAD] with P_ENTER, P_EXIT > 0")
+        except ValueError as e:
+            raise ValueError(f"--burst: {e}") from None
+        out["burst"] = BurstCfg(parts[0], parts[1], parts[2] if len(parts) == 3 else 1.0, 0.0)
+    seed = getattr(args, "seed", None)
+    if seed is not None and seed < 0:
+        raise ValueError("--seed: must be >= 0")
+    return out, seed
+
+
+def _pair(s: str, flag: str) -> tuple[float, float]:
+    try:
+        a, b = (float(x) for x in s.split(","))
+    except ValueError:
+        raise ValueError(f"{flag}: expected X,Y, got {s!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise ValueError(f"{flag}: not finite: {s!r}")
+    return a, b
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ringleader agent", description="one robot process")
+    p.add_argument("--scenario", required=True)
+    p.add_argument("--id", type=int, required=True)
+    p.add_argument("--swarm", required=True, help="swarm name (the key-expression prefix)")
+    p.add_argument("--listen", action="append", default=[], help="Zenoh endpoint to listen on")
+    p.add_argument("--connect", action="append", default=[], help="Zenoh endpoint to connect to")
+    p.add_argument("--mode", default="peer", choices=["peer", "client"])
+    p.add_argument("--lease-ms", type=int, default=1000)
+    p.add_argument("--t0", type=float, help="wall-clock time (s since epoch) of mission t = 0")
+    p.add_argument("--start-timeout", type=float, default=120.0,
+                   help="wall seconds to wait for the orchestrator's start (without --t0)")
+    p.add_argument("--speed", type=float, default=1.0)
+    p.add_argument("--incarnation", type=int)
+    p.add_argument("--position", help="X,Y: start here at rest (add, restart)")
+    p.add_argument("--joining", action="store_true",
+                   help="join a running mission: adopt the leader copies heard first")
+    p.add_argument("--stats-out", help="write this robot's network statistics (JSON) at exit")
+    add_impairment_flags(p)
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    p = _parser()
+    args = p.parse_args(argv)
+    try:
+        return _run(args)
+    except ScenarioError as e:
+        print(f"ringleader agent {args.id}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ValueError as e:
+        print(f"ringleader agent {args.id}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _run(args) -> int:
+    from .runtime import NetworkModel, RobotRuntime, network_of
+    from .scenario import load_scenario
+    from .transport import codec
+    from .transport.zenoh_link import LinkConfig, SwarmLink
+
+    scn = load_scenario(args.scenario)
+    if not (args.speed > 0 and math.isfinite(args.speed)):
+        raise ValueError("--speed: must be > 0")
+    ids = {r.id for r in scn.robots} | {e.robot for e in scn.events if e.action == "add"}
+    if args.id not in ids:
+        raise ValueError(f"--id: robot {args.id} is not in {args.scenario}")
+    spec = next((r for r in scn.robots if r.id == args.id), None)
+    if args.position is not None:
+        pos, vel = _pair(args.position, "--position"), (0.0, 0.0)
+    elif spec is not None:
+        pos, vel = spec.position, spec.velocity
+    else:
+        ev = next(e for e in scn.events if e.action == "add" and e.robot == args.id)
+        pos, vel = ev.position, (0.0, 0.0)
+    cli, seed = impairment_overrides(args)
+    model = NetworkModel.from_scenario(scn, cli, seed)
+    net = network_of(scn)
+    skew = net.skew_of(args.id)
+    incarnation = args.incarnation if args.incarnation is not None else codec.default_incarnation()
+    rt = RobotRuntime(scn, args.id, position=pos, velocity=vel, incarnation=incarnation,
+                      impairments=model.config_for(args.id, sorted(ids)), joining=args.joining)
+
+    def on_term(signum, frame):
+        raise _Leave()
+
+    signal.signal(signal.SIGTERM, on_term)
+    signal.signal(signal.SIGINT, on_term)
+    period = rt.period
+    t_end = scn.run.t_end
+    link = SwarmLink(args.swarm, args.id,
+                     LinkConfig(listen=args.listen, connect=args.connect, mode=args.mode,
+                                lease_ms=args.lease_ms))
+    stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "lateness": [], "bad_control": 0}
+    now = 0.0
+    try:
+        t0 = args.t0
+        deadline = time.time() + args.start_timeout
+        while t0 is None:  # wait for the orchestrator's start (a deadline, not a blind sleep)
+            for raw in link.drain_control():
+                msg = codec.decode_control(raw)
+                if msg and msg.get("cmd") == "start" and codec.check_control(msg) is None:
+                    t0 = float(msg["t0"])
+            if t0 is None:
+                if time.time() > deadline:
+                    print(f"ringleader agent {args.id}: no start within {args.start_timeout} s",
+                          file=sys.stderr)
+                    return 1
+                time.sleep(0.005)
+        speed = args.speed
+        own_now = lambda: (time.time() - t0) * speed + skew  # noqa: E731
+        k = max(0, math.ceil(own_now() / period - 1e-9))
+        while True:
+            t_tick = k * period
+            if t_tick > t_end + 1e-9:
+                break
+            due = t0 + (t_tick - skew) / speed
+            wait = due - time.time()
+            if wait > 0:
+                time.sleep(wait)
+            wall = time.time()
+            late = wall - due
+            if late > HANG_WALL_S and late * speed > HANG_TICKS * period:
+                # We were hung (SIGSTOP): do not replay the missed ticks; the robot stood still.
+                # (Smaller delays, a busy machine, are caught up tick by tick without sleeping.)
+                stats["hangs"] += 1
+                k = math.ceil(own_now() / period - 1e-9)
+                rt.stand_still()
+                continue
+            stats["lateness"].append(late)
+            if late * speed > period:
+                stats["late_ticks"] += 1
+            for pid, alive in link.drain_presence():
+                rt.presence(pid, alive, t_tick)
+            for raw in link.drain_control():
+                msg = codec.decode_control(raw)
+                if msg is None or codec.check_control(msg) is not None:
+                    stats["bad_control"] += 1
+                    continue
+                try:
+                    if rt.control(msg, t_tick) == "leave":
+                        raise _Leave()
+                except ValueError:
+                    stats["bad_control"] += 1
+            for sid, payload in link.drain_states():
+                rt.offer(sid, payload, t_tick)
+            link.publish_state(rt.tick(t_tick, wall=wall))
+            stats["ticks"] += 1
+            now = t_tick
+            k += 1
+    except _Leave:
+        pass
+    finally:
+        try:  # say goodbye: peers forget us at once (no wait for liveliness or a timeout)
+            rt.status = codec.STATUS_LEAVING
+            link.publish_state(rt.tick(now, advance=False))
+        except Exception:  # noqa: BLE001 - the session may already be gone
+            pass
+        link.close()
+        if args.stats_out:
+            lat = sorted(stats.pop("lateness"))
+            out = rt.stats(now)
+            out.update(stats)
+            out["tick_lateness_p50_s"] = lat[len(lat) // 2] if lat else None
+            out["tick_lateness_p99_s"] = lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else None
+            tmp = Path(args.stats_out + ".tmp")
+            tmp.write_text(json.dumps(out, allow_nan=False, default=float) + "\n")
+            os.replace(tmp, args.stats_out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

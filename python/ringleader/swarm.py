@@ -1,0 +1,722 @@
+"""``ringleader swarm``: the orchestrator. One ``ringleader agent`` process per robot, a common
+clock, the scenario's events (faults included), and a record of every state message taken from
+its own observer subscription (never from the robots' memory).
+
+    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [--seed S] [impairment flags]
+
+Writes into DIR (default out/<name>-swarm/): trajectory.csv, metrics.json and plot.png as
+``simulate`` does, plus network.json and swarm.gif; each agent's log and statistics under
+DIR/agents/. Exits 0 on success, 2 on bad input, 1 if a robot process died without being told
+(or the swarm could not start). On Ctrl-C, SIGTERM or any failure it stops and reaps every process
+it started.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import secrets
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .errors import ScenarioError
+
+__all__ = ["main", "Orchestrator"]
+
+EXIT_BAD_INPUT = 2
+
+
+class _Stop(Exception):
+    pass
+
+
+@dataclass
+class _Agent:
+    rid: int
+    incarnation: int
+    proc: subprocess.Popen
+    endpoint: str
+    log: Path
+    stats: Path
+    told_to_die: bool = False
+    stopped: bool = False
+
+
+@dataclass
+class _Record:
+    """What the observer saw of one robot: rows [t_true, x, y, vx, vy, status, lx, ly, lvx, lvy,
+    incarnation, seq, recv_wall]."""
+
+    rows: list = field(default_factory=list)
+
+
+def _sanitize(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_-]", "-", name)[:40] or "swarm"
+
+
+class Orchestrator:
+    def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
+                 flags: list[str], router: Optional[str] = None, progress: bool = True,
+                 gif: bool = True, lease_ms: int = 1000) -> None:
+        from .runtime import NetworkModel, network_of
+
+        self.scn = scn
+        self.out = out
+        self.speed = speed
+        self.flags = flags
+        self.router = router
+        self.progress = progress
+        self.gif = gif
+        self.lease_ms = lease_ms
+        self.net = network_of(scn)
+        self.model = NetworkModel.from_scenario(scn, cli_spec, seed)
+        self.swarm = f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
+        self.ids = sorted({r.id for r in scn.robots} |
+                          {e.robot for e in scn.events if e.action == "add"})
+        self.agents: dict[int, _Agent] = {}
+        self.dead_agents: list[_Agent] = []
+        self.records: dict[int, _Record] = {}
+        self.presence_log: list[tuple[float, int, bool]] = []
+        self.event_log: list[dict] = []
+        self.unexpected: list[str] = []
+        self.observer_rejects: dict[str, int] = {}
+        self.t0: Optional[float] = None
+        self.link = None
+        self.spawned = 0
+
+    # -- processes -----------------------------------------------------------------------------
+    def _spawn(self, rid: int, *, position=None, joining=False) -> _Agent:
+        from .transport.zenoh_link import free_port, limit_runtime_threads
+
+        prev = self.agents.get(rid)
+        inc = (prev.incarnation + 1) if prev else 1
+        for a in self.dead_agents:
+            if a.rid == rid:
+                inc = max(inc, a.incarnation + 1)
+        port = free_port()
+        ep = f"tcp/127.0.0.1:{port}"
+        adir = self.out / "agents"
+        adir.mkdir(parents=True, exist_ok=True)
+        log = adir / f"robot{rid}-{inc}.log"
+        stats = adir / f"robot{rid}-{inc}.json"
+        connect = [self.router] if self.router else [self.observer_ep]
+        others = [a.endpoint for a in self.agents.values() if a.proc.poll() is None][-2:]
+        cmd = [sys.executable, "-m", "ringleader.agent", "--scenario", self.scn.path,
+               "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
+               "--speed", repr(self.speed), "--incarnation", str(inc),
+               "--stats-out", str(stats), "--lease-ms", str(self.lease_ms), *self.flags]
+        for c in connect + others:
+            cmd += ["--connect", c]
+        if position is not None:
+            cmd += ["--position", f"{position[0]!r},{position[1]!r}"]
+        if joining:
+            cmd.append("--joining")
+        if self.t0 is not None:
+            cmd += ["--t0", repr(self.t0)]
+        fh = open(log, "wb")
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh, stderr=subprocess.STDOUT,
+                                env=limit_runtime_threads())
+        fh.close()
+        a = _Agent(rid, inc, proc, ep, log, stats)
+        self.agents[rid] = a
+        self.spawned += 1
+        return a
+
+    def _kill(self, rid: int, why: str) -> Optional[_Agent]:
+        a = self.agents.pop(rid, None)
+        if a is None:
+            return None
+        a.told_to_die = True
+        if a.stopped:
+            self._signal(a, signal.SIGCONT)
+        self._signal(a, signal.SIGKILL)
+        try:
+            a.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pass
+        self.dead_agents.append(a)
+        return a
+
+    @staticmethod
+    def _signal(a: _Agent, sig) -> None:
+        try:
+            a.proc.send_signal(sig)
+        except ProcessLookupError:
+            pass
+
+    def reap_all(self, grace: float = 3.0) -> None:
+        """Stop every process we started: SIGCONT (if stopped), SIGTERM, then SIGKILL."""
+        live = [a for a in list(self.agents.values()) + self.dead_agents if a.proc.poll() is None]
+        for a in live:
+            a.told_to_die = True
+            self._signal(a, signal.SIGCONT)
+            self._signal(a, signal.SIGTERM)
+        deadline = time.time() + grace
+        for a in live:
+            try:
+                a.proc.wait(timeout=max(0.05, deadline - time.time()))
+            except subprocess.TimeoutExpired:
+                self._signal(a, signal.SIGKILL)
+                try:
+                    a.proc.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    pass
+
+    def _check_children(self) -> None:
+        for rid, a in list(self.agents.items()):
+            rc = a.proc.poll()
+            if rc is not None and not a.told_to_die:
+                mission_over = self.mission_time() >= self.scn.run.t_end
+                if rc != 0 or not mission_over:
+                    self.unexpected.append(
+                        f"robot {rid} (incarnation {a.incarnation}) exited with status {rc} at "
+                        f"mission time {self.mission_time():.2f} without being told "
+                        f"(log: {a.log})")
+                self.agents.pop(rid)
+                self.dead_agents.append(a)
+
+    # -- clock -----------------------------------------------------------------------------------
+    def mission_time(self) -> float:
+        return -math.inf if self.t0 is None else (time.time() - self.t0) * self.speed
+
+    def _wall_of(self, t: float) -> float:
+        return self.t0 + t / self.speed
+
+    # -- observer ------------------------------------------------------------------------------
+    def _observe(self) -> None:
+        from .transport import codec
+
+        now_wall = time.time()
+        for key, payload in self.link.drain_states_raw():
+            sid = codec.id_from_key(key)
+            st = codec.decode(payload, sid if sid is not None else 0)
+            if isinstance(st, codec.Reject):
+                self.observer_rejects[st.value] = self.observer_rejects.get(st.value, 0) + 1
+                continue
+            t_true = st.t - self.net.skew_of(st.id)
+            rec = self.records.setdefault(st.id, _Record())
+            rec.rows.append((t_true, st.x, st.y, st.vx, st.vy, st.status, st.lx, st.ly, st.lvx,
+                             st.lvy, st.incarnation, st.seq, now_wall))
+        t = self.mission_time()
+        for rid, alive in self.link.drain_presence():
+            self.presence_log.append((t, rid, alive))
+
+    def _send(self, target: str, msg: dict, times: int = 2) -> None:
+        from .transport import codec
+
+        raw = codec.encode_control(msg)
+        for _ in range(times):
+            self.link.send_control(target, raw)
+
+    # -- events ----------------------------------------------------------------------------------
+    def _last_position(self, rid: int):
+        rec = self.records.get(rid)
+        if rec and rec.rows:
+            r = rec.rows[-1]
+            return (r[1], r[2])
+        spec = next((r for r in self.scn.robots if r.id == rid), None)
+        return spec.position if spec else (0.0, 0.0)
+
+    def _apply(self, ev) -> None:
+        t = self.mission_time()
+        entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
+        a = self.agents.get(ev.robot)
+        if ev.action == "kill":
+            self._kill(ev.robot, "kill")
+        elif ev.action in ("freeze", "unfreeze"):
+            self._send(str(ev.robot), {"cmd": ev.action})
+        elif ev.action == "stop" and a is not None:
+            self._signal(a, signal.SIGSTOP)
+            a.stopped = True
+        elif ev.action == "resume" and a is not None:
+            self._signal(a, signal.SIGCONT)
+            a.stopped = False
+        elif ev.action == "add":
+            self._spawn(ev.robot, position=ev.position, joining=True)
+        elif ev.action == "restart":
+            pos = ev.position if ev.position is not None else self._last_position(ev.robot)
+            self._kill(ev.robot, "restart")
+            self._spawn(ev.robot, position=pos, joining=True)
+            entry["position"] = list(pos)
+        elif ev.action == "partition":
+            self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
+                               "oneway": bool(ev.oneway)})
+        elif ev.action == "heal":
+            self._send("all", {"cmd": "heal"})
+        elif ev.action == "impair":
+            self.model.apply_impair(ev)
+            for rid in list(self.agents):
+                self._send(str(rid), {"cmd": "impair",
+                                      "spec": self.model.config_for(rid, self.ids).to_dict()})
+        self.event_log.append(entry)
+
+    # -- progress ------------------------------------------------------------------------------
+    def _progress_line(self) -> str:
+        from .metrics import formation_shape
+
+        t = self.mission_time()
+        pos, ids, st = [], [], []
+        for rid, rec in self.records.items():
+            if rid in self.agents and rec.rows and t - rec.rows[-1][0] < 1.0:
+                r = rec.rows[-1]
+                ids.append(rid)
+                pos.append((r[1], r[2]))
+                st.append(r[5])
+        err = "-"
+        if len(ids) >= 2:
+            lead = [self.records[i].rows[-1][6:8] for i in ids]
+            c = np.mean(np.array(lead), axis=0)
+            allids = np.array([0] + ids)
+            allpos = np.vstack([c, np.array(pos)])
+            status = np.array([0] + [min(s, 1) for s in st], dtype=np.int8)
+            sh = formation_shape(allids, allpos, status, True)
+            e = max(sh.side_spread, sh.radius_spread)
+            err = f"{e:.1%}" if e == e else "-"
+        return (f"[swarm] t = {max(t, 0.0):7.2f} / {self.scn.run.t_end:g}  robots alive "
+                f"{len(self.agents)}  messages seen {sum(len(r.rows) for r in self.records.values())}"
+                f"  formation error {err}")
+
+    # -- the run ---------------------------------------------------------------------------------
+    def run(self) -> int:
+        from .transport.zenoh_link import LinkConfig, SwarmLink, free_port
+
+        self.out.mkdir(parents=True, exist_ok=True)
+        port = free_port()
+        self.observer_ep = f"tcp/127.0.0.1:{port}"
+        self.link = SwarmLink(self.swarm, None,
+                              LinkConfig(listen=[self.observer_ep],
+                                         connect=[self.router] if self.router else [],
+                                         lease_ms=self.lease_ms))
+        try:
+            for r in self.scn.robots:
+                self._spawn(r.id)
+            # Everyone up? (liveliness tokens seen by the observer, with a deadline)
+            want = {r.id for r in self.scn.robots}
+            seen: set = set()
+            deadline = time.time() + 30.0 + 0.5 * len(want)
+            while seen != want:
+                for rid, alive in self.link.drain_presence():
+                    (seen.add if alive else seen.discard)(rid)
+                self._check_children()
+                if self.unexpected:
+                    raise _Stop()
+                if time.time() > deadline:
+                    self.unexpected.append(f"robots {sorted(want - seen)} did not come up in time")
+                    raise _Stop()
+                time.sleep(0.01)
+            self.t0 = time.time() + 0.3
+            self._send("all", {"cmd": "start", "t0": self.t0}, times=3)
+            if self.progress:
+                print(f"[swarm] {len(want)} robot processes up (swarm '{self.swarm}'), "
+                      f"speed x{self.speed:g}; writing to {self.out}", flush=True)
+            events = list(self.scn.events)
+            t_end = self.scn.run.t_end
+            last_progress = 0.0
+            started: set = set()
+            while True:
+                t = self.mission_time()
+                if t < 0.5 and started != want:  # repeat start until every robot publishes
+                    started = {rid for rid, rec in self.records.items() if rec.rows}
+                    if t > 0.05:
+                        self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
+                while events and t >= events[0].t:
+                    self._apply(events.pop(0))
+                self._observe()
+                self._check_children()
+                if self.unexpected:
+                    raise _Stop()
+                if self.progress and time.time() - last_progress >= 1.0:
+                    last_progress = time.time()
+                    print(self._progress_line(), flush=True)
+                if t >= t_end:
+                    break
+                nxt = self._wall_of(events[0].t) if events else self._wall_of(t_end)
+                time.sleep(max(0.0, min(0.02, nxt - time.time())))
+            # The agents leave by themselves at t_end; collect their last words.
+            deadline = time.time() + 10.0
+            while any(a.proc.poll() is None for a in self.agents.values()):
+                self._observe()
+                if time.time() > deadline:
+                    break
+                time.sleep(0.02)
+            self._observe()
+            for a in list(self.agents.values()):
+                rc = a.proc.poll()
+                if rc not in (0, None):
+                    self.unexpected.append(f"robot {a.rid} exited with status {rc} (log: {a.log})")
+        except _Stop:
+            pass
+        finally:
+            self.reap_all()
+            self.link.close()
+        return 1 if self.unexpected else 0
+
+
+# -- results ----------------------------------------------------------------------------------
+
+def build_trajectory(orc: Orchestrator):
+    """trajectory rows from what the observer saw: at each sample time, every robot whose token
+    was up and whose latest message is at most one silent_timeout old; id 0 = the mean of the
+    active robots' leader copies. Also the copies' spread per sample."""
+    from .metrics import Trajectory
+
+    scn = orc.scn
+    ts = max(scn.run.sample, orc.net.control_period)
+    n = int(math.floor(scn.run.t_end / ts + 1e-9))
+    times = np.arange(n + 1) * ts
+    alive_at = _alive_intervals(orc)
+    per: dict[int, np.ndarray] = {}
+    for rid, rec in orc.records.items():
+        if rec.rows:
+            a = np.array(rec.rows, dtype=np.float64)
+            per[rid] = a[np.argsort(a[:, 0], kind="stable")]
+    rows_t, rows_id, rows_p, rows_v, rows_s = [], [], [], [], []
+    spread = []
+    has_leader = scn.leader is not None
+    for t in times:
+        ids, ps, vs, ss, leads = [], [], [], [], []
+        for rid in sorted(per):
+            a = per[rid]
+            k = int(np.searchsorted(a[:, 0], t + 1e-9, side="right")) - 1
+            if k < 0 or t - a[k, 0] > orc.net.silent_timeout or not _alive(alive_at, rid, t):
+                continue
+            r = a[k]
+            if int(r[5]) == 2:  # leaving
+                continue
+            ids.append(rid)
+            ps.append((r[1], r[2]))
+            vs.append((r[3], r[4]))
+            ss.append(int(r[5]))
+            if int(r[5]) == 0:
+                leads.append((r[6], r[7], r[8], r[9]))
+        if has_leader and leads:
+            L = np.array(leads)
+            c = L.mean(axis=0)
+            spread.append((t, float(np.max(np.linalg.norm(L[:, :2] - c[:2], axis=1)))))
+            rows_t.append(t); rows_id.append(0); rows_p.append(tuple(c[:2])); rows_v.append(tuple(c[2:]))
+            rows_s.append(0)
+        for rid, p, v, s in zip(ids, ps, vs, ss):
+            rows_t.append(t); rows_id.append(rid); rows_p.append(p); rows_v.append(v); rows_s.append(s)
+    traj = Trajectory(t=np.array(rows_t), ids=np.array(rows_id, dtype=np.int64),
+                      pos=np.array(rows_p).reshape(-1, 2), vel=np.array(rows_v).reshape(-1, 2),
+                      status=np.array(rows_s, dtype=np.int8))
+    return traj, spread
+
+
+def _alive_intervals(orc: Orchestrator) -> dict:
+    iv: dict[int, list] = {}
+    for t, rid, alive in orc.presence_log:
+        iv.setdefault(rid, []).append((t, alive))
+    return iv
+
+
+def _alive(iv: dict, rid: int, t: float) -> bool:
+    ev = iv.get(rid)
+    if not ev:
+        return True  # never saw a token change: trust the messages
+    state = False
+    for te, alive in ev:
+        if te > t:
+            break
+        state = alive
+    return state or ev[0][0] > t  # before the first event we knew of: alive if messages say so
+
+
+def _pct(xs, q):
+    xs = [x for x in xs if x is not None]
+    return float(np.percentile(xs, q)) if xs else None
+
+
+def network_report(orc: Orchestrator, traj, spread) -> dict:
+    from .metrics import time_to_formation
+
+    stats = []
+    for f in sorted((orc.out / "agents").glob("robot*.json")):
+        try:
+            stats.append(json.loads(f.read_text()))
+        except (OSError, ValueError):
+            pass
+    links: dict = {}
+    for s in stats:
+        for k, v in s.get("receive_path", {}).items():
+            d = links.setdefault(k, {})
+            for kk, vv in v.items():
+                if isinstance(vv, (int, float)):
+                    d[kk] = d.get(kk, 0) + vv
+    sent = {}
+    for s in stats:
+        sent[str(s["id"])] = sent.get(str(s["id"]), 0) + int(s.get("sent", 0))
+    rejected: dict = {}
+    for s in stats:
+        for k, v in s.get("peers", {}).get("rejected", {}).items():
+            rejected[k] = rejected.get(k, 0) + v
+    offered = sum(v.get("offered", 0) for v in links.values())
+    delivered = sum(v.get("delivered", 0) for v in links.values())
+    faults = []
+    for e in orc.event_log:
+        if e["action"] not in ("kill", "stop", "restart", "partition"):
+            continue
+        t_ev = e["applied_at"]
+        notice = []
+        for s in stats:
+            skew = orc.net.skew_of(s["id"])
+            for f in s.get("forgotten", []):
+                if e["robot"] and f["peer"] != e["robot"]:
+                    continue
+                tf = f["t"] - skew
+                if tf >= t_ev - 1e-9:
+                    notice.append(tf - t_ev)
+                    break
+        reform = time_to_formation(traj, since=e["t"], tol=0.12)
+        faults.append({**e, "noticed_after_s": {"min": min(notice) if notice else None,
+                                                  "max": max(notice) if notice else None,
+                                                  "robots": len(notice)},
+                       "reformed_after_s": (reform - e["t"]) if reform is not None else None})
+    sp = [s for _, s in spread]
+    return {
+        "swarm": orc.swarm,
+        "speed": orc.speed,
+        "control_period_s": orc.net.control_period,
+        "silent_timeout_s": orc.net.silent_timeout,
+        "processes_spawned": orc.spawned,
+        "unexpected_deaths": orc.unexpected,
+        "messages_observed": {str(k): len(v.rows) for k, v in sorted(orc.records.items())},
+        "observer_rejected": orc.observer_rejects,
+        "sent": sent,
+        "offered": offered,
+        "delivered": delivered,
+        "delivery_ratio": (delivered / offered) if offered else None,
+        "rejected": rejected,
+        "links": dict(sorted(links.items())),
+        "state_age_s": {"p50": _pct([s.get("age_p50") for s in stats], 50),
+                        "p99": _pct([s.get("age_p99") for s in stats], 99)},
+        "tick_lateness_s": {"p50": _pct([s.get("tick_lateness_p50_s") for s in stats], 50),
+                            "p99": _pct([s.get("tick_lateness_p99_s") for s in stats], 99)},
+        "leader_copy_spread": {"max": max(sp) if sp else None, "p99": _pct(sp, 99),
+                               "final": sp[-1] if sp else None},
+        "faults": faults,
+        "events": orc.event_log,
+        "agents": [{"id": s["id"], "incarnation": s["incarnation"], "sent": s.get("sent"),
+                    "ticks": s.get("ticks"), "hangs": s.get("hangs"),
+                    "age_p99": s.get("age_p99")} for s in stats],
+    }
+
+
+def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120) -> None:
+    """An animation of the run: robots (dots), leader (x), obstacles, the last few seconds' trails."""
+    from matplotlib.animation import PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    from .plot import robot_color
+
+    times = traj.times()
+    if times.size == 0:
+        return
+    pick = np.unique(np.linspace(0, times.size - 1, min(frames, times.size)).astype(int))
+    lo = traj.pos.min(axis=0) - 2
+    hi = traj.pos.max(axis=0) + 2
+    fig = Figure(figsize=(5, 5), dpi=60)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(111)
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, str(path), dpi=60):
+        for k in pick:
+            t = times[k]
+            ax.clear()
+            ax.set_xlim(lo[0], hi[0])
+            ax.set_ylim(lo[1], hi[1])
+            ax.set_aspect("equal")
+            for o in scn.obstacles:
+                ax.add_patch(Rectangle((o.center[0] - o.half_size[0], o.center[1] - o.half_size[1]),
+                                       2 * o.half_size[0], 2 * o.half_size[1], color="0.6"))
+            ids, pos, vel, st = traj.at(t)
+            for rid in ids:
+                tt, pp, _ = traj.path(int(rid))
+                m = (tt <= t) & (tt >= t - 5.0)
+                if rid == 0:
+                    ax.plot(pp[m, 0], pp[m, 1], "k--", lw=0.8)
+                else:
+                    ax.plot(pp[m, 0], pp[m, 1], "-", lw=0.8, color=robot_color(int(rid)))
+            for rid, p, s in zip(ids, pos, st):
+                if rid == 0:
+                    ax.plot(p[0], p[1], "kx", ms=8)
+                else:
+                    ax.plot(p[0], p[1], "o" if s == 0 else "s", ms=7, color=robot_color(int(rid)))
+            ax.set_title(f"{scn.name}: t = {t:.1f}, {int(np.sum(ids > 0))} robots")
+            writer.grab_frame()
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    from .agent import add_impairment_flags, impairment_overrides
+
+    p = argparse.ArgumentParser(prog="ringleader swarm",
+                                description="one process per robot over Zenoh, faults injected")
+    p.add_argument("scenario")
+    p.add_argument("--out", help="output folder (default out/<name>-swarm/)")
+    p.add_argument("--speed", type=float, default=1.0, help="mission time / wall time")
+    p.add_argument("--router", help="connect everything through this Zenoh router endpoint")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--no-gif", action="store_true")
+    add_impairment_flags(p)
+    args = p.parse_args(argv)
+    return run_swarm(args)
+
+
+def _flags_from(args) -> list[str]:
+    out = []
+    for name in ("loss", "latency", "jitter", "duplicate", "reorder", "burst"):
+        v = getattr(args, name, None)
+        if v is not None:
+            out += [f"--{name}", str(v)]
+    if getattr(args, "seed", None) is not None:
+        out += ["--seed", str(args.seed)]
+    return out
+
+
+def run_swarm(args, *, summary: bool = True) -> int:
+    from .agent import impairment_overrides
+    from .output import write_trajectory_csv
+    from .scenario import load_scenario
+
+    try:
+        scn = load_scenario(args.scenario)
+        if not (args.speed > 0 and math.isfinite(args.speed)):
+            raise ValueError("--speed: must be a number > 0")
+        cli, seed = impairment_overrides(args)
+    except (ScenarioError, ValueError) as e:
+        print(f"ringleader: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
+    orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
+                       flags=_flags_from(args), router=args.router, progress=not args.quiet,
+                       gif=not args.no_gif)
+
+    def on_signal(signum, frame):
+        raise KeyboardInterrupt()
+
+    old = signal.signal(signal.SIGTERM, on_signal)
+    wall0 = time.time()
+    try:
+        rc = orc.run()
+    except KeyboardInterrupt:
+        orc.reap_all()
+        print("ringleader swarm: interrupted; every robot process was stopped", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    for msg in orc.unexpected:
+        print(f"ringleader swarm: {msg}", file=sys.stderr)
+    traj, spread = build_trajectory(orc)
+    if traj.n_samples == 0:
+        print("ringleader swarm: no state message was observed", file=sys.stderr)
+        return 1
+    res = _SwarmResult(scn, traj, orc)
+    from .output import write_results
+
+    m = write_results(res, out, plot=True)
+    net = network_report(orc, traj, spread)
+    m["network"] = {k: net[k] for k in ("delivery_ratio", "state_age_s", "leader_copy_spread")}
+    with open(out / "network.json", "w", encoding="utf-8") as f:
+        json.dump(net, f, indent=2, sort_keys=True, allow_nan=False, default=_json_default)
+        f.write("\n")
+    if orc.gif:
+        write_gif(traj, scn, out / "swarm.gif")
+    if summary:
+        print(_summary(scn, m, net, out, time.time() - wall0, orc))
+    return rc
+
+
+def _json_default(o):
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    raise TypeError(type(o))
+
+
+class _SwarmResult:
+    """What output.write_results needs, from a swarm run."""
+
+    def __init__(self, scn, traj, orc: Orchestrator) -> None:
+        self.scenario = scn
+        self.traj = traj
+        self.dt = orc.net.control_period
+        self.t_end = float(traj.times()[-1])
+        self.events = [{"t": e["t"], "action": e["action"], "robot": e["robot"]}
+                       for e in orc.event_log]
+        self.stats = {"min_pair_distance": _min_pair(traj), "min_clearance": _clearance(traj, scn),
+                      "inside_ellipse_steps": 0, "nonfinite_steps": 0}
+        self.wall_s = 0.0
+
+
+def _min_pair(traj) -> float:
+    best = math.inf
+    for t, ids, pos, vel, st in traj.samples():
+        p = pos[ids > 0]
+        if len(p) >= 2:
+            d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+            d[np.diag_indices(len(p))] = math.inf
+            best = min(best, float(d.min()))
+    return best
+
+
+def _clearance(traj, scn) -> list:
+    out = []
+    robots = traj.ids > 0
+    p = traj.pos[robots]
+    for o in scn.obstacles:
+        d = np.abs(p - np.array(o.center)) - np.array(o.half_size)
+        d = np.maximum(d, 0.0)
+        out.append(float(np.min(np.hypot(d[:, 0], d[:, 1]))) if len(p) else math.inf)
+    return out
+
+
+def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
+    sides = m.get("final_sides") or []
+    lines = [
+        f"{scn.name}: {orc.spawned} robot processes over Zenoh, mission t = 0 .. "
+        f"{scn.run.t_end:g} at x{orc.speed:g} in {wall:.1f} s wall",
+        f"  robots at the end: {m['final_robot_ids']} (active {m['final_active_ids']})",
+        "  final sides: " + ", ".join(f"{s:.3f}" for s in sides)
+        + (f"  (spread {m['final_side_spread']:.1%})" if m.get("final_side_spread") is not None else ""),
+    ]
+    if m.get("min_clearance"):
+        lines.append("  least clearance to each obstacle: "
+                     + ", ".join(f"{c:.3f}" for c in m["min_clearance"])
+                     + ("  (COLLIDED)" if m.get("collided") else "  (never touched)"))
+    dr = net.get("delivery_ratio")
+    lines.append(f"  delivery after impairments: {dr:.1%}" if dr is not None else "  delivery: -")
+    age = net["state_age_s"]
+    if age["p50"] is not None:
+        lines.append(f"  age of neighbour states used: p50 {age['p50']:.3f}, p99 {age['p99']:.3f} "
+                     "(mission s)")
+    ls = net["leader_copy_spread"]
+    if ls["max"] is not None:
+        lines.append(f"  leader copies apart by at most {ls['max']:.4f} (p99 {ls['p99']:.4f})")
+    for f in net["faults"]:
+        na = f["noticed_after_s"]
+        ra = f["reformed_after_s"]
+        lines.append(f"  {f['action']} robot {f['robot']} at t = {f['t']:g}: noticed after "
+                     + (f"{na['max']:.3f}" if na["max"] is not None else "-")
+                     + " s, re-formed after " + (f"{ra:.1f} s" if ra is not None else "-"))
+    if orc.unexpected:
+        lines.append(f"  UNEXPECTED: {len(orc.unexpected)} robot process(es) died")
+    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, network.json, plot.png"
+                 + (", swarm.gif" if orc.gif else ""))
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

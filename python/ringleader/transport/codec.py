@@ -1,0 +1,274 @@
+"""Wire formats of the decentralized runtime (docs/protocol.md). Pure Python, no Zenoh.
+
+State message v1: little-endian, exactly 112 bytes, ``struct`` format ``<2sBBHHIIdddddddddddd``::
+
+    off size field        type  meaning
+      0   2  magic        2s    b"RL"
+      2   1  version      u8    1
+      3   1  status       u8    0 active, 1 frozen, 2 leaving
+      4   2  id           u16   sender's robot id, >= 1 (must equal the id in the key)
+      6   2  flags        u16   reserved, 0 (nonzero: MALFORMED)
+      8   4  incarnation  u32   sender's process incarnation (larger = newer)
+     12   4  seq          u32   per-incarnation sequence number (strictly increasing)
+     16   8  t            f64   sender's mission time (includes the sender's clock skew)
+     24   8  x, 32 y, 40 vx, 48 vy   f64  sender's state
+     56   8  q            f64   charge, >= 0
+     64   8  r_min        f64   sender's least obstacle radius r_k, +inf if none, >= 0
+     72   8  lx, 80 ly, 88 lvx, 96 lvy  f64  sender's copy of the virtual leader
+    104   8  wall         f64   sender's time.time() at send (latency statistics only)
+
+``decode`` returns a :class:`State` (a namedtuple: cheap to build, attribute access) or a
+:class:`Reject` member; it never raises. Test with ``type(m) is State`` (fastest) or
+``isinstance(m, Reject)``.
+
+Control messages (orchestrator -> agents, low rate): a UTF-8 JSON object with a string ``"cmd"``,
+at most 64 KiB.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import math
+import struct
+import time
+from collections import namedtuple
+from typing import Optional, Union
+
+__all__ = [
+    "MAGIC",
+    "VERSION",
+    "STATE_SIZE",
+    "STATE_STRUCT",
+    "STATUS_ACTIVE",
+    "STATUS_FROZEN",
+    "STATUS_LEAVING",
+    "CONTROL_MAX_BYTES",
+    "CONTROL_COMMANDS",
+    "State",
+    "Reject",
+    "encode",
+    "decode",
+    "encode_control",
+    "decode_control",
+    "check_control",
+    "swarm_prefix",
+    "key_for",
+    "id_from_key",
+    "default_incarnation",
+]
+
+MAGIC = b"RL"
+VERSION = 1
+STATUS_ACTIVE = 0
+STATUS_FROZEN = 1
+STATUS_LEAVING = 2
+MAX_ID = 0xFFFF
+MAX_U32 = 0xFFFFFFFF
+
+STATE_STRUCT = struct.Struct("<2sBBHHIIdddddddddddd")
+STATE_SIZE = STATE_STRUCT.size
+assert STATE_SIZE == 112
+
+CONTROL_MAX_BYTES = 64 * 1024
+CONTROL_COMMANDS = frozenset({"start", "freeze", "unfreeze", "impair", "partition", "heal", "leave"})
+
+# The decoded state: every wire field in wire order (magic is always b"RL", version 1 and flags 0
+# here), so building it is one tuple copy of the unpacked record, no per-field work.
+State = namedtuple(
+    "State",
+    "magic version status id flags incarnation seq t x y vx vy q r_min lx ly lvx lvy wall",
+)
+State.__doc__ = "A decoded, validated state message (version 1). See the module docstring."
+
+
+class Reject(enum.Enum):
+    """Why a message was not used. decode() returns the first five codec reasons; PeerTable
+    (knowledge.py) adds REPLAYED and SELF. The value is the counter name in statistics."""
+
+    TRUNCATED = "truncated"  # shorter than 112 bytes
+    OVERSIZED = "oversized"  # longer than 112 bytes
+    MALFORMED = "malformed"  # bad magic/version/status/flags, id 0, negative q or r_min, not bytes
+    NONFINITE = "nonfinite"  # NaN/Inf in a float field (r_min: +inf allowed)
+    SPOOFED = "spoofed"      # id in the payload differs from the id named by the key
+    REPLAYED = "replayed"    # old incarnation, or same incarnation and seq <= last accepted
+    SELF = "self"            # a message carrying the receiver's own id
+
+
+_unpack = STATE_STRUCT.unpack
+_pack = STATE_STRUCT.pack
+_tuple_new = tuple.__new__
+_isfinite = math.isfinite
+_INF = math.inf
+_TRUNCATED = Reject.TRUNCATED
+_OVERSIZED = Reject.OVERSIZED
+_MALFORMED = Reject.MALFORMED
+_NONFINITE = Reject.NONFINITE
+_SPOOFED = Reject.SPOOFED
+
+
+def encode(id, incarnation, seq, t, x, y, vx, vy, q, r_min, lx, ly, lvx, lvy,
+           status=STATUS_ACTIVE, wall=0.0) -> bytes:
+    """Pack one state message (112 bytes). Raises struct.error for out-of-range integers; the
+    sender is trusted not to send non-finite floats (a receiver rejects them anyway)."""
+    return _pack(MAGIC, VERSION, status, id, 0, incarnation, seq, t, x, y, vx, vy, q, r_min,
+                 lx, ly, lvx, lvy, wall)
+
+
+def _nonfinite(v) -> bool:
+    # Slow path, only when the fast sum test below failed (a bad value, or finite values whose
+    # sum overflowed). Fields: v[7:13] = t x y vx vy q, v[13] = r_min, v[14:19] = lx..wall.
+    for i in (7, 8, 9, 10, 11, 12, 14, 15, 16, 17, 18):
+        if not _isfinite(v[i]):
+            return True
+    r = v[13]
+    return r != r or r == -_INF
+
+
+def decode(payload, key_id: Optional[int] = None) -> Union[State, Reject]:
+    """Validate and decode a state message. ``key_id``: the robot id named by the key expression
+    the message arrived on (None skips the spoof check). Never raises.
+
+    Checks in order: size (TRUNCATED / OVERSIZED), header (MALFORMED: magic, version, status,
+    flags, id 0), SPOOFED, NONFINITE, value ranges (MALFORMED: q < 0, r_min < 0)."""
+    try:
+        n = len(payload)
+        if n != 112:
+            return _TRUNCATED if n < 112 else _OVERSIZED
+        v = _unpack(payload)
+    except (TypeError, struct.error, ValueError):
+        return _MALFORMED
+    mg, ver, status, i, flags, inc, seq, t, x, y, vx, vy, q, r, lx, ly, lvx, lvy, w = v
+    if mg != b"RL" or ver != 1 or status > 2 or flags or not i:
+        return _MALFORMED
+    if key_id is not None and i != key_id:
+        return _SPOOFED
+    # Fast finiteness test: a sum of finite values minus itself is 0.0; any NaN/Inf makes it
+    # NaN. An overflowing sum of finite values gives NaN too: the slow path decides then.
+    s = t + x + y + vx + vy + q + lx + ly + lvx + lvy + w
+    if s - s != 0.0 or r != r or r == -_INF:
+        if _nonfinite(v):
+            return _NONFINITE
+    if q < 0.0 or r < 0.0:
+        return _MALFORMED
+    return _tuple_new(State, v)
+
+
+def default_incarnation() -> int:
+    """An incarnation for a process that was given none: tenths of a second since
+    2025-01-01 UTC (increases across restarts more than 0.1 s apart; fits u32 until 2038).
+    Prefer an orchestrator-assigned, strictly increasing restart counter."""
+    return max(1, int((time.time() - 1735689600.0) * 10.0)) & MAX_U32
+
+
+# -- key expressions ----------------------------------------------------------------------------
+
+_BAD_CHUNK_CHARS = frozenset("/*$?#")
+
+
+def swarm_prefix(swarm: str) -> str:
+    """``ringleader/<swarm>``; swarm must be a non-empty key chunk without / * $ ? #."""
+    if not isinstance(swarm, str) or not swarm or any(c in _BAD_CHUNK_CHARS for c in swarm) \
+            or swarm != swarm.strip():
+        raise ValueError(f"invalid swarm name {swarm!r}: a non-empty name without / * $ ? # "
+                         "or surrounding spaces")
+    return f"ringleader/{swarm}"
+
+
+def key_for(prefix: str, id, kind: str = "state") -> str:
+    """``<prefix>/<kind>/<id>``, prefix = ``ringleader/<swarm>``; kind one of state, alive, ctl.
+    For ctl, id may be the string "all"."""
+    if kind == "ctl" and id == "all":
+        return f"{prefix}/ctl/all"
+    if isinstance(id, bool) or not isinstance(id, int) or not 1 <= id <= MAX_ID:
+        raise ValueError(f"robot id must be an int in 1..65535, got {id!r}")
+    return f"{prefix}/{kind}/{id}"
+
+
+def id_from_key(key, prefix: Optional[str] = None) -> Optional[int]:
+    """The robot id named by the last chunk of a key (canonical decimal 1..65535, no sign, no
+    leading zero), or None. With ``prefix`` (e.g. ``ringleader/s/state``) the key must be exactly
+    ``<prefix>/<id>``. Never raises."""
+    if not isinstance(key, str):
+        if key is None or isinstance(key, (bytes, bytearray, memoryview, int, float)):
+            return None
+        try:  # e.g. a zenoh.KeyExpr
+            key = str(key)
+        except Exception:
+            return None
+    head, sep, tail = key.rpartition("/")
+    if prefix is not None and (not sep or head != prefix):
+        return None
+    if not (0 < len(tail) <= 5 and tail.isascii() and tail.isdigit()) or tail[0] == "0":
+        return None
+    v = int(tail)
+    return v if v <= MAX_ID else None
+
+
+# -- control messages ---------------------------------------------------------------------------
+
+def _no_constants(name):
+    raise ValueError(f"JSON constant {name} not allowed")
+
+
+def encode_control(msg: dict) -> bytes:
+    """JSON-encode a control message. Raises ValueError if it is not a dict with a string "cmd",
+    holds NaN/Inf, or exceeds 64 KiB."""
+    if not isinstance(msg, dict) or not isinstance(msg.get("cmd"), str):
+        raise ValueError("a control message is a dict with a string 'cmd'")
+    try:
+        b = json.dumps(msg, separators=(",", ":"), allow_nan=False, sort_keys=True).encode()
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"control message not JSON-encodable: {e}") from None
+    if len(b) > CONTROL_MAX_BYTES:
+        raise ValueError(f"control message is {len(b)} bytes, limit {CONTROL_MAX_BYTES}")
+    return b
+
+
+def decode_control(payload) -> Optional[dict]:
+    """The control message as a dict, or None for anything that is not a UTF-8 JSON object of at
+    most 64 KiB with a string "cmd" (NaN/Infinity constants are garbage). Never raises. Unknown
+    commands are returned (see check_control) so a newer orchestrator can talk to older agents."""
+    try:
+        if len(payload) > CONTROL_MAX_BYTES:
+            return None
+        text = bytes(payload).decode("utf-8")
+        msg = json.loads(text, parse_constant=_no_constants)
+    except Exception:  # ValueError, UnicodeDecodeError, RecursionError, TypeError, MemoryError
+        return None
+    if type(msg) is not dict or not isinstance(msg.get("cmd"), str):
+        return None
+    return msg
+
+
+def _is_id(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= MAX_ID
+
+
+def check_control(msg: dict) -> Optional[str]:
+    """None if msg is a well-formed known command, else a one-line reason. Validates the shape
+    only (the impair spec's values are validated by impair.ImpairmentConfig.from_dict)."""
+    cmd = msg.get("cmd")
+    if cmd not in CONTROL_COMMANDS:
+        return f"unknown command {cmd!r}"
+    if cmd == "start":
+        t0 = msg.get("t0")
+        if isinstance(t0, bool) or not isinstance(t0, (int, float)) or not math.isfinite(t0):
+            return "start needs a finite number 't0' (wall-clock seconds of mission time 0)"
+    elif cmd == "impair":
+        if not isinstance(msg.get("spec"), dict):
+            return "impair needs an object 'spec'"
+    elif cmd == "partition":
+        groups = msg.get("groups")
+        if not isinstance(groups, list) or not all(
+                isinstance(g, list) and all(_is_id(i) for i in g) for g in groups):
+            return "partition needs 'groups': a list of lists of robot ids"
+        seen: set = set()
+        for g in groups:
+            for i in g:
+                if i in seen:
+                    return f"robot {i} is in two partition groups"
+                seen.add(i)
+        if not isinstance(msg.get("oneway", False), bool):
+            return "partition 'oneway' must be a boolean"
+    return None

@@ -1,0 +1,218 @@
+"""Zenoh sessions for robots, the orchestrator's observer and a router.
+
+Transport only: this module moves bytes and presence events; it never computes control and never
+decodes state (the agent does, through ``codec`` and ``knowledge``). Defaults follow
+docs/protocol.md and the field notes on Zenoh:
+
+- peer mode on loopback, no router needed; multicast scouting OFF (it would leave loopback);
+  gossip ON (so the mesh survives the death of whoever a peer first connected to);
+- explicit ``tcp/127.0.0.1:PORT`` endpoints;
+- a short lease (1000 ms by default) so a hung peer is dropped in about a second;
+- state published with congestion control DROP, so a robot never blocks on the network;
+- subscribers with ring-buffer handlers drained once per control tick: no Python callback per
+  message, no unbounded queue (a slow robot loses the oldest messages, never blocks a peer).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+from dataclasses import dataclass, field
+from typing import Iterable, Optional
+
+__all__ = ["LinkConfig", "SwarmLink", "free_port", "make_config", "open_router",
+           "limit_runtime_threads"]
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    """A TCP port that is free now on host (bind to port 0, read it, release it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+def limit_runtime_threads(env: Optional[dict] = None) -> dict:
+    """Environment that keeps Zenoh's async runtime small in each robot process (2 cores, up to
+    ~100 processes): one worker per runtime pool instead of one per core and pool."""
+    env = dict(os.environ if env is None else env)
+    env.setdefault(
+        "ZENOH_RUNTIME",
+        "(app: (worker_threads: 1), acc: (worker_threads: 1), tx: (worker_threads: 1), "
+        "rx: (worker_threads: 1), net: (worker_threads: 1))",
+    )
+    return env
+
+
+@dataclass
+class LinkConfig:
+    """How one process joins the swarm's Zenoh network."""
+
+    listen: list[str] = field(default_factory=list)   # e.g. ["tcp/127.0.0.1:7001"]
+    connect: list[str] = field(default_factory=list)  # endpoints of peers or a router
+    mode: str = "peer"                                # "peer", "client" or "router"
+    lease_ms: int = 1000
+    multicast: bool = False
+    gossip: bool = True
+    extra: dict = field(default_factory=dict)         # any other Zenoh key -> JSON value
+
+
+def make_config(lc: LinkConfig):
+    import zenoh
+
+    c = zenoh.Config()
+    c.insert_json5("mode", json.dumps(lc.mode))
+    c.insert_json5("scouting/multicast/enabled", json.dumps(lc.multicast))
+    c.insert_json5("scouting/gossip/enabled", json.dumps(lc.gossip))
+    c.insert_json5("listen/endpoints", json.dumps(list(lc.listen)))
+    c.insert_json5("connect/endpoints", json.dumps(list(lc.connect)))
+    c.insert_json5("transport/link/tx/lease", json.dumps(int(lc.lease_ms)))
+    c.insert_json5("transport/link/tx/keep_alive", "4")
+    # Re-dial quickly (a healed partition or a restarted peer is back in ~0.5 s, not ~4 s).
+    c.insert_json5("connect/retry", "{period_init_ms: 100, period_max_ms: 500, "
+                                    "period_increase_factor: 2}")
+    for k, v in lc.extra.items():
+        c.insert_json5(k, json.dumps(v))
+    return c
+
+
+def _drain(sub, limit: int = 100_000) -> list:
+    out = []
+    rx = sub.try_recv
+    for _ in range(limit):
+        s = rx()
+        if s is None:
+            break
+        out.append(s)
+    return out
+
+
+def _id_from_key(key: str) -> Optional[int]:
+    tail = key.rsplit("/", 1)[-1]
+    if not tail.isdigit() or len(tail) > 5:
+        return None
+    v = int(tail)
+    return v if 1 <= v <= 65535 else None
+
+
+class SwarmLink:
+    """One process's view of the swarm network: publish own state, drain others' state, presence
+    and control. ``robot_id`` None = an observer (the orchestrator): no publisher, no token."""
+
+    def __init__(self, swarm: str, robot_id: Optional[int], lc: LinkConfig, *,
+                 ring: int = 4096, observe_control: bool = False) -> None:
+        import zenoh
+
+        self._zenoh = zenoh
+        self.prefix = f"ringleader/{swarm}"
+        self.robot_id = robot_id
+        self.session = zenoh.open(make_config(lc))
+        self._state_sub = self.session.declare_subscriber(
+            f"{self.prefix}/state/*", zenoh.handlers.RingChannel(ring))
+        self._alive_sub = self.session.liveliness().declare_subscriber(
+            f"{self.prefix}/alive/*", zenoh.handlers.FifoChannel(1024), history=True)
+        self._ctl_sub = None
+        self._pub = None
+        self._ctl_pubs: dict[str, object] = {}
+        self._token = None
+        if robot_id is not None:
+            self._ctl_sub = self.session.declare_subscriber(
+                f"{self.prefix}/ctl/*", zenoh.handlers.RingChannel(256))
+            self._pub = self.session.declare_publisher(
+                f"{self.prefix}/state/{robot_id}",
+                congestion_control=zenoh.CongestionControl.DROP,
+                priority=zenoh.Priority.REAL_TIME,
+                express=True,
+            )
+            self._token = self.session.liveliness().declare_token(f"{self.prefix}/alive/{robot_id}")
+        elif observe_control:
+            self._ctl_sub = self.session.declare_subscriber(
+                f"{self.prefix}/ctl/*", zenoh.handlers.RingChannel(256))
+
+    # -- state -------------------------------------------------------------------------------
+    def publish_state(self, payload: bytes) -> None:
+        self._pub.put(payload)
+
+    def drain_states(self) -> list[tuple[Optional[int], bytes]]:
+        """(sender id from the key, payload) of every state sample since the last call.
+        Own messages are not returned. The id is None for a key that names no robot."""
+        own = self.robot_id
+        out = []
+        for s in _drain(self._state_sub):
+            sid = _id_from_key(str(s.key_expr))
+            if sid is not None and sid == own:
+                continue
+            out.append((sid, s.payload.to_bytes()))
+        return out
+
+    def drain_states_raw(self) -> list[tuple[str, bytes]]:
+        return [(str(s.key_expr), s.payload.to_bytes()) for s in _drain(self._state_sub)]
+
+    # -- presence ----------------------------------------------------------------------------
+    def drain_presence(self) -> list[tuple[int, bool]]:
+        """(robot id, alive) for every liveliness change since the last call."""
+        out = []
+        put = self._zenoh.SampleKind.PUT
+        for s in _drain(self._alive_sub):
+            rid = _id_from_key(str(s.key_expr))
+            if rid is None or rid == self.robot_id:
+                continue
+            out.append((rid, s.kind == put))
+        return out
+
+    # -- control -----------------------------------------------------------------------------
+    def drain_control(self) -> list[bytes]:
+        """Control payloads addressed to this robot or to all."""
+        if self._ctl_sub is None:
+            return []
+        mine = {f"{self.prefix}/ctl/all", f"{self.prefix}/ctl/{self.robot_id}"}
+        return [s.payload.to_bytes() for s in _drain(self._ctl_sub) if str(s.key_expr) in mine]
+
+    def send_control(self, target: str, payload: bytes) -> None:
+        """target: a robot id as a string, or "all". Sent reliably (BLOCK is not needed: DROP is
+        fine for the orchestrator too, since it repeats commands it must see acknowledged)."""
+        key = f"{self.prefix}/ctl/{target}"
+        pub = self._ctl_pubs.get(key)
+        if pub is None:
+            pub = self.session.declare_publisher(key)
+            self._ctl_pubs[key] = pub
+        pub.put(payload)
+
+    def alive_now(self) -> set[int]:
+        """Snapshot of the robots whose liveliness token is up (a network query, ~ms)."""
+        ids = set()
+        for r in self.session.liveliness().get(f"{self.prefix}/alive/*", timeout=1.0):
+            ok = getattr(r, "ok", None)
+            if ok is not None:
+                rid = _id_from_key(str(ok.key_expr))
+                if rid is not None:
+                    ids.add(rid)
+        return ids
+
+    def close(self) -> None:
+        """Undeclare everything and close (zenoh-python issue 624: never leave it to exit)."""
+        for ent in (self._token, self._pub, self._state_sub, self._alive_sub, self._ctl_sub,
+                    *self._ctl_pubs.values()):
+            if ent is not None:
+                try:
+                    ent.undeclare()
+                except Exception:  # noqa: BLE001 - already gone with a closed session
+                    pass
+        self._ctl_pubs.clear()
+        try:
+            self.session.close()
+        except Exception:  # noqa: BLE001
+            pass
+
+    def __enter__(self) -> "SwarmLink":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def open_router(listen: Iterable[str], lease_ms: int = 1000):
+    """A Zenoh session in router mode (``ringleader router``): robots on other hosts connect to it."""
+    import zenoh
+
+    return zenoh.open(make_config(LinkConfig(listen=list(listen), mode="router", lease_ms=lease_ms)))
