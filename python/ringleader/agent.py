@@ -105,7 +105,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", default="peer", choices=["peer", "client"])
     p.add_argument("--lease-ms", type=int, default=1000)
     p.add_argument("--t0", type=float, help="wall-clock time (s since epoch) of mission t = 0")
-    p.add_argument("--start-timeout", type=float, default=120.0,
+    p.add_argument("--start-timeout", type=float, default=60.0,
                    help="wall seconds to wait for the orchestrator's start (without --t0)")
     p.add_argument("--speed", type=float, default=1.0)
     p.add_argument("--incarnation", type=int)
@@ -173,7 +173,17 @@ def _run(args) -> int:
     try:
         t0 = args.t0
         deadline = time.time() + args.start_timeout
+        seen_orchestrator = False
+        next_check = 0.0
         while t0 is None:  # wait for the orchestrator's start (a deadline, not a blind sleep)
+            if time.time() >= next_check:  # an orchestrator that died before the start: leave
+                next_check = time.time() + 0.5
+                up = link.orchestrator_alive()
+                if seen_orchestrator and not up:
+                    print(f"ringleader agent {args.id}: the orchestrator is gone before the "
+                          "start; leaving", file=sys.stderr)
+                    return 0
+                seen_orchestrator = seen_orchestrator or up
             for raw in link.drain_control():
                 msg = codec.decode_control(raw)
                 if msg and msg.get("cmd") == "start" and codec.check_control(msg) is None:

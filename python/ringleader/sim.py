@@ -108,9 +108,17 @@ class _Collector:
 
 def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = None,
              single: bool = False) -> SimResult:
-    """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt)."""
+    """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt).
+
+    With a ``[network]`` section, the network mode (:mod:`ringleader.netsim`): control period,
+    sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
+    centralized stepper: every robot knows every other exactly, at every step."""
     if t_end is not None or dt is not None:
         scn = scn.with_run(t_end=t_end, dt=dt)
+    if getattr(scn, "network", None) is not None and not single:
+        from .netsim import simulate_network
+
+        return simulate_network(scn)
     dt = scn.run.dt
     t_end = scn.run.t_end
     n_total = int(round(t_end / dt))
@@ -118,8 +126,9 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     for i, ev in enumerate(scn.events):
         if ev.action not in CENTRAL_ACTIONS:
             raise ScenarioError(scn.path, f"events[{i}].action",
-                                f"'{ev.action}' needs the network simulation: the centralized "
-                                f"stepper supports {', '.join(CENTRAL_ACTIONS)} only")
+                                f"'{ev.action}' needs the network simulation (add a [network] "
+                                f"section): the centralized stepper supports "
+                                f"{', '.join(CENTRAL_ACTIONS)} only")
     wall0 = _time.perf_counter()
     world = build_world(scn, dt, single=single)
     col = _Collector()

@@ -54,8 +54,8 @@ class _Agent:
 
 @dataclass
 class _Record:
-    """What the observer saw of one robot: rows [t_true, x, y, vx, vy, status, lx, ly, lvx, lvy,
-    incarnation, seq, recv_wall]."""
+    """What the observer saw of one robot: rows (t_true, x, y, vx, vy, status, lx, ly, lvx, lvy,
+    incarnation, seq, recv_wall), the format of netsim.build_trajectory."""
 
     rows: list = field(default_factory=list)
 
@@ -67,7 +67,8 @@ def _sanitize(name: str) -> str:
 class Orchestrator:
     def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
-                 gif: bool = True, lease_ms: int = 1000) -> None:
+                 gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
+                 port: Optional[int] = None) -> None:
         from .runtime import NetworkModel, network_of
 
         self.scn = scn
@@ -80,7 +81,8 @@ class Orchestrator:
         self.lease_ms = lease_ms
         self.net = network_of(scn)
         self.model = NetworkModel.from_scenario(scn, cli_spec, seed)
-        self.swarm = f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
+        self.swarm = swarm_name or f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
+        self.port = port
         self.ids = sorted({r.id for r in scn.robots} |
                           {e.robot for e in scn.events if e.action == "add"})
         self.agents: dict[int, _Agent] = {}
@@ -118,7 +120,7 @@ class Orchestrator:
         for c in connect + others:
             cmd += ["--connect", c]
         if position is not None:
-            cmd += ["--position", f"{position[0]!r},{position[1]!r}"]
+            cmd.append(f"--position={float(position[0])!r},{float(position[1])!r}")
         if joining:
             cmd.append("--joining")
         if self.t0 is not None:
@@ -291,7 +293,7 @@ class Orchestrator:
         from .transport.zenoh_link import LinkConfig, SwarmLink, free_port
 
         self.out.mkdir(parents=True, exist_ok=True)
-        port = free_port()
+        port = self.port or free_port()
         self.observer_ep = f"tcp/127.0.0.1:{port}"
         self.link = SwarmLink(self.swarm, None,
                               LinkConfig(listen=[self.observer_ep],
@@ -365,71 +367,11 @@ class Orchestrator:
 # -- results ----------------------------------------------------------------------------------
 
 def build_trajectory(orc: Orchestrator):
-    """trajectory rows from what the observer saw: at each sample time, every robot whose token
-    was up and whose latest message is at most one silent_timeout old; id 0 = the mean of the
-    active robots' leader copies. Also the copies' spread per sample."""
-    from .metrics import Trajectory
+    """trajectory rows from what the observer saw (netsim.build_trajectory, shared with
+    simulate's network mode)."""
+    from .netsim import build_trajectory as build
 
-    scn = orc.scn
-    ts = max(scn.run.sample, orc.net.control_period)
-    n = int(math.floor(scn.run.t_end / ts + 1e-9))
-    times = np.arange(n + 1) * ts
-    alive_at = _alive_intervals(orc)
-    per: dict[int, np.ndarray] = {}
-    for rid, rec in orc.records.items():
-        if rec.rows:
-            a = np.array(rec.rows, dtype=np.float64)
-            per[rid] = a[np.argsort(a[:, 0], kind="stable")]
-    rows_t, rows_id, rows_p, rows_v, rows_s = [], [], [], [], []
-    spread = []
-    has_leader = scn.leader is not None
-    for t in times:
-        ids, ps, vs, ss, leads = [], [], [], [], []
-        for rid in sorted(per):
-            a = per[rid]
-            k = int(np.searchsorted(a[:, 0], t + 1e-9, side="right")) - 1
-            if k < 0 or t - a[k, 0] > orc.net.silent_timeout or not _alive(alive_at, rid, t):
-                continue
-            r = a[k]
-            if int(r[5]) == 2:  # leaving
-                continue
-            ids.append(rid)
-            ps.append((r[1], r[2]))
-            vs.append((r[3], r[4]))
-            ss.append(int(r[5]))
-            if int(r[5]) == 0:
-                leads.append((r[6], r[7], r[8], r[9]))
-        if has_leader and leads:
-            L = np.array(leads)
-            c = L.mean(axis=0)
-            spread.append((t, float(np.max(np.linalg.norm(L[:, :2] - c[:2], axis=1)))))
-            rows_t.append(t); rows_id.append(0); rows_p.append(tuple(c[:2])); rows_v.append(tuple(c[2:]))
-            rows_s.append(0)
-        for rid, p, v, s in zip(ids, ps, vs, ss):
-            rows_t.append(t); rows_id.append(rid); rows_p.append(p); rows_v.append(v); rows_s.append(s)
-    traj = Trajectory(t=np.array(rows_t), ids=np.array(rows_id, dtype=np.int64),
-                      pos=np.array(rows_p).reshape(-1, 2), vel=np.array(rows_v).reshape(-1, 2),
-                      status=np.array(rows_s, dtype=np.int8))
-    return traj, spread
-
-
-def _alive_intervals(orc: Orchestrator) -> dict:
-    iv: dict[int, list] = {}
-    for t, rid, alive in orc.presence_log:
-        iv.setdefault(rid, []).append((t, alive))
-    return iv
-
-
-def _alive(iv: dict, rid: int, t: float) -> bool:
-    ev = iv.get(rid)
-    if not ev:
-        return True  # never saw a token change: trust the messages
-    state = False
-    for te, alive in ev:
-        if te > t:
-            break
-        state = alive
-    return state or ev[0][0] > t  # before the first event we knew of: alive if messages say so
+    return build(orc.scn, orc.net, {k: v.rows for k, v in orc.records.items()}, orc.presence_log)
 
 
 def _pct(xs, q):
@@ -567,6 +509,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--out", help="output folder (default out/<name>-swarm/)")
     p.add_argument("--speed", type=float, default=1.0, help="mission time / wall time")
     p.add_argument("--router", help="connect everything through this Zenoh router endpoint")
+    p.add_argument("--swarm-name", help="key-expression prefix ringleader/NAME (default: unique)")
+    p.add_argument("--port", type=int, help="the orchestrator's Zenoh listen port on 127.0.0.1 "
+                   "(default: a free one); other processes may connect to it")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
     add_impairment_flags(p)
@@ -594,6 +539,9 @@ def run_swarm(args, *, summary: bool = True) -> int:
         scn = load_scenario(args.scenario)
         if not (args.speed > 0 and math.isfinite(args.speed)):
             raise ValueError("--speed: must be a number > 0")
+        name = getattr(args, "swarm_name", None)
+        if name is not None and not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", name):
+            raise ValueError("--swarm-name: letters, digits, _ and - only (1-64)")
         cli, seed = impairment_overrides(args)
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
@@ -601,7 +549,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
     out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
     orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
                        flags=_flags_from(args), router=args.router, progress=not args.quiet,
-                       gif=not args.no_gif)
+                       gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
+                       port=getattr(args, "port", None))
 
     def on_signal(signum, frame):
         raise KeyboardInterrupt()
@@ -650,37 +599,16 @@ class _SwarmResult:
     """What output.write_results needs, from a swarm run."""
 
     def __init__(self, scn, traj, orc: Orchestrator) -> None:
+        from .netsim import sampled_stats
+
         self.scenario = scn
         self.traj = traj
         self.dt = orc.net.control_period
         self.t_end = float(traj.times()[-1])
         self.events = [{"t": e["t"], "action": e["action"], "robot": e["robot"]}
                        for e in orc.event_log]
-        self.stats = {"min_pair_distance": _min_pair(traj), "min_clearance": _clearance(traj, scn),
-                      "inside_ellipse_steps": 0, "nonfinite_steps": 0}
+        self.stats = sampled_stats(traj, scn)
         self.wall_s = 0.0
-
-
-def _min_pair(traj) -> float:
-    best = math.inf
-    for t, ids, pos, vel, st in traj.samples():
-        p = pos[ids > 0]
-        if len(p) >= 2:
-            d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
-            d[np.diag_indices(len(p))] = math.inf
-            best = min(best, float(d.min()))
-    return best
-
-
-def _clearance(traj, scn) -> list:
-    out = []
-    robots = traj.ids > 0
-    p = traj.pos[robots]
-    for o in scn.obstacles:
-        d = np.abs(p - np.array(o.center)) - np.array(o.half_size)
-        d = np.maximum(d, 0.0)
-        out.append(float(np.min(np.hypot(d[:, 0], d[:, 1]))) if len(p) else math.inf)
-    return out
 
 
 def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:

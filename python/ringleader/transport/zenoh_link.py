@@ -125,9 +125,11 @@ class SwarmLink:
                 express=True,
             )
             self._token = self.session.liveliness().declare_token(f"{self.prefix}/alive/{robot_id}")
-        elif observe_control:
-            self._ctl_sub = self.session.declare_subscriber(
-                f"{self.prefix}/ctl/*", zenoh.handlers.RingChannel(256))
+        else:  # the orchestrator: robots waiting for its start watch this token
+            self._token = self.session.liveliness().declare_token(f"{self.prefix}/orchestrator")
+            if observe_control:
+                self._ctl_sub = self.session.declare_subscriber(
+                    f"{self.prefix}/ctl/*", zenoh.handlers.RingChannel(256))
 
     # -- state -------------------------------------------------------------------------------
     def publish_state(self, payload: bytes) -> None:
@@ -188,6 +190,13 @@ class SwarmLink:
                 if rid is not None:
                     ids.add(rid)
         return ids
+
+    def orchestrator_alive(self, timeout: float = 0.2) -> bool:
+        """Whether the orchestrator's liveliness token is up (a network query)."""
+        for r in self.session.liveliness().get(f"{self.prefix}/orchestrator", timeout=timeout):
+            if getattr(r, "ok", None) is not None:
+                return True
+        return False
 
     def close(self) -> None:
         """Undeclare everything and close (zenoh-python issue 624: never leave it to exit)."""

@@ -1,0 +1,211 @@
+"""``simulate``'s network mode: every robot's :class:`~ringleader.runtime.RobotRuntime` in one
+process, ticking in lockstep at the control period, exchanging the same binary messages through
+the same seeded receive paths as ``ringleader swarm`` does over Zenoh. Deterministic: the same file
+gives the same bytes. Used when the scenario has a ``[network]`` section.
+
+Per control tick k (true mission time t = k * period): events due are applied; every running robot
+ticks (delivers what is due to it, updates its knowledge, agrees on the leader, says its state,
+integrates to t + period); then every message is offered to every other robot's receive path at
+time t, so with no impairment a robot uses its peers' tick-k states at tick k + 1 -- what happens
+over a real network too, where all robots wake at the same instant. Presence: a killed robot's
+token is gone at once (its peers forget it at the same tick); a stopped one is only noticed by the
+silent timeout; a partition hides messages, not tokens, in this model.
+
+The trajectory is built, as the orchestrator builds it, from every message said.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from typing import Optional
+
+import numpy as np
+
+from .errors import ScenarioError
+from .metrics import Trajectory
+from .runtime import NetworkModel, RobotRuntime, network_of
+from .scenario import Scenario
+
+__all__ = ["simulate_network", "build_trajectory", "sampled_stats"]
+
+
+def build_trajectory(scn: Scenario, net, records: dict, presence_log: list):
+    """Rows from the messages seen: at each sample time (every max(run.sample, control_period)),
+    every robot whose token was up and whose latest message is at most one silent_timeout old and
+    not 'leaving'; id 0 = the mean of the active robots' leader copies. records[id] = rows
+    (t_true, x, y, vx, vy, status, lx, ly, lvx, lvy, incarnation, seq, wall). Also returns the
+    leader copies' spread (greatest distance of a copy from their mean) per sample."""
+    ts = max(scn.run.sample, net.control_period)
+    n = int(math.floor(scn.run.t_end / ts + 1e-9))
+    times = np.round(np.arange(n + 1) * ts, 12)
+    alive_at: dict[int, list] = {}
+    for t, rid, alive in presence_log:
+        alive_at.setdefault(rid, []).append((t, alive))
+    per: dict[int, np.ndarray] = {}
+    for rid, rows in records.items():
+        if rows:
+            a = np.array(rows, dtype=np.float64)
+            per[rid] = a[np.argsort(a[:, 0], kind="stable")]
+    out_t, out_id, out_p, out_v, out_s = [], [], [], [], []
+    spread = []
+    has_leader = scn.leader is not None
+    for t in times:
+        rows, leads = [], []
+        for rid in sorted(per):
+            a = per[rid]
+            k = int(np.searchsorted(a[:, 0], t + 1e-9, side="right")) - 1
+            if k < 0 or t - a[k, 0] > net.silent_timeout or not _alive(alive_at, rid, t):
+                continue
+            r = a[k]
+            if int(r[5]) == 2:  # leaving
+                continue
+            rows.append((rid, r))
+            if int(r[5]) == 0:
+                leads.append(r[6:10])
+        if has_leader and leads:
+            L = np.array(leads)
+            c = L.mean(axis=0)
+            spread.append((float(t), float(np.max(np.linalg.norm(L[:, :2] - c[:2], axis=1)))))
+            out_t.append(t); out_id.append(0); out_p.append(c[:2]); out_v.append(c[2:4]); out_s.append(0)
+        for rid, r in rows:
+            out_t.append(t); out_id.append(rid); out_p.append(r[1:3]); out_v.append(r[3:5])
+            out_s.append(min(int(r[5]), 1))
+    traj = Trajectory(t=np.array(out_t, dtype=np.float64), ids=np.array(out_id, dtype=np.int64),
+                      pos=np.array(out_p, dtype=np.float64).reshape(-1, 2),
+                      vel=np.array(out_v, dtype=np.float64).reshape(-1, 2),
+                      status=np.array(out_s, dtype=np.int8))
+    return traj, spread
+
+
+def _alive(iv: dict, rid: int, t: float) -> bool:
+    ev = iv.get(rid)
+    if not ev or ev[0][0] > t:
+        return True  # no token change known before t: trust the messages
+    state = True
+    for te, alive in ev:
+        if te > t:
+            break
+        state = alive
+    return state
+
+
+def sampled_stats(traj: Trajectory, scn: Scenario) -> dict:
+    """min_pair_distance and min_clearance over the samples (the runtimes are measured at
+    sample resolution, not at every physics step)."""
+    best = math.inf
+    for _t, ids, pos, _v, _s in traj.samples():
+        p = pos[ids > 0]
+        if len(p) >= 2:
+            d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+            d[np.diag_indices(len(p))] = math.inf
+            best = min(best, float(d.min()))
+    clear = []
+    p = traj.pos[traj.ids > 0]
+    for o in scn.obstacles:
+        d = np.maximum(np.abs(p - np.array(o.center)) - np.array(o.half_size), 0.0)
+        clear.append(float(np.min(np.hypot(d[:, 0], d[:, 1]))) if len(p) else math.inf)
+    return {"min_pair_distance": best, "min_clearance": clear, "inside_ellipse_steps": 0,
+            "nonfinite_steps": 0}
+
+
+def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None):
+    """Run the scenario's robots as network runtimes in one process; returns a SimResult whose
+    ``network`` attribute holds per-robot statistics."""
+    from .sim import SimResult
+
+    net = network_of(scn)
+    period = net.control_period
+    model = NetworkModel.from_scenario(scn, cli, seed)
+    ids = sorted({r.id for r in scn.robots} | {e.robot for e in scn.events if e.action == "add"})
+    n_ticks = int(round(scn.run.t_end / period))
+    wall0 = _time.perf_counter()
+    inc: dict[int, int] = {}
+    robots: dict[int, RobotRuntime] = {}
+    stopped: set = set()
+    records: dict[int, list] = {}
+    presence: list = []
+    events_done: list = []
+    finished: list = []
+
+    def start(rid, pos, vel, joining):
+        inc[rid] = inc.get(rid, 0) + 1
+        robots[rid] = RobotRuntime(scn, rid, position=pos, velocity=vel, incarnation=inc[rid],
+                                   impairments=model.config_for(rid, ids), joining=joining)
+
+    def gone(rid, t):
+        rt = robots.pop(rid)
+        stopped.discard(rid)
+        finished.append(rt.stats(t))
+        presence.append((t, rid, False))
+        for other in robots.values():
+            other.presence(rid, False, t + net.skew_of(other.id))
+
+    for r in scn.robots:
+        start(r.id, r.position, r.velocity, False)
+    events = list(scn.events)
+    for k in range(n_ticks + 1):
+        t = k * period
+        while events and events[0].t <= t + 1e-9:
+            ev = events.pop(0)
+            events_done.append({"t": t, "action": ev.action, "robot": ev.robot})
+            rt = robots.get(ev.robot)
+            if ev.action == "kill" and rt:
+                gone(ev.robot, t)
+            elif ev.action in ("freeze", "unfreeze") and rt:
+                rt.control({"cmd": ev.action}, t)
+            elif ev.action == "stop" and rt:
+                stopped.add(ev.robot)
+            elif ev.action == "resume" and rt:
+                stopped.discard(ev.robot)
+                rt.stand_still()
+            elif ev.action == "add":
+                start(ev.robot, ev.position, (0.0, 0.0), True)
+                presence.append((t, ev.robot, True))
+            elif ev.action == "restart" and rt:
+                s = rt.onboard.state
+                pos = ev.position if ev.position is not None else (float(s[0]), float(s[1]))
+                gone(ev.robot, t)
+                start(ev.robot, pos, (0.0, 0.0), True)
+                presence.append((t, ev.robot, True))
+            elif ev.action == "partition":
+                for o in robots.values():
+                    o.control({"cmd": "partition", "groups": [list(g) for g in ev.groups],
+                               "oneway": bool(ev.oneway)}, t)
+            elif ev.action == "heal":
+                for o in robots.values():
+                    o.control({"cmd": "heal"}, t)
+            elif ev.action == "impair":
+                model.apply_impair(ev)
+                for rid, o in robots.items():
+                    o.control({"cmd": "impair", "spec": model.config_for(rid, ids).to_dict()}, t)
+        said = []
+        for rid in sorted(robots):
+            if rid in stopped:
+                continue
+            rt = robots[rid]
+            own = t + net.skew_of(rid)
+            payload = rt.tick(own, advance=k < n_ticks)
+            said.append((rid, payload))
+            s, lead = rt.onboard.state, rt.onboard.leader
+            # the observer's row: what this message says (state at t, before the advance)
+            records.setdefault(rid, []).append(_row(t, payload))
+        for rid, payload in said:
+            for other, o in robots.items():
+                if other != rid:
+                    o.offer(rid, payload, t + net.skew_of(other))
+    for rid in list(robots):
+        finished.append(robots[rid].stats(n_ticks * period))
+    traj, spread = build_trajectory(scn, net, records, presence)
+    res = SimResult(scenario=scn, traj=traj, stats=sampled_stats(traj, scn), dt=scn.run.dt,
+                    t_end=n_ticks * period, events=events_done,
+                    wall_s=_time.perf_counter() - wall0)
+    res.network = {"robots": finished, "leader_copy_spread": spread}
+    return res
+
+
+def _row(t: float, payload: bytes) -> tuple:
+    from .transport import codec
+
+    s = codec.decode(payload)
+    return (t, s.x, s.y, s.vx, s.vy, s.status, s.lx, s.ly, s.lvx, s.lvy, s.incarnation, s.seq, 0.0)

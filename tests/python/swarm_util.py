@@ -1,0 +1,106 @@
+"""Helpers for the tests that run real robot processes on 127.0.0.1."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+BASE = """name = "{name}"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+max_force = 20.0
+[formation]
+radius = 3.0
+ks = 100.0
+kr = 10.0
+charge = 10.0
+[leader]
+position = [{lx}, {ly}]
+{leader}
+{robots}
+{events}
+[network]
+control_period = 0.02
+silent_timeout = 1.0
+{network}
+[run]
+t_end = {t_end}
+"""
+
+RING = [(1.0, 0.0), (0.0, 1.5), (-1.0, 0.2), (0.3, -1.2), (2.0, 2.0), (-2.0, -1.5)]
+
+
+def scenario(tmp_path: Path, name: str, *, n: int = 5, events: str = "", network: str = "",
+             t_end: float = 14.0, leader: str = "fixed = true", start=None, lpos=(0.0, 0.0)) -> Path:
+    pts = start or RING[:n]
+    robots = "\n".join(f"[[robots]]\nposition = [{x}, {y}]" for x, y in pts)
+    text = BASE.format(name=name, robots=robots, events=events, network=network, t_end=t_end,
+                       leader=leader, lx=lpos[0], ly=lpos[1])
+    p = tmp_path / f"{name}.toml"
+    p.write_text(text)
+    return p
+
+
+def agent_pids(swarm: str) -> list[int]:
+    """PIDs of running `ringleader agent` processes of this swarm (from /proc)."""
+    out = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            cmd = (Path("/proc") / d / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"ringleader.agent" in cmd and swarm.encode() in cmd:
+            try:  # skip zombies
+                st = (Path("/proc") / d / "stat").read_text().split()[2]
+            except OSError:
+                continue
+            if st != "Z":
+                out.append(int(d))
+    return out
+
+
+def kill_swarm(swarm: str) -> None:
+    for pid in agent_pids(swarm):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def run_swarm(path: Path, out: Path, *extra: str, speed: float = 4.0, timeout: float = 240.0,
+              swarm: str = None):
+    swarm = swarm or f"t{os.getpid()}-{path.stem}"
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out", str(out),
+           "--speed", str(speed), "--quiet", "--no-gif", "--swarm-name", swarm, *extra]
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    finally:
+        kill_swarm(swarm)
+    return r
+
+
+def results(out: Path):
+    m = json.loads((out / "metrics.json").read_text())
+    n = json.loads((out / "network.json").read_text())
+    return m, n
+
+
+def agent_stats(out: Path) -> list[dict]:
+    return [json.loads(f.read_text()) for f in sorted((out / "agents").glob("robot*.json"))]
+
+
+def wait_for(cond, timeout: float, what: str, step: float = 0.05):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        v = cond()
+        if v:
+            return v
+        time.sleep(step)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")

@@ -1,0 +1,253 @@
+"""The decentralized runtime with real processes: one `ringleader agent` per robot over Zenoh on
+127.0.0.1, started and faulted by `ringleader swarm`. Each test runs a short mission at --speed 4
+(mission time 4x wall time) and checks what a user relies on."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from swarm_util import agent_pids, agent_stats, kill_swarm, results, run_swarm, scenario, wait_for
+
+
+def _ok(r):
+    assert r.returncode == 0, f"exit {r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}"
+
+
+def _csv(out):
+    a = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
+    return a
+
+
+def test_kill_one_of_five_a_square_forms_and_the_dead_robot_is_forgotten(tmp_path):
+    p = scenario(tmp_path, "kill", events='[[events]]\nt = 6.0\naction = "kill"\nrobot = 5')
+    out = tmp_path / "o"
+    r = run_swarm(p, out)
+    _ok(r)
+    m, n = results(out)
+    assert m["final_robot_ids"] == [1, 2, 3, 4]
+    assert m["final_side_spread"] < 0.02  # a square
+    f = n["faults"][0]
+    assert f["action"] == "kill" and f["noticed_after_s"]["robots"] == 4
+    assert f["noticed_after_s"]["max"] < 1.0  # forgotten within a second of mission time
+    a = _csv(out)
+    assert not np.any((a["id"] == 5) & (a["t"] > 7.0))  # no ghost row
+    assert n["unexpected_deaths"] == []
+
+
+def test_freeze_over_the_network_the_frozen_robot_stays_and_the_rest_form_a_triangle(tmp_path):
+    # Scenario 2 over the network: a moving leader, robot 4 freezes and is left behind.
+    p = scenario(tmp_path, "freeze", n=4, start=[(5, 5), (2, 4), (4, 4), (5, 1)], lpos=(4, 5),
+                 leader='force = ["8", "8*sin(x/4)"]', t_end=30.0,
+                 events='[[events]]\nt = 8.0\naction = "freeze"\nrobot = 4')
+    out = tmp_path / "o"
+    r = run_swarm(p, out, speed=5.0)
+    _ok(r)
+    m, n = results(out)
+    assert m["final_robot_ids"] == [1, 2, 3, 4]  # still in the world (it publishes) ...
+    assert m["final_frozen_ids"] == [4]
+    assert sorted(m["final_active_ids"]) == [1, 2, 3]  # ... and the others form a triangle
+    assert m["final_side_spread"] < 0.15
+    a = _csv(out)
+    last = a[a["t"] == a["t"].max()]
+    frozen = last[last["id"] == 4][0]
+    lead = last[last["id"] == 0][0]
+    assert frozen["vx"] == 0.0 and frozen["vy"] == 0.0
+    assert math.hypot(frozen["x"] - lead["x"], frozen["y"] - lead["y"]) > 10.0
+
+
+def test_add_a_robot_makes_an_n_plus_1_gon(tmp_path):
+    p = scenario(tmp_path, "add", n=4, t_end=16.0,
+                 events='[[events]]\nt = 5.0\naction = "add"\nrobot = 5\nposition = [0.5, 0.5]')
+    out = tmp_path / "o"
+    r = run_swarm(p, out)
+    _ok(r)
+    m, n = results(out)
+    assert m["final_robot_ids"] == [1, 2, 3, 4, 5]
+    assert m["final_side_spread"] < 0.02  # a pentagon
+
+
+def test_restart_with_the_same_id_leaves_no_ghost_and_no_stale_state(tmp_path):
+    p = scenario(tmp_path, "restart", n=4, t_end=16.0,
+                 events='[[events]]\nt = 5.0\naction = "restart"\nrobot = 2')
+    out = tmp_path / "o"
+    r = run_swarm(p, out)
+    _ok(r)
+    m, n = results(out)
+    assert m["final_robot_ids"] == [1, 2, 3, 4] and m["final_side_spread"] < 0.02
+    a = _csv(out)
+    for t in np.unique(a["t"]):
+        assert np.sum((a["t"] == t) & (a["id"] > 0)) <= 4  # never a ghost fifth robot
+    stats = agent_stats(out)
+    incs = sorted(s["incarnation"] for s in stats if s["id"] == 2)
+    assert incs == [2]  # the SIGKILLed first incarnation wrote nothing; the second ran to the end
+    for s in stats:
+        if s["id"] != 2:
+            peer = s["peers"]["peers"]["2"]
+            assert peer["incarnation"] == 2  # they follow the new process, not the old state
+
+
+def test_30_percent_loss_and_50ms_latency_the_polygon_still_forms(tmp_path):
+    p = scenario(tmp_path, "lossy", t_end=16.0)
+    out = tmp_path / "o"
+    r = run_swarm(p, out, "--loss", "0.3", "--latency", "50ms", "--seed", "3")
+    _ok(r)
+    m, n = results(out)
+    assert m["final_robot_ids"] == [1, 2, 3, 4, 5]
+    assert m["final_side_spread"] < 0.05
+    assert 0.6 < n["delivery_ratio"] < 0.8
+
+
+def test_bursty_loss_the_polygon_still_forms(tmp_path):
+    p = scenario(tmp_path, "bursty", t_end=16.0)
+    out = tmp_path / "o"
+    r = run_swarm(p, out, "--burst", "0.05,0.2", "--seed", "5")
+    _ok(r)
+    m, n = results(out)
+    assert m["final_side_spread"] < 0.05
+    dropped = sum(v.get("dropped_burst", 0) for v in n["links"].values())
+    assert dropped > 100
+
+
+def test_a_partition_is_noticed_and_its_heal_reunites_the_formation(tmp_path):
+    ev = ('[[events]]\nt = 4.0\naction = "partition"\ngroups = [[1, 2], [3, 4]]\n'
+          '[[events]]\nt = 9.0\naction = "heal"')
+    p = scenario(tmp_path, "part", n=4, t_end=16.0, events=ev)
+    out = tmp_path / "o"
+    r = run_swarm(p, out)
+    _ok(r)
+    m, n = results(out)
+    stats = agent_stats(out)
+    for s in stats:  # each side forgot the other side (silent: messages stopped)
+        assert s["peers"]["forgotten"].get("expired", 0) >= 2, s["peers"]
+        assert s["receive_path"]  # and the drops were counted on the path
+    dropped = sum(v.get("dropped_partition", 0) for v in n["links"].values())
+    assert dropped > 100
+    assert m["final_robot_ids"] == [1, 2, 3, 4] and m["final_side_spread"] < 0.02
+
+
+def test_duplicated_and_reordered_messages_are_never_used_twice_or_backwards(tmp_path):
+    p = scenario(tmp_path, "dup", n=4, t_end=12.0)
+    out = tmp_path / "o"
+    r = run_swarm(p, out, "--duplicate", "0.3", "--reorder", "0.3", "--jitter", "30ms",
+                  "--seed", "11")
+    _ok(r)
+    m, n = results(out)
+    assert n["rejected"].get("replayed", 0) > 100  # duplicates and late ones were refused
+    assert m["final_side_spread"] < 0.02
+
+
+ROGUE = r"""
+import json, math, random, struct, sys, time, zenoh
+from ringleader.transport import codec
+swarm, port, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+c = zenoh.Config()
+c.insert_json5("mode", '"peer"')
+c.insert_json5("scouting/multicast/enabled", "false")
+c.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
+rng = random.Random(7)
+with zenoh.open(c) as s:
+    pre = f"ringleader/{swarm}"
+    good = lambda i, seq, x: codec.encode(i, 999, seq, 0.0, x, 0.0, 0.0, 0.0, 10.0, math.inf,
+                                          0.0, 0.0, 0.0, 0.0)
+    end = time.time() + seconds
+    seq = 0
+    while time.time() < end:
+        seq += 1
+        s.put(f"{pre}/state/3", bytes(rng.getrandbits(8) for _ in range(rng.randrange(200))))
+        s.put(f"{pre}/state/3", good(3, seq, 1.0)[:50])                       # truncated
+        s.put(f"{pre}/state/3", good(3, seq, 1.0) + b"xx")                   # oversized
+        s.put(f"{pre}/state/3", good(3, seq, float("nan")))                   # NaN
+        s.put(f"{pre}/state/2", good(3, seq, 0.0))                            # spoofed id
+        s.put(f"{pre}/state/junk", good(4, seq, 0.0))                         # no robot in key
+        s.put(f"{pre}/ctl/all", b"\xff garbage")                              # bad control
+        time.sleep(0.01)
+"""
+
+
+def test_a_peer_sending_garbage_nan_and_spoofed_ids_does_not_stop_the_formation(tmp_path):
+    from ringleader.transport.zenoh_link import free_port
+
+    p = scenario(tmp_path, "rogue", n=4, t_end=14.0)
+    out = tmp_path / "o"
+    port = free_port()
+    swarm = f"t{os.getpid()}-rogue"
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(out), "--speed",
+           "4", "--quiet", "--no-gif", "--swarm-name", swarm, "--port", str(port)]
+    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    rogue = None
+    try:
+        wait_for(lambda: len(agent_pids(swarm)) == 4, 60, "four agents")
+        with open(tmp_path / "rogue.log", "wb") as log:
+            rogue = subprocess.Popen([sys.executable, "-c", ROGUE, swarm, str(port), "6"],
+                                     stdout=log, stderr=subprocess.STDOUT)
+        so, se = orc.communicate(timeout=240)
+    finally:
+        if rogue is not None:
+            rogue.kill()
+            rogue.wait()
+        if orc.poll() is None:
+            orc.kill()
+            orc.communicate()
+        kill_swarm(swarm)
+    assert orc.returncode == 0, se
+    assert rogue.returncode in (0, -9), (tmp_path / "rogue.log").read_text()
+    m, n = results(out)
+    assert n["unexpected_deaths"] == []
+    rej = n["rejected"]
+    for why in ("truncated", "oversized", "nonfinite", "spoofed", "malformed"):
+        assert rej.get(why, 0) > 0, (why, rej)
+    assert m["final_robot_ids"] == [1, 2, 3, 4] and m["final_side_spread"] < 0.02
+
+
+def test_a_sigkilled_orchestrator_leaves_nothing_running_after_the_mission(tmp_path):
+    p = scenario(tmp_path, "orphans", n=3, t_end=10.0)
+    swarm = f"t{os.getpid()}-orphans"
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(tmp_path / "o"),
+           "--speed", "4", "--quiet", "--no-gif", "--swarm-name", swarm]
+    orc = subprocess.Popen([c for c in cmd if c != "--quiet"], stdout=subprocess.PIPE,
+                           stderr=subprocess.DEVNULL, text=True)
+    try:
+        # wait until the mission runs (a progress line past t = 0.5), then kill the orchestrator
+        wait_for(lambda: _mission_running(orc), 60, "the mission to start")
+        orc.send_signal(signal.SIGKILL)
+        orc.wait()
+        assert len(agent_pids(swarm)) == 3  # the robots go on without it ...
+        wait_for(lambda: not agent_pids(swarm), 30, "the agents to exit by themselves")
+    finally:
+        if orc.poll() is None:
+            orc.kill()
+        orc.communicate()
+        kill_swarm(swarm)
+
+
+def _mission_running(proc) -> bool:
+    line = proc.stdout.readline()  # the orchestrator prints a progress line every second
+    if not line:
+        return False
+    if line.startswith("[swarm] t ="):
+        return float(line.split("=")[1].split("/")[0]) > 0.5
+    return False
+
+
+def test_swarm_and_simulate_at_the_same_period_end_in_the_same_formation(tmp_path):
+    from ringleader.output import run_metrics
+    from ringleader.scenario import load_scenario
+    from ringleader.sim import simulate
+
+    p = scenario(tmp_path, "same", n=5, t_end=12.0)
+    out = tmp_path / "o"
+    r = run_swarm(p, out)
+    _ok(r)
+    ms, _ = results(out)
+    mi = run_metrics(simulate(load_scenario(p)))
+    a, b = np.array(ms["final_sides"]), np.array(mi["final_sides"])
+    assert a.shape == b.shape
+    np.testing.assert_allclose(np.sort(a), np.sort(b), rtol=0.02)
+    assert ms["final_radius_mean"] == pytest.approx(mi["final_radius_mean"], rel=0.02)
