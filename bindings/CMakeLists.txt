@@ -10,3 +10,4 @@ install(TARGETS _core LIBRARY DESTINATION ringleader)
 # The paper's scenarios ship inside the package, so `ringleader demo` works after `pip install`.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios/paper/ DESTINATION ringleader/scenarios
         FILES_MATCHING PATTERN "*.toml")
+install(FILES ${PROJECT_SOURCE_DIR}/scenarios/demo.toml DESTINATION ringleader/scenarios)

@@ -1,7 +1,10 @@
 """The ``ringleader`` command line.
 
     ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot]
-    ringleader demo [--out DIR]
+    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [impairment flags]   (swarm.py)
+    ringleader agent ...                                                         (agent.py)
+    ringleader router [--listen EP]                                              (router.py)
+    ringleader demo [--out DIR] [--speed X] [--local]
 
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
 wrong; no traceback); 1 an unexpected internal error.
@@ -41,12 +44,27 @@ def _number(flag: str):
 
 
 def _default_scenario(name: str) -> Path:
-    """A bundled scenario (the paper's, shipped inside the package)."""
+    """A bundled scenario (the paper's and the demo, shipped inside the package)."""
     here = Path(__file__).resolve().parent / "scenarios" / f"{name}.toml"
     if here.exists():
         return here
-    repo = Path(__file__).resolve().parents[2] / "scenarios" / "paper" / f"{name}.toml"
-    return repo
+    root = Path(__file__).resolve().parents[2] / "scenarios"
+    return root / f"{name}.toml" if (root / f"{name}.toml").exists() else root / "paper" / f"{name}.toml"
+
+
+def _demo(out: Optional[str], speed: float, local: bool) -> int:
+    """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
+    file predicted in one process."""
+    path = str(_default_scenario("demo"))
+    if local:
+        return _simulate(path, out or "out/demo-local", None, None, True)
+    from .swarm import run_swarm
+
+    args = argparse.Namespace(scenario=path, out=out or "out/demo", speed=speed, router=None,
+                              quiet=False, no_gif=False, swarm_name=None, port=None, loss=None,
+                              latency=None, jitter=None, duplicate=None, reorder=None, burst=None,
+                              seed=None)
+    return run_swarm(args)
 
 
 def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
@@ -118,15 +136,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sub.add_parser("swarm", help="one process per robot over Zenoh (ringleader swarm -h)")
     sub.add_parser("agent", help="one robot process (started by swarm; ringleader agent -h)")
     sub.add_parser("router", help="a Zenoh router for robots on several machines")
-    d = sub.add_parser("demo", help="the main job: the paper's Scenario 3, with a summary")
+    d = sub.add_parser("demo", help="the main job: six robot processes over Zenoh form a "
+                       "hexagon, pass an obstacle, lose a robot and gain one")
     d.add_argument("--out", help="output folder (default out/demo/)")
+    d.add_argument("--speed", type=_number("--speed"), default=2.0,
+                   help="mission time / wall time (default 2: about a minute)")
+    d.add_argument("--local", action="store_true",
+                   help="predict the same run in one process (simulate's network mode)")
     args = p.parse_args(argv)
     try:
         if args.cmd == "simulate":
             return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot)
         if args.cmd == "demo":
-            return _simulate(str(_default_scenario("scenario3")), args.out or "out/demo", None, None,
-                             True)
+            if not args.speed > 0:
+                raise ScenarioError("--speed", "", "must be > 0")
+            return _demo(args.out, args.speed, args.local)
     except ScenarioError as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

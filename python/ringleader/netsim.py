@@ -70,7 +70,7 @@ def build_trajectory(scn: Scenario, net, records: dict, presence_log: list):
             out_t.append(t); out_id.append(0); out_p.append(c[:2]); out_v.append(c[2:4]); out_s.append(0)
         for rid, r in rows:
             out_t.append(t); out_id.append(rid); out_p.append(r[1:3]); out_v.append(r[3:5])
-            out_s.append(min(int(r[5]), 1))
+            out_s.append(1 if int(r[5]) == 1 else 0)  # joining counts as active
     traj = Trajectory(t=np.array(out_t, dtype=np.float64), ids=np.array(out_id, dtype=np.int64),
                       pos=np.array(out_p, dtype=np.float64).reshape(-1, 2),
                       vel=np.array(out_v, dtype=np.float64).reshape(-1, 2),

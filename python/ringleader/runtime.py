@@ -277,10 +277,13 @@ class RobotRuntime:
         lead = self.onboard.leader
         r = self.onboard.obstacle_radius
         self.seq = (self.seq + 1) & 0xFFFFFFFF
+        status = self.status
+        if self.awaiting_leader and status == codec.STATUS_ACTIVE:
+            status = codec.STATUS_JOINING
         msg = codec.encode(self.id, self.incarnation, self.seq, now, float(s[0]), float(s[1]),
                            float(s[2]), float(s[3]), self.charge, r if r == r else math.inf,
                            float(lead[0]), float(lead[1]), float(lead[2]), float(lead[3]),
-                           status=self.status, wall=wall)
+                           status=status, wall=wall)
         if advance and not self.awaiting_leader:
             self.flags |= self.onboard.advance(self.n_sub, now)
         return msg

@@ -379,9 +379,24 @@ def _pct(xs, q):
     return float(np.percentile(xs, q)) if xs else None
 
 
-def network_report(orc: Orchestrator, traj, spread) -> dict:
-    from .metrics import time_to_formation
+REFORM_TOL = 0.12  # formation error of a re-formed moving polygon (docs/reproduction.md)
 
+
+def _reformed(traj, since: float, until: float, tol: float):
+    """The first sample time in [since, until) after which the formation error stays <= tol
+    until `until` (the next event), or None."""
+    from .metrics import formation_error_series
+
+    t, e = formation_error_series(traj)
+    m = (t >= since) & (t < until)
+    t, e = t[m], e[m]
+    if t.size == 0 or not (e[-1] <= tol):
+        return None
+    bad = np.flatnonzero(~(e <= tol))
+    return float(t[bad[-1] + 1]) if bad.size else float(t[0])
+
+
+def network_report(orc: Orchestrator, traj, spread) -> dict:
     stats = []
     for f in sorted((orc.out / "agents").glob("robot*.json")):
         try:
@@ -405,10 +420,12 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
     offered = sum(v.get("offered", 0) for v in links.values())
     delivered = sum(v.get("delivered", 0) for v in links.values())
     faults = []
-    for e in orc.event_log:
-        if e["action"] not in ("kill", "stop", "restart", "partition"):
+    evs = orc.event_log
+    for i, e in enumerate(evs):
+        if e["action"] not in ("kill", "stop", "restart", "partition", "freeze", "add"):
             continue
         t_ev = e["applied_at"]
+        t_next = evs[i + 1]["t"] if i + 1 < len(evs) else math.inf
         notice = []
         for s in stats:
             skew = orc.net.skew_of(s["id"])
@@ -419,7 +436,7 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
                 if tf >= t_ev - 1e-9:
                     notice.append(tf - t_ev)
                     break
-        reform = time_to_formation(traj, since=e["t"], tol=0.12)
+        reform = _reformed(traj, e["t"], t_next, REFORM_TOL)
         faults.append({**e, "noticed_after_s": {"min": min(notice) if notice else None,
                                                   "max": max(notice) if notice else None,
                                                   "robots": len(notice)},
@@ -454,8 +471,9 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
     }
 
 
-def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120) -> None:
-    """An animation of the run: robots (dots), leader (x), obstacles, the last few seconds' trails."""
+def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120, half: float = 12.0) -> None:
+    """An animation of the run: robots (dots; squares when frozen), leader (x), obstacles, the
+    last five seconds' trails, in a window of +-half that follows the leader (or the centroid)."""
     from matplotlib.animation import PillowWriter
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -467,23 +485,22 @@ def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120) -> Non
     if times.size == 0:
         return
     pick = np.unique(np.linspace(0, times.size - 1, min(frames, times.size)).astype(int))
-    lo = traj.pos.min(axis=0) - 2
-    hi = traj.pos.max(axis=0) + 2
-    fig = Figure(figsize=(5, 5), dpi=60)
+    fig = Figure(figsize=(5, 5), dpi=72)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(111)
     writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(path), dpi=60):
+    with writer.saving(fig, str(path), dpi=72):
         for k in pick:
             t = times[k]
             ax.clear()
-            ax.set_xlim(lo[0], hi[0])
-            ax.set_ylim(lo[1], hi[1])
+            ids, pos, vel, st = traj.at(t)
+            c = pos[0] if ids[0] == 0 else pos.mean(axis=0)
+            ax.set_xlim(c[0] - half, c[0] + half)
+            ax.set_ylim(c[1] - half, c[1] + half)
             ax.set_aspect("equal")
             for o in scn.obstacles:
                 ax.add_patch(Rectangle((o.center[0] - o.half_size[0], o.center[1] - o.half_size[1]),
                                        2 * o.half_size[0], 2 * o.half_size[1], color="0.6"))
-            ids, pos, vel, st = traj.at(t)
             for rid in ids:
                 tt, pp, _ = traj.path(int(rid))
                 m = (tt <= t) & (tt >= t - 5.0)

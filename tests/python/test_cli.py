@@ -69,11 +69,29 @@ def test_t_end_and_dt_overrides(tmp_path):
     assert (tmp_path / "trajectory.csv").read_text().splitlines()[-1].startswith("2,")
 
 
-def test_demo_runs_scenario3_and_prints_a_summary(tmp_path):
-    r = _run("demo", cwd=tmp_path)
+def test_demo_runs_six_robot_processes_and_prints_a_summary(tmp_path):
+    # The README's main job, faster than its default x2 so the suite stays short.
+    r = _run("demo", "--speed", "6", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert "scenario3" in r.stdout and "never touched" in r.stdout
-    assert (tmp_path / "out" / "demo" / "plot.png").exists()
+    assert "7 robot processes over Zenoh" in r.stdout and "never touched" in r.stdout
+    out = tmp_path / "out" / "demo"
+    for f in ("trajectory.csv", "metrics.json", "network.json", "plot.png", "swarm.gif"):
+        assert (out / f).exists(), f
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["final_robot_ids"] == [1, 2, 3, 4, 5, 7]  # lost robot 6, gained robot 7
+    assert m["final_side_spread"] < 0.15  # a hexagon (sheared by the motion)
+    n = json.loads((out / "network.json").read_text())
+    assert 0.85 < n["delivery_ratio"] < 0.95  # 10% loss on every link
+    assert n["unexpected_deaths"] == []
+
+
+def test_demo_local_predicts_the_same_run_in_one_process(tmp_path):
+    r = _run("demo", "--local", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "out" / "demo-local" / "metrics.json").read_text())
+    assert m["final_robot_ids"] == [1, 2, 3, 4, 5, 7]
+    assert m["final_side_spread"] < 0.12
+    assert not m["collided"]
 
 
 BAD = {

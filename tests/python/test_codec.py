@@ -80,7 +80,7 @@ def test_truncated_and_oversized():
     (0, "2s", b"LR"),        # magic
     (2, "B", 0),             # version 0
     (2, "B", 2),             # unknown newer version
-    (3, "B", 3),             # status
+    (3, "B", 4),             # status (0..3 are defined)
     (3, "B", 255),
     (4, "H", 0),             # id 0
     (6, "H", 1),             # reserved flags
@@ -175,7 +175,7 @@ def test_fuzz_mutations_of_valid_messages_never_raise_and_results_are_consistent
         r = decode(bytes(b), 7)
         assert type(r) is State or isinstance(r, Reject)
         if type(r) is State:  # whatever is accepted is valid
-            assert r.id == 7 and r.flags == 0 and r.status in (0, 1, 2) and r.q >= 0.0
+            assert r.id == 7 and r.flags == 0 and r.status in (0, 1, 2, 3) and r.q >= 0.0
             assert all(math.isfinite(getattr(r, f)) for f in
                        ("t", "x", "y", "vx", "vy", "q", "lx", "ly", "lvx", "lvy", "wall"))
             assert r.r_min >= 0.0

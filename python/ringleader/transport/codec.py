@@ -63,6 +63,7 @@ VERSION = 1
 STATUS_ACTIVE = 0
 STATUS_FROZEN = 1
 STATUS_LEAVING = 2
+STATUS_JOINING = 3  # present (repels) but not yet agreed on the leader: its copy is not used
 MAX_ID = 0xFFFF
 MAX_U32 = 0xFFFFFFFF
 
@@ -139,7 +140,7 @@ def decode(payload, key_id: Optional[int] = None) -> Union[State, Reject]:
     except (TypeError, struct.error, ValueError):
         return _MALFORMED
     mg, ver, status, i, flags, inc, seq, t, x, y, vx, vy, q, r, lx, ly, lvx, lvy, w = v
-    if mg != b"RL" or ver != 1 or status > 2 or flags or not i:
+    if mg != b"RL" or ver != 1 or status > 3 or flags or not i:
         return _MALFORMED
     if key_id is not None and i != key_id:
         return _SPOOFED
