@@ -65,10 +65,11 @@ inline bool all_finite(const Vec2<S>& v) {
 }
 
 /// The per-robot controller, with room for at most MaxObstacles obstacles' latches.
-template <class S, int MaxObstacles = 16>
+template <class S, int MaxObstacles = RINGLEADER_DEFAULT_MAX_OBSTACLES>
 class Controller {
  public:
   static constexpr int kMaxObstacles = MaxObstacles;
+  static constexpr std::size_t kObstacleSlots = static_cast<std::size_t>(MaxObstacles);
 
   Controller() { reset(); }
   explicit Controller(const ControllerParams<S>& p) : params_(p) { reset(); }
@@ -142,7 +143,7 @@ class Controller {
       n_obs = MaxObstacles;
     }
     if (n_obs > 0) {
-      std::array<S, MaxObstacles> r{};
+      std::array<S, kObstacleSlots> r{};
       bool any = false;
       for (int j = 0; j < n_obs; ++j) {
         const auto ju = static_cast<std::size_t>(j);
@@ -205,7 +206,7 @@ class Controller {
 
  private:
   ControllerParams<S> params_{};
-  std::array<Rotation, MaxObstacles> latch_{};
+  std::array<Rotation, kObstacleSlots> latch_{};
   bool inside_{false};
   bool has_snapshot_{false};
   Vec2<S> snapshot_{Vec2<S>::Zero()};

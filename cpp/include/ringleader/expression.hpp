@@ -19,8 +19,8 @@ enum class Op : std::int32_t {
 /// One force-program component: at most kMaxCode instructions, stack depth at most kMaxStack.
 template <class S>
 struct Program {
-  static constexpr int kMaxCode = 64;
-  static constexpr int kMaxStack = 16;
+  static constexpr int kMaxCode = RINGLEADER_MAX_PROGRAM_CODE;
+  static constexpr int kMaxStack = RINGLEADER_MAX_PROGRAM_STACK;
   struct Instr {
     Op op{Op::kConst};
     S arg{0};

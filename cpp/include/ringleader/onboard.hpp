@@ -16,12 +16,15 @@
 
 namespace ringleader {
 
-template <class S, int MaxNeighbours = 64, int MaxObstacles = 16>
+template <class S, int MaxNeighbours = RINGLEADER_DEFAULT_MAX_NEIGHBOURS,
+          int MaxObstacles = RINGLEADER_DEFAULT_MAX_OBSTACLES>
 class Onboard {
  public:
   static constexpr int kMaxNeighbours = MaxNeighbours;
   static constexpr int kMaxObstacles = MaxObstacles;
   using Ctl = Controller<S, MaxObstacles>;
+  static constexpr std::size_t kNeighbourSlots = static_cast<std::size_t>(MaxNeighbours);
+  static constexpr std::size_t kObstacleSlots = static_cast<std::size_t>(MaxObstacles);
 
   /// Parameters: the robot's controller, the shared body model (robots and leader), the leader's
   /// programme, the physics sub-step dt. kInvalidArgument if out of range (nothing changed).
@@ -156,11 +159,11 @@ class Onboard {
   S dt_{S(1e-3)};
   BodyState<S> self_{};
   BodyState<S> leader_{};
-  std::array<Neighbour<S>, MaxNeighbours> nb_{};
-  std::array<S, MaxNeighbours> r_{};
-  std::array<bool, MaxNeighbours> active_{};
+  std::array<Neighbour<S>, kNeighbourSlots> nb_{};
+  std::array<S, kNeighbourSlots> r_{};
+  std::array<bool, kNeighbourSlots> active_{};
   int n_nb_{0};
-  std::array<Obstacle<S>, MaxObstacles> obs_{};
+  std::array<Obstacle<S>, kObstacleSlots> obs_{};
   int n_obs_{0};
 };
 

@@ -47,7 +47,7 @@ struct WorldParams {
   LeaderParams<S> leader{};
 };
 
-template <class S, int MaxObstacles = 16>
+template <class S, int MaxObstacles = RINGLEADER_DEFAULT_MAX_OBSTACLES>
 class Stepper {
  public:
   using Ctl = Controller<S, MaxObstacles>;

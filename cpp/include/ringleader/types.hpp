@@ -4,6 +4,21 @@
 #include <Eigen/Core>
 #include <cstdint>
 
+// Capacity knobs (compile-time; the embedded profile sets them, see docs/firmware.md). Each is
+// only the default of a template parameter or array size: defining none changes nothing.
+#ifndef RINGLEADER_DEFAULT_MAX_OBSTACLES
+#define RINGLEADER_DEFAULT_MAX_OBSTACLES 16  ///< Controller / Stepper / Onboard obstacle latches
+#endif
+#ifndef RINGLEADER_DEFAULT_MAX_NEIGHBOURS
+#define RINGLEADER_DEFAULT_MAX_NEIGHBOURS 64  ///< Onboard: others a robot holds
+#endif
+#ifndef RINGLEADER_MAX_PROGRAM_CODE
+#define RINGLEADER_MAX_PROGRAM_CODE 64  ///< force-program instructions (docs/design.md)
+#endif
+#ifndef RINGLEADER_MAX_PROGRAM_STACK
+#define RINGLEADER_MAX_PROGRAM_STACK 16  ///< force-program stack depth
+#endif
+
 namespace ringleader {
 
 /// A point or vector in the plane.
