@@ -6,10 +6,35 @@ if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
 else()
   set(RINGLEADER_TOP_LEVEL OFF)
 endif()
+# A wheel build (scikit-build-core) gets the module only: no C library, no CMake package.
+if(DEFINED SKBUILD)
+  set(RINGLEADER_EXTRAS_DEFAULT OFF)
+else()
+  set(RINGLEADER_EXTRAS_DEFAULT ${RINGLEADER_TOP_LEVEL})
+endif()
 
-option(RINGLEADER_BUILD_TESTS "Build the C++ tests (ctest)" ${RINGLEADER_TOP_LEVEL})
+if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
+  set(RINGLEADER_TESTS_DEFAULT ON)
+else()
+  set(RINGLEADER_TESTS_DEFAULT OFF)
+endif()
+option(RINGLEADER_BUILD_TESTS "Build the C++ tests (ctest)" ${RINGLEADER_TESTS_DEFAULT})
 option(RINGLEADER_PYTHON "Build the Python module ringleader._core (needs pybind11)" OFF)
 option(RINGLEADER_NATIVE "Compile the Python module for this machine's CPU (-march=native)" OFF)
+option(RINGLEADER_INSTALL "Install the headers, the C library and the CMake package"
+       ${RINGLEADER_EXTRAS_DEFAULT})
+if(DEFINED SKBUILD)
+  option(RINGLEADER_C_API "Build the C API library ringleader::c" OFF)
+else()
+  option(RINGLEADER_C_API "Build the C API library ringleader::c" ON)
+endif()
+option(RINGLEADER_EMBEDDED
+       "Embedded profile: build the C library with the profile (no exceptions, no RTTI) and test it"
+       OFF)
+option(RINGLEADER_FIRMWARE "Build the Cortex-M4F example (examples/firmware; cross toolchain)" OFF)
+set(RINGLEADER_MAX_NEIGHBOURS 16 CACHE STRING "Embedded profile / C API: neighbours one robot holds")
+set(RINGLEADER_MAX_OBSTACLES 4 CACHE STRING "Embedded profile / C API: obstacles one robot handles")
+set(RINGLEADER_SANITIZE "" CACHE STRING "Sanitizers for the host tests, e.g. address,undefined")
 
 # The core: header-only, depends on Eigen 3.4 and nothing else of ours.
 if(NOT TARGET Eigen3::Eigen)
@@ -17,6 +42,7 @@ if(NOT TARGET Eigen3::Eigen)
 endif()
 add_library(ringleader_core INTERFACE)
 add_library(ringleader::core ALIAS ringleader_core)
+set_target_properties(ringleader_core PROPERTIES EXPORT_NAME core)
 target_include_directories(ringleader_core INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:include>)
@@ -33,11 +59,97 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   endif()
 endif()
 
-if(RINGLEADER_BUILD_TESTS)
+# The embedded profile, for any target that links it (the C library under RINGLEADER_EMBEDDED,
+# the firmware, the embedded tests, and a firmware project's own code): the capacities as the
+# templates' defaults, no exceptions, no RTTI, no Eigen I/O. Scalar: the C API is float.
+add_library(ringleader_embedded INTERFACE)
+add_library(ringleader::embedded ALIAS ringleader_embedded)
+set_target_properties(ringleader_embedded PROPERTIES EXPORT_NAME embedded)
+target_link_libraries(ringleader_embedded INTERFACE ringleader_core)
+target_compile_definitions(ringleader_embedded INTERFACE
+  RINGLEADER_EMBEDDED=1
+  RINGLEADER_DEFAULT_MAX_NEIGHBOURS=${RINGLEADER_MAX_NEIGHBOURS}
+  RINGLEADER_DEFAULT_MAX_OBSTACLES=${RINGLEADER_MAX_OBSTACLES}
+  EIGEN_NO_IO)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(ringleader_embedded INTERFACE
+    $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti>)
+endif()
+
+# Strict warnings for our own compiled code (C library, embedded tests, firmware); build only.
+add_library(ringleader_strict_warnings INTERFACE)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(ringleader_strict_warnings INTERFACE
+    -Wall -Wextra -Wpedantic -Werror
+    -Wconversion -Wsign-conversion -Wdouble-promotion -Wshadow -Wcast-align -Wcast-qual
+    -Wnull-dereference -Wundef -Wformat=2 -Wmissing-declarations -Wredundant-decls
+    -Wimplicit-fallthrough
+    $<$<COMPILE_LANGUAGE:CXX>:-Wold-style-cast -Wnon-virtual-dtor -Woverloaded-virtual>
+    $<$<COMPILE_LANGUAGE:C>:-Wstrict-prototypes -Wmissing-prototypes>)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(ringleader_strict_warnings INTERFACE
+      -Wduplicated-cond -Wduplicated-branches -Wlogical-op -Wno-psabi
+      $<$<COMPILE_LANGUAGE:CXX>:-Wuseless-cast>)
+  endif()
+endif()
+
+# The C API over one robot's onboard controller (cpp/include/ringleader/c/ringleader.h).
+if(RINGLEADER_C_API)
+  add_library(ringleader_c STATIC cpp/src/ringleader_c.cpp)
+  add_library(ringleader::c ALIAS ringleader_c)
+  set_target_properties(ringleader_c PROPERTIES EXPORT_NAME c OUTPUT_NAME ringleader_c)
+  target_link_libraries(ringleader_c PUBLIC ringleader_core
+                        PRIVATE $<BUILD_INTERFACE:ringleader_strict_warnings>)
+  target_compile_definitions(ringleader_c PUBLIC
+    RL_MAX_NEIGHBOURS=${RINGLEADER_MAX_NEIGHBOURS} RL_MAX_OBSTACLES=${RINGLEADER_MAX_OBSTACLES})
+  if(RINGLEADER_EMBEDDED)
+    target_link_libraries(ringleader_c PRIVATE ringleader_embedded)
+  endif()
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(ringleader_c PRIVATE -fno-math-errno)
+    if(CMAKE_CROSSCOMPILING AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      # <obj>.su and <obj>.ci (frames, call graph): scripts/firmware_size.py, docs/firmware.md
+      target_compile_options(ringleader_c PRIVATE -fstack-usage -fcallgraph-info=su)
+    endif()
+  endif()
+endif()
+
+if(RINGLEADER_BUILD_TESTS OR RINGLEADER_FIRMWARE)
+  enable_language(C)  # the C API's test and the firmware are C
   enable_testing()
+endif()
+if(RINGLEADER_BUILD_TESTS)
   add_subdirectory(cpp/tests)
+endif()
+
+if(RINGLEADER_FIRMWARE)
+  add_subdirectory(examples/firmware)
 endif()
 
 if(RINGLEADER_PYTHON)
   add_subdirectory(bindings)
+endif()
+
+# `cmake --install`: headers, the C library, and a relocatable CMake package
+# (find_package(ringleader 0.1 CONFIG) -> ringleader::core, ringleader::embedded, ringleader::c).
+if(RINGLEADER_INSTALL)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  set(RINGLEADER_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/ringleader)
+  install(DIRECTORY cpp/include/ringleader DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  set(RINGLEADER_EXPORTED ringleader_core ringleader_embedded)
+  if(RINGLEADER_C_API)
+    list(APPEND RINGLEADER_EXPORTED ringleader_c)
+  endif()
+  install(TARGETS ${RINGLEADER_EXPORTED} EXPORT ringleaderTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT ringleaderTargets NAMESPACE ringleader:: DESTINATION ${RINGLEADER_CMAKE_DIR})
+  configure_package_config_file(cmake/ringleaderConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/ringleaderConfig.cmake INSTALL_DESTINATION ${RINGLEADER_CMAKE_DIR})
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ringleaderConfigVersion.cmake
+    VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ringleaderConfig.cmake
+                ${CMAKE_CURRENT_BINARY_DIR}/ringleaderConfigVersion.cmake
+          DESTINATION ${RINGLEADER_CMAKE_DIR})
 endif()
