@@ -1,11 +1,27 @@
 # One behaviour-named test program per header; each runs its checks for float and double.
+# (test_embedded_*.cpp are the embedded profile's, below.)
 file(GLOB RINGLEADER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+list(FILTER RINGLEADER_TEST_SOURCES EXCLUDE REGEX "test_embedded_[^/]*$")
+
+# Sanitizers (the embedded preset sets RINGLEADER_SANITIZE), except for the programs that
+# replace malloc themselves (the allocation guards).
+function(ringleader_sanitize target)
+  if(RINGLEADER_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -fsanitize=${RINGLEADER_SANITIZE}
+                           -fno-sanitize-recover=all -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=${RINGLEADER_SANITIZE})
+  endif()
+endfunction()
+
 foreach(src ${RINGLEADER_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE ringleader::core ringleader_fast)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  endif()
+  if(NOT name STREQUAL "test_no_alloc")
+    ringleader_sanitize(${name})
   endif()
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
@@ -19,4 +35,79 @@ if(RINGLEADER_HAS_MARCH_NATIVE)
   target_link_libraries(test_pairs_native_cpu PRIVATE ringleader::core ringleader_fast)
   target_compile_options(test_pairs_native_cpu PRIVATE -march=native -Wall -Wextra -Wpedantic -Werror)
   add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu)
+endif()
+
+# --- The embedded profile, checked on the host ----------------------------------------------
+# Every header under the strict warnings (-Wconversion -Wdouble-promotion -Wshadow ... -Werror),
+# no exceptions, no RTTI, no iostream, the profile's capacities: compiled in every configuration.
+add_executable(test_embedded_profile test_embedded_profile.cpp)
+target_link_libraries(test_embedded_profile PRIVATE ringleader_embedded ringleader_strict_warnings)
+ringleader_sanitize(test_embedded_profile)
+add_test(NAME test_embedded_profile COMMAND test_embedded_profile)
+
+if(RINGLEADER_C_API)
+  # No heap in the control step: Eigen's runtime no-malloc check and a malloc/new counting guard
+  # around Onboard<float>, Controller<float> and the C API's step.
+  add_executable(test_embedded_no_alloc test_embedded_no_alloc.cpp)
+  target_link_libraries(test_embedded_no_alloc PRIVATE ringleader::c ringleader_embedded
+                        ringleader_strict_warnings)
+  add_test(NAME test_embedded_no_alloc COMMAND test_embedded_no_alloc)
+
+  # The C API from C.
+  add_executable(test_c_api test_c_api.c)
+  set_target_properties(test_c_api PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+  target_link_libraries(test_c_api PRIVATE ringleader::c ringleader_strict_warnings)
+  if(NOT MSVC)
+    target_link_libraries(test_c_api PRIVATE m)
+  endif()
+  ringleader_sanitize(test_c_api)
+  add_test(NAME test_c_api COMMAND test_c_api)
+
+  # The firmware example's C program built for the host, compared with the double reference
+  # (the firmware preset runs the same comparison on the Cortex-M4F image under QEMU).
+  set(FW ${PROJECT_SOURCE_DIR}/examples/firmware)
+  add_executable(fw_scenario_host ${FW}/host_main.c ${FW}/run_scenario.c)
+  set_target_properties(fw_scenario_host PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
+  target_link_libraries(fw_scenario_host PRIVATE ringleader::c ringleader_strict_warnings)
+  ringleader_sanitize(fw_scenario_host)
+  add_executable(fw_check ${FW}/check/check.cpp)
+  target_link_libraries(fw_check PRIVATE ringleader::core)
+  add_test(NAME firmware_scenario_host_vs_double
+           COMMAND ${CMAKE_COMMAND} -DRUNNER=$<TARGET_FILE:fw_scenario_host>
+                   -DCHECKER=$<TARGET_FILE:fw_check>
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/fw_scenario_host.txt
+                   -P ${FW}/run_check.cmake)
+endif()
+
+# --- The ways in: consumer projects (cpp/tests/consumers/) ----------------------------------
+if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
+  set(RL_CONSUMER_ARGS --build-generator ${CMAKE_GENERATOR})
+  if(CMAKE_MAKE_PROGRAM)
+    list(APPEND RL_CONSUMER_ARGS --build-makeprogram ${CMAKE_MAKE_PROGRAM})
+  endif()
+  set(RL_CONSUMERS ${CMAKE_CURRENT_SOURCE_DIR}/consumers)
+  set(RL_CONSUMERS_BIN ${CMAKE_CURRENT_BINARY_DIR}/consumers)
+  # add_subdirectory(), with the parent providing Eigen3::Eigen itself.
+  add_test(NAME consumer_add_subdirectory
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_CONSUMERS}/add_subdirectory
+                   ${RL_CONSUMERS_BIN}/add_subdirectory ${RL_CONSUMER_ARGS}
+                   --build-project consumer_add_subdirectory
+                   --build-options -DCMAKE_BUILD_TYPE=Release
+                                   -DRINGLEADER_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   --test-command consumer_app)
+  if(RINGLEADER_INSTALL)
+    # find_package(ringleader CONFIG) after `cmake --install` of this build into a staging prefix.
+    add_test(NAME consumer_install
+             COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR}
+                     --prefix ${RL_CONSUMERS_BIN}/stage --config $<CONFIG>)
+    set_tests_properties(consumer_install PROPERTIES FIXTURES_SETUP ringleader_staged)
+    add_test(NAME consumer_find_package
+             COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_CONSUMERS}/find_package
+                     ${RL_CONSUMERS_BIN}/find_package ${RL_CONSUMER_ARGS}
+                     --build-project consumer_find_package
+                     --build-options -DCMAKE_BUILD_TYPE=Release
+                                     -DCMAKE_PREFIX_PATH=${RL_CONSUMERS_BIN}/stage
+                     --test-command consumer_app)
+    set_tests_properties(consumer_find_package PROPERTIES FIXTURES_REQUIRED ringleader_staged)
+  endif()
 endif()

@@ -1,6 +1,6 @@
 // The control step allocates nothing (docs/design.md): Stepper::step(), Controller::update() and
 // Onboard-free paths, checked two ways: Eigen's runtime no-malloc guard, and a count of every
-// global operator new.
+// malloc-family call and global operator new (alloc_guard.hpp).
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <atomic>
 #include <cstdio>
@@ -20,61 +20,9 @@ static int g_eigen_violations = 0;
 #include "ringleader/controller.hpp"
 #include "ringleader/stepper.hpp"
 
-// --- global operator new replacement: count every allocation ---
-static std::atomic<long> g_news{0};
-
-static void* counted_alloc(std::size_t n) {
-  ++g_news;
-  void* p = std::malloc(n ? n : 1);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-static void* counted_alloc_aligned(std::size_t n, std::align_val_t al) {
-  ++g_news;
-  void* p = nullptr;
-  const std::size_t a = static_cast<std::size_t>(al) < sizeof(void*) ? sizeof(void*) : static_cast<std::size_t>(al);
-  if (posix_memalign(&p, a, n ? n : 1) != 0) throw std::bad_alloc();
-  return p;
-}
-
-void* operator new(std::size_t n) { return counted_alloc(n); }
-void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  ++g_news;
-  return std::malloc(n ? n : 1);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  ++g_news;
-  return std::malloc(n ? n : 1);
-}
-void* operator new(std::size_t n, std::align_val_t al) { return counted_alloc_aligned(n, al); }
-void* operator new[](std::size_t n, std::align_val_t al) { return counted_alloc_aligned(n, al); }
-void* operator new(std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
-  try {
-    return counted_alloc_aligned(n, al);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
-  try {
-    return counted_alloc_aligned(n, al);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+// --- every malloc, calloc, realloc, aligned allocation and operator new, counted ---
+#include "alloc_guard.hpp"
+static std::atomic<long>& g_news = rl_alloc::g_allocs;
 
 using namespace ringleader;
 
@@ -86,8 +34,17 @@ void run() {
   {
     const long before = g_news.load();
     int* volatile probe = new int(3);
-    CHECK(g_news.load() == before + 1);
+    CHECK(g_news.load() >= before + 1);
     delete probe;
+#if RL_ALLOC_GUARD_CATCHES_MALLOC
+    const long m0 = g_news.load();
+    void* volatile m = std::malloc(8);
+    void* volatile c = std::calloc(2, 8);
+    m = std::realloc(m, 64);
+    CHECK(g_news.load() == m0 + 3);
+    std::free(c);
+    std::free(m);
+#endif
     Eigen::internal::set_is_malloc_allowed(false);
     const int v0 = g_eigen_violations;
     Eigen::Matrix<S, Eigen::Dynamic, 1> dyn(8);  // a dynamic Eigen object must trip the guard
