@@ -52,11 +52,36 @@ case "$cmd" in
   test)
     setup
     "$VENV/bin/python" -m pip install -q cmake ninja
+    # The firmware preset's cross toolchain and emulator (docs/firmware.md); without recommends
+    # (qemu-system-arm's would bring a GUI).
+    fw_missing=()
+    for pkg in gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi qemu-system-arm; do
+      dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || fw_missing+=("$pkg")
+    done
+    if [ ${#fw_missing[@]} -gt 0 ]; then
+      log "installing Debian packages: ${fw_missing[*]}"
+      FW_SUDO=""
+      if [ "$(id -u)" -ne 0 ]; then
+        command -v sudo >/dev/null || { log "need root (or sudo) to apt-get install ${fw_missing[*]}"; exit 1; }
+        FW_SUDO=sudo
+      fi
+      $FW_SUDO apt-get update -qq
+      DEBIAN_FRONTEND=noninteractive $FW_SUDO apt-get install -y -qq --no-install-recommends \
+        "${fw_missing[@]}" >/dev/null
+    fi
+    NINJA=(-G Ninja -DCMAKE_MAKE_PROGRAM="$VENV/bin/ninja")
     log "C++ core: configure, build, ctest"
-    "$VENV/bin/cmake" -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release \
-      -DCMAKE_MAKE_PROGRAM="$VENV/bin/ninja" >/dev/null
+    "$VENV/bin/cmake" -S . -B build/ctest "${NINJA[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
     "$VENV/bin/cmake" --build build/ctest
     "$VENV/bin/ctest" --test-dir build/ctest --output-on-failure
+    log "embedded profile on the host (sanitizers): cmake --preset embedded, build, ctest"
+    "$VENV/bin/cmake" --preset embedded "${NINJA[@]}" >/dev/null
+    "$VENV/bin/cmake" --build --preset embedded
+    "$VENV/bin/ctest" --preset embedded
+    log "firmware (Cortex-M4F cross build, run under QEMU, size check): cmake --preset firmware"
+    "$VENV/bin/cmake" --preset firmware "${NINJA[@]}" >/dev/null
+    "$VENV/bin/cmake" --build --preset firmware
+    "$VENV/bin/ctest" --preset firmware
     log "Python: pytest"
     exec "$VENV/bin/python" -m pytest
     ;;
