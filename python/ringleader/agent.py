@@ -169,21 +169,16 @@ def _run(args) -> int:
                      LinkConfig(listen=args.listen, connect=args.connect, mode=args.mode,
                                 lease_ms=args.lease_ms))
     stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "lateness": [], "bad_control": 0}
+    worst: dict = {}  # mission second -> worst tick lateness (wall s) in it
     now = 0.0
     try:
         t0 = args.t0
         deadline = time.time() + args.start_timeout
-        seen_orchestrator = False
-        next_check = 0.0
         while t0 is None:  # wait for the orchestrator's start (a deadline, not a blind sleep)
-            if time.time() >= next_check:  # an orchestrator that died before the start: leave
-                next_check = time.time() + 0.5
-                up = link.orchestrator_alive()
-                if seen_orchestrator and not up:
-                    print(f"ringleader agent {args.id}: the orchestrator is gone before the "
-                          "start; leaving", file=sys.stderr)
-                    return 0
-                seen_orchestrator = seen_orchestrator or up
+            if False in link.orchestrator_changes():  # it died before the start: leave
+                print(f"ringleader agent {args.id}: the orchestrator is gone before the start; "
+                      "leaving", file=sys.stderr)
+                return 0
             for raw in link.drain_control():
                 msg = codec.decode_control(raw)
                 if msg and msg.get("cmd") == "start" and codec.check_control(msg) is None:
@@ -215,6 +210,9 @@ def _run(args) -> int:
                 rt.stand_still()
                 continue
             stats["lateness"].append(late)
+            sec = int(t_tick)
+            if late > worst.get(sec, 0.0):
+                worst[sec] = late
             if late * speed > period:
                 stats["late_ticks"] += 1
             for pid, alive in link.drain_presence():
@@ -248,6 +246,7 @@ def _run(args) -> int:
             lat = sorted(stats.pop("lateness"))
             out = rt.stats(now)
             out.update(stats)
+            out["worst_lateness_by_second"] = {str(k): v for k, v in sorted(worst.items())}
             out["tick_lateness_p50_s"] = lat[len(lat) // 2] if lat else None
             out["tick_lateness_p99_s"] = lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else None
             tmp = Path(args.stats_out + ".tmp")

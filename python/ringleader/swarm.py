@@ -92,6 +92,7 @@ class Orchestrator:
         self.event_log: list[dict] = []
         self.unexpected: list[str] = []
         self.observer_rejects: dict[str, int] = {}
+        self.latencies: list[float] = []  # sender's send -> observer's drain, wall seconds
         self.t0: Optional[float] = None
         self.link = None
         self.spawned = 0
@@ -209,6 +210,8 @@ class Orchestrator:
             rec = self.records.setdefault(st.id, _Record())
             rec.rows.append((t_true, st.x, st.y, st.vx, st.vy, st.status, st.lx, st.ly, st.lvx,
                              st.lvy, st.incarnation, st.seq, now_wall))
+            if st.wall > 0.0:
+                self.latencies.append(now_wall - st.wall)
         t = self.mission_time()
         for rid, alive in self.link.drain_presence():
             self.presence_log.append((t, rid, alive))
@@ -316,7 +319,8 @@ class Orchestrator:
                     self.unexpected.append(f"robots {sorted(want - seen)} did not come up in time")
                     raise _Stop()
                 time.sleep(0.01)
-            self.t0 = time.time() + 0.3
+            # Let the gossip mesh connect every pair before the first tick (~2 s for 64 robots).
+            self.t0 = time.time() + 0.3 + 0.03 * len(want)
             self._send("all", {"cmd": "start", "t0": self.t0}, times=3)
             if self.progress:
                 print(f"[swarm] {len(want)} robot processes up (swarm '{self.swarm}'), "
@@ -451,6 +455,7 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
         "unexpected_deaths": orc.unexpected,
         "messages_observed": {str(k): len(v.rows) for k, v in sorted(orc.records.items())},
         "observer_rejected": orc.observer_rejects,
+        "observer_latency_wall_s": {"p50": _pct(orc.latencies, 50), "p99": _pct(orc.latencies, 99)},
         "sent": sent,
         "offered": offered,
         "delivered": delivered,

@@ -112,6 +112,7 @@ class SwarmLink:
         self._alive_sub = self.session.liveliness().declare_subscriber(
             f"{self.prefix}/alive/*", zenoh.handlers.FifoChannel(1024), history=True)
         self._ctl_sub = None
+        self._orch_sub = None
         self._pub = None
         self._ctl_pubs: dict[str, object] = {}
         self._token = None
@@ -122,9 +123,11 @@ class SwarmLink:
                 f"{self.prefix}/state/{robot_id}",
                 congestion_control=zenoh.CongestionControl.DROP,
                 priority=zenoh.Priority.REAL_TIME,
-                express=True,
+                express=False,  # let Zenoh batch per link (see docs/performance.md, scale)
             )
             self._token = self.session.liveliness().declare_token(f"{self.prefix}/alive/{robot_id}")
+            self._orch_sub = self.session.liveliness().declare_subscriber(
+                f"{self.prefix}/orchestrator", zenoh.handlers.FifoChannel(64), history=True)
         else:  # the orchestrator: robots waiting for its start watch this token
             self._token = self.session.liveliness().declare_token(f"{self.prefix}/orchestrator")
             if observe_control:
@@ -191,17 +194,19 @@ class SwarmLink:
                     ids.add(rid)
         return ids
 
-    def orchestrator_alive(self, timeout: float = 0.2) -> bool:
-        """Whether the orchestrator's liveliness token is up (a network query)."""
-        for r in self.session.liveliness().get(f"{self.prefix}/orchestrator", timeout=timeout):
-            if getattr(r, "ok", None) is not None:
-                return True
-        return False
+    def orchestrator_changes(self) -> list[bool]:
+        """The orchestrator's liveliness changes since the last call (True: up, False: gone).
+        A killed orchestrator's token goes at once (its sockets close); a hung one's after the
+        lease."""
+        if self._orch_sub is None:
+            return []
+        put = self._zenoh.SampleKind.PUT
+        return [s.kind == put for s in _drain(self._orch_sub)]
 
     def close(self) -> None:
         """Undeclare everything and close (zenoh-python issue 624: never leave it to exit)."""
         for ent in (self._token, self._pub, self._state_sub, self._alive_sub, self._ctl_sub,
-                    *self._ctl_pubs.values()):
+                    self._orch_sub, *self._ctl_pubs.values()):
             if ent is not None:
                 try:
                     ent.undeclare()
