@@ -38,6 +38,7 @@ __all__ = ["main", "add_impairment_flags", "impairment_overrides"]
 EXIT_BAD_INPUT = 2
 HANG_WALL_S = 0.5  # later than this (wall seconds, and > 5 ticks): we were hung (SIGSTOP)
 HANG_TICKS = 5
+ORCHESTRATOR_GRACE_S = 30.0  # an orchestrator gone this long before the start: leave
 
 
 class _Leave(Exception):
@@ -174,8 +175,12 @@ def _run(args) -> int:
     try:
         t0 = args.t0
         deadline = time.time() + args.start_timeout
+        gone_since = None
         while t0 is None:  # wait for the orchestrator's start (a deadline, not a blind sleep)
-            if False in link.orchestrator_changes():  # it died before the start: leave
+            for up in link.orchestrator_changes():
+                gone_since = None if up else (gone_since or time.time())
+            if gone_since is not None and time.time() - gone_since > ORCHESTRATOR_GRACE_S:
+                # it died before the start (a busy machine can flap a link: hence the grace)
                 print(f"ringleader agent {args.id}: the orchestrator is gone before the start; "
                       "leaving", file=sys.stderr)
                 return 0

@@ -34,6 +34,7 @@ from .errors import ScenarioError
 __all__ = ["main", "Orchestrator"]
 
 EXIT_BAD_INPUT = 2
+SPAWN_BATCH = 6  # robot processes starting at once
 
 
 class _Stop(Exception):
@@ -303,13 +304,15 @@ class Orchestrator:
                                          connect=[self.router] if self.router else [],
                                          lease_ms=self.lease_ms))
         try:
-            for r in self.scn.robots:
-                self._spawn(r.id)
-            # Everyone up? (liveliness tokens seen by the observer, with a deadline)
+            # Start the robots a batch at a time (a few Python interpreters starting at once
+            # already fill two cores; a herd of 64 would starve everyone, links included).
             want = {r.id for r in self.scn.robots}
             seen: set = set()
+            pending = [r.id for r in self.scn.robots]
             deadline = time.time() + 30.0 + 0.5 * len(want)
             while seen != want:
+                while pending and len(set(self.agents) - seen) < SPAWN_BATCH:
+                    self._spawn(pending.pop(0))
                 for rid, alive in self.link.drain_presence():
                     (seen.add if alive else seen.discard)(rid)
                 self._check_children()

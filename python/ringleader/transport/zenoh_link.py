@@ -25,9 +25,38 @@ __all__ = ["LinkConfig", "SwarmLink", "free_port", "make_config", "open_router",
            "limit_runtime_threads"]
 
 
+_TAKEN: set = set()
+
+
+def _ephemeral_low() -> int:
+    try:
+        with open("/proc/sys/net/ipv4/ip_local_port_range") as f:
+            return int(f.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 32768
+
+
 def free_port(host: str = "127.0.0.1") -> int:
-    """A TCP port that is free now on host (bind to port 0, read it, release it)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+    """A TCP port that is free now on host, below the kernel's ephemeral range (so no outgoing
+    connection of another process can take it before our listener binds it) and not handed out
+    before by this process."""
+    import random
+
+    low = _ephemeral_low()
+    lo, hi = max(1024, low - 12000), low
+    rng = random.Random()
+    for _ in range(200):
+        port = rng.randrange(lo, hi)
+        if port in _TAKEN:
+            continue
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            try:
+                s.bind((host, port))
+            except OSError:
+                continue
+        _TAKEN.add(port)
+        return port
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:  # fall back: any free port
         s.bind((host, 0))
         return int(s.getsockname()[1])
 

@@ -1,0 +1,192 @@
+#!/usr/bin/env python3
+"""Scale of the decentralized runtime: N robot processes at 50 Hz on this machine.
+
+For each N (default 8, 16, 32, 64, 96) runs `ringleader swarm` (speed 1, no impairment) on a
+generated scenario: N robots on a ring about a fixed centre, control period 0.02 s, a mission of
+--seconds (default 8) mission = wall seconds. Prints, per N, one JSON object on its own line:
+
+  n, rate_hz, delivery_ratio   messages delivered to robots' controllers over those that should
+                               have been (each robot's state messages but the final tick's and
+                               its 'leaving' one, x (N - 1) receivers)
+  age_p50_s, age_p99_s         age of the neighbour states used at control ticks (receiver's
+                               clock minus sender's stamp), over all robots
+  tick_lateness_p99_s          how late control ticks ran against their schedule
+  cpu_cores                    CPU seconds of all robot processes / wall seconds of the mission
+  zenoh_rtt_s                  raw Zenoh round trip (two plain Python sessions, 64 B, at 50 Hz),
+                               measured in the same run before the swarm
+  latency_over_raw             our one-way latency (sender's send to observer's drain, p50) over
+                               half that raw round trip
+
+and saves all of them in benchmarks/results/swarm_scale.json.
+
+    python3 benchmarks/bench_swarm_scale.py [--n 64] [--seconds 8]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _common import save, use_repo_python  # noqa: E402
+
+use_repo_python()
+
+PING = r"""
+import json, os, sys, time, zenoh
+role, port, n = sys.argv[1], int(sys.argv[2]), int(float(sys.argv[3]))
+c = zenoh.Config()
+c.insert_json5("scouting/multicast/enabled", "false")
+if role == "pong":
+    c.insert_json5("listen/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
+else:
+    c.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
+s = zenoh.open(c)
+if role == "pong":
+    pub = s.declare_publisher("rtt/pong", express=True)
+    sub = s.declare_subscriber("rtt/ping", lambda smp: pub.put(smp.payload.to_bytes()))
+    time.sleep(float(n))
+    os._exit(0)
+got = []
+sub = s.declare_subscriber("rtt/pong", lambda smp: got.append(time.perf_counter()))
+pub = s.declare_publisher("rtt/ping", express=True)
+time.sleep(1.0)
+rtts = []
+for i in range(n):  # 50 Hz, as the robots send
+    k = len(got)
+    t = time.perf_counter()
+    pub.put(b"x" * 64)
+    end = t + 0.5
+    while len(got) == k and time.perf_counter() < end:
+        time.sleep(0.00002)
+    if len(got) > k:
+        rtts.append(got[k] - t)
+    time.sleep(max(0.0, 0.02 - (time.perf_counter() - t)))
+print(json.dumps(sorted(rtts)), flush=True)
+os._exit(0)  # a callback subscriber can hang the interpreter's exit (zenoh-python 624)
+"""
+
+
+def zenoh_rtt(n: int = 300) -> float:
+    from ringleader.transport.zenoh_link import free_port
+
+    port = free_port()
+    pong = subprocess.Popen([sys.executable, "-c", PING, "pong", str(port), str(n * 0.02 + 10)])
+    try:
+        time.sleep(1.0)
+        out = subprocess.run([sys.executable, "-c", PING, "ping", str(port), str(n)],
+                             capture_output=True, text=True, timeout=60).stdout
+        rtts = json.loads(out.strip().splitlines()[-1])
+    finally:
+        pong.kill()
+        pong.wait()
+    return statistics.median(rtts)
+
+
+SCN = """name = "scale{n}"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+max_force = 20.0
+[formation]
+radius = {radius}
+ks = 100.0
+kr = 10.0
+charge = 10.0
+[leader]
+position = [0.0, 0.0]
+fixed = true
+{robots}
+[network]
+control_period = 0.02
+[run]
+t_end = {t_end}
+"""
+
+
+def scenario(n: int, t_end: float, folder: Path) -> Path:
+    radius = max(3.0, 1.5 * n / (2 * math.pi))  # neighbours ~1.5 apart on the ring
+    robots = "\n".join(
+        f"[[robots]]\nposition = [{0.9 * radius * math.cos(2 * math.pi * k / n + 0.1):.6f}, "
+        f"{0.9 * radius * math.sin(2 * math.pi * k / n + 0.1):.6f}]" for k in range(n))
+    p = folder / f"scale{n}.toml"
+    p.write_text(SCN.format(n=n, radius=radius, robots=robots, t_end=t_end))
+    return p
+
+
+def run_n(n: int, seconds: float, rtt: float, folder: Path) -> dict:
+    path = scenario(n, seconds, folder)
+    out = folder / f"out{n}"
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.time()
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out",
+                        str(out), "--speed", "1", "--quiet", "--no-gif"],
+                       capture_output=True, text=True, timeout=600)
+    wall = time.time() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if r.returncode != 0:
+        return {"n": n, "error": r.stderr.strip().splitlines()[-3:]}
+    net = json.loads((out / "network.json").read_text())
+    stats = [json.loads(f.read_text()) for f in sorted((out / "agents").glob("robot*.json"))]
+    sent = sum(s["sent"] for s in stats)
+    delivered = sum(v.get("delivered", 0) for s in stats for v in s["receive_path"].values())
+    # every state message should have reached the n - 1 others, but the last two: the one of
+    # the final tick (a peer uses tick k's message at tick k + 1, and there is none after t_end)
+    # and the "leaving" one (sent when the others are leaving too)
+    should = sum(s["sent"] - 2 for s in stats) * (n - 1)
+    ages = [s["age_p50"] for s in stats if s["age_p50"] is not None]
+    ages99 = [s["age_p99"] for s in stats if s["age_p99"] is not None]
+    late = [s["tick_lateness_p99_s"] for s in stats if s["tick_lateness_p99_s"] is not None]
+    ticks = sum(s["ticks"] for s in stats)
+    lat = net["observer_latency_wall_s"]["p50"]
+    return {
+        "n": n,
+        "rate_hz": ticks / n / seconds,
+        "delivery_ratio": delivered / should if should else None,
+        "age_p50_s": statistics.median(ages) if ages else None,
+        "age_p99_s": max(ages99) if ages99 else None,
+        "tick_lateness_p99_s": max(late) if late else None,
+        "cpu_cores": cpu / wall,
+        "cpu_s": cpu,
+        "wall_s": wall,
+        "mission_s": seconds,
+        "messages_sent": sent,
+        "zenoh_rtt_s": rtt,
+        "latency_p50_s": lat,
+        "latency_over_raw": (lat / (rtt / 2)) if lat and rtt else None,
+        "hangs": sum(s.get("hangs", 0) for s in stats),
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, action="append", help="one size (repeatable)")
+    ap.add_argument("--seconds", type=float, default=8.0)
+    args = ap.parse_args()
+    sizes = args.n or [8, 16, 32, 64, 96]
+    rtt = zenoh_rtt()
+    results = []
+    with tempfile.TemporaryDirectory() as d:
+        for n in sizes:
+            res = run_n(n, args.seconds, rtt, Path(d))
+            results.append(res)
+            print(json.dumps(res), flush=True)
+    path = save("swarm_scale" if not args.n else f"swarm_scale_n{'_'.join(map(str, sizes))}",
+                {"raw_zenoh_rtt_s": rtt, "sizes": results})
+    print("saved", path, file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
