@@ -89,10 +89,10 @@ def test_robots_in_two_namespaces_form_a_square_through_a_router(tmp_path, hosts
             cmd = ["ip", "netns", "exec", NS[k], sys.executable, "-m", "ringleader.agent",
                    "--scenario", str(p), "--id", str(rid), "--swarm", swarm,
                    "--listen", f"tcp/{net}.2:{free_port()}", "--connect", f"tcp/{net}.1:{port}",
-                   "--t0", repr(t0), "--speed", "4",
+                   "--t0", repr(t0), "--speed", "4", "--mode", "client",
                    "--stats-out", str(tmp_path / f"r{rid}.json")]
-            procs.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
-                                          stderr=open(tmp_path / f"r{rid}.log", "wb")))
+            with open(tmp_path / f"r{rid}.log", "wb") as log:
+                procs.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=log))
         last: dict = {}
         deadline = t0 + 12.0 / 4 + 20.0
         while time.time() < deadline and any(pr.poll() is None for pr in procs[1:]):
