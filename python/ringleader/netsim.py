@@ -3,6 +3,11 @@ process, ticking in lockstep at the control period, exchanging the same binary m
 the same seeded receive paths as ``ringleader swarm`` does over Zenoh. Deterministic: the same file
 gives the same bytes. Used when the scenario has a ``[network]`` section.
 
+Clock skew: a robot whose clock is off by s lives its whole mission s early (as a real process
+ticking on its own clock does: its tick k happens at true time k * period - s, its copy of the
+leader runs s ahead). Here s is rounded to whole control periods (m = round(s / period) ticks);
+``ringleader swarm`` applies it exactly.
+
 Per control tick k (true mission time t = k * period): events due are applied; every running robot
 ticks (delivers what is due to it, updates its knowledge, agrees on the leader, says its state,
 integrates to t + period); then every message is offered to every other robot's receive path at
@@ -139,10 +144,17 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         finished.append(rt.stats(t))
         presence.append((t, rid, False))
         for other in robots.values():
-            other.presence(rid, False, t + net.skew_of(other.id))
+            other.presence(rid, False, own(other.id, t))
+
+    shift = {rid: int(round(net.skew_of(rid) / period)) for rid in ids}
+
+    def own(rid, t):  # robot rid's clock at true time t (whole periods)
+        return t + shift.get(rid, 0) * period
 
     for r in scn.robots:
         start(r.id, r.position, r.velocity, False)
+        for j in range(shift[r.id]):  # a clock ahead: its mission began m ticks before ours
+            robots[r.id].tick(j * period)
     events = list(scn.events)
     for k in range(n_ticks + 1):
         t = k * period
@@ -181,19 +193,17 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                     o.control({"cmd": "impair", "spec": model.config_for(rid, ids).to_dict()}, t)
         said = []
         for rid in sorted(robots):
-            if rid in stopped:
+            if rid in stopped or own(rid, t) < -1e-9:  # stopped, or its clock not at 0 yet
                 continue
             rt = robots[rid]
-            own = t + net.skew_of(rid)
-            payload = rt.tick(own, advance=k < n_ticks)
+            payload = rt.tick(own(rid, t), advance=k < n_ticks)
             said.append((rid, payload))
-            s, lead = rt.onboard.state, rt.onboard.leader
             # the observer's row: what this message says (state at t, before the advance)
             records.setdefault(rid, []).append(_row(t, payload))
         for rid, payload in said:
             for other, o in robots.items():
                 if other != rid:
-                    o.offer(rid, payload, t + net.skew_of(other))
+                    o.offer(rid, payload, own(other, t))
     for rid in list(robots):
         finished.append(robots[rid].stats(n_ticks * period))
     traj, spread = build_trajectory(scn, net, records, presence)

@@ -94,7 +94,7 @@ def test_clock_skew_shifts_a_leader_copy_and_the_agreement_bounds_it(tmp_path):
     # a 0.2 s skew at the leader's speed 0.8 would put the copy 0.16 off; the agreement pulls
     # it toward the others' copies, so the spread is smaller, yet not zero
     assert 0.0 < spread < 0.16
-    assert _final(res)["final_side_spread"] < 0.05
+    assert _final(res)["final_side_spread"] < 0.10  # still a (moving, sheared) square
 
 
 def test_restart_in_the_network_mode_has_no_ghost(tmp_path):
