@@ -197,6 +197,8 @@ def _run(args) -> int:
         speed = args.speed
         own_now = lambda: (time.time() - t0) * speed + skew  # noqa: E731
         k = max(0, math.ceil(own_now() / period - 1e-9))
+        if k > 0 and not args.joining:  # we heard the start late: our leader copy catches up
+            rt.catch_up_leader(k * period)
         while True:
             t_tick = k * period
             if t_tick > t_end + 1e-9:

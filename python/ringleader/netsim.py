@@ -38,7 +38,8 @@ __all__ = ["simulate_network", "build_trajectory", "sampled_stats"]
 def build_trajectory(scn: Scenario, net, records: dict, presence_log: list):
     """Rows from the messages seen: at each sample time (every max(run.sample, control_period)),
     every robot whose token was up and whose latest message is at most one silent_timeout old and
-    not 'leaving'; id 0 = the mean of the active robots' leader copies. records[id] = rows
+    not 'leaving'; id 0 = the mean of the active robots' leader copies (each carried along its
+    velocity from its message's stamp to the sample time). records[id] = rows
     (t_true, x, y, vx, vy, status, lx, ly, lvx, lvy, incarnation, seq, wall). Also returns the
     leader copies' spread (greatest distance of a copy from their mean) per sample."""
     ts = max(scn.run.sample, net.control_period)
@@ -66,8 +67,9 @@ def build_trajectory(scn: Scenario, net, records: dict, presence_log: list):
             if int(r[5]) == 2:  # leaving
                 continue
             rows.append((rid, r))
-            if int(r[5]) == 0:
-                leads.append(r[6:10])
+            if int(r[5]) == 0:  # its leader copy, carried to t along its velocity
+                dt = t - r[0]
+                leads.append((r[6] + r[8] * dt, r[7] + r[9] * dt, r[8], r[9]))
         if has_leader and leads:
             L = np.array(leads)
             c = L.mean(axis=0)

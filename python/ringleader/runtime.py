@@ -171,6 +171,8 @@ class RobotRuntime:
         # that incarnation still in flight (latency, reordering) must not bring a ghost back;
         # a new token (PUT: healed partition, resumed process) or a newer incarnation does.
         self.dead: dict[int, int] = {}
+        self._lead_hist: dict[int, np.ndarray] = {}  # tick number -> our leader copy then
+        self._hist_len = max(2, int(round(2 * self.silent_timeout / self.period)))
         self.ages: list[float] = []  # age (own clock - sender stamp) of neighbour states used
         self.flags = 0
 
@@ -230,30 +232,52 @@ class RobotRuntime:
         for pid in peers.expire(now):
             self.forgotten.append((now, pid, "silent"))
 
+    def _leader_copies(self, now: float) -> list:
+        """(lx, ly, lvx, lvy, t_stamp) of the active peers heard within silent_timeout."""
+        peers = self.peers
+        limit = now - self.silent_timeout
+        out = []
+        for pid in peers.known():
+            st = peers.get(pid)
+            if st is None or st.status != codec.STATUS_ACTIVE or peers.received_at(pid) < limit:
+                continue
+            out.append((st.lx, st.ly, st.lvx, st.lvy, st.t))
+        return out
+
     def _agree_on_leader(self, now: float) -> None:
-        copies = self.peers.leader_copies(now)
+        """Agreement on the virtual leader. Each peer's copy, stamped at its tick t_s, is compared
+        with this robot's own copy at the same tick (kept for a while): identical computations
+        differ by exactly zero, so the agreement corrects disagreement only and adds no bias (a
+        copy carried forward along its velocity would lag while the leader accelerates). Our copy
+        then moves by ``leader_consensus`` x the mean difference x n / (n + 1) (the mean over us
+        and the n peers). A copy older than our history is carried forward along its velocity."""
+        copies = self._leader_copies(now)
         if not copies:
             return
-        lead = self.onboard.leader
-        # Each copy extrapolated to now along its own velocity (it was stamped `age` ago).
+        lead = np.asarray(self.onboard.leader, dtype=np.float64)
         arr = np.array(copies, dtype=np.float64)
-        px = arr[:, 0] + arr[:, 2] * arr[:, 4]
-        py = arr[:, 1] + arr[:, 3] * arr[:, 4]
+        age = now - arr[:, 4]
         if self.awaiting_leader:  # adopt the team's leader instead of our own stale start
+            px = arr[:, 0] + arr[:, 2] * age
+            py = arr[:, 1] + arr[:, 3] * age
             self.onboard.set_leader((float(px.mean()), float(py.mean())),
                                     (float(arr[:, 2].mean()), float(arr[:, 3].mean())))
             self.awaiting_leader = False
+            self._lead_hist.clear()
             return
         g = self.consensus
         if g <= 0.0:
             return
-        n = len(copies) + 1
-        mx = (lead[0] + px.sum()) / n
-        my = (lead[1] + py.sum()) / n
-        mvx = (lead[2] + arr[:, 2].sum()) / n
-        mvy = (lead[3] + arr[:, 3].sum()) / n
-        self.onboard.set_leader((lead[0] + g * (mx - lead[0]), lead[1] + g * (my - lead[1])),
-                                (lead[2] + g * (mvx - lead[2]), lead[3] + g * (mvy - lead[3])))
+        diff = np.zeros(4)
+        for c, a in zip(arr, age):
+            own = self._lead_hist.get(int(round(c[4] / self.period)))
+            if own is not None:
+                diff += c[:4] - own
+            else:
+                diff += np.array([c[0] + c[2] * a, c[1] + c[3] * a, c[2], c[3]]) - lead
+        n = len(copies)
+        new = lead + (g * n / (n + 1) / n) * diff
+        self.onboard.set_leader((float(new[0]), float(new[1])), (float(new[2]), float(new[3])))
 
     def tick(self, now: float, *, advance: bool = True, wall: float = 0.0) -> bytes:
         """One control tick at mission time ``now`` (own clock): deliver what is due, update the
@@ -275,6 +299,10 @@ class RobotRuntime:
                 self.ages.append(now - st.t)
         s = self.onboard.state
         lead = self.onboard.leader
+        if self.has_leader:  # our copy at this tick, for comparing peers' copies stamped at it
+            key = int(round(now / self.period))
+            self._lead_hist[key] = np.asarray(lead, dtype=np.float64)
+            self._lead_hist.pop(key - self._hist_len, None)
         r = self.onboard.obstacle_radius
         self.seq = (self.seq + 1) & 0xFFFFFFFF
         status = self.status
@@ -287,6 +315,19 @@ class RobotRuntime:
         if advance and not self.awaiting_leader:
             self.flags |= self.onboard.advance(self.n_sub, now)
         return msg
+
+    def catch_up_leader(self, t: float) -> None:
+        """A robot whose first tick comes at t > 0 (it heard the start late) brings its copy of
+        the leader from the common start at 0 to t, as every other copy has run, without moving
+        itself (no team knowledge yet: no feedback)."""
+        if not self.has_leader or t <= 0.0 or self.awaiting_leader:
+            return
+        s = self.onboard.state
+        was = self.onboard.frozen
+        self.onboard.set_frozen(True)
+        self.onboard.advance(int(round(t / self.dt)), 0.0)
+        self.onboard.set_frozen(was)
+        self.onboard.set_state((float(s[0]), float(s[1])), (float(s[2]), float(s[3])))
 
     def stand_still(self) -> None:
         """After a hang (SIGSTOP): the robot did not move meanwhile."""

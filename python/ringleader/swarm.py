@@ -323,7 +323,7 @@ class Orchestrator:
                     raise _Stop()
                 time.sleep(0.01)
             # Let the gossip mesh connect every pair before the first tick (~2 s for 64 robots).
-            self.t0 = time.time() + 0.3 + 0.03 * len(want)
+            self.t0 = time.time() + 1.0 + 0.03 * len(want)
             self._send("all", {"cmd": "start", "t0": self.t0}, times=3)
             if self.progress:
                 print(f"[swarm] {len(want)} robot processes up (swarm '{self.swarm}'), "

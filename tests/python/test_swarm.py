@@ -251,3 +251,78 @@ def test_swarm_and_simulate_at_the_same_period_end_in_the_same_formation(tmp_pat
     assert a.shape == b.shape
     np.testing.assert_allclose(np.sort(a), np.sort(b), rtol=0.02)
     assert ms["final_radius_mean"] == pytest.approx(mi["final_radius_mean"], rel=0.02)
+
+
+def test_a_hung_robot_is_forgotten_after_the_timeout_and_rejoins_on_resume(tmp_path):
+    ev = ('[[events]]\nt = 4.0\naction = "stop"\nrobot = 4\n'
+          '[[events]]\nt = 8.0\naction = "resume"\nrobot = 4')
+    p = scenario(tmp_path, "hang", n=4, t_end=16.0, events=ev)
+    out = tmp_path / "o"
+    r = run_swarm(p, out)
+    _ok(r)
+    m, n = results(out)
+    f = next(x for x in n["faults"] if x["action"] == "stop")
+    # noticed by the silent timeout (1 s of mission time) or the Zenoh lease, not at once
+    assert 0.5 < f["noticed_after_s"]["min"] <= f["noticed_after_s"]["max"] < 4.0
+    assert m["final_robot_ids"] == [1, 2, 3, 4] and m["final_side_spread"] < 0.02
+    s4 = next(s for s in agent_stats(out) if s["id"] == 4)
+    assert s4["hangs"] >= 1  # it knew it had been hung and did not replay the missed ticks
+
+
+def test_killing_any_robot_leaves_the_others_following_their_leader(tmp_path):
+    # Robot 1 (the first one started, the one the others first connected through) is killed
+    # while the leader moves: the others keep following their own copies of it.
+    p = scenario(tmp_path, "follow", n=5, t_end=16.0, leader='force = ["8", "0"]',
+                 events='[[events]]\nt = 5.0\naction = "kill"\nrobot = 1')
+    out = tmp_path / "o"
+    r = run_swarm(p, out)
+    _ok(r)
+    m, n = results(out)
+    t = m["final_time"]
+    expect = 0.8 * (t - (1 - math.exp(-10 * t)) / 10)  # eq. (10) with f = 8, B + kd = 10
+    assert m["leader_final_position"][0] == pytest.approx(expect, abs=0.05)
+    assert m["final_robot_ids"] == [2, 3, 4, 5]
+    assert max(m["final_radii"]) < 3.3  # still around the (moving) leader
+    # No obstacle: every copy is the same computation. At the end (constant velocity) they agree
+    # exactly; earlier, comparing messages of neighbouring ticks while the leader accelerates
+    # shows a little (the spread is measured from the latest message of each robot).
+    assert n["leader_copy_spread"]["final"] < 1e-6
+    assert n["leader_copy_spread"]["max"] < 0.02
+
+
+def test_sigterm_stops_and_reaps_every_robot_process(tmp_path):
+    p = scenario(tmp_path, "term", n=3, t_end=60.0)
+    swarm = f"t{os.getpid()}-term"
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(tmp_path / "o"),
+           "--speed", "1", "--no-gif", "--swarm-name", swarm]
+    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: _mission_running(orc), 60, "the mission to start")
+        orc.send_signal(signal.SIGTERM)
+        _so, se = orc.communicate(timeout=30)
+        assert orc.returncode == 130 and "stopped" in se
+        assert agent_pids(swarm) == []  # nothing left, at once (no wait for the mission's end)
+    finally:
+        if orc.poll() is None:
+            orc.kill()
+            orc.communicate()
+        kill_swarm(swarm)
+
+
+def test_a_robot_that_dies_untold_makes_the_swarm_exit_non_zero(tmp_path):
+    p = scenario(tmp_path, "untold", n=3, t_end=12.0)
+    swarm = f"t{os.getpid()}-untold"
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(tmp_path / "o"),
+           "--speed", "2", "--no-gif", "--swarm-name", swarm]
+    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: _mission_running(orc), 60, "the mission to start")
+        os.kill(agent_pids(swarm)[0], signal.SIGKILL)  # not an event of the scenario
+        _so, se = orc.communicate(timeout=60)
+        assert orc.returncode == 1 and "without being told" in se
+        assert agent_pids(swarm) == []
+    finally:
+        if orc.poll() is None:
+            orc.kill()
+            orc.communicate()
+        kill_swarm(swarm)
