@@ -288,43 +288,59 @@ void bind_world(py::module_& m, const char* name) {
       .def_property_readonly("dt", [](const PW& w) { return double(w.w_.dt()); });
 }
 
+/// One robot's controller parameters from the keyword arguments the classes below share.
+ControllerParams<double> controller_params(double alpha, double kr, double ks, double charge,
+                                           double max_force, double ra, double tau, double r_floor,
+                                           double min_distance, const std::string& field,
+                                           const py::object& force) {
+  ControllerParams<double> p;
+  p.formation.alpha = alpha;
+  p.formation.kr = kr;
+  p.formation.min_distance = min_distance;
+  p.ks = ks;
+  p.q = charge;
+  p.max_force = max_force;
+  p.ra = ra;
+  p.tau = tau;
+  p.r_floor = r_floor;
+  p.field = field_kind(field);
+  if (!force.is_none()) {
+    p.mode = DesiredMode::kOwnForce;
+    p.own_force = force_program<double>(force, "force");
+  }
+  return p;
+}
+
+/// Obstacles from a float64 (m, 4) array [cx, cy, v1, v2], m <= kMaxObs (Lemma 2 for each).
+std::vector<Obstacle<double>> obstacles_from(
+    const py::array_t<double, py::array::c_style | py::array::forcecast>& a) {
+  if (a.ndim() != 2 || a.shape(1) != 4 || a.shape(0) > kMaxObs)
+    throw py::value_error("set_obstacles: expected shape (m, 4) [cx, cy, v1, v2], m <= 16");
+  std::vector<Obstacle<double>> obs;
+  auto r = a.unchecked<2>();
+  for (py::ssize_t j = 0; j < a.shape(0); ++j) {
+    Obstacle<double> o;
+    if (!std::isfinite(r(j, 0)) || !std::isfinite(r(j, 1)) ||
+        !o.set({r(j, 0), r(j, 1)}, {r(j, 2), r(j, 3)}))
+      throw py::value_error("set_obstacles: row " + std::to_string(j) + " is invalid");
+    obs.push_back(o);
+  }
+  return obs;
+}
+
 /// One robot's controller, as a robot process runs it (double precision).
 class PyController {
  public:
   PyController(double alpha, double kr, double ks, double charge, double max_force, double ra,
                double tau, double r_floor, double min_distance, const std::string& field,
                py::object force) {
-    ControllerParams<double> p;
-    p.formation.alpha = alpha;
-    p.formation.kr = kr;
-    p.formation.min_distance = min_distance;
-    p.ks = ks;
-    p.q = charge;
-    p.max_force = max_force;
-    p.ra = ra;
-    p.tau = tau;
-    p.r_floor = r_floor;
-    p.field = field_kind(field);
-    if (!force.is_none()) {
-      p.mode = DesiredMode::kOwnForce;
-      p.own_force = force_program<double>(force, "force");
-    }
+    const ControllerParams<double> p = controller_params(alpha, kr, ks, charge, max_force, ra,
+                                                         tau, r_floor, min_distance, field, force);
     if (c_.set_params(p) != kOk) throw py::value_error("Controller: a parameter is out of range");
   }
 
   void set_obstacles(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
-    if (a.ndim() != 2 || a.shape(1) != 4 || a.shape(0) > kMaxObs)
-      throw py::value_error("set_obstacles: expected shape (m, 4) [cx, cy, v1, v2], m <= 16");
-    std::vector<Obstacle<double>> obs;
-    auto r = a.unchecked<2>();
-    for (py::ssize_t j = 0; j < a.shape(0); ++j) {
-      Obstacle<double> o;
-      if (!o.set({r(j, 0), r(j, 1)}, {r(j, 2), r(j, 3)}) || !std::isfinite(r(j, 0)) ||
-          !std::isfinite(r(j, 1)))
-        throw py::value_error("set_obstacles: row " + std::to_string(j) + " is invalid");
-      obs.push_back(o);
-    }
-    obs_ = std::move(obs);
+    obs_ = obstacles_from(a);
     c_.reset();
   }
 
@@ -366,21 +382,8 @@ class PyOnboard {
             double charge, double max_force, double ra, double tau, double kp, double r_floor,
             double min_distance, const std::string& field, py::object force, bool has_leader,
             bool leader_fixed, py::object leader_force, double dt) {
-    ControllerParams<double> p;
-    p.formation.alpha = alpha;
-    p.formation.kr = kr;
-    p.formation.min_distance = min_distance;
-    p.ks = ks;
-    p.q = charge;
-    p.max_force = max_force;
-    p.ra = ra;
-    p.tau = tau;
-    p.r_floor = r_floor;
-    p.field = field_kind(field);
-    if (!force.is_none()) {
-      p.mode = DesiredMode::kOwnForce;
-      p.own_force = force_program<double>(force, "force");
-    }
+    const ControllerParams<double> p = controller_params(alpha, kr, ks, charge, max_force, ra,
+                                                         tau, r_floor, min_distance, field, force);
     LeaderParams<double> lp;
     lp.program = force_program<double>(leader_force, "leader_force");
     lp.fixed = leader_fixed;
@@ -404,16 +407,7 @@ class PyOnboard {
     return a;
   }
   void set_obstacles(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
-    if (a.ndim() != 2 || a.shape(1) != 4 || a.shape(0) > kMaxObs)
-      throw py::value_error("set_obstacles: expected shape (m, 4) [cx, cy, v1, v2], m <= 16");
-    std::vector<Obstacle<double>> obs;
-    auto r = a.unchecked<2>();
-    for (py::ssize_t j = 0; j < a.shape(0); ++j) {
-      Obstacle<double> ob;
-      if (!ob.set({r(j, 0), r(j, 1)}, {r(j, 2), r(j, 3)}))
-        throw py::value_error("set_obstacles: row " + std::to_string(j) + " is invalid");
-      obs.push_back(ob);
-    }
+    const std::vector<Obstacle<double>> obs = obstacles_from(a);
     o_.set_obstacles(obs.data(), static_cast<int>(obs.size()));
   }
   /// neighbours: float64 (n, 5) [x, y, q, r_min, active]; rows with NaN/Inf are dropped.
