@@ -124,19 +124,34 @@ def scenario(n: int, t_end: float, folder: Path) -> Path:
     return p
 
 
-def run_n(n: int, seconds: float, rtt: float, folder: Path) -> dict:
+def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mesh") -> dict:
+    from ringleader.transport.zenoh_link import free_port
+
     path = scenario(n, seconds, folder)
-    out = folder / f"out{n}"
+    out = folder / f"out{n}-{topology}"
+    extra, router = [], None
+    if topology == "router":
+        port = free_port()
+        router = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "router", "--listen",
+                                   f"tcp/127.0.0.1:{port}"], stdout=subprocess.PIPE, text=True)
+        router.stdout.readline()  # "listening on ..."
+        extra = ["--router", f"tcp/127.0.0.1:{port}", "--agent-mode", "client"]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.time()
-    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out",
-                        str(out), "--speed", "1", "--quiet", "--no-gif"],
-                       capture_output=True, text=True, timeout=600)
+    try:
+        r = subprocess.run([sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out",
+                            str(out), "--speed", "1", "--quiet", "--no-gif", *extra],
+                           capture_output=True, text=True, timeout=600)
+    finally:
+        if router is not None:
+            router.terminate()
+            router.wait(timeout=10)
+            router.stdout.close()
     wall = time.time() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if r.returncode != 0:
-        return {"n": n, "error": r.stderr.strip().splitlines()[-3:]}
+        return {"n": n, "topology": topology, "error": r.stderr.strip().splitlines()[-3:]}
     net = json.loads((out / "network.json").read_text())
     stats = [json.loads(f.read_text()) for f in sorted((out / "agents").glob("robot*.json"))]
     sent = sum(s["sent"] for s in stats)
@@ -152,6 +167,7 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path) -> dict:
     lat = net["observer_latency_wall_s"]["p50"]
     return {
         "n": n,
+        "topology": topology,
         "rate_hz": ticks / n / seconds,
         "delivery_ratio": delivered / should if should else None,
         "age_p50_s": statistics.median(ages) if ages else None,
@@ -173,15 +189,20 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, action="append", help="one size (repeatable)")
     ap.add_argument("--seconds", type=float, default=8.0)
+    ap.add_argument("--topology", choices=["mesh", "router", "both"], default="both",
+                    help="mesh: robots as Zenoh peers (the default runtime); router: robots as "
+                    "clients of one `ringleader router` process")
     args = ap.parse_args()
     sizes = args.n or [8, 16, 32, 64, 96]
     rtt = zenoh_rtt()
     results = []
     with tempfile.TemporaryDirectory() as d:
-        for n in sizes:
-            res = run_n(n, args.seconds, rtt, Path(d))
-            results.append(res)
-            print(json.dumps(res), flush=True)
+        tops = ["mesh", "router"] if args.topology == "both" else [args.topology]
+        for topology in tops:
+            for n in sizes:
+                res = run_n(n, args.seconds, rtt, Path(d), topology)
+                results.append(res)
+                print(json.dumps(res), flush=True)
     path = save("swarm_scale" if not args.n else f"swarm_scale_n{'_'.join(map(str, sizes))}",
                 {"raw_zenoh_rtt_s": rtt, "sizes": results})
     print("saved", path, file=sys.stderr)

@@ -167,7 +167,8 @@ def _run(args) -> int:
     period = rt.period
     t_end = scn.run.t_end
     link = SwarmLink(args.swarm, args.id,
-                     LinkConfig(listen=args.listen, connect=args.connect, mode=args.mode,
+                     LinkConfig(listen=args.listen if args.mode != "client" else [],
+                                connect=args.connect, mode=args.mode,
                                 lease_ms=args.lease_ms))
     stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "lateness": [], "bad_control": 0}
     worst: dict = {}  # mission second -> worst tick lateness (wall s) in it

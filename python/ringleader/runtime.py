@@ -232,35 +232,23 @@ class RobotRuntime:
         for pid in peers.expire(now):
             self.forgotten.append((now, pid, "silent"))
 
-    def _leader_copies(self, now: float) -> list:
-        """(lx, ly, lvx, lvy, t_stamp) of the active peers heard within silent_timeout."""
-        peers = self.peers
-        limit = now - self.silent_timeout
-        out = []
-        for pid in peers.known():
-            st = peers.get(pid)
-            if st is None or st.status != codec.STATUS_ACTIVE or peers.received_at(pid) < limit:
-                continue
-            out.append((st.lx, st.ly, st.lvx, st.lvy, st.t))
-        return out
-
-    def _agree_on_leader(self, now: float) -> None:
-        """Agreement on the virtual leader. Each peer's copy, stamped at its tick t_s, is compared
-        with this robot's own copy at the same tick (kept for a while): identical computations
-        differ by exactly zero, so the agreement corrects disagreement only and adds no bias (a
-        copy carried forward along its velocity would lag while the leader accelerates). Our copy
-        then moves by ``leader_consensus`` x the mean difference x n / (n + 1) (the mean over us
-        and the n peers). A copy older than our history is carried forward along its velocity."""
-        copies = self._leader_copies(now)
+    def _agree_on_leader(self, now: float, states: list) -> None:
+        """Agreement on the virtual leader, from the active peers' copies in ``states``. Each
+        peer's copy, stamped at its tick t_s, is compared with this robot's own copy at the same
+        tick (kept for a while): identical computations differ by exactly zero, so the agreement
+        corrects disagreement only and adds no bias (a copy carried forward along its velocity
+        would lag while the leader accelerates). Our copy then moves by ``leader_consensus`` x
+        the mean difference x n / (n + 1) (the mean over us and the n peers). A copy older than
+        our history is carried forward along its velocity."""
+        active = codec.STATUS_ACTIVE
+        copies = [(st.lx, st.ly, st.lvx, st.lvy, st.t) for st in states if st.status == active]
         if not copies:
             return
-        lead = np.asarray(self.onboard.leader, dtype=np.float64)
         arr = np.array(copies, dtype=np.float64)
-        age = now - arr[:, 4]
         if self.awaiting_leader:  # adopt the team's leader instead of our own stale start
-            px = arr[:, 0] + arr[:, 2] * age
-            py = arr[:, 1] + arr[:, 3] * age
-            self.onboard.set_leader((float(px.mean()), float(py.mean())),
+            age = now - arr[:, 4]
+            self.onboard.set_leader((float((arr[:, 0] + arr[:, 2] * age).mean()),
+                                     float((arr[:, 1] + arr[:, 3] * age).mean())),
                                     (float(arr[:, 2].mean()), float(arr[:, 3].mean())))
             self.awaiting_leader = False
             self._lead_hist.clear()
@@ -268,15 +256,23 @@ class RobotRuntime:
         g = self.consensus
         if g <= 0.0:
             return
-        diff = np.zeros(4)
-        for c, a in zip(arr, age):
-            own = self._lead_hist.get(int(round(c[4] / self.period)))
-            if own is not None:
-                diff += c[:4] - own
-            else:
-                diff += np.array([c[0] + c[2] * a, c[1] + c[3] * a, c[2], c[3]]) - lead
+        hist = self._lead_hist
+        own = [hist.get(k) for k in np.rint(arr[:, 4] / self.period).astype(np.int64).tolist()]
+        lead = np.asarray(self.onboard.leader, dtype=np.float64)
+        if all(o is not None for o in own):
+            diff = (arr[:, :4] - np.array(own)).sum(axis=0)
+        else:
+            diff = np.zeros(4)
+            for c, o in zip(arr, own):
+                if o is not None:
+                    diff += c[:4] - o
+                else:
+                    a = now - c[4]
+                    diff += np.array([c[0] + c[2] * a, c[1] + c[3] * a, c[2], c[3]]) - lead
+        if not diff.any():
+            return  # the copies agree exactly (no obstacle: the same computation)
         n = len(copies)
-        new = lead + (g * n / (n + 1) / n) * diff
+        new = lead + (g / (n + 1)) * diff
         self.onboard.set_leader((float(new[0]), float(new[1])), (float(new[2]), float(new[3])))
 
     def tick(self, now: float, *, advance: bool = True, wall: float = 0.0) -> bytes:
@@ -284,8 +280,10 @@ class RobotRuntime:
         knowledge, agree on the leader, say our state at ``now`` (returned, to be published),
         then integrate to ``now + period`` with the held knowledge."""
         self._deliver(now)
+        states = self.peers.fresh_states(now)
+        self.ages.extend([now - st.t for st in states])
         if self.has_leader:
-            self._agree_on_leader(now)
+            self._agree_on_leader(now, states)
             if self.awaiting_leader:
                 if self.join_deadline is None:
                     self.join_deadline = now + self.silent_timeout
@@ -293,10 +291,6 @@ class RobotRuntime:
                     self.awaiting_leader = False  # nobody to hear: keep the scenario's leader
         nb = self.peers.neighbours_array(now)
         self.flags |= self.onboard.set_neighbours(nb)
-        for s in self.peers.known():
-            st = self.peers.get(s)
-            if st is not None:
-                self.ages.append(now - st.t)
         s = self.onboard.state
         lead = self.onboard.leader
         if self.has_leader:  # our copy at this tick, for comparing peers' copies stamped at it

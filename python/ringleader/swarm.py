@@ -69,7 +69,7 @@ class Orchestrator:
     def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
-                 port: Optional[int] = None) -> None:
+                 port: Optional[int] = None, agent_mode: str = "peer") -> None:
         from .runtime import NetworkModel, network_of
 
         self.scn = scn
@@ -82,6 +82,7 @@ class Orchestrator:
         self.lease_ms = lease_ms
         self.net = network_of(scn)
         self.model = NetworkModel.from_scenario(scn, cli_spec, seed)
+        self.agent_mode = agent_mode
         self.swarm = swarm_name or f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
         self.port = port
         self.ids = sorted({r.id for r in scn.robots} |
@@ -118,7 +119,10 @@ class Orchestrator:
         cmd = [sys.executable, "-m", "ringleader.agent", "--scenario", self.scn.path,
                "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
                "--speed", repr(self.speed), "--incarnation", str(inc),
-               "--stats-out", str(stats), "--lease-ms", str(self.lease_ms), *self.flags]
+               "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
+               "--mode", self.agent_mode, *self.flags]
+        if self.agent_mode == "client":
+            others = []  # a client talks to its router only
         for c in connect + others:
             cmd += ["--connect", c]
         if position is not None:
@@ -534,6 +538,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--out", help="output folder (default out/<name>-swarm/)")
     p.add_argument("--speed", type=float, default=1.0, help="mission time / wall time")
     p.add_argument("--router", help="connect everything through this Zenoh router endpoint")
+    p.add_argument("--agent-mode", choices=["peer", "client"], default="peer",
+                   help="Zenoh mode of the robots: peer (a mesh, the default) or client (all "
+                   "traffic through --router: fewer links, the router a single point of failure "
+                   "for the network)")
     p.add_argument("--swarm-name", help="key-expression prefix ringleader/NAME (default: unique)")
     p.add_argument("--port", type=int, help="the orchestrator's Zenoh listen port on 127.0.0.1 "
                    "(default: a free one); other processes may connect to it")
@@ -567,6 +575,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
         name = getattr(args, "swarm_name", None)
         if name is not None and not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", name):
             raise ValueError("--swarm-name: letters, digits, _ and - only (1-64)")
+        if getattr(args, "agent_mode", "peer") == "client" and not args.router:
+            raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
         cli, seed = impairment_overrides(args)
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
@@ -575,7 +585,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
     orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
                        flags=_flags_from(args), router=args.router, progress=not args.quiet,
                        gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
-                       port=getattr(args, "port", None))
+                       port=getattr(args, "port", None),
+                       agent_mode=getattr(args, "agent_mode", "peer"))
 
     def on_signal(signum, frame):
         raise KeyboardInterrupt()

@@ -171,6 +171,11 @@ class PeerTable:
         live = self._live
         return [p for p in map(live.__getitem__, self._sorted()) if p.received >= limit]
 
+    def fresh_states(self, now: float) -> list:
+        """The last State of every known peer heard within silent_timeout, sorted by id: what a
+        robot uses at a tick (the rows of neighbours_array, in the same order)."""
+        return [p.state for p in self._fresh(now)]
+
     def neighbours_array(self, now: float) -> np.ndarray:
         """float64 (n, 5) [x, y, q, r_min, active] of the known peers not silent for more than
         silent_timeout, sorted by id; active 1.0 for status active, 0.0 for frozen. For

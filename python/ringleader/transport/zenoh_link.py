@@ -144,6 +144,7 @@ class SwarmLink:
         self._orch_sub = None
         self._pub = None
         self._ctl_pubs: dict[str, object] = {}
+        self._key_ids: dict[str, Optional[int]] = {}  # key expression -> robot id (or None)
         self._token = None
         if robot_id is not None:
             self._ctl_sub = self.session.declare_subscriber(
@@ -171,9 +172,15 @@ class SwarmLink:
         """(sender id from the key, payload) of every state sample since the last call.
         Own messages are not returned. The id is None for a key that names no robot."""
         own = self.robot_id
+        ids = self._key_ids
         out = []
         for s in _drain(self._state_sub):
-            sid = _id_from_key(str(s.key_expr))
+            key = str(s.key_expr)
+            sid = ids.get(key, -1)
+            if sid == -1:  # a key not seen before (a rogue peer could send many: bound it)
+                sid = _id_from_key(key)
+                if len(ids) < 4096:
+                    ids[key] = sid
             if sid is not None and sid == own:
                 continue
             out.append((sid, s.payload.to_bytes()))
@@ -254,8 +261,21 @@ class SwarmLink:
         self.close()
 
 
+ROUTER_EXTRA = {
+    # A router fans every robot's message out to every other: give its per-link queues room for
+    # a whole tick of them (the robots' own publishers keep the small default and DROP, so a
+    # robot never blocks), and wait up to one control period before dropping.
+    "transport/link/tx/queue/size": {"control": 2, "real_time": 16, "interactive_high": 2,
+                                     "interactive_low": 2, "data_high": 4, "data": 16,
+                                     "data_low": 4, "background": 2},
+    "transport/link/tx/queue/congestion_control/drop/wait_before_drop": 20000,
+    "transport/link/tx/threads": 2,
+}
+
+
 def open_router(listen: Iterable[str], lease_ms: int = 1000):
     """A Zenoh session in router mode (``ringleader router``): robots on other hosts connect to it."""
     import zenoh
 
-    return zenoh.open(make_config(LinkConfig(listen=list(listen), mode="router", lease_ms=lease_ms)))
+    return zenoh.open(make_config(LinkConfig(listen=list(listen), mode="router", lease_ms=lease_ms,
+                                             extra=dict(ROUTER_EXTRA))))
