@@ -155,7 +155,7 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     net = json.loads((out / "network.json").read_text())
     stats = [json.loads(f.read_text()) for f in sorted((out / "agents").glob("robot*.json"))]
     sent = sum(s["sent"] for s in stats)
-    delivered = sum(v.get("delivered", 0) for s in stats for v in s["receive_path"].values())
+    delivered = sum(s["peers"]["accepted"] for s in stats)  # unique states taken in
     # every state message should have reached the n - 1 others, but the last two: the one of
     # the final tick (a peer uses tick k's message at tick k + 1, and there is none after t_end)
     # and the "leaving" one (sent when the others are leaving too)
