@@ -130,12 +130,14 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     path = scenario(n, seconds, folder)
     out = folder / f"out{n}-{topology}"
     extra, router = [], None
-    if topology == "router":
+    if topology in ("router", "router+relays"):
         port = free_port()
         router = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "router", "--listen",
                                    f"tcp/127.0.0.1:{port}"], stdout=subprocess.PIPE, text=True)
         router.stdout.readline()  # "listening on ..."
         extra = ["--router", f"tcp/127.0.0.1:{port}", "--agent-mode", "client"]
+        if topology == "router+relays":
+            extra += ["--relays", "2"]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.time()
     try:
@@ -182,6 +184,7 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
         "latency_p50_s": lat,
         "latency_over_raw": (lat / (rtt / 2)) if lat and rtt else None,
         "hangs": sum(s.get("hangs", 0) for s in stats),
+        "direct_ticks": sum(s.get("direct_ticks", 0) for s in stats),
     }
 
 
@@ -189,7 +192,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, action="append", help="one size (repeatable)")
     ap.add_argument("--seconds", type=float, default=8.0)
-    ap.add_argument("--topology", choices=["mesh", "router", "both"], default="both",
+    ap.add_argument("--topology", choices=["mesh", "router", "router+relays", "both", "all"],
+                    default="both",
                     help="mesh: robots as Zenoh peers (the default runtime); router: robots as "
                     "clients of one `ringleader router` process")
     args = ap.parse_args()
@@ -197,7 +201,8 @@ def main() -> int:
     rtt = zenoh_rtt()
     results = []
     with tempfile.TemporaryDirectory() as d:
-        tops = ["mesh", "router"] if args.topology == "both" else [args.topology]
+        tops = ({"both": ["mesh", "router"], "all": ["mesh", "router", "router+relays"]}
+                .get(args.topology, [args.topology]))
         for topology in tops:
             for n in sizes:
                 res = run_n(n, args.seconds, rtt, Path(d), topology)

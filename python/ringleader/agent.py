@@ -38,6 +38,7 @@ __all__ = ["main", "add_impairment_flags", "impairment_overrides"]
 EXIT_BAD_INPUT = 2
 HANG_WALL_S = 0.5  # later than this (wall seconds, and > 5 ticks): we were hung (SIGSTOP)
 HANG_TICKS = 5
+RELAY_TIMEOUT_S = 2.0  # wall seconds without a relay batch: subscribe to the robots directly
 ORCHESTRATOR_GRACE_S = 30.0  # an orchestrator gone this long before the start: leave
 
 
@@ -114,6 +115,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--joining", action="store_true",
                    help="join a running mission: adopt the leader copies heard first")
     p.add_argument("--stats-out", help="write this robot's network statistics (JSON) at exit")
+    p.add_argument("--relayed", action="store_true",
+                   help="take the others' states from relay batches (ringleader relay); "
+                   "subscribe to them directly only while no relay is heard")
     add_impairment_flags(p)
     return p
 
@@ -169,8 +173,10 @@ def _run(args) -> int:
     link = SwarmLink(args.swarm, args.id,
                      LinkConfig(listen=args.listen if args.mode != "client" else [],
                                 connect=args.connect, mode=args.mode,
-                                lease_ms=args.lease_ms))
-    stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "lateness": [], "bad_control": 0}
+                                lease_ms=args.lease_ms), relayed=args.relayed)
+    stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "lateness": [], "bad_control": 0,
+                   "batches": 0, "bad_batches": 0, "direct_ticks": 0}
+    last_batch = None
     worst: dict = {}  # mission second -> worst tick lateness (wall s) in it
     now = 0.0
     try:
@@ -235,6 +241,16 @@ def _run(args) -> int:
                         raise _Leave()
                 except ValueError:
                     stats["bad_control"] += 1
+            if args.relayed:
+                recs, nb, bad = link.drain_batches()
+                stats["batches"] += nb
+                stats["bad_batches"] += bad
+                if nb or last_batch is None:
+                    last_batch = wall
+                for sid, payload in recs:
+                    rt.offer(sid, payload, t_tick)
+                link.set_direct(wall - last_batch > RELAY_TIMEOUT_S)  # no relay heard: mesh
+                stats["direct_ticks"] += int(link.direct)
             for sid, payload in link.drain_states():
                 rt.offer(sid, payload, t_tick)
             link.publish_state(rt.tick(t_tick, wall=wall))

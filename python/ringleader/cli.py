@@ -112,6 +112,10 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "relay":
+        from .relay import main as relay_main
+
+        return relay_main(argv[1:])
     if argv and argv[0] in ("agent", "swarm", "router"):  # own parsers, own flags
         if argv[0] == "agent":
             from .agent import main as agent_main
@@ -136,6 +140,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sub.add_parser("swarm", help="one process per robot over Zenoh (ringleader swarm -h)")
     sub.add_parser("agent", help="one robot process (started by swarm; ringleader agent -h)")
     sub.add_parser("router", help="a Zenoh router for robots on several machines")
+    sub.add_parser("relay", help="forwards robots' states in batches (swarm --relays K)")
     d = sub.add_parser("demo", help="the main job: six robot processes over Zenoh form a "
                        "hexagon, pass an obstacle, lose a robot and gain one")
     d.add_argument("--out", help="output folder (default out/demo/)")

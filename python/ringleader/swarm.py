@@ -69,7 +69,7 @@ class Orchestrator:
     def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
-                 port: Optional[int] = None, agent_mode: str = "peer") -> None:
+                 port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0) -> None:
         from .runtime import NetworkModel, network_of
 
         self.scn = scn
@@ -83,6 +83,8 @@ class Orchestrator:
         self.net = network_of(scn)
         self.model = NetworkModel.from_scenario(scn, cli_spec, seed)
         self.agent_mode = agent_mode
+        self.relays = relays
+        self.relay_procs: list = []
         self.swarm = swarm_name or f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
         self.port = port
         self.ids = sorted({r.id for r in scn.robots} |
@@ -121,6 +123,8 @@ class Orchestrator:
                "--speed", repr(self.speed), "--incarnation", str(inc),
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
                "--mode", self.agent_mode, *self.flags]
+        if self.relays:
+            cmd.append("--relayed")
         if self.agent_mode == "client":
             others = []  # a client talks to its router only
         for c in connect + others:
@@ -162,9 +166,27 @@ class Orchestrator:
         except ProcessLookupError:
             pass
 
+    def _spawn_relay(self, k: int) -> None:
+        from .transport.zenoh_link import free_port, limit_runtime_threads
+
+        adir = self.out / "agents"
+        adir.mkdir(parents=True, exist_ok=True)
+        cmd = [sys.executable, "-m", "ringleader.relay", "--swarm", self.swarm, "--id", str(k),
+               "--mode", self.agent_mode, "--connect", self.router or self.observer_ep]
+        ep = ""
+        if self.agent_mode != "client":
+            ep = f"tcp/127.0.0.1:{free_port()}"
+            cmd += ["--listen", ep]
+        log = adir / f"relay{k}.log"
+        with open(log, "wb") as fh:
+            proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
+                                    stderr=subprocess.STDOUT, env=limit_runtime_threads())
+        self.relay_procs.append(_Agent(-k, 1, proc, ep, log, adir / f"relay{k}.json"))
+
     def reap_all(self, grace: float = 3.0) -> None:
         """Stop every process we started: SIGCONT (if stopped), SIGTERM, then SIGKILL."""
-        live = [a for a in list(self.agents.values()) + self.dead_agents if a.proc.poll() is None]
+        live = [a for a in list(self.agents.values()) + self.dead_agents + self.relay_procs
+                if a.proc.poll() is None]
         for a in live:
             a.told_to_die = True
             self._signal(a, signal.SIGCONT)
@@ -308,6 +330,8 @@ class Orchestrator:
                                          connect=[self.router] if self.router else [],
                                          lease_ms=self.lease_ms))
         try:
+            for k in range(1, self.relays + 1):
+                self._spawn_relay(k)
             # Start the robots a batch at a time (a few Python interpreters starting at once
             # already fill two cores; a herd of 64 would starve everyone, links included).
             want = {r.id for r in self.scn.robots}
@@ -538,6 +562,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--out", help="output folder (default out/<name>-swarm/)")
     p.add_argument("--speed", type=float, default=1.0, help="mission time / wall time")
     p.add_argument("--router", help="connect everything through this Zenoh router endpoint")
+    p.add_argument("--relays", type=int, default=0,
+                   help="start this many relays (ringleader relay) and have the robots take "
+                   "each other's states from their batches: far fewer messages than the mesh")
     p.add_argument("--agent-mode", choices=["peer", "client"], default="peer",
                    help="Zenoh mode of the robots: peer (a mesh, the default) or client (all "
                    "traffic through --router: fewer links, the router a single point of failure "
@@ -586,7 +613,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
                        flags=_flags_from(args), router=args.router, progress=not args.quiet,
                        gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
                        port=getattr(args, "port", None),
-                       agent_mode=getattr(args, "agent_mode", "peer"))
+                       agent_mode=getattr(args, "agent_mode", "peer"),
+                       relays=getattr(args, "relays", 0) or 0)
 
     def on_signal(signum, frame):
         raise KeyboardInterrupt()

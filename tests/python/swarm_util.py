@@ -46,8 +46,8 @@ def scenario(tmp_path: Path, name: str, *, n: int = 5, events: str = "", network
     return p
 
 
-def agent_pids(swarm: str) -> list[int]:
-    """PIDs of running `ringleader agent` processes of this swarm (from /proc)."""
+def agent_pids(swarm: str, module: bytes = b"ringleader.agent") -> list[int]:
+    """PIDs of running `ringleader agent` (or other module's) processes of this swarm (/proc)."""
     out = []
     for d in os.listdir("/proc"):
         if not d.isdigit():
@@ -56,7 +56,7 @@ def agent_pids(swarm: str) -> list[int]:
             cmd = (Path("/proc") / d / "cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
-        if b"ringleader.agent" in cmd and swarm.encode() in cmd:
+        if module in cmd and swarm.encode() in cmd:
             try:  # skip zombies
                 st = (Path("/proc") / d / "stat").read_text().split()[2]
             except OSError:
@@ -67,7 +67,7 @@ def agent_pids(swarm: str) -> list[int]:
 
 
 def kill_swarm(swarm: str) -> None:
-    for pid in agent_pids(swarm):
+    for pid in agent_pids(swarm) + agent_pids(swarm, b"ringleader.relay"):
         try:
             os.kill(pid, signal.SIGKILL)
         except ProcessLookupError:

@@ -337,3 +337,35 @@ def test_a_robot_that_dies_untold_makes_the_swarm_exit_non_zero(tmp_path):
             orc.kill()
             orc.communicate()
         kill_swarm(swarm)
+
+
+def test_relayed_robots_form_the_polygon_and_survive_losing_a_relay(tmp_path):
+    # Robots take each other's states from two relays' batches (far fewer messages than the
+    # mesh); one relay is killed mid-run: the other carries on, nothing is lost.
+    p = scenario(tmp_path, "relays", n=5, t_end=14.0)
+    swarm = f"t{os.getpid()}-relays"
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(out), "--speed",
+           "4", "--no-gif", "--swarm-name", swarm, "--relays", "2"]
+    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: _mission_running(orc), 60, "the mission to start")
+        relay = [pid for pid in _relay_pids(swarm)]
+        assert len(relay) == 2
+        os.kill(relay[0], signal.SIGKILL)
+        _so, se = orc.communicate(timeout=120)
+    finally:
+        if orc.poll() is None:
+            orc.kill()
+            orc.communicate()
+        kill_swarm(swarm)
+    assert orc.returncode == 0, se
+    m, n = results(out)
+    assert m["final_robot_ids"] == [1, 2, 3, 4, 5] and m["final_side_spread"] < 0.02
+    for s in agent_stats(out):
+        assert s["batches"] > 100 and s["direct_ticks"] == 0  # the survivor was enough
+        assert s["peers"]["accepted"] > 4 * 200
+
+
+def _relay_pids(swarm):
+    return sorted(agent_pids(swarm, b"ringleader.relay"))

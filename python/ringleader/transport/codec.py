@@ -273,3 +273,48 @@ def check_control(msg: dict) -> Optional[str]:
         if not isinstance(msg.get("oneway", False), bool):
             return "partition 'oneway' must be a boolean"
     return None
+
+
+# -- relay batches ------------------------------------------------------------------------------
+# A relay (``ringleader relay``) forwards the robots' state messages in batches so that each robot
+# receives one Zenoh message per relay flush instead of one per peer (docs/protocol.md, "Relays").
+# Format v1: b"RB", version u8 = 1, reserved u8 = 0, count u16, then count records of
+# (sender id u16 named by the key the relay received it on, 112-byte state message as sent).
+# The relay validates nothing but the sizes; every robot decodes and checks each record itself.
+
+BATCH_HEADER = struct.Struct("<2sBBH")
+BATCH_MAX = 1024
+_REC = 2 + STATE_SIZE
+
+
+def encode_batch(records) -> bytes:
+    """records: iterable of (sender id, 112-byte payload); at most BATCH_MAX."""
+    recs = list(records)[:BATCH_MAX]
+    parts = [BATCH_HEADER.pack(b"RB", 1, 0, len(recs))]
+    for sid, payload in recs:
+        parts.append(struct.pack("<H", sid))
+        parts.append(payload)
+    return b"".join(parts)
+
+
+def decode_batch(payload) -> Optional[list]:
+    """[(sender id, payload bytes), ...] or None if the batch itself is malformed (bad header,
+    size not matching its count). Never raises."""
+    try:
+        n = len(payload)
+        if n < BATCH_HEADER.size:
+            return None
+        mg, ver, res, count = BATCH_HEADER.unpack_from(payload, 0)
+        if mg != b"RB" or ver != 1 or res != 0 or count > BATCH_MAX:
+            return None
+        if n != BATCH_HEADER.size + count * _REC:
+            return None
+        b = bytes(payload)
+        out = []
+        off = BATCH_HEADER.size
+        for _ in range(count):
+            out.append((b[off] | (b[off + 1] << 8), b[off + 2:off + _REC]))
+            off += _REC
+        return out
+    except (TypeError, struct.error, ValueError):
+        return None

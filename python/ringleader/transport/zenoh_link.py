@@ -129,15 +129,23 @@ class SwarmLink:
     and control. ``robot_id`` None = an observer (the orchestrator): no publisher, no token."""
 
     def __init__(self, swarm: str, robot_id: Optional[int], lc: LinkConfig, *,
-                 ring: int = 4096, observe_control: bool = False) -> None:
+                 ring: int = 4096, observe_control: bool = False, relayed: bool = False,
+                 orchestrator: bool = True) -> None:
         import zenoh
 
         self._zenoh = zenoh
         self.prefix = f"ringleader/{swarm}"
         self.robot_id = robot_id
         self.session = zenoh.open(make_config(lc))
-        self._state_sub = self.session.declare_subscriber(
+        self._ring = ring
+        self._batch_sub = None
+        # relayed: take the robots' states from relay batches; the direct subscription (one
+        # Zenoh message per peer) is declared only while no relay is heard (fallback).
+        self._state_sub = None if relayed else self.session.declare_subscriber(
             f"{self.prefix}/state/*", zenoh.handlers.RingChannel(ring))
+        if relayed:
+            self._batch_sub = self.session.declare_subscriber(
+                f"{self.prefix}/batch/*", zenoh.handlers.RingChannel(256))
         self._alive_sub = self.session.liveliness().declare_subscriber(
             f"{self.prefix}/alive/*", zenoh.handlers.FifoChannel(1024), history=True)
         self._ctl_sub = None
@@ -158,8 +166,10 @@ class SwarmLink:
             self._token = self.session.liveliness().declare_token(f"{self.prefix}/alive/{robot_id}")
             self._orch_sub = self.session.liveliness().declare_subscriber(
                 f"{self.prefix}/orchestrator", zenoh.handlers.FifoChannel(64), history=True)
-        else:  # the orchestrator: robots waiting for its start watch this token
-            self._token = self.session.liveliness().declare_token(f"{self.prefix}/orchestrator")
+        else:
+            if orchestrator:  # robots waiting for the start watch this token
+                self._token = self.session.liveliness().declare_token(
+                    f"{self.prefix}/orchestrator")
             if observe_control:
                 self._ctl_sub = self.session.declare_subscriber(
                     f"{self.prefix}/ctl/*", zenoh.handlers.RingChannel(256))
@@ -168,9 +178,49 @@ class SwarmLink:
     def publish_state(self, payload: bytes) -> None:
         self._pub.put(payload)
 
+    def set_direct(self, on: bool) -> None:
+        """Declare (on) or undeclare (off) the direct subscription to every robot's state: the
+        fallback of a relayed robot when no relay is heard."""
+        if on and self._state_sub is None:
+            self._state_sub = self.session.declare_subscriber(
+                f"{self.prefix}/state/*", self._zenoh.handlers.RingChannel(self._ring))
+        elif not on and self._state_sub is not None:
+            self._state_sub.undeclare()
+            self._state_sub = None
+
+    @property
+    def direct(self) -> bool:
+        return self._state_sub is not None
+
+    def drain_batches(self) -> tuple[list, int, int]:
+        """(records, batches, bad): the (sender id, payload) records of every relay batch since
+        the last call (own messages left out, and a record that a second relay forwarded too),
+        how many batches came, how many were malformed."""
+        from .codec import decode_batch
+
+        if self._batch_sub is None:
+            return [], 0, 0
+        own = self.robot_id
+        out: list = []
+        seen: set = set()
+        n = bad = 0
+        for s in _drain(self._batch_sub):
+            recs = decode_batch(s.payload.to_bytes())
+            n += 1
+            if recs is None:
+                bad += 1
+                continue
+            for r in recs:
+                if r[0] != own and r[1] not in seen:
+                    seen.add(r[1])
+                    out.append(r)
+        return out, n, bad
+
     def drain_states(self) -> list[tuple[Optional[int], bytes]]:
         """(sender id from the key, payload) of every state sample since the last call.
         Own messages are not returned. The id is None for a key that names no robot."""
+        if self._state_sub is None:
+            return []
         own = self.robot_id
         ids = self._key_ids
         out = []
@@ -242,7 +292,7 @@ class SwarmLink:
     def close(self) -> None:
         """Undeclare everything and close (zenoh-python issue 624: never leave it to exit)."""
         for ent in (self._token, self._pub, self._state_sub, self._alive_sub, self._ctl_sub,
-                    self._orch_sub, *self._ctl_pubs.values()):
+                    self._orch_sub, self._batch_sub, *self._ctl_pubs.values()):
             if ent is not None:
                 try:
                     ent.undeclare()
