@@ -1,5 +1,6 @@
 """Helpers for the tests that run real robot processes on 127.0.0.1."""
 
+import contextlib
 import json
 import os
 import signal
@@ -104,3 +105,28 @@ def wait_for(cond, timeout: float, what: str, step: float = 0.05):
             return v
         time.sleep(step)
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def mission_running(proc) -> bool:
+    """True once the orchestrator's progress line says the mission is past t = 0.5."""
+    line = proc.stdout.readline()  # it prints a progress line every second
+    if line.startswith("[swarm] t ="):
+        return float(line.split("=")[1].split("/")[0]) > 0.5
+    return False
+
+
+@contextlib.contextmanager
+def running_swarm(path: Path, out: Path, swarm: str, *extra: str, speed: float = 4.0):
+    """`ringleader swarm` started in the background (progress lines on), yielded once its
+    mission runs; on the way out every process of the swarm is gone, whatever happened."""
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out", str(out),
+           "--speed", str(speed), "--no-gif", "--swarm-name", swarm, *extra]
+    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: mission_running(orc), 60, "the mission to start")
+        yield orc
+    finally:
+        if orc.poll() is None:
+            orc.kill()
+        orc.communicate()
+        kill_swarm(swarm)

@@ -13,7 +13,8 @@ import time
 import numpy as np
 import pytest
 
-from swarm_util import agent_pids, agent_stats, kill_swarm, results, run_swarm, scenario, wait_for
+from swarm_util import (agent_pids, agent_stats, kill_swarm, results, run_swarm, running_swarm,
+                        scenario, wait_for)
 
 
 def _ok(r):
@@ -209,31 +210,11 @@ def test_a_peer_sending_garbage_nan_and_spoofed_ids_does_not_stop_the_formation(
 def test_a_sigkilled_orchestrator_leaves_nothing_running_after_the_mission(tmp_path):
     p = scenario(tmp_path, "orphans", n=3, t_end=10.0)
     swarm = f"t{os.getpid()}-orphans"
-    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(tmp_path / "o"),
-           "--speed", "4", "--quiet", "--no-gif", "--swarm-name", swarm]
-    orc = subprocess.Popen([c for c in cmd if c != "--quiet"], stdout=subprocess.PIPE,
-                           stderr=subprocess.DEVNULL, text=True)
-    try:
-        # wait until the mission runs (a progress line past t = 0.5), then kill the orchestrator
-        wait_for(lambda: _mission_running(orc), 60, "the mission to start")
+    with running_swarm(p, tmp_path / "o", swarm) as orc:
         orc.send_signal(signal.SIGKILL)
         orc.wait()
         assert len(agent_pids(swarm)) == 3  # the robots go on without it ...
         wait_for(lambda: not agent_pids(swarm), 30, "the agents to exit by themselves")
-    finally:
-        if orc.poll() is None:
-            orc.kill()
-        orc.communicate()
-        kill_swarm(swarm)
-
-
-def _mission_running(proc) -> bool:
-    line = proc.stdout.readline()  # the orchestrator prints a progress line every second
-    if not line:
-        return False
-    if line.startswith("[swarm] t ="):
-        return float(line.split("=")[1].split("/")[0]) > 0.5
-    return False
 
 
 def test_swarm_and_simulate_at_the_same_period_end_in_the_same_formation(tmp_path):
@@ -304,39 +285,21 @@ def test_killing_any_robot_leaves_the_others_following_their_leader(tmp_path):
 def test_sigterm_stops_and_reaps_every_robot_process(tmp_path):
     p = scenario(tmp_path, "term", n=3, t_end=60.0)
     swarm = f"t{os.getpid()}-term"
-    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(tmp_path / "o"),
-           "--speed", "1", "--no-gif", "--swarm-name", swarm]
-    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        wait_for(lambda: _mission_running(orc), 60, "the mission to start")
+    with running_swarm(p, tmp_path / "o", swarm, speed=1.0) as orc:
         orc.send_signal(signal.SIGTERM)
         _so, se = orc.communicate(timeout=30)
         assert orc.returncode == 130 and "stopped" in se
         assert agent_pids(swarm) == []  # nothing left, at once (no wait for the mission's end)
-    finally:
-        if orc.poll() is None:
-            orc.kill()
-            orc.communicate()
-        kill_swarm(swarm)
 
 
 def test_a_robot_that_dies_untold_makes_the_swarm_exit_non_zero(tmp_path):
     p = scenario(tmp_path, "untold", n=3, t_end=12.0)
     swarm = f"t{os.getpid()}-untold"
-    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(tmp_path / "o"),
-           "--speed", "2", "--no-gif", "--swarm-name", swarm]
-    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        wait_for(lambda: _mission_running(orc), 60, "the mission to start")
+    with running_swarm(p, tmp_path / "o", swarm, speed=2.0) as orc:
         os.kill(agent_pids(swarm)[0], signal.SIGKILL)  # not an event of the scenario
         _so, se = orc.communicate(timeout=60)
         assert orc.returncode == 1 and "without being told" in se
         assert agent_pids(swarm) == []
-    finally:
-        if orc.poll() is None:
-            orc.kill()
-            orc.communicate()
-        kill_swarm(swarm)
 
 
 def test_relayed_robots_form_the_polygon_and_survive_losing_a_relay(tmp_path):
@@ -345,27 +308,14 @@ def test_relayed_robots_form_the_polygon_and_survive_losing_a_relay(tmp_path):
     p = scenario(tmp_path, "relays", n=5, t_end=14.0)
     swarm = f"t{os.getpid()}-relays"
     out = tmp_path / "o"
-    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(out), "--speed",
-           "4", "--no-gif", "--swarm-name", swarm, "--relays", "2"]
-    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        wait_for(lambda: _mission_running(orc), 60, "the mission to start")
-        relay = [pid for pid in _relay_pids(swarm)]
+    with running_swarm(p, out, swarm, "--relays", "2") as orc:
+        relay = agent_pids(swarm, b"ringleader.relay")
         assert len(relay) == 2
         os.kill(relay[0], signal.SIGKILL)
         _so, se = orc.communicate(timeout=120)
-    finally:
-        if orc.poll() is None:
-            orc.kill()
-            orc.communicate()
-        kill_swarm(swarm)
-    assert orc.returncode == 0, se
+        assert orc.returncode == 0, se
     m, n = results(out)
     assert m["final_robot_ids"] == [1, 2, 3, 4, 5] and m["final_side_spread"] < 0.02
     for s in agent_stats(out):
         assert s["batches"] > 100 and s["direct_ticks"] == 0  # the survivor was enough
         assert s["peers"]["accepted"] > 4 * 200
-
-
-def _relay_pids(swarm):
-    return sorted(agent_pids(swarm, b"ringleader.relay"))
