@@ -167,10 +167,11 @@ class RobotRuntime:
         self.awaiting_leader = bool(joining and self.has_leader and not (lead and lead.fixed))
         self.join_deadline: Optional[float] = None
         self.forgotten: list[tuple[float, int, str]] = []  # (time, peer, why)
-        # Peers whose liveliness token went away: their incarnation at that moment. Messages of
-        # that incarnation still in flight (latency, reordering) must not bring a ghost back;
-        # a new token (PUT: healed partition, resumed process) or a newer incarnation does.
-        self.dead: dict[int, int] = {}
+        # Peers whose liveliness token went away: (their incarnation, our time) at that moment.
+        # Messages said before it, still in flight (latency, reordering), must not bring a ghost
+        # back; a new token (PUT), a newer incarnation, or a message said after the notice (a
+        # resumed or re-connected process) does.
+        self.dead: dict[int, tuple[int, float]] = {}
         self._lead_hist: dict[int, np.ndarray] = {}  # tick number -> our leader copy then
         self._hist_len = max(2, int(round(2 * self.silent_timeout / self.period)))
         self.ages: list[float] = []  # age (own clock - sender stamp) of neighbour states used
@@ -190,7 +191,7 @@ class RobotRuntime:
             return
         inc = self.peers.last_incarnation(peer)
         if inc is not None:
-            self.dead[peer] = inc
+            self.dead[peer] = (inc, now)
         if self.peers.forget(peer, "liveliness"):
             self.forgotten.append((now, peer, "liveliness"))
 
@@ -224,7 +225,7 @@ class RobotRuntime:
                 continue
             dead = self.dead.get(st.id)
             if dead is not None:
-                if st.incarnation <= dead:
+                if st.incarnation <= dead[0] and st.t <= dead[1]:
                     peers.count_reject("dead")
                     continue
                 del self.dead[st.id]
