@@ -700,9 +700,10 @@ def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
     for f in net["faults"]:
         na = f["noticed_after_s"]
         ra = f["reformed_after_s"]
-        lines.append(f"  {f['action']} robot {f['robot']} at t = {f['t']:g}: noticed after "
-                     + (f"{na['max']:.3f}" if na["max"] is not None else "-")
-                     + " s, re-formed after " + (f"{ra:.1f} s" if ra is not None else "-"))
+        noticed = ("" if f["action"] in ("add", "freeze") else "noticed after "
+                   + (f"{na['max']:.3f} s, " if na["max"] is not None else "-, "))
+        lines.append(f"  {f['action']} robot {f['robot']} at t = {f['t']:g}: {noticed}re-formed "
+                     "after " + (f"{ra:.1f} s" if ra is not None else "- (not within the window)"))
     if orc.unexpected:
         lines.append(f"  UNEXPECTED: {len(orc.unexpected)} robot process(es) died")
     lines.append(f"  wrote {out}/trajectory.csv, metrics.json, network.json, plot.png"
