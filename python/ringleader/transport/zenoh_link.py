@@ -269,17 +269,6 @@ class SwarmLink:
             self._ctl_pubs[key] = pub
         pub.put(payload)
 
-    def alive_now(self) -> set[int]:
-        """Snapshot of the robots whose liveliness token is up (a network query, ~ms)."""
-        ids = set()
-        for r in self.session.liveliness().get(f"{self.prefix}/alive/*", timeout=1.0):
-            ok = getattr(r, "ok", None)
-            if ok is not None:
-                rid = _id_from_key(str(ok.key_expr))
-                if rid is not None:
-                    ids.add(rid)
-        return ids
-
     def orchestrator_changes(self) -> list[bool]:
         """The orchestrator's liveliness changes since the last call (True: up, False: gone).
         A killed orchestrator's token goes at once (its sockets close); a hung one's after the
