@@ -145,10 +145,8 @@ void rl_robot_set_state(rl_robot* r, const rl_real p[2], const rl_real v[2]) {
   im->robot.set_state(ringleader::BodyState<S>{vec(p), vec(v)});
 }
 
-void rl_robot_get_state(const rl_robot* r, rl_real p[2], rl_real v[2]) {
-  const Impl* im = impl(r);
-  if (im == nullptr) return;
-  const ringleader::BodyState<S>& s = im->robot.state();
+// Copy a body's state out to caller arrays (either may be null).
+static void write_state(const ringleader::BodyState<S>& s, rl_real p[2], rl_real v[2]) {
   if (p != nullptr) {
     p[0] = s.p.x();
     p[1] = s.p.y();
@@ -157,6 +155,11 @@ void rl_robot_get_state(const rl_robot* r, rl_real p[2], rl_real v[2]) {
     v[0] = s.v.x();
     v[1] = s.v.y();
   }
+}
+
+void rl_robot_get_state(const rl_robot* r, rl_real p[2], rl_real v[2]) {
+  const Impl* im = impl(r);
+  if (im != nullptr) write_state(im->robot.state(), p, v);
 }
 
 void rl_robot_set_leader(rl_robot* r, const rl_real p[2], const rl_real v[2]) {
@@ -167,16 +170,7 @@ void rl_robot_set_leader(rl_robot* r, const rl_real p[2], const rl_real v[2]) {
 
 void rl_robot_get_leader(const rl_robot* r, rl_real p[2], rl_real v[2]) {
   const Impl* im = impl(r);
-  if (im == nullptr) return;
-  const ringleader::BodyState<S>& s = im->robot.leader();
-  if (p != nullptr) {
-    p[0] = s.p.x();
-    p[1] = s.p.y();
-  }
-  if (v != nullptr) {
-    v[0] = s.v.x();
-    v[1] = s.v.y();
-  }
+  if (im != nullptr) write_state(im->robot.leader(), p, v);
 }
 
 void rl_robot_set_frozen(rl_robot* r, int32_t frozen) {
