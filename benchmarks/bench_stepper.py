@@ -55,6 +55,26 @@ def _steps_for(seconds_per_step: float, budget: float, cap: int = STEPS_PER_SIM_
     return int(max(1, min(cap, budget / max(seconds_per_step, 1e-9))))
 
 
+def interleaved(fns: dict, reps: int, budget: float, cap: int) -> tuple[dict, dict]:
+    """Time each fns[name](k) side by side: k calibrated per function from one warm call so a
+    sample takes ~budget seconds (k <= cap), then reps rounds, interleaved with the order
+    rotated every round. Returns ({name: k}, {name: [seconds per unit, one per round]})."""
+    k = {}
+    for name, f in fns.items():
+        f(1)
+        t0 = time.perf_counter()
+        f(1)
+        k[name] = _steps_for(time.perf_counter() - t0, budget, cap)
+    samples = {name: [] for name in fns}
+    names = list(fns)
+    for r in range(reps):
+        for name in names[r % len(names):] + names[:r % len(names)]:
+            t0 = time.perf_counter()
+            fns[name](k[name])
+            samples[name].append((time.perf_counter() - t0) / k[name])
+    return k, samples
+
+
 def bench_n(n: int, reps: int, budget: float, with_numpy: bool = True) -> dict:
     pos, vel, q, ks, alpha = ref.initial_state(n)
     kw = dict(alpha=alpha, dt=DT, min_distance=1e-3)
@@ -64,20 +84,7 @@ def bench_n(n: int, reps: int, budget: float, with_numpy: bool = True) -> dict:
     bodies = {"core_f64": core.step, "core_f32": core32.step}
     if npw is not None:
         bodies["numpy_f64"] = npw.step
-    # Calibrate steps per sample from one warm-up step each.
-    k = {}
-    for name, f in bodies.items():
-        f(1)
-        t0 = time.perf_counter()
-        f(1)
-        k[name] = _steps_for(time.perf_counter() - t0, budget)
-    samples = {name: [] for name in bodies}
-    names = list(bodies)
-    for r in range(reps):  # interleaved, order rotated every repetition
-        for name in names[r % len(names):] + names[:r % len(names)]:
-            t0 = time.perf_counter()
-            bodies[name](k[name])
-            samples[name].append((time.perf_counter() - t0) / k[name])
+    k, samples = interleaved(bodies, reps, budget, STEPS_PER_SIM_SECOND)
     pairs = n * (n - 1)
     out = {"n": n, "reps": reps, "steps_per_sample": k}
     for name, s in samples.items():
@@ -105,19 +112,7 @@ def bench_kernel(n: int, reps: int, budget: float) -> dict:
     npw = ref.NumpyWorld(pos, vel, q, ks, alpha=alpha)
     fs = {"core_f64": w["core_f64"].sum_repulsion, "core_f32": w["core_f32"].sum_repulsion,
           "numpy_f64": lambda m: [npw.sum_repulsion() for _ in range(m)]}
-    k = {}
-    for name, f in fs.items():
-        f(1)
-        t0 = time.perf_counter()
-        f(1)
-        k[name] = _steps_for(time.perf_counter() - t0, budget, cap=10**6)
-    samples = {name: [] for name in fs}
-    names = list(fs)
-    for r in range(reps):
-        for name in names[r % len(names):] + names[:r % len(names)]:
-            t0 = time.perf_counter()
-            fs[name](k[name])
-            samples[name].append((time.perf_counter() - t0) / k[name])
+    k, samples = interleaved(fs, reps, budget, 10**6)
     pairs = n * (n - 1)
     out = {"n": n, "reps": reps, "repeat": k}
     for name, s in samples.items():
