@@ -3,6 +3,8 @@
     ringleader agent --scenario FILE --id K --swarm NAME --listen tcp/127.0.0.1:PORT
                      [--connect EP ...] [--t0 EPOCH] [--speed X] [--incarnation N]
                      [--position X,Y] [--joining] [--stats-out FILE] [impairment flags]
+    ringleader agent --standby      (a warm interpreter: reads the arguments above, as one JSON
+                                     list, from stdin; the orchestrator's add and restart)
 
 It integrates its own dynamics with the core every physics sub-step (its own state is always
 fresh) and runs the same per-robot controller as ``simulate``; what it knows of the others comes
@@ -122,7 +124,42 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _standby() -> Optional[list]:
+    """``ringleader agent --standby``: a warm interpreter for an ``add`` or ``restart`` event.
+    Imports everything a robot needs (the slow part of starting a Python robot: about 0.3 s idle,
+    seconds on a loaded machine), then waits for its real command line: one JSON list of strings
+    on stdin. End of file (the orchestrator is gone, or did not need it) means leave quietly."""
+    import numpy  # noqa: F401
+    import zenoh  # noqa: F401
+
+    from . import _core, runtime, scenario  # noqa: F401
+    from .transport import codec, impair, knowledge, zenoh_link  # noqa: F401
+
+    line = sys.stdin.readline()
+    if not line.strip():
+        return None
+    try:
+        argv = json.loads(line)
+    except ValueError:
+        argv = None
+    if not (isinstance(argv, list) and all(isinstance(a, str) for a in argv)):
+        raise ValueError("--standby: expected one JSON list of strings on stdin, got "
+                         f"{line[:80]!r}")
+    return argv
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["--standby"] and (len(argv) == 1 or (len(argv) == 3 and argv[1] == "--swarm")):
+        # (--swarm NAME only names the swarm in the process list, for ps and pkill)
+        try:
+            got = _standby()
+        except ValueError as e:
+            print(f"ringleader agent: {e}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if got is None:
+            return 0
+        argv = got
     p = _parser()
     args = p.parse_args(argv)
     try:

@@ -35,6 +35,7 @@ __all__ = ["main", "Orchestrator"]
 
 EXIT_BAD_INPUT = 2
 SPAWN_BATCH = 6  # robot processes starting at once
+STANDBY_POOL = 4  # warm interpreters kept ready for the add and restart events still to come
 
 
 class _Stop(Exception):
@@ -100,6 +101,11 @@ class Orchestrator:
         self.t0: Optional[float] = None
         self.link = None
         self.spawned = 0
+        # Warm `ringleader agent --standby` interpreters (proc, log) for add and restart: a robot
+        # that comes back at mission time t is up at once instead of a Python start-up later.
+        self.standby: list = []
+        self.standby_made = 0
+        self.standby_used = 0
 
     # -- processes -----------------------------------------------------------------------------
     def _spawn(self, rid: int, *, position=None, joining=False) -> _Agent:
@@ -135,14 +141,56 @@ class Orchestrator:
             cmd.append("--joining")
         if self.t0 is not None:
             cmd += ["--t0", repr(self.t0)]
-        fh = open(log, "wb")
-        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh, stderr=subprocess.STDOUT,
-                                env=limit_runtime_threads())
-        fh.close()
+        proc = self._take_standby(cmd[3:], log)
+        if proc is None:
+            fh = open(log, "wb")
+            proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
+                                    stderr=subprocess.STDOUT, env=limit_runtime_threads())
+            fh.close()
         a = _Agent(rid, inc, proc, ep, log, stats)
         self.agents[rid] = a
         self.spawned += 1
         return a
+
+    def _events_to_come(self) -> int:
+        t = self.mission_time()
+        return sum(1 for e in self.scn.events if e.action in ("add", "restart") and e.t >= t)
+
+    def _fill_standby(self, pending_events: int) -> None:
+        """Keep min(events still to come, STANDBY_POOL) warm interpreters."""
+        from .transport.zenoh_link import limit_runtime_threads
+
+        self.standby = [w for w in self.standby if w[0].poll() is None]
+        while len(self.standby) < min(pending_events, STANDBY_POOL):
+            adir = self.out / "agents"
+            adir.mkdir(parents=True, exist_ok=True)
+            self.standby_made += 1
+            log = adir / f"standby{self.standby_made}.log"
+            with open(log, "wb") as fh:
+                proc = subprocess.Popen([sys.executable, "-m", "ringleader.agent", "--standby",
+                                         "--swarm", self.swarm],
+                                        stdin=subprocess.PIPE, stdout=fh,
+                                        stderr=subprocess.STDOUT, env=limit_runtime_threads())
+            self.standby.append((proc, log))
+
+    def _take_standby(self, argv: list, log: Path):
+        """Hand argv to a warm interpreter (its log renamed to ``log``); None if none is ready."""
+        while self.standby:
+            proc, wlog = self.standby.pop(0)
+            if proc.poll() is not None:
+                continue
+            try:
+                proc.stdin.write((json.dumps(argv) + "\n").encode())
+                proc.stdin.close()
+            except OSError:  # it died meanwhile: try the next, or start one cold
+                continue
+            try:
+                os.replace(wlog, log)
+            except OSError:
+                pass
+            self.standby_used += 1
+            return proc
+        return None
 
     def _kill(self, rid: int, why: str) -> Optional[_Agent]:
         a = self.agents.pop(rid, None)
@@ -185,8 +233,16 @@ class Orchestrator:
 
     def reap_all(self, grace: float = 3.0) -> None:
         """Stop every process we started: SIGCONT (if stopped), SIGTERM, then SIGKILL."""
+        for proc, _ in self.standby:  # end of file: a warm interpreter leaves by itself
+            try:
+                proc.stdin.close()
+            except OSError:
+                pass
         live = [a for a in list(self.agents.values()) + self.dead_agents + self.relay_procs
                 if a.proc.poll() is None]
+        live += [_Agent(0, 0, proc, "", log, log) for proc, log in self.standby
+                 if proc.poll() is None]
+        self.standby = []
         for a in live:
             a.told_to_die = True
             self._signal(a, signal.SIGCONT)
@@ -350,6 +406,7 @@ class Orchestrator:
                     self.unexpected.append(f"robots {sorted(want - seen)} did not come up in time")
                     raise _Stop()
                 time.sleep(0.01)
+            self._fill_standby(self._events_to_come())
             # Let the gossip mesh connect every pair before the first tick (~2 s for 64 robots).
             self.t0 = time.time() + 1.0 + 0.03 * len(want)
             self._send("all", {"cmd": "start", "t0": self.t0}, times=3)
@@ -367,7 +424,11 @@ class Orchestrator:
                     if t > 0.05:
                         self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
                 while events and t >= events[0].t:
-                    self._apply(events.pop(0))
+                    ev = events.pop(0)
+                    self._apply(ev)
+                    if ev.action in ("add", "restart"):
+                        self._fill_standby(sum(1 for e in events
+                                               if e.action in ("add", "restart")))
                 self._observe()
                 self._check_children()
                 if self.unexpected:

@@ -26,6 +26,14 @@ def _csv(out):
     return a
 
 
+def test_a_standby_interpreter_leaves_on_end_of_file_and_refuses_a_bad_command_line():
+    cmd = [sys.executable, "-m", "ringleader.agent", "--standby"]
+    r = subprocess.run(cmd, input="", capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stderr == ""
+    r = subprocess.run(cmd, input="not json\n", capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--standby" in r.stderr and "Traceback" not in r.stderr
+
+
 def test_kill_one_of_five_a_square_forms_and_the_dead_robot_is_forgotten(tmp_path):
     p = scenario(tmp_path, "kill", events='[[events]]\nt = 6.0\naction = "kill"\nrobot = 5')
     out = tmp_path / "o"
@@ -75,17 +83,20 @@ def test_add_a_robot_makes_an_n_plus_1_gon(tmp_path):
 
 
 def test_restart_with_the_same_id_leaves_no_ghost_and_no_stale_state(tmp_path):
-    p = scenario(tmp_path, "restart", n=4, t_end=16.0,
+    p = scenario(tmp_path, "restart", n=4, t_end=18.0,
                  events='[[events]]\nt = 5.0\naction = "restart"\nrobot = 2')
     out = tmp_path / "o"
     r = run_swarm(p, out)
     _ok(r)
     m, n = results(out)
-    assert m["final_robot_ids"] == [1, 2, 3, 4] and m["final_side_spread"] < 0.02
+    stats = agent_stats(out)
+    # when the new incarnation's first tick came (it ticks to t_end), for the failure message
+    back = {s["id"]: 18.0 - 0.02 * s["ticks"] for s in stats}
+    assert m["final_robot_ids"] == [1, 2, 3, 4]
+    assert m["final_side_spread"] < 0.02, f"spread {m['final_side_spread']}; first ticks {back}"
     a = _csv(out)
     for t in np.unique(a["t"]):
         assert np.sum((a["t"] == t) & (a["id"] > 0)) <= 4  # never a ghost fifth robot
-    stats = agent_stats(out)
     incs = sorted(s["incarnation"] for s in stats if s["id"] == 2)
     assert incs == [2]  # the SIGKILLed first incarnation wrote nothing; the second ran to the end
     for s in stats:
@@ -208,12 +219,17 @@ def test_a_peer_sending_garbage_nan_and_spoofed_ids_does_not_stop_the_formation(
 
 
 def test_a_sigkilled_orchestrator_leaves_nothing_running_after_the_mission(tmp_path):
-    p = scenario(tmp_path, "orphans", n=3, t_end=10.0)
+    # The add event to come keeps a warm standby interpreter around: it must go too.
+    p = scenario(tmp_path, "orphans", n=3, t_end=10.0,
+                 events='[[events]]\nt = 9.0\naction = "add"\nrobot = 4\nposition = [1, 1]')
     swarm = f"t{os.getpid()}-orphans"
     with running_swarm(p, tmp_path / "o", swarm) as orc:
+        assert len(agent_pids(swarm, b"--standby")) == 1
         orc.send_signal(signal.SIGKILL)
         orc.wait()
-        assert len(agent_pids(swarm)) == 3  # the robots go on without it ...
+        # the standby reads end of file and leaves at once ...
+        wait_for(lambda: not agent_pids(swarm, b"--standby"), 10, "the standby to leave")
+        assert len(agent_pids(swarm)) == 3  # ... the robots go on without the orchestrator ...
         wait_for(lambda: not agent_pids(swarm), 30, "the agents to exit by themselves")
 
 
