@@ -438,6 +438,8 @@ class PyOnboard {
 
 }  // namespace
 
+void bind_peers(py::module_& m);  // peers.cpp
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "ringleader core (C++17/Eigen): the control law of Rezaee & Abdollahi (2014).";
   bind_world<double>(m, "World");
@@ -511,6 +513,7 @@ PYBIND11_MODULE(_core, m) {
   flags["nonfinite_output"] = static_cast<unsigned>(kNonFiniteOutput);
   flags["invalid_argument"] = static_cast<unsigned>(kInvalidArgument);
   m.attr("STATUS_FLAGS") = flags;
+  bind_peers(m);
 #if defined(RINGLEADER_HAVE_AVX512_PAIRS)
   m.attr("PAIRS_KERNEL") = "avx512-symmetric";
 #else

@@ -279,13 +279,11 @@ def _run(args) -> int:
                 except ValueError:
                     stats["bad_control"] += 1
             if args.relayed:
-                recs, nb, bad = link.drain_batches()
+                nb, bad = rt.offer_batches(link.drain_batches(), t_tick)
                 stats["batches"] += nb
                 stats["bad_batches"] += bad
                 if nb or last_batch is None:
                     last_batch = wall
-                for sid, payload in recs:
-                    rt.offer(sid, payload, t_tick)
                 link.set_direct(wall - last_batch > RELAY_TIMEOUT_S)  # no relay heard: mesh
                 stats["direct_ticks"] += int(link.direct)
             for sid, payload in link.drain_states():

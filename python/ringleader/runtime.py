@@ -24,11 +24,14 @@ from .scenario import (DEFAULT_CONTROL_PERIOD, DEFAULT_SILENT_TIMEOUT, EventCfg,
                        NetworkCfg, Scenario)
 from .transport import codec
 from .transport.impair import BurstSpec, ImpairmentConfig, LinkSpec, ReceivePath
-from .transport.knowledge import PeerTable
+from .transport.impair import counter_names as rx_counters
+from .transport.knowledge import FRESH_COLUMNS, PeerTable
 
 __all__ = ["NetworkModel", "RobotRuntime", "network_of", "DEFAULT_CONSENSUS"]
 
 DEFAULT_CONSENSUS = 0.1
+_F = {k: i for i, k in enumerate(FRESH_COLUMNS)}
+_COPY = [_F["lx"], _F["ly"], _F["lvx"], _F["lvy"], _F["t"]]
 _ZERO = LinkSpecCfg(loss=0.0, latency=0.0, jitter=0.0, duplicate=0.0, reorder=0.0, burst=None)
 
 
@@ -167,14 +170,9 @@ class RobotRuntime:
         self.awaiting_leader = bool(joining and self.has_leader and not (lead and lead.fixed))
         self.join_deadline: Optional[float] = None
         self.forgotten: list[tuple[float, int, str]] = []  # (time, peer, why)
-        # Peers whose liveliness token went away: (their incarnation, our time) at that moment.
-        # Messages said before it, still in flight (latency, reordering), must not bring a ghost
-        # back; a new token (PUT), a newer incarnation, or a message said after the notice (a
-        # resumed or re-connected process) does.
-        self.dead: dict[int, tuple[int, float]] = {}
         self._lead_hist: dict[int, np.ndarray] = {}  # tick number -> our leader copy then
         self._hist_len = max(2, int(round(2 * self.silent_timeout / self.period)))
-        self.ages: list[float] = []  # age (own clock - sender stamp) of neighbour states used
+        self._ages: list[np.ndarray] = []  # age (own clock - sender stamp) of states used, per tick
         self.flags = 0
 
     # -- inputs ------------------------------------------------------------------------------
@@ -185,14 +183,35 @@ class RobotRuntime:
             return
         self.rx.offer(sender, payload, now)
 
+    def offer_batches(self, batches: list, now: float) -> tuple[int, int]:
+        """Relay batches (bytes, docs/protocol.md "Relays") that arrived since the last tick.
+        With no impairment on this receiver (nothing to drop, delay or partition) the core takes
+        their records in directly, a whole tick's in one call; otherwise each record goes through
+        the receive path like a direct message. Returns (batches, malformed batches)."""
+        if self.rx.transparent:
+            return self.peers.ingest(batches, now)
+        seen: set = set()  # a record a second relay brought too
+        bad = 0
+        own = self.id
+        for b in batches:
+            recs = codec.decode_batch(b)
+            if recs is None:
+                bad += 1
+                continue
+            for sid, payload in recs:
+                if sid != own and payload not in seen:
+                    seen.add(payload)
+                    self.rx.offer(sid, payload, now)
+        return len(batches), bad
+
     def presence(self, peer: int, alive: bool, now: float) -> None:
+        """A liveliness change. Gone: forgotten at once, and what it said before now, still in
+        flight (latency, reordering), must not bring a ghost back; a new token, a newer
+        incarnation, or a message said after the notice (a resumed or re-connected process)
+        does (the "dead" rule of the core's PeerTable)."""
         if alive:
-            self.dead.pop(peer, None)
-            return
-        inc = self.peers.last_incarnation(peer)
-        if inc is not None:
-            self.dead[peer] = (inc, now)
-        if self.peers.forget(peer, "liveliness"):
+            self.peers.mark_alive(peer)
+        elif self.peers.mark_dead(peer, now):
             self.forgotten.append((now, peer, "liveliness"))
 
     def control(self, msg: dict, now: float) -> Optional[str]:
@@ -218,34 +237,24 @@ class RobotRuntime:
     # -- the tick ------------------------------------------------------------------------------
     def _deliver(self, now: float) -> None:
         peers = self.peers
+        offer = peers._t.offer  # the core decodes and checks (codec.decode's rules, in C++)
         for sender, payload in self.rx.ready(now):
-            st = codec.decode(payload, sender)
-            if isinstance(st, codec.Reject):
-                peers.count_reject(st)
-                continue
-            dead = self.dead.get(st.id)
-            if dead is not None:
-                if st.incarnation <= dead[0] and st.t <= dead[1]:
-                    peers.count_reject("dead")
-                    continue
-                del self.dead[st.id]
-            peers.accept(st, now)
+            offer(payload, sender, now)
         for pid in peers.expire(now):
             self.forgotten.append((now, pid, "silent"))
 
-    def _agree_on_leader(self, now: float, states: list) -> None:
-        """Agreement on the virtual leader, from the active peers' copies in ``states``. Each
+    def _agree_on_leader(self, now: float, fresh: np.ndarray) -> None:
+        """Agreement on the virtual leader, from the active peers' copies in ``fresh`` (rows of
+        PeerTable.fresh). Each
         peer's copy, stamped at its tick t_s, is compared with this robot's own copy at the same
         tick (kept for a while): identical computations differ by exactly zero, so the agreement
         corrects disagreement only and adds no bias (a copy carried forward along its velocity
         would lag while the leader accelerates). Our copy then moves by ``leader_consensus`` x
         the mean difference x n / (n + 1) (the mean over us and the n peers). A copy older than
         our history is carried forward along its velocity."""
-        active = codec.STATUS_ACTIVE
-        copies = [(st.lx, st.ly, st.lvx, st.lvy, st.t) for st in states if st.status == active]
-        if not copies:
+        arr = fresh[fresh[:, _F["status"]] == codec.STATUS_ACTIVE][:, _COPY]
+        if not arr.shape[0]:
             return
-        arr = np.array(copies, dtype=np.float64)
         if self.awaiting_leader:  # adopt the team's leader instead of our own stale start
             age = now - arr[:, 4]
             self.onboard.set_leader((float((arr[:, 0] + arr[:, 2] * age).mean()),
@@ -272,7 +281,7 @@ class RobotRuntime:
                     diff += np.array([c[0] + c[2] * a, c[1] + c[3] * a, c[2], c[3]]) - lead
         if not diff.any():
             return  # the copies agree exactly (no obstacle: the same computation)
-        n = len(copies)
+        n = arr.shape[0]
         new = lead + (g / (n + 1)) * diff
         self.onboard.set_leader((float(new[0]), float(new[1])), (float(new[2]), float(new[3])))
 
@@ -281,10 +290,11 @@ class RobotRuntime:
         knowledge, agree on the leader, say our state at ``now`` (returned, to be published),
         then integrate to ``now + period`` with the held knowledge."""
         self._deliver(now)
-        states = self.peers.fresh_states(now)
-        self.ages.extend([now - st.t for st in states])
+        fresh = self.peers.fresh(now)
+        if fresh.shape[0]:
+            self._ages.append(now - fresh[:, _F["t"]])
         if self.has_leader:
-            self._agree_on_leader(now, states)
+            self._agree_on_leader(now, fresh)
             if self.awaiting_leader:
                 if self.join_deadline is None:
                     self.join_deadline = now + self.silent_timeout
@@ -329,13 +339,23 @@ class RobotRuntime:
         s = self.onboard.state
         self.onboard.set_state((float(s[0]), float(s[1])), (0.0, 0.0))
 
+    @property
+    def ages(self) -> np.ndarray:
+        """Age (own clock - sender's stamp) of every neighbour state used at a tick, in order."""
+        return np.concatenate(self._ages) if self._ages else np.zeros(0)
+
     def stats(self, now: float) -> dict:
-        a = np.array(self.ages) if self.ages else np.zeros(0)
+        a = self.ages
+        rx = self.rx.stats()
+        for sid, n in self.peers.batch_arrivals().items():  # records that skipped the path
+            c = rx.setdefault(f"{sid}->{self.id}", dict.fromkeys(rx_counters(), 0))
+            c["offered"] += n
+            c["delivered"] += n
         return {
             "id": self.id,
             "incarnation": self.incarnation,
             "sent": self.seq,
-            "receive_path": self.rx.stats(),
+            "receive_path": rx,
             "peers": self.peers.stats(now),
             "forgotten": [{"t": t, "peer": p, "why": w} for t, p, w in self.forgotten],
             "age_p50": float(np.percentile(a, 50)) if a.size else None,

@@ -12,3 +12,5 @@
 #include "ringleader/controller.hpp"
 #include "ringleader/stepper.hpp"
 #include "ringleader/onboard.hpp"
+#include "ringleader/wire.hpp"
+#include "ringleader/peers.hpp"

@@ -319,6 +319,11 @@ def _link_rng(seed: int, sender: int, receiver: int) -> random.Random:
     return random.Random(int.from_bytes(words.astype("<u4").tobytes(), "little"))
 
 
+def counter_names() -> tuple:
+    """The per-link counters' names (``ReceivePath.stats``)."""
+    return _COUNTERS
+
+
 _COUNTERS = ("offered", "dropped_loss", "dropped_burst", "dropped_partition", "duplicated",
              "delayed", "delivered")
 
@@ -408,6 +413,13 @@ class ReceivePath:
             link.blocked = False
             link.fast = link.spec.is_zero
         self._refresh_passthrough()
+
+    @property
+    def transparent(self) -> bool:
+        """True when every link delivers at once and unchanged (no impairment, no partition) and
+        nothing is pending: records may then skip this path (ReceivePath counters for them are
+        the PeerTable's batch arrivals)."""
+        return self._passthrough and not self._heap and not self._immediate
 
     # -- hot path -------------------------------------------------------------------------------
     def offer(self, sender_id: int, payload, now: float) -> None:

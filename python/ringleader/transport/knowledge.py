@@ -1,7 +1,10 @@
-"""What one robot knows of the others (docs/protocol.md, "Replay rules"). Pure Python + NumPy.
+"""What one robot knows of the others (docs/protocol.md, "Replay rules").
 
-Used by the robot process and by an in-process network simulator alike: feed it decoded
-:class:`~ringleader.transport.codec.State` messages with the receiver's own clock ``now``.
+The rules and the table live in the C++ core (``cpp/include/ringleader/peers.hpp``, bound as
+``ringleader._core.PeerTable``): a robot hands it raw payloads (``offer``) or whole relay batches
+(``ingest``), and it decodes, checks and keeps them without a Python call per record. This class
+is its Python face, used by the robot process and by the in-process network simulator alike; the
+receiver's own clock is ``now`` throughout.
 
 Replay rules, per sender id, against the newest (incarnation, seq) ever accepted from it (kept
 even after the peer is forgotten, so a late copy cannot resurrect old state):
@@ -10,7 +13,10 @@ even after the peer is forgotten, so a late copy cannot resurrect old state):
 - same incarnation and seq <= last accepted seq: REPLAYED (a duplicate or a reordered older
   message is never used twice nor goes backwards);
 - newer incarnation: the peer is replaced entirely (a restart keeps nothing of the old process);
-- a message with the receiver's own id: SELF.
+- a message with the receiver's own id: SELF;
+- after ``mark_dead`` (the sender's liveliness token went away), a message of an incarnation no
+  newer, stamped no later than that moment, was in flight then: "dead" (no ghost); a newer
+  incarnation, a later stamp, or ``mark_alive`` lifts it.
 
 A 'leaving' message is accepted (it advances the watermark) and forgets the peer at once; a
 'frozen' peer stays known with active = 0. Knowledge is sample-and-hold: positions are exactly
@@ -23,208 +29,169 @@ from typing import Optional
 
 import numpy as np
 
-from .codec import Reject, STATUS_ACTIVE, STATUS_LEAVING, State
+from .codec import Reject, STATUS_ACTIVE, State, encode
 
-__all__ = ["PeerTable"]
+__all__ = ["PeerTable", "FRESH_COLUMNS"]
 
-_REPLAYED = Reject.REPLAYED
-_SELF = Reject.SELF
+#: Columns of :meth:`PeerTable.fresh` (float64).
+FRESH_COLUMNS = ("id", "incarnation", "seq", "status", "t", "x", "y", "vx", "vy", "q", "r_min",
+                 "lx", "ly", "lvx", "lvy", "received")
+_C = {k: i for i, k in enumerate(FRESH_COLUMNS)}
+_LEADER = [_C["lx"], _C["ly"], _C["lvx"], _C["lvy"]]
 
-
-class _Peer:
-    __slots__ = ("id", "state", "received", "live", "accepted", "replayed", "restarts")
-
-    def __init__(self, id: int):
-        self.id = id
-        self.state: Optional[State] = None  # last accepted (watermark: state.incarnation, .seq)
-        self.received = 0.0                 # receiver's clock at acceptance
-        self.live = False                   # known now (not forgotten)
-        self.accepted = 0
-        self.replayed = 0
-        self.restarts = 0                   # accepted messages with a newer incarnation
+_BY_NAME = {r.value: r for r in Reject}
 
 
 class PeerTable:
     """The peers one robot knows. ``silent_timeout`` (receiver seconds): a peer whose last state
-    is older than this is left out of neighbours_array / leader_copies and dropped by expire."""
+    is older than this is left out of the fresh set (neighbours_array, fresh, leader_copies) and
+    dropped by expire."""
 
     def __init__(self, self_id: int, silent_timeout: float):
+        from .. import _core
+
         if not silent_timeout > 0.0:
             raise ValueError(f"silent_timeout must be > 0, got {silent_timeout!r}")
         self.self_id = self_id
         self.silent_timeout = float(silent_timeout)
-        self._all: dict[int, _Peer] = {}   # every id ever accepted (watermarks and counters)
-        self._live: dict[int, _Peer] = {}  # currently known
-        self._rejects: dict[str, int] = {}
-        self._forgotten: dict[str, int] = {}
-        self._accepted = 0
-        self.last_reject: Optional[Reject] = None
+        self._t = _core.PeerTable(int(self_id), float(silent_timeout))
+        self._names = list(_core.VERDICTS)
+        self._codes = {n: i for i, n in enumerate(self._names)}
+        self._other: dict[str, int] = {}  # count_reject reasons the core has no code for
+        self.last_reject = None
         self.last_now = 0.0
-        self._order: Optional[list] = None  # sorted live ids; None = recompute
 
     # -- hot path -------------------------------------------------------------------------------
-    def accept(self, state: State, now: float) -> bool:
-        """Take a decoded state received at ``now`` (receiver's clock). False if rejected
-        (REPLAYED or SELF; the reason is in ``last_reject`` and counted). O(1)."""
-        pid = state.id
-        p = self._all.get(pid)
-        if p is None:
-            if pid == self.self_id:
-                return self._reject(_SELF)
-            p = self._all[pid] = _Peer(pid)
-        else:
-            old = p.state
-            inc = state.incarnation
-            if inc == old.incarnation:
-                if state.seq <= old.seq:
-                    p.replayed += 1
-                    return self._reject(_REPLAYED)
-            elif inc < old.incarnation:
-                p.replayed += 1
-                return self._reject(_REPLAYED)
-            else:
-                p.restarts += 1
-        p.state = state
-        p.received = now
-        p.accepted += 1
-        self._accepted += 1
+    def offer(self, payload, key_id: Optional[int], now: float) -> int:
+        """Decode and take in one payload that arrived on robot ``key_id``'s key (None: no key
+        check). Returns the verdict code: 0 accepted, else an index into ``_core.VERDICTS``."""
+        v = self._t.offer(payload, -1 if key_id is None else int(key_id), now)
         self.last_now = now
-        if state.status == STATUS_LEAVING:
-            if p.live:
-                self._forget(p, "leaving")
-            return True
-        if not p.live:
-            p.live = True
-            self._live[pid] = p
-            self._order = None
-        return True
+        if v:
+            self.last_reject = _BY_NAME.get(self._names[v], self._names[v])
+        return v
 
-    def _reject(self, reason: Reject) -> bool:
-        self.last_reject = reason
-        k = reason.value
-        self._rejects[k] = self._rejects.get(k, 0) + 1
-        return False
+    def ingest(self, batches: list, now: float) -> tuple[int, int]:
+        """Take in every record of these relay batches (bytes), one call per tick: own records
+        and a record a second relay brought too are skipped. Returns (batches, malformed)."""
+        self.last_now = now
+        return self._t.ingest(batches, now)
+
+    def accept(self, state: State, now: float) -> bool:
+        """Take a decoded state received at ``now``. False if rejected (the reason is in
+        ``last_reject`` and counted)."""
+        s = state
+        return self.offer(encode(s.id, s.incarnation, s.seq, s.t, s.x, s.y, s.vx, s.vy, s.q,
+                                 s.r_min, s.lx, s.ly, s.lvx, s.lvy, status=s.status, wall=s.wall),
+                          None, now) == 0
 
     def count_reject(self, reason) -> None:
         """Count a rejection decided elsewhere (a codec Reject, or any string)."""
         k = reason.value if isinstance(reason, Reject) else str(reason)
-        self.last_reject = reason if isinstance(reason, Reject) else self.last_reject
-        self._rejects[k] = self._rejects.get(k, 0) + 1
+        code = self._codes.get(k, 0)
+        if code:
+            self._t.count(code)
+        else:
+            self._other[k] = self._other.get(k, 0) + 1
+        if isinstance(reason, Reject):
+            self.last_reject = reason
 
-    # -- forgetting -----------------------------------------------------------------------------
-    def _forget(self, p: _Peer, reason: str) -> None:
-        p.live = False
-        del self._live[p.id]
-        self._order = None
-        self._forgotten[reason] = self._forgotten.get(reason, 0) + 1
+    # -- presence and forgetting ----------------------------------------------------------------
+    def mark_dead(self, id: int, now: float) -> bool:
+        """Its liveliness token went away at ``now``: forget it and refuse what it said before
+        (in flight). True if it was known."""
+        return self._t.mark_dead(int(id), now)
+
+    def mark_alive(self, id: int) -> None:
+        self._t.mark_alive(int(id))
 
     def forget(self, id: int, reason: str = "liveliness") -> bool:
-        """Forget a peer at once (e.g. its liveliness token was deleted). Its watermark is kept,
+        """Forget a peer at once (reason: liveliness, leaving or expired). Its watermark is kept,
         so only newer messages bring it back. True if it was known."""
-        p = self._live.get(id)
-        if p is None:
-            return False
-        self._forget(p, reason)
-        return True
+        return self._t.forget(int(id), reason)
 
     def expire(self, now: float) -> list[int]:
         """Forget peers silent for more than silent_timeout at ``now``; their ids, sorted."""
         self.last_now = now
-        limit = now - self.silent_timeout
-        live = self._live
-        gone = [i for i in self._sorted() if live[i].received < limit]
-        for i in gone:
-            self._forget(self._live[i], "expired")
-        return gone
+        return self._t.expire(now)
 
     # -- queries (per control tick) -------------------------------------------------------------
     def __len__(self) -> int:
-        return len(self._live)
+        return len(self._t)
 
     def __contains__(self, id: int) -> bool:
-        return id in self._live
+        return isinstance(id, int) and self._t.received_at(id) is not None
 
     def known(self) -> list[int]:
         """Ids of the known peers, sorted."""
-        return list(self._sorted())
+        return self._t.live_ids()
 
     def get(self, id: int) -> Optional[State]:
-        p = self._live.get(id)
-        return None if p is None else p.state
+        t = self._t.state(int(id))
+        return None if t is None else State._make(t)
 
     def last_incarnation(self, id: int) -> Optional[int]:
         """The newest incarnation ever accepted from id (known or forgotten), or None."""
-        p = self._all.get(id)
-        return None if p is None or p.state is None else p.state.incarnation
+        return self._t.last_incarnation(int(id))
 
     def received_at(self, id: int) -> Optional[float]:
-        p = self._live.get(id)
-        return None if p is None else p.received
+        return self._t.received_at(int(id))
 
-    def _sorted(self) -> list:
-        if self._order is None:
-            self._order = sorted(self._live)
-        return self._order
-
-    def _fresh(self, now: float) -> list[_Peer]:
-        limit = now - self.silent_timeout
-        live = self._live
-        return [p for p in map(live.__getitem__, self._sorted()) if p.received >= limit]
+    def fresh(self, now: float) -> np.ndarray:
+        """float64 (n, 16), columns FRESH_COLUMNS: every known peer heard within silent_timeout,
+        sorted by id. A new array each call."""
+        return self._t.fresh(now)
 
     def fresh_states(self, now: float) -> list:
-        """The last State of every known peer heard within silent_timeout, sorted by id: what a
-        robot uses at a tick (the rows of neighbours_array, in the same order)."""
-        return [p.state for p in self._fresh(now)]
+        """The last State of every peer in ``fresh(now)``, sorted by id."""
+        return [State._make(self._t.state(int(i))) for i in self._t.fresh(now)[:, 0]]
 
     def neighbours_array(self, now: float) -> np.ndarray:
-        """float64 (n, 5) [x, y, q, r_min, active] of the known peers not silent for more than
-        silent_timeout, sorted by id; active 1.0 for status active, 0.0 for frozen. For
-        ``Onboard.set_neighbours``. A new array each call (the caller may keep it)."""
+        """float64 (n, 5) [x, y, q, r_min, active] of the fresh peers, sorted by id; active 1.0
+        for status active, 0.0 for frozen or joining. For ``Onboard.set_neighbours``."""
         self.last_now = now
-        limit = now - self.silent_timeout
-        live = self._live
-        flat: list = []
-        ext = flat.extend
-        for i in self._sorted():
-            p = live[i]
-            if p.received >= limit:
-                s = p.state
-                ext((s.x, s.y, s.q, s.r_min, 1.0 if s.status == STATUS_ACTIVE else 0.0))
-        return np.array(flat, dtype=np.float64).reshape(-1, 5)
+        return self._t.neighbours(now)
 
     def leader_copies(self, now: Optional[float] = None) -> list[tuple]:
         """[(lx, ly, lvx, lvy, age), ...] of the active, fresh peers, sorted by id; age =
         now - receipt time (receiver's clock). now=None: the latest ``now`` this table saw."""
         if now is None:
             now = self.last_now
-        return [(s.lx, s.ly, s.lvx, s.lvy, now - p.received)
-                for p in self._fresh(now) for s in (p.state,) if s.status == STATUS_ACTIVE]
+        f = self._t.fresh(now)
+        f = f[f[:, _C["status"]] == STATUS_ACTIVE]
+        return [(r[0], r[1], r[2], r[3], now - rec)
+                for r, rec in zip(f[:, _LEADER].tolist(), f[:, _C["received"]].tolist())]
 
     def ages(self, now: float) -> dict[int, float]:
         """{id: now - receipt time} of every known peer (receiver's clock)."""
-        live = self._live
-        return {i: now - live[i].received for i in self._sorted()}
+        return {i: now - self._t.received_at(i) for i in self._t.live_ids()}
+
+    def batch_arrivals(self) -> dict[int, int]:
+        """{sender: records that came through ingest} (the receive path's per-link counters for
+        records that skipped it)."""
+        return {i: v[7] for i, v in self._t.peers().items() if v[7]}
 
     def stats(self, now: Optional[float] = None) -> dict:
         """JSON-able: totals, rejections by reason, forgettings by reason, per-peer counters."""
         if now is None:
             now = self.last_now
+        c = self._t.counters()
+        rejected = dict(c["rejected"])
+        for k, v in self._other.items():
+            rejected[k] = rejected.get(k, 0) + v
+        peers = {}
+        for i, (acc, rep, rst, inc, seq, live, rec, _arr, has) in sorted(self._t.peers().items()):
+            if has:
+                peers[str(i)] = {"accepted": acc, "replayed": rep, "restarts": rst,
+                                 "incarnation": inc, "seq": seq, "live": live,
+                                 "age": (now - rec) if live else None}
         return {
             "self_id": self.self_id,
-            "known": len(self._live),
-            "accepted": self._accepted,
-            "rejected": dict(sorted(self._rejects.items())),
-            "forgotten": dict(sorted(self._forgotten.items())),
-            "peers": {
-                str(i): {
-                    "accepted": p.accepted,
-                    "replayed": p.replayed,
-                    "restarts": p.restarts,
-                    "incarnation": p.state.incarnation,
-                    "seq": p.state.seq,
-                    "live": p.live,
-                    "age": (now - p.received) if p.live else None,
-                }
-                for i, p in sorted(self._all.items())
-            },
+            "known": len(self._t),
+            "accepted": c["accepted"],
+            "rejected": dict(sorted(rejected.items())),
+            "forgotten": dict(sorted(c["forgotten"].items())),
+            "relay": {"batches": c["batches"], "malformed_batches": c["bad_batches"],
+                      "duplicates_skipped": c["relay_duplicates"]},
+            "peers": peers,
         }

@@ -192,29 +192,12 @@ class SwarmLink:
     def direct(self) -> bool:
         return self._state_sub is not None
 
-    def drain_batches(self) -> tuple[list, int, int]:
-        """(records, batches, bad): the (sender id, payload) records of every relay batch since
-        the last call (own messages left out, and a record that a second relay forwarded too),
-        how many batches came, how many were malformed."""
-        from .codec import decode_batch
-
+    def drain_batches(self) -> list[bytes]:
+        """The payloads of every relay batch since the last call, as received (the robot's
+        PeerTable decodes and checks them, docs/protocol.md "Relays")."""
         if self._batch_sub is None:
-            return [], 0, 0
-        own = self.robot_id
-        out: list = []
-        seen: set = set()
-        n = bad = 0
-        for s in _drain(self._batch_sub):
-            recs = decode_batch(s.payload.to_bytes())
-            n += 1
-            if recs is None:
-                bad += 1
-                continue
-            for r in recs:
-                if r[0] != own and r[1] not in seen:
-                    seen.add(r[1])
-                    out.append(r)
-        return out, n, bad
+            return []
+        return [s.payload.to_bytes() for s in _drain(self._batch_sub)]
 
     def drain_states(self) -> list[tuple[Optional[int], bytes]]:
         """(sender id from the key, payload) of every state sample since the last call.
