@@ -491,6 +491,14 @@ PYBIND11_MODULE(_core, m) {
              a.mutable_data()[1] = o.o_.controller().force().y();
              return a;
            })
+      .def_property_readonly("state4", [](const PyOnboard& o) {
+             const auto& b = o.o_.state();
+             return py::make_tuple(b.p.x(), b.p.y(), b.v.x(), b.v.y());
+           }, "(x, y, vx, vy) as a tuple of floats (cheaper than state in a loop)")
+      .def_property_readonly("leader4", [](const PyOnboard& o) {
+             const auto& b = o.o_.leader();
+             return py::make_tuple(b.p.x(), b.p.y(), b.v.x(), b.v.y());
+           }, "this robot's leader copy (x, y, vx, vy) as a tuple of floats")
       .def_property_readonly("obstacle_radius", [](const PyOnboard& o) { return o.o_.own_obstacle_radius(); })
       .def_property_readonly("num_neighbours", [](const PyOnboard& o) { return o.o_.num_neighbours(); });
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "ringleader/agreement.hpp"
 #include "ringleader/peers.hpp"
 
 namespace py = pybind11;
@@ -98,8 +99,10 @@ class PyPeerTable {
     return a;
   }
 
-  py::array_t<double> neighbours(double now) const {
+  py::array_t<double> neighbours(double now, bool record_ages) {
     const int n = t_.for_each_fresh(now, [](const Table::Peer&) {});
+    if (record_ages)  // statistics only: the age (our clock - sender's stamp) of what we use
+      t_.for_each_fresh(now, [this, now](const Table::Peer& p) { ages_.push_back(now - p.state.t); });
     py::array_t<double> a({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(5)});
     double* d = a.mutable_data();
     t_.for_each_fresh(now, [&d](const Table::Peer& p) {
@@ -169,8 +172,18 @@ class PyPeerTable {
     return d;
   }
 
+  py::array_t<double> ages() const {
+    py::array_t<double> a(static_cast<py::ssize_t>(ages_.size()));
+    std::copy(ages_.begin(), ages_.end(), a.mutable_data());
+    return a;
+  }
+
   Table t_;
+  std::vector<double> ages_;
 };
+
+constexpr int kHistoryCapacity = 1024;
+using History = LeaderHistory<kHistoryCapacity>;
 
 }  // namespace
 
@@ -200,8 +213,10 @@ void bind_peers(py::module_& m) {
       .def("fresh", &PyPeerTable::fresh, py::arg("now"),
            "float64 (n, 16): id, incarnation, seq, status, t, x, y, vx, vy, q, r_min, lx, ly, "
            "lvx, lvy, received of the peers heard within silent_timeout, by id")
-      .def("neighbours", &PyPeerTable::neighbours, py::arg("now"),
-           "float64 (n, 5): x, y, q, r_min, active of the same peers (Onboard.set_neighbours)")
+      .def("neighbours", &PyPeerTable::neighbours, py::arg("now"), py::arg("record_ages") = false,
+           "float64 (n, 5): x, y, q, r_min, active of the same peers (Onboard.set_neighbours); "
+           "record_ages: also log their ages (now - sender's stamp) for ages()")
+      .def("ages", &PyPeerTable::ages, "float64 (m,): every age logged by neighbours(record_ages=True)")
       .def("state", &PyPeerTable::state, py::arg("id"))
       .def("last_incarnation", &PyPeerTable::last_incarnation, py::arg("id"))
       .def("received_at", &PyPeerTable::received_at, py::arg("id"))
@@ -212,6 +227,39 @@ void bind_peers(py::module_& m) {
              return static_cast<int>(t.t_.last_verdict());
            })
       .def("__len__", [](const PyPeerTable& t) { return t.t_.live_count(); });
+  py::class_<History>(m, "LeaderHistory",
+                      "A robot's own leader copies at its last `depth` ticks (agreement.hpp).")
+      .def(py::init([](int depth) {
+             if (depth < 2 || depth > kHistoryCapacity)
+               throw py::value_error("LeaderHistory: depth must be 2.." +
+                                     std::to_string(kHistoryCapacity));
+             History h;
+             h.reset(depth);
+             return h;
+           }), py::arg("depth"))
+      .def("reset", [](History& h) { h.reset(h.depth()); })
+      .def("record", [](History& h, std::int64_t tick, double x, double y, double vx, double vy) {
+             const double c[4] = {x, y, vx, vy};
+             h.record(tick, c);
+           }, py::arg("tick"), py::arg("x"), py::arg("y"), py::arg("vx"), py::arg("vy"))
+      .def("at", [](const History& h, std::int64_t tick) -> py::object {
+             const double* v = h.at(tick);
+             if (v == nullptr) return py::none();
+             return py::make_tuple(v[0], v[1], v[2], v[3]);
+           }, py::arg("tick"));
+  m.def("leader_disagreement",
+        [](const PyPeerTable& t, double now, double period, const History& h, double x, double y,
+           double vx, double vy) {
+          if (!(period > 0.0)) throw py::value_error("leader_disagreement: period must be > 0");
+          const double lead[4] = {x, y, vx, vy};
+          double d[4];
+          const int n = leader_disagreement(t.t_, now, period, h, lead, d);
+          return py::make_tuple(n, d[0], d[1], d[2], d[3]);
+        },
+        py::arg("table"), py::arg("now"), py::arg("period"), py::arg("history"), py::arg("x"),
+        py::arg("y"), py::arg("vx"), py::arg("vy"),
+        "(n, dx, dy, dvx, dvy): the sum over the n active fresh peers of their leader copy minus "
+        "ours at their stamp's tick (agreement.hpp)");
   py::list names;
   for (int v = 0; v < static_cast<int>(wire::Verdict::kCount); ++v)
     names.append(wire::reject_name(static_cast<wire::Verdict>(v)));

@@ -41,6 +41,7 @@ EXIT_BAD_INPUT = 2
 HANG_WALL_S = 0.5  # later than this (wall seconds, and > 5 ticks): we were hung (SIGSTOP)
 HANG_TICKS = 5
 RELAY_TIMEOUT_S = 2.0  # wall seconds without a relay batch: subscribe to the robots directly
+RELAY_SWITCH_S = 0.25  # wall seconds without a batch from our relay: take the next relay's
 ORCHESTRATOR_GRACE_S = 30.0  # an orchestrator gone this long before the start: leave
 
 
@@ -120,6 +121,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--relayed", action="store_true",
                    help="take the others' states from relay batches (ringleader relay); "
                    "subscribe to them directly only while no relay is heard")
+    p.add_argument("--relays", type=int, default=0,
+                   help="with --relayed: the relays are 1..K; take one relay's batches at a time "
+                   "(robot r starts with ((r - 1) mod K) + 1) and move to the next one when it "
+                   "is silent for 0.25 s (default 0: every relay's batches)")
     add_impairment_flags(p)
     return p
 
@@ -210,10 +215,11 @@ def _run(args) -> int:
     link = SwarmLink(args.swarm, args.id,
                      LinkConfig(listen=args.listen if args.mode != "client" else [],
                                 connect=args.connect, mode=args.mode,
-                                lease_ms=args.lease_ms), relayed=args.relayed)
+                                lease_ms=args.lease_ms), relayed=args.relayed,
+                     relays=args.relays if args.relays > 0 else 0)
     stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "lateness": [], "bad_control": 0,
-                   "batches": 0, "bad_batches": 0, "direct_ticks": 0}
-    last_batch = None
+                   "batches": 0, "bad_batches": 0, "direct_ticks": 0, "relay_switches": 0}
+    last_batch = last_switch = None
     worst: dict = {}  # mission second -> worst tick lateness (wall s) in it
     now = 0.0
     try:
@@ -283,7 +289,11 @@ def _run(args) -> int:
                 stats["batches"] += nb
                 stats["bad_batches"] += bad
                 if nb or last_batch is None:
-                    last_batch = wall
+                    last_batch = last_switch = wall
+                elif link.relays > 1 and wall - last_switch > RELAY_SWITCH_S:
+                    link.next_relay()  # ours fell silent: the next relay's batches instead
+                    stats["relay_switches"] += 1
+                    last_switch = wall
                 link.set_direct(wall - last_batch > RELAY_TIMEOUT_S)  # no relay heard: mesh
                 stats["direct_ticks"] += int(link.direct)
             for sid, payload in link.drain_states():

@@ -1,13 +1,16 @@
 """``ringleader relay``: forwards the robots' state messages in batches.
 
     ringleader relay --swarm NAME --id R [--listen EP] [--connect EP ...] [--mode peer|client]
-                     [--flush 5ms] [--idle-exit 10]
+                     [--flush 8ms] [--idle-exit 10]
 
 A mesh of N robots moves N (N - 1) Zenoh messages per tick, and on a small machine the cost per
-message, not the bandwidth, is the limit (docs/performance.md). A relay subscribes to every
-robot's state and, every ``--flush`` of wall time, publishes what it received since as one batch
-on ``ringleader/NAME/batch/R`` (docs/protocol.md, "Relays"); a relayed robot receives one Zenoh
-message per flush per relay instead of one per peer. A relay decodes nothing: it keeps the key's
+message (and per thread wake-up), not the bandwidth, is the limit (docs/performance.md). A relay
+subscribes to every robot's state and publishes what it received as one batch on
+``ringleader/NAME/batch/R`` (docs/protocol.md, "Relays"): the robots tick together, so their
+states arrive as a burst once per tick, and the relay sends the burst's batch as soon as it holds
+one state from every robot heard in the last second, or ``--flush`` (wall time) after the
+burst's first state, whichever comes first. A relayed robot receives about one Zenoh message per
+tick instead of one per peer. A relay decodes nothing: it keeps the key's
 robot id beside each 112-byte message, drops messages of any other size, and every robot still
 checks each record (replay, spoof, NaN) itself. It computes no control.
 
@@ -40,7 +43,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--listen", action="append", default=[])
     p.add_argument("--connect", action="append", default=[])
     p.add_argument("--mode", default="peer", choices=["peer", "client"])
-    p.add_argument("--flush", default="5ms", help="wall time between batches (default 5ms)")
+    p.add_argument("--flush", default="8ms",
+                   help="longest wait (wall time) after a burst's first state before its batch "
+                   "goes out (default 8ms)")
     p.add_argument("--idle-exit", type=float, default=10.0)
     args = p.parse_args(argv)
     flush = parse_duration(args.flush)
@@ -56,15 +61,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     pub = link.session.declare_publisher(f"{link.prefix}/batch/{args.id}",
                                          congestion_control=zenoh.CongestionControl.DROP)
     ids: dict = {}
-    forwarded = dropped = 0
+    forwarded = dropped = batches = 0
     last_heard = time.time()
     heard = False
+    recent: dict = {}   # sender -> wall time last heard (who is expected in a burst)
+    recs: list = []     # the burst so far
+    senders: set = set()
+    first = 0.0         # wall time of the burst's first state
+    pruned = time.time()
     try:
         while not done.is_set():
             t = time.time()
             if t - last_heard > (args.idle_exit if heard else max(120.0, args.idle_exit)):
                 break
-            recs = []
             for s in _drain(link._state_sub):
                 key = str(s.key_expr)
                 sid = ids.get(key, -1)
@@ -76,21 +85,32 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 if sid is None or len(b) != STATE_SIZE:
                     dropped += 1
                     continue
+                if not recs:
+                    first = t
                 recs.append((sid, b))
+                senders.add(sid)
+                recent[sid] = t
             if recs:
                 heard = True
                 last_heard = t
-            for k in range(0, len(recs), BATCH_MAX):
-                pub.put(encode_batch(recs[k:k + BATCH_MAX]))
-            forwarded += len(recs)
-            done.wait(max(0.0, flush - (time.time() - t)))
+                if t - pruned > 1.0:  # who is expected: the senders of the last second or so
+                    recent = {k: v for k, v in recent.items() if t - v <= 1.0}
+                    pruned = t
+                if len(senders) >= len(recent) or t - first >= flush:
+                    for k in range(0, len(recs), BATCH_MAX):
+                        pub.put(encode_batch(recs[k:k + BATCH_MAX]))
+                        batches += 1
+                    forwarded += len(recs)
+                    recs, senders = [], set()
+            done.wait(0.001 if recs else 0.002)
     finally:
         try:
             pub.undeclare()
         except Exception:  # noqa: BLE001
             pass
         link.close()
-    print(f"ringleader relay {args.id}: forwarded {forwarded}, dropped {dropped}", flush=True)
+    print(f"ringleader relay {args.id}: forwarded {forwarded} in {batches} batches, dropped "
+          f"{dropped}", flush=True)
     return 0
 
 

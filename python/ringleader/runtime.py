@@ -20,6 +20,7 @@ from typing import Iterable, Optional
 
 import numpy as np
 
+from . import _core
 from .scenario import (DEFAULT_CONTROL_PERIOD, DEFAULT_SILENT_TIMEOUT, EventCfg, LinkSpecCfg,
                        NetworkCfg, Scenario)
 from .transport import codec
@@ -124,7 +125,6 @@ class RobotRuntime:
     def __init__(self, scn: Scenario, robot_id: int, *, position, velocity=(0.0, 0.0),
                  incarnation: int = 1, impairments: Optional[ImpairmentConfig] = None,
                  leader_state=None, joining: bool = False) -> None:
-        from . import _core
 
         net = network_of(scn)
         self.scn = scn
@@ -170,9 +170,10 @@ class RobotRuntime:
         self.awaiting_leader = bool(joining and self.has_leader and not (lead and lead.fixed))
         self.join_deadline: Optional[float] = None
         self.forgotten: list[tuple[float, int, str]] = []  # (time, peer, why)
-        self._lead_hist: dict[int, np.ndarray] = {}  # tick number -> our leader copy then
-        self._hist_len = max(2, int(round(2 * self.silent_timeout / self.period)))
-        self._ages: list[np.ndarray] = []  # age (own clock - sender stamp) of states used, per tick
+        # Our leader copy at our last ticks, to compare peers' copies stamped at them (core).
+        self._lead_hist = _core.LeaderHistory(
+            min(1024, max(2, int(round(2 * self.silent_timeout / self.period)))))
+        self._disagreement = _core.leader_disagreement
         self.flags = 0
 
     # -- inputs ------------------------------------------------------------------------------
@@ -243,80 +244,68 @@ class RobotRuntime:
         for pid in peers.expire(now):
             self.forgotten.append((now, pid, "silent"))
 
-    def _agree_on_leader(self, now: float, fresh: np.ndarray) -> None:
-        """Agreement on the virtual leader, from the active peers' copies in ``fresh`` (rows of
-        PeerTable.fresh). Each
+    def _adopt_leader(self, now: float) -> None:
+        """A robot that joined a running mission takes the mean of the active peers' leader
+        copies (each carried forward along its velocity to ``now``) instead of its own stale
+        start. Nothing heard yet: nothing done."""
+        fresh = self.peers.fresh(now)
+        arr = fresh[fresh[:, _F["status"]] == codec.STATUS_ACTIVE][:, _COPY]
+        if not arr.shape[0]:
+            return
+        age = now - arr[:, 4]
+        self.onboard.set_leader((float((arr[:, 0] + arr[:, 2] * age).mean()),
+                                 float((arr[:, 1] + arr[:, 3] * age).mean())),
+                                (float(arr[:, 2].mean()), float(arr[:, 3].mean())))
+        self.awaiting_leader = False
+        self._lead_hist.reset()
+
+    def _agree_on_leader(self, now: float) -> None:
+        """Agreement on the virtual leader (cpp/include/ringleader/agreement.hpp): each active
         peer's copy, stamped at its tick t_s, is compared with this robot's own copy at the same
         tick (kept for a while): identical computations differ by exactly zero, so the agreement
         corrects disagreement only and adds no bias (a copy carried forward along its velocity
         would lag while the leader accelerates). Our copy then moves by ``leader_consensus`` x
         the mean difference x n / (n + 1) (the mean over us and the n peers). A copy older than
         our history is carried forward along its velocity."""
-        arr = fresh[fresh[:, _F["status"]] == codec.STATUS_ACTIVE][:, _COPY]
-        if not arr.shape[0]:
-            return
-        if self.awaiting_leader:  # adopt the team's leader instead of our own stale start
-            age = now - arr[:, 4]
-            self.onboard.set_leader((float((arr[:, 0] + arr[:, 2] * age).mean()),
-                                     float((arr[:, 1] + arr[:, 3] * age).mean())),
-                                    (float(arr[:, 2].mean()), float(arr[:, 3].mean())))
-            self.awaiting_leader = False
-            self._lead_hist.clear()
+        if self.awaiting_leader:
+            self._adopt_leader(now)
             return
         g = self.consensus
         if g <= 0.0:
             return
-        hist = self._lead_hist
-        own = [hist.get(k) for k in np.rint(arr[:, 4] / self.period).astype(np.int64).tolist()]
-        lead = np.asarray(self.onboard.leader, dtype=np.float64)
-        if all(o is not None for o in own):
-            diff = (arr[:, :4] - np.array(own)).sum(axis=0)
-        else:
-            diff = np.zeros(4)
-            for c, o in zip(arr, own):
-                if o is not None:
-                    diff += c[:4] - o
-                else:
-                    a = now - c[4]
-                    diff += np.array([c[0] + c[2] * a, c[1] + c[3] * a, c[2], c[3]]) - lead
-        if not diff.any():
+        x, y, vx, vy = self.onboard.leader4
+        n, dx, dy, dvx, dvy = self._disagreement(self.peers._t, now, self.period, self._lead_hist,
+                                                 x, y, vx, vy)
+        if n == 0 or (dx == 0.0 and dy == 0.0 and dvx == 0.0 and dvy == 0.0):
             return  # the copies agree exactly (no obstacle: the same computation)
-        n = arr.shape[0]
-        new = lead + (g / (n + 1)) * diff
-        self.onboard.set_leader((float(new[0]), float(new[1])), (float(new[2]), float(new[3])))
+        k = g / (n + 1)
+        self.onboard.set_leader((x + k * dx, y + k * dy), (vx + k * dvx, vy + k * dvy))
 
     def tick(self, now: float, *, advance: bool = True, wall: float = 0.0) -> bytes:
         """One control tick at mission time ``now`` (own clock): deliver what is due, update the
         knowledge, agree on the leader, say our state at ``now`` (returned, to be published),
         then integrate to ``now + period`` with the held knowledge."""
         self._deliver(now)
-        fresh = self.peers.fresh(now)
-        if fresh.shape[0]:
-            self._ages.append(now - fresh[:, _F["t"]])
         if self.has_leader:
-            self._agree_on_leader(now, fresh)
+            self._agree_on_leader(now)
             if self.awaiting_leader:
                 if self.join_deadline is None:
                     self.join_deadline = now + self.silent_timeout
                 elif now >= self.join_deadline:
                     self.awaiting_leader = False  # nobody to hear: keep the scenario's leader
-        nb = self.peers.neighbours_array(now)
-        self.flags |= self.onboard.set_neighbours(nb)
-        s = self.onboard.state
-        lead = self.onboard.leader
+        self.flags |= self.onboard.set_neighbours(self.peers._t.neighbours(now, True))
+        s = self.onboard.state4
+        lead = self.onboard.leader4
         if self.has_leader:  # our copy at this tick, for comparing peers' copies stamped at it
-            key = int(round(now / self.period))
-            self._lead_hist[key] = np.asarray(lead, dtype=np.float64)
-            self._lead_hist.pop(key - self._hist_len, None)
+            self._lead_hist.record(int(round(now / self.period)), *lead)
         r = self.onboard.obstacle_radius
         self.seq = (self.seq + 1) & 0xFFFFFFFF
         status = self.status
         if self.awaiting_leader and status == codec.STATUS_ACTIVE:
             status = codec.STATUS_JOINING
-        msg = codec.encode(self.id, self.incarnation, self.seq, now, float(s[0]), float(s[1]),
-                           float(s[2]), float(s[3]), self.charge, r if r == r else math.inf,
-                           float(lead[0]), float(lead[1]), float(lead[2]), float(lead[3]),
-                           status=status, wall=wall)
+        msg = codec.encode(self.id, self.incarnation, self.seq, now, s[0], s[1], s[2], s[3],
+                           self.charge, r if r == r else math.inf, lead[0], lead[1], lead[2],
+                           lead[3], status=status, wall=wall)
         if advance and not self.awaiting_leader:
             self.flags |= self.onboard.advance(self.n_sub, now)
         return msg
@@ -342,7 +331,7 @@ class RobotRuntime:
     @property
     def ages(self) -> np.ndarray:
         """Age (own clock - sender's stamp) of every neighbour state used at a tick, in order."""
-        return np.concatenate(self._ages) if self._ages else np.zeros(0)
+        return self.peers._t.ages()
 
     def stats(self, now: float) -> dict:
         a = self.ages

@@ -130,7 +130,7 @@ class Orchestrator:
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
                "--mode", self.agent_mode, *self.flags]
         if self.relays:
-            cmd.append("--relayed")
+            cmd += ["--relayed", "--relays", str(self.relays)]
         if self.agent_mode == "client":
             others = []  # a client talks to its router only
         for c in connect + others:

@@ -9,12 +9,17 @@ docs/protocol.md and the field notes on Zenoh:
 - explicit ``tcp/127.0.0.1:PORT`` endpoints;
 - a short lease (1000 ms by default) so a hung peer is dropped in about a second;
 - state published with congestion control DROP, so a robot never blocks on the network;
-- subscribers with ring-buffer handlers drained once per control tick: no Python callback per
-  message, no unbounded queue (a slow robot loses the oldest messages, never blocks a peer).
+- state and batch subscribers with ring-buffer handlers drained once per control tick: no Python
+  callback per message, no unbounded queue (a slow robot loses the oldest messages, never blocks
+  a peer); the rare channels (presence, control, the orchestrator's token) use a small callback
+  into a bounded deque instead, so a tick does not pay a Zenoh call for each of them;
+- relayed robots subscribe to one relay's batches (their "primary", by id) and move to the next
+  relay when it falls silent, so each robot receives about one batch per tick.
 """
 
 from __future__ import annotations
 
+import collections
 import json
 import os
 import socket
@@ -65,12 +70,15 @@ def limit_runtime_threads(env: Optional[dict] = None) -> dict:
     """Environment that keeps Zenoh's async runtime small in each robot process (2 cores, up to
     ~100 processes): one worker per runtime pool instead of one per core and pool."""
     env = dict(os.environ if env is None else env)
-    env.setdefault(
-        "ZENOH_RUNTIME",
-        "(app: (worker_threads: 1), acc: (worker_threads: 1), tx: (worker_threads: 1), "
-        "rx: (worker_threads: 1), net: (worker_threads: 1))",
-    )
+    env.setdefault("ZENOH_RUNTIME", ONE_RUNTIME_THREAD)
     return env
+
+
+# Every Zenoh runtime pool handed over to one single-worker pool: one Zenoh thread per robot
+# process. On this kind of machine a thread's wake-up costs tens of microseconds of CPU, so
+# fewer threads woken per received batch or sent state is the point (docs/performance.md).
+ONE_RUNTIME_THREAD = ("(app: (worker_threads: 1), acc: (handover: app), tx: (handover: app), "
+                      "rx: (handover: app), net: (handover: app))")
 
 
 @dataclass
@@ -126,11 +134,17 @@ def _id_from_key(key: str) -> Optional[int]:
 
 class SwarmLink:
     """One process's view of the swarm network: publish own state, drain others' state, presence
-    and control. ``robot_id`` None = an observer (the orchestrator): no publisher, no token."""
+    and control.
+    ``robot_id`` None = an observer (the orchestrator): no publisher, no token.
+
+    ``relayed``: take the robots' states from relay batches; with ``relays`` = K > 0 from one
+    relay at a time (robot r starts with relay ((r - 1) mod K) + 1, ``next_relay`` moves on),
+    with K = 0 from every relay. The direct subscription (one Zenoh message per peer) is declared
+    only while no relay is heard (``set_direct``, the fallback)."""
 
     def __init__(self, swarm: str, robot_id: Optional[int], lc: LinkConfig, *,
                  ring: int = 4096, observe_control: bool = False, relayed: bool = False,
-                 orchestrator: bool = True) -> None:
+                 relays: int = 0, orchestrator: bool = True) -> None:
         import zenoh
 
         self._zenoh = zenoh
@@ -139,24 +153,29 @@ class SwarmLink:
         self.session = zenoh.open(make_config(lc))
         self._ring = ring
         self._batch_sub = None
-        # relayed: take the robots' states from relay batches; the direct subscription (one
-        # Zenoh message per peer) is declared only while no relay is heard (fallback).
+        self.relays = max(0, int(relays))
+        self.relay = ((robot_id or 1) - 1) % self.relays + 1 if self.relays else 0
         self._state_sub = None if relayed else self.session.declare_subscriber(
             f"{self.prefix}/state/*", zenoh.handlers.RingChannel(ring))
         if relayed:
-            self._batch_sub = self.session.declare_subscriber(
-                f"{self.prefix}/batch/*", zenoh.handlers.RingChannel(256))
+            self._declare_batches()
+        self._presence: collections.deque = collections.deque(maxlen=4096)
+        self._control: collections.deque = collections.deque(maxlen=256)
+        self._orch: collections.deque = collections.deque(maxlen=64)
+        put = zenoh.SampleKind.PUT
+        pres, ctl, orch = self._presence, self._control, self._orch
         self._alive_sub = self.session.liveliness().declare_subscriber(
-            f"{self.prefix}/alive/*", zenoh.handlers.FifoChannel(1024), history=True)
+            f"{self.prefix}/alive/*", lambda smp: pres.append((str(smp.key_expr), smp.kind == put)),
+            history=True)
         self._ctl_sub = None
         self._orch_sub = None
         self._pub = None
         self._ctl_pubs: dict[str, object] = {}
         self._key_ids: dict[str, Optional[int]] = {}  # key expression -> robot id (or None)
         self._token = None
+        on_ctl = lambda smp: ctl.append((str(smp.key_expr), smp.payload.to_bytes()))  # noqa: E731
         if robot_id is not None:
-            self._ctl_sub = self.session.declare_subscriber(
-                f"{self.prefix}/ctl/*", zenoh.handlers.RingChannel(256))
+            self._ctl_sub = self.session.declare_subscriber(f"{self.prefix}/ctl/*", on_ctl)
             self._pub = self.session.declare_publisher(
                 f"{self.prefix}/state/{robot_id}",
                 congestion_control=zenoh.CongestionControl.DROP,
@@ -165,14 +184,27 @@ class SwarmLink:
             )
             self._token = self.session.liveliness().declare_token(f"{self.prefix}/alive/{robot_id}")
             self._orch_sub = self.session.liveliness().declare_subscriber(
-                f"{self.prefix}/orchestrator", zenoh.handlers.FifoChannel(64), history=True)
+                f"{self.prefix}/orchestrator", lambda smp: orch.append(smp.kind == put),
+                history=True)
         else:
             if orchestrator:  # robots waiting for the start watch this token
                 self._token = self.session.liveliness().declare_token(
                     f"{self.prefix}/orchestrator")
             if observe_control:
-                self._ctl_sub = self.session.declare_subscriber(
-                    f"{self.prefix}/ctl/*", zenoh.handlers.RingChannel(256))
+                self._ctl_sub = self.session.declare_subscriber(f"{self.prefix}/ctl/*", on_ctl)
+
+    def _declare_batches(self) -> None:
+        key = f"{self.prefix}/batch/{self.relay}" if self.relays else f"{self.prefix}/batch/*"
+        if self._batch_sub is not None:
+            self._batch_sub.undeclare()
+        self._batch_sub = self.session.declare_subscriber(key, self._zenoh.handlers.RingChannel(256))
+
+    def next_relay(self) -> int:
+        """Take the batches of the next relay instead (this one fell silent); its number."""
+        if self.relays > 1:
+            self.relay = self.relay % self.relays + 1
+            self._declare_batches()
+        return self.relay
 
     # -- state -------------------------------------------------------------------------------
     def publish_state(self, payload: bytes) -> None:
@@ -226,21 +258,28 @@ class SwarmLink:
     def drain_presence(self) -> list[tuple[int, bool]]:
         """(robot id, alive) for every liveliness change since the last call."""
         out = []
-        put = self._zenoh.SampleKind.PUT
-        for s in _drain(self._alive_sub):
-            rid = _id_from_key(str(s.key_expr))
+        q = self._presence
+        while q:
+            key, alive = q.popleft()
+            rid = _id_from_key(key)
             if rid is None or rid == self.robot_id:
                 continue
-            out.append((rid, s.kind == put))
+            out.append((rid, alive))
         return out
 
     # -- control -----------------------------------------------------------------------------
     def drain_control(self) -> list[bytes]:
         """Control payloads addressed to this robot or to all."""
-        if self._ctl_sub is None:
+        q = self._control
+        if not q:
             return []
         mine = {f"{self.prefix}/ctl/all", f"{self.prefix}/ctl/{self.robot_id}"}
-        return [s.payload.to_bytes() for s in _drain(self._ctl_sub) if str(s.key_expr) in mine]
+        out = []
+        while q:
+            key, payload = q.popleft()
+            if key in mine:
+                out.append(payload)
+        return out
 
     def send_control(self, target: str, payload: bytes) -> None:
         """target: a robot id as a string, or "all". Sent reliably (BLOCK is not needed: DROP is
@@ -256,10 +295,11 @@ class SwarmLink:
         """The orchestrator's liveliness changes since the last call (True: up, False: gone).
         A killed orchestrator's token goes at once (its sockets close); a hung one's after the
         lease."""
-        if self._orch_sub is None:
-            return []
-        put = self._zenoh.SampleKind.PUT
-        return [s.kind == put for s in _drain(self._orch_sub)]
+        q = self._orch
+        out = []
+        while q:
+            out.append(q.popleft())
+        return out
 
     def close(self) -> None:
         """Undeclare everything and close (zenoh-python issue 624: never leave it to exit)."""
