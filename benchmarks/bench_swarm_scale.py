@@ -9,7 +9,8 @@ generated scenario: N robots on a ring about a fixed centre, control period 0.02
                                have been (each robot's state messages but the final tick's and
                                its 'leaving' one, x (N - 1) receivers)
   age_p50_s, age_p99_s         age of the neighbour states used at control ticks (receiver's
-                               clock minus sender's stamp), over all robots
+                               clock minus sender's stamp), pooled over all robots' ticks
+  age_p99_worst_robot_s        the largest of the robots' own p99 ages (a stricter figure)
   tick_lateness_p99_s          how late control ticks ran against their schedule
   cpu_cores                    CPU seconds of all robot processes / wall seconds of the mission
   zenoh_rtt_s                  raw Zenoh round trip (two plain Python sessions, 64 B, at 50 Hz),
@@ -35,6 +36,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Optional
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import save, use_repo_python  # noqa: E402
@@ -124,7 +126,24 @@ def scenario(n: int, t_end: float, folder: Path) -> Path:
     return p
 
 
-def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mesh") -> dict:
+PERIOD = 0.02  # the scenario's control period (s)
+
+
+def _pooled_pct(hist: dict, q: float, period: float):
+    """The q-quantile of a {periods: count} histogram, in seconds."""
+    n = sum(hist.values())
+    if not n:
+        return None
+    need, acc = q * n, 0
+    for k in sorted(hist):
+        acc += hist[k]
+        if acc >= need:
+            return k * period
+    return max(hist) * period
+
+
+def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mesh",
+          robot_nice: Optional[int] = None) -> dict:
     from ringleader.transport.zenoh_link import free_port
 
     path = scenario(n, seconds, folder)
@@ -142,7 +161,8 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     t0 = time.time()
     try:
         r = subprocess.run([sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out",
-                            str(out), "--speed", "1", "--quiet", "--no-gif", *extra],
+                            str(out), "--speed", "1", "--quiet", "--no-gif", *extra,
+                            *([] if robot_nice is None else ["--robot-nice", str(robot_nice)])],
                            capture_output=True, text=True, timeout=600)
     finally:
         if router is not None:
@@ -162,6 +182,10 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     # the final tick (a peer uses tick k's message at tick k + 1, and there is none after t_end)
     # and the "leaving" one (sent when the others are leaving too)
     should = sum(s["sent"] - 2 for s in stats) * (n - 1)
+    pooled: dict = {}  # every age used at any robot's tick, in control periods
+    for s in stats:
+        for k, v in s.get("age_periods", {}).items():
+            pooled[int(k)] = pooled.get(int(k), 0) + v
     ages = [s["age_p50"] for s in stats if s["age_p50"] is not None]
     ages99 = [s["age_p99"] for s in stats if s["age_p99"] is not None]
     late = [s["tick_lateness_p99_s"] for s in stats if s["tick_lateness_p99_s"] is not None]
@@ -170,10 +194,13 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     return {
         "n": n,
         "topology": topology,
+        "robot_nice": robot_nice,
         "rate_hz": ticks / n / seconds,
         "delivery_ratio": delivered / should if should else None,
-        "age_p50_s": statistics.median(ages) if ages else None,
-        "age_p99_s": max(ages99) if ages99 else None,
+        "age_p50_s": _pooled_pct(pooled, 0.50, PERIOD),
+        "age_p99_s": _pooled_pct(pooled, 0.99, PERIOD),
+        "age_p99_worst_robot_s": max(ages99) if ages99 else None,
+        "age_p50_median_robot_s": statistics.median(ages) if ages else None,
         "tick_lateness_p99_s": max(late) if late else None,
         "cpu_cores": cpu / wall,
         "cpu_s": cpu,
@@ -192,6 +219,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, action="append", help="one size (repeatable)")
     ap.add_argument("--seconds", type=float, default=8.0)
+    ap.add_argument("--robot-nice", type=int, help="ringleader swarm --robot-nice (default: its own)")
     ap.add_argument("--topology", choices=["mesh", "router", "router+relays", "both", "all"],
                     default="both",
                     help="mesh: robots as Zenoh peers (the default runtime); router: robots as "
@@ -205,7 +233,7 @@ def main() -> int:
                 .get(args.topology, [args.topology]))
         for topology in tops:
             for n in sizes:
-                res = run_n(n, args.seconds, rtt, Path(d), topology)
+                res = run_n(n, args.seconds, rtt, Path(d), topology, args.robot_nice)
                 results.append(res)
                 print(json.dumps(res), flush=True)
     path = save("swarm_scale" if not args.n else f"swarm_scale_n{'_'.join(map(str, sizes))}",

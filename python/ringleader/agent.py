@@ -125,6 +125,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --relayed: the relays are 1..K; take one relay's batches at a time "
                    "(robot r starts with ((r - 1) mod K) + 1) and move to the next one when it "
                    "is silent for 0.25 s (default 0: every relay's batches)")
+    p.add_argument("--nice", type=int, default=0,
+                   help="add this to the process's niceness first (0..19; the orchestrator uses "
+                   "it so that shared processes are not starved while the robots tick)")
     add_impairment_flags(p)
     return p
 
@@ -183,6 +186,10 @@ def _run(args) -> int:
     from .transport import codec
     from .transport.zenoh_link import LinkConfig, SwarmLink
 
+    if not 0 <= args.nice <= 19:
+        raise ValueError("--nice: must be 0..19")
+    if args.nice:
+        os.nice(args.nice)
     scn = load_scenario(args.scenario)
     if not (args.speed > 0 and math.isfinite(args.speed)):
         raise ValueError("--speed: must be > 0")

@@ -350,5 +350,9 @@ class RobotRuntime:
             "age_p50": float(np.percentile(a, 50)) if a.size else None,
             "age_p99": float(np.percentile(a, 99)) if a.size else None,
             "age_samples": int(a.size),
+            # ages in whole control periods (stamps are tick times): {periods: count}, so that
+            # percentiles over many robots can be pooled exactly
+            "age_periods": {str(k): int(v) for k, v in zip(*np.unique(
+                np.rint(a / self.period).astype(np.int64), return_counts=True))},
             "status_flags": int(self.flags),
         }

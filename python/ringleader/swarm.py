@@ -35,6 +35,7 @@ __all__ = ["main", "Orchestrator"]
 
 EXIT_BAD_INPUT = 2
 SPAWN_BATCH = 6  # robot processes starting at once
+ROBOT_NICE = 0  # robots yield to the shared processes (observer, relays, router) by this much; measured no gain at 64 (docs/performance.md)
 STANDBY_POOL = 4  # warm interpreters kept ready for the add and restart events still to come
 
 
@@ -70,7 +71,8 @@ class Orchestrator:
     def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
-                 port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0) -> None:
+                 port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0,
+                 robot_nice: int = 0) -> None:
         from .runtime import NetworkModel, network_of
 
         self.scn = scn
@@ -84,6 +86,7 @@ class Orchestrator:
         self.net = network_of(scn)
         self.model = NetworkModel.from_scenario(scn, cli_spec, seed)
         self.agent_mode = agent_mode
+        self.robot_nice = int(robot_nice)
         self.relays = relays
         self.relay_procs: list = []
         self.swarm = swarm_name or f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
@@ -131,6 +134,8 @@ class Orchestrator:
                "--mode", self.agent_mode, *self.flags]
         if self.relays:
             cmd += ["--relayed", "--relays", str(self.relays)]
+        if self.robot_nice:
+            cmd += ["--nice", str(self.robot_nice)]
         if self.agent_mode == "client":
             others = []  # a client talks to its router only
         for c in connect + others:
@@ -630,6 +635,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    help="Zenoh mode of the robots: peer (a mesh, the default) or client (all "
                    "traffic through --router: fewer links, the router a single point of failure "
                    "for the network)")
+    p.add_argument("--robot-nice", type=int, default=ROBOT_NICE,
+                   help=f"niceness added to each robot process (default {ROBOT_NICE}): the robots "
+                   "tick together, and the shared processes (this observer, relays, a router) "
+                   "must not starve while they do; 0 to turn off")
     p.add_argument("--swarm-name", help="key-expression prefix ringleader/NAME (default: unique)")
     p.add_argument("--port", type=int, help="the orchestrator's Zenoh listen port on 127.0.0.1 "
                    "(default: a free one); other processes may connect to it")
@@ -663,6 +672,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
         name = getattr(args, "swarm_name", None)
         if name is not None and not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", name):
             raise ValueError("--swarm-name: letters, digits, _ and - only (1-64)")
+        if not 0 <= getattr(args, "robot_nice", ROBOT_NICE) <= 19:
+            raise ValueError("--robot-nice: must be 0..19")
         if getattr(args, "agent_mode", "peer") == "client" and not args.router:
             raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
         cli, seed = impairment_overrides(args)
@@ -675,7 +686,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
                        gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
                        port=getattr(args, "port", None),
                        agent_mode=getattr(args, "agent_mode", "peer"),
-                       relays=getattr(args, "relays", 0) or 0)
+                       relays=getattr(args, "relays", 0) or 0,
+                       robot_nice=getattr(args, "robot_nice", ROBOT_NICE))
 
     def on_signal(signum, frame):
         raise KeyboardInterrupt()

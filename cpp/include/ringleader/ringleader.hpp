@@ -14,3 +14,4 @@
 #include "ringleader/onboard.hpp"
 #include "ringleader/wire.hpp"
 #include "ringleader/peers.hpp"
+#include "ringleader/agreement.hpp"
