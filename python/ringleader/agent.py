@@ -24,6 +24,7 @@ Exit status: 0 at the end of the mission or when told to leave; 2 bad input; 1 a
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -250,8 +251,15 @@ def _run(args) -> int:
                     print(f"ringleader agent {args.id}: no start within {args.start_timeout} s",
                           file=sys.stderr)
                     return 1
-                time.sleep(0.005)
+                # The orchestrator announces t0 at least a second ahead: a 20 ms poll is in time,
+                # and 64 robots polling every 5 ms kept both cores busy before the start.
+                time.sleep(0.02)
         speed = args.speed
+        # Everything built so far (modules, the scenario, the session) lives to the end: move it
+        # out of the collector's reach. Robots allocate alike, tick for tick, so their full
+        # collections came in step and stalled the whole swarm for ~0.2 s (docs/performance.md).
+        gc.collect()
+        gc.freeze()
         own_now = lambda: (time.time() - t0) * speed + skew  # noqa: E731
         k = max(0, math.ceil(own_now() / period - 1e-9))
         if k > 0 and not args.joining:  # we heard the start late: our leader copy catches up

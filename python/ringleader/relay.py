@@ -23,6 +23,7 @@ having spoken (120 s before that): no relay outlives its mission.
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 import sys
 import threading
@@ -60,11 +61,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                      ring=16384, orchestrator=False)
     pub = link.session.declare_publisher(f"{link.prefix}/batch/{args.id}",
                                          congestion_control=zenoh.CongestionControl.DROP)
+    gc.collect()
+    gc.freeze()  # the long-lived setup out of the collector's way (see agent.py)
     ids: dict = {}
     forwarded = dropped = batches = 0
     last_heard = time.time()
     heard = False
-    recent: dict = {}   # sender -> wall time last heard (who is expected in a burst)
+    known: dict = {}    # sender -> wall time of the last batch it was in (who a burst expects)
     recs: list = []     # the burst so far
     senders: set = set()
     first = 0.0         # wall time of the burst's first state
@@ -89,14 +92,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     first = t
                 recs.append((sid, b))
                 senders.add(sid)
-                recent[sid] = t
             if recs:
                 heard = True
                 last_heard = t
                 if t - pruned > 1.0:  # who is expected: the senders of the last second or so
-                    recent = {k: v for k, v in recent.items() if t - v <= 1.0}
+                    known = {k: v for k, v in known.items() if t - v <= 1.0}
                     pruned = t
-                if len(senders) >= len(recent) or t - first >= flush:
+                # Complete: every sender of the last second is in (a sender never heard before
+                # does not count until its first batch, so the first burst waits its window
+                # instead of going out a record at a time).
+                if (known and len(senders) >= len(known)) or t - first >= flush:
+                    for sid in senders:
+                        known[sid] = t
                     for k in range(0, len(recs), BATCH_MAX):
                         pub.put(encode_batch(recs[k:k + BATCH_MAX]))
                         batches += 1
