@@ -216,6 +216,7 @@ def _run(args) -> int:
     def on_term(signum, frame):
         raise _Leave()
 
+    rt.stats(0.0)  # load what the statistics at exit need (numpy.ma, ...) now, not then
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGINT, on_term)
     period = rt.period
@@ -256,8 +257,8 @@ def _run(args) -> int:
                 time.sleep(0.02)
         speed = args.speed
         # Everything built so far (modules, the scenario, the session) lives to the end: move it
-        # out of the collector's reach. Robots allocate alike, tick for tick, so their full
-        # collections came in step and stalled the whole swarm for ~0.2 s (docs/performance.md).
+        # out of the collector's reach, so that a collection during the mission does not walk
+        # it (and robots allocate alike, tick for tick: their collections come in step).
         gc.collect()
         gc.freeze()
         own_now = lambda: (time.time() - t0) * speed + skew  # noqa: E731
@@ -320,6 +321,10 @@ def _run(args) -> int:
     except _Leave:
         pass
     finally:
+        # Leaving now: a second SIGTERM (the orchestrator reaping a slow robot) must not cut the
+        # goodbye and the statistics short with a traceback; SIGKILL remains the last word.
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:  # say goodbye: peers forget us at once (no wait for liveliness or a timeout)
             rt.status = codec.STATUS_LEAVING
             link.publish_state(rt.tick(now, advance=False))

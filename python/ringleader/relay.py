@@ -62,7 +62,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     pub = link.session.declare_publisher(f"{link.prefix}/batch/{args.id}",
                                          congestion_control=zenoh.CongestionControl.DROP)
     gc.collect()
-    gc.freeze()  # the long-lived setup out of the collector's way (see agent.py)
+    gc.freeze()  # the long-lived set-up out of the collector's way (as agent.py does)
     ids: dict = {}
     forwarded = dropped = batches = 0
     last_heard = time.time()
