@@ -128,9 +128,16 @@ def test_bursty_loss_the_polygon_still_forms(tmp_path):
 
 
 def test_a_partition_is_noticed_and_its_heal_reunites_the_formation(tmp_path):
-    ev = ('[[events]]\nt = 4.0\naction = "partition"\ngroups = [[1, 2], [3, 4]]\n'
+    # Each side of the partition settles as a pair on a diameter. Partitioned early, from these
+    # starts, the two diameters are about 110 degrees apart at the heal: the four must then turn
+    # to a square, which they can only do if they know each other again. (With the default ring
+    # partitioned later, the diameters ended 1-2 degrees apart: the heal then started next to the
+    # symmetric saddle where two robots nearly coincide, and how long it took to leave it
+    # depended on rounding, not on the network: CI once found it unfinished at t_end.)
+    ev = ('[[events]]\nt = 0.5\naction = "partition"\ngroups = [[1, 2], [3, 4]]\n'
           '[[events]]\nt = 9.0\naction = "heal"')
-    p = scenario(tmp_path, "part", n=4, t_end=16.0, events=ev)
+    p = scenario(tmp_path, "part", n=4, t_end=16.0, events=ev,
+                 start=[(2.0, 0.0), (-2.0, 0.3), (1.8, 1.0), (-1.8, -0.7)])
     out = tmp_path / "o"
     r = run_swarm(p, out)
     _ok(r)
@@ -139,8 +146,13 @@ def test_a_partition_is_noticed_and_its_heal_reunites_the_formation(tmp_path):
     for s in stats:  # each side forgot the other side (silent: messages stopped)
         assert s["peers"]["forgotten"].get("expired", 0) >= 2, s["peers"]
         assert s["receive_path"]  # and the drops were counted on the path
+        assert s["peers"]["known"] == 3  # ... and knows it again after the heal
     dropped = sum(v.get("dropped_partition", 0) for v in n["links"].values())
     assert dropped > 100
+    a = _csv(out)
+    at = {int(r["id"]): r for r in a[np.abs(a["t"] - 9.0) < 1e-6]}
+    diff = math.degrees(math.atan2(at[1]["y"], at[1]["x"]) - math.atan2(at[3]["y"], at[3]["x"]))
+    assert abs(diff % 180.0 - 90.0) > 10.0  # at the heal: two diameters, not yet a square
     assert m["final_robot_ids"] == [1, 2, 3, 4] and m["final_side_spread"] < 0.02
 
 
