@@ -124,6 +124,21 @@ void silent_peers_expire_and_leaving_ones_go_at_once() {
   CHECK(t.expire(1.2, out, 8) == 1 && out[0] == 2 && t.live_count() == 1);
 }
 
+void a_peer_leaving_ahead_of_our_clock_is_forgotten_when_we_get_there() {
+  PeerTable<8> t(1, 1.0);
+  t.accept(msg(2, 1, 1, 13.9), 13.9);
+  StateMsg bye = msg(2, 1, 2, 14.0);  // it finished its mission; we are 3 ticks behind
+  bye.status = wire::kLeaving;
+  CHECK(t.accept(bye, 13.94) == Verdict::kAccepted);
+  CHECK(t.mark_dead(2, 13.94) == false);  // its token went too: expected, not yet
+  CHECK(t.for_each_fresh(13.96, [](const PeerTable<8>::Peer& p) { CHECK(p.state.status == wire::kActive); }) == 1);
+  int out[8];
+  CHECK(t.expire(13.98, out, 8) == 0 && t.live_count() == 1);
+  CHECK(t.expire(14.0, out, 8) == 0 && t.live_count() == 0);  // forgotten as leaving, not silent
+  CHECK(t.forgotten(Forgotten::kLeaving) == 1 && t.forgotten(Forgotten::kExpired) == 0);
+  CHECK(t.accept(bye, 14.1) == Verdict::kReplayed);  // a late copy brings no ghost back
+}
+
 void a_full_table_reuses_the_longest_forgotten_slot_never_a_live_one() {
   PeerTable<2> t(1, 1.0);
   t.accept(msg(2, 1, 1, 0.0), 0.0);
@@ -213,6 +228,7 @@ int main() {
   duplicates_and_older_messages_are_never_used_twice_or_backwards();
   a_forgotten_peer_in_flight_messages_bring_no_ghost_back();
   silent_peers_expire_and_leaving_ones_go_at_once();
+  a_peer_leaving_ahead_of_our_clock_is_forgotten_when_we_get_there();
   a_full_table_reuses_the_longest_forgotten_slot_never_a_live_one();
   a_relay_batch_is_taken_in_whole_without_own_records_or_second_copies();
   identical_leader_copies_disagree_by_exactly_zero();

@@ -11,8 +11,12 @@
 //   - after the sender's liveliness token went away (mark_dead), a message of an incarnation no
 //     newer and stamped no later than that moment was in flight then: kDead (no ghost);
 //     a newer incarnation, a later stamp, or a new token (mark_alive) lifts the rule;
-//   - 'leaving' is accepted (it advances the watermark) and forgets the peer at once; 'frozen'
-//     and 'joining' peers stay known but are not active (no leader feedback, no leader copy).
+//   - 'leaving' is accepted (it advances the watermark) and forgets the peer when the receiver's
+//     clock reaches the message's stamp: at once, unless the receiver is behind the sender (a
+//     robot running late at the end of a mission must not lose its peers in its last ticks
+//     because they finished first); its liveliness token going away meanwhile is expected and
+//     waits for the same moment. 'frozen' and 'joining' peers stay known but are not active (no
+//     leader feedback, no leader copy).
 // A peer silent for more than silent_timeout (receiver's clock) is left out of the fresh set and
 // forgotten by expire().
 //
@@ -49,6 +53,8 @@ class PeerTable {
     bool has_state = false;      ///< anything accepted ever
     bool live = false;           ///< known now
     bool dead = false;           ///< the dead rule above is armed
+    bool leaving = false;        ///< said 'leaving' stamped leave_at, ahead of our clock then
+    double leave_at = 0;
   };
 
   PeerTable() = default;
@@ -104,6 +110,9 @@ class PeerTable {
         ++p->restarts;
       }
     }
+    const bool was_live = p->live;
+    const std::uint8_t was_status =
+        p->has_state ? p->state.status : static_cast<std::uint8_t>(wire::kActive);
     p->state = m;
     p->has_state = true;
     p->received = now;
@@ -111,9 +120,17 @@ class PeerTable {
     ++p->accepted;
     ++accepted_;
     if (m.status == wire::kLeaving) {
-      if (p->live) forget_peer(*p, Forgotten::kLeaving);
+      if (was_live && m.t > now) {  // it leaves at its time m.t, ahead of ours: wait for it
+        p->state.status = was_status;
+        p->leaving = true;
+        p->leave_at = m.t;
+        return wire::Verdict::kAccepted;
+      }
+      p->leaving = false;
+      if (was_live) forget_peer(*p, Forgotten::kLeaving);
       return wire::Verdict::kAccepted;
     }
+    p->leaving = false;
     p->live = true;
     return wire::Verdict::kAccepted;
   }
@@ -165,6 +182,7 @@ class PeerTable {
     p->dead_inc = p->state.incarnation;
     p->dead_t = now;
     if (!p->live) return false;
+    if (p->leaving && p->leave_at > now) return false;  // it said when: forgotten then
     forget_peer(*p, Forgotten::kLiveliness);
     return true;
   }
@@ -185,11 +203,18 @@ class PeerTable {
 
   /// Forget the peers silent for more than silent_timeout at `now`; writes their ids, sorted,
   /// to out (at most max_out of them; all are forgotten) and returns how many were forgotten.
+  /// (Peers whose announced leaving time has come are forgotten first, as 'leaving', and are
+  /// not among them.)
   int expire(double now, int* out, int max_out) {
     const double limit = now - silent_;
     int n = 0;
     for (int k = 0; k < used_; ++k) {
       Peer& p = slots_[index_[static_cast<std::size_t>(k)]];
+      if (p.live && p.leaving && now >= p.leave_at) {
+        p.leaving = false;
+        forget_peer(p, Forgotten::kLeaving);
+        continue;
+      }
       if (p.live && p.received < limit) {
         forget_peer(p, Forgotten::kExpired);
         if (out != nullptr && n < max_out) out[n] = p.id;
@@ -207,7 +232,7 @@ class PeerTable {
     int n = 0;
     for (int k = 0; k < used_; ++k) {
       const Peer& p = slots_[index_[static_cast<std::size_t>(k)]];
-      if (p.live && p.received >= limit) {
+      if (p.live && p.received >= limit && !(p.leaving && now >= p.leave_at)) {
         f(p);
         ++n;
       }
