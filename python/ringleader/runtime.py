@@ -238,7 +238,7 @@ class RobotRuntime:
     # -- the tick ------------------------------------------------------------------------------
     def _deliver(self, now: float) -> None:
         peers = self.peers
-        offer = peers._t.offer  # the core decodes and checks (codec.decode's rules, in C++)
+        offer = peers.core.offer  # the core decodes and checks (codec.decode's rules, in C++)
         for sender, payload in self.rx.ready(now):
             offer(payload, sender, now)
         for pid in peers.expire(now):
@@ -274,7 +274,7 @@ class RobotRuntime:
         if g <= 0.0:
             return
         x, y, vx, vy = self.onboard.leader4
-        n, dx, dy, dvx, dvy = self._disagreement(self.peers._t, now, self.period, self._lead_hist,
+        n, dx, dy, dvx, dvy = self._disagreement(self.peers.core, now, self.period, self._lead_hist,
                                                  x, y, vx, vy)
         if n == 0 or (dx == 0.0 and dy == 0.0 and dvx == 0.0 and dvy == 0.0):
             return  # the copies agree exactly (no obstacle: the same computation)
@@ -293,7 +293,7 @@ class RobotRuntime:
                     self.join_deadline = now + self.silent_timeout
                 elif now >= self.join_deadline:
                     self.awaiting_leader = False  # nobody to hear: keep the scenario's leader
-        self.flags |= self.onboard.set_neighbours(self.peers._t.neighbours(now, True))
+        self.flags |= self.onboard.set_neighbours(self.peers.core.neighbours(now, True))
         s = self.onboard.state4
         lead = self.onboard.leader4
         if self.has_leader:  # our copy at this tick, for comparing peers' copies stamped at it
@@ -331,7 +331,7 @@ class RobotRuntime:
     @property
     def ages(self) -> np.ndarray:
         """Age (own clock - sender's stamp) of every neighbour state used at a tick, in order."""
-        return self.peers._t.ages()
+        return self.peers.core.ages()
 
     def stats(self, now: float) -> dict:
         a = self.ages

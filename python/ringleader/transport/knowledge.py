@@ -54,7 +54,10 @@ class PeerTable:
             raise ValueError(f"silent_timeout must be > 0, got {silent_timeout!r}")
         self.self_id = self_id
         self.silent_timeout = float(silent_timeout)
-        self._t = _core.PeerTable(int(self_id), float(silent_timeout))
+        #: the core's table itself, for the per-tick calls of the robot's runtime (no wrapper
+        #: in between on the hot path)
+        self.core = _core.PeerTable(int(self_id), float(silent_timeout))
+        self._t = self.core
         self._names = list(_core.VERDICTS)
         self._codes = {n: i for i, n in enumerate(self._names)}
         self._other: dict[str, int] = {}  # count_reject reasons the core has no code for
@@ -141,10 +144,6 @@ class PeerTable:
         """float64 (n, 16), columns FRESH_COLUMNS: every known peer heard within silent_timeout,
         sorted by id. A new array each call."""
         return self._t.fresh(now)
-
-    def fresh_states(self, now: float) -> list:
-        """The last State of every peer in ``fresh(now)``, sorted by id."""
-        return [State._make(self._t.state(int(i))) for i in self._t.fresh(now)[:, 0]]
 
     def neighbours_array(self, now: float) -> np.ndarray:
         """float64 (n, 5) [x, y, q, r_min, active] of the fresh peers, sorted by id; active 1.0
