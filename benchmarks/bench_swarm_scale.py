@@ -142,6 +142,16 @@ def _pooled_pct(hist: dict, q: float, period: float):
     return max(hist) * period
 
 
+def _steal_s() -> Optional[float]:
+    """Seconds of CPU stolen from this machine so far (all CPUs; None where not reported)."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mesh",
           robot_nice: Optional[int] = None) -> dict:
     from ringleader.transport.zenoh_link import free_port
@@ -149,14 +159,20 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     path = scenario(n, seconds, folder)
     out = folder / f"out{n}-{topology}"
     extra, router = [], None
-    if topology in ("router", "router+relays"):
+    if topology in ("router", "router+relays", "router+relay"):
         port = free_port()
+        ep = f"tcp/127.0.0.1:{port}"
+        built_in = topology == "router+relay"
         router = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "router", "--listen",
-                                   f"tcp/127.0.0.1:{port}"], stdout=subprocess.PIPE, text=True)
+                                   ep, *(["--relay", "1"] if built_in else [])],
+                                  stdout=subprocess.PIPE, text=True)
         router.stdout.readline()  # "listening on ..."
-        extra = ["--router", f"tcp/127.0.0.1:{port}", "--agent-mode", "client"]
+        extra = ["--router", ep, "--agent-mode", "client"]
         if topology == "router+relays":
             extra += ["--relays", "2"]
+        elif built_in:
+            extra += ["--relays", "1", "--router-relay"]
+    steal0 = _steal_s()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.time()
     try:
@@ -171,6 +187,8 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
             router.stdout.close()
     wall = time.time() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    steal1 = _steal_s()
+    steal = steal1 - steal0 if steal0 is not None and steal1 is not None else None
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if r.returncode != 0:
         return {"n": n, "topology": topology, "error": r.stderr.strip().splitlines()[-3:]}
@@ -204,6 +222,9 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
         "tick_lateness_p99_s": max(late) if late else None,
         "cpu_cores": cpu / wall,
         "cpu_s": cpu,
+        # CPU time the hypervisor took from this VM's runnable vCPUs during the run (/proc/stat
+        # "steal"), in cores: the platform's share of the noise (docs/performance.md)
+        "steal_cores": steal / wall if steal is not None else None,
         "wall_s": wall,
         "mission_s": seconds,
         "messages_sent": sent,
@@ -220,16 +241,23 @@ def main() -> int:
     ap.add_argument("--n", type=int, action="append", help="one size (repeatable)")
     ap.add_argument("--seconds", type=float, default=8.0)
     ap.add_argument("--robot-nice", type=int, help="ringleader swarm --robot-nice (default: its own)")
-    ap.add_argument("--topology", choices=["mesh", "router", "router+relays", "both", "all"],
+    ap.add_argument("--topology", choices=["mesh", "router", "router+relays", "router+relay",
+                                           "both", "all"],
                     default="both",
                     help="mesh: robots as Zenoh peers (the default runtime); router: robots as "
                     "clients of one `ringleader router` process")
+    ap.add_argument("--keep", help="keep each run's swarm output (agents' statistics, "
+                    "network.json) under this folder")
     args = ap.parse_args()
     sizes = args.n or [8, 16, 32, 64, 96]
     rtt = zenoh_rtt()
     results = []
     with tempfile.TemporaryDirectory() as d:
-        tops = ({"both": ["mesh", "router"], "all": ["mesh", "router", "router+relays"]}
+        if args.keep:
+            d = args.keep
+            Path(d).mkdir(parents=True, exist_ok=True)
+        tops = ({"both": ["mesh", "router"],
+                 "all": ["mesh", "router", "router+relays", "router+relay"]}
                 .get(args.topology, [args.topology]))
         for topology in tops:
             for n in sizes:

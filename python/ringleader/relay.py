@@ -14,6 +14,12 @@ tick instead of one per peer. A relay decodes nothing: it keeps the key's
 robot id beside each 112-byte message, drops messages of any other size, and every robot still
 checks each record (replay, spoof, NaN) itself. It computes no control.
 
+A relay keeps no loop of its own: the records are taken in by a callback on the Zenoh thread that
+received them, and the batch goes out from that thread the moment the burst is complete (no
+polling: on this kind of machine a thread's wake-up costs more than the work, docs/performance.md);
+a timer thread wakes only for a burst's deadline. The same batcher runs inside ``ringleader router
+--relay R`` (the router is then relay R itself: two network hops and a process fewer per state).
+
 Run two for redundancy: a robot takes each record once from whichever relay brings it and, when
 it hears no relay for two seconds, subscribes to the robots directly until a relay is back.
 Exits on SIGINT/SIGTERM, or when the robots have been silent for ``--idle-exit`` seconds after
@@ -28,15 +34,146 @@ import signal
 import sys
 import threading
 import time
-from typing import Optional, Sequence
+from typing import Callable, Optional, Sequence
 
-__all__ = ["main"]
+__all__ = ["Batcher", "main"]
+
+
+class Batcher:
+    """Relay R of every swarm whose states reach ``session``: subscribes to
+    ``ringleader/*/state/*`` and publishes each swarm's bursts on ``ringleader/NAME/batch/R``
+    (``swarm`` given: that swarm only). A burst goes out when it holds a state from every sender
+    of that swarm heard in the last second (a sender never heard before does not count until its
+    first batch, so a first burst waits its window instead of going out a record at a time), or
+    ``flush`` wall seconds after its first state. Records are kept as received with the key's
+    robot id: nothing is decoded, anything but a 112-byte payload on a robot's key is dropped and
+    counted, and every robot still checks each record itself (replay, spoof, NaN)."""
+
+    def __init__(self, session, relay_id: int, *, flush: float = 0.008,
+                 swarm: Optional[str] = None, clock: Callable[[], float] = time.time) -> None:
+        import zenoh
+
+        from .transport.codec import BATCH_MAX, STATE_SIZE, encode_batch
+        from .transport.zenoh_link import _id_from_key
+
+        self._zenoh = zenoh
+        self._session = session
+        self._id = int(relay_id)
+        self._flush = float(flush)
+        self._clock = clock
+        self._encode, self._max, self._size, self._key_id = (encode_batch, BATCH_MAX, STATE_SIZE,
+                                                             _id_from_key)
+        self._lock = threading.Lock()
+        self._wake = threading.Condition(self._lock)
+        self._swarms: dict = {}   # prefix -> _Burst
+        self._keys: dict = {}     # key expression -> (prefix, robot id or None)
+        self.forwarded = self.dropped = self.batches = 0
+        self.last_heard = 0.0
+        self._closed = False
+        key = f"ringleader/{swarm}/state/*" if swarm else "ringleader/*/state/*"
+        self._timer = threading.Thread(target=self._deadlines, name="relay-deadline", daemon=True)
+        self._timer.start()
+        self._sub = session.declare_subscriber(key, self._on_state)
+
+    # -- the Zenoh thread ----------------------------------------------------------------------
+    def _on_state(self, smp) -> None:
+        key = str(smp.key_expr)
+        kid = self._keys.get(key)
+        if kid is None:
+            head, _, tail = key.rpartition("/state/")
+            kid = (head, self._key_id(tail) if head else None)
+            if len(self._keys) < 4096:  # a rogue peer could send on many keys: bound the cache
+                self._keys[key] = kid
+        prefix, sid = kid
+        b = smp.payload.to_bytes()
+        with self._lock:
+            if sid is None or len(b) != self._size:
+                self.dropped += 1
+                return
+            t = self._clock()
+            self.last_heard = t
+            burst = self._swarms.get(prefix)
+            if burst is None:
+                if len(self._swarms) >= 64:
+                    self.dropped += 1
+                    return
+                burst = self._swarms[prefix] = _Burst(self._session.declare_publisher(
+                    f"{prefix}/batch/{self._id}",
+                    congestion_control=self._zenoh.CongestionControl.DROP))
+            if not burst.recs:
+                burst.first = t
+                self._wake.notify()  # the timer thread: a deadline to watch
+            burst.recs.append((sid, b))
+            burst.senders.add(sid)
+            if burst.complete(t):
+                self._send(burst, t)
+
+    def _send(self, burst: "_Burst", t: float) -> None:  # with the lock held
+        for sid in burst.senders:
+            burst.known[sid] = t
+        recs = burst.recs
+        for k in range(0, len(recs), self._max):
+            burst.pub.put(self._encode(recs[k:k + self._max]))
+            self.batches += 1
+        self.forwarded += len(recs)
+        burst.recs, burst.senders = [], set()
+
+    # -- the timer thread ----------------------------------------------------------------------
+    def _deadlines(self) -> None:
+        with self._lock:
+            while not self._closed:
+                t = self._clock()
+                due = None
+                for burst in self._swarms.values():
+                    if burst.recs:
+                        end = burst.first + self._flush
+                        if t >= end:
+                            self._send(burst, t)
+                        elif due is None or end < due:
+                            due = end
+                self._wake.wait(None if due is None else max(0.0, due - t))
+
+    def close(self) -> None:
+        with self._lock:
+            self._closed = True
+            self._wake.notify()
+        try:
+            self._sub.undeclare()
+        except Exception:  # noqa: BLE001 - already gone with a closed session
+            pass
+        self._timer.join(timeout=2.0)
+        with self._lock:
+            for burst in self._swarms.values():
+                try:
+                    burst.pub.undeclare()
+                except Exception:  # noqa: BLE001
+                    pass
+            self._swarms.clear()
+
+
+class _Burst:
+    __slots__ = ("pub", "recs", "senders", "known", "first", "pruned")
+
+    def __init__(self, pub) -> None:
+        self.pub = pub
+        self.recs: list = []     # the burst so far: (robot id, payload)
+        self.senders: set = set()
+        self.known: dict = {}    # sender -> wall time of the last batch it was in
+        self.first = 0.0         # wall time of the burst's first state
+        self.pruned = 0.0
+
+    def complete(self, t: float) -> bool:
+        """Every sender of the last second is in."""
+        if t - self.pruned > 1.0:
+            self.known = {k: v for k, v in self.known.items() if t - v <= 1.0}
+            self.pruned = t
+        known = self.known
+        return bool(known) and len(self.senders) >= len(known)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from .transport.codec import BATCH_MAX, STATE_SIZE, encode_batch
     from .transport.impair import parse_duration
-    from .transport.zenoh_link import LinkConfig, SwarmLink, _drain, _id_from_key
+    from .transport.zenoh_link import LinkConfig, make_config
 
     p = argparse.ArgumentParser(prog="ringleader relay", description=__doc__.split("\n")[0])
     p.add_argument("--swarm", required=True)
@@ -49,75 +186,40 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    "goes out (default 8ms)")
     p.add_argument("--idle-exit", type=float, default=10.0)
     args = p.parse_args(argv)
-    flush = parse_duration(args.flush)
+    try:
+        flush = parse_duration(args.flush)
+    except ValueError as e:
+        print(f"ringleader relay: --flush: {e}", file=sys.stderr)
+        return 2
+    if not 1 <= args.id <= 65535:
+        print("ringleader relay: --id: must be 1..65535", file=sys.stderr)
+        return 2
     done = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: done.set())
     import zenoh
 
-    link = SwarmLink(args.swarm, None,
-                     LinkConfig(listen=args.listen if args.mode != "client" else [],
-                                connect=args.connect, mode=args.mode),
-                     ring=16384, orchestrator=False)
-    pub = link.session.declare_publisher(f"{link.prefix}/batch/{args.id}",
-                                         congestion_control=zenoh.CongestionControl.DROP)
+    session = zenoh.open(make_config(LinkConfig(
+        listen=args.listen if args.mode != "client" else [], connect=args.connect,
+        mode=args.mode)))
+    batcher = Batcher(session, args.id, flush=flush, swarm=args.swarm)
     gc.collect()
     gc.freeze()  # the long-lived set-up out of the collector's way (as agent.py does)
-    ids: dict = {}
-    forwarded = dropped = batches = 0
-    last_heard = time.time()
-    heard = False
-    known: dict = {}    # sender -> wall time of the last batch it was in (who a burst expects)
-    recs: list = []     # the burst so far
-    senders: set = set()
-    first = 0.0         # wall time of the burst's first state
-    pruned = time.time()
+    started = time.time()
     try:
-        while not done.is_set():
-            t = time.time()
-            if t - last_heard > (args.idle_exit if heard else max(120.0, args.idle_exit)):
+        while not done.wait(0.5):  # only the idle exit to watch: a wake-up every half second
+            heard = batcher.last_heard
+            idle = time.time() - (heard or started)
+            if idle > (args.idle_exit if heard else max(120.0, args.idle_exit)):
                 break
-            for s in _drain(link._state_sub):
-                key = str(s.key_expr)
-                sid = ids.get(key, -1)
-                if sid == -1:
-                    sid = _id_from_key(key)
-                    if len(ids) < 4096:
-                        ids[key] = sid
-                b = s.payload.to_bytes()
-                if sid is None or len(b) != STATE_SIZE:
-                    dropped += 1
-                    continue
-                if not recs:
-                    first = t
-                recs.append((sid, b))
-                senders.add(sid)
-            if recs:
-                heard = True
-                last_heard = t
-                if t - pruned > 1.0:  # who is expected: the senders of the last second or so
-                    known = {k: v for k, v in known.items() if t - v <= 1.0}
-                    pruned = t
-                # Complete: every sender of the last second is in (a sender never heard before
-                # does not count until its first batch, so the first burst waits its window
-                # instead of going out a record at a time).
-                if (known and len(senders) >= len(known)) or t - first >= flush:
-                    for sid in senders:
-                        known[sid] = t
-                    for k in range(0, len(recs), BATCH_MAX):
-                        pub.put(encode_batch(recs[k:k + BATCH_MAX]))
-                        batches += 1
-                    forwarded += len(recs)
-                    recs, senders = [], set()
-            done.wait(0.001 if recs else 0.002)
     finally:
+        batcher.close()
         try:
-            pub.undeclare()
+            session.close()
         except Exception:  # noqa: BLE001
             pass
-        link.close()
-    print(f"ringleader relay {args.id}: forwarded {forwarded} in {batches} batches, dropped "
-          f"{dropped}", flush=True)
+    print(f"ringleader relay {args.id}: forwarded {batcher.forwarded} in {batcher.batches} "
+          f"batches, dropped {batcher.dropped}", flush=True)
     return 0
 
 

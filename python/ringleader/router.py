@@ -1,10 +1,15 @@
 """``ringleader router``: a Zenoh router for robots on several machines.
 
-    ringleader router [--listen tcp/0.0.0.0:7447] [--lease-ms 1000]
+    ringleader router [--listen tcp/0.0.0.0:7447] [--lease-ms 1000] [--relay R [--flush 8ms]]
 
 Robots (``ringleader agent --connect tcp/ROUTER_HOST:7447``, or ``ringleader swarm --router ...``)
 meet through it; any standard Zenoh router (zenohd) with the same endpoint works as well. Runs
 until SIGINT or SIGTERM.
+
+``--relay R``: the router is also relay R (``ringleader relay``'s batcher, in this process) for
+every swarm that goes through it: each state reaches the batcher without a network hop, and the
+batches leave from where the robots are connected (``ringleader swarm --router EP --relays K
+--router-relay``: the router is relay 1, the swarm starts relays 2..K).
 """
 
 from __future__ import annotations
@@ -23,19 +28,38 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--listen", action="append", default=[],
                    help="endpoint to listen on (repeatable); default tcp/0.0.0.0:7447")
     p.add_argument("--lease-ms", type=int, default=1000)
+    p.add_argument("--relay", type=int, help="also be relay R (batches on ringleader/*/batch/R)")
+    p.add_argument("--flush", default="8ms", help="with --relay: a burst's longest wait")
     args = p.parse_args(argv)
+    from .relay import Batcher
+    from .transport.impair import parse_duration
     from .transport.zenoh_link import open_router
+
+    try:
+        flush = parse_duration(args.flush)
+    except ValueError as e:
+        print(f"ringleader router: --flush: {e}", file=sys.stderr)
+        return 2
+    if args.relay is not None and not 1 <= args.relay <= 65535:
+        print("ringleader router: --relay: must be 1..65535", file=sys.stderr)
+        return 2
 
     listen = args.listen or ["tcp/0.0.0.0:7447"]
     done = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: done.set())
     session = open_router(listen, lease_ms=args.lease_ms)
-    print(f"ringleader router: listening on {', '.join(listen)}", flush=True)
+    batcher = Batcher(session, args.relay, flush=flush) if args.relay is not None else None
+    print(f"ringleader router: listening on {', '.join(listen)}"
+          + (f"; relay {args.relay}" if batcher else ""), flush=True)
     try:
         while not done.wait(0.5):
             pass
     finally:
+        if batcher is not None:
+            batcher.close()
+            print(f"ringleader router: relay {args.relay} forwarded {batcher.forwarded} in "
+                  f"{batcher.batches} batches, dropped {batcher.dropped}", flush=True)
         session.close()
     return 0
 

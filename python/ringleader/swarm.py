@@ -72,7 +72,7 @@ class Orchestrator:
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
                  port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0,
-                 robot_nice: int = 0) -> None:
+                 robot_nice: int = 0, router_relay: bool = False) -> None:
         from .runtime import NetworkModel, network_of
 
         self.scn = scn
@@ -88,6 +88,7 @@ class Orchestrator:
         self.agent_mode = agent_mode
         self.robot_nice = int(robot_nice)
         self.relays = relays
+        self.router_relay = bool(router_relay)  # relay 1 is the router (ringleader router --relay 1)
         self.relay_procs: list = []
         self.swarm = swarm_name or f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
         self.port = port
@@ -391,7 +392,7 @@ class Orchestrator:
                                          connect=[self.router] if self.router else [],
                                          lease_ms=self.lease_ms))
         try:
-            for k in range(1, self.relays + 1):
+            for k in range(2 if self.router_relay else 1, self.relays + 1):
                 self._spawn_relay(k)
             # Start the robots a batch at a time (a few Python interpreters starting at once
             # already fill two cores; a herd of 64 would starve everyone, links included).
@@ -631,6 +632,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--relays", type=int, default=0,
                    help="start this many relays (ringleader relay) and have the robots take "
                    "each other's states from their batches: far fewer messages than the mesh")
+    p.add_argument("--router-relay", action="store_true",
+                   help="the --router is relay 1 itself (ringleader router --relay 1): start "
+                   "relays 2..K only")
     p.add_argument("--agent-mode", choices=["peer", "client"], default="peer",
                    help="Zenoh mode of the robots: peer (a mesh, the default) or client (all "
                    "traffic through --router: fewer links, the router a single point of failure "
@@ -674,6 +678,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
             raise ValueError("--swarm-name: letters, digits, _ and - only (1-64)")
         if not 0 <= getattr(args, "robot_nice", ROBOT_NICE) <= 19:
             raise ValueError("--robot-nice: must be 0..19")
+        if getattr(args, "router_relay", False) and not (args.router and args.relays):
+            raise ValueError("--router-relay: needs --router and --relays K >= 1")
         if getattr(args, "agent_mode", "peer") == "client" and not args.router:
             raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
         cli, seed = impairment_overrides(args)
@@ -687,7 +693,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
                        port=getattr(args, "port", None),
                        agent_mode=getattr(args, "agent_mode", "peer"),
                        relays=getattr(args, "relays", 0) or 0,
-                       robot_nice=getattr(args, "robot_nice", ROBOT_NICE))
+                       robot_nice=getattr(args, "robot_nice", ROBOT_NICE),
+                       router_relay=getattr(args, "router_relay", False))
 
     def on_signal(signum, frame):
         raise KeyboardInterrupt()

@@ -331,6 +331,51 @@ def test_a_robot_that_dies_untold_makes_the_swarm_exit_non_zero(tmp_path):
         assert agent_pids(swarm) == []
 
 
+def test_a_router_that_is_also_the_relay_carries_the_polygon(tmp_path):
+    # `ringleader router --relay 1`: the router batches the robots' states itself (no relay
+    # process); the robots, its clients, take one batch per tick from it and never fall back.
+    from ringleader.transport.zenoh_link import free_port
+
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    router = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "router", "--listen", ep,
+                               "--relay", "1"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              text=True)
+    try:
+        assert "relay 1" in router.stdout.readline()
+        p = scenario(tmp_path, "rrelay", n=5, t_end=12.0)
+        out = tmp_path / "o"
+        r = run_swarm(p, out, "--router", ep, "--agent-mode", "client", "--relays", "1",
+                      "--router-relay")
+        _ok(r)
+    finally:
+        router.terminate()
+        rest, _ = router.communicate(timeout=30)
+    assert router.returncode == 0
+    m, _n = results(out)
+    assert m["final_robot_ids"] == [1, 2, 3, 4, 5] and m["final_side_spread"] < 0.02
+    stats = agent_stats(out)
+    for s in stats:
+        assert s["batches"] > 100 and s["direct_ticks"] == 0
+        assert s["peers"]["accepted"] > 4 * 200
+    assert agent_pids(f"t{os.getpid()}-rrelay", b"ringleader.relay") == []  # no relay process
+    assert "relay 1 forwarded" in rest and "dropped 0" in rest
+
+
+def test_router_relay_flags_are_checked(tmp_path):
+    p = scenario(tmp_path, "rrflags", n=3)
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--relays", "1",
+                        "--router-relay"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--router-relay: needs --router" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "router", "--relay", "0"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--relay: must be 1..65535" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "relay", "--swarm", "x", "--id",
+                        "1", "--flush", "soon"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--flush" in r.stderr and "Traceback" not in r.stderr
+
+
 def test_relayed_robots_form_the_polygon_and_survive_losing_a_relay(tmp_path):
     # Robots take each other's states from two relays' batches (far fewer messages than the
     # mesh); one relay is killed mid-run: the other carries on, nothing is lost.
