@@ -38,6 +38,8 @@ from typing import Callable, Optional, Sequence
 
 __all__ = ["Batcher", "main"]
 
+SWARM_GONE_S = 10.0  # a swarm silent this long (wall s) is forgotten (a router outlives missions)
+
 
 class Batcher:
     """Relay R of every swarm whose states reach ``session``: subscribes to
@@ -54,7 +56,7 @@ class Batcher:
         import zenoh
 
         from .transport.codec import BATCH_MAX, STATE_SIZE, encode_batch
-        from .transport.zenoh_link import _id_from_key
+        from .transport.zenoh_link import _id_from_key, on_zenoh_thread
 
         self._zenoh = zenoh
         self._session = session
@@ -70,10 +72,11 @@ class Batcher:
         self.forwarded = self.dropped = self.batches = 0
         self.last_heard = 0.0
         self._closed = False
-        key = f"ringleader/{swarm}/state/*" if swarm else "ringleader/*/state/*"
+        part = swarm if swarm else "*"
         self._timer = threading.Thread(target=self._deadlines, name="relay-deadline", daemon=True)
         self._timer.start()
-        self._sub = session.declare_subscriber(key, self._on_state)
+        self._sub = session.declare_subscriber(f"ringleader/{part}/state/*",
+                                               on_zenoh_thread(self._on_state))
 
     # -- the Zenoh thread ----------------------------------------------------------------------
     def _on_state(self, smp) -> None:
@@ -100,6 +103,8 @@ class Batcher:
                 burst = self._swarms[prefix] = _Burst(self._session.declare_publisher(
                     f"{prefix}/batch/{self._id}",
                     congestion_control=self._zenoh.CongestionControl.DROP))
+                self._wake.notify()
+            burst.heard = t
             if not burst.recs:
                 burst.first = t
                 self._wake.notify()  # the timer thread: a deadline to watch
@@ -131,7 +136,17 @@ class Batcher:
                             self._send(burst, t)
                         elif due is None or end < due:
                             due = end
+                for prefix in [p for p, b in self._swarms.items()
+                               if not b.recs and t - b.heard > SWARM_GONE_S]:
+                    self._forget(prefix)  # a mission over: its publisher goes
                 self._wake.wait(None if due is None else max(0.0, due - t))
+
+    def _forget(self, prefix: str) -> None:  # with the lock held
+        burst = self._swarms.pop(prefix)
+        try:
+            burst.pub.undeclare()
+        except Exception:  # noqa: BLE001
+            pass
 
     def close(self) -> None:
         with self._lock:
@@ -152,7 +167,7 @@ class Batcher:
 
 
 class _Burst:
-    __slots__ = ("pub", "recs", "senders", "known", "first", "pruned")
+    __slots__ = ("pub", "recs", "senders", "known", "first", "pruned", "heard")
 
     def __init__(self, pub) -> None:
         self.pub = pub
@@ -161,6 +176,7 @@ class _Burst:
         self.known: dict = {}    # sender -> wall time of the last batch it was in
         self.first = 0.0         # wall time of the burst's first state
         self.pruned = 0.0
+        self.heard = 0.0         # wall time of the swarm's last state
 
     def complete(self, t: float) -> bool:
         """Every sender of the last second is in."""

@@ -2,13 +2,11 @@
 127.0.0.1, started and faulted by `ringleader swarm`. Each test runs a short mission at --speed 4
 (mission time 4x wall time) and checks what a user relies on."""
 
-import json
 import math
 import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -143,10 +141,16 @@ def test_a_partition_is_noticed_and_its_heal_reunites_the_formation(tmp_path):
     _ok(r)
     m, n = results(out)
     stats = agent_stats(out)
+    sent = {s["id"]: s["sent"] for s in stats}
     for s in stats:  # each side forgot the other side (silent: messages stopped)
         assert s["peers"]["forgotten"].get("expired", 0) >= 2, s["peers"]
         assert s["receive_path"]  # and the drops were counted on the path
-        assert s["peers"]["known"] == 3  # ... and knows it again after the heal
+        # ... and hears every other robot again after the heal, to the end of the mission (the
+        # last message taken in from each is among its last 100 of 800: the heal is at 450;
+        # not the table's size at exit, which robots leaving a tick earlier make racy)
+        for j in sent:
+            if j != s["id"]:
+                assert s["peers"]["peers"][str(j)]["seq"] >= sent[j] - 100, (s["id"], j)
     dropped = sum(v.get("dropped_partition", 0) for v in n["links"].values())
     assert dropped > 100
     a = _csv(out)

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
 __all__ = ["LinkConfig", "SwarmLink", "free_port", "make_config", "open_router",
-           "limit_runtime_threads"]
+           "limit_runtime_threads", "on_zenoh_thread"]
 
 
 _TAKEN: set = set()
@@ -113,6 +113,16 @@ def make_config(lc: LinkConfig):
     return c
 
 
+def on_zenoh_thread(fn):
+    """A callback handler that runs ``fn`` on the Zenoh thread that received the sample.
+    zenoh-python's default (``indirect=True``) hands every sample to a Python thread of its own
+    first: one more thread wake-up per sample, the cost that matters on this kind of machine
+    (docs/performance.md). ``fn`` must be short and must not block."""
+    import zenoh
+
+    return zenoh.handlers.Callback(fn, indirect=False)
+
+
 def _drain(sub, limit: int = 100_000) -> list:
     out = []
     rx = sub.try_recv
@@ -165,7 +175,8 @@ class SwarmLink:
         put = zenoh.SampleKind.PUT
         pres, ctl, orch = self._presence, self._control, self._orch
         self._alive_sub = self.session.liveliness().declare_subscriber(
-            f"{self.prefix}/alive/*", lambda smp: pres.append((str(smp.key_expr), smp.kind == put)),
+            f"{self.prefix}/alive/*",
+            on_zenoh_thread(lambda smp: pres.append((str(smp.key_expr), smp.kind == put))),
             history=True)
         self._ctl_sub = None
         self._orch_sub = None
@@ -173,7 +184,8 @@ class SwarmLink:
         self._ctl_pubs: dict[str, object] = {}
         self._key_ids: dict[str, Optional[int]] = {}  # key expression -> robot id (or None)
         self._token = None
-        on_ctl = lambda smp: ctl.append((str(smp.key_expr), smp.payload.to_bytes()))  # noqa: E731
+        on_ctl = on_zenoh_thread(lambda smp: ctl.append((str(smp.key_expr),
+                                                         smp.payload.to_bytes())))
         if robot_id is not None:
             self._ctl_sub = self.session.declare_subscriber(f"{self.prefix}/ctl/*", on_ctl)
             self._pub = self.session.declare_publisher(
@@ -184,8 +196,8 @@ class SwarmLink:
             )
             self._token = self.session.liveliness().declare_token(f"{self.prefix}/alive/{robot_id}")
             self._orch_sub = self.session.liveliness().declare_subscriber(
-                f"{self.prefix}/orchestrator", lambda smp: orch.append(smp.kind == put),
-                history=True)
+                f"{self.prefix}/orchestrator",
+                on_zenoh_thread(lambda smp: orch.append(smp.kind == put)), history=True)
         else:
             if orchestrator:  # robots waiting for the start watch this token
                 self._token = self.session.liveliness().declare_token(
