@@ -27,7 +27,6 @@ from typing import Optional
 
 import numpy as np
 
-from .errors import ScenarioError
 from .metrics import Trajectory
 from .runtime import NetworkModel, RobotRuntime, network_of
 from .scenario import Scenario

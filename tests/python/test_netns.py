@@ -5,7 +5,6 @@ Needs root and `ip netns`; skipped with the reason where namespaces cannot be ma
 10.250.{1,2}.0/24, inside namespaces this test creates and deletes itself."""
 
 import json
-import math
 import os
 import shutil
 import subprocess
@@ -16,7 +15,7 @@ import uuid
 import numpy as np
 import pytest
 
-from swarm_util import scenario, wait_for
+from swarm_util import scenario
 
 TAG = uuid.uuid4().hex[:6]
 NS = [f"rl{TAG}a", f"rl{TAG}b"]

@@ -1,12 +1,10 @@
 """simulate's network mode (one process, deterministic): the same RobotRuntime per robot as the
 swarm, ticking at the control period with sample-and-hold knowledge and seeded impairments."""
 
-import json
 import subprocess
 import sys
 
 import numpy as np
-import pytest
 
 from ringleader.output import run_metrics
 from ringleader.scenario import load_scenario
