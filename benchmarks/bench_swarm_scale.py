@@ -264,8 +264,10 @@ def main() -> int:
                 res = run_n(n, args.seconds, rtt, Path(d), topology, args.robot_nice)
                 results.append(res)
                 print(json.dumps(res), flush=True)
-    path = save("swarm_scale" if not args.n else f"swarm_scale_n{'_'.join(map(str, sizes))}",
-                {"raw_zenoh_rtt_s": rtt, "sizes": results})
+    name = "swarm_scale" if not args.n else f"swarm_scale_n{'_'.join(map(str, sizes))}"
+    if args.topology not in ("both", "router+relays"):  # (the names of the earlier records)
+        name += "_" + args.topology.replace("+", "_")
+    path = save(name, {"raw_zenoh_rtt_s": rtt, "sizes": results})
     print("saved", path, file=sys.stderr)
     return 0
 
