@@ -108,6 +108,11 @@ def make_config(lc: LinkConfig):
     # Re-dial quickly (a healed partition or a restarted peer is back in ~0.5 s, not ~4 s).
     c.insert_json5("connect/retry", "{period_init_ms: 100, period_max_ms: 500, "
                                     "period_increase_factor: 2}")
+    # Shared memory off: between local processes Zenoh would carry messages over 3 KB (a relay
+    # batch from 27 robots up) in shared segments, with a watchdog thread waking 20 times a second
+    # in every process; measured at 64 robots, off costs 5 % less CPU and 0.6 fewer thread
+    # switches per robot tick (docs/performance.md). `extra` may turn it back on.
+    c.insert_json5("transport/shared_memory/enabled", "false")
     for k, v in lc.extra.items():
         c.insert_json5(k, json.dumps(v))
     return c
