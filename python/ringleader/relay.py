@@ -103,7 +103,6 @@ class Batcher:
                 burst = self._swarms[prefix] = _Burst(self._session.declare_publisher(
                     f"{prefix}/batch/{self._id}",
                     congestion_control=self._zenoh.CongestionControl.DROP))
-                self._wake.notify()
             burst.heard = t
             if not burst.recs:
                 burst.first = t
