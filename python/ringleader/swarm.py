@@ -621,7 +621,7 @@ def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120, half: 
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from .agent import add_impairment_flags, impairment_overrides
+    from .agent import add_impairment_flags
 
     p = argparse.ArgumentParser(prog="ringleader swarm",
                                 description="one process per robot over Zenoh, faults injected")
@@ -666,7 +666,6 @@ def _flags_from(args) -> list[str]:
 
 def run_swarm(args, *, summary: bool = True) -> int:
     from .agent import impairment_overrides
-    from .output import write_trajectory_csv
     from .scenario import load_scenario
 
     try:

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from ringleader.output import run_metrics
 from ringleader.scenario import load_scenario
@@ -52,9 +53,14 @@ def test_an_impair_event_changes_the_links_from_then_on(tmp_path):
     ev = '[[events]]\nt = 4.0\naction = "impair"\nloss = 1.0\nfrom = [5]'
     p = scenario(tmp_path, "impair", n=5, t_end=10.0, events=ev)
     res = simulate(load_scenario(p))
-    m = _final(res)
     # robot 5's messages stop reaching anyone at t = 4: the others forget it and form a square
-    # around... while robot 5 still hears them and is pushed out of their polygon.
+    # around the leader... while robot 5 still hears them and is pushed out of their polygon.
+    ids, pos, _vel, _st = res.traj.at(res.t_end)
+    at = {int(i): pos[k] for k, i in enumerate(ids)}
+    d = sorted(float(np.linalg.norm(at[a] - at[b])) for a in (1, 2, 3, 4) for b in (1, 2, 3, 4)
+               if a < b)
+    assert max(d[:4]) - min(d[:4]) < 0.01 * d[0]  # four equal sides ...
+    assert d[4] == pytest.approx(d[0] * 2 ** 0.5, rel=0.01)  # ... and two equal diagonals
     for s in res.network["robots"]:
         if s["id"] != 5:
             assert s["receive_path"]["5->%d" % s["id"]]["dropped_loss"] > 250
