@@ -36,7 +36,7 @@ import threading
 import time
 from typing import Callable, Optional, Sequence
 
-__all__ = ["Batcher", "main"]
+__all__ = ["Batcher", "check_options", "main"]
 
 SWARM_GONE_S = 10.0  # a swarm silent this long (wall s) is forgotten (a router outlives missions)
 
@@ -186,8 +186,21 @@ class _Burst:
         return bool(known) and len(self.senders) >= len(known)
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def check_options(flush: str, relay_id: Optional[int], id_flag: str) -> float:
+    """A batcher's command-line options (``ringleader relay``, ``ringleader router --relay``):
+    the flush window in seconds; ValueError naming the flag that is wrong."""
     from .transport.impair import parse_duration
+
+    try:
+        window = parse_duration(flush)
+    except ValueError as e:
+        raise ValueError(f"--flush: {e}") from None
+    if relay_id is not None and not 1 <= relay_id <= 65535:
+        raise ValueError(f"{id_flag}: must be 1..65535")
+    return window
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
     from .transport.zenoh_link import LinkConfig, make_config
 
     p = argparse.ArgumentParser(prog="ringleader relay", description=__doc__.split("\n")[0])
@@ -202,12 +215,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--idle-exit", type=float, default=10.0)
     args = p.parse_args(argv)
     try:
-        flush = parse_duration(args.flush)
+        flush = check_options(args.flush, args.id, "--id")
     except ValueError as e:
-        print(f"ringleader relay: --flush: {e}", file=sys.stderr)
-        return 2
-    if not 1 <= args.id <= 65535:
-        print("ringleader relay: --id: must be 1..65535", file=sys.stderr)
+        print(f"ringleader relay: {e}", file=sys.stderr)
         return 2
     done = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):

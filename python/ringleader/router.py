@@ -31,17 +31,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--relay", type=int, help="also be relay R (batches on ringleader/*/batch/R)")
     p.add_argument("--flush", default="8ms", help="with --relay: a burst's longest wait")
     args = p.parse_args(argv)
-    from .relay import Batcher
-    from .transport.impair import parse_duration
+    from .relay import Batcher, check_options
     from .transport.zenoh_link import open_router
 
     try:
-        flush = parse_duration(args.flush)
+        flush = check_options(args.flush, args.relay, "--relay")
     except ValueError as e:
-        print(f"ringleader router: --flush: {e}", file=sys.stderr)
-        return 2
-    if args.relay is not None and not 1 <= args.relay <= 65535:
-        print("ringleader router: --relay: must be 1..65535", file=sys.stderr)
+        print(f"ringleader router: {e}", file=sys.stderr)
         return 2
 
     listen = args.listen or ["tcp/0.0.0.0:7447"]
