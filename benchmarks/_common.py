@@ -25,6 +25,17 @@ def use_repo_python() -> None:
                          "run ./run.sh test or pip install . first") from None
 
 
+def steal_s():
+    """CPU seconds /proc/stat counts as stolen from this machine so far, all CPUs (None where it
+    is not reported)."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 def median(xs):
     return statistics.median(xs)
 

@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Optional
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import save, use_repo_python  # noqa: E402
+from _common import save, steal_s, use_repo_python  # noqa: E402
 
 use_repo_python()
 
@@ -142,16 +142,6 @@ def _pooled_pct(hist: dict, q: float, period: float):
     return max(hist) * period
 
 
-def _steal_s() -> Optional[float]:
-    """Seconds of CPU stolen from this machine so far (all CPUs; None where not reported)."""
-    try:
-        with open("/proc/stat") as f:
-            fields = f.readline().split()
-        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
-    except (OSError, ValueError, IndexError):
-        return None
-
-
 def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mesh",
           robot_nice: Optional[int] = None) -> dict:
     from ringleader.transport.zenoh_link import free_port
@@ -172,7 +162,7 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
             extra += ["--relays", "2"]
         elif built_in:
             extra += ["--relays", "1", "--router-relay"]
-    steal0 = _steal_s()
+    steal0 = steal_s()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.time()
     try:
@@ -187,7 +177,7 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
             router.stdout.close()
     wall = time.time() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    steal1 = _steal_s()
+    steal1 = steal_s()
     steal = steal1 - steal0 if steal0 is not None and steal1 is not None else None
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if r.returncode != 0:

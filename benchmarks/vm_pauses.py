@@ -32,7 +32,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import save  # noqa: E402
+from _common import save, steal_s  # noqa: E402
 
 SLEEPER = r"""
 import json, sys, time
@@ -51,11 +51,6 @@ for _ in range(n):
         nxt = now  # one record per stall, not one per missed wake-up
 json.dump(stalls, open(out, "w"))
 """
-
-
-def _steal_s() -> float:
-    with open("/proc/stat") as f:
-        return int(f.readline().split()[8]) / os.sysconf("SC_CLK_TCK")
 
 
 def floor_share(stalls: list, seconds: float, path_s: float, period: float = 0.02,
@@ -88,11 +83,12 @@ def main() -> int:
     n = int(seconds / 0.002)
     with tempfile.TemporaryDirectory() as d:
         outs = [os.path.join(d, f"{k}.json") for k in "ab"]
-        s0 = _steal_s()
+        s0 = steal_s()
         procs = [subprocess.Popen([sys.executable, "-c", SLEEPER, str(n), o]) for o in outs]
         for p in procs:
             p.wait()
-        steal = _steal_s() - s0
+        s1 = steal_s()
+        steal = s1 - s0 if s0 is not None and s1 is not None else None
         sa, sb = (json.load(open(o)) for o in outs)
     long_a = [(t, x) for t, x in sa if x > 0.020]
     both = sum(1 for t, x in long_a if any(tb < t + x and t < tb + xb for tb, xb in sb))
@@ -112,7 +108,8 @@ def main() -> int:
           f"{r['stalls_over_5ms_per_s']:.2f}/{r['stalls_over_20ms_per_s']:.2f}/"
           f"{r['stalls_over_40ms_per_s']:.2f} per s (max {r['stall_max_s'] * 1e3:.0f} ms); "
           f"{(r['coincident_share'] or 0):.0%} of those over 20 ms seen by both; "
-          f"{r['stalled_share']:.1%} of the time stalled; steal {steal:.2f} s; "
+          f"{r['stalled_share']:.1%} of the time stalled; steal "
+          f"{'n/a' if steal is None else f'{steal:.2f} s'}; "
           f"modelled ticks with a state older than 40 ms: {r['floor_catch_up_share']:.2%}")
     print("saved", save("quick/vm_pauses" if a.quick else "vm_pauses", r))
     return 0
