@@ -216,6 +216,11 @@ void bind_peers(py::module_& m) {
       .def("neighbours", &PyPeerTable::neighbours, py::arg("now"), py::arg("record_ages") = false,
            "float64 (n, 5): x, y, q, r_min, active of the same peers (Onboard.set_neighbours); "
            "record_ages: also log their ages (now - sender's stamp) for ages()")
+      .def("lagging", [](const PyPeerTable& t, double now, double max_age, double window) {
+             return t.t_.lagging(now, max_age, window);
+           }, py::arg("now"), py::arg("max_age"), py::arg("window"),
+           "how many fresh peers' last states are older than max_age but no older than window "
+           "(now - sender's stamp): the peers a robot catching up waits for")
       .def("ages", &PyPeerTable::ages, "float64 (m,): every age logged by neighbours(record_ages=True)")
       .def("state", &PyPeerTable::state, py::arg("id"))
       .def("last_incarnation", &PyPeerTable::last_incarnation, py::arg("id"))

@@ -220,6 +220,21 @@ void identical_leader_copies_disagree_by_exactly_zero() {
   CHECK(leader_disagreement(t, 0.1, period, h, lead_now, d) == 3);
 }
 
+void only_peers_behind_but_keeping_up_count_as_lagging() {
+  PeerTable<8> t(1, 1.0);
+  const double P = 0.02;
+  t.accept(msg(2, 1, 1, 10 * P), 10 * P);  // at our tick 10: one tick behind at tick 11
+  t.accept(msg(3, 1, 1, 7 * P), 7 * P);    // four ticks behind at tick 11
+  t.accept(msg(4, 1, 1, 2 * P), 2 * P);    // nine behind: hung or gone, not waited for
+  t.accept(msg(5, 1, 1, 12 * P), 11 * P);  // stamped ahead of us: not behind
+  const double max_age = 2.5 * P, window = 5.5 * P;
+  CHECK(t.lagging(11 * P, max_age, window) == 1);  // robot 3 only
+  t.accept(msg(3, 1, 2, 9 * P), 11 * P);   // its next state comes: two ticks behind, in bounds
+  CHECK(t.lagging(11 * P, max_age, window) == 0);
+  CHECK(t.lagging(13 * P, max_age, window) == 2);  // two ticks later: robots 2 and 3
+  CHECK(t.mark_dead(3, 13 * P) && t.lagging(13 * P, max_age, window) == 1);  // a dead one: no
+}
+
 }  // namespace
 
 int main() {
@@ -232,5 +247,6 @@ int main() {
   a_full_table_reuses_the_longest_forgotten_slot_never_a_live_one();
   a_relay_batch_is_taken_in_whole_without_own_records_or_second_copies();
   identical_leader_copies_disagree_by_exactly_zero();
+  only_peers_behind_but_keeping_up_count_as_lagging();
   TEST_MAIN_END();
 }

@@ -240,6 +240,20 @@ class PeerTable {
     return n;
   }
 
+  /// How many fresh peers (see for_each_fresh) are behind but keeping up: their last state is
+  /// older than `max_age` and no older than `window` (now - sender's stamp, seconds of the
+  /// receiver's clock). A robot that is catching up after a stall waits, bounded, for these
+  /// before it ticks (docs/design.md, "Catching up in step"), so that it does not run ahead on
+  /// their old states; a peer older than `window` (hung, gone, partitioned) is not waited for.
+  int lagging(double now, double max_age, double window) const {
+    int n = 0;
+    for_each_fresh(now, [&n, now, max_age, window](const Peer& p) {
+      const double age = now - p.state.t;
+      n += (age > max_age && age <= window) ? 1 : 0;
+    });
+    return n;
+  }
+
   /// Calls f(const Peer&) for every slot that ever accepted a message, in id order.
   template <class F>
   void for_each_known_ever(F&& f) const {
