@@ -9,12 +9,13 @@ docs/protocol.md and the field notes on Zenoh:
 - explicit ``tcp/127.0.0.1:PORT`` endpoints;
 - a short lease (1000 ms by default) so a hung peer is dropped in about a second;
 - state published with congestion control DROP, so a robot never blocks on the network;
-- state and batch subscribers with ring-buffer handlers drained once per control tick: no Python
+- state subscribers with ring-buffer handlers drained once per control tick: no Python
   callback per message, no unbounded queue (a slow robot loses the oldest messages, never blocks
   a peer); the rare channels (presence, control, the orchestrator's token) use a small callback
   into a bounded deque instead, so a tick does not pay a Zenoh call for each of them;
 - relayed robots subscribe to one relay's batches (their "primary", by id) and move to the next
-  relay when it falls silent, so each robot receives about one batch per tick.
+  relay when it falls silent, so each robot receives about one batch per tick; a batch is taken
+  by a callback into a bounded deque, which can wake a robot waiting for it (``wait_states``).
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ import collections
 import json
 import os
 import socket
+import threading
+import time
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
@@ -168,6 +171,9 @@ class SwarmLink:
         self.session = zenoh.open(make_config(lc))
         self._ring = ring
         self._batch_sub = None
+        self._batches: collections.deque = collections.deque(maxlen=256)  # oldest dropped
+        self._arrived = threading.Event()
+        self._waiting = False
         self.relays = max(0, int(relays))
         self.relay = ((robot_id or 1) - 1) % self.relays + 1 if self.relays else 0
         self._state_sub = None if relayed else self.session.declare_subscriber(
@@ -214,7 +220,14 @@ class SwarmLink:
         key = f"{self.prefix}/batch/{self.relay}" if self.relays else f"{self.prefix}/batch/*"
         if self._batch_sub is not None:
             self._batch_sub.undeclare()
-        self._batch_sub = self.session.declare_subscriber(key, self._zenoh.handlers.RingChannel(256))
+        q, ev = self._batches, self._arrived
+
+        def on_batch(smp) -> None:  # about one a tick: a bounded deque, and a wake-up only for
+            q.append(smp.payload.to_bytes())  # a robot waiting in wait_states
+            if self._waiting:
+                ev.set()
+
+        self._batch_sub = self.session.declare_subscriber(key, on_zenoh_thread(on_batch))
 
     def next_relay(self) -> int:
         """Take the batches of the next relay instead (this one fell silent); its number."""
@@ -244,9 +257,29 @@ class SwarmLink:
     def drain_batches(self) -> list[bytes]:
         """The payloads of every relay batch since the last call, as received (the robot's
         PeerTable decodes and checks them, docs/protocol.md "Relays")."""
-        if self._batch_sub is None:
-            return []
-        return [s.payload.to_bytes() for s in _drain(self._batch_sub)]
+        q = self._batches
+        out = []
+        while q:
+            out.append(q.popleft())
+        return out
+
+    def wait_states(self, timeout: float) -> None:
+        """Return when a relay batch is there to drain, or after ``timeout`` wall seconds,
+        whichever comes first (a robot catching up waits for its peers: agent.py). Taking
+        states from the direct subscription (a ring buffer, which wakes nobody), it looks
+        again after at most a millisecond instead."""
+        if timeout <= 0.0:
+            return
+        if self._batch_sub is None or self._state_sub is not None:
+            time.sleep(min(timeout, 0.001))
+            return
+        self._arrived.clear()
+        self._waiting = True
+        try:
+            if not self._batches:
+                self._arrived.wait(timeout)
+        finally:
+            self._waiting = False
 
     def drain_states(self) -> list[tuple[Optional[int], bytes]]:
         """(sender id from the key, payload) of every state sample since the last call.
