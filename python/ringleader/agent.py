@@ -43,6 +43,14 @@ HANG_WALL_S = 0.5  # later than this (wall seconds, and > 5 ticks): we were hung
 HANG_TICKS = 5
 RELAY_TIMEOUT_S = 2.0  # wall seconds without a relay batch: subscribe to the robots directly
 RELAY_SWITCH_S = 0.25  # wall seconds without a batch from our relay: take the next relay's
+# Catching up in step (docs/design.md): a tick that starts late waits, at most one period of
+# wall time, until no peer that keeps up (last state at most CATCH_UP_WINDOW periods old) is more
+# than CATCH_UP_AGE periods behind, so that a robot replaying missed ticks after a stall of the
+# machine does not run ahead on its peers' states from before the stall.
+CATCH_UP_AGE = 2
+CATCH_UP_WINDOW = 5
+CATCH_UP_LATE = 0.05  # periods: a tick later than this (wall) may wait
+CATCH_UP_WAIT = 3.0  # periods: the longest a tick waits (wall)
 ORCHESTRATOR_GRACE_S = 30.0  # an orchestrator gone this long before the start: leave
 
 
@@ -126,6 +134,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --relayed: the relays are 1..K; take one relay's batches at a time "
                    "(robot r starts with ((r - 1) mod K) + 1) and move to the next one when it "
                    "is silent for 0.25 s (default 0: every relay's batches)")
+    p.add_argument("--catch-up", choices=["in-step", "free"], default="in-step",
+                   help="how a robot behind its schedule (a stalled machine) runs its missed "
+                   "ticks: in-step (default) waits before each, at most one period of wall time, "
+                   f"for the peers more than {CATCH_UP_AGE} periods behind that are still keeping "
+                   "up; free runs them back to back on what it holds. Only with an unimpaired "
+                   "receive path and no clock skew (else free)")
     p.add_argument("--nice", type=int, default=0,
                    help="add this to the process's niceness first (0..19; the orchestrator uses "
                    "it so that shared processes are not starved while the robots tick)")
@@ -227,7 +241,14 @@ def _run(args) -> int:
                                 lease_ms=args.lease_ms), relayed=args.relayed,
                      relays=args.relays if args.relays > 0 else 0)
     stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "lateness": [], "bad_control": 0,
-                   "batches": 0, "bad_batches": 0, "direct_ticks": 0, "relay_switches": 0}
+                   "batches": 0, "bad_batches": 0, "direct_ticks": 0, "relay_switches": 0,
+                   "in_step_waits": 0, "in_step_timeouts": 0, "in_step_wait_s": 0.0}
+    # Waiting makes sense only when every state a peer sends comes at once: no impairment
+    # (checked each tick: impair and partition events change it) and no skewed clock (whose
+    # stamps would read as behind).
+    in_step = args.catch_up == "in-step" and not any(v for _, v in net.skew)
+    max_age = (CATCH_UP_AGE + 0.5) * period  # stamps lie on the tick grid: "more than two
+    window = (CATCH_UP_WINDOW + 0.5) * period  # periods" is three or more
     last_batch = last_switch = None
     worst: dict = {}  # mission second -> worst tick lateness (wall s) in it
     now = 0.0
@@ -282,12 +303,6 @@ def _run(args) -> int:
                 k = math.ceil(own_now() / period - 1e-9)
                 rt.stand_still()
                 continue
-            stats["lateness"].append(late)
-            sec = int(t_tick)
-            if late > worst.get(sec, 0.0):
-                worst[sec] = late
-            if late * speed > period:
-                stats["late_ticks"] += 1
             for pid, alive in link.drain_presence():
                 rt.presence(pid, alive, t_tick)
             for raw in link.drain_control():
@@ -314,6 +329,36 @@ def _run(args) -> int:
                 stats["direct_ticks"] += int(link.direct)
             for sid, payload in link.drain_states():
                 rt.offer(sid, payload, t_tick)
+            if (in_step and late * speed > CATCH_UP_LATE * period and rt.rx.transparent
+                    and rt.lagging(t_tick, max_age, window)):
+                # Behind schedule, and peers that keep up are behind us: wait for their states
+                # (they are catching up too) rather than run on old ones.
+                stats["in_step_waits"] += 1
+                end = wall + CATCH_UP_WAIT * period / speed
+                while True:
+                    rem = end - time.time()
+                    if rem <= 0.0:
+                        stats["in_step_timeouts"] += 1
+                        break
+                    link.wait_states(rem)
+                    if args.relayed:
+                        nb, bad = rt.offer_batches(link.drain_batches(), t_tick)
+                        stats["batches"] += nb
+                        stats["bad_batches"] += bad
+                    for sid, payload in link.drain_states():
+                        rt.offer(sid, payload, t_tick)
+                    if not rt.lagging(t_tick, max_age, window):
+                        break
+                now_w = time.time()
+                stats["in_step_wait_s"] += now_w - wall
+                wall = now_w
+                late = wall - due
+            stats["lateness"].append(late)
+            sec = int(t_tick)
+            if late > worst.get(sec, 0.0):
+                worst[sec] = late
+            if late * speed > period:
+                stats["late_ticks"] += 1
             link.publish_state(rt.tick(t_tick, wall=wall))
             stats["ticks"] += 1
             now = t_tick

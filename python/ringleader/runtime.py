@@ -310,6 +310,13 @@ class RobotRuntime:
             self.flags |= self.onboard.advance(self.n_sub, now)
         return msg
 
+    def lagging(self, now: float, max_age: float, window: float) -> int:
+        """How many known peers are behind at ``now`` but keeping up: their last state, after
+        taking in what is due, is older than ``max_age`` and no older than ``window`` (the
+        core's ``PeerTable.lagging``). A robot catching up waits for these (agent.py)."""
+        self._deliver(now)
+        return self.peers.core.lagging(now, max_age, window)
+
     def catch_up_leader(self, t: float) -> None:
         """A robot whose first tick comes at t > 0 (it heard the start late) brings its copy of
         the leader from the common start at 0 to t, as every other copy has run, without moving

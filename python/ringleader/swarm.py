@@ -643,6 +643,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    help=f"niceness added to each robot process (default {ROBOT_NICE}): the robots "
                    "tick together, and the shared processes (this observer, relays, a router) "
                    "must not starve while they do; 0 to turn off")
+    p.add_argument("--catch-up", choices=["in-step", "free"], default=None,
+                   help="how a robot behind its schedule runs its missed ticks (ringleader agent "
+                   "--catch-up; default in-step)")
     p.add_argument("--swarm-name", help="key-expression prefix ringleader/NAME (default: unique)")
     p.add_argument("--port", type=int, help="the orchestrator's Zenoh listen port on 127.0.0.1 "
                    "(default: a free one); other processes may connect to it")
@@ -661,6 +664,8 @@ def _flags_from(args) -> list[str]:
             out += [f"--{name}", str(v)]
     if getattr(args, "seed", None) is not None:
         out += ["--seed", str(args.seed)]
+    if getattr(args, "catch_up", None) is not None:
+        out += ["--catch-up", args.catch_up]
     return out
 
 

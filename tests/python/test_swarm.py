@@ -294,6 +294,39 @@ def test_a_hung_robot_is_forgotten_after_the_timeout_and_rejoins_on_resume(tmp_p
     assert s4["hangs"] >= 1  # it knew it had been hung and did not replay the missed ticks
 
 
+def _share_older_than_two_periods(stats) -> float:
+    hist: dict = {}
+    for s in stats:
+        for k, v in s["age_periods"].items():
+            hist[int(k)] = hist.get(int(k), 0) + v
+    return sum(v for k, v in hist.items() if k > 2) / sum(hist.values())
+
+
+def test_after_a_stall_of_the_whole_machine_robots_catch_up_in_step(tmp_path):
+    # The machine stops: every robot SIGSTOPped at once for 0.4 s of mission time (20 ticks),
+    # four times. Catching up (--catch-up in-step, the default), a robot waits for the peers
+    # that are catching up too, so the states it uses stay within two control periods. The
+    # same stalls with --catch-up free (missed ticks replayed back to back on what each robot
+    # holds) are the control: there a robot runs ahead on its peers' states from before.
+    ev = "".join(f'[[events]]\nt = {t + d:.2f}\naction = "{a}"\nrobot = {r}\n'
+                 for t in (2.0, 4.0, 6.0, 8.0) for a, d in (("stop", 0.0), ("resume", 0.4))
+                 for r in range(1, 6))
+    p = scenario(tmp_path, "stall", n=5, t_end=10.0, events=ev)
+    share = {}
+    for policy in ("in-step", "free"):
+        out = tmp_path / policy
+        _ok(run_swarm(p, out, "--catch-up", policy))
+        m, _n = results(out)
+        assert m["final_robot_ids"] == [1, 2, 3, 4, 5] and m["final_side_spread"] < 0.02
+        stats = agent_stats(out)
+        assert all(s["hangs"] == 0 for s in stats)  # stalls caught up, not taken for hangs
+        share[policy] = _share_older_than_two_periods(stats)
+        waits = sum(s["in_step_waits"] for s in stats)
+        assert (waits > 0) == (policy == "in-step"), (policy, waits)
+    assert share["in-step"] < 0.01, share
+    assert share["free"] > 0.03, share
+
+
 def test_killing_any_robot_leaves_the_others_following_their_leader(tmp_path):
     # Robot 1 (the first one started, the one the others first connected through) is killed
     # while the leader moves: the others keep following their own copies of it.
