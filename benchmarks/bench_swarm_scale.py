@@ -116,13 +116,34 @@ t_end = {t_end}
 """
 
 
-def scenario(n: int, t_end: float, folder: Path) -> Path:
+def stall_times(t_end: float, stall_ms: float, every: float) -> list[float]:
+    """Mission times of the made stalls: every ``every`` s from ``every`` on, each over a second
+    before the end."""
+    if not (stall_ms > 0 and every > 0):
+        return []
+    out, t = [], every
+    while t + stall_ms / 1000.0 < t_end - 1.0:
+        out.append(round(t, 6))
+        t += every
+    return out
+
+
+def scenario(n: int, t_end: float, folder: Path, stall_ms: float = 0.0,
+             stall_every: float = 0.0) -> Path:
+    """The scenario file. With ``stall_ms``: at each of ``stall_times`` every robot is stopped
+    (SIGSTOP, a ``stop`` event) and resumed ``stall_ms`` later, all at once: a stall of the
+    whole machine as this VM has them on its own (docs/performance.md), made on purpose and the
+    same for every policy compared."""
     radius = max(3.0, 1.5 * n / (2 * math.pi))  # neighbours ~1.5 apart on the ring
     robots = "\n".join(
         f"[[robots]]\nposition = [{0.9 * radius * math.cos(2 * math.pi * k / n + 0.1):.6f}, "
         f"{0.9 * radius * math.sin(2 * math.pi * k / n + 0.1):.6f}]" for k in range(n))
+    events = "".join(
+        f'[[events]]\nt = {t + dt:.6f}\naction = "{act}"\nrobot = {r}\n'
+        for t in stall_times(t_end, stall_ms, stall_every)
+        for act, dt in (("stop", 0.0), ("resume", stall_ms / 1000.0)) for r in range(1, n + 1))
     p = folder / f"scale{n}.toml"
-    p.write_text(SCN.format(n=n, radius=radius, robots=robots, t_end=t_end))
+    p.write_text(SCN.format(n=n, radius=radius, robots=robots, t_end=t_end) + events)
     return p
 
 
@@ -143,11 +164,13 @@ def _pooled_pct(hist: dict, q: float, period: float):
 
 
 def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mesh",
-          robot_nice: Optional[int] = None) -> dict:
+          robot_nice: Optional[int] = None, catch_up: str = "in-step",
+          stall_ms: float = 0.0, stall_every: float = 0.0) -> dict:
     from ringleader.transport.zenoh_link import free_port
 
-    path = scenario(n, seconds, folder)
-    out = folder / f"out{n}-{topology}"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = scenario(n, seconds, folder, stall_ms, stall_every)
+    out = folder / f"out{n}-{topology}-{catch_up}"
     extra, router = [], None
     if topology in ("router", "router+relays", "router+relay"):
         port = free_port()
@@ -168,6 +191,7 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     try:
         r = subprocess.run([sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out",
                             str(out), "--speed", "1", "--quiet", "--no-gif", *extra,
+                            "--catch-up", catch_up,
                             *([] if robot_nice is None else ["--robot-nice", str(robot_nice)])],
                            capture_output=True, text=True, timeout=600)
     finally:
@@ -181,7 +205,8 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     steal = steal1 - steal0 if steal0 is not None and steal1 is not None else None
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if r.returncode != 0:
-        return {"n": n, "topology": topology, "error": r.stderr.strip().splitlines()[-3:]}
+        return {"n": n, "topology": topology, "catch_up": catch_up,
+                "error": r.stderr.strip().splitlines()[-3:]}
     net = json.loads((out / "network.json").read_text())
     stats = [json.loads(f.read_text()) for f in sorted((out / "agents").glob("robot*.json"))]
     sent = sum(s["sent"] for s in stats)
@@ -202,6 +227,10 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
     return {
         "n": n,
         "topology": topology,
+        "catch_up": catch_up,
+        "stall_ms": stall_ms,
+        "stall_every_s": stall_every,
+        "stalls_made": len(stall_times(seconds, stall_ms, stall_every)),
         "robot_nice": robot_nice,
         "rate_hz": ticks / n / seconds,
         "delivery_ratio": delivered / should if should else None,
@@ -223,6 +252,11 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
         "latency_over_raw": (lat / (rtt / 2)) if lat and rtt else None,
         "hangs": sum(s.get("hangs", 0) for s in stats),
         "direct_ticks": sum(s.get("direct_ticks", 0) for s in stats),
+        # ticks that waited for lagging peers (agent --catch-up in-step), those whose wait ran
+        # out, and the wall time waited, over all robots
+        "in_step_waits": sum(s.get("in_step_waits", 0) for s in stats),
+        "in_step_timeouts": sum(s.get("in_step_timeouts", 0) for s in stats),
+        "in_step_wait_s": sum(s.get("in_step_wait_s", 0.0) for s in stats),
     }
 
 
@@ -236,10 +270,23 @@ def main() -> int:
                     default="both",
                     help="mesh: robots as Zenoh peers (the default runtime); router: robots as "
                     "clients of one `ringleader router` process")
+    ap.add_argument("--catch-up", default="in-step",
+                    help="the robots' catch-up policy (ringleader swarm --catch-up): in-step, "
+                    "free, or both, comma-separated, run side by side for each N")
+    ap.add_argument("--stall", type=float, default=0.0, metavar="MS",
+                    help="stop every robot (SIGSTOP: stop and resume events) for MS milliseconds "
+                    "every --stall-every seconds: the machine's own stalls, made on purpose "
+                    "(default 0: none)")
+    ap.add_argument("--stall-every", type=float, default=2.0, metavar="S")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="run every (N, policy) this many times, the policies' order rotated")
     ap.add_argument("--keep", help="keep each run's swarm output (agents' statistics, "
                     "network.json) under this folder")
     args = ap.parse_args()
     sizes = args.n or [8, 16, 32, 64, 96]
+    policies = [p.strip() for p in args.catch_up.split(",") if p.strip()]
+    if not policies or any(p not in ("in-step", "free") for p in policies):
+        ap.error(f"--catch-up: expected in-step, free or both comma-separated, got {args.catch_up!r}")
     rtt = zenoh_rtt()
     results = []
     with tempfile.TemporaryDirectory() as d:
@@ -249,14 +296,22 @@ def main() -> int:
         tops = ({"both": ["mesh", "router"],
                  "all": ["mesh", "router", "router+relays", "router+relay"]}
                 .get(args.topology, [args.topology]))
-        for topology in tops:
-            for n in sizes:
-                res = run_n(n, args.seconds, rtt, Path(d), topology, args.robot_nice)
-                results.append(res)
-                print(json.dumps(res), flush=True)
+        for rep in range(max(1, args.repeat)):
+            order = policies[rep % len(policies):] + policies[:rep % len(policies)]
+            for topology in tops:
+                for n in sizes:
+                    for pol in order:
+                        res = run_n(n, args.seconds, rtt, Path(d) / f"rep{rep}", topology,
+                                    args.robot_nice, pol, args.stall, args.stall_every)
+                        results.append(res)
+                        print(json.dumps(res), flush=True)
     name = "swarm_scale" if not args.n else f"swarm_scale_n{'_'.join(map(str, sizes))}"
     if args.topology not in ("both", "router+relays"):  # (the names of the earlier records)
         name += "_" + args.topology.replace("+", "_")
+    if policies != ["in-step"]:
+        name += "_" + "_".join(p.replace("-", "_") for p in policies)
+    if args.stall > 0:
+        name += f"_stall{args.stall:g}ms"
     path = save(name, {"raw_zenoh_rtt_s": rtt, "sizes": results})
     print("saved", path, file=sys.stderr)
     return 0
