@@ -43,14 +43,21 @@ HANG_WALL_S = 0.5  # later than this (wall seconds, and > 5 ticks): we were hung
 HANG_TICKS = 5
 RELAY_TIMEOUT_S = 2.0  # wall seconds without a relay batch: subscribe to the robots directly
 RELAY_SWITCH_S = 0.25  # wall seconds without a batch from our relay: take the next relay's
-# Catching up in step (docs/design.md): a tick that starts late waits, at most one period of
-# wall time, until no peer that keeps up (last state at most CATCH_UP_WINDOW periods old) is more
-# than CATCH_UP_AGE periods behind, so that a robot replaying missed ticks after a stall of the
-# machine does not run ahead on its peers' states from before the stall.
+# Catching up in step (docs/design.md). A catch-up starts with a tick more than CATCH_UP_START
+# periods late (a stall: the herd of robots waking together makes ticks a few ms late at 64 and
+# more, which is not one) and lasts until a tick is on time again (at most CATCH_UP_LATE periods
+# late). During it, a late tick waits, at most CATCH_UP_WAIT periods of wall time, until no peer
+# that keeps up (last state at most CATCH_UP_WINDOW periods old) is more than CATCH_UP_AGE
+# periods behind, so that a robot replaying missed ticks does not run ahead on its peers' states
+# from before the stall. A wait that runs out means the peers could not catch up (their messages
+# are slow, not they: an overloaded machine or network): no more waiting in this catch-up. A tick
+# more than CATCH_UP_MAX_LATE periods late does not wait either (catching up comes first).
 CATCH_UP_AGE = 2
 CATCH_UP_WINDOW = 5
-CATCH_UP_LATE = 0.05  # periods: a tick later than this (wall) may wait
-CATCH_UP_WAIT = 3.0  # periods: the longest a tick waits (wall)
+CATCH_UP_START = 1.0
+CATCH_UP_LATE = 0.05
+CATCH_UP_WAIT = 3.0
+CATCH_UP_MAX_LATE = 10.0
 ORCHESTRATOR_GRACE_S = 30.0  # an orchestrator gone this long before the start: leave
 
 
@@ -136,10 +143,11 @@ def _parser() -> argparse.ArgumentParser:
                    "is silent for 0.25 s (default 0: every relay's batches)")
     p.add_argument("--catch-up", choices=["in-step", "free"], default="in-step",
                    help="how a robot behind its schedule (a stalled machine) runs its missed "
-                   "ticks: in-step (default) waits before each, at most one period of wall time, "
-                   f"for the peers more than {CATCH_UP_AGE} periods behind that are still keeping "
-                   "up; free runs them back to back on what it holds. Only with an unimpaired "
-                   "receive path and no clock skew (else free)")
+                   "ticks: in-step (default) waits before each, at most "
+                   f"{CATCH_UP_WAIT:g} periods of wall time, for the peers more than "
+                   f"{CATCH_UP_AGE} periods behind that are still keeping up; free runs them back "
+                   "to back on what it holds. Only with an unimpaired receive path and no clock "
+                   "skew (else free); docs/design.md")
     p.add_argument("--nice", type=int, default=0,
                    help="add this to the process's niceness first (0..19; the orchestrator uses "
                    "it so that shared processes are not starved while the robots tick)")
@@ -249,6 +257,7 @@ def _run(args) -> int:
     in_step = args.catch_up == "in-step" and not any(v for _, v in net.skew)
     max_age = (CATCH_UP_AGE + 0.5) * period  # stamps lie on the tick grid: "more than two
     window = (CATCH_UP_WINDOW + 0.5) * period  # periods" is three or more
+    catching_up = may_wait = False  # in a catch-up; waits still allowed in it
     last_batch = last_switch = None
     worst: dict = {}  # mission second -> worst tick lateness (wall s) in it
     now = 0.0
@@ -329,8 +338,13 @@ def _run(args) -> int:
                 stats["direct_ticks"] += int(link.direct)
             for sid, payload in link.drain_states():
                 rt.offer(sid, payload, t_tick)
-            if (in_step and late * speed > CATCH_UP_LATE * period and rt.rx.transparent
-                    and rt.lagging(t_tick, max_age, window)):
+            lp = late * speed / period  # periods late
+            if lp <= CATCH_UP_LATE:
+                catching_up = False
+            elif lp > CATCH_UP_START and not catching_up:
+                catching_up = may_wait = True
+            if (in_step and catching_up and may_wait and lp <= CATCH_UP_MAX_LATE
+                    and rt.rx.transparent and rt.lagging(t_tick, max_age, window)):
                 # Behind schedule, and peers that keep up are behind us: wait for their states
                 # (they are catching up too) rather than run on old ones.
                 stats["in_step_waits"] += 1
@@ -339,6 +353,7 @@ def _run(args) -> int:
                     rem = end - time.time()
                     if rem <= 0.0:
                         stats["in_step_timeouts"] += 1
+                        may_wait = False
                         break
                     link.wait_states(rem)
                     if args.relayed:

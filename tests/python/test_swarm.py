@@ -303,19 +303,20 @@ def _share_older_than_two_periods(stats) -> float:
 
 
 def test_after_a_stall_of_the_whole_machine_robots_catch_up_in_step(tmp_path):
-    # The machine stops: every robot SIGSTOPped at once for 0.4 s of mission time (20 ticks),
-    # four times. Catching up (--catch-up in-step, the default), a robot waits for the peers
+    # The machine stops: every robot SIGSTOPped at once for 0.16 s of mission time (8 ticks,
+    # 80 ms of wall time at --speed 2), six times. Catching up (--catch-up in-step, the default), a robot waits for the peers
     # that are catching up too, so the states it uses stay within two control periods. The
     # same stalls with --catch-up free (missed ticks replayed back to back on what each robot
     # holds) are the control: there a robot runs ahead on its peers' states from before.
     ev = "".join(f'[[events]]\nt = {t + d:.2f}\naction = "{a}"\nrobot = {r}\n'
-                 for t in (2.0, 4.0, 6.0, 8.0) for a, d in (("stop", 0.0), ("resume", 0.4))
+                 for t in (2.0, 3.2, 4.4, 5.6, 6.8, 8.0) for a, d in (("stop", 0.0),
+                                                                      ("resume", 0.16))
                  for r in range(1, 6))
     p = scenario(tmp_path, "stall", n=5, t_end=10.0, events=ev)
     share = {}
     for policy in ("in-step", "free"):
         out = tmp_path / policy
-        _ok(run_swarm(p, out, "--catch-up", policy))
+        _ok(run_swarm(p, out, "--catch-up", policy, speed=2.0))
         m, _n = results(out)
         assert m["final_robot_ids"] == [1, 2, 3, 4, 5] and m["final_side_spread"] < 0.02
         stats = agent_stats(out)
