@@ -18,9 +18,18 @@ generated scenario: N robots on a ring about a fixed centre, control period 0.02
   latency_over_raw             our one-way latency (sender's send to observer's drain, p50) over
                                half that raw round trip
 
-and saves all of them in benchmarks/results/swarm_scale.json.
+  in_step_waits, ...           ticks that waited for lagging peers (agent --catch-up in-step),
+                               those whose wait ran out, and the wall seconds waited
 
-    python3 benchmarks/bench_swarm_scale.py [--n 64] [--seconds 8]
+and saves all of them in benchmarks/results/swarm_scale[_nN][_TOPOLOGY][_POLICIES][_stall...].json.
+
+    python3 benchmarks/bench_swarm_scale.py [--n 64] [--seconds 8] [--topology router+relay]
+        [--catch-up in-step,free] [--repeat R] [--stall MS --stall-every S]
+
+--catch-up in-step,free runs both catch-up policies side by side for each N (--repeat R times,
+the order rotated); --stall MS stops every robot at once (stop and resume events in the
+generated scenario) for MS milliseconds every --stall-every seconds, the way this VM stalls on
+its own, so that the policies meet the same stalls.
 """
 
 from __future__ import annotations
@@ -311,7 +320,7 @@ def main() -> int:
     if policies != ["in-step"]:
         name += "_" + "_".join(p.replace("-", "_") for p in policies)
     if args.stall > 0:
-        name += f"_stall{args.stall:g}ms"
+        name += f"_stall{args.stall:g}ms_every{args.stall_every:g}s"
     path = save(name, {"raw_zenoh_rtt_s": rtt, "sizes": results})
     print("saved", path, file=sys.stderr)
     return 0
