@@ -258,6 +258,18 @@ def _run(args) -> int:
     max_age = (CATCH_UP_AGE + 0.5) * period  # stamps lie on the tick grid: "more than two
     window = (CATCH_UP_WINDOW + 0.5) * period  # periods" is three or more
     catching_up = may_wait = False  # in a catch-up; waits still allowed in it
+
+    def take_in(t_tick: float) -> int:
+        """Hand every relay batch and state message that arrived to the runtime; the batches."""
+        nb = 0
+        if args.relayed:
+            nb, bad = rt.offer_batches(link.drain_batches(), t_tick)
+            stats["batches"] += nb
+            stats["bad_batches"] += bad
+        for sid, payload in link.drain_states():
+            rt.offer(sid, payload, t_tick)
+        return nb
+
     last_batch = last_switch = None
     worst: dict = {}  # mission second -> worst tick lateness (wall s) in it
     now = 0.0
@@ -324,10 +336,8 @@ def _run(args) -> int:
                         raise _Leave()
                 except ValueError:
                     stats["bad_control"] += 1
+            nb = take_in(t_tick)
             if args.relayed:
-                nb, bad = rt.offer_batches(link.drain_batches(), t_tick)
-                stats["batches"] += nb
-                stats["bad_batches"] += bad
                 if nb or last_batch is None:
                     last_batch = last_switch = wall
                 elif link.relays > 1 and wall - last_switch > RELAY_SWITCH_S:
@@ -336,8 +346,6 @@ def _run(args) -> int:
                     last_switch = wall
                 link.set_direct(wall - last_batch > RELAY_TIMEOUT_S)  # no relay heard: mesh
                 stats["direct_ticks"] += int(link.direct)
-            for sid, payload in link.drain_states():
-                rt.offer(sid, payload, t_tick)
             lp = late * speed / period  # periods late
             if lp <= CATCH_UP_LATE:
                 catching_up = False
@@ -356,12 +364,7 @@ def _run(args) -> int:
                         may_wait = False
                         break
                     link.wait_states(rem)
-                    if args.relayed:
-                        nb, bad = rt.offer_batches(link.drain_batches(), t_tick)
-                        stats["batches"] += nb
-                        stats["bad_batches"] += bad
-                    for sid, payload in link.drain_states():
-                        rt.offer(sid, payload, t_tick)
+                    take_in(t_tick)
                     if not rt.lagging(t_tick, max_age, window):
                         break
                 now_w = time.time()
