@@ -484,12 +484,11 @@ def _pct(xs, q):
 REFORM_TOL = 0.12  # formation error of a re-formed moving polygon (docs/reproduction.md)
 
 
-def _reformed(traj, since: float, until: float, tol: float):
+def _reformed(series, since: float, until: float, tol: float):
     """The first sample time in [since, until) after which the formation error stays <= tol
-    until `until` (the next event), or None."""
-    from .metrics import formation_error_series
-
-    t, e = formation_error_series(traj)
+    until `until` (the next event), or None. ``series``: (times, errors) of the whole run
+    (metrics.formation_error_series, computed once for all the events)."""
+    t, e = series
     m = (t >= since) & (t < until)
     t, e = t[m], e[m]
     if t.size == 0 or not (e[-1] <= tol):
@@ -523,6 +522,7 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
     delivered = sum(v.get("delivered", 0) for v in links.values())
     faults = []
     evs = orc.event_log
+    series = None
     for i, e in enumerate(evs):
         if e["action"] not in ("kill", "stop", "restart", "partition", "freeze", "add"):
             continue
@@ -538,7 +538,11 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
                 if tf >= t_ev - 1e-9:
                     notice.append(tf - t_ev)
                     break
-        reform = _reformed(traj, e["t"], t_next, REFORM_TOL)
+        if series is None:
+            from .metrics import formation_error_series
+
+            series = formation_error_series(traj)
+        reform = _reformed(series, e["t"], t_next, REFORM_TOL)
         faults.append({**e, "noticed_after_s": {"min": min(notice) if notice else None,
                                                   "max": max(notice) if notice else None,
                                                   "robots": len(notice)},

@@ -43,6 +43,8 @@ def test_kill_one_of_five_a_square_forms_and_the_dead_robot_is_forgotten(tmp_pat
     f = n["faults"][0]
     assert f["action"] == "kill" and f["noticed_after_s"]["robots"] == 4
     assert f["noticed_after_s"]["max"] < 1.0  # forgotten within a second of mission time
+    # network.json says when the square was reached (and held to the end, t = 14)
+    assert f["reformed_after_s"] is not None and 0.0 < f["reformed_after_s"] < 8.0
     a = _csv(out)
     assert not np.any((a["id"] == 5) & (a["t"] > 7.0))  # no ghost row
     assert n["unexpected_deaths"] == []
