@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include "ringleader/dynamics.hpp"
 #include "ringleader/expression.hpp"
@@ -31,6 +32,31 @@ inline Vec2<S> leader_force(const LeaderParams<S>& lp, const BodyState<S>& s, S 
   Vec2<S> f = lp.program.eval(s.p, s.v, t, st);
   if (have_mean && r_m <= lp.ra) f += (lp.kp * (S(1) - exp(-lp.tau * r_m))) * (p_mean - s.p);
   return f;
+}
+
+/// The team as the leader feedback of section IV-B sees it: the robots of the formation (active,
+/// not frozen, not driven by their own force program) with their positions and least r_k. The
+/// one place this is decided, for the centralized stepper and every robot node alike
+/// (docs/design.md, "Own-force robots"): add() each such robot once.
+template <class S>
+struct TeamView {
+  Vec2<S> sum{Vec2<S>::Zero()};
+  int count{0};
+  S r_m{std::numeric_limits<S>::infinity()};
+
+  void add(const Vec2<S>& p, S r) {
+    sum += p;
+    ++count;
+    if (r < r_m) r_m = r;
+  }
+};
+
+/// Leader force of section IV-B from a TeamView (no robot in it: no feedback).
+template <class S>
+inline Vec2<S> leader_force(const LeaderParams<S>& lp, const BodyState<S>& s, S t,
+                            const TeamView<S>& team, Status& st) {
+  const Vec2<S> mean = team.count > 0 ? Vec2<S>(team.sum / static_cast<S>(team.count)) : s.p;
+  return leader_force(lp, s, t, team.r_m, mean, team.count > 0, st);
 }
 
 }  // namespace ringleader

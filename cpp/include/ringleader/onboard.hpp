@@ -102,31 +102,20 @@ class Onboard {
   /// Returns the OR of the flags.
   Status advance(int n_sub, S t0) {
     Status all = kOk;
-    const S inf = std::numeric_limits<S>::infinity();
     for (int s = 0; s < n_sub; ++s) {
       const S t = t0 + static_cast<S>(s) * dt_;
       const Vec2<S> lp = has_leader_ ? leader_.p : Vec2<S>::Zero();
       if (!frozen_) all |= ctl_.update(self_, t, lp, nb_.data(), n_nb_, obs_.data(), n_obs_);
       if (has_leader_ && !lp_.fixed) {
-        // Team mean and least r_k, as this robot knows them (itself fresh, the others held).
-        Vec2<S> sum = Vec2<S>::Zero();
-        int count = 0;
-        S r_m = inf;
-        if (!frozen_ && ctl_.params().mode == DesiredMode::kFormation) {
-          sum = self_.p;
-          count = 1;
-          r_m = ctl_.min_obstacle_radius();
-        }
+        // The team as this robot knows it (itself fresh, the others held).
+        TeamView<S> team;
+        if (!frozen_ && ctl_.params().mode == DesiredMode::kFormation)
+          team.add(self_.p, ctl_.min_obstacle_radius());
         for (int i = 0; i < n_nb_; ++i) {
           const auto u = static_cast<std::size_t>(i);
-          if (!active_[u]) continue;
-          sum += nb_[u].p;
-          ++count;
-          if (r_[u] < r_m) r_m = r_[u];
+          if (active_[u]) team.add(nb_[u].p, r_[u]);
         }
-        const Vec2<S> mean = count > 0 ? Vec2<S>(sum / static_cast<S>(count)) : leader_.p;
-        const Vec2<S> fl = leader_force(lp_, leader_, t, r_m, mean, count > 0, all);
-        zoh_.apply(leader_, fl);
+        zoh_.apply(leader_, leader_force(lp_, leader_, t, team, all));
       }
       if (!frozen_) zoh_.apply(self_, ctl_.force());
     }

@@ -17,8 +17,16 @@
 //     because they finished first); its liveliness token going away meanwhile is expected and
 //     waits for the same moment. 'frozen' and 'joining' peers stay known but are not active (no
 //     leader feedback, no leader copy).
+//   - a stream that fell silent loses its claim (forgery, docs/protocol.md "Identity"): when
+//     nothing was accepted from a sender for more than silent_timeout, a message that the rules
+//     above call kReplayed but that is itself recent (stamped within silent_timeout of the
+//     receiver's clock) starts a new stream: it is accepted and becomes the watermark (counted
+//     as a takeover). So a forged newer incarnation or sequence number makes the receivers deaf
+//     to the real sender only while the forgery goes on, and for at most silent_timeout after;
+//     an old recording replayed later is still kReplayed (its stamps are old);
+//   - ids above max_id (reset()) are not of this mission: kForeign, and they take no slot.
 // A peer silent for more than silent_timeout (receiver's clock) is left out of the fresh set and
-// forgotten by expire().
+// forgotten by expire(). The last kForgetLog forgettings are kept (time, id, why) for statistics.
 //
 // Fixed capacity (a template parameter), no heap, no exceptions. Lookup is a binary search over
 // the slots' ids; a new id takes a free slot, else the longest-forgotten one, else kCapacity.
@@ -35,18 +43,26 @@ namespace ringleader {
 /// Why a peer was forgotten (counters).
 enum class Forgotten : std::uint8_t { kLiveliness = 0, kLeaving, kExpired, kCount };
 
+/// One forgetting, for statistics (receiver's clock).
+struct ForgetEvent {
+  double t = 0;
+  std::uint16_t id = 0;
+  Forgotten why = Forgotten::kLiveliness;
+};
+
 template <int Capacity>
 class PeerTable {
  public:
   static_assert(Capacity >= 1 && Capacity <= 65535, "Capacity: 1..65535");
   static constexpr int kCapacity = Capacity;
+  static constexpr int kForgetLog = 64;  ///< forgettings kept for statistics (a ring)
 
   struct Peer {
     wire::StateMsg state{};      ///< last accepted (watermark: state.incarnation, state.seq)
     double received = 0;         ///< receiver's clock at acceptance
     double dead_t = 0;           ///< receiver's clock when its token went away (if dead)
     std::uint32_t dead_inc = 0;  ///< the newest incarnation known then
-    std::uint32_t accepted = 0, replayed = 0, restarts = 0;
+    std::uint32_t accepted = 0, replayed = 0, restarts = 0, takeovers = 0;
     std::uint32_t batch_arrived = 0;  ///< records that came through ingest_batch()
     std::uint32_t last_call = 0;      ///< ingest call of the last acceptance (relay duplicates)
     std::uint16_t id = 0;
@@ -60,15 +76,17 @@ class PeerTable {
   PeerTable() = default;
   PeerTable(int self_id, double silent_timeout) { reset(self_id, silent_timeout); }
 
-  /// Forget everything. silent_timeout (receiver seconds) must be > 0 (else 1 s is used and
-  /// false returned).
-  bool reset(int self_id, double silent_timeout) {
+  /// Forget everything. silent_timeout (receiver seconds) must be > 0 and finite (else 1 s is
+  /// used and false returned); ids above max_id (1..65535) are kForeign.
+  bool reset(int self_id, double silent_timeout, int max_id = 65535) {
     *this = PeerTable();
     self_id_ = self_id;
-    const bool ok = silent_timeout > 0.0;
-    silent_ = ok ? silent_timeout : 1.0;
+    const bool ok = silent_timeout > 0.0 && silent_timeout < 1e9 && max_id >= 1 && max_id <= 65535;
+    silent_ = (silent_timeout > 0.0 && silent_timeout < 1e9) ? silent_timeout : 1.0;
+    max_id_ = (max_id >= 1 && max_id <= 65535) ? max_id : 65535;
     return ok;
   }
+  int max_id() const { return max_id_; }
 
   int self_id() const { return self_id_; }
   double silent_timeout() const { return silent_; }
@@ -76,14 +94,24 @@ class PeerTable {
   /// Decode one message of n bytes that arrived on the key of robot key_id (-1: no key check)
   /// at receiver time `now`, and take it in. The verdict is counted.
   wire::Verdict offer(const unsigned char* p, std::size_t n, int key_id, double now) {
+    return offer(p, n, key_id, now, [](const wire::StateMsg&) { return wire::Verdict::kAccepted; });
+  }
+
+  /// The same, with check(const wire::StateMsg&) -> Verdict run on the decoded message before the
+  /// table's rules (the robot node's plausibility bounds); a verdict other than kAccepted is
+  /// counted and returned.
+  template <class Check>
+  wire::Verdict offer(const unsigned char* p, std::size_t n, int key_id, double now, Check&& check) {
     wire::StateMsg m;
-    const wire::Verdict v = wire::decode(p, n, key_id, m);
+    wire::Verdict v = wire::decode(p, n, key_id, m);
+    if (v == wire::Verdict::kAccepted) v = check(static_cast<const wire::StateMsg&>(m));
     if (v != wire::Verdict::kAccepted) return count(v);
     return accept(m, now);
   }
 
   /// Take in a decoded message (the rules above). O(log Capacity).
   wire::Verdict accept(const wire::StateMsg& m, double now) {
+    if (static_cast<int>(m.id) > max_id_) return count(wire::Verdict::kForeign);
     int k = find(m.id);
     Peer* p = k >= 0 ? &slots_[index_[static_cast<std::size_t>(k)]] : nullptr;
     if (p != nullptr && p->dead) {
@@ -98,15 +126,18 @@ class PeerTable {
       }
     } else {
       const wire::StateMsg& old = p->state;
-      if (m.incarnation == old.incarnation) {
-        if (m.seq <= old.seq) {
+      const bool older = m.incarnation < old.incarnation ||
+                         (m.incarnation == old.incarnation && m.seq <= old.seq);
+      if (older) {
+        // The newest stream fell silent and this message is recent: a new stream (the rule
+        // "a stream that fell silent loses its claim" above).
+        if (!(now - p->received > silent_ && m.t >= now - silent_)) {
           ++p->replayed;
           return count(wire::Verdict::kReplayed);
         }
-      } else if (m.incarnation < old.incarnation) {
-        ++p->replayed;
-        return count(wire::Verdict::kReplayed);
-      } else {
+        ++p->takeovers;
+        ++takeovers_;
+      } else if (m.incarnation > old.incarnation) {
         ++p->restarts;
       }
     }
@@ -127,7 +158,7 @@ class PeerTable {
         return wire::Verdict::kAccepted;
       }
       p->leaving = false;
-      if (was_live) forget_peer(*p, Forgotten::kLeaving);
+      if (was_live) forget_peer(*p, Forgotten::kLeaving, now);
       return wire::Verdict::kAccepted;
     }
     p->leaving = false;
@@ -141,6 +172,12 @@ class PeerTable {
   /// begin_ingest() starts a call). Returns the number of records, or -1 for a malformed batch
   /// (nothing taken in).
   int ingest_batch(const unsigned char* p, std::size_t n, double now) {
+    return ingest_batch(p, n, now, [](const wire::StateMsg&) { return wire::Verdict::kAccepted; });
+  }
+
+  /// The same, with check() run on each decoded record as in offer().
+  template <class Check>
+  int ingest_batch(const unsigned char* p, std::size_t n, double now, Check&& check) {
     const int count_ = wire::batch_count(p, n);
     if (count_ < 0) {
       ++bad_batches_;
@@ -161,11 +198,11 @@ class PeerTable {
           continue;
         }
       }
-      if (peer == nullptr && sender >= 1 && sender <= 65535)
+      if (peer == nullptr && sender >= 1 && sender <= max_id_)
         peer = insert(static_cast<std::uint16_t>(sender));  // for the per-link counter
       if (peer != nullptr) ++peer->batch_arrived;
       else ++batch_arrived_other_;
-      offer(rec, wire::kStateSize, sender, now);
+      offer(rec, wire::kStateSize, sender, now, check);
     }
     return count_;
   }
@@ -183,7 +220,7 @@ class PeerTable {
     p->dead_t = now;
     if (!p->live) return false;
     if (p->leaving && p->leave_at > now) return false;  // it said when: forgotten then
-    forget_peer(*p, Forgotten::kLiveliness);
+    forget_peer(*p, Forgotten::kLiveliness, now);
     return true;
   }
 
@@ -194,10 +231,10 @@ class PeerTable {
   }
 
   /// Forget a peer at once (its watermark stays). True if it was known.
-  bool forget(int id, Forgotten why = Forgotten::kLiveliness) {
+  bool forget(int id, Forgotten why = Forgotten::kLiveliness, double now = 0.0) {
     Peer* p = get_slot(id);
     if (p == nullptr || !p->live) return false;
-    forget_peer(*p, why);
+    forget_peer(*p, why, now);
     return true;
   }
 
@@ -212,11 +249,11 @@ class PeerTable {
       Peer& p = slots_[index_[static_cast<std::size_t>(k)]];
       if (p.live && p.leaving && now >= p.leave_at) {
         p.leaving = false;
-        forget_peer(p, Forgotten::kLeaving);
+        forget_peer(p, Forgotten::kLeaving, now);
         continue;
       }
       if (p.live && p.received < limit) {
-        forget_peer(p, Forgotten::kExpired);
+        forget_peer(p, Forgotten::kExpired, now);
         if (out != nullptr && n < max_out) out[n] = p.id;
         ++n;
       }
@@ -283,6 +320,15 @@ class PeerTable {
   std::uint64_t bad_batches() const { return bad_batches_; }
   std::uint64_t relay_duplicates() const { return relay_duplicates_; }
   std::uint64_t batch_arrived_other() const { return batch_arrived_other_; }
+  std::uint64_t takeovers() const { return takeovers_; }
+  /// Forgettings so far (all of them counted; the last kForgetLog kept).
+  std::uint64_t forget_events() const { return forget_n_; }
+  /// The i-th of the kept forgettings, oldest first (0 <= i < min(forget_events(), kForgetLog)).
+  const ForgetEvent& forget_event(int i) const {
+    const int kept = forget_n_ < static_cast<std::uint64_t>(kForgetLog) ? forget_head_ : kForgetLog;
+    const int slot = (forget_head_ - kept + i + 2 * kForgetLog) % kForgetLog;
+    return forget_log_[static_cast<std::size_t>(slot)];
+  }
   /// Count a verdict decided elsewhere (e.g. a key naming no robot: kMalformed).
   wire::Verdict count(wire::Verdict v) {
     if (v != wire::Verdict::kAccepted) ++verdicts_[static_cast<std::size_t>(v)];
@@ -292,9 +338,15 @@ class PeerTable {
   wire::Verdict last_verdict() const { return last_; }
 
  private:
-  void forget_peer(Peer& p, Forgotten why) {
+  void forget_peer(Peer& p, Forgotten why, double now) {
     p.live = false;
     ++forgotten_[static_cast<std::size_t>(why)];
+    ForgetEvent& e = forget_log_[static_cast<std::size_t>(forget_head_)];
+    e.t = now;
+    e.id = p.id;
+    e.why = why;
+    forget_head_ = (forget_head_ + 1) % kForgetLog;
+    ++forget_n_;
   }
 
   int find_c(int id) const {
@@ -354,7 +406,11 @@ class PeerTable {
   std::array<std::uint64_t, static_cast<std::size_t>(wire::Verdict::kCount)> verdicts_{};
   std::array<std::uint64_t, static_cast<std::size_t>(Forgotten::kCount)> forgotten_{};
   std::uint64_t accepted_ = 0, batches_ = 0, bad_batches_ = 0, relay_duplicates_ = 0;
-  std::uint64_t batch_arrived_other_ = 0;
+  std::uint64_t batch_arrived_other_ = 0, takeovers_ = 0;
+  std::array<ForgetEvent, static_cast<std::size_t>(kForgetLog)> forget_log_{};
+  std::uint64_t forget_n_ = 0;
+  int forget_head_ = 0;  // next slot of forget_log_
+  int max_id_ = 65535;
   wire::Verdict last_ = wire::Verdict::kAccepted;
 };
 

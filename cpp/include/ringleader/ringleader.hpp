@@ -15,3 +15,4 @@
 #include "ringleader/wire.hpp"
 #include "ringleader/peers.hpp"
 #include "ringleader/agreement.hpp"
+#include "ringleader/node.hpp"

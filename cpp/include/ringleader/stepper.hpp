@@ -154,10 +154,8 @@ class Stepper {
     Status all = kOk;
     const S t = time();
     sum_repulsion();
-    // Robots' forces (state at t).
-    S r_m = std::numeric_limits<S>::infinity();
-    S mx = S(0), my = S(0);
-    int n_mean = 0;
+    // Robots' forces (state at t), and the team of the leader feedback (leader.hpp TeamView).
+    TeamView<S> team;
     const Vec2<S> lp = params_.has_leader ? leader_.p : Vec2<S>::Zero();
     for (int i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
@@ -165,19 +163,12 @@ class Stepper {
       const BodyState<S> s{Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
       const Vec2<S> rep(fx_[u], fy_[u]);
       all |= ctl_[u].update_with_repulsion(s, t, lp, rep, obstacles_.data(), num_obstacles());
-      if (cp_[u].mode == DesiredMode::kFormation) {
-        r_m = std::min(r_m, ctl_[u].min_obstacle_radius());
-        mx += x_[u];
-        my += y_[u];
-        ++n_mean;
-      }
+      if (cp_[u].mode == DesiredMode::kFormation) team.add(s.p, ctl_[u].min_obstacle_radius());
     }
     // Leader force (section IV-B), from the same instant.
     Vec2<S> fl = Vec2<S>::Zero();
-    if (params_.has_leader && !params_.leader.fixed) {
-      const Vec2<S> mean = n_mean > 0 ? Vec2<S>(mx / S(n_mean), my / S(n_mean)) : leader_.p;
-      fl = leader_force(params_.leader, leader_, t, r_m, mean, n_mean > 0, all);
-    }
+    if (params_.has_leader && !params_.leader.fixed)
+      fl = leader_force(params_.leader, leader_, t, team, all);
     if (coincident_flag_) all |= kCoincident;
     track(all);  // whole-run figures of the state at t (the current state is folded in on query)
     // Integrate.

@@ -38,6 +38,10 @@ enum StatusFlag : std::uint32_t {
   kCapacityExceeded = 1u << 6,     ///< more neighbours/obstacles than the capacity: extra ignored
   kNonFiniteOutput = 1u << 7,      ///< the computed force was not finite; zero returned instead
   kInvalidArgument = 1u << 8,      ///< a parameter was out of range; nothing was changed
+  // Robot node (node.hpp), per tick:
+  kPeerRejected = 1u << 9,         ///< a message since the last tick was rejected (see Verdict)
+  kLeaderOutlier = 1u << 10,       ///< a peer's leader copy was too far from ours to average in
+  kAwaitingLeader = 1u << 11,      ///< joining: no leader copy heard yet, the robot holds still
 };
 
 using Status = std::uint32_t;

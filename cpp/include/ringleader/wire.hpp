@@ -26,8 +26,9 @@ constexpr int kBatchMax = 1024;           ///< records in one batch, at most
 /// Sender status (byte 3).
 enum : std::uint8_t { kActive = 0, kFrozen = 1, kLeaving = 2, kJoining = 3 };
 
-/// Why a message was not used (0: it was). The first five come from decode(); PeerTable adds the
-/// others. Names are the statistics' counter names (reject_name()).
+/// Why a message was not used (0: it was). decode() gives kTruncated..kSpoofed, PeerTable
+/// kReplayed..kForeign, the robot node (node.hpp) kImplausible and kFuture. Names are the
+/// statistics' counter names (reject_name()).
 enum class Verdict : std::uint8_t {
   kAccepted = 0,
   kTruncated,  ///< shorter than 112 bytes
@@ -39,6 +40,9 @@ enum class Verdict : std::uint8_t {
   kSelf,       ///< carries the receiver's own id
   kDead,       ///< said before its sender's liveliness token went away (in flight then)
   kCapacity,   ///< the receiver's peer table is full of live peers
+  kForeign,    ///< an id above the mission's largest (PeerTable::reset's max_id)
+  kImplausible,  ///< outside the receiver's plausibility bounds (workspace, speed, charge)
+  kFuture,     ///< stamped further ahead of the receiver's clock than its tolerance
   kCount
 };
 
@@ -54,6 +58,9 @@ inline const char* reject_name(Verdict v) {
     case Verdict::kSelf: return "self";
     case Verdict::kDead: return "dead";
     case Verdict::kCapacity: return "capacity";
+    case Verdict::kForeign: return "foreign";
+    case Verdict::kImplausible: return "implausible";
+    case Verdict::kFuture: return "future";
     default: return "?";
   }
 }
