@@ -1,0 +1,284 @@
+#!/usr/bin/env python3
+"""A robot's tick time with and without a flood (issue 9: a flood of distinct ids or a peer at 100
+times the rate may not double it), side by side in one run.
+
+Two measurements, each printed as a table and saved in benchmarks/results/flood.json:
+
+in process (--in-process, a few seconds)
+    One robot's runtime (ringleader.runtime.RobotRuntime: what `ringleader agent` runs at each
+    tick) of a 5-robot scenario, fed each tick the states of its 4 honest peers, and in the
+    flood conditions also --flood-per-tick (default 40: 2000 per second at 50 Hz) valid-looking
+    states from distinct ids (cycling over 5000 ids, among the robots) or --fast-factor x 1 (100)
+    states of one more peer; each condition has its own runtime, run in interleaved blocks.
+    Tick time = wall time of handing the tick's messages in (offer) and the tick itself, the
+    payloads encoded beforehand. Median and p90 over the ticks, and the ratio to the baseline.
+
+live (--live, about 2 minutes)
+    A 5-robot `ringleader swarm` at speed 1 (50 Hz); this process attacks it through
+    tests/python/hostile.py in phases of --phase seconds: none, flood-ids (--flood-rate per wall
+    second, default 2000, 5000 distinct ids), none, fast (--fast-factor x the control rate), none.
+    Tick time = CPU time of each robot process (utime + stime, /proc/PID/stat: its Zenoh thread
+    that receives the flood included) per control tick in the phase; ratio = a phase over the
+    mean of the attack-free phases around it.
+
+    nice -n 10 python3 benchmarks/bench_flood.py [--in-process] [--live] [--phase 15]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import random
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _common import save, table, use_repo_python  # noqa: E402
+
+use_repo_python()
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "python"))
+
+PERIOD = 0.02
+N = 5
+RADIUS = 3.0
+SCN = """name = "flood"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+max_force = 20.0
+[formation]
+radius = {radius}
+ks = 100.0
+kr = 10.0
+charge = 10.0
+[leader]
+position = [0.0, 0.0]
+fixed = true
+{robots}
+[network]
+control_period = {period}
+silent_timeout = 1.0
+[run]
+t_end = {t_end}
+"""
+
+
+def _vertex(k: int) -> tuple[float, float]:
+    a = 2 * math.pi * k / N + 0.3
+    return RADIUS * math.cos(a), RADIUS * math.sin(a)
+
+
+def scenario(folder: Path, t_end: float) -> Path:
+    robots = "\n".join(f"[[robots]]\nposition = [{0.8 * _vertex(k)[0]:.6f}, "
+                       f"{0.8 * _vertex(k)[1]:.6f}]" for k in range(N))
+    p = folder / "flood.toml"
+    p.write_text(SCN.format(radius=RADIUS, robots=robots, period=PERIOD, t_end=t_end))
+    return p
+
+
+# -- in process ----------------------------------------------------------------------------------
+
+def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_factor: int,
+               flood_ids: int = 5000) -> dict:
+    from ringleader.runtime import RobotRuntime
+    from ringleader.scenario import load_scenario
+    from ringleader.transport import codec
+
+    scn = load_scenario(scenario(folder, 1e6))
+    rng = random.Random(3)
+    conds = ["none", "flood-ids", "fast"]
+    rts = {c: RobotRuntime(scn, 1, position=_vertex(0), incarnation=1) for c in conds}
+    k_of = {c: 0 for c in conds}
+    flood_k = [0]
+    times: dict = {c: [] for c in conds}
+
+    def messages(cond: str, k: int) -> list:
+        t = k * PERIOD
+        out = []
+        for j in range(1, N):  # the four honest peers, at rest on the pentagon
+            x, y = _vertex(j)
+            out.append((j + 1, codec.encode(j + 1, 1, k + 1, t, x, y, 0.0, 0.0, 10.0, math.inf,
+                                            0.0, 0.0, 0.0, 0.0)))
+        if cond == "flood-ids":
+            for _ in range(flood_per_tick):
+                rid = 1000 + flood_k[0] % flood_ids
+                seq = flood_k[0] // flood_ids + 1
+                flood_k[0] += 1
+                a, d = rng.random() * 2 * math.pi, RADIUS * (0.5 + rng.random())
+                out.append((rid, codec.encode(rid, 1, seq, t, d * math.cos(a), d * math.sin(a),
+                                              0.0, 0.0, 10.0, math.inf, 0.0, 0.0, 0.0, 0.0)))
+        elif cond == "fast":
+            for i in range(fast_factor):
+                out.append((8, codec.encode(8, 1, k * fast_factor + i + 1,
+                                            t - (fast_factor - 1 - i) * PERIOD / fast_factor,
+                                            0.0, 3 * RADIUS, 0.0, 0.0, 0.0, math.inf, 0.0, 0.0,
+                                            0.0, 0.0)))
+        return out
+
+    pc = time.perf_counter
+    done = 0
+    while done < ticks:
+        for c in conds:
+            rt = rts[c]
+            for _ in range(block):
+                k = k_of[c]
+                msgs = messages(c, k)
+                now = k * PERIOD
+                t0 = pc()
+                for sid, payload in msgs:
+                    rt.offer(sid, payload, now)
+                rt.tick(now)
+                times[c].append(pc() - t0)
+                k_of[c] += 1
+        done += block
+    warm = min(ticks // 5, 500)  # the tables fill during the first ticks
+    out = {}
+    for c in conds:
+        xs = sorted(times[c][warm:])
+        out[c] = {"ticks": len(xs), "median_us": statistics.median(xs) * 1e6,
+                  "p90_us": xs[int(0.9 * (len(xs) - 1))] * 1e6,
+                  "messages_per_tick": len(messages(c, 0)),
+                  "known_peers_at_end": len(rts[c].peers)}
+    base = out["none"]["median_us"]
+    for c in conds:
+        out[c]["ratio"] = out[c]["median_us"] / base
+    return out
+
+
+# -- live ----------------------------------------------------------------------------------------
+
+def _cpu_s(pid: int):
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        f = stat[stat.rindex(")") + 2:].split()
+        return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> dict:
+    import hostile
+    from ringleader.transport.zenoh_link import free_port
+
+    phases = ["none", "flood-ids", "none", "fast", "none"]
+    t_end = 12.0 + phase * len(phases) + 8.0
+    path = scenario(folder, t_end)
+    port = free_port()
+    swarm = f"flood-{os.getpid()}"
+    out = folder / "out"
+    orc = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out",
+                            str(out), "--speed", "1", "--quiet", "--no-gif", "--swarm-name", swarm,
+                            "--port", str(port)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True)
+    atk = None
+    rows = []
+    try:
+        atk = hostile.Attack(swarm, [f"tcp/127.0.0.1:{port}"], ["watch"], speed=1.0,
+                             period=PERIOD, flood_rate=flood_rate, fast_factor=fast_factor)
+        # the mission runs and the formation has settled
+        atk.run(start_t=10.0, duration=0.1, give_up=120.0)
+        if not atk.clock.known():
+            raise SystemExit("bench_flood: the swarm did not start")
+        pids = {}
+        for d in os.listdir("/proc"):
+            if d.isdigit():
+                try:
+                    cmd = Path(f"/proc/{d}/cmdline").read_bytes().split(b"\0")
+                except OSError:
+                    continue
+                if b"ringleader.agent" in cmd and swarm.encode() in cmd and b"--id" in cmd:
+                    pids[int(d)] = int(cmd[cmd.index(b"--id") + 1])
+        for ph in phases:
+            atk.set_modes(["watch" if ph == "none" else ph])
+            before = {p: _cpu_s(p) for p in pids}
+            t0 = atk.clock.now()
+            sent0 = dict(atk.sent)
+            atk.run(duration=phase)
+            t1 = atk.clock.now()
+            after = {p: _cpu_s(p) for p in pids}
+            per = {}
+            for p, rid in pids.items():
+                if before[p] is not None and after[p] is not None:
+                    per[rid] = (after[p] - before[p]) / ((t1 - t0) / PERIOD) * 1000.0
+            sent = {m: atk.sent[m] - sent0.get(m, 0) for m in atk.sent}
+            rows.append({"phase": ph, "t0": t0, "t1": t1, "cpu_ms_per_tick": per,
+                         "median_ms": statistics.median(per.values()) if per else None,
+                         "max_ms": max(per.values()) if per else None,
+                         "sent_per_s": sum(sent.values()) / max(1e-9, (t1 - t0)),
+                         "load1": os.getloadavg()[0]})
+            print(f"  {ph:10s} t {t0:6.1f}-{t1:6.1f}  CPU/tick median {rows[-1]['median_ms']:.3f} "
+                  f"ms, max {rows[-1]['max_ms']:.3f} ms, attacker {rows[-1]['sent_per_s']:.0f} "
+                  "msg/s", flush=True)
+        _so, se = orc.communicate(timeout=t_end + 120)
+    finally:
+        if atk is not None:
+            atk.close()
+        if orc.poll() is None:
+            orc.kill()
+            orc.wait()
+    for i, r in enumerate(rows):
+        if r["phase"] != "none":
+            base = [rows[j]["median_ms"] for j in (i - 1, i + 1)
+                    if 0 <= j < len(rows) and rows[j]["phase"] == "none"]
+            r["ratio"] = r["median_ms"] / statistics.fmean(base) if base else None
+            worst = []
+            for rid, v in r["cpu_ms_per_tick"].items():
+                b = [rows[j]["cpu_ms_per_tick"].get(rid) for j in (i - 1, i + 1)
+                     if 0 <= j < len(rows) and rows[j]["phase"] == "none"]
+                b = [x for x in b if x]
+                if b:
+                    worst.append(v / statistics.fmean(b))
+            r["ratio_worst_robot"] = max(worst) if worst else None
+    return {"phases": rows, "orchestrator_exit": orc.returncode,
+            "orchestrator_stderr": se[-2000:] if se else ""}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--in-process", action="store_true", help="only the in-process measurement")
+    ap.add_argument("--live", action="store_true", help="only the live swarm")
+    ap.add_argument("--ticks", type=int, default=3000, help="in process: ticks per condition")
+    ap.add_argument("--block", type=int, default=100, help="in process: ticks per block")
+    ap.add_argument("--flood-per-tick", type=int, default=40)
+    ap.add_argument("--fast-factor", type=int, default=100)
+    ap.add_argument("--phase", type=float, default=15.0, help="live: wall seconds per phase")
+    ap.add_argument("--flood-rate", type=float, default=2000.0, help="live: messages per second")
+    args = ap.parse_args()
+    both = not (args.in_process or args.live)
+    res: dict = {"load_before": os.getloadavg()}
+    with tempfile.TemporaryDirectory() as d:
+        if args.in_process or both:
+            ip = in_process(Path(d), args.ticks, args.block, args.flood_per_tick,
+                            args.fast_factor)
+            res["in_process"] = {"flood_per_tick": args.flood_per_tick,
+                                 "fast_factor": args.fast_factor, "conditions": ip}
+            print("\nin process: one robot's tick (offers + tick), 4 honest peers")
+            print(table(["condition", "msgs/tick", "median us", "p90 us", "ratio", "peers kept"],
+                        [[c, v["messages_per_tick"], f"{v['median_us']:.1f}", f"{v['p90_us']:.1f}",
+                          f"{v['ratio']:.2f}", v["known_peers_at_end"]] for c, v in ip.items()]))
+        if args.live or both:
+            print(f"\nlive: 5 robots at 50 Hz, phases of {args.phase:g} s", flush=True)
+            lv = live(Path(d), args.phase, args.flood_rate, args.fast_factor)
+            res["live"] = {"phase_s": args.phase, "flood_rate": args.flood_rate,
+                           "fast_factor": args.fast_factor, **lv}
+            print(table(["phase", "t (mission s)", "CPU ms/tick median", "max", "ratio",
+                         "worst robot ratio", "attacker msg/s"],
+                        [[r["phase"], f"{r['t0']:.0f}-{r['t1']:.0f}", f"{r['median_ms']:.3f}",
+                          f"{r['max_ms']:.3f}",
+                          f"{r['ratio']:.2f}" if r.get("ratio") else "-",
+                          f"{r['ratio_worst_robot']:.2f}" if r.get("ratio_worst_robot") else "-",
+                          f"{r['sent_per_s']:.0f}"] for r in lv["phases"]]))
+    res["load_after"] = os.getloadavg()
+    path = save("flood", res)
+    print("saved", path, file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
