@@ -22,6 +22,7 @@ live (--live, about 2 minutes)
     mean of the attack-free phases around it.
 
     nice -n 10 python3 benchmarks/bench_flood.py [--in-process] [--live] [--phase 15]
+    python3 benchmarks/bench_flood.py --quick     # in process, 300 ticks per condition (smoke)
 """
 
 from __future__ import annotations
@@ -162,6 +163,20 @@ def _cpu_s(pid: int):
         return None
 
 
+def _robot_pids(swarm: str) -> dict[int, int]:
+    """{pid: robot id} of the running `ringleader agent` processes of this swarm."""
+    pids = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                cmd = Path(f"/proc/{d}/cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if b"ringleader.agent" in cmd and swarm.encode() in cmd and b"--id" in cmd:
+                pids[int(d)] = int(cmd[cmd.index(b"--id") + 1])
+    return pids
+
+
 def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> dict:
     import hostile
     from ringleader.transport.zenoh_link import free_port
@@ -185,15 +200,7 @@ def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> d
         atk.run(start_t=10.0, duration=0.1, give_up=120.0)
         if not atk.clock.known():
             raise SystemExit("bench_flood: the swarm did not start")
-        pids = {}
-        for d in os.listdir("/proc"):
-            if d.isdigit():
-                try:
-                    cmd = Path(f"/proc/{d}/cmdline").read_bytes().split(b"\0")
-                except OSError:
-                    continue
-                if b"ringleader.agent" in cmd and swarm.encode() in cmd and b"--id" in cmd:
-                    pids[int(d)] = int(cmd[cmd.index(b"--id") + 1])
+        pids = _robot_pids(swarm)
         for ph in phases:
             atk.set_modes(["watch" if ph == "none" else ph])
             before = {p: _cpu_s(p) for p in pids}
@@ -215,13 +222,26 @@ def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> d
             print(f"  {ph:10s} t {t0:6.1f}-{t1:6.1f}  CPU/tick median {rows[-1]['median_ms']:.3f} "
                   f"ms, max {rows[-1]['max_ms']:.3f} ms, attacker {rows[-1]['sent_per_s']:.0f} "
                   "msg/s", flush=True)
-        _so, se = orc.communicate(timeout=t_end + 120)
+        # The figures are taken; the orchestrator writes its outputs after t_end (a minute at
+        # most: one that cannot cope with the flood's ids is noted, not waited for).
+        try:
+            _so, se = orc.communicate(timeout=max(0.0, t_end - atk.clock.now()) + 60.0)
+        except subprocess.TimeoutExpired:
+            orc.kill()
+            _so, se = orc.communicate()
+            se = (se or "") + "\n(bench_flood: the orchestrator did not finish within a minute " \
+                              "of t_end: killed)"
     finally:
         if atk is not None:
             atk.close()
         if orc.poll() is None:
             orc.kill()
             orc.wait()
+        for p in _robot_pids(swarm):
+            try:
+                os.kill(p, 9)
+            except ProcessLookupError:
+                pass
     for i, r in enumerate(rows):
         if r["phase"] != "none":
             base = [rows[j]["median_ms"] for j in (i - 1, i + 1)
@@ -249,7 +269,12 @@ def main() -> int:
     ap.add_argument("--fast-factor", type=int, default=100)
     ap.add_argument("--phase", type=float, default=15.0, help="live: wall seconds per phase")
     ap.add_argument("--flood-rate", type=float, default=2000.0, help="live: messages per second")
+    ap.add_argument("--quick", action="store_true",
+                    help="a smoke run: in process only, 300 ticks per condition; saved under "
+                    "benchmarks/results/quick/")
     args = ap.parse_args()
+    if args.quick:
+        args.in_process, args.live, args.ticks = True, False, 300
     both = not (args.in_process or args.live)
     res: dict = {"load_before": os.getloadavg()}
     with tempfile.TemporaryDirectory() as d:
@@ -275,7 +300,7 @@ def main() -> int:
                           f"{r['ratio_worst_robot']:.2f}" if r.get("ratio_worst_robot") else "-",
                           f"{r['sent_per_s']:.0f}"] for r in lv["phases"]]))
     res["load_after"] = os.getloadavg()
-    path = save("flood", res)
+    path = save("quick/flood" if args.quick else "flood", res)
     print("saved", path, file=sys.stderr)
     return 0
 

@@ -6,15 +6,19 @@ about a fixed leader, control period 0.02 s, t_end = M minutes. Every --interval
 mission time (default 60) it reads, for each robot process and for the orchestrator:
 
   rss_mb        VmRSS from /proc/PID/status
+  anon_mb       RssAnon from the same: the anonymous pages (the heap), what a leak grows; VmRSS
+                also counts the file-backed pages of the shared libraries, which the kernel
+                takes back when the machine (or its cgroup) is short of memory, so VmRSS can
+                fall by 10 MB in a minute while nothing was freed
   cpu_s         utime + stime from /proc/PID/stat (all its threads: the Zenoh thread too)
 
 and prints one line per sample (min / median / max over the robots of the RSS and of the CPU
 time per control tick over the last interval: CPU seconds / ticks, ms). At the end it prints, for
 each robot, its RSS at every sample and the least-squares slope of RSS against time over the
 samples from --fit-from (default minute 2) on, in MB per hour (the goal, issue 9: under 1 MB per
-robot per hour), and its CPU ms per tick at every interval; the same for the orchestrator (its
+robot per hour), of VmRSS and of RssAnon, and its CPU ms per tick at every interval; the same for the orchestrator (its
 observer keeps what it saw for trajectory.csv). Saves everything in
-benchmarks/results/soak_nN_mM.json (--quick: soak_quick.json).
+benchmarks/results/soak_nN_mM.json (--quick: benchmarks/results/quick/soak.json, not kept).
 
     nice -n 10 python3 benchmarks/bench_soak.py [--robots 16] [--minutes 10] [--interval 60]
     python3 benchmarks/bench_soak.py --quick      # 4 robots, 2 minutes, a sample every 15 s
@@ -95,20 +99,22 @@ def robot_pids(swarm: str) -> dict[int, int]:
     return out
 
 
-def read_proc(pid: int) -> Optional[tuple[float, float]]:
-    """(RSS in MB, CPU seconds) of a process, or None if it is gone."""
+def read_proc(pid: int) -> Optional[dict]:
+    """{rss_mb, anon_mb, file_mb, cpu_s} of a process (VmRSS, RssAnon, RssFile of
+    /proc/PID/status, utime + stime of /proc/PID/stat), or None if it is gone."""
+    want = {"VmRSS:": "rss_mb", "RssAnon:": "anon_mb", "RssFile:": "file_mb"}
+    out: dict = {}
     try:
-        rss = None
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                rss = int(line.split()[1]) / 1024.0
-                break
+            k = line.split(maxsplit=1)[0] if line else ""
+            if k in want:
+                out[want[k]] = int(line.split()[1]) / 1024.0
         stat = Path(f"/proc/{pid}/stat").read_text()
         fields = stat[stat.rindex(")") + 2:].split()  # after the command name
-        cpu = (int(fields[11]) + int(fields[12])) / CLK  # utime, stime (fields 14, 15)
+        out["cpu_s"] = (int(fields[11]) + int(fields[12])) / CLK  # utime, stime (fields 14, 15)
     except (OSError, ValueError, IndexError):
         return None
-    return (rss, cpu) if rss is not None else None
+    return out if "rss_mb" in out else None
 
 
 def slope_mb_per_h(ts: list[float], ys: list[float]) -> Optional[float]:
@@ -174,7 +180,8 @@ def run(n: int, minutes: float, interval: float, fit_from: float, folder: Path) 
         k = 0
         print(f"bench_soak: {n} robots, {minutes:g} min, a sample every {interval:g} s "
               f"(swarm {swarm})", flush=True)
-        print(f"{'t_s':>6} {'rss_min':>8} {'rss_med':>8} {'rss_max':>8} {'ms/tick_min':>11} "
+        print(f"{'t_s':>6} {'rss_min':>8} {'rss_med':>8} {'rss_max':>8} {'anon_med':>8} "
+              f"{'ms/tick_min':>11} "
               f"{'ms/tick_med':>11} {'ms/tick_max':>11} {'orch_rss':>8} {'load1':>6}", flush=True)
         while k * interval <= t_end + 1e-9:
             target = k * interval
@@ -188,7 +195,7 @@ def run(n: int, minutes: float, interval: float, fit_from: float, folder: Path) 
             for pid, rid in pids.items():
                 r = read_proc(pid)
                 if r is not None:
-                    s["robots"][str(rid)] = {"pid": pid, "rss_mb": r[0], "cpu_s": r[1]}
+                    s["robots"][str(rid)] = {"pid": pid, **r}
             samples.append(s)
             _print_sample(samples)
             k += 1
@@ -223,6 +230,7 @@ def _cpu_ms_per_tick(a: dict, b: dict, dt: float) -> Optional[float]:
 def _print_sample(samples: list[dict]) -> None:
     s = samples[-1]
     rss = [r["rss_mb"] for r in s["robots"].values()]
+    anon = [r.get("anon_mb", math.nan) for r in s["robots"].values()]
     cpu = []
     if len(samples) > 1:
         p = samples[-2]
@@ -235,66 +243,79 @@ def _print_sample(samples: list[dict]) -> None:
     def f(xs, fn):
         return f"{fn(xs):.2f}" if xs else "-"
 
-    orch = s["orchestrator"][0] if s["orchestrator"] else float("nan")
+    orch = s["orchestrator"]["rss_mb"] if s["orchestrator"] else float("nan")
     print(f"{s['t']:6.0f} {f(rss, min):>8} {f(rss, statistics.median):>8} {f(rss, max):>8} "
+          f"{f(anon, statistics.median):>8} "
           f"{f(cpu, min):>11} {f(cpu, statistics.median):>11} {f(cpu, max):>11} "
           f"{orch:8.1f} {s['load1']:6.2f}", flush=True)
 
 
 def summarize(samples: list[dict], n: int, fit_from: float) -> dict:
     ids = sorted({int(r) for s in samples for r in s["robots"]})
+    def fit(pts: list, key: str) -> Optional[float]:
+        xy = [(t, r[key]) for t, r in pts if t >= fit_from - 1.0 and r.get(key) is not None]
+        return slope_mb_per_h([t for t, _ in xy], [y for _, y in xy])
+
+    def spread(xs: list) -> dict:
+        xs = [x for x in xs if x is not None]
+        return {"min": min(xs) if xs else None, "median": statistics.median(xs) if xs else None,
+                "max": max(xs) if xs else None}
+
     per: dict = {}
     for rid in ids:
         pts = [(s["t"], s["robots"][str(rid)]) for s in samples if str(rid) in s["robots"]]
-        fit = [(t, r["rss_mb"]) for t, r in pts if t >= fit_from - 1.0]
         cpu = [_cpu_ms_per_tick(a[1], b[1], b[0] - a[0]) for a, b in zip(pts, pts[1:])]
         per[str(rid)] = {
             "rss_mb": [r["rss_mb"] for _, r in pts],
-            "rss_slope_mb_per_h": slope_mb_per_h([t for t, _ in fit], [y for _, y in fit]),
+            "anon_mb": [r.get("anon_mb") for _, r in pts],
+            "rss_slope_mb_per_h": fit(pts, "rss_mb"),
+            "anon_slope_mb_per_h": fit(pts, "anon_mb"),
             "cpu_ms_per_tick": cpu,
         }
-    orch = [(s["t"], s["orchestrator"][0]) for s in samples if s["orchestrator"]]
-    ofit = [(t, y) for t, y in orch if t >= fit_from - 1.0]
-    slopes = [v["rss_slope_mb_per_h"] for v in per.values() if v["rss_slope_mb_per_h"] is not None]
+    orch = [(s["t"], s["orchestrator"]) for s in samples if s["orchestrator"]]
     cpus = [c for v in per.values() for c in v["cpu_ms_per_tick"] if c is not None]
     return {
         "times_s": [s["t"] for s in samples],
         "per_robot": per,
-        "rss_slope_mb_per_h": {"min": min(slopes) if slopes else None,
-                               "median": statistics.median(slopes) if slopes else None,
-                               "max": max(slopes) if slopes else None},
+        "rss_slope_mb_per_h": spread([v["rss_slope_mb_per_h"] for v in per.values()]),
+        "anon_slope_mb_per_h": spread([v["anon_slope_mb_per_h"] for v in per.values()]),
         "cpu_ms_per_tick": {"median": statistics.median(cpus) if cpus else None,
                             "max": max(cpus) if cpus else None},
-        "orchestrator": {"rss_mb": [y for _, y in orch],
-                         "rss_slope_mb_per_h": slope_mb_per_h([t for t, _ in ofit],
-                                                              [y for _, y in ofit])},
+        "orchestrator": {"rss_mb": [r["rss_mb"] for _, r in orch],
+                         "anon_mb": [r.get("anon_mb") for _, r in orch],
+                         "rss_slope_mb_per_h": fit(orch, "rss_mb"),
+                         "anon_slope_mb_per_h": fit(orch, "anon_mb")},
     }
+
+
+def _sl(x) -> str:
+    return f"{x:+.2f}" if x is not None else "-"
 
 
 def print_tables(res: dict) -> None:
     times = res["times_s"]
-    heads = ["robot"] + [f"{t / 60:.1f}m" for t in times] + ["MB/h"]
-    rows = []
-    for rid, v in sorted(res["per_robot"].items(), key=lambda kv: int(kv[0])):
-        sl = v["rss_slope_mb_per_h"]
-        rows.append([rid] + [f"{x:.1f}" for x in v["rss_mb"]]
-                    + [f"{sl:+.2f}" if sl is not None else "-"])
-    o = res["orchestrator"]
-    rows.append(["orch"] + [f"{x:.1f}" for x in o["rss_mb"]]
-                + [f"{o['rss_slope_mb_per_h']:+.2f}" if o["rss_slope_mb_per_h"] is not None
-                   else "-"])
-    print("\nRSS (MB) at each sample; slope: least squares from "
-          f"t = {res['fit_from_s']:g} s on, MB per hour")
-    print(table(heads, rows))
+    for key, what in (("rss_mb", "VmRSS"), ("anon_mb", "RssAnon (the heap: what a leak grows)")):
+        slope = key.replace("_mb", "_slope_mb_per_h")
+        heads = ["robot"] + [f"{t / 60:.1f}m" for t in times] + ["MB/h"]
+        rows = []
+        for rid, v in sorted(res["per_robot"].items(), key=lambda kv: int(kv[0])):
+            rows.append([rid] + [f"{x:.1f}" if x is not None else "-" for x in v[key]]
+                        + [_sl(v[slope])])
+        o = res["orchestrator"]
+        rows.append(["orch"] + [f"{x:.1f}" if x is not None else "-" for x in o[key]]
+                    + [_sl(o[slope])])
+        print(f"\n{what} (MB) at each sample; slope: least squares from "
+              f"t = {res['fit_from_s']:g} s on, MB per hour")
+        print(table(heads, rows))
     heads = ["robot"] + [f"{a / 60:.1f}-{b / 60:.1f}m" for a, b in zip(times, times[1:])]
     rows = [[rid] + [f"{c:.3f}" if c is not None else "-" for c in v["cpu_ms_per_tick"]]
             for rid, v in sorted(res["per_robot"].items(), key=lambda kv: int(kv[0]))]
     print("\nCPU per control tick (ms: utime + stime of the process / ticks) in each interval")
     print(table(heads, rows))
-    sl = res["rss_slope_mb_per_h"]
-    print(f"\nRSS slope per robot (MB/h): min {sl['min']:+.2f}, median {sl['median']:+.2f}, "
-          f"max {sl['max']:+.2f}  (goal: under 1)" if sl["max"] is not None else
-          "\nRSS slope: too few samples")
+    for key, what in (("rss_slope_mb_per_h", "VmRSS"), ("anon_slope_mb_per_h", "RssAnon")):
+        sl = res[key]
+        print(f"{what} slope per robot (MB/h): min {_sl(sl['min'])}, median "
+              f"{_sl(sl['median'])}, max {_sl(sl['max'])}  (goal: under 1)")
 
 
 def main() -> int:
@@ -317,7 +338,7 @@ def main() -> int:
         folder.mkdir(parents=True, exist_ok=True)
         res = run(args.robots, args.minutes, args.interval, args.fit_from, folder)
     print_tables(res)
-    name = "soak_quick" if args.quick else f"soak_n{args.robots}_m{args.minutes:g}"
+    name = "quick/soak" if args.quick else f"soak_n{args.robots}_m{args.minutes:g}"
     path = save(name, res)
     print("saved", path, file=sys.stderr)
     return 0 if res["orchestrator_exit"] == 0 else 1

@@ -4,8 +4,8 @@ gives the keys and the state message v1). Used by tests/python/test_hostile.py a
 benchmarks/bench_flood.py; not part of the package.
 
     python tests/python/hostile.py --swarm NAME --connect tcp/127.0.0.1:PORT \\
-        --mode MODE[,MODE...] [--duration S | --start-t T --stop-t T] [--victim 3] [--ids 5,6]
-        [--linger S] [--report FILE]
+        --mode MODE[,MODE...] [--duration S] [--start-t T] [--stop-t T] [--victim 3]
+        [--ids 5,6,8] [--linger S] [--report FILE] [--mark FILE]
     (or, from tests/python: python -m hostile ...)
 
 Modes (several may run at once, comma-separated):
@@ -15,7 +15,7 @@ Modes (several may run at once, comma-separated):
                      stamp 1e6 s ahead (the second)
   forge-incarnation  the victim's own messages (--victim), echoed with incarnation 0xFFFFFFFF
   forge-seq          the victim's own messages echoed with its real incarnation and sequence
-                     numbers counting up to 0xFFFFFFFF
+                     numbers from 0xFFFFFFFF - 500 up to 0xFFFFFFFF (then repeated)
   garbage            random bytes, truncated, oversized (113 bytes .. 1 MB) and NaN payloads,
                      bad headers, spoofed ids, on the robots' keys and on state keys naming no
                      robot; garbage relay batches; liveliness tokens on keys naming no robot
@@ -37,7 +37,7 @@ robots' charge at positions among them (hostile if a robot took them in).
 
 Timing: mission time is learned from the robots' own messages (their stamp t and their wall
 clock at send give t0 and the speed), so --start-t/--stop-t are mission seconds. --duration is
-wall seconds from the first attack message. The modes that need the swarm's messages (forge-*,
+wall seconds from the start of the attack. The modes that need the swarm's messages (forge-*,
 drag, fast, absurd-leader) wait for them; garbage, control and flood-ids begin at once (before
 the mission starts, if the attacker is up before the start command).
 
@@ -67,6 +67,7 @@ MODES = ("absurd-leader", "forge-incarnation", "forge-seq", "garbage", "flood-id
 FORGED_INCARNATION = 0xFFFFFFFF
 FORGED_SEQ_TOP = 0xFFFFFFFF
 FORGED_SEQ_FROM = 0xFFFF0000  # an honest robot never gets near (at 50 Hz: 2.7 years)
+FORGED_SEQ_START = 0xFFFFFFFF - 500  # forge-seq's first: at the top after 10 s at 50 Hz
 MAX_U32 = 0xFFFFFFFF
 NEEDS_SWARM = frozenset({"absurd-leader", "forge-incarnation", "forge-seq", "fast", "drag"})
 
@@ -166,7 +167,7 @@ class Attack:
         self.victim_seq_at_stop: Optional[int] = None
         self.victim_incarnation: Optional[int] = None
         self._seq: dict[int, int] = {}
-        self._forge_seq = {"forge-incarnation": 0, "forge-seq": FORGED_SEQ_FROM}
+        self._forge_seq = {"forge-incarnation": 0, "forge-seq": FORGED_SEQ_START}
         self._victim_new: list = []  # real victim messages not yet echoed
         self._due: dict[str, float] = {}
         self._tokens: list = []
@@ -454,7 +455,8 @@ class Attack:
             give_up: float = 120.0, mark: Optional[str] = None) -> dict:
         """Attack until `duration` wall seconds after the first message or mission time `stop_t`
         (from mission time `start_t`, if given), then watch for `linger` wall seconds more (or
-        until every robot seen said leaving). `mark`: a file written when the attack begins."""
+        until every robot seen said leaving). `mark`: a file written when the attack begins, and
+        `mark`.stopped when it stops (JSON: mission time, wall time)."""
         t_begin = time.time()
         steps: list[tuple[str, Callable[[float], None]]] = []
         for m in self.modes:
@@ -477,9 +479,7 @@ class Attack:
                 attacking = True
                 self.first_wall = now_wall
                 if mark:  # tell whoever waits that the attack begins now
-                    with open(mark + ".tmp", "w", encoding="utf-8") as f:
-                        json.dump({"t": t, "wall": now_wall}, f)
-                    os.replace(mark + ".tmp", mark)
+                    _write_json(mark, {"t": t, "wall": now_wall})
             if duration is not None and self.first_wall is not None and \
                     now_wall - self.first_wall >= duration:
                 break
@@ -495,6 +495,8 @@ class Attack:
             time.sleep(0.0005)
         self.stopped_wall = time.time()
         self.stopped_t = self.clock.now()
+        if mark:
+            _write_json(mark + ".stopped", {"t": self.stopped_t, "wall": self.stopped_wall})
         v = self.seen.get(self.victim)
         self.victim_seq_at_stop = v.msg.seq if v is not None and v.msg is not None else None
         for tok in self._tokens:
@@ -537,6 +539,12 @@ class Attack:
             pass
 
 
+def _write_json(path: str, obj) -> None:
+    with open(path + ".tmp", "w", encoding="utf-8") as f:
+        json.dump(obj, f, allow_nan=False, default=str)
+    os.replace(path + ".tmp", path)
+
+
 def _floats(s: str, n: int, flag: str) -> tuple:
     try:
         v = tuple(float(x) for x in s.split(","))
@@ -573,7 +581,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--report", help="also write the JSON report here")
     p.add_argument("--mark", help="write this file (JSON: mission and wall time) when the attack "
-                   "begins")
+                   "begins, and FILE.stopped when it stops")
     return p
 
 
@@ -581,7 +589,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
         modes = [m.strip() for m in args.mode.split(",") if m.strip()]
-        ids = [int(x) for x in args.ids.split(",")]
+        try:
+            ids = [int(x) for x in args.ids.split(",")]
+        except ValueError:
+            raise ValueError(f"--ids: expected robot ids separated by commas, got {args.ids!r}")
         if not all(1 <= i <= 65535 for i in ids):
             raise ValueError("--ids: robot ids are 1..65535")
         off = _floats(args.drag_offset, 2, "--drag-offset")
@@ -603,12 +614,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         rep = atk.report()
     finally:
         atk.close()
-    text = json.dumps(rep, allow_nan=False, default=str)
     if args.report:
-        with open(args.report + ".tmp", "w", encoding="utf-8") as f:
-            f.write(text + "\n")
-        os.replace(args.report + ".tmp", args.report)
-    print(text, flush=True)
+        _write_json(args.report, rep)
+    print(json.dumps(rep, allow_nan=False, default=str), flush=True)
     return 0
 
 

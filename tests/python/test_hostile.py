@@ -142,10 +142,11 @@ def attacked_run(tmp_path: Path, name: str, modes: str, *args: str, t_end: float
         if rss:  # the robots' memory when the attack begins
             wait_for(lambda: mark.exists() or atk.poll() is not None, 90, "the attack to begin")
             rss_before = {p: _rss_kb(p) for p in agent_pids(swarm)}
-        # the attacker stops (a mission time it was given, or its wall duration) well before the
-        # mission ends: which robots are running then?
-        wait_for(lambda: atk.poll() is not None or orc.poll() is not None, 180,
-                 "the attacker to finish")
+        # the attack stops (at a mission time it was given, or after its wall duration) before
+        # the mission ends: which robots are running then?
+        stopped = Path(str(mark) + ".stopped")
+        wait_for(lambda: stopped.exists() or atk.poll() is not None or orc.poll() is not None,
+                 180, "the attack to stop")
         alive_after = agent_pids(swarm)
         if rss:
             rss_after = {p: _rss_kb(p) for p in alive_after}
@@ -155,7 +156,10 @@ def attacked_run(tmp_path: Path, name: str, modes: str, *args: str, t_end: float
             orc.kill()
             _so, se = orc.communicate()
             se += f"\n(the orchestrator did not finish within {t_end / SPEED + 60.0:g} s: killed)"
-        atk.wait(timeout=60)
+        try:  # (it has stopped, or has nothing left to attack)
+            atk.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            pass
     finally:
         for p in (atk, orc):
             if p is not None and p.poll() is None:
@@ -163,9 +167,10 @@ def attacked_run(tmp_path: Path, name: str, modes: str, *args: str, t_end: float
                 p.wait()
         kill_swarm(swarm)
     log = (tmp_path / "hostile.log").read_text()
-    assert atk.returncode == 0, f"the attacker failed (exit {atk.returncode}):\n{log}"
-    report = json.loads(rep_path.read_text())
-    return Run(out, orc.returncode, se, report, alive_after, rss_before, rss_after, t_end)
+    report = json.loads(rep_path.read_text()) if rep_path.exists() else None
+    run = Run(out, orc.returncode, se, report, alive_after, rss_before, rss_after, t_end)
+    run.attacker = (atk.returncode, log)
+    return run
 
 
 def _robot_stats(out: Path) -> dict:
@@ -209,6 +214,8 @@ def check_survived(run: Run) -> dict:
     for rid, s in stats.items():  # it ticked to the end of the mission (none skipped by a hang)
         assert s["ticks"] >= 0.9 * run.t_end / PERIOD, (rid, s["ticks"], s.get("hangs"))
     run.metrics, run.network = m, n
+    rc, log = run.attacker  # and the attack did run (else the above proves nothing)
+    assert rc == 0 and run.report is not None, f"the attacker failed (exit {rc}):\n{log[-3000:]}"
     return stats
 
 
@@ -255,6 +262,11 @@ def test_absurd_leader_copies_garbage_and_bad_control_messages_crash_nobody(tmp_
         assert rej.get(why, 0) > 0, (why, rej)
     assert all(s["bad_control"] > 0 for s in stats.values()), {
         r: s["bad_control"] for r, s in stats.items()}
+    for rid, s in stats.items():  # the absurd states were refused (and counted), not used
+        for fake in run.report["ids"]["absurd-leader"]:
+            p = s["peers"]["peers"].get(str(fake), {})
+            assert p.get("accepted", 0) == 0, (f"robot {rid} took in {p['accepted']} absurd "
+                                               f"states of peer {fake}")
 
 
 def test_a_forged_newer_incarnation_deafens_the_robots_to_robot_3_only_while_it_lasts(tmp_path):
@@ -299,7 +311,9 @@ def test_a_dragging_peer_a_fast_peer_and_a_forged_sequence_move_no_leader(tmp_pa
     for rid, s in stats.items():
         if rid != 3:
             p = s["peers"]["peers"]["3"]
-            assert p["seq"] < 0xFFFF0000 and p["seq"] > rep["victim_seq_at_stop"], (rid, p, rep)
+            assert p["seq"] < 0xFFFF0000 and p["seq"] > rep["victim_seq_at_stop"], (
+                f"robot {rid} still deaf to robot 3 at t_end = stop + {SILENT + 1.0:g}: last "
+                f"accepted {p}, real seq at the stop {rep['victim_seq_at_stop']}")
 
 
 def test_a_flood_of_thousands_of_ids_neither_moves_the_robots_nor_grows_their_memory(tmp_path):
