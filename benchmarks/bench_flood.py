@@ -2,7 +2,7 @@
 """A robot's tick time with and without a flood (issue 9: a flood of distinct ids or a peer at 100
 times the rate may not double it), side by side in one run.
 
-Two measurements, each printed as a table and saved in benchmarks/results/flood.json:
+Two measurements, each printed as a table and saved in benchmarks/results/flood[_TAG].json:
 
 in process (--in-process, a few seconds)
     One robot's runtime (ringleader.runtime.RobotRuntime: what `ringleader agent` runs at each
@@ -10,7 +10,8 @@ in process (--in-process, a few seconds)
     flood conditions also --flood-per-tick (default 40: 2000 per second at 50 Hz) valid-looking
     states from distinct ids (cycling over 5000 ids, among the robots) or --fast-factor x 1 (100)
     states of one more peer; each condition has its own runtime, run in interleaved blocks.
-    Tick time = wall time of handing the tick's messages in (offer) and the tick itself, the
+    Tick time = wall time of handing the tick's messages in (take_in: one call, as the agent
+    does; offer per message for a runtime from before the node) and the tick itself, the
     payloads encoded beforehand. Median and p90 over the ticks, and the ratio to the baseline.
 
 live (--live, about 2 minutes)
@@ -123,6 +124,7 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
         return out
 
     pc = time.perf_counter
+    take_in = getattr(RobotRuntime, "take_in", None)
     done = 0
     while done < ticks:
         for c in conds:
@@ -132,8 +134,11 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
                 msgs = messages(c, k)
                 now = k * PERIOD
                 t0 = pc()
-                for sid, payload in msgs:
-                    rt.offer(sid, payload, now)
+                if take_in is not None:  # the agent's path: a tick's messages in one call
+                    rt.take_in([], msgs, now)
+                else:  # (a runtime from before the node: one call per message)
+                    for sid, payload in msgs:
+                        rt.offer(sid, payload, now)
                 rt.tick(now)
                 times[c].append(pc() - t0)
                 k_of[c] += 1
@@ -145,7 +150,7 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
         out[c] = {"ticks": len(xs), "median_us": statistics.median(xs) * 1e6,
                   "p90_us": xs[int(0.9 * (len(xs) - 1))] * 1e6,
                   "messages_per_tick": len(messages(c, 0)),
-                  "known_peers_at_end": len(rts[c].peers)}
+                  "known_peers_at_end": rts[c].stats(k_of[c] * PERIOD)["peers"]["known"]}
     base = out["none"]["median_us"]
     for c in conds:
         out[c]["ratio"] = out[c]["median_us"] / base
@@ -272,6 +277,7 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true",
                     help="a smoke run: in process only, 300 ticks per condition; saved under "
                     "benchmarks/results/quick/")
+    ap.add_argument("--tag", help="saved as benchmarks/results/flood_TAG.json")
     args = ap.parse_args()
     if args.quick:
         args.in_process, args.live, args.ticks = True, False, 300
@@ -300,7 +306,8 @@ def main() -> int:
                           f"{r['ratio_worst_robot']:.2f}" if r.get("ratio_worst_robot") else "-",
                           f"{r['sent_per_s']:.0f}"] for r in lv["phases"]]))
     res["load_after"] = os.getloadavg()
-    path = save("quick/flood" if args.quick else "flood", res)
+    name = "quick/flood" if args.quick else "flood"
+    path = save(name + (f"_{args.tag}" if args.tag else ""), res)
     print("saved", path, file=sys.stderr)
     return 0
 

@@ -18,7 +18,8 @@ each robot, its RSS at every sample and the least-squares slope of RSS against t
 samples from --fit-from (default minute 2) on, in MB per hour (the goal, issue 9: under 1 MB per
 robot per hour), of VmRSS and of RssAnon, and its CPU ms per tick at every interval; the same for the orchestrator (its
 observer keeps what it saw for trajectory.csv). Saves everything in
-benchmarks/results/soak_nN_mM.json (--quick: benchmarks/results/quick/soak.json, not kept).
+benchmarks/results/soak_nN_mM[_TAG].json (--quick: benchmarks/results/quick/soak.json, not
+kept).
 
     nice -n 10 python3 benchmarks/bench_soak.py [--robots 16] [--minutes 10] [--interval 60]
     python3 benchmarks/bench_soak.py --quick      # 4 robots, 2 minutes, a sample every 15 s
@@ -328,6 +329,7 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true",
                     help="a smoke run: 4 robots, 2 minutes, a sample every 15 s, fit from 30 s")
     ap.add_argument("--keep", help="keep the swarm's output under this folder")
+    ap.add_argument("--tag", help="added to the results' file name (soak_n16_m10_TAG.json)")
     args = ap.parse_args()
     if args.quick:
         args.robots, args.minutes, args.interval, args.fit_from = 4, 2.0, 15.0, 30.0
@@ -339,6 +341,8 @@ def main() -> int:
         res = run(args.robots, args.minutes, args.interval, args.fit_from, folder)
     print_tables(res)
     name = "quick/soak" if args.quick else f"soak_n{args.robots}_m{args.minutes:g}"
+    if args.tag:
+        name += f"_{args.tag}"
     path = save(name, res)
     print("saved", path, file=sys.stderr)
     return 0 if res["orchestrator_exit"] == 0 else 1
