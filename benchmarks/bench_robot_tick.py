@@ -4,13 +4,13 @@ spends per tick on what it heard, side by side in one run.
 
   core batch    the peers' states arrive as relay batches and the core takes them in one call
                 (RobotRuntime.offer_batches with a transparent receive path: the relay topology
-                with no impairment)
+                with no impairment; the robot node takes the batches in one call)
   per record    the same records, one at a time through the seeded receive path, then decoded and
                 checked by the core one call each (what any impairment or partition takes, and the
                 mesh's direct messages)
 
-Both then run the same tick (leader agreement, neighbours, the onboard loop's 20 physics
-sub-steps, encoding our state). A moving leader, so the agreement runs. Hot caches: a real
+Both then run the same tick of the core's robot node (leader agreement, neighbours, the onboard
+loop's 20 physics sub-steps, encoding our state). A moving leader, so the agreement runs. Hot caches: a real
 robot among 64 processes pays several times more per tick (docs/performance.md).
 
     python3 benchmarks/bench_robot_tick.py [--n 64] [--ticks 2000] [--quick]
@@ -82,7 +82,7 @@ def run(n: int, ticks: int, per_record: bool) -> float:
         rt.offer_batches(batches, t)
         rt.tick(t)
         total += time.perf_counter() - t0
-    st = rt.peers.stats()
+    st = rt.stats(ticks * 0.02)["peers"]
     assert st["accepted"] >= (ticks - 1) * (n - 1), st  # every record was taken in
     return total / ticks
 

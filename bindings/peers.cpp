@@ -10,30 +10,90 @@
 #include <string>
 #include <vector>
 
+#include "peers_py.hpp"
 #include "ringleader/agreement.hpp"
 #include "ringleader/peers.hpp"
 
 namespace py = pybind11;
 using namespace ringleader;
 
+namespace ringleader_py {
+
+const char* forgotten_name(int i) {
+  static const char* names[] = {"liveliness", "leaving", "expired"};
+  return (i >= 0 && i < 3) ? names[i] : "?";
+}
+
+py::array_t<double> table_fresh(const Table& t, double now) {
+  const int n = t.for_each_fresh(now, [](const Table::Peer&) {});
+  py::array_t<double> a({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(kFreshCols)});
+  double* d = a.mutable_data();
+  t.for_each_fresh(now, [&d](const Table::Peer& p) {
+    const wire::StateMsg& s = p.state;
+    const double row[kFreshCols] = {double(s.id), double(s.incarnation), double(s.seq),
+                                    double(s.status), s.t, s.x, s.y, s.vx, s.vy, s.q, s.r_min,
+                                    s.lx, s.ly, s.lvx, s.lvy, p.received};
+    for (int j = 0; j < kFreshCols; ++j) *d++ = row[j];
+  });
+  return a;
+}
+
+py::dict table_counters(const Table& t) {
+  py::dict rejected, forgotten, d;
+  for (int v = 1; v < static_cast<int>(wire::Verdict::kCount); ++v) {
+    const auto n = t.verdicts(static_cast<wire::Verdict>(v));
+    if (n) rejected[wire::reject_name(static_cast<wire::Verdict>(v))] = n;
+  }
+  for (int f = 0; f < static_cast<int>(Forgotten::kCount); ++f) {
+    const auto n = t.forgotten(static_cast<Forgotten>(f));
+    if (n) forgotten[forgotten_name(f)] = n;
+  }
+  d["accepted"] = t.accepted();
+  d["rejected"] = rejected;
+  d["forgotten"] = forgotten;
+  d["batches"] = t.batches();
+  d["bad_batches"] = t.bad_batches();
+  d["relay_duplicates"] = t.relay_duplicates();
+  d["batch_arrived_unknown"] = t.batch_arrived_other();
+  d["takeovers"] = t.takeovers();
+  return d;
+}
+
+py::dict table_peers(const Table& t) {
+  py::dict d;
+  t.for_each_known_ever([&d](const Table::Peer& p) {
+    d[py::int_(p.id)] = py::make_tuple(p.accepted, p.replayed, p.restarts,
+                                       p.has_state ? py::object(py::int_(p.state.incarnation)) : py::none(),
+                                       p.has_state ? py::object(py::int_(p.state.seq)) : py::none(),
+                                       p.live, p.received, p.batch_arrived, p.has_state,
+                                       p.takeovers);
+  });
+  return d;
+}
+
+py::list table_forgotten(const Table& t) {
+  py::list l;
+  const std::uint64_t n = t.forget_events();
+  const int kept = n < static_cast<std::uint64_t>(Table::kForgetLog) ? static_cast<int>(n)
+                                                                      : Table::kForgetLog;
+  for (int i = 0; i < kept; ++i) {
+    const ForgetEvent& e = t.forget_event(i);
+    l.append(py::make_tuple(e.t, e.id, forgotten_name(static_cast<int>(e.why))));
+  }
+  return l;
+}
+
+}  // namespace ringleader_py
+
 namespace {
 
-constexpr int kPeerCapacity = 1024;
-using Table = PeerTable<kPeerCapacity>;
-
-// Columns of PeerTable.fresh(): keep in step with transport/knowledge.py FRESH_COLUMNS.
-constexpr int kFreshCols = 16;
+using namespace ringleader_py;
 
 Forgotten forgotten_of(const std::string& why) {
   if (why == "liveliness") return Forgotten::kLiveliness;
   if (why == "leaving") return Forgotten::kLeaving;
   if (why == "expired") return Forgotten::kExpired;
   throw py::value_error("forget: reason must be liveliness, leaving or expired, got '" + why + "'");
-}
-
-const char* forgotten_name(int i) {
-  static const char* names[] = {"liveliness", "leaving", "expired"};
-  return names[i];
 }
 
 py::tuple state_tuple(const wire::StateMsg& s) {
@@ -85,24 +145,10 @@ class PyPeerTable {
     return l;
   }
 
-  py::array_t<double> fresh(double now) const {
-    const int n = t_.for_each_fresh(now, [](const Table::Peer&) {});
-    py::array_t<double> a({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(kFreshCols)});
-    double* d = a.mutable_data();
-    t_.for_each_fresh(now, [&d](const Table::Peer& p) {
-      const wire::StateMsg& s = p.state;
-      const double row[kFreshCols] = {double(s.id), double(s.incarnation), double(s.seq),
-                                      double(s.status), s.t, s.x, s.y, s.vx, s.vy, s.q, s.r_min,
-                                      s.lx, s.ly, s.lvx, s.lvy, p.received};
-      for (int j = 0; j < kFreshCols; ++j) *d++ = row[j];
-    });
-    return a;
-  }
+  py::array_t<double> fresh(double now) const { return table_fresh(t_, now); }
 
-  py::array_t<double> neighbours(double now, bool record_ages) {
+  py::array_t<double> neighbours(double now) const {
     const int n = t_.for_each_fresh(now, [](const Table::Peer&) {});
-    if (record_ages)  // statistics only: the age (our clock - sender's stamp) of what we use
-      t_.for_each_fresh(now, [this, now](const Table::Peer& p) { ages_.push_back(now - p.state.t); });
     py::array_t<double> a({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(5)});
     double* d = a.mutable_data();
     t_.for_each_fresh(now, [&d](const Table::Peer& p) {
@@ -139,47 +185,10 @@ class PyPeerTable {
     return l;
   }
 
-  py::dict counters() const {
-    py::dict rejected, forgotten, d;
-    for (int v = 1; v < static_cast<int>(wire::Verdict::kCount); ++v) {
-      const auto n = t_.verdicts(static_cast<wire::Verdict>(v));
-      if (n) rejected[wire::reject_name(static_cast<wire::Verdict>(v))] = n;
-    }
-    for (int f = 0; f < static_cast<int>(Forgotten::kCount); ++f) {
-      const auto n = t_.forgotten(static_cast<Forgotten>(f));
-      if (n) forgotten[forgotten_name(f)] = n;
-    }
-    d["accepted"] = t_.accepted();
-    d["rejected"] = rejected;
-    d["forgotten"] = forgotten;
-    d["batches"] = t_.batches();
-    d["bad_batches"] = t_.bad_batches();
-    d["relay_duplicates"] = t_.relay_duplicates();
-    d["batch_arrived_unknown"] = t_.batch_arrived_other();
-    return d;
-  }
-
-  // {id: (accepted, replayed, restarts, incarnation, seq, live, received, batch_arrived)} of
-  // every peer that ever sent a record.
-  py::dict peers() const {
-    py::dict d;
-    t_.for_each_known_ever([&d](const Table::Peer& p) {
-      d[py::int_(p.id)] = py::make_tuple(p.accepted, p.replayed, p.restarts,
-                                         p.has_state ? py::object(py::int_(p.state.incarnation)) : py::none(),
-                                         p.has_state ? py::object(py::int_(p.state.seq)) : py::none(),
-                                         p.live, p.received, p.batch_arrived, p.has_state);
-    });
-    return d;
-  }
-
-  py::array_t<double> ages() const {
-    py::array_t<double> a(static_cast<py::ssize_t>(ages_.size()));
-    std::copy(ages_.begin(), ages_.end(), a.mutable_data());
-    return a;
-  }
+  py::dict counters() const { return table_counters(t_); }
+  py::dict peers() const { return table_peers(t_); }
 
   Table t_;
-  std::vector<double> ages_;
 };
 
 constexpr int kHistoryCapacity = 1024;
@@ -213,15 +222,15 @@ void bind_peers(py::module_& m) {
       .def("fresh", &PyPeerTable::fresh, py::arg("now"),
            "float64 (n, 16): id, incarnation, seq, status, t, x, y, vx, vy, q, r_min, lx, ly, "
            "lvx, lvy, received of the peers heard within silent_timeout, by id")
-      .def("neighbours", &PyPeerTable::neighbours, py::arg("now"), py::arg("record_ages") = false,
-           "float64 (n, 5): x, y, q, r_min, active of the same peers (Onboard.set_neighbours); "
-           "record_ages: also log their ages (now - sender's stamp) for ages()")
+      .def("neighbours", &PyPeerTable::neighbours, py::arg("now"),
+           "float64 (n, 5): x, y, q, r_min, active of the same peers (Onboard.set_neighbours)")
       .def("lagging", [](const PyPeerTable& t, double now, double max_age, double window) {
              return t.t_.lagging(now, max_age, window);
            }, py::arg("now"), py::arg("max_age"), py::arg("window"),
            "how many fresh peers' last states are older than max_age but no older than window "
            "(now - sender's stamp): the peers a robot catching up waits for")
-      .def("ages", &PyPeerTable::ages, "float64 (m,): every age logged by neighbours(record_ages=True)")
+      .def("forgotten", [](const PyPeerTable& t) { return table_forgotten(t.t_); },
+           "[(t, id, why)]: the last forgettings (at most 64)")
       .def("state", &PyPeerTable::state, py::arg("id"))
       .def("last_incarnation", &PyPeerTable::last_incarnation, py::arg("id"))
       .def("received_at", &PyPeerTable::received_at, py::arg("id"))

@@ -333,6 +333,26 @@ void garbage_and_floods_leave_the_force_finite() {
   CHECK(n.table().live_count() <= 16);
 }
 
+// max_peers: a flood of distinct ids fills at most that many slots and evicts no live peer.
+template <class S>
+void a_flood_of_ids_is_capped_by_max_peers() {
+  TestNode<S> n;
+  NodeParams<S> p = params<S>(1);
+  p.max_peers = 4;
+  CHECK(n.configure(p) == kOk);
+  n.start(BodyState<S>{Vec2<S>(S(2), S(0)), Vec2<S>::Zero()}, BodyState<S>{}, false);
+  int accepted = 0, capacity = 0;
+  for (int id = 2; id <= 100; ++id) {
+    const wire::Verdict v = send(n, msg(id, 1, 1, 0.0, 0.1 * id, 1), 0.0);
+    accepted += v == wire::Verdict::kAccepted;
+    capacity += v == wire::Verdict::kCapacity;
+  }
+  CHECK(accepted == 4);
+  CHECK(capacity == 95);
+  CHECK(n.table().live_count() == 4);
+  CHECK(n.table().peer(2) != nullptr && n.table().peer(2)->live);  // the first four stay
+}
+
 template <class S>
 void configure_rejects_bad_parameters_and_changes_nothing() {
   TestNode<S> n;
@@ -366,6 +386,7 @@ void run() {
   leaving_peers_are_forgotten_and_we_can_leave<S>();
   the_leader_feedback_uses_the_team_as_the_robot_knows_it<S>();
   garbage_and_floods_leave_the_force_finite<S>();
+  a_flood_of_ids_is_capped_by_max_peers<S>();
   configure_rejects_bad_parameters_and_changes_nothing<S>();
 }
 

@@ -261,13 +261,10 @@ def _run(args) -> int:
 
     def take_in(t_tick: float) -> int:
         """Hand every relay batch and state message that arrived to the runtime; the batches."""
-        nb = 0
-        if args.relayed:
-            nb, bad = rt.offer_batches(link.drain_batches(), t_tick)
-            stats["batches"] += nb
-            stats["bad_batches"] += bad
-        for sid, payload in link.drain_states():
-            rt.offer(sid, payload, t_tick)
+        batches = link.drain_batches() if args.relayed else []
+        nb, bad = rt.take_in(batches, link.drain_states(), t_tick)
+        stats["batches"] += nb
+        stats["bad_batches"] += bad
         return nb
 
     last_batch = last_switch = None
@@ -389,7 +386,7 @@ def _run(args) -> int:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:  # say goodbye: peers forget us at once (no wait for liveliness or a timeout)
-            rt.status = codec.STATUS_LEAVING
+            rt.leave()
             link.publish_state(rt.tick(now, advance=False))
         except Exception:  # noqa: BLE001 - the session may already be gone
             pass

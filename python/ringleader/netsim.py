@@ -9,10 +9,11 @@ leader runs s ahead). Here s is rounded to whole control periods (m = round(s / 
 ``ringleader swarm`` applies it exactly.
 
 Per control tick k (true mission time t = k * period): events due are applied; every running robot
-ticks (delivers what is due to it, updates its knowledge, agrees on the leader, says its state,
-integrates to t + period); then every message is offered to every other robot's receive path at
-time t, so with no impairment a robot uses its peers' tick-k states at tick k + 1 -- what happens
-over a real network too, where all robots wake at the same instant. Presence: a killed robot's
+ticks (its robot node, ``_core.Node``: knowledge, leader agreement, its state message, integration
+to t + period); then the tick's messages go to every other robot at time t, in one call per
+receiver (the node decodes and checks them in C++; a receiver with impairments takes them through
+its seeded receive path), so with no impairment a robot uses its peers' tick-k states at tick
+k + 1 -- what happens over a real network too, where all robots wake at the same instant. Presence: a killed robot's
 token is gone at once (its peers forget it at the same tick); a stopped one is only noticed by the
 silent timeout; a partition hides messages, not tokens, in this model.
 
@@ -176,7 +177,7 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                 start(ev.robot, ev.position, (0.0, 0.0), True)
                 presence.append((t, ev.robot, True))
             elif ev.action == "restart" and rt:
-                s = rt.onboard.state
+                s = rt.state4
                 pos = ev.position if ev.position is not None else (float(s[0]), float(s[1]))
                 gone(ev.robot, t)
                 start(ev.robot, pos, (0.0, 0.0), True)
@@ -201,10 +202,10 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
             said.append((rid, payload))
             # the observer's row: what this message says (state at t, before the advance)
             records.setdefault(rid, []).append(_row(t, payload))
-        for rid, payload in said:
-            for other, o in robots.items():
-                if other != rid:
-                    o.offer(rid, payload, own(other, t))
+        # Every message to every other robot: one call per receiver (the node skips its own),
+        # through the receive path only where it impairs.
+        for other, o in robots.items():
+            o.take_in([], said, own(other, t))
     for rid in list(robots):
         finished.append(robots[rid].stats(n_ticks * period))
     traj, spread = build_trajectory(scn, net, records, presence)

@@ -1,12 +1,13 @@
-"""One robot's brain, independent of how its messages travel.
+"""One robot, independent of how its messages travel: an adapter over the core's robot node.
 
-:class:`RobotRuntime` is what a robot runs at each control tick: take what reached it (through its
-seeded receive path), update what it knows of the others (the peer table: replay and spoof rules,
-presence, timeouts), pull its copy of the virtual leader toward the copies it hears (agreement),
-hand the held knowledge to the core's onboard loop, say its own state, and integrate its physics to
-the next tick. The same class runs inside ``ringleader agent`` (one OS process per robot, over
-Zenoh) and inside ``simulate``'s network mode (all robots in one process, a deterministic bus), so
-the two runtimes share one law and one knowledge model.
+Everything a robot does between the bytes it receives and the force it applies is the C++ robot
+node (``cpp/include/ringleader/node.hpp``, bound as ``ringleader._core.Node``): decoding, the
+plausibility bounds, the replay and identity rules, what it knows of its peers, the leader
+agreement, joining, its own dynamics and controller, its state message. :class:`RobotRuntime`
+only builds the node from a scenario (:func:`node_config`), puts the scenario's seeded impairments
+in front of it (``transport/impair.py``: the receive path that drops, delays and partitions) and
+turns its statistics into JSON. The same class runs inside ``ringleader agent`` (one OS process
+per robot, over Zenoh) and inside ``simulate``'s network mode (all robots in one process).
 
 Times are mission seconds on the robot's own clock (true mission time + its clock skew).
 """
@@ -14,6 +15,7 @@ Times are mission seconds on the robot's own clock (true mission time + its cloc
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
@@ -26,13 +28,12 @@ from .scenario import (DEFAULT_CONTROL_PERIOD, DEFAULT_SILENT_TIMEOUT, EventCfg,
 from .transport import codec
 from .transport.impair import BurstSpec, ImpairmentConfig, LinkSpec, ReceivePath
 from .transport.impair import counter_names as rx_counters
-from .transport.knowledge import FRESH_COLUMNS, PeerTable
+from .transport.knowledge import batch_arrivals_of, table_stats
 
-__all__ = ["NetworkModel", "RobotRuntime", "network_of", "DEFAULT_CONSENSUS"]
+__all__ = ["NetworkModel", "RobotRuntime", "network_of", "node_config", "plausibility_bounds",
+           "DEFAULT_CONSENSUS"]
 
 DEFAULT_CONSENSUS = 0.1
-_F = {k: i for i, k in enumerate(FRESH_COLUMNS)}
-_COPY = [_F["lx"], _F["ly"], _F["lvx"], _F["lvy"], _F["t"]]
 _ZERO = LinkSpecCfg(loss=0.0, latency=0.0, jitter=0.0, duplicate=0.0, reorder=0.0, burst=None)
 
 
@@ -119,78 +120,173 @@ def _code(e) -> list:
     return [(int(op), float(arg)) for op, arg in e.code]
 
 
+def mission_ids(scn: Scenario) -> list[int]:
+    """Every robot id of the mission: the robots and those added by events."""
+    return sorted({r.id for r in scn.robots} | {e.robot for e in scn.events if e.action == "add"})
+
+
+@functools.lru_cache(maxsize=8)
+def _leader_envelope(scn: Scenario) -> tuple[float, float, float, float, float]:
+    """(xmin, xmax, ymin, ymax, peak speed) of the virtual leader's own path over the mission
+    (its programme alone, eq. (10) without the IV-B feedback, which pulls it toward the robots,
+    inside their envelope), integrated by a node of the core that knows nobody."""
+    lead = scn.leader
+    if lead is None:
+        return (0.0, 0.0, 0.0, 0.0, 0.0)
+    x, y = lead.position
+    if lead.fixed:
+        return (x, x, y, y, 0.0)
+    net = network_of(scn)
+    node = _core.Node(id=1, mass=scn.robot.mass, damping=scn.robot.damping, kd=scn.robot.kd,
+                      has_leader=True, leader_force=[_code(lead.force[0]), _code(lead.force[1])],
+                      dt=scn.run.dt, period=net.control_period, silent_timeout=1.0)
+    node.start((0.0, 0.0), (0.0, 0.0), lead.position, lead.velocity)
+    node.set_frozen(True)  # it does not move, so the leader copy runs on its programme alone
+    xs, ys, vmax = [x], [y], math.hypot(*lead.velocity)
+    n = int(round(scn.run.t_end / net.control_period))
+    for k in range(n + 1):
+        node.tick(k * net.control_period)
+        lx, ly, lvx, lvy = node.leader4
+        if not (math.isfinite(lx) and math.isfinite(ly)):
+            break
+        xs.append(lx)
+        ys.append(ly)
+        vmax = max(vmax, math.hypot(lvx, lvy))
+    return (min(xs), max(xs), min(ys), max(ys), vmax)
+
+
+def plausibility_bounds(scn: Scenario) -> dict:
+    """What a peer's message may claim (docs/protocol.md, "What a peer can make a robot do"),
+    from the scenario: the workspace is the box holding every robot's start, every added robot,
+    every obstacle and the leader's own path, widened by 10 formation radii + 10 (robots circle
+    the leader at the radius and overshoot while they gather); the speed bound 10 x (the
+    leader's peak speed + 1 + max_force / (damping + kd)); the charge bound 10 x the largest
+    charge (+1); stamps at most ``stamp_tolerance`` (0.5 s) plus the scenario's clock skew
+    spread ahead; leader copies averaged in within ``leader_tolerance`` (default: 2 formation
+    radii, at least 1). ``[network]`` keys override each (workspace: the half-width of the box,
+    about its centre)."""
+    net = network_of(scn)
+    xs, ys = [], []
+    for r in scn.robots:
+        xs.append(r.position[0])
+        ys.append(r.position[1])
+    for e in scn.events:
+        if getattr(e, "position", None) is not None:
+            xs.append(e.position[0])
+            ys.append(e.position[1])
+    for o in scn.obstacles:
+        xs += [o.center[0] - o.half_size[0], o.center[0] + o.half_size[0]]
+        ys += [o.center[1] - o.half_size[1], o.center[1] + o.half_size[1]]
+    x0, x1, y0, y1, vlead = _leader_envelope(scn)
+    xs += [x0, x1]
+    ys += [y0, y1]
+    alpha = scn.formation.radius if scn.formation else 1.0
+    cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
+    extent = max(max(xs) - min(xs), max(ys) - min(ys)) / 2 + 10 * alpha + 10
+    f = scn.robot.max_force or 0.0
+    v_term = f / (scn.robot.damping + scn.robot.kd) if f > 0 else 0.0
+    max_speed = 10 * (vlead + 1 + v_term)
+    charges = [r.charge for r in scn.robots] + [scn.formation.charge if scn.formation else 0.0]
+    skews = [v for _, v in net.skew] + [0.0]
+    out = {"cx": cx, "cy": cy, "extent": extent, "max_speed": max_speed,
+           "max_charge": 10 * max(charges) + 1,
+           "stamp_tolerance": getattr(net, "stamp_tolerance", 0.5) + (max(skews) - min(skews)),
+           "leader_tolerance": max(2 * alpha, 1.0)}
+    for key, name in (("workspace", "extent"), ("max_speed", "max_speed"),
+                      ("leader_tolerance", "leader_tolerance")):
+        v = getattr(net, key, None)
+        if v is not None:
+            out[name] = float(v)
+    return out
+
+
+def node_config(scn: Scenario, robot_id: int, incarnation: int = 1) -> dict:
+    """The keyword arguments of ``_core.Node`` for robot ``robot_id`` of the scenario."""
+    net = network_of(scn)
+    spec = next((r for r in scn.robots if r.id == robot_id), None)
+    form = scn.formation
+    av = scn.avoidance
+    lead = scn.leader
+    charge = spec.charge if spec else (form.charge if form else 0.0)
+    ks = spec.ks if spec else (form.ks if form else 0.0)
+    own = spec.force if spec else None
+    ids = mission_ids(scn)
+    return dict(
+        id=int(robot_id), incarnation=int(incarnation) & 0xFFFFFFFF,
+        mass=scn.robot.mass, damping=scn.robot.damping, kd=scn.robot.kd,
+        alpha=form.radius if form else 1.0, kr=form.kr if form else 0.0, ks=ks, charge=charge,
+        max_force=scn.robot.max_force or 0.0, ra=av.ra if av else 1.0,
+        tau=av.tau if av else 4.0, kp=av.kp if av else 0.0,
+        field=av.field if av else "rotational",
+        force=[_code(own[0]), _code(own[1])] if own is not None else None,
+        has_leader=lead is not None, leader_fixed=bool(lead.fixed) if lead else False,
+        leader_force=[_code(lead.force[0]), _code(lead.force[1])] if lead else None,
+        dt=scn.run.dt, period=net.control_period, silent_timeout=net.silent_timeout,
+        consensus=net.leader_consensus, max_id=max(ids + [int(robot_id)]),
+        max_peers=int(getattr(net, "max_peers", None) or 0),
+        bounds=plausibility_bounds(scn),
+        outside=[r.id for r in scn.robots if r.force is not None])
+
+
 class RobotRuntime:
-    """One robot: its core Onboard loop, its knowledge of the others, its receive path."""
+    """One robot: the core's robot node, behind the scenario's receive path (impairments)."""
 
     def __init__(self, scn: Scenario, robot_id: int, *, position, velocity=(0.0, 0.0),
                  incarnation: int = 1, impairments: Optional[ImpairmentConfig] = None,
                  leader_state=None, joining: bool = False) -> None:
-
         net = network_of(scn)
         self.scn = scn
         self.id = int(robot_id)
         self.incarnation = int(incarnation) & 0xFFFFFFFF
         self.period = net.control_period
         self.dt = scn.run.dt
-        self.n_sub = max(1, int(round(self.period / self.dt)))
-        self.consensus = net.leader_consensus
         self.silent_timeout = net.silent_timeout
-        spec = next((r for r in scn.robots if r.id == self.id), None)
-        form = scn.formation
-        av = scn.avoidance
-        lead = scn.leader
-        charge = spec.charge if spec else (form.charge if form else 0.0)
-        ks = spec.ks if spec else (form.ks if form else 0.0)
-        own = spec.force if spec else None
-        self.charge = float(charge)
-        self.has_leader = lead is not None
-        self.onboard = _core.Onboard(
-            mass=scn.robot.mass, damping=scn.robot.damping, kd=scn.robot.kd,
-            alpha=form.radius if form else 1.0, kr=form.kr if form else 0.0, ks=ks, charge=charge,
-            max_force=scn.robot.max_force or 0.0, ra=av.ra if av else 1.0,
-            tau=av.tau if av else 4.0, kp=av.kp if av else 0.0,
-            field=av.field if av else "rotational",
-            force=[_code(own[0]), _code(own[1])] if own is not None else None,
-            has_leader=lead is not None, leader_fixed=bool(lead.fixed) if lead else False,
-            leader_force=[_code(lead.force[0]), _code(lead.force[1])] if lead else None,
-            dt=self.dt)
-        self.onboard.set_state(tuple(position), tuple(velocity))
-        if lead is not None:
-            ls = leader_state if leader_state is not None else (lead.position, lead.velocity)
-            self.onboard.set_leader(tuple(ls[0]), tuple(ls[1]))
+        self.has_leader = scn.leader is not None
+        self.node = _core.Node(**node_config(scn, self.id, self.incarnation))
+        self.n_sub = self.node.sub_steps
         if scn.obstacles:
-            self.onboard.set_obstacles(np.array(
+            self.node.set_obstacles(np.array(
                 [[o.center[0], o.center[1], o.half_size[0], o.half_size[1]] for o in scn.obstacles],
                 dtype=np.float64))
-        self.peers = PeerTable(self.id, self.silent_timeout)
+        lead = scn.leader
+        if leader_state is not None:
+            ls = leader_state
+        elif lead is not None:
+            ls = (lead.position, lead.velocity)
+        else:
+            ls = ((0.0, 0.0), (0.0, 0.0))
+        self.node.start(tuple(position), tuple(velocity), tuple(ls[0]), tuple(ls[1]),
+                        bool(joining))
         self.rx = ReceivePath(self.id, impairments)
-        self.seq = 0
-        self.status = codec.STATUS_ACTIVE
-        # A robot that joins a running mission adopts the leader copies it hears first.
-        self.awaiting_leader = bool(joining and self.has_leader and not (lead and lead.fixed))
-        self.join_deadline: Optional[float] = None
-        self.forgotten: list[tuple[float, int, str]] = []  # (time, peer, why)
-        # Our leader copy at our last ticks, to compare peers' copies stamped at them (core).
-        self._lead_hist = _core.LeaderHistory(
-            min(1024, max(2, int(round(2 * self.silent_timeout / self.period)))))
-        self._disagreement = _core.leader_disagreement
         self.flags = 0
 
     # -- inputs ------------------------------------------------------------------------------
     def offer(self, sender: Optional[int], payload: bytes, now: float) -> None:
         """A payload that arrived on the key of robot ``sender`` (None: a key naming no robot)."""
         if sender is None:
-            self.peers.count_reject(codec.Reject.MALFORMED)
+            self.node.receive(payload, 0, now)  # a key naming no robot: counted, not used
             return
         self.rx.offer(sender, payload, now)
 
+    def take_in(self, batches: list, states: list, now: float) -> tuple[int, int]:
+        """Everything that arrived since the last tick, in one call: relay batches (bytes) and
+        direct state messages ((sender or None, bytes)). With no impairment on this receiver
+        the node takes them all in one call; otherwise every record goes through the receive
+        path. Returns (batches, malformed batches)."""
+        if self.rx.transparent:
+            return self.node.take(batches, states, now)
+        n, bad = self.offer_batches(batches, now) if batches else (0, 0)
+        for sid, payload in states:
+            self.offer(sid, payload, now)
+        return n, bad
+
     def offer_batches(self, batches: list, now: float) -> tuple[int, int]:
         """Relay batches (bytes, docs/protocol.md "Relays") that arrived since the last tick.
-        With no impairment on this receiver (nothing to drop, delay or partition) the core takes
-        their records in directly, a whole tick's in one call; otherwise each record goes through
-        the receive path like a direct message. Returns (batches, malformed batches)."""
+        With no impairment on this receiver the node takes their records in directly, a whole
+        tick's in one call; otherwise each record goes through the receive path like a direct
+        message. Returns (batches, malformed batches)."""
         if self.rx.transparent:
-            return self.peers.ingest(batches, now)
+            return self.node.take(batches, [], now)
         seen: set = set()  # a record a second relay brought too
         bad = 0
         own = self.id
@@ -210,20 +306,16 @@ class RobotRuntime:
         flight (latency, reordering), must not bring a ghost back; a new token, a newer
         incarnation, or a message said after the notice (a resumed or re-connected process)
         does (the "dead" rule of the core's PeerTable)."""
-        if alive:
-            self.peers.mark_alive(peer)
-        elif self.peers.mark_dead(peer, now):
-            self.forgotten.append((now, peer, "liveliness"))
+        self.node.presence(int(peer), bool(alive), now)
 
     def control(self, msg: dict, now: float) -> Optional[str]:
-        """Apply an orchestrator command; returns "leave" when the robot should stop."""
+        """Apply an orchestrator command (checked by codec.check_control first); returns "leave"
+        when the robot should stop."""
         cmd = msg.get("cmd")
         if cmd == "freeze":
-            self.onboard.set_frozen(True)
-            self.status = codec.STATUS_FROZEN
+            self.node.set_frozen(True)
         elif cmd == "unfreeze":
-            self.onboard.set_frozen(False)
-            self.status = codec.STATUS_ACTIVE
+            self.node.set_frozen(False)
         elif cmd == "impair":
             self.rx.update(ImpairmentConfig.from_dict(msg["spec"]))
         elif cmd == "partition":
@@ -231,135 +323,78 @@ class RobotRuntime:
         elif cmd == "heal":
             self.rx.heal()
         elif cmd == "leave":
-            self.status = codec.STATUS_LEAVING
+            self.node.leave()
             return "leave"
         return None
 
+    def leave(self) -> None:
+        """Say 'leaving' from the next message on."""
+        self.node.leave()
+
     # -- the tick ------------------------------------------------------------------------------
     def _deliver(self, now: float) -> None:
-        peers = self.peers
-        offer = peers.core.offer  # the core decodes and checks (codec.decode's rules, in C++)
+        if self.rx.transparent:  # (nothing pending in it then)
+            return
+        receive = self.node.receive
         for sender, payload in self.rx.ready(now):
-            offer(payload, sender, now)
-        for pid in peers.expire(now):
-            self.forgotten.append((now, pid, "silent"))
-
-    def _adopt_leader(self, now: float) -> None:
-        """A robot that joined a running mission takes the mean of the active peers' leader
-        copies (each carried forward along its velocity to ``now``) instead of its own stale
-        start. Nothing heard yet: nothing done."""
-        fresh = self.peers.fresh(now)
-        arr = fresh[fresh[:, _F["status"]] == codec.STATUS_ACTIVE][:, _COPY]
-        if not arr.shape[0]:
-            return
-        age = now - arr[:, 4]
-        self.onboard.set_leader((float((arr[:, 0] + arr[:, 2] * age).mean()),
-                                 float((arr[:, 1] + arr[:, 3] * age).mean())),
-                                (float(arr[:, 2].mean()), float(arr[:, 3].mean())))
-        self.awaiting_leader = False
-        self._lead_hist.reset()
-
-    def _agree_on_leader(self, now: float) -> None:
-        """Agreement on the virtual leader (cpp/include/ringleader/agreement.hpp): each active
-        peer's copy, stamped at its tick t_s, is compared with this robot's own copy at the same
-        tick (kept for a while): identical computations differ by exactly zero, so the agreement
-        corrects disagreement only and adds no bias (a copy carried forward along its velocity
-        would lag while the leader accelerates). Our copy then moves by ``leader_consensus`` x
-        the mean difference x n / (n + 1) (the mean over us and the n peers). A copy older than
-        our history is carried forward along its velocity."""
-        if self.awaiting_leader:
-            self._adopt_leader(now)
-            return
-        g = self.consensus
-        if g <= 0.0:
-            return
-        x, y, vx, vy = self.onboard.leader4
-        n, dx, dy, dvx, dvy = self._disagreement(self.peers.core, now, self.period, self._lead_hist,
-                                                 x, y, vx, vy)
-        if n == 0 or (dx == 0.0 and dy == 0.0 and dvx == 0.0 and dvy == 0.0):
-            return  # the copies agree exactly (no obstacle: the same computation)
-        k = g / (n + 1)
-        self.onboard.set_leader((x + k * dx, y + k * dy), (vx + k * dvx, vy + k * dvy))
+            receive(payload, sender, now)
 
     def tick(self, now: float, *, advance: bool = True, wall: float = 0.0) -> bytes:
-        """One control tick at mission time ``now`` (own clock): deliver what is due, update the
-        knowledge, agree on the leader, say our state at ``now`` (returned, to be published),
-        then integrate to ``now + period`` with the held knowledge."""
+        """One control tick at mission time ``now`` (own clock): deliver what the receive path
+        holds for now, then the node's tick (forget the silent, agree on the leader, say our
+        state at ``now`` (returned, to be published), integrate to ``now + period``)."""
         self._deliver(now)
-        if self.has_leader:
-            self._agree_on_leader(now)
-            if self.awaiting_leader:
-                if self.join_deadline is None:
-                    self.join_deadline = now + self.silent_timeout
-                elif now >= self.join_deadline:
-                    self.awaiting_leader = False  # nobody to hear: keep the scenario's leader
-        self.flags |= self.onboard.set_neighbours(self.peers.core.neighbours(now, True))
-        s = self.onboard.state4
-        lead = self.onboard.leader4
-        if self.has_leader:  # our copy at this tick, for comparing peers' copies stamped at it
-            self._lead_hist.record(int(round(now / self.period)), *lead)
-        r = self.onboard.obstacle_radius
-        self.seq = (self.seq + 1) & 0xFFFFFFFF
-        status = self.status
-        if self.awaiting_leader and status == codec.STATUS_ACTIVE:
-            status = codec.STATUS_JOINING
-        msg = codec.encode(self.id, self.incarnation, self.seq, now, s[0], s[1], s[2], s[3],
-                           self.charge, r if r == r else math.inf, lead[0], lead[1], lead[2],
-                           lead[3], status=status, wall=wall)
-        if advance and not self.awaiting_leader:
-            self.flags |= self.onboard.advance(self.n_sub, now)
+        msg, st = self.node.tick(now, advance, wall)
+        self.flags |= st
         return msg
 
     def lagging(self, now: float, max_age: float, window: float) -> int:
         """How many known peers are behind at ``now`` but keeping up: their last state, after
         taking in what is due, is older than ``max_age`` and no older than ``window`` (the
-        core's ``PeerTable.lagging``). A robot catching up waits for these (agent.py)."""
+        core's ``PeerTable::lagging``). A robot catching up waits for these (agent.py)."""
         self._deliver(now)
-        return self.peers.core.lagging(now, max_age, window)
+        return self.node.lagging(now, max_age, window)
 
     def catch_up_leader(self, t: float) -> None:
         """A robot whose first tick comes at t > 0 (it heard the start late) brings its copy of
         the leader from the common start at 0 to t, as every other copy has run, without moving
         itself (no team knowledge yet: no feedback)."""
-        if not self.has_leader or t <= 0.0 or self.awaiting_leader:
-            return
-        s = self.onboard.state
-        was = self.onboard.frozen
-        self.onboard.set_frozen(True)
-        self.onboard.advance(int(round(t / self.dt)), 0.0)
-        self.onboard.set_frozen(was)
-        self.onboard.set_state((float(s[0]), float(s[1])), (float(s[2]), float(s[3])))
+        self.node.catch_up_leader(t)
 
     def stand_still(self) -> None:
         """After a hang (SIGSTOP): the robot did not move meanwhile."""
-        s = self.onboard.state
-        self.onboard.set_state((float(s[0]), float(s[1])), (0.0, 0.0))
+        self.node.stand_still()
 
     @property
-    def ages(self) -> np.ndarray:
-        """Age (own clock - sender's stamp) of every neighbour state used at a tick, in order."""
-        return self.peers.core.ages()
+    def state4(self) -> tuple:
+        """(x, y, vx, vy) of the robot now."""
+        return self.node.state4
 
     def stats(self, now: float) -> dict:
-        a = self.ages
+        """JSON-able statistics (fixed size: histograms and the last forgettings, not logs)."""
+        ns = self.node.stats()
         rx = self.rx.stats()
-        for sid, n in self.peers.batch_arrivals().items():  # records that skipped the path
+        peers = self.node.peers()
+        for sid, n in batch_arrivals_of(peers).items():  # records that skipped the path
             c = rx.setdefault(f"{sid}->{self.id}", dict.fromkeys(rx_counters(), 0))
             c["offered"] += n
             c["delivered"] += n
+        n_age = ns["age_samples"]
+        why = {"expired": "silent"}
         return {
             "id": self.id,
             "incarnation": self.incarnation,
-            "sent": self.seq,
+            "sent": self.node.seq,
             "receive_path": rx,
-            "peers": self.peers.stats(now),
-            "forgotten": [{"t": t, "peer": p, "why": w} for t, p, w in self.forgotten],
-            "age_p50": float(np.percentile(a, 50)) if a.size else None,
-            "age_p99": float(np.percentile(a, 99)) if a.size else None,
-            "age_samples": int(a.size),
+            "peers": table_stats(self.id, self.node.live, self.node.counters(), peers, now),
+            "forgotten": [{"t": t, "peer": p, "why": why.get(w, w)}
+                          for t, p, w in self.node.forgotten()],
+            "age_p50": ns["age_p50_periods"] * self.period if n_age else None,
+            "age_p99": ns["age_p99_periods"] * self.period if n_age else None,
+            "age_samples": n_age,
             # ages in whole control periods (stamps are tick times): {periods: count}, so that
             # percentiles over many robots can be pooled exactly
-            "age_periods": {str(k): int(v) for k, v in zip(*np.unique(
-                np.rint(a / self.period).astype(np.int64), return_counts=True))},
+            "age_periods": dict(ns["age_periods"]),
+            "leader": {"outliers": ns["leader_outliers"], "updates": ns["leader_updates"]},
             "status_flags": int(self.flags),
         }

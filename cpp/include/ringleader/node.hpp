@@ -66,6 +66,7 @@ struct NodeParams {
   double silent_timeout = 1.0;         ///< a peer silent this long is forgotten (receiver s)
   double consensus = 0.1;              ///< leader agreement gain, 0..1 (0: none)
   int max_id = 65535;                  ///< ids above are not of this mission (kForeign)
+  int max_peers = 0;                   ///< peers kept at most (0: MaxPeers); more: kCapacity
   PlausibilityBounds bounds{};
   std::array<std::uint16_t, static_cast<std::size_t>(kMaxOutside)> outside{};
   int n_outside = 0;
@@ -85,7 +86,7 @@ inline Status validate(const NodeParams<S>& p) {
       b.max_speed > 0.0 && b.max_charge >= 0.0 && b.stamp_tolerance >= 0.0 &&
       b.leader_tolerance > 0.0 && !std::isnan(b.extent + b.max_speed + b.max_charge +
                                               b.stamp_tolerance + b.leader_tolerance) &&
-      p.n_outside >= 0 && p.n_outside <= kMaxOutside && p.leader.kp >= S(0) &&
+      p.n_outside >= 0 && p.n_outside <= kMaxOutside && p.leader.kp >= S(0) && p.max_peers >= 0 &&
       std::isfinite(static_cast<double>(p.leader.kp)) &&
       std::llround(p.period / static_cast<double>(p.dt)) >= 1 &&
       std::llround(p.period / static_cast<double>(p.dt)) <= 1000000;
@@ -146,7 +147,8 @@ class Node {
   /// Back to the last start(): peers, leader history, latches, statistics and sequence numbers
   /// forgotten (as at power-on; ruckig's reset()).
   void reset() {
-    table_.reset(p_.id, p_.silent_timeout, p_.max_id);
+    table_.reset(p_.id, p_.silent_timeout, p_.max_id,
+                 p_.max_peers < MaxPeers ? p_.max_peers : MaxPeers);
     hist_.reset(history_depth());
     loop_.reset();
     loop_.set_frozen(false);

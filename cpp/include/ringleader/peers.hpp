@@ -77,16 +77,20 @@ class PeerTable {
   PeerTable(int self_id, double silent_timeout) { reset(self_id, silent_timeout); }
 
   /// Forget everything. silent_timeout (receiver seconds) must be > 0 and finite (else 1 s is
-  /// used and false returned); ids above max_id (1..65535) are kForeign.
-  bool reset(int self_id, double silent_timeout, int max_id = 65535) {
+  /// used and false returned); ids above max_id (1..65535) are kForeign; at most max_peers
+  /// (1..Capacity; 0: Capacity) slots are used.
+  bool reset(int self_id, double silent_timeout, int max_id = 65535, int max_peers = 0) {
     *this = PeerTable();
     self_id_ = self_id;
-    const bool ok = silent_timeout > 0.0 && silent_timeout < 1e9 && max_id >= 1 && max_id <= 65535;
+    const bool ok = silent_timeout > 0.0 && silent_timeout < 1e9 && max_id >= 1 &&
+                    max_id <= 65535 && max_peers >= 0 && max_peers <= Capacity;
     silent_ = (silent_timeout > 0.0 && silent_timeout < 1e9) ? silent_timeout : 1.0;
     max_id_ = (max_id >= 1 && max_id <= 65535) ? max_id : 65535;
+    limit_ = (max_peers >= 1 && max_peers <= Capacity) ? max_peers : Capacity;
     return ok;
   }
   int max_id() const { return max_id_; }
+  int max_peers() const { return limit_; }
 
   int self_id() const { return self_id_; }
   double silent_timeout() const { return silent_; }
@@ -369,7 +373,7 @@ class PeerTable {
   // A slot for a new id: a free one, else the one forgotten longest ago (never a live peer).
   Peer* insert(std::uint16_t id) {
     std::uint16_t s;
-    if (used_ < Capacity) {
+    if (used_ < limit_) {
       s = static_cast<std::uint16_t>(used_);
     } else {
       int best = -1;
@@ -411,6 +415,7 @@ class PeerTable {
   std::uint64_t forget_n_ = 0;
   int forget_head_ = 0;  // next slot of forget_log_
   int max_id_ = 65535;
+  int limit_ = Capacity;  // slots in use at most (max_peers)
   wire::Verdict last_ = wire::Verdict::kAccepted;
 };
 

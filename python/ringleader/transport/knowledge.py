@@ -31,7 +31,7 @@ import numpy as np
 
 from .codec import Reject, STATUS_ACTIVE, State, encode
 
-__all__ = ["PeerTable", "FRESH_COLUMNS"]
+__all__ = ["PeerTable", "FRESH_COLUMNS", "table_stats", "batch_arrivals_of"]
 
 #: Columns of :meth:`PeerTable.fresh` (float64).
 FRESH_COLUMNS = ("id", "incarnation", "seq", "status", "t", "x", "y", "vx", "vy", "q", "r_min",
@@ -168,29 +168,43 @@ class PeerTable:
     def batch_arrivals(self) -> dict[int, int]:
         """{sender: records that came through ingest} (the receive path's per-link counters for
         records that skipped it)."""
-        return {i: v[7] for i, v in self._t.peers().items() if v[7]}
+        return batch_arrivals_of(self._t.peers())
 
     def stats(self, now: Optional[float] = None) -> dict:
         """JSON-able: totals, rejections by reason, forgettings by reason, per-peer counters."""
         if now is None:
             now = self.last_now
-        c = self._t.counters()
-        rejected = dict(c["rejected"])
-        for k, v in self._other.items():
-            rejected[k] = rejected.get(k, 0) + v
-        peers = {}
-        for i, (acc, rep, rst, inc, seq, live, rec, _arr, has) in sorted(self._t.peers().items()):
-            if has:
-                peers[str(i)] = {"accepted": acc, "replayed": rep, "restarts": rst,
-                                 "incarnation": inc, "seq": seq, "live": live,
-                                 "age": (now - rec) if live else None}
-        return {
-            "self_id": self.self_id,
-            "known": len(self._t),
-            "accepted": c["accepted"],
-            "rejected": dict(sorted(rejected.items())),
-            "forgotten": dict(sorted(c["forgotten"].items())),
-            "relay": {"batches": c["batches"], "malformed_batches": c["bad_batches"],
-                      "duplicates_skipped": c["relay_duplicates"]},
-            "peers": peers,
-        }
+        return table_stats(self.self_id, len(self._t), self._t.counters(), self._t.peers(), now,
+                           self._other)
+
+
+def batch_arrivals_of(peers: dict) -> dict[int, int]:
+    """{sender: records that came through relay batches} from a core table's peers()."""
+    return {i: v[7] for i, v in peers.items() if v[7]}
+
+
+def table_stats(self_id: int, known: int, c: dict, peer_rows: dict, now: float,
+                other: Optional[dict] = None) -> dict:
+    """JSON-able statistics of a core peer table (its counters() and peers(); the Node's and the
+    PeerTable's are the same): totals, rejections by reason, forgettings by reason, per peer."""
+    rejected = dict(c["rejected"])
+    for k, v in (other or {}).items():
+        rejected[k] = rejected.get(k, 0) + v
+    peers = {}
+    for i, row in sorted(peer_rows.items()):
+        acc, rep, rst, inc, seq, live, rec, _arr, has, takeovers = row
+        if has:
+            peers[str(i)] = {"accepted": acc, "replayed": rep, "restarts": rst,
+                             "takeovers": takeovers, "incarnation": inc, "seq": seq,
+                             "live": live, "age": (now - rec) if live else None}
+    return {
+        "self_id": self_id,
+        "known": known,
+        "accepted": c["accepted"],
+        "rejected": dict(sorted(rejected.items())),
+        "forgotten": dict(sorted(c["forgotten"].items())),
+        "takeovers": c.get("takeovers", 0),
+        "relay": {"batches": c["batches"], "malformed_batches": c["bad_batches"],
+                  "duplicates_skipped": c["relay_duplicates"]},
+        "peers": peers,
+    }
