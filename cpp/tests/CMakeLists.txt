@@ -26,15 +26,26 @@ foreach(src ${RINGLEADER_TEST_SOURCES})
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
 
-# The same kernel test compiled for this machine's CPU, so the AVX-512 path (if the CPU has it)
-# is checked against the portable loop; the generic build above checks the portable path alone.
+# The same kernel test compiled for this machine's CPU, so that the AVX-512 kernel (if the CPU
+# has it) is checked against the test's scalar reference too; the generic build above checks the
+# portable loop against it. When -march=native targets AVX-512F, the test is told to expect the
+# kernel (--expect-avx512) and fails if it is not compiled in.
 include(CheckCXXCompilerFlag)
+include(CheckCXXSourceCompiles)
 check_cxx_compiler_flag(-march=native RINGLEADER_HAS_MARCH_NATIVE)
 if(RINGLEADER_HAS_MARCH_NATIVE)
+  set(CMAKE_REQUIRED_FLAGS -march=native)
+  check_cxx_source_compiles("#ifndef __AVX512F__\n#error no AVX-512F\n#endif\nint main() { return 0; }"
+                            RINGLEADER_MARCH_NATIVE_AVX512F)
+  unset(CMAKE_REQUIRED_FLAGS)
   add_executable(test_pairs_native_cpu test_pairs_native.cpp)
   target_link_libraries(test_pairs_native_cpu PRIVATE ringleader::core ringleader_fast)
   target_compile_options(test_pairs_native_cpu PRIVATE -march=native -Wall -Wextra -Wpedantic -Werror)
-  add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu)
+  if(RINGLEADER_MARCH_NATIVE_AVX512F)
+    add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu --expect-avx512)
+  else()
+    add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu)
+  endif()
 endif()
 
 # --- The embedded profile, checked on the host ----------------------------------------------

@@ -1,19 +1,86 @@
-// The dispatched all-pairs kernel of eq. (6) (AVX-512, each pair once, when this build targets
-// it) agrees with the portable loop, for double and float, for sizes around the vector width,
-// with near-coincident and coincident robots (the softening floor) included.
+// The all-pairs charge sum of eq. (6), checked against an independent reference: a plain scalar
+// double-precision loop over the ordered pairs written below (not the stepper's code), for double
+// and float, for sizes around the AVX-512 kernel's vector width (8) and row block (6), with
+// near-coincident and coincident robots (the softening floor and the stepper's separation of
+// robots closer than min_distance) included.
+//
+// Kernels compared with the reference:
+//   - the portable loop (Stepper::sum_repulsion_portable), always, double and float;
+//   - the dispatched sum (Stepper::sum_repulsion, what step() uses): the AVX-512 kernel for double
+//     when this build targets AVX-512F (RINGLEADER_HAVE_AVX512_PAIRS), the portable loop otherwise.
+// The program prints which kernels it compared and fails if it compared none. With the argument
+// --expect-avx512 (given by CMake to the -march=native build on a CPU with AVX-512F) it also fails
+// if the AVX-512 kernel is not compiled in, so that path cannot silently drop out of the test.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <limits>
+#include <type_traits>
+#include <vector>
 
 #include "check.hpp"
 #include "ringleader/stepper.hpp"
 
 using namespace ringleader;
 
+namespace {
+
+constexpr double kKr = 10.0;  // repulsion gain kr of eq. (6), nondimensional
+
+/// One robot as the reference sees it: position, charge and id, in double.
+struct Body {
+  double x, y, q;
+  int id;
+};
+
+/// The reference push on every robot: for each ordered pair (k, i), i != k,
+///   f_k += kr q_k q_i (p_k - p_i) / max(r^2, md^2)^{3/2}                      (eq. 6, softened)
+/// and, for a pair closer than min_distance md, the stepper's separation along x (stepper.hpp,
+/// separate_coincident): f_k.x += s kr q_k q_i / md^2, s = +1 if id_k > id_i else -1.
+/// mag_k is the sum of the magnitudes of robot k's terms (the scale its rounding error is
+/// measured against, so that cancellation or another robot's huge push hides nothing).
+/// Also the least unsoftened squared pair distance (+inf with fewer than two robots).
+void reference(const std::vector<Body>& b, double md, std::vector<double>& fx,
+               std::vector<double>& fy, std::vector<double>& mag, double& min_r2) {
+  const std::size_t n = b.size();
+  const double md2 = md * md;
+  fx.assign(n, 0.0);
+  fy.assign(n, 0.0);
+  mag.assign(n, 0.0);
+  min_r2 = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == k) continue;
+      const double dx = b[k].x - b[i].x;
+      const double dy = b[k].y - b[i].y;
+      const double r2 = dx * dx + dy * dy;
+      if (r2 < min_r2) min_r2 = r2;
+      const double r2s = r2 > md2 ? r2 : md2;
+      const double c = kKr * b[k].q * b[i].q / (r2s * std::sqrt(r2s));
+      fx[k] += c * dx;
+      fy[k] += c * dy;
+      mag[k] += c * std::sqrt(r2);
+      if (r2 < md2) {
+        const double sep = kKr * b[k].q * b[i].q / md2;
+        fx[k] += (b[k].id > b[i].id ? 1.0 : -1.0) * sep;
+        mag[k] += sep;
+      }
+    }
+  }
+}
+
+struct Worst {
+  double force = 0;     // max_k |f_k - f_ref_k| / mag_k
+  double min_r2 = 0;    // |least r^2 - reference| / reference
+  int cases = 0;
+};
+
+/// A world of n robots at pseudo-random places in [0, spread)^2 (charges in [1, 10)), plus, with
+/// crowd, one robot 1e-4 from robot 1 and one exactly on robot 2 (both closer than min_distance).
 template <class S>
-double worst_rel(int n, S spread, bool crowd) {
-  Stepper<S> w;
+void make_world(int n, S spread, bool crowd, Stepper<S>& w, std::vector<Body>& bodies) {
   WorldParams<S> p;
-  p.formation.kr = S(10);
+  p.formation.kr = S(kKr);
   p.leader.fixed = true;
   CHECK(w.configure(p) == kOk);
   unsigned seed = 12345u + unsigned(n);
@@ -21,42 +88,110 @@ double worst_rel(int n, S spread, bool crowd) {
     seed = seed * 1664525u + 1013904223u;
     return S((seed >> 8) & 0xffff) / S(65536);
   };
-  for (int i = 0; i < n; ++i)
-    CHECK(w.add_robot(i + 1, Vec2<S>(spread * rnd(), spread * rnd()), Vec2<S>::Zero(),
-                      S(1) + S(9) * rnd(), S(1)) == kOk);
-  if (crowd && n >= 2) {
-    CHECK(w.add_robot(n + 1, w.state(0).p + Vec2<S>(S(1e-4), S(0)), Vec2<S>::Zero(), S(2), S(1)) == kOk);
-    CHECK(w.add_robot(n + 2, w.state(1).p, Vec2<S>::Zero(), S(3), S(1)) == kOk);
+  auto add = [&](int id, Vec2<S> at, S q) {
+    CHECK(w.add_robot(id, at, Vec2<S>::Zero(), q, S(1)) == kOk);
+    bodies.push_back({double(at.x()), double(at.y()), double(q), id});
+  };
+  for (int i = 0; i < n; ++i) {
+    const S x = spread * rnd(), y = spread * rnd();
+    add(i + 1, Vec2<S>(x, y), S(1) + S(9) * rnd());
   }
-  Stepper<S> v = w;
-  w.sum_repulsion();
-  v.sum_repulsion_portable();
-  double scale = 0, worst = 0;
-  for (int k = 0; k < w.size(); ++k) scale = std::fmax(scale, double(v.repulsion(k).norm()));
-  for (int k = 0; k < w.size(); ++k)
-    worst = std::fmax(worst, double((w.repulsion(k) - v.repulsion(k)).norm()) / (scale + 1e-300));
-  CHECK(w.last_min_pair_d2() == v.last_min_pair_d2());
-  return worst;
+  if (crowd && n >= 2) {
+    add(n + 1, w.state(0).p + Vec2<S>(S(1e-4), S(0)), S(2));
+    add(n + 2, w.state(1).p, S(3));
+  }
+  CHECK(w.size() == int(bodies.size()));
+  for (int k = 0; k < w.size(); ++k) CHECK(w.id(k) == bodies[std::size_t(k)].id);
 }
+
+/// Compare the stepper's repulsion buffers (after one of its sums) with the reference.
+template <class S>
+void compare(const Stepper<S>& w, const std::vector<double>& fx, const std::vector<double>& fy,
+             const std::vector<double>& mag, double ref_min_r2, Worst& worst) {
+  for (int k = 0; k < w.size(); ++k) {
+    const auto u = std::size_t(k);
+    const Vec2<S> f = w.repulsion(k);
+    CHECK(std::isfinite(double(f.x())) && std::isfinite(double(f.y())));
+    const double diff = std::hypot(double(f.x()) - fx[u], double(f.y()) - fy[u]);
+    const double inf = std::numeric_limits<double>::infinity();
+    const double rel = mag[u] > 0 ? diff / mag[u] : (diff > 0 ? inf : 0.0);
+    worst.force = std::fmax(worst.force, rel);
+  }
+  const double got = double(w.last_min_pair_d2());
+  if (std::isinf(ref_min_r2)) {
+    CHECK(std::isinf(got));
+  } else {
+    worst.min_r2 = std::fmax(worst.min_r2, std::fabs(got - ref_min_r2) / ref_min_r2);
+  }
+  ++worst.cases;
+}
+
+int kernels_compared = 0;
 
 template <class S>
 void run(const char* name, double tol) {
-  double worst = 0;
-  for (int n : {1, 2, 3, 7, 8, 9, 15, 16, 17, 33, 100, 257})
-    for (bool crowd : {false, true}) worst = std::fmax(worst, worst_rel<S>(n, S(10), crowd));
-  CHECK(worst <= tol);
-  std::printf("[%s] dispatched vs portable kernel: worst relative difference %.3g (avx512 path: %s)\n",
-              name, worst,
+  Worst portable, dispatched;
+  for (int n : {1, 2, 3, 5, 6, 7, 8, 9, 12, 13, 15, 16, 17, 33, 100, 257})
+    for (bool crowd : {false, true}) {
+      Stepper<S> w;
+      std::vector<Body> bodies;
+      make_world<S>(n, S(10), crowd, w, bodies);
+      std::vector<double> fx, fy, mag;
+      double min_r2 = 0;
+      reference(bodies, double(w.params().formation.min_distance), fx, fy, mag, min_r2);
+      Stepper<S> v = w;
+      v.sum_repulsion_portable();
+      compare(v, fx, fy, mag, min_r2, portable);
+      w.sum_repulsion();
+      compare(w, fx, fy, mag, min_r2, dispatched);
+    }
 #if defined(RINGLEADER_HAVE_AVX512_PAIRS)
-              "yes"
+  const bool avx = std::is_same_v<S, double>;
 #else
-              "no"
+  const bool avx = false;
 #endif
-  );
+  const char* what = avx ? "AVX-512 kernel" : "portable loop";
+  CHECK(portable.cases > 0 && dispatched.cases > 0);
+  CHECK(portable.force <= tol && portable.min_r2 <= tol);
+  CHECK(dispatched.force <= tol && dispatched.min_r2 <= tol);
+  std::printf("[%s] portable loop vs scalar double reference: %d worlds, worst relative "
+              "error %.3g (force), %.3g (least r^2); tolerance %.0e\n",
+              name, portable.cases, portable.force, portable.min_r2, tol);
+  std::printf("[%s] dispatched sum (%s) vs scalar double reference: %d worlds, worst relative "
+              "error %.3g (force), %.3g (least r^2); tolerance %.0e\n",
+              name, what, dispatched.cases, dispatched.force, dispatched.min_r2, tol);
+  kernels_compared += (portable.cases > 0) + (avx && dispatched.cases > 0);
 }
 
-int main() {
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool expect_avx512 = false;
+  for (int a = 1; a < argc; ++a) {
+    if (std::strcmp(argv[a], "--expect-avx512") == 0) {
+      expect_avx512 = true;
+    } else {
+      std::printf("unknown argument %s (the one argument is --expect-avx512)\n", argv[a]);
+      return 2;
+    }
+  }
+  // Tolerances, relative to the sum of a robot's term magnitudes. Measured (GCC 12, this
+  // machine): double 1.3e-15 (portable), 1.5e-15 (AVX-512); float 2.2e-7 (CMake build), 6.1e-7
+  // (-march=native without -DNDEBUG: other contractions). A kernel off by one part in 1e3, or the
+  // AVX-512 kernel with one Newton step instead of two (6.6e-9), fails.
   run<double>("double", 1e-12);
-  run<float>("float", 1e-6);
+  run<float>("float", 5e-6);
+#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
+  const bool have_avx512 = true;
+#else
+  const bool have_avx512 = false;
+#endif
+  std::printf("kernels compared with the reference: portable loop (double, float)%s\n",
+              have_avx512 ? ", AVX-512 kernel (double)" : "; AVX-512 kernel not compiled in");
+  CHECK(kernels_compared >= (have_avx512 ? 3 : 2));
+  if (expect_avx512 && !have_avx512)
+    std::printf("--expect-avx512: this build targets AVX-512F, yet the AVX-512 kernel is not "
+                "compiled in (RINGLEADER_HAVE_AVX512_PAIRS undefined)\n");
+  CHECK(!expect_avx512 || have_avx512);
   TEST_MAIN_END();
 }
