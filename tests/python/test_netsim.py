@@ -61,10 +61,11 @@ def test_an_impair_event_changes_the_links_from_then_on(tmp_path):
                if a < b)
     assert max(d[:4]) - min(d[:4]) < 0.01 * d[0]  # four equal sides ...
     assert d[4] == pytest.approx(d[0] * 2 ** 0.5, rel=0.01)  # ... and two equal diagonals
-    for s in res.network["robots"]:
-        if s["id"] != 5:
-            assert s["receive_path"]["5->%d" % s["id"]]["dropped_loss"] > 250
-            assert any(f["peer"] == 5 for f in s["forgotten"])
+    others = [s for s in res.network["robots"] if s["id"] != 5]
+    assert sorted(s["id"] for s in others) == [1, 2, 3, 4]
+    for s in others:
+        assert s["receive_path"]["5->%d" % s["id"]]["dropped_loss"] > 250
+        assert any(f["peer"] == 5 for f in s["forgotten"])
 
 
 def test_a_partition_splits_and_the_heal_reunites(tmp_path):
@@ -72,9 +73,12 @@ def test_a_partition_splits_and_the_heal_reunites(tmp_path):
           '[[events]]\nt = 6.0\naction = "heal"')
     p = scenario(tmp_path, "part", n=4, t_end=12.0, events=ev)
     res = simulate(load_scenario(p))
-    for s in res.network["robots"]:
-        assert sum(1 for f in s["forgotten"] if f["why"] == "silent") == 2
-    assert _final(res)["final_side_spread"] < 0.02
+    robots = res.network["robots"]
+    assert sorted(s["id"] for s in robots) == [1, 2, 3, 4]
+    for s in robots:  # each forgets the other group (silent), and only it
+        other = [3, 4] if s["id"] in (1, 2) else [1, 2]
+        assert sorted(f["peer"] for f in s["forgotten"] if f["why"] == "silent") == other
+    assert _final(res)["final_side_spread"] < 0.02  # without the heal: 2.0 (two 2-gons)
 
 
 def test_stop_and_resume_a_hung_robot_is_forgotten_then_comes_back(tmp_path):
@@ -82,29 +86,109 @@ def test_stop_and_resume_a_hung_robot_is_forgotten_then_comes_back(tmp_path):
           '[[events]]\nt = 6.0\naction = "resume"\nrobot = 4')
     p = scenario(tmp_path, "stop", n=4, t_end=14.0, events=ev)
     res = simulate(load_scenario(p))
-    for s in res.network["robots"]:
-        if s["id"] != 4:
-            t = [f["t"] for f in s["forgotten"] if f["peer"] == 4]
-            assert t and 3.9 < t[0] < 4.2  # silent for silent_timeout = 1 s
-            assert s["peers"]["peers"]["4"]["live"]  # and known again after the resume
+    others = [s for s in res.network["robots"] if s["id"] != 4]
+    assert sorted(s["id"] for s in others) == [1, 2, 3]
+    for s in others:
+        t = [f["t"] for f in s["forgotten"] if f["peer"] == 4]
+        assert t and 3.9 < t[0] < 4.2  # silent for silent_timeout = 1 s
+        assert s["peers"]["peers"]["4"]["live"]  # and known again after the resume
     assert _final(res)["final_side_spread"] < 0.02
 
 
-def test_clock_skew_shifts_a_leader_copy_and_the_agreement_bounds_it(tmp_path):
+def test_clock_skew_shifts_a_leader_copy_by_the_leader_speed_times_the_skew(tmp_path):
+    skew = 0.2  # s: robot 2's clock is ahead by this much
     p = scenario(tmp_path, "skew", n=4, t_end=12.0, leader='force = ["8", "0"]',
-                 network='[network.skew]\n"2" = 0.2')
+                 network=f'[network.skew]\n"2" = {skew}')
     res = simulate(load_scenario(p))
-    spread = max(s for _, s in res.network["leader_copy_spread"])
-    # a 0.2 s skew at the leader's speed 0.8 would put the copy 0.16 off; the agreement pulls
-    # it toward the others' copies, so the spread is smaller, yet not zero
-    assert 0.0 < spread < 0.16
+    ids, _pos, vel, _st = res.traj.at(res.t_end)
+    v = float(np.linalg.norm(vel[ids == 0][0]))  # the leader's speed (0.8 = 8 / (B + kd))
+    spread = [s for t, s in res.network["leader_copy_spread"] if t >= 1.0]
+    assert len(spread) > 500  # a sample every control period
+    # robot 2's copy is v x skew ahead of the three others' (as the observer sees it, at true
+    # time), so the greatest distance of a copy from the mean of the four is 3/4 of that.
+    # The agreement does not change it: each heard copy is compared with one's own copy at the
+    # sender's stamp, in the sender's clock, so a skew is invisible to it (measured: the same
+    # spread, 0.1200, with leader_consensus = 0.1 and = 0; the agreement is tested below).
+    # Measured 0.11994 .. 0.12001 for t >= 1 s.
+    assert min(spread) == pytest.approx(0.75 * v * skew, rel=0.01)
+    assert max(spread) == pytest.approx(0.75 * v * skew, rel=0.01)
     assert _final(res)["final_side_spread"] < 0.10  # still a (moving, sheared) square
+
+
+AGREE = """name = "agree"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+max_force = 20.0
+[formation]
+radius = 3.0
+ks = 100.0
+kr = 10.0
+charge = 10.0
+[leader]
+position = [4.0, 5.0]
+force = ["8", "8"]
+[avoidance]
+ra = 1.0
+kp = 10.0
+tau = 4.0
+field = "rotational"
+[[obstacles]]
+center = [23.0, 27.0]
+half_size = [3.0, 2.0]
+[network]
+control_period = 0.02
+silent_timeout = 1.0
+loss = 0.2
+latency = "20ms"
+seed = 2
+leader_consensus = {consensus}
+[run]
+t_end = 60.0
+"""
+
+
+def test_the_leader_agreement_pulls_the_copies_together_at_an_obstacle(tmp_path):
+    # The demo's six robots past its obstacle, 20 % loss, 20 ms latency: near the obstacle each
+    # robot's leader feedback (IV-B) uses its own view of the team, so the copies drift apart;
+    # the agreement (leader_consensus = 0.1) is run against the same scenario without it (0).
+    # Measured over seeds 1..20 (netsim, 0.7 s a run): the time-mean spread 4.0e-4 .. 9.7e-4
+    # with the agreement, 6.5e-3 .. 1.2e-2 without, a factor 8.0 .. 25.7 (seed 2: 18.0); at
+    # t_end (the obstacle behind) <= 5.1e-14 with it, 8.9e-3 .. 3.3e-2 without. The maximum is
+    # not asserted: in 3 of the 20 seeds a transient peak was higher with the agreement.
+    robots = "\n".join(f"[[robots]]\nposition = [{x}, {y}]"
+                       for x, y in ((5, 5), (2, 4), (4, 4), (5, 1), (3, 7), (6, 3)))
+    spread = {}
+    for g in ("0.1", "0"):
+        p = tmp_path / f"agree{g}.toml"
+        p.write_text(AGREE.format(consensus=g) + robots + "\n")
+        res = simulate(load_scenario(p))
+        spread[g] = np.array([s for _t, s in res.network["leader_copy_spread"]])
+        assert len(spread[g]) == 3001  # a sample every control period, t = 0 .. 60
+    on, off = spread["0.1"], spread["0"]
+    assert off[-1] > 5e-3  # without the agreement the copies stay apart: there is a disagreement
+    assert on.mean() < off.mean() / 4  # the agreement cuts the mean spread by 4x at least ...
+    assert on[-1] < 1e-6  # ... and once the obstacle is behind, the copies agree (to rounding)
 
 
 def test_restart_in_the_network_mode_has_no_ghost(tmp_path):
     ev = '[[events]]\nt = 4.0\naction = "restart"\nrobot = 2'
     p = scenario(tmp_path, "restart", n=4, t_end=12.0, leader='force = ["4", "0"]', events=ev)
     res = simulate(load_scenario(p))
-    for t, ids, *_ in res.traj.samples():
-        assert np.sum(ids > 0) <= 4
+    samples = list(res.traj.samples())
+    assert len(samples) == 601  # a sample every control period
+    for t, ids, *_ in samples:
+        assert sorted(ids[ids > 0].tolist()) == [1, 2, 3, 4]
+    # the restart did happen: the old robot 2 stopped, the new one (incarnation 2) runs ...
+    stats = res.network["robots"]
+    assert sorted((s["id"], s["incarnation"]) for s in stats) == [
+        (1, 1), (2, 1), (2, 2), (3, 1), (4, 1)]
+    for s in (s for s in stats if s["id"] != 2):
+        # ... each other robot forgot the old one when its token went (t = 4), refused the old
+        # one's message in flight then ("dead": no ghost), and took the new one as a restart
+        assert [(f["peer"], f["why"]) for f in s["forgotten"]] == [(2, "liveliness")]
+        assert s["peers"]["rejected"].get("dead", 0) >= 1
+        known = s["peers"]["peers"]["2"]
+        assert known["incarnation"] == 2 and known["live"] and known["restarts"] == 1
     assert _final(res)["final_side_spread"] < 0.05
