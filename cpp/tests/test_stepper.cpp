@@ -95,6 +95,7 @@ long run_to_rest(Stepper<S>& w, long cap) {
 template <class S>
 void check_polygon(const Stepper<S>& w, double R, const char* what) {
   const int n = w.size();
+  CHECK(n >= 2);  // else the loops below check nothing
   const double rtol = is_double<S>() ? 1e-6 : 1e-4;
   const Vec2<S> c = w.leader_state().p;
   std::vector<double> ang;

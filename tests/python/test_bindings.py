@@ -92,6 +92,7 @@ def test_float_and_double_worlds_agree_on_example_1():
             w.add_robot(i + 1, p, charge=10.0, ks=1.0)
         w.step(5000)
         out.append(w.positions())
+    assert out[0].shape == out[1].shape == (4, 2)
     assert np.allclose(out[0], out[1], rtol=0, atol=1e-3)
 
 
@@ -117,7 +118,7 @@ def test_controller_survives_garbage_neighbours_without_nan():
     nb = np.array([[math.nan, 1.0, 10.0], [math.inf, 0.0, 10.0], [1.0, 1.0, math.nan],
                    [4.0, 0.0, 10.0]])
     f, status = c.update([3.0, 0.0], [0.0, 0.0], 0.0, [0.0, 0.0], nb)
-    assert np.all(np.isfinite(f))
+    assert f.shape == (2,) and np.all(np.isfinite(f))
     assert status & _core.STATUS_FLAGS["nonfinite_input"]
     with pytest.raises(ValueError):
         c.update([3.0, 0.0], [0.0, 0.0], 0.0, [0.0, 0.0], np.zeros((2, 2)))
@@ -136,7 +137,7 @@ def test_world_releases_nothing_nan_with_robots_at_one_point(max_force):
     w.add_robot(3, [0.0, 0.0], charge=10.0, ks=100.0)  # exactly at the fixed centre
     w.step(2000)
     snap = w.snapshot()
-    assert np.all(np.isfinite(snap))
+    assert snap.shape == (4, 5) and np.all(np.isfinite(snap))  # the leader and three robots
     p = snap[1:, :2]
     d = [np.hypot(*(p[i] - p[j])) for i in range(3) for j in range(i)]
     assert min(d) > 0.5  # separated, deterministically

@@ -103,7 +103,7 @@ def test_bytecode_of_a_binary_expression_is_postfix():
 
 def test_code_is_a_tuple_of_int_float_pairs():
     e = compile_expr("3*x + sin(t)")
-    assert isinstance(e.code, tuple)
+    assert isinstance(e.code, tuple) and len(e.code) == 6  # 3 x * t sin +
     for op, arg in e.code:
         assert type(op) is int and type(arg) is float
 

@@ -202,6 +202,7 @@ def test_randomized_replay_property():
         got = pt.get(m.id)
         if got is not None:
             assert (got.incarnation, got.seq) == last[m.id]
+    assert last == {2: (3, 59), 3: (3, 59)}  # the newest of each peer was accepted (not vacuous)
 
 
 def test_silent_timeout_must_be_positive():

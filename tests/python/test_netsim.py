@@ -35,6 +35,7 @@ def test_no_impairment_matches_the_centralized_stepper_at_rest(tmp_path):
     import dataclasses
 
     central = _final(simulate(dataclasses.replace(load_scenario(p), network=None)))
+    assert len(net["final_sides"]) == len(central["final_sides"]) == 5
     np.testing.assert_allclose(np.sort(net["final_sides"]), np.sort(central["final_sides"]),
                                rtol=1e-4)
 

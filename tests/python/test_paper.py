@@ -122,5 +122,8 @@ def test_halving_dt_does_not_change_the_outcomes():
         a = simulate(scn)
         b = simulate(scn, dt=5e-4)
         sa, sb = _shape(a), _shape(b)
+        assert len(sa.sides) == len(sb.sides) == 4
         np.testing.assert_allclose(sa.sides, sb.sides, rtol=1e-3)
-        np.testing.assert_allclose(a.traj.at(a.t_end)[1], b.traj.at(b.t_end)[1], atol=0.05)
+        pa, pb = a.traj.at(a.t_end)[1], b.traj.at(b.t_end)[1]
+        assert pa.shape == pb.shape == (5, 2)  # the leader and the four robots
+        np.testing.assert_allclose(pa, pb, atol=0.05)
