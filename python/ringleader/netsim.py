@@ -10,9 +10,10 @@ leader runs s ahead). Here s is rounded to whole control periods (m = round(s / 
 
 Per control tick k (true mission time t = k * period): events due are applied; every running robot
 ticks (its robot node, ``_core.Node``: knowledge, leader agreement, its state message, integration
-to t + period); then the tick's messages go to every other robot at time t, in one call per
-receiver (the node decodes and checks them in C++; a receiver with impairments takes them through
-its seeded receive path), so with no impairment a robot uses its peers' tick-k states at tick
+to t + period); the tick's messages are in flight until the next tick, where, after that tick's
+events, they go to every robot that was there to hear them, in one call per receiver (the node
+decodes and checks them in C++; a receiver with impairments takes them through its seeded receive
+path at their send time), so with no impairment a robot uses its peers' tick-k states at tick
 k + 1 -- what happens over a real network too, where all robots wake at the same instant. Presence: a killed robot's
 token is gone at once (its peers forget it at the same tick); a stopped one is only noticed by the
 silent timeout; a partition hides messages, not tokens, in this model.
@@ -158,6 +159,8 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         for j in range(shift[r.id]):  # a clock ahead: its mission began m ticks before ours
             robots[r.id].tick(j * period)
     events = list(scn.events)
+    said: list = []
+    heard_by: list = []
     for k in range(n_ticks + 1):
         t = k * period
         while events and events[0].t <= t + 1e-9:
@@ -193,6 +196,12 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                 model.apply_impair(ev)
                 for rid, o in robots.items():
                     o.control({"cmd": "impair", "spec": model.config_for(rid, ids).to_dict()}, t)
+        # Last tick's messages, in flight until now (so an event of this tick, a kill, comes
+        # first): to every robot that was there to hear them, one call each (the node skips its
+        # own); an impaired receiver takes them through its receive path at their send time.
+        for o in heard_by:
+            if robots.get(o.id) is o:
+                o.take_in([], said, own(o.id, t if o.rx.transparent else t - period))
         said = []
         for rid in sorted(robots):
             if rid in stopped or own(rid, t) < -1e-9:  # stopped, or its clock not at 0 yet
@@ -202,10 +211,7 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
             said.append((rid, payload))
             # the observer's row: what this message says (state at t, before the advance)
             records.setdefault(rid, []).append(_row(t, payload))
-        # Every message to every other robot: one call per receiver (the node skips its own),
-        # through the receive path only where it impairs.
-        for other, o in robots.items():
-            o.take_in([], said, own(other, t))
+        heard_by = list(robots.values())
     for rid in list(robots):
         finished.append(robots[rid].stats(n_ticks * period))
     traj, spread = build_trajectory(scn, net, records, presence)
