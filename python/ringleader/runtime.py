@@ -160,7 +160,7 @@ def plausibility_bounds(scn: Scenario) -> dict:
     from the scenario: the workspace is the box holding every robot's start, every added robot,
     every obstacle and the leader's own path, widened by 10 formation radii + 10 (robots circle
     the leader at the radius and overshoot while they gather); the speed bound 10 x (the
-    leader's peak speed + 1 + max_force / (damping + kd)); the charge bound 10 x the largest
+    leader's peak speed + 1 + max_force / (damping + kd) + the box's half-width); the charge bound 10 x the largest
     charge (+1); stamps at most ``stamp_tolerance`` (0.5 s) plus the scenario's clock skew
     spread ahead; leader copies averaged in within ``leader_tolerance`` (default: 2 formation
     radii, at least 1). ``[network]`` keys override each (workspace: the half-width of the box,
@@ -185,7 +185,9 @@ def plausibility_bounds(scn: Scenario) -> dict:
     extent = max(max(xs) - min(xs), max(ys) - min(ys)) / 2 + 10 * alpha + 10
     f = scn.robot.max_force or 0.0
     v_term = f / (scn.robot.damping + scn.robot.kd) if f > 0 else 0.0
-    max_speed = 10 * (vlead + 1 + v_term)
+    # (a robot pulled from afar without saturation is fast: Example 1 reaches 15 per second,
+    # in a workspace 44 wide; the speed bound only refuses the absurd, the box bounds the rest)
+    max_speed = 10 * (vlead + 1 + v_term + extent)
     charges = [r.charge for r in scn.robots] + [scn.formation.charge if scn.formation else 0.0]
     skews = [v for _, v in net.skew] + [0.0]
     out = {"cx": cx, "cy": cy, "extent": extent, "max_speed": max_speed,
