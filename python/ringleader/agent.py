@@ -233,7 +233,8 @@ def _run(args) -> int:
     skew = net.skew_of(args.id)
     incarnation = args.incarnation if args.incarnation is not None else codec.default_incarnation()
     rt = RobotRuntime(scn, args.id, position=pos, velocity=vel, incarnation=incarnation,
-                      impairments=model.config_for(args.id, sorted(ids)), joining=args.joining)
+                      impairments=model.config_for(args.id, sorted(ids)), joining=args.joining,
+                      stamp_slack=HANG_WALL_S * args.speed)
 
     def on_term(signum, frame):
         raise _Leave()

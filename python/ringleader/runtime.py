@@ -202,8 +202,12 @@ def plausibility_bounds(scn: Scenario) -> dict:
     return out
 
 
-def node_config(scn: Scenario, robot_id: int, incarnation: int = 1) -> dict:
-    """The keyword arguments of ``_core.Node`` for robot ``robot_id`` of the scenario."""
+def node_config(scn: Scenario, robot_id: int, incarnation: int = 1,
+                stamp_slack: float = 0.0) -> dict:
+    """The keyword arguments of ``_core.Node`` for robot ``robot_id`` of the scenario.
+    stamp_slack (mission seconds) widens the stamp tolerance: a robot process may run behind its
+    schedule by up to its hang threshold before it skips ahead (agent.py), and then sees its
+    peers' stamps that far ahead."""
     net = network_of(scn)
     spec = next((r for r in scn.robots if r.id == robot_id), None)
     form = scn.formation
@@ -226,8 +230,14 @@ def node_config(scn: Scenario, robot_id: int, incarnation: int = 1) -> dict:
         dt=scn.run.dt, period=net.control_period, silent_timeout=net.silent_timeout,
         consensus=net.leader_consensus, max_id=max(ids + [int(robot_id)]),
         max_peers=int(getattr(net, "max_peers", None) or 0),
-        bounds=plausibility_bounds(scn),
+        bounds=_widen(plausibility_bounds(scn), stamp_slack),
         outside=[r.id for r in scn.robots if r.force is not None])
+
+
+def _widen(bounds: dict, stamp_slack: float) -> dict:
+    out = dict(bounds)
+    out["stamp_tolerance"] += max(0.0, float(stamp_slack))
+    return out
 
 
 class RobotRuntime:
@@ -235,7 +245,7 @@ class RobotRuntime:
 
     def __init__(self, scn: Scenario, robot_id: int, *, position, velocity=(0.0, 0.0),
                  incarnation: int = 1, impairments: Optional[ImpairmentConfig] = None,
-                 leader_state=None, joining: bool = False) -> None:
+                 leader_state=None, joining: bool = False, stamp_slack: float = 0.0) -> None:
         net = network_of(scn)
         self.scn = scn
         self.id = int(robot_id)
@@ -244,7 +254,7 @@ class RobotRuntime:
         self.dt = scn.run.dt
         self.silent_timeout = net.silent_timeout
         self.has_leader = scn.leader is not None
-        self.node = _core.Node(**node_config(scn, self.id, self.incarnation))
+        self.node = _core.Node(**node_config(scn, self.id, self.incarnation, stamp_slack))
         self.n_sub = self.node.sub_steps
         if scn.obstacles:
             self.node.set_obstacles(np.array(
