@@ -506,7 +506,7 @@ PYBIND11_MODULE(_core, m) {
           Obstacle<double> o;
           if (!o.set(vec2<double>(c, "center"), vec2<double>(h, "half_size")))
             throw py::value_error("half_size must be > 0");
-          return std::make_pair(o.A2, o.B2);
+          return std::make_pair(o.a2(), o.b2());
         }, py::arg("center"), py::arg("half_size"),
         "Lemma 2: (A^2, B^2) = (1/(2 v1^2), 1/(2 v2^2)).");
 

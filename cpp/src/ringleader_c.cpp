@@ -215,7 +215,7 @@ rl_status rl_robot_set_obstacles(rl_robot* r, const rl_obstacle* obs, int32_t n)
   for (int32_t j = 0; j < n; ++j) {
     if (!buf[j].set(ringleader::Vec2<S>(obs[j].cx, obs[j].cy),
                     ringleader::Vec2<S>(obs[j].half_x, obs[j].half_y)) ||
-        !ringleader::all_finite(buf[j].center))
+        !ringleader::all_finite(buf[j].center()))
       return RL_INVALID_ARGUMENT;
   }
   return st | im->robot.set_obstacles(buf, n);

@@ -264,7 +264,7 @@ void degenerate_inputs_stay_finite() {
   p.q = S(10);
   p.ks = S(100);
   const Obstacle<S> o = obstacle0<S>();
-  const Vec2<S> centre = o.center;
+  const Vec2<S> centre = o.center();
   struct Case {
     Vec2<S> self, vel, leader, nb;
     S q_self, q_nb;

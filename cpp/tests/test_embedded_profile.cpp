@@ -28,7 +28,7 @@ template class ringleader::Stepper<double>;
 template struct ringleader::ZohStep<float>;
 template struct ringleader::Program<float>;
 template struct ringleader::ForceProgram<float>;
-template struct ringleader::Obstacle<float>;
+template class ringleader::Obstacle<float>;
 
 static_assert(ringleader::Onboard<float>::kMaxNeighbours == RINGLEADER_DEFAULT_MAX_NEIGHBOURS, "");
 static_assert(ringleader::Onboard<float>::kMaxObstacles == RINGLEADER_DEFAULT_MAX_OBSTACLES, "");

@@ -24,9 +24,9 @@ void lemma3_tangent_unit_clockwise() {
   for (int i = -10; i <= 10; ++i)
     for (int j = -10; j <= 10; ++j) {
       if (i == 0 && j == 0) continue;
-      const Vec2<S> p = o.center + Vec2<S>(S(i) * S(0.7), S(j) * S(0.45));
-      const Vec2<S> d = p - o.center;
-      const Vec2<S> grad(o.A2 * d.x(), o.B2 * d.y());
+      const Vec2<S> p = o.center() + Vec2<S>(S(i) * S(0.7), S(j) * S(0.45));
+      const Vec2<S> d = p - o.center();
+      const Vec2<S> grad(o.a2() * d.x(), o.b2() * d.y());
       const Vec2<S> cw = rotational_direction(o, p, Rotation::kClockwise);
       const Vec2<S> ccw = rotational_direction(o, p, Rotation::kCounterClockwise);
       CHECK_NEAR(cw.dot(grad) / grad.norm(), 0, tol);
@@ -45,7 +45,7 @@ void lemma3_tangent_unit_clockwise() {
   CHECK(rotational_direction(o, Vec2<S>(S(15), S(20)), Rotation::kCounterClockwise) ==
         Vec2<S>(S(0), S(-1)));
   // At the centre: zero, not NaN.
-  const Vec2<S> z = rotational_direction(o, o.center, Rotation::kClockwise);
+  const Vec2<S> z = rotational_direction(o, o.center(), Rotation::kClockwise);
   CHECK(z == Vec2<S>::Zero());
 }
 
@@ -56,7 +56,7 @@ void field_keeps_level() {
   const Obstacle<S> o = Obstacle<S>::from_rectangle(Vec2<S>(S(-3), S(4)), Vec2<S>(S(4), S(1.5)));
   const Rotation rots[] = {Rotation::kClockwise, Rotation::kCounterClockwise};
   for (Rotation rot : rots) {
-    Vec2<S> p = o.center + Vec2<S>(S(5), S(1));
+    Vec2<S> p = o.center() + Vec2<S>(S(5), S(1));
     const S l0 = o.level(p);
     const S h = S(0.01);
     const auto f = [&](const Vec2<S>& x) { return rotational_direction(o, x, rot); };
@@ -129,10 +129,10 @@ void traditional_field() {
   CHECK_NEAR(d.y(), 0.8, tol);
   for (int k = 0; k < 12; ++k) {
     const Vec2<S> u(std::cos(S(k) * S(0.5)), std::sin(S(k) * S(0.5)));
-    const Vec2<S> t = traditional_direction(o, Vec2<S>(o.center + S(4) * u));
+    const Vec2<S> t = traditional_direction(o, Vec2<S>(o.center() + S(4) * u));
     CHECK_NEAR(t.dot(u), 1, tol * 10);
   }
-  CHECK(traditional_direction(o, o.center) == Vec2<S>::Zero());
+  CHECK(traditional_direction(o, o.center()) == Vec2<S>::Zero());
 }
 
 template <class S>
@@ -183,8 +183,8 @@ void local_minimum() {
   const Vec2<S> u = fd.normalized();  // from the robot toward the centre
   // Point on the head-on line (14,14) -> (20,20) at ellipse radius r.
   const auto point_at = [&](double r) {
-    const double s = std::sqrt(2 * (1 + r * r) / (double(o.A2) + double(o.B2)));
-    return Vec2<S>(o.center - S(s) * u);
+    const double s = std::sqrt(2 * (1 + r * r) / (double(o.a2()) + double(o.b2())));
+    return Vec2<S>(o.center() - S(s) * u);
   };
   // gain(r*) = 1 by bisection on (floor, ra).
   double lo = 0.05, hi = 1.0;
@@ -212,7 +212,7 @@ void local_minimum() {
   for (int k = 1; k <= 1000; ++k) {
     const double rr = double(k) / 1000;
     const Vec2<S> p = point_at(rr);
-    const Rotation rot = choose_rotation(p, fd, o.center);
+    const Rotation rot = choose_rotation(p, fd, o.center());
     CHECK(rot == Rotation::kClockwise);
     const Vec2<S> fr = avoidance_force(fd, rotational_direction(o, p, rot), o.radius(p), ra,
                                        floor, st);

@@ -154,7 +154,7 @@ class Controller {
           if (latch_[ju] == Rotation::kNone) {
             // Chosen once, on entry (NOTES item 3); a robot at rest uses its desired force (4).
             const Vec2<S> heading = self.v.squaredNorm() > S(0) ? self.v : f_des;
-            latch_[ju] = choose_rotation(self.p, heading, obs[j].center);
+            latch_[ju] = choose_rotation(self.p, heading, obs[j].center());
           }
         } else {
           latch_[ju] = Rotation::kNone;

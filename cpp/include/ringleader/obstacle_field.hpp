@@ -46,8 +46,8 @@ inline Rotation choose_rotation(const Vec2<S>& p, const Vec2<S>& heading, const 
 template <class S>
 inline Vec2<S> rotational_direction(const Obstacle<S>& o, const Vec2<S>& p, Rotation rot) {
   using std::sqrt;
-  const Vec2<S> d = p - o.center;
-  Vec2<S> f(o.ba * d.y(), -o.ab * d.x());
+  const Vec2<S> d = p - o.center();
+  Vec2<S> f(o.b_over_a() * d.y(), -o.a_over_b() * d.x());
   if (rot == Rotation::kCounterClockwise) f = -f;
   const S n2 = f.squaredNorm();
   if (!(n2 > S(0))) return Vec2<S>::Zero();
@@ -58,7 +58,7 @@ inline Vec2<S> rotational_direction(const Obstacle<S>& o, const Vec2<S>& p, Rota
 template <class S>
 inline Vec2<S> traditional_direction(const Obstacle<S>& o, const Vec2<S>& p) {
   using std::sqrt;
-  const Vec2<S> d = p - o.center;
+  const Vec2<S> d = p - o.center();
   const S n2 = d.squaredNorm();
   if (!(n2 > S(0))) return Vec2<S>::Zero();
   return d / sqrt(n2);
