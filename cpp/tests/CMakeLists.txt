@@ -37,6 +37,44 @@ if(RINGLEADER_HAS_MARCH_NATIVE)
   add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu)
 endif()
 
+# --- README.md's C++ snippet: its first ```cpp block, compiled and run -----------------------
+# Extracted at configure time (a README edit re-runs the configure); readme_snippet_check
+# computes the same force from the paper's equations and compares it with what the snippet prints.
+set(RL_README ${PROJECT_SOURCE_DIR}/README.md)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${RL_README})
+file(READ ${RL_README} RL_README_TEXT)
+string(FIND "${RL_README_TEXT}" "```cpp\n" RL_SNIPPET_BEGIN)
+if(RL_SNIPPET_BEGIN EQUAL -1)
+  message(FATAL_ERROR "${RL_README}: no ```cpp block found (ctest readme_snippet compiles the "
+                      "first one, the program of the section \"From C++\")")
+endif()
+math(EXPR RL_SNIPPET_BEGIN "${RL_SNIPPET_BEGIN} + 7")
+string(SUBSTRING "${RL_README_TEXT}" ${RL_SNIPPET_BEGIN} -1 RL_SNIPPET)
+string(FIND "${RL_SNIPPET}" "\n```" RL_SNIPPET_END)
+if(RL_SNIPPET_END EQUAL -1)
+  message(FATAL_ERROR "${RL_README}: the first ```cpp block has no closing ```")
+endif()
+string(SUBSTRING "${RL_SNIPPET}" 0 ${RL_SNIPPET_END} RL_SNIPPET)
+if(NOT RL_SNIPPET MATCHES "int main\\(")
+  message(FATAL_ERROR "${RL_README}: the first ```cpp block is not a whole program (no main)")
+endif()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/readme_snippet.cpp.new
+     "// Extracted from ${RL_README} at configure time; do not edit.\n${RL_SNIPPET}\n")
+configure_file(${CMAKE_CURRENT_BINARY_DIR}/readme_snippet.cpp.new
+               ${CMAKE_CURRENT_BINARY_DIR}/readme_snippet.cpp COPYONLY)  # rebuilt only if changed
+add_executable(readme_snippet ${CMAKE_CURRENT_BINARY_DIR}/readme_snippet.cpp)
+target_link_libraries(readme_snippet PRIVATE ringleader::core)
+add_executable(readme_snippet_check readme_snippet_check.cpp)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(readme_snippet PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  target_compile_options(readme_snippet_check PRIVATE -Wall -Wextra -Wpedantic -Werror)
+endif()
+ringleader_sanitize(readme_snippet)
+add_test(NAME readme_snippet
+         COMMAND ${CMAKE_COMMAND} -DSNIPPET=$<TARGET_FILE:readme_snippet>
+                 -DCHECKER=$<TARGET_FILE:readme_snippet_check>
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_snippet.cmake)
+
 # --- The embedded profile, checked on the host ----------------------------------------------
 # Every header under the strict warnings (-Wconversion -Wdouble-promotion -Wshadow ... -Werror),
 # no exceptions, no RTTI, no iostream, the profile's capacities: compiled in every configuration.
