@@ -133,6 +133,16 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
                    --build-options -DCMAKE_BUILD_TYPE=Release
                                    -DRINGLEADER_SOURCE_DIR=${PROJECT_SOURCE_DIR}
                    --test-command consumer_app)
+  # examples/cpp (one robot's loop) from the source tree: its add_subdirectory fallback.
+  set(RL_EXAMPLE_CPP ${PROJECT_SOURCE_DIR}/examples/cpp)
+  add_test(NAME example_cpp_source_tree
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_EXAMPLE_CPP}
+                   ${RL_CONSUMERS_BIN}/example_cpp_source_tree ${RL_CONSUMER_ARGS}
+                   --build-project ringleader_example_cpp
+                   --build-options -DCMAKE_BUILD_TYPE=Release
+                                   -DCMAKE_DISABLE_FIND_PACKAGE_ringleader=ON
+                                   -DRINGLEADER_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   --test-command one_robot)
   if(RINGLEADER_INSTALL)
     # find_package(ringleader CONFIG) after `cmake --install` of this build into a staging prefix.
     add_test(NAME consumer_install
@@ -147,5 +157,15 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
                                      -DCMAKE_PREFIX_PATH=${RL_CONSUMERS_BIN}/stage
                      --test-command consumer_app)
     set_tests_properties(consumer_find_package PROPERTIES FIXTURES_REQUIRED ringleader_staged)
+    # examples/cpp against the installed package (its fallback to the source tree turned off).
+    add_test(NAME example_cpp_installed
+             COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_EXAMPLE_CPP}
+                     ${RL_CONSUMERS_BIN}/example_cpp_installed ${RL_CONSUMER_ARGS}
+                     --build-project ringleader_example_cpp
+                     --build-options -DCMAKE_BUILD_TYPE=Release
+                                     -DCMAKE_PREFIX_PATH=${RL_CONSUMERS_BIN}/stage
+                                     -DRINGLEADER_SOURCE_DIR=
+                     --test-command one_robot)
+    set_tests_properties(example_cpp_installed PROPERTIES FIXTURES_REQUIRED ringleader_staged)
   endif()
 endif()
