@@ -26,7 +26,7 @@ template class ringleader::Onboard<double>;
 template class ringleader::Stepper<float>;
 template class ringleader::Stepper<double>;
 template struct ringleader::ZohStep<float>;
-template struct ringleader::Program<float>;
+template class ringleader::Program<float>;
 template struct ringleader::ForceProgram<float>;
 template class ringleader::Obstacle<float>;
 

@@ -11,6 +11,10 @@ using namespace ringleader;
 
 namespace {
 
+// Not an aggregate: only constant() and assign() (validated) write a program's instructions.
+static_assert(!std::is_aggregate<Program<float>>::value, "");
+static_assert(!std::is_aggregate<Program<double>>::value, "");
+
 template <class S>
 struct Code {
   std::vector<std::int32_t> ops;
@@ -36,7 +40,7 @@ void validation() {
   CHECK(Code<S>().op(0, S(7)).load(p));
   const auto still_seven = [&]() {
     Status st = kOk;
-    return eval(p, S(0), S(0), S(0), S(0), S(0), st) == S(7) && p.size == 1 && st == kOk;
+    return eval(p, S(0), S(0), S(0), S(0), S(0), st) == S(7) && p.size() == 1 && st == kOk;
   };
   CHECK(!Code<S>().op(15).load(p));                             // bad opcode
   CHECK(!Code<S>().op(0, S(1)).op(-1).load(p));                 // bad opcode
@@ -70,7 +74,7 @@ void validation() {
   CHECK(!c65.load(p));
   CHECK(still_seven());
   CHECK(c64.load(p));
-  CHECK(p.size == 64);
+  CHECK(p.size() == 64);
   CHECK(st == kOk);
 }
 

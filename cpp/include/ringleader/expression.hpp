@@ -17,24 +17,29 @@ enum class Op : std::int32_t {
 };
 
 /// One force-program component: at most kMaxCode instructions, stack depth at most kMaxStack.
+/// A class: its instructions are private and only constant() and assign() (which validates them)
+/// write them, so eval() never runs a program that reads outside its stack or its variables.
+/// The default is the empty program, which evaluates to 0.
 template <class S>
-struct Program {
+class Program {
+ public:
   static constexpr int kMaxCode = RINGLEADER_MAX_PROGRAM_CODE;
   static constexpr int kMaxStack = RINGLEADER_MAX_PROGRAM_STACK;
   struct Instr {
     Op op{Op::kConst};
     S arg{0};
   };
-  std::array<Instr, kMaxCode> code{};
-  int size{0};
 
   /// The constant program c.
   static Program constant(S c) {
     Program p;
-    p.code[0] = {Op::kConst, c};
-    p.size = 1;
+    p.code_[0] = {Op::kConst, c};
+    p.size_ = 1;
     return p;
   }
+
+  /// Number of instructions (0 for the empty program).
+  int size() const { return size_; }
 
   /// Load ops/args; validates opcodes, variable numbers and the stack depth. Returns false (and
   /// leaves *this unchanged) if the program is invalid.
@@ -56,8 +61,8 @@ struct Program {
       }
     }
     if (depth != 1) return false;
-    for (int i = 0; i < n; ++i) code[static_cast<std::size_t>(i)] = {static_cast<Op>(ops[i]), args[i]};
-    size = n;
+    for (int i = 0; i < n; ++i) code_[static_cast<std::size_t>(i)] = {static_cast<Op>(ops[i]), args[i]};
+    size_ = n;
     return true;
   }
 
@@ -67,8 +72,8 @@ struct Program {
     using std::sin; using std::sqrt; using std::tan;
     S stack[kMaxStack];
     int sp = 0;
-    for (int i = 0; i < size; ++i) {
-      const Instr& in = code[static_cast<std::size_t>(i)];
+    for (int i = 0; i < size_; ++i) {
+      const Instr& in = code_[static_cast<std::size_t>(i)];
       switch (in.op) {
         case Op::kConst: stack[sp++] = in.arg; break;
         case Op::kVar: stack[sp++] = vars[static_cast<int>(in.arg)]; break;
@@ -87,13 +92,17 @@ struct Program {
         case Op::kAbs: stack[sp - 1] = abs(stack[sp - 1]); break;
       }
     }
-    const S r = size > 0 ? stack[0] : S(0);
+    const S r = size_ > 0 ? stack[0] : S(0);
     if (!std::isfinite(r)) {
       st |= kExpressionNonFinite;
       return S(0);
     }
     return r;
   }
+
+ private:
+  std::array<Instr, kMaxCode> code_{};
+  int size_{0};
 };
 
 /// A 2-D force program: one Program per axis.
