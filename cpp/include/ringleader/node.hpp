@@ -131,8 +131,14 @@ class Node {
   }
   const NodeParams<S>& params() const { return p_; }
 
-  /// Obstacles (copied; at most MaxObstacles, the rest ignored with kCapacityExceeded).
-  Status set_obstacles(const Obstacle<S>* obs, int n) { return loop_.set_obstacles(obs, n); }
+  /// Obstacles (copied; at most MaxObstacles, the rest ignored with kCapacityExceeded). An
+  /// obstacle whose rectangle was invalid (Obstacle::valid() false) is refused whole:
+  /// kInvalidArgument, nothing changed.
+  Status set_obstacles(const Obstacle<S>* obs, int n) {
+    for (int j = 0; j < n; ++j)
+      if (!obs[j].valid()) return kInvalidArgument;
+    return loop_.set_obstacles(obs, n);
+  }
 
   /// Where the robot starts (its own state and its leader copy), and whether it joins a running
   /// mission (then it holds still, says 'joining' and adopts the median of the first leader
