@@ -64,6 +64,25 @@ ForceProgram<S> force_program(const py::handle& h, const char* what) {
   return f;
 }
 
+/// The Python keyword of a core parameter's field ("robot.avoidance.ra" -> "ra", "q" -> "charge").
+std::string keyword(const char* field) {
+  const std::string f(field);
+  const std::size_t dot = f.rfind('.');
+  const std::string k = dot == std::string::npos ? f : f.substr(dot + 1);
+  return k == "q" ? "charge" : k;
+}
+
+/// The core's one validation of each parameter struct (invalid_parameter()) as a ValueError
+/// naming the keyword, the rule and the core's field: "World: ra is out of range: must be > 0
+/// and finite (robot.avoidance.ra)".
+template <class P>
+void check_params(const char* what, const P& p) {
+  const char* rule = nullptr;
+  if (const char* f = invalid_parameter(p, &rule))
+    throw py::value_error(std::string(what) + ": " + keyword(f) + " is out of range: " + rule +
+                          " (" + f + ")");
+}
+
 FieldKind field_kind(const std::string& s) {
   if (s == "rotational") return FieldKind::kRotational;
   if (s == "traditional") return FieldKind::kTraditional;
@@ -81,24 +100,20 @@ class PyWorld {
           double dt) {
     WorldParams<S> p;
     p.model = {static_cast<S>(mass), static_cast<S>(damping), static_cast<S>(kd)};
-    p.formation.alpha = static_cast<S>(alpha);
-    p.formation.kr = static_cast<S>(kr);
-    p.formation.min_distance = static_cast<S>(min_distance);
-    p.max_force = static_cast<S>(max_force);
-    p.ra = static_cast<S>(ra);
-    p.tau = static_cast<S>(tau);
-    p.r_floor = static_cast<S>(r_floor);
-    p.field = field_kind(field);
+    p.robot.formation.alpha = static_cast<S>(alpha);
+    p.robot.formation.kr = static_cast<S>(kr);
+    p.robot.formation.min_distance = static_cast<S>(min_distance);
+    p.robot.max_force = static_cast<S>(max_force);
+    p.robot.avoidance.ra = static_cast<S>(ra);
+    p.robot.avoidance.tau = static_cast<S>(tau);
+    p.robot.avoidance.r_floor = static_cast<S>(r_floor);
+    p.robot.avoidance.field = field_kind(field);
     p.has_leader = has_leader;
     p.leader.fixed = leader_fixed;
     p.leader.kp = static_cast<S>(kp);
-    p.leader.tau = p.tau;
-    p.leader.ra = p.ra;
     p.leader.program = force_program<S>(leader_force, "leader_force");
-    if (w_.configure(p) != kOk)
-      throw py::value_error("World: a parameter is out of range (mass > 0, damping >= 0, kd >= 0, "
-                            "alpha > 0, kr >= 0, ra > 0, tau > 0, kp >= 0, r_floor > 0, "
-                            "min_distance > 0, all finite)");
+    check_params("World", p);
+    if (w_.configure(p) != kOk) throw py::value_error("World: the parameters were refused");
     if (w_.set_dt(static_cast<S>(dt)) != kOk) throw py::value_error("World: dt must be > 0");
   }
 
@@ -300,10 +315,10 @@ ControllerParams<double> controller_params(double alpha, double kr, double ks, d
   p.ks = ks;
   p.q = charge;
   p.max_force = max_force;
-  p.ra = ra;
-  p.tau = tau;
-  p.r_floor = r_floor;
-  p.field = field_kind(field);
+  p.avoidance.ra = ra;
+  p.avoidance.tau = tau;
+  p.avoidance.r_floor = r_floor;
+  p.avoidance.field = field_kind(field);
   if (!force.is_none()) {
     p.mode = DesiredMode::kOwnForce;
     p.own_force = force_program<double>(force, "force");
@@ -336,7 +351,8 @@ class PyController {
                py::object force) {
     const ControllerParams<double> p = controller_params(alpha, kr, ks, charge, max_force, ra,
                                                          tau, r_floor, min_distance, field, force);
-    if (c_.set_params(p) != kOk) throw py::value_error("Controller: a parameter is out of range");
+    check_params("Controller", p);
+    if (c_.set_params(p) != kOk) throw py::value_error("Controller: the parameters were refused");
   }
 
   void set_obstacles(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
@@ -388,10 +404,13 @@ class PyOnboard {
     lp.program = force_program<double>(leader_force, "leader_force");
     lp.fixed = leader_fixed;
     lp.kp = kp;
-    lp.tau = tau;
-    lp.ra = ra;
-    if (o_.configure(p, {mass, damping, kd}, lp, has_leader, dt) != kOk || !(kp >= 0.0))
-      throw py::value_error("Onboard: a parameter is out of range");
+    const BodyModel<double> model{mass, damping, kd};
+    check_params("Onboard", p);
+    check_params("Onboard", model);
+    check_params("Onboard", lp);
+    if (!(dt > 0.0 && std::isfinite(dt))) throw py::value_error("Onboard: dt must be > 0 and finite");
+    if (o_.configure(p, model, lp, has_leader, dt) != kOk)
+      throw py::value_error("Onboard: the parameters were refused");
   }
 
   void set_state(py::handle p, py::handle v) {

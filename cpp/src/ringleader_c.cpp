@@ -83,10 +83,10 @@ void rl_params_default(rl_params* p) {
   p->ks = cp.ks;
   p->q = cp.q;
   p->max_force = cp.max_force;
-  p->ra = cp.ra;
-  p->tau = cp.tau;
-  p->r_floor = cp.r_floor;
-  p->field = static_cast<int32_t>(cp.field);
+  p->ra = cp.avoidance.ra;
+  p->tau = cp.avoidance.tau;
+  p->r_floor = cp.avoidance.r_floor;
+  p->field = static_cast<int32_t>(cp.avoidance.field);
   p->mode = static_cast<int32_t>(cp.mode);
   p->mass = m.mass;
   p->damping = m.damping;
@@ -95,8 +95,8 @@ void rl_params_default(rl_params* p) {
   p->has_leader = 1;
   p->leader_fixed = lp.fixed ? 1 : 0;
   p->leader_kp = lp.kp;
-  p->leader_tau = lp.tau;
-  p->leader_ra = lp.ra;
+  p->leader_tau = cp.avoidance.tau;
+  p->leader_ra = cp.avoidance.ra;
 }
 
 rl_status rl_robot_init(rl_robot* r, const rl_params* p) {
@@ -105,6 +105,7 @@ rl_status rl_robot_init(rl_robot* r, const rl_params* p) {
   im->last = RL_OK;
   im->magic = 0;
   if (p == nullptr) return RL_INVALID_ARGUMENT;
+  // An int32 outside the enums' range would not survive the cast to int8 intact.
   if (p->field != RL_FIELD_ROTATIONAL && p->field != RL_FIELD_TRADITIONAL) return RL_INVALID_ARGUMENT;
   if (p->mode != RL_MODE_FORMATION && p->mode != RL_MODE_OWN_FORCE) return RL_INVALID_ARGUMENT;
   ringleader::ControllerParams<S> cp;
@@ -114,10 +115,10 @@ rl_status rl_robot_init(rl_robot* r, const rl_params* p) {
   cp.ks = p->ks;
   cp.q = p->q;
   cp.max_force = p->max_force;
-  cp.ra = p->ra;
-  cp.tau = p->tau;
-  cp.r_floor = p->r_floor;
-  cp.field = static_cast<ringleader::FieldKind>(p->field);
+  cp.avoidance.ra = p->ra;
+  cp.avoidance.tau = p->tau;
+  cp.avoidance.r_floor = p->r_floor;
+  cp.avoidance.field = static_cast<ringleader::FieldKind>(p->field);
   cp.mode = static_cast<ringleader::DesiredMode>(p->mode);
   if (!load(cp.own_force.fx, p->own_fx) || !load(cp.own_force.fy, p->own_fy))
     return RL_INVALID_ARGUMENT;
@@ -128,10 +129,14 @@ rl_status rl_robot_init(rl_robot* r, const rl_params* p) {
   ringleader::LeaderParams<S> lp;
   lp.fixed = p->leader_fixed != 0;
   lp.kp = p->leader_kp;
-  lp.tau = p->leader_tau;
-  lp.ra = p->leader_ra;
-  if (!std::isfinite(lp.kp) || !(lp.tau > S(0)) || !(lp.ra > S(0))) return RL_INVALID_ARGUMENT;
+  // The leader feedback's r_a and tau are the controller's (one r_a, one tau: eq. 21-23, IV-B);
+  // leader_ra and leader_tau are kept for source compatibility and must say the same.
+  if (!(p->leader_tau == p->tau) || !(p->leader_ra == p->ra)) return RL_INVALID_ARGUMENT;
   if (!load(lp.program.fx, p->leader_fx) || !load(lp.program.fy, p->leader_fy))
+    return RL_INVALID_ARGUMENT;
+  // The one validation of each struct (also run by configure() below).
+  if (ringleader::invalid_parameter(cp) != nullptr || ringleader::invalid_parameter(m) != nullptr ||
+      ringleader::invalid_parameter(lp) != nullptr)
     return RL_INVALID_ARGUMENT;
   const rl_status st = im->robot.configure(cp, m, lp, p->has_leader != 0, p->dt);
   if (st != RL_OK) return st;

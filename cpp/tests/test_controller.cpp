@@ -1,6 +1,7 @@
 // Behaviour of controller.hpp: the per-robot law (5), (6), (9), (21)-(23) with its latch state.
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -64,7 +65,7 @@ void alone_about_fixed_leader() {
   bad.max_force = std::numeric_limits<S>::quiet_NaN();
   CHECK(c.set_params(bad) == kInvalidArgument);
   bad = p;
-  bad.r_floor = S(0);
+  bad.avoidance.r_floor = S(0);
   CHECK(c.set_params(bad) == kInvalidArgument);
   CHECK(c.params().ks == S(100) && c.params().formation.alpha == S(3));
 }
@@ -99,7 +100,7 @@ void direction_latch() {
     Status st = kOk;
     const Vec2<S> expect = avoidance_force(
         Vec2<S>(S(1), S(0)), rotational_direction(o, s.p, Rotation::kCounterClockwise),
-        o.radius(s.p), p.ra, p.r_floor, st);
+        o.radius(s.p), p.avoidance.ra, p.avoidance.r_floor, st);
     CHECK_NEAR(c.force().x(), expect.x(), 1e-5 * expect.norm());
     CHECK_NEAR(c.force().y(), expect.y(), 1e-5 * expect.norm());
   }
@@ -150,7 +151,7 @@ void snapshot_and_blend() {
   CHECK((c.snapshot() - snap).norm() <= rtol * snap.norm());
   const auto inside_force = [&](const Vec2<S>& x) {
     Status st = kOk;
-    return Vec2<S>(snap + snap.norm() * field_gain(o.radius(x), p.ra, p.r_floor, st) *
+    return Vec2<S>(snap + snap.norm() * field_gain(o.radius(x), p.avoidance.ra, p.avoidance.r_floor, st) *
                               rotational_direction(o, x, c.rotation(0)));
   };
   Vec2<S> e = inside_force(s.p);
@@ -167,7 +168,7 @@ void snapshot_and_blend() {
   s.p = Vec2<S>(S(-6), S(0));  // r = sqrt(36/8 - 1) = 1.87
   c.update(s, S(0.2), L, nullptr, 0, &o, 1);
   CHECK(!c.inside_active_region());
-  e = blend_out(snap, vs(s.p, L), p.tau, o.radius(s.p));
+  e = blend_out(snap, vs(s.p, L), p.avoidance.tau, o.radius(s.p));
   CHECK((c.force() - e).norm() <= rtol * e.norm());
   CHECK_NEAR(c.min_obstacle_radius(), std::sqrt(3.5), 1e-5);
   // Fresh entry: a fresh snapshot.
@@ -207,7 +208,7 @@ void own_force_mode() {
     Status st = kOk;
     const Vec2<S> fd(x.x(), S(2));
     const Vec2<S> e = avoidance_force(fd, rotational_direction(o, x, c.rotation(0)), o.radius(x),
-                                      p.ra, p.r_floor, st);
+                                      p.avoidance.ra, p.avoidance.r_floor, st);
     CHECK(c.inside_active_region());
     CHECK((c.force() - e).norm() <= rtol * e.norm());
   }
@@ -285,7 +286,7 @@ void degenerate_inputs_stay_finite() {
     for (const Case& k : cases) {
       ControllerParams<S> pp = p;
       pp.q = k.q_self;
-      pp.field = fk;
+      pp.avoidance.field = fk;
       Controller<S> c(pp);
       BodyState<S> s;
       s.p = k.self;
@@ -363,8 +364,71 @@ void two_obstacles_in_a_row() {
               double(least[0]), double(least[1]), int(entered[0]), int(entered[1]));
 }
 
+bool named(const char* got, const char* want) {
+  if (got != nullptr && std::strcmp(got, want) == 0) return true;
+  std::printf("  invalid_parameter: got %s, want %s\n", got ? got : "(valid)", want);
+  return false;
+}
+
+// One validation per struct: each bad field is named (the first in the struct's order when
+// several are bad), with the rule it broke, and set_params() refuses exactly what it names.
+template <class S>
+void each_bad_field_is_named() {
+  const S nan = std::numeric_limits<S>::quiet_NaN(), inf = std::numeric_limits<S>::infinity();
+  const ControllerParams<S> good = base_params<S>();
+  const char* rule = "unset";
+  CHECK(invalid_parameter(good, &rule) == nullptr && rule == nullptr);
+  struct Case {
+    void (*spoil)(ControllerParams<S>&);
+    const char* field;
+    const char* rule;
+  };
+  const Case cases[] = {
+      {[](ControllerParams<S>& p) { p.formation.alpha = S(0); }, "formation.alpha", "must be > 0 and finite"},
+      {[](ControllerParams<S>& p) { p.formation.alpha = std::numeric_limits<S>::infinity(); }, "formation.alpha", "must be > 0 and finite"},
+      {[](ControllerParams<S>& p) { p.formation.kr = S(-1); }, "formation.kr", "must be >= 0 and finite"},
+      {[](ControllerParams<S>& p) { p.formation.min_distance = S(0); }, "formation.min_distance", "must be > 0 and finite"},
+      {[](ControllerParams<S>& p) { p.avoidance.ra = std::numeric_limits<S>::quiet_NaN(); }, "avoidance.ra", "must be > 0 and finite"},
+      {[](ControllerParams<S>& p) { p.avoidance.tau = S(-4); }, "avoidance.tau", "must be > 0 and finite"},
+      {[](ControllerParams<S>& p) { p.avoidance.r_floor = S(0); }, "avoidance.r_floor", "must be > 0 and finite"},
+      {[](ControllerParams<S>& p) { p.avoidance.field = static_cast<FieldKind>(5); }, "avoidance.field", "must be rotational or traditional"},
+      {[](ControllerParams<S>& p) { p.ks = S(-1); }, "ks", "must be >= 0 and finite"},
+      {[](ControllerParams<S>& p) { p.q = std::numeric_limits<S>::infinity(); }, "q", "must be >= 0 and finite"},
+      {[](ControllerParams<S>& p) { p.max_force = std::numeric_limits<S>::quiet_NaN(); }, "max_force", "must be finite"},
+      {[](ControllerParams<S>& p) { p.mode = static_cast<DesiredMode>(3); }, "mode", "must be formation or own force"},
+      // Two bad fields: the first one is named.
+      {[](ControllerParams<S>& p) { p.q = S(-1); p.formation.kr = S(-1); }, "formation.kr", "must be >= 0 and finite"},
+  };
+  Controller<S> c(good);
+  for (const Case& k : cases) {
+    ControllerParams<S> bad = good;
+    k.spoil(bad);
+    const char* r = nullptr;
+    CHECK(named(invalid_parameter(bad, &r), k.field));
+    CHECK(r != nullptr && std::strcmp(r, k.rule) == 0);
+    CHECK(c.set_params(bad) == kInvalidArgument);
+  }
+  CHECK(c.set_params(good) == kOk);
+  // The parts on their own, under their own names.
+  AvoidanceParams<S> a;
+  CHECK(invalid_parameter(a) == nullptr);
+  a.tau = nan;
+  CHECK(named(invalid_parameter(a), "tau"));
+  FormationParams<S> f;
+  f.min_distance = -inf;
+  CHECK(named(invalid_parameter(f), "min_distance"));
+  BodyModel<S> m;
+  CHECK(invalid_parameter(m) == nullptr);
+  m.kd = S(-9);
+  CHECK(named(invalid_parameter(m), "kd"));
+  m = BodyModel<S>{};
+  m.mass = S(0);
+  CHECK(named(invalid_parameter(m), "mass"));
+}
+
 template <class S>
 void run() {
+  each_bad_field_is_named<S>();
   alone_about_fixed_leader<S>();
   direction_latch<S>();
   snapshot_and_blend<S>();

@@ -56,9 +56,9 @@ void run() {
   // coincident robots, a frozen robot.
   Stepper<S> w;
   WorldParams<S> p;
-  p.formation.alpha = S(3);
-  p.formation.kr = S(10);
-  p.max_force = S(20);
+  p.robot.formation.alpha = S(3);
+  p.robot.formation.kr = S(10);
+  p.robot.max_force = S(20);
   p.leader.kp = S(10);
   const std::int32_t ops[6] = {0, 1, 0, 5, 8, 4};
   const S args[6] = {S(8), S(0), S(4), S(0), S(0), S(0)};

@@ -251,9 +251,8 @@ void the_leader_feedback_uses_the_team_as_the_robot_knows_it() {
   TestNode<S> n;
   NodeParams<S> p = params<S>(1);
   p.leader.kp = S(2);
-  p.leader.tau = S(4);
-  p.leader.ra = S(1);
-  p.controller.ra = S(1);
+  p.controller.avoidance.tau = S(4);
+  p.controller.avoidance.ra = S(1);
   p.period = 0.001;  // one sub-step per tick
   CHECK(n.configure(p) == kOk);
   const Obstacle<S> ob = Obstacle<S>::from_rectangle(Vec2<S>(S(3), S(0)), Vec2<S>(S(0.5), S(0.5)));

@@ -13,7 +13,7 @@ template <class S>
 double worst_rel(int n, S spread, bool crowd) {
   Stepper<S> w;
   WorldParams<S> p;
-  p.formation.kr = S(10);
+  p.robot.formation.kr = S(10);
   p.leader.fixed = true;
   CHECK(w.configure(p) == kOk);
   unsigned seed = 12345u + unsigned(n);

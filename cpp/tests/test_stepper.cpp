@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <limits>
 #include <type_traits>
@@ -45,8 +46,8 @@ template <class S>
 WorldParams<S> fixed_centre_params() {
   WorldParams<S> p;
   p.model = BodyModel<S>{S(1), S(1), S(9)};
-  p.formation.alpha = S(kAlpha);
-  p.formation.kr = S(kKr);
+  p.robot.formation.alpha = S(kAlpha);
+  p.robot.formation.kr = S(kKr);
   p.has_leader = true;
   p.leader.fixed = true;
   return p;
@@ -207,11 +208,15 @@ void remove_and_freeze() {
     const Vec2<S> p1 = w.state(0).p;
     w.step();
     Status st = kOk;
-    const Vec2<S> e = charge_push(p1, S(kQ), Vec2<S>(S(3), S(0)), S(kQ), S(kKr), w.params().formation.min_distance, st) +
+    const Vec2<S> e = charge_push(p1, S(kQ), Vec2<S>(S(3), S(0)), S(kQ), S(kKr), w.params().robot.formation.min_distance, st) +
                       circle_pull(p1, Vec2<S>(Vec2<S>::Zero()), S(kAlpha), S(kKs), st);
     const S tol = is_double<S>() ? S(1e-12) : S(1e-4);
     CHECK((w.force(0) - e).norm() <= tol * e.norm());
   }
+}
+
+bool named(const char* got, const char* want) {
+  return got != nullptr && std::strcmp(got, want) == 0;
 }
 
 template <class S>
@@ -226,9 +231,29 @@ void bookkeeping() {
   bad.model.mass = S(0);
   CHECK(w.configure(bad) == kInvalidArgument);
   bad = p;
-  bad.formation.alpha = S(-1);
+  bad.robot.formation.alpha = S(-1);
   CHECK(w.configure(bad) == kInvalidArgument);
-  CHECK(w.params().formation.alpha == S(kAlpha));
+  CHECK(w.params().robot.formation.alpha == S(kAlpha));
+  // The one validation names the world's field (the same rules as the controller's own).
+  CHECK(invalid_parameter(p) == nullptr);
+  CHECK(named(invalid_parameter(bad), "robot.formation.alpha"));
+  bad = p;
+  bad.model.damping = std::numeric_limits<S>::quiet_NaN();
+  CHECK(named(invalid_parameter(bad), "model.damping"));
+  CHECK(w.configure(bad) == kInvalidArgument);
+  bad = p;
+  bad.robot.avoidance.ra = S(0);
+  CHECK(named(invalid_parameter(bad), "robot.avoidance.ra"));
+  CHECK(w.configure(bad) == kInvalidArgument);
+  bad = p;
+  bad.robot.max_force = std::numeric_limits<S>::infinity();
+  CHECK(named(invalid_parameter(bad), "robot.max_force"));
+  CHECK(w.configure(bad) == kInvalidArgument);
+  bad = p;
+  bad.leader.kp = S(-1);
+  CHECK(named(invalid_parameter(bad), "leader.kp"));
+  CHECK(w.configure(bad) == kInvalidArgument);
+  CHECK(w.params().leader.kp == p.leader.kp);
   // Robots: duplicate id, id < 1, bad q / ks / state rejected.
   CHECK(w.add_robot(1, Vec2<S>(S(10), S(0)), Vec2<S>::Zero(), S(kQ), S(1)) == kOk);  // ks = 1
   CHECK(w.add_robot(1, Vec2<S>(S(1), S(0)), Vec2<S>::Zero(), S(kQ), S(kKs)) == kInvalidArgument);
@@ -286,8 +311,8 @@ void coincident_robots() {
     for (int md_case = 0; md_case < 2; ++md_case) {
       Stepper<S> w;
       WorldParams<S> p = fixed_centre_params<S>();
-      p.formation.kr = S(0.15);
-      if (md_case == 1) p.formation.min_distance = S(0.1);
+      p.robot.formation.kr = S(0.15);
+      if (md_case == 1) p.robot.formation.min_distance = S(0.1);
       CHECK(w.configure(p) == kOk);
       CHECK(w.set_dt(S(0.001)) == kOk);
       const int ids[2] = {order == 0 ? 1 : 2, order == 0 ? 2 : 1};
@@ -318,7 +343,7 @@ void coincident_robots() {
       if (!(far < bound) || w.nonfinite_steps() != 0)
         std::printf("  [%s] min_distance %g: coincident robots flung to |p| = %g, "
                     "%lld non-finite steps\n", is_double<S>() ? "double" : "float",
-                    double(p.formation.min_distance), double(far), w.nonfinite_steps());
+                    double(p.robot.formation.min_distance), double(far), w.nonfinite_steps());
       // Deterministic: the same world gives the same result, whatever the insertion order.
       if (order == 1) continue;
       Stepper<S> w2;
@@ -333,7 +358,7 @@ void coincident_robots() {
   // Three at one point, with saturation (Scenario 1's |f| <= 20): all finite, spread out.
   Stepper<S> w;
   WorldParams<S> p = fixed_centre_params<S>();
-  p.max_force = S(20);
+  p.robot.max_force = S(20);
   CHECK(w.configure(p) == kOk);
   for (int id = 1; id <= 3; ++id) CHECK(w.add_robot(id, Vec2<S>(S(0), S(0)), Vec2<S>::Zero(), S(kQ), S(kKs)) == kOk);
   Status all = kOk;

@@ -37,20 +37,44 @@ namespace ringleader {
 /// program (Example 2).
 enum class DesiredMode : std::int8_t { kFormation = 0, kOwnForce = 1 };
 
-/// Parameters of one robot's controller.
+/// Parameters of one robot's controller: the formation (eq. 2-9), obstacle avoidance (eq. 21-23),
+/// and what is this robot's own: its circle gain, its charge, its force limit, its desired force.
 template <class S>
 struct ControllerParams {
   FormationParams<S> formation{};  ///< alpha, kr, min_distance (eq. 5, 6)
-  S ks{100};                       ///< this robot's circle gain (eq. 5)
-  S q{10};                         ///< this robot's charge (eq. 6)
-  S max_force{0};                  ///< |f| limit; <= 0: none (NOTES item 7)
-  S ra{1};                         ///< active-region radius r_a (eq. 21-22)
-  S tau{4};                        ///< blend constant (eq. 23)
-  S r_floor{S(1e-2)};              ///< floor on r_k at/inside the ellipse (NOTES item 5)
-  FieldKind field{FieldKind::kRotational};
+  AvoidanceParams<S> avoidance{};  ///< ra, tau, r_floor, field (eq. 21-23; NOTES item 5)
+  S ks{100};                       ///< this robot's circle gain (eq. 5), >= 0
+  S q{10};                         ///< this robot's charge (eq. 6), >= 0
+  S max_force{0};                  ///< |f| limit, finite; <= 0: none (NOTES item 7)
   DesiredMode mode{DesiredMode::kFormation};
   ForceProgram<S> own_force{};     ///< used when mode == kOwnForce
 };
+
+namespace detail {
+template <class S>
+inline void check_fields(Check& c, const ControllerParams<S>& p, const char* const (&name)[11]) {
+  check_fields(c, p.formation, {name[0], name[1], name[2]});
+  check_fields(c, p.avoidance, {name[3], name[4], name[5], name[6]});
+  c(non_negative(p.ks), name[7], kNonNegative);
+  c(non_negative(p.q), name[8], kNonNegative);
+  c(std::isfinite(p.max_force), name[9], kFinite);
+  c(p.mode == DesiredMode::kFormation || p.mode == DesiredMode::kOwnForce, name[10],
+    "must be formation or own force");
+}
+}  // namespace detail
+
+/// The one validation of a controller's parameters (Controller::set_params, Stepper::configure,
+/// Onboard::configure, the robot node, the C API and the bindings all call it): nullptr when
+/// valid, else the first bad field's name ("formation.alpha", "avoidance.ra", "ks", "q",
+/// "max_force", "mode", ...); *rule (if given) says what it must be.
+template <class S>
+inline const char* invalid_parameter(const ControllerParams<S>& p, const char** rule = nullptr) {
+  detail::Check c;
+  detail::check_fields(c, p, {"formation.alpha", "formation.kr", "formation.min_distance",
+                              "avoidance.ra", "avoidance.tau", "avoidance.r_floor",
+                              "avoidance.field", "ks", "q", "max_force", "mode"});
+  return c.result(rule);
+}
 
 /// What a robot knows of another robot.
 template <class S>
@@ -74,12 +98,10 @@ class Controller {
   Controller() { reset(); }
   explicit Controller(const ControllerParams<S>& p) : params_(p) { reset(); }
 
-  /// Replace the parameters; returns kInvalidArgument (and keeps the old ones) if out of range.
+  /// Replace the parameters; returns kInvalidArgument (and keeps the old ones) if out of range
+  /// (invalid_parameter() says which).
   Status set_params(const ControllerParams<S>& p) {
-    if (!(p.formation.alpha > S(0)) || !(p.formation.kr >= S(0)) || !(p.ks >= S(0)) ||
-        !(p.q >= S(0)) || !(p.ra > S(0)) || !(p.tau > S(0)) || !(p.r_floor > S(0)) ||
-        !(p.formation.min_distance > S(0)) || !std::isfinite(p.max_force))
-      return kInvalidArgument;
+    if (invalid_parameter(p) != nullptr) return kInvalidArgument;
     params_ = p;
     return kOk;
   }
@@ -149,7 +171,7 @@ class Controller {
         const auto ju = static_cast<std::size_t>(j);
         r[ju] = obs[j].radius(self.p);
         if (r[ju] < r_min_) r_min_ = r[ju];
-        if (r[ju] <= params_.ra) {
+        if (r[ju] <= params_.avoidance.ra) {
           any = true;
           if (latch_[ju] == Rotation::kNone) {
             // Chosen once, on entry (NOTES item 3); a robot at rest uses its desired force (4).
@@ -172,14 +194,14 @@ class Controller {
         f = base;
         for (int j = 0; j < n_obs; ++j) {
           const auto ju = static_cast<std::size_t>(j);
-          if (r[ju] > params_.ra) continue;
-          const Vec2<S> dir = params_.field == FieldKind::kRotational
+          if (r[ju] > params_.avoidance.ra) continue;
+          const Vec2<S> dir = params_.avoidance.field == FieldKind::kRotational
                                   ? rotational_direction(obs[j], self.p, latch_[ju])
                                   : traditional_direction(obs[j], self.p);
-          f += (g * field_gain(r[ju], params_.ra, params_.r_floor, st)) * dir;
+          f += (g * field_gain(r[ju], params_.avoidance.ra, params_.avoidance.r_floor, st)) * dir;
         }
       } else if (formation && has_snapshot_) {
-        f = blend_out(snapshot_, f_des, params_.tau, r_min_);  // (23)
+        f = blend_out(snapshot_, f_des, params_.avoidance.tau, r_min_);  // (23)
       }
     }
     f = saturate(f, params_.max_force, st);

@@ -16,17 +16,37 @@
 
 #include <cmath>
 
+#include "ringleader/detail/check.hpp"
 #include "ringleader/types.hpp"
 
 namespace ringleader {
 
-/// Parameters of eq. (1): mass M > 0, damper B >= 0, damping gain kd >= 0.
+/// Parameters of eq. (1): mass M > 0, damper B >= 0, damping gain kd >= 0 (all finite).
 template <class S>
 struct BodyModel {
   S mass{1};
   S damping{1};
   S kd{9};
 };
+
+namespace detail {
+/// The rules of BodyModel, under the names a holder gives its fields.
+template <class S>
+inline void check_fields(Check& c, const BodyModel<S>& m, const char* const (&name)[3]) {
+  c(positive(m.mass), name[0], kPositive);
+  c(non_negative(m.damping), name[1], kNonNegative);
+  c(non_negative(m.kd), name[2], kNonNegative);
+}
+}  // namespace detail
+
+/// The one validation of a body model: nullptr when valid, else the first bad field's name
+/// ("mass", "damping", "kd"); *rule (if given) says what it must be.
+template <class S>
+inline const char* invalid_parameter(const BodyModel<S>& m, const char** rule = nullptr) {
+  detail::Check c;
+  detail::check_fields(c, m, {"mass", "damping", "kd"});
+  return c.result(rule);
+}
 
 /// Position and velocity of one body.
 template <class S>
@@ -55,10 +75,7 @@ struct ZohStep {
   bool set(const BodyModel<S>& m, S h) {
     using std::exp;
     using std::expm1;
-    if (!(m.mass > S(0)) || !(m.damping >= S(0)) || !(m.kd >= S(0)) || !(h > S(0)) ||
-        !std::isfinite(m.mass) || !std::isfinite(m.damping) || !std::isfinite(m.kd) ||
-        !std::isfinite(h))
-      return false;
+    if (invalid_parameter(m) != nullptr || !detail::positive(h)) return false;
     const S z = (m.damping + m.kd) / m.mass * h;
     S phi1, phi2;
     if (z < S(1)) {

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "ringleader/detail/check.hpp"
 #include "ringleader/types.hpp"
 
 namespace ringleader {
@@ -11,10 +12,28 @@ namespace ringleader {
 /// and the softening distance below which the charges' push stops growing.
 template <class S>
 struct FormationParams {
-  S alpha{3};
-  S kr{10};
-  S min_distance{S(1e-3)};  ///< pairs closer than this push as if they were this far apart
+  S alpha{3};               ///< > 0
+  S kr{10};                 ///< >= 0
+  S min_distance{S(1e-3)};  ///< > 0: pairs closer than this push as if they were this far apart
 };
+
+namespace detail {
+template <class S>
+inline void check_fields(Check& c, const FormationParams<S>& f, const char* const (&name)[3]) {
+  c(positive(f.alpha), name[0], kPositive);
+  c(non_negative(f.kr), name[1], kNonNegative);
+  c(positive(f.min_distance), name[2], kPositive);
+}
+}  // namespace detail
+
+/// The one validation of the formation gains: nullptr when valid, else the first bad field's
+/// name ("alpha", "kr", "min_distance"); *rule (if given) says what it must be.
+template <class S>
+inline const char* invalid_parameter(const FormationParams<S>& f, const char** rule = nullptr) {
+  detail::Check c;
+  detail::check_fields(c, f, {"alpha", "kr", "min_distance"});
+  return c.result(rule);
+}
 
 /// Pull toward the circle of radius alpha about c, eq. (5) / (9):
 ///   f = -ks (p - c) (|p - c|^2 - alpha^2).

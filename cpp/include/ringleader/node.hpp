@@ -59,7 +59,7 @@ struct NodeParams {
   std::uint32_t incarnation = 1;       ///< a new process says a larger one (restart)
   ControllerParams<S> controller{};    ///< its law: eq. (5)-(9), (16)-(23); controller.q its charge
   BodyModel<S> model{};                ///< eq. (1), robots and leader
-  LeaderParams<S> leader{};            ///< eq. (10) and the IV-B feedback
+  LeaderParams<S> leader{};            ///< eq. (10), IV-B (r_a, tau: controller.avoidance)
   bool has_leader = true;
   S dt = S(1e-3);                      ///< physics sub-step (mission s)
   double period = 0.02;                ///< control period (mission s), a whole number of dt
@@ -71,12 +71,13 @@ struct NodeParams {
   int n_outside = 0;
 };
 
-/// The one validation of a node's parameters (the controller's and the body model's are checked
-/// by Onboard::configure): kOk or kInvalidArgument.
+/// The one validation of a node's parameters (the controller's, the body model's and the
+/// leader's by their own invalid_parameter()): kOk or kInvalidArgument.
 template <class S>
 inline Status validate(const NodeParams<S>& p) {
   const PlausibilityBounds& b = p.bounds;
-  const bool ok =
+  const bool ok = invalid_parameter(p.controller) == nullptr &&
+      invalid_parameter(p.model) == nullptr && invalid_parameter(p.leader) == nullptr &&
       p.id >= 1 && p.id <= 65535 && p.max_id >= 1 && p.max_id <= 65535 && p.id <= p.max_id &&
       std::isfinite(static_cast<double>(p.dt)) && p.dt > S(0) && std::isfinite(p.period) &&
       p.period > 0.0 && p.period < 1e6 && std::isfinite(p.silent_timeout) &&
@@ -85,8 +86,7 @@ inline Status validate(const NodeParams<S>& p) {
       b.max_speed > 0.0 && b.max_charge >= 0.0 && b.stamp_tolerance >= 0.0 &&
       b.leader_tolerance > 0.0 && !std::isnan(b.extent + b.max_speed + b.max_charge +
                                               b.stamp_tolerance + b.leader_tolerance) &&
-      p.n_outside >= 0 && p.n_outside <= kMaxOutside && p.leader.kp >= S(0) &&
-      std::isfinite(static_cast<double>(p.leader.kp)) &&
+      p.n_outside >= 0 && p.n_outside <= kMaxOutside &&
       std::llround(p.period / static_cast<double>(p.dt)) >= 1 &&
       std::llround(p.period / static_cast<double>(p.dt)) <= 1000000;
   return ok ? kOk : kInvalidArgument;

@@ -27,11 +27,12 @@ class Onboard {
   static constexpr std::size_t kObstacleSlots = static_cast<std::size_t>(MaxObstacles);
 
   /// Parameters: the robot's controller, the shared body model (robots and leader), the leader's
-  /// programme, the physics sub-step dt. kInvalidArgument if out of range (nothing changed).
+  /// programme and feedback gain (its r_a and tau: cp.avoidance's), the physics sub-step dt.
+  /// kInvalidArgument if out of range (invalid_parameter() of each says which; nothing changed).
   Status configure(const ControllerParams<S>& cp, const BodyModel<S>& model,
                    const LeaderParams<S>& lp, bool has_leader, S dt) {
     ZohStep<S> z;
-    if (!z.set(model, dt)) return kInvalidArgument;
+    if (invalid_parameter(lp) != nullptr || !z.set(model, dt)) return kInvalidArgument;
     Ctl c;
     if (c.set_params(cp) != kOk) return kInvalidArgument;
     ctl_ = c;
@@ -115,7 +116,7 @@ class Onboard {
           const auto u = static_cast<std::size_t>(i);
           if (active_[u]) team.add(nb_[u].p, r_[u]);
         }
-        zoh_.apply(leader_, leader_force(lp_, leader_, t, team, all));
+        zoh_.apply(leader_, leader_force(lp_, ctl_.params().avoidance, leader_, t, team, all));
       }
       if (!frozen_) zoh_.apply(self_, ctl_.force());
     }

@@ -35,31 +35,51 @@ namespace ringleader {
 /// What happened to a robot of the stepper.
 enum class RobotStatus : std::uint8_t { kActive = 0, kFrozen = 1 };
 
-/// World-wide parameters of the stepper.
+/// World-wide parameters of the stepper: the body model shared by the robots and the leader,
+/// the controller parameters every robot starts from (add_robot() gives each its own ks, q and
+/// desired force), and the virtual leader (its IV-B feedback uses robot.avoidance's r_a and tau).
 template <class S>
 struct WorldParams {
-  BodyModel<S> model{};            ///< eq. (1), shared by the robots and the leader
-  FormationParams<S> formation{};  ///< alpha, kr, min_distance
-  S max_force{0};                  ///< <= 0: no saturation
-  S ra{1}, tau{4}, r_floor{S(1e-2)};
-  FieldKind field{FieldKind::kRotational};
+  BodyModel<S> model{};        ///< eq. (1), shared by the robots and the leader
+  ControllerParams<S> robot{};  ///< the template of every robot's controller
   bool has_leader{true};
   LeaderParams<S> leader{};
 };
+
+namespace detail {
+template <class S>
+inline void check_fields(Check& c, const WorldParams<S>& p, const char* const (&name)[15]) {
+  check_fields(c, p.model, {name[0], name[1], name[2]});
+  check_fields(c, p.robot, {name[3], name[4], name[5], name[6], name[7], name[8], name[9],
+                            name[10], name[11], name[12], name[13]});
+  check_fields(c, p.leader, {name[14]});
+}
+}  // namespace detail
+
+/// The one validation of a world's parameters: nullptr when valid, else the first bad field's
+/// name ("model.mass", "robot.avoidance.ra", "leader.kp", ...); *rule (if given) says what it
+/// must be.
+template <class S>
+inline const char* invalid_parameter(const WorldParams<S>& p, const char** rule = nullptr) {
+  detail::Check c;
+  detail::check_fields(
+      c, p, {"model.mass", "model.damping", "model.kd", "robot.formation.alpha",
+             "robot.formation.kr", "robot.formation.min_distance", "robot.avoidance.ra",
+             "robot.avoidance.tau", "robot.avoidance.r_floor", "robot.avoidance.field",
+             "robot.ks", "robot.q", "robot.max_force", "robot.mode", "leader.kp"});
+  return c.result(rule);
+}
 
 template <class S, int MaxObstacles = RINGLEADER_DEFAULT_MAX_OBSTACLES>
 class Stepper {
  public:
   using Ctl = Controller<S, MaxObstacles>;
 
-  /// Set the world parameters; kInvalidArgument if out of range (nothing changed then).
+  /// Set the world parameters; kInvalidArgument if out of range (invalid_parameter() says
+  /// which; nothing changed then).
   Status configure(const WorldParams<S>& p) {
     ZohStep<S> z;
-    if (!z.set(p.model, dt_)) return kInvalidArgument;
-    if (!(p.formation.alpha > S(0)) || !(p.formation.kr >= S(0)) ||
-        !(p.formation.min_distance > S(0)) || !(p.ra > S(0)) || !(p.tau > S(0)) ||
-        !(p.r_floor > S(0)) || !std::isfinite(p.max_force) || !(p.leader.kp >= S(0)))
-      return kInvalidArgument;
+    if (invalid_parameter(p) != nullptr || !z.set(p.model, dt_)) return kInvalidArgument;
     params_ = p;
     zoh_ = z;
     for (std::size_t i = 0; i < ctl_.size(); ++i) ctl_[i].set_params(controller_params(cp_[i]));
@@ -168,7 +188,7 @@ class Stepper {
     // Leader force (section IV-B), from the same instant.
     Vec2<S> fl = Vec2<S>::Zero();
     if (params_.has_leader && !params_.leader.fixed)
-      fl = leader_force(params_.leader, leader_, t, team, all);
+      fl = leader_force(params_.leader, params_.robot.avoidance, leader_, t, team, all);
     if (coincident_flag_) all |= kCoincident;
     track(all);  // whole-run figures of the state at t (the current state is folded in on query)
     // Integrate.
@@ -260,10 +280,10 @@ class Stepper {
 #if defined(RINGLEADER_HAVE_AVX512_PAIRS)
     if constexpr (std::is_same_v<S, double>) {
       const int n = size();
-      const S md2 = params_.formation.min_distance * params_.formation.min_distance;
+      const S md2 = params_.robot.formation.min_distance * params_.robot.formation.min_distance;
       const S m2all = detail::pairs_avx512(x_.data(), y_.data(), q_.data(), n, md2, fx_.data(),
                                            fy_.data());
-      const S kr = params_.formation.kr;
+      const S kr = params_.robot.formation.kr;
       for (int k = 0; k < n; ++k) {
         const auto uk = static_cast<std::size_t>(k);
         const S c = kr * q_[uk];
@@ -284,8 +304,8 @@ class Stepper {
     const S* RINGLEADER_RESTRICT x = x_.data();
     const S* RINGLEADER_RESTRICT y = y_.data();
     const S* RINGLEADER_RESTRICT q = q_.data();
-    const S md2 = params_.formation.min_distance * params_.formation.min_distance;
-    const S kr = params_.formation.kr;
+    const S md2 = params_.robot.formation.min_distance * params_.robot.formation.min_distance;
+    const S kr = params_.robot.formation.kr;
     const S inf = std::numeric_limits<S>::infinity();
     S m2all = inf;
     for (int k = 0; k < n; ++k) {
@@ -323,15 +343,9 @@ class Stepper {
   };
 
   ControllerParams<S> controller_params(const PerRobot& r) const {
-    ControllerParams<S> c;
-    c.formation = params_.formation;
+    ControllerParams<S> c = params_.robot;
     c.ks = r.ks;
     c.q = r.q;
-    c.max_force = params_.max_force;
-    c.ra = params_.ra;
-    c.tau = params_.tau;
-    c.r_floor = params_.r_floor;
-    c.field = params_.field;
     c.mode = r.mode;
     c.own_force = r.own;
     return c;
@@ -344,7 +358,7 @@ class Stepper {
   /// coincident robots fly apart as far as an inverse-square push at min_distance sends them.
   void separate_coincident(S md2) {
     const int n = size();
-    const S mag_base = params_.formation.kr / md2;
+    const S mag_base = params_.robot.formation.kr / md2;
     for (int k = 0; k < n; ++k)
       for (int i = 0; i < n; ++i) {
         if (i == k) continue;

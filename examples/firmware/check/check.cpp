@@ -45,15 +45,13 @@ void reference(Run& out) {
   cp.ks = SCN_KS;
   cp.q = SCN_Q;
   cp.max_force = SCN_MAX_FORCE;
-  cp.ra = SCN_RA;
-  cp.tau = SCN_TAU;
+  cp.avoidance.ra = SCN_RA;
+  cp.avoidance.tau = SCN_TAU;
   ringleader::BodyModel<S> model;
   ringleader::LeaderParams<S> lp;
   lp.program.fx = ringleader::Program<S>::constant(SCN_LEADER_FX);
   lp.program.fy = ringleader::Program<S>::constant(SCN_LEADER_FY);
   lp.kp = SCN_KP;
-  lp.tau = SCN_TAU;
-  lp.ra = SCN_RA;
   if (robot.configure(cp, model, lp, true, SCN_DT) != ringleader::kOk) std::abort();
   const S obs[SCN_N_OBSTACLES][4] = SCN_OBSTACLES;
   ringleader::Obstacle<S> o[SCN_N_OBSTACLES];

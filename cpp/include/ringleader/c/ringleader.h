@@ -91,7 +91,8 @@ typedef struct rl_params {
   /* virtual leader, eq. (10) and section IV-B */
   int32_t has_leader;   /* 0: no leader (centre at the origin, no leader dynamics) */
   int32_t leader_fixed; /* 1: fixed centre (Example 1) */
-  rl_real leader_kp, leader_tau, leader_ra;
+  rl_real leader_kp; /* feedback gain (>= 0), with the controller's ra and tau above */
+  rl_real leader_tau, leader_ra; /* kept for source compatibility: must equal tau and ra */
   rl_program leader_fx, leader_fy;
 } rl_params;
 
