@@ -187,15 +187,21 @@ def _rect_distance(p: np.ndarray, center: Sequence[float], half: Sequence[float]
 
 
 def _spread(x: np.ndarray) -> float:
-    """(max - min) / mean; 0 for one value; nan when empty or mean <= 0."""
+    """(max - min) / mean of lengths (x >= 0); 0 for one value; nan when empty, mean <= 0 or a
+    value not finite. Computed on x / max(x), so that lengths near the float range's end do not
+    overflow the sum into inf (the same quotient otherwise)."""
     if x.size == 0:
         return math.nan
     if x.size == 1:
         return 0.0
-    m = float(np.mean(x))
+    hi = float(np.max(x))
+    if not (math.isfinite(hi) and hi > 0.0) or not np.all(np.isfinite(x)):
+        return math.nan
+    y = x / hi
+    m = float(np.mean(y))
     if not (m > 0.0):
         return math.nan
-    return float((np.max(x) - np.min(x)) / m)
+    return float((1.0 - float(np.min(y))) / m)
 
 
 def _min_pair_distance(p: np.ndarray) -> float:
