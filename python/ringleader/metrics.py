@@ -24,6 +24,7 @@ __all__ = [
     "ellipse_semi_axes",
     "ACTIVE",
     "FROZEN",
+    "LogHistogram",
 ]
 
 ACTIVE = 0
@@ -438,3 +439,45 @@ def compute_metrics(traj: Trajectory, run_stats: dict | None, *, radius_alpha: f
     out["inside_ellipse_steps"] = int(run_stats.get("inside_ellipse_steps", 0))
     out["nonfinite_steps"] = int(run_stats.get("nonfinite_steps", 0))
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# Fixed-size statistics
+# --------------------------------------------------------------------------------------------
+
+
+class LogHistogram:
+    """Percentiles of a stream of durations in fixed memory: bins of equal width in log10 from
+    ``lo`` to ``hi`` (``per_decade`` per decade, so a percentile is within half a bin, 0.6 %
+    at 200, of the exact one), values in [0, lo) in bin 0; a value that is not finite,
+    negative or above ``hi`` is counted in ``out_of_range`` and left out."""
+
+    def __init__(self, lo: float = 1e-6, hi: float = 1e3, per_decade: int = 200) -> None:
+        if not (0.0 < lo < hi and math.isfinite(hi)) or per_decade < 1:
+            raise ValueError("LogHistogram: need 0 < lo < hi (finite), per_decade >= 1")
+        self.lo, self.hi, self.per_decade = float(lo), float(hi), int(per_decade)
+        self._l0 = math.log10(self.lo)
+        self.bins = int(math.ceil((math.log10(self.hi) - self._l0) * self.per_decade)) + 1
+        self.counts = np.zeros(self.bins, dtype=np.int64)
+        self.n = 0
+        self.out_of_range = 0
+
+    def add(self, x: float) -> None:
+        if not (0.0 <= x <= self.hi):  # NaN too
+            self.out_of_range += 1
+            return
+        k = 0 if x < self.lo else min(self.bins - 1, 1 + int((math.log10(x) - self._l0)
+                                                          * self.per_decade))
+        self.counts[k] += 1
+        self.n += 1
+
+    def percentile(self, q: float) -> float | None:
+        """The q-th percentile (0..100) of what was added, None if nothing was: the geometric
+        centre of the bin holding it (bin 0: lo / 2)."""
+        if self.n == 0:
+            return None
+        rank = min(self.n - 1, max(0, int(math.ceil(q / 100.0 * self.n)) - 1))
+        k = int(np.searchsorted(np.cumsum(self.counts), rank + 1))
+        if k == 0:
+            return self.lo / 2.0
+        return float(10.0 ** (self._l0 + (k - 0.5) / self.per_decade))

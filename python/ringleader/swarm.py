@@ -8,22 +8,33 @@ Writes into DIR (default out/<name>-swarm/): trajectory.csv, metrics.json and pl
 ``simulate`` does, plus network.json and swarm.gif; each agent's log and statistics under
 DIR/agents/. Exits 0 on success, 2 on bad input, 1 if a robot process died without being told
 (or the swarm could not start). On Ctrl-C, SIGTERM or any failure it stops and reaps every process
-it started.
+it started; every process it starts is also killed by the kernel when the orchestrator dies
+(PR_SET_PDEATHSIG), a SIGKILLed orchestrator included, stopped robots included.
+
+What the observer hears is untrusted (docs/swarm.md, "What the observer keeps"): a state message
+is kept only if it decodes, comes from a robot id and incarnation this orchestrator launched,
+is stamped no later than the mission clock (plus a tolerance), and lies within the scenario's
+plausibility bounds (:func:`plausibility_bounds`); everything else is counted by reason. What it
+keeps is bounded: per robot only the latest message of each sample interval of trajectory.csv,
+streamed to an unlinked temporary file in DIR and read back at the end.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import math
 import os
 import re
 import secrets
 import signal
+import struct
 import subprocess
 import sys
+import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -31,10 +42,14 @@ import numpy as np
 
 from .errors import ScenarioError
 
-__all__ = ["main", "Orchestrator"]
+__all__ = ["main", "Orchestrator", "Bounds", "plausibility_bounds", "ObserverLog",
+           "die_with_parent"]
 
 EXIT_BAD_INPUT = 2
 SPAWN_BATCH = 6  # robot processes starting at once
+FUTURE_TOL_WALL_S = 0.5  # a state stamped this far ahead of the observer's clock is refused
+STALE_WALL_S = 2.0  # a state this much older than its robot's latest is dropped (out of order)
+PRESENCE_MAX = 100_000  # liveliness changes kept (a flapping token may not grow the log)
 ROBOT_NICE = 0  # robots yield to the shared processes (observer, relays, router) by this much; measured no gain at 64 (docs/performance.md)
 STANDBY_POOL = 4  # warm interpreters kept ready for the add and restart events still to come
 
@@ -55,12 +70,289 @@ class _Agent:
     stopped: bool = False
 
 
-@dataclass
-class _Record:
-    """What the observer saw of one robot: rows (t_true, x, y, vx, vy, status, lx, ly, lvx, lvy,
-    incarnation, seq, recv_wall), the format of netsim.build_trajectory."""
+# -- processes die with the orchestrator ------------------------------------------------------
 
-    rows: list = field(default_factory=list)
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+try:
+    _LIBC = ctypes.CDLL(None, use_errno=True)  # loaded here, in the parent: a forked child only
+    _PRCTL = _LIBC.prctl                       # calls it (no dlopen between fork and exec)
+except (OSError, AttributeError):  # not Linux: no parent-death signal
+    _PRCTL = None
+
+
+def die_with_parent():
+    """A ``preexec_fn`` for subprocess.Popen: the child is sent SIGKILL by the kernel when the
+    thread that forked it ends (PR_SET_PDEATHSIG, kept across exec): a SIGKILLed orchestrator
+    takes its robots, standbys and relays with it, stopped ones included (SIGKILL reaches a
+    stopped process). Call Popen from the main thread (it lives as long as the process). If the
+    parent died between the fork and the prctl, the child kills itself. None off Linux."""
+    if _PRCTL is None:
+        return None
+    parent = os.getpid()
+
+    def preexec() -> None:
+        _PRCTL(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        if os.getppid() != parent:
+            os.kill(os.getpid(), signal.SIGKILL)
+
+    return preexec
+
+
+# -- what the observer believes ----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Bounds:
+    """Where a robot (or its copy of the leader) can plausibly be, and how fast it can move
+    (mission units). A state message outside them is not kept."""
+
+    xmin: float
+    xmax: float
+    ymin: float
+    ymax: float
+    vmax: float
+
+    def reject(self, st) -> Optional[str]:
+        """None if the decoded state ``st`` (codec.State) is plausible, else what is not."""
+        if not (self.xmin <= st.x <= self.xmax and self.ymin <= st.y <= self.ymax):
+            return "position"
+        if not (self.xmin <= st.lx <= self.xmax and self.ymin <= st.ly <= self.ymax):
+            return "leader position"
+        v2 = self.vmax * self.vmax  # (a product of finite floats overflows to inf, no raise)
+        if st.vx * st.vx + st.vy * st.vy > v2:
+            return "speed"
+        if st.lvx * st.lvx + st.lvy * st.lvy > v2:
+            return "leader speed"
+        return None
+
+
+SPEED_MARGIN = 10.0  # derived speed bound: this times the fastest motion the scenario implies
+SPEED_MARGIN_UNSATURATED = 100.0  # ... when the robots' force is not saturated (charges: 1/d^2)
+PATH_STEPS = 4000  # at most this many steps to trace a force programme's path (the bound only)
+
+
+def _program_path(force, p0, v0, mass: float, c: float, t_end: float, h: float):
+    """A force programme's feedback-free path (eq. 10 with its exact zero-order-hold step, at a
+    coarse step h): (least x, least y, largest x, largest y, largest speed). Non-finite forces
+    count as 0 (the core's rule)."""
+    x, y = float(p0[0]), float(p0[1])
+    vx, vy = float(v0[0]), float(v0[1])
+    lo_x = hi_x = x
+    lo_y = hi_y = y
+    vmax = math.hypot(vx, vy)
+    a = c / mass
+    e = math.exp(-a * h)
+    g = (1.0 - e) / a  # integral of e^{-a s} over the step
+    n = max(1, int(math.ceil(t_end / h)))
+    for k in range(n):
+        t = k * h
+        fx = force[0].evaluate(x, y, vx, vy, t)
+        fy = force[1].evaluate(x, y, vx, vy, t)
+        ux, uy = fx / c, fy / c  # terminal velocity under this force
+        x += ux * h + (vx - ux) * g
+        y += uy * h + (vy - uy) * g
+        vx = ux + (vx - ux) * e
+        vy = uy + (vy - uy) * e
+        if not all(math.isfinite(w) for w in (x, y, vx, vy)) or abs(x) > 1e150 or abs(y) > 1e150:
+            return None  # it runs away: no bound from it
+        lo_x, hi_x, lo_y, hi_y = min(lo_x, x), max(hi_x, x), min(lo_y, y), max(hi_y, y)
+        vmax = max(vmax, math.hypot(vx, vy))
+    return lo_x, lo_y, hi_x, hi_y, vmax
+
+
+def _workspace_box(ws, key: str = "network.workspace") -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) from a workspace setting: a half-width w > 0 (the square
+    [-w, w]^2), two corners [[xmin, ymin], [xmax, ymax]], or anything with xmin, xmax, ymin,
+    ymax (attributes or keys). ValueError naming ``key`` otherwise."""
+    try:
+        if isinstance(ws, (int, float)) and not isinstance(ws, bool):
+            w = float(ws)
+            box = (-w, w, -w, w)
+        elif isinstance(ws, dict):
+            box = tuple(float(ws[k]) for k in ("xmin", "xmax", "ymin", "ymax"))
+        elif all(hasattr(ws, k) for k in ("xmin", "xmax", "ymin", "ymax")):
+            box = tuple(float(getattr(ws, k)) for k in ("xmin", "xmax", "ymin", "ymax"))
+        else:
+            (x0, y0), (x1, y1) = ws
+            box = (float(x0), float(x1), float(y0), float(y1))
+    except (TypeError, ValueError, KeyError):
+        raise ValueError(f"{key}: expected a half-width > 0 or two corners "
+                         f"[[xmin, ymin], [xmax, ymax]], got {ws!r}") from None
+    if not (all(math.isfinite(b) for b in box) and box[0] < box[1] and box[2] < box[3]):
+        raise ValueError(f"{key}: must be finite with xmin < xmax and ymin < ymax, got {ws!r}")
+    return box  # type: ignore[return-value]
+
+
+def plausibility_bounds(scn, net=None) -> Bounds:
+    """The bounds the observer holds the robots' states to (docs/swarm.md).
+
+    Speed: ``[network] max_speed`` if the scenario sets it; else SPEED_MARGIN times the fastest
+    motion the scenario implies (1, every initial speed, the saturated robots' terminal speed
+    max_force / (damping + kd), the leader's and the own-force robots' feedback-free paths),
+    SPEED_MARGIN_UNSATURATED times when the robots' force is not saturated. Workspace:
+    ``[network] workspace`` if set; else the box of every start, add and restart position,
+    obstacle and feedback-free path, widened by the speed bound times t_end (nothing moving at
+    most that fast can leave it) and 10 (radius + 1). Generous on purpose: the bounds exist to
+    keep absurd values (1e300, a position a million units away) out of the record, not to judge
+    honest robots."""
+    from .runtime import network_of
+
+    net = net if net is not None else network_of(scn)
+    rob = scn.robot
+    c = rob.damping + rob.kd
+    t_end = scn.run.t_end
+    pts = [r.position for r in scn.robots]
+    pts += [e.position for e in scn.events if e.position is not None]
+    pts += [(o.center[0] + sx * o.half_size[0], o.center[1] + sy * o.half_size[1])
+            for o in scn.obstacles for sx in (-1, 1) for sy in (-1, 1)]
+    speeds = [1.0] + [math.hypot(*r.velocity) for r in scn.robots]
+    if rob.max_force is not None and c > 0:
+        speeds.append(rob.max_force / c)
+    h = max(getattr(net, "control_period", 0.02), t_end / PATH_STEPS)
+    programmes = [(r.force, r.position, r.velocity) for r in scn.robots if r.force is not None]
+    if scn.leader is not None:
+        pts.append(scn.leader.position)
+        speeds.append(math.hypot(*scn.leader.velocity))
+        if not scn.leader.fixed:
+            programmes.append((scn.leader.force, scn.leader.position, scn.leader.velocity))
+    if c > 0:
+        for force, p0, v0 in programmes:
+            path = _program_path(force, p0, v0, rob.mass, c, t_end, h)
+            if path is not None:
+                pts += [(path[0], path[1]), (path[2], path[3])]
+                speeds.append(path[4])
+    vmax = getattr(net, "max_speed", None)
+    if vmax is None:
+        margin = SPEED_MARGIN if rob.max_force is not None else SPEED_MARGIN_UNSATURATED
+        vmax = margin * max(s for s in speeds if math.isfinite(s))
+    elif not (isinstance(vmax, (int, float)) and math.isfinite(vmax) and vmax > 0):
+        raise ValueError(f"network.max_speed: must be a finite number > 0, got {vmax!r}")
+    ws = getattr(net, "workspace", None)
+    if ws is not None:
+        xmin, xmax, ymin, ymax = _workspace_box(ws)
+    else:
+        radius = scn.formation.radius if scn.formation is not None else 0.0
+        grow = vmax * t_end + 10.0 * (radius + 1.0)
+        xs = [p[0] for p in pts] or [0.0]
+        ys = [p[1] for p in pts] or [0.0]
+        xmin, xmax = min(xs) - grow, max(xs) + grow
+        ymin, ymax = min(ys) - grow, max(ys) + grow
+    return Bounds(float(xmin), float(xmax), float(ymin), float(ymax), float(vmax))
+
+
+class _Rows(np.ndarray):
+    """Rows as an array whose truth is 'has rows' (netsim.build_trajectory tests ``if rows``)."""
+
+    def __bool__(self) -> bool:
+        return self.shape[0] > 0
+
+
+ROW_WIDTH = 13  # t_true, x, y, vx, vy, status, lx, ly, lvx, lvy, incarnation, seq, recv_wall
+_ROW = struct.Struct(f"<{ROW_WIDTH + 1}d")  # on disk: robot id, then the row
+
+
+class ObserverLog:
+    """What the observer keeps of the state messages it accepted, in memory bounded by the
+    number of robots, not by the length of the run.
+
+    trajectory.csv samples every ``ts`` = max(run.sample, control_period) and, at sample time
+    t_k (``np.round(k * ts, 12)``), uses each robot's latest message stamped at or before
+    t_k + 1e-9 (netsim.build_trajectory). Of the messages stamped in (t_(k-1) + 1e-9, t_k + 1e-9]
+    (bucket k), only the latest can ever be that one: the log keeps, per robot, the best message
+    of its current bucket in memory and writes each finished bucket's to an unlinked temporary
+    file (``folder``), read back by :meth:`records` at the end. The same trajectory results as
+    keeping every message (a test holds it). A message for an earlier bucket than the robot's
+    current one (out of order) is written as it is (build_trajectory takes the latest of what it
+    is given), unless it is more than ``window`` mission seconds behind: then it is dropped and
+    counted as ``stale``. Also kept per robot: the number of messages and the latest one."""
+
+    def __init__(self, ts: float, t_end: float, folder: Path, window: float,
+                 flush_rows: int = 4096) -> None:
+        self.ts = float(ts)
+        self.n = int(math.floor(t_end / self.ts + 1e-9))  # samples 0..n
+        self.window_buckets = max(2, int(math.ceil(window / self.ts)))
+        self._file = tempfile.TemporaryFile(dir=folder, prefix=".observer-")
+        self._buf = bytearray()  # rows packed as _ROW (robot id, then the row), to be written
+        self._in_buf = 0
+        self._flush_rows = int(flush_rows)
+        self._cur: dict[int, list] = {}  # robot id -> [bucket, its latest row]
+        self.count: dict[int, int] = {}
+        self.last: dict[int, tuple] = {}
+        self.stale = 0
+        self.late = 0
+        self.written = 0
+
+    def _time(self, k: int) -> float:
+        """Sample time k as build_trajectory has it: ``np.round(k * ts, 12)``, computed as NumPy
+        computes it (times 1e12, round half to even, divided by 1e12) without NumPy's
+        per-call cost (a test compares the two)."""
+        return round(k * self.ts * 1e12) / 1e12
+
+    def bucket(self, t: float) -> int:
+        """The first sample k with t <= t_k + 1e-9 (0 before the first, n + 1 after the last)."""
+        if t <= 1e-9:
+            return 0
+        k = min(self.n + 1, max(0, int(math.ceil((t - 1e-9) / self.ts))))
+        while k > 0 and t <= self._time(k - 1) + 1e-9:
+            k -= 1
+        while k <= self.n and t > self._time(k) + 1e-9:
+            k += 1
+        return k
+
+    def add(self, rid: int, row: tuple) -> bool:
+        """Take one accepted message's row; False if it was dropped as stale."""
+        b = self.bucket(row[0])
+        cur = self._cur.get(rid)
+        if cur is None:
+            self._cur[rid] = [b, row]
+        elif b == cur[0]:
+            if row[0] >= cur[1][0]:  # the latest of the bucket (ties: the later arrival)
+                cur[1] = row
+        elif b > cur[0]:
+            self._write(rid, cur[1])
+            cur[0], cur[1] = b, row
+        elif cur[0] - b > self.window_buckets:
+            self.stale += 1
+            return False
+        else:
+            self.late += 1
+            self._write(rid, row)
+        self.count[rid] = self.count.get(rid, 0) + 1
+        self.last[rid] = row
+        return True
+
+    def _write(self, rid: int, row: tuple) -> None:
+        self._buf += _ROW.pack(rid, *row)
+        self._in_buf += 1
+        if self._in_buf >= self._flush_rows:
+            self._flush()
+
+    def _flush(self) -> None:
+        if self._in_buf:
+            self._file.write(self._buf)
+            self.written += self._in_buf
+            self._buf = bytearray()
+            self._in_buf = 0
+
+    def records(self) -> dict:
+        """{robot id: rows} of everything kept (the rows netsim.build_trajectory takes)."""
+        for rid, (_b, row) in self._cur.items():
+            self._write(rid, row)
+        self._cur = {}
+        self._flush()
+        self._file.flush()
+        self._file.seek(0)
+        a = np.fromfile(self._file, dtype="<f8").reshape(-1, ROW_WIDTH + 1)
+        ids = a[:, 0].astype(np.int64)
+        out = {}
+        for rid in np.unique(ids):
+            out[int(rid)] = a[ids == rid, 1:].view(_Rows)
+        return out
+
+    def close(self) -> None:
+        try:
+            self._file.close()
+        except OSError:
+            pass
 
 
 def _sanitize(name: str) -> str:
@@ -96,12 +388,24 @@ class Orchestrator:
                           {e.robot for e in scn.events if e.action == "add"})
         self.agents: dict[int, _Agent] = {}
         self.dead_agents: list[_Agent] = []
-        self.records: dict[int, _Record] = {}
+        # The observer believes only robots it launched: id -> the incarnations it started.
+        self.launched: dict[int, set] = {}
+        self.bounds = plausibility_bounds(scn, self.net)
+        # A stamp may run ahead of the observer's clock by this much (mission s): the robots
+        # tick on the same host clock; half a second of wall time is plenty.
+        self.future_tol = FUTURE_TOL_WALL_S * speed + 2.0 * self.net.control_period
+        out.mkdir(parents=True, exist_ok=True)
+        self.log = ObserverLog(max(scn.run.sample, self.net.control_period), scn.run.t_end, out,
+                               window=STALE_WALL_S * speed + self.future_tol)
         self.presence_log: list[tuple[float, int, bool]] = []
+        self.presence_dropped = 0
         self.event_log: list[dict] = []
         self.unexpected: list[str] = []
         self.observer_rejects: dict[str, int] = {}
-        self.latencies: list[float] = []  # sender's send -> observer's drain, wall seconds
+        # sender's send -> observer's drain, wall seconds (fixed memory)
+        from .metrics import LogHistogram
+
+        self.latency = LogHistogram()
         self.t0: Optional[float] = None
         self.link = None
         self.spawned = 0
@@ -147,11 +451,13 @@ class Orchestrator:
             cmd.append("--joining")
         if self.t0 is not None:
             cmd += ["--t0", repr(self.t0)]
+        self.launched.setdefault(rid, set()).add(inc)
         proc = self._take_standby(cmd[3:], log)
         if proc is None:
             fh = open(log, "wb")
             proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
-                                    stderr=subprocess.STDOUT, env=limit_runtime_threads())
+                                    stderr=subprocess.STDOUT, env=limit_runtime_threads(),
+                                    preexec_fn=die_with_parent())
             fh.close()
         a = _Agent(rid, inc, proc, ep, log, stats)
         self.agents[rid] = a
@@ -176,7 +482,8 @@ class Orchestrator:
                 proc = subprocess.Popen([sys.executable, "-m", "ringleader.agent", "--standby",
                                          "--swarm", self.swarm],
                                         stdin=subprocess.PIPE, stdout=fh,
-                                        stderr=subprocess.STDOUT, env=limit_runtime_threads())
+                                        stderr=subprocess.STDOUT, env=limit_runtime_threads(),
+                                        preexec_fn=die_with_parent())
             self.standby.append((proc, log))
 
     def _take_standby(self, argv: list, log: Path):
@@ -234,7 +541,8 @@ class Orchestrator:
         log = adir / f"relay{k}.log"
         with open(log, "wb") as fh:
             proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
-                                    stderr=subprocess.STDOUT, env=limit_runtime_threads())
+                                    stderr=subprocess.STDOUT, env=limit_runtime_threads(),
+                                    preexec_fn=die_with_parent())
         self.relay_procs.append(_Agent(-k, 1, proc, ep, log, adir / f"relay{k}.json"))
 
     def reap_all(self, grace: float = 3.0) -> None:
@@ -285,25 +593,53 @@ class Orchestrator:
         return self.t0 + t / self.speed
 
     # -- observer ------------------------------------------------------------------------------
+    def _reject(self, why: str) -> None:
+        self.observer_rejects[why] = self.observer_rejects.get(why, 0) + 1
+
     def _observe(self) -> None:
+        """Take in every state message and presence change heard since the last call. Nothing a
+        peer sends can raise here or grow what is kept beyond the robots launched."""
         from .transport import codec
 
         now_wall = time.time()
+        t_now = self.mission_time()
+        horizon = t_now + self.future_tol
+        launched = self.launched
+        skew = self.net.skew_of
         for key, payload in self.link.drain_states_raw():
             sid = codec.id_from_key(key)
             st = codec.decode(payload, sid if sid is not None else 0)
             if isinstance(st, codec.Reject):
-                self.observer_rejects[st.value] = self.observer_rejects.get(st.value, 0) + 1
+                self._reject(st.value)
                 continue
-            t_true = st.t - self.net.skew_of(st.id)
-            rec = self.records.setdefault(st.id, _Record())
-            rec.rows.append((t_true, st.x, st.y, st.vx, st.vy, st.status, st.lx, st.ly, st.lvx,
-                             st.lvy, st.incarnation, st.seq, now_wall))
+            incs = launched.get(st.id)
+            if incs is None:
+                self._reject("unknown_robot")  # not a robot of ours (a flood of ids: a count)
+                continue
+            if st.incarnation not in incs:
+                self._reject("unknown_incarnation")
+                continue
+            t_true = st.t - skew(st.id)
+            if not (-self.future_tol <= t_true <= horizon):
+                self._reject("stamp")  # ahead of the mission clock, or before its start
+                continue
+            if self.bounds.reject(st) is not None:
+                self._reject("implausible")
+                continue
+            if not self.log.add(st.id, (t_true, st.x, st.y, st.vx, st.vy, st.status, st.lx,
+                                        st.ly, st.lvx, st.lvy, st.incarnation, st.seq,
+                                        now_wall)):
+                self._reject("stale")
+                continue
             if st.wall > 0.0:
-                self.latencies.append(now_wall - st.wall)
-        t = self.mission_time()
+                self.latency.add(now_wall - st.wall)
         for rid, alive in self.link.drain_presence():
-            self.presence_log.append((t, rid, alive))
+            if rid not in launched:
+                continue  # a token of no robot of ours
+            if len(self.presence_log) >= PRESENCE_MAX:
+                self.presence_dropped += 1
+                continue
+            self.presence_log.append((t_now, rid, alive))
 
     def _send(self, target: str, msg: dict, times: int = 2) -> None:
         from .transport import codec
@@ -314,9 +650,8 @@ class Orchestrator:
 
     # -- events ----------------------------------------------------------------------------------
     def _last_position(self, rid: int):
-        rec = self.records.get(rid)
-        if rec and rec.rows:
-            r = rec.rows[-1]
+        r = self.log.last.get(rid)
+        if r is not None:
             return (r[1], r[2])
         spec = next((r for r in self.scn.robots if r.id == rid), None)
         return spec.position if spec else (0.0, 0.0)
@@ -360,15 +695,15 @@ class Orchestrator:
 
         t = self.mission_time()
         pos, ids, st = [], [], []
-        for rid, rec in self.records.items():
-            if rid in self.agents and rec.rows and t - rec.rows[-1][0] < 1.0:
-                r = rec.rows[-1]
+        last = self.log.last
+        for rid, r in last.items():
+            if rid in self.agents and t - r[0] < 1.0:
                 ids.append(rid)
                 pos.append((r[1], r[2]))
                 st.append(r[5])
         err = "-"
         if len(ids) >= 2:
-            lead = [self.records[i].rows[-1][6:8] for i in ids]
+            lead = [last[i][6:8] for i in ids]
             c = np.mean(np.array(lead), axis=0)
             allids = np.array([0] + ids)
             allpos = np.vstack([c, np.array(pos)])
@@ -377,7 +712,7 @@ class Orchestrator:
             e = max(sh.side_spread, sh.radius_spread)
             err = f"{e:.1%}" if e == e else "-"
         return (f"[swarm] t = {max(t, 0.0):7.2f} / {self.scn.run.t_end:g}  robots alive "
-                f"{len(self.agents)}  messages seen {sum(len(r.rows) for r in self.records.values())}"
+                f"{len(self.agents)}  messages seen {sum(self.log.count.values())}"
                 f"  formation error {err}")
 
     # -- the run ---------------------------------------------------------------------------------
@@ -426,7 +761,7 @@ class Orchestrator:
             while True:
                 t = self.mission_time()
                 if t < 0.5 and started != want:  # repeat start until every robot publishes
-                    started = {rid for rid, rec in self.records.items() if rec.rows}
+                    started = set(self.log.count)
                     if t > 0.05:
                         self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
                 while events and t >= events[0].t:
@@ -473,11 +808,13 @@ def build_trajectory(orc: Orchestrator):
     simulate's network mode)."""
     from .netsim import build_trajectory as build
 
-    return build(orc.scn, orc.net, {k: v.rows for k, v in orc.records.items()}, orc.presence_log)
+    return build(orc.scn, orc.net, orc.log.records(), orc.presence_log)
 
 
 def _pct(xs, q):
-    xs = [x for x in xs if x is not None]
+    """The q-th percentile of the finite numbers in xs (None, NaN and inf left out), or None."""
+    xs = [float(x) for x in xs if isinstance(x, (int, float)) and not isinstance(x, bool)
+          and math.isfinite(x)]
     return float(np.percentile(xs, q)) if xs else None
 
 
@@ -555,9 +892,15 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
         "silent_timeout_s": orc.net.silent_timeout,
         "processes_spawned": orc.spawned,
         "unexpected_deaths": orc.unexpected,
-        "messages_observed": {str(k): len(v.rows) for k, v in sorted(orc.records.items())},
-        "observer_rejected": orc.observer_rejects,
-        "observer_latency_wall_s": {"p50": _pct(orc.latencies, 50), "p99": _pct(orc.latencies, 99)},
+        "messages_observed": {str(k): v for k, v in sorted(orc.log.count.items())},
+        "observer_rejected": dict(sorted(orc.observer_rejects.items())),
+        "observer_kept": {"rows": orc.log.written, "late": orc.log.late,
+                          "presence_dropped": orc.presence_dropped},
+        "observer_bounds": {"x": [orc.bounds.xmin, orc.bounds.xmax],
+                            "y": [orc.bounds.ymin, orc.bounds.ymax], "speed": orc.bounds.vmax},
+        "observer_latency_wall_s": {"p50": orc.latency.percentile(50),
+                                    "p99": orc.latency.percentile(99),
+                                    "out_of_range": orc.latency.out_of_range},
         "sent": sent,
         "offered": offered,
         "delivered": delivered,
@@ -691,18 +1034,25 @@ def run_swarm(args, *, summary: bool = True) -> int:
         if getattr(args, "agent_mode", "peer") == "client" and not args.router:
             raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
         cli, seed = impairment_overrides(args)
+        out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
+        orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
+                           flags=_flags_from(args), router=args.router, progress=not args.quiet,
+                           gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
+                           port=getattr(args, "port", None),
+                           agent_mode=getattr(args, "agent_mode", "peer"),
+                           relays=getattr(args, "relays", 0) or 0,
+                           robot_nice=getattr(args, "robot_nice", ROBOT_NICE),
+                           router_relay=getattr(args, "router_relay", False))
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
-    orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
-                       flags=_flags_from(args), router=args.router, progress=not args.quiet,
-                       gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
-                       port=getattr(args, "port", None),
-                       agent_mode=getattr(args, "agent_mode", "peer"),
-                       relays=getattr(args, "relays", 0) or 0,
-                       robot_nice=getattr(args, "robot_nice", ROBOT_NICE),
-                       router_relay=getattr(args, "router_relay", False))
+    try:
+        return _run_and_write(orc, scn, out, summary)
+    finally:
+        orc.log.close()
+
+
+def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
 
     def on_signal(signum, frame):
         raise KeyboardInterrupt()
@@ -724,27 +1074,20 @@ def run_swarm(args, *, summary: bool = True) -> int:
         print("ringleader swarm: no state message was observed", file=sys.stderr)
         return 1
     res = _SwarmResult(scn, traj, orc)
-    from .output import write_results
+    from .output import atomic_path, finite_json, write_json, write_results
 
-    m = write_results(res, out, plot=True)
-    net = network_report(orc, traj, spread)
+    nulled: dict = {}
+    m = write_results(res, out, plot=True, nulled=nulled)
+    net, nulled["network.json"] = finite_json(network_report(orc, traj, spread))
+    net["nonfinite_nulled"] = nulled  # values written as null because they were not finite
     m["network"] = {k: net[k] for k in ("delivery_ratio", "state_age_s", "leader_copy_spread")}
-    with open(out / "network.json", "w", encoding="utf-8") as f:
-        json.dump(net, f, indent=2, sort_keys=True, allow_nan=False, default=_json_default)
-        f.write("\n")
+    write_json(out / "network.json", net)
     if orc.gif:
-        write_gif(traj, scn, out / "swarm.gif")
+        with atomic_path(out / "swarm.gif") as tmp:
+            write_gif(traj, scn, tmp)
     if summary:
         print(_summary(scn, m, net, out, time.time() - wall0, orc))
     return rc
-
-
-def _json_default(o):
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    raise TypeError(type(o))
 
 
 class _SwarmResult:

@@ -67,6 +67,29 @@ def agent_pids(swarm: str, module: bytes = b"ringleader.agent") -> list[int]:
     return out
 
 
+def agent_pid(swarm: str, rid: int):
+    """The PID of robot rid's running `ringleader agent` process of this swarm, or None."""
+    for pid in agent_pids(swarm):
+        try:
+            cmd = (Path("/proc") / str(pid) / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"--id" in cmd and cmd[cmd.index(b"--id") + 1:][:1] == [str(rid).encode()]:
+            return pid
+    return None
+
+
+def process_state(pid):
+    """A process's state letter from /proc (R, S, T stopped, Z zombie, ...); None if gone."""
+    if pid is None:
+        return None
+    try:
+        stat = (Path("/proc") / str(pid) / "stat").read_text()
+    except OSError:
+        return None
+    return stat.rsplit(")", 1)[1].split()[0]
+
+
 def kill_swarm(swarm: str) -> None:
     for pid in agent_pids(swarm) + agent_pids(swarm, b"ringleader.relay"):
         try:

@@ -2,6 +2,7 @@
 127.0.0.1, started and faulted by `ringleader swarm`. Each test runs a short mission at --speed 4
 (mission time 4x wall time) and checks what a user relies on."""
 
+import json
 import math
 import os
 import signal
@@ -11,8 +12,8 @@ import sys
 import numpy as np
 import pytest
 
-from swarm_util import (agent_pids, agent_stats, kill_swarm, results, run_swarm, running_swarm,
-                        scenario, wait_for)
+from swarm_util import (agent_pid, agent_pids, agent_stats, kill_swarm, process_state, results,
+                        run_swarm, running_swarm, scenario, wait_for)
 
 
 def _ok(r):
@@ -236,19 +237,45 @@ def test_a_peer_sending_garbage_nan_and_spoofed_ids_does_not_stop_the_formation(
     assert m["final_robot_ids"] == [1, 2, 3, 4] and m["final_side_spread"] < 0.02
 
 
-def test_a_sigkilled_orchestrator_leaves_nothing_running_after_the_mission(tmp_path):
-    # The add event to come keeps a warm standby interpreter around: it must go too.
-    p = scenario(tmp_path, "orphans", n=3, t_end=10.0,
-                 events='[[events]]\nt = 9.0\naction = "add"\nrobot = 4\nposition = [1, 1]')
+def test_a_sigkilled_orchestrator_takes_every_process_it_started_with_it(tmp_path):
+    # Issue 9: a robot stopped by a `stop` event stayed stopped for ever when the orchestrator
+    # was SIGKILLed, and the running ones went on to t_end. Now the kernel kills every process
+    # the orchestrator started when it dies (PR_SET_PDEATHSIG): robots, the stopped one, the
+    # warm standby (for the add event to come) and the relay.
+    ev = ('[[events]]\nt = 1.0\naction = "stop"\nrobot = 2\n'
+          '[[events]]\nt = 50.0\naction = "add"\nrobot = 4\nposition = [1, 1]')
+    p = scenario(tmp_path, "orphans", n=3, t_end=60.0, events=ev)
     swarm = f"t{os.getpid()}-orphans"
-    with running_swarm(p, tmp_path / "o", swarm) as orc:
-        assert len(agent_pids(swarm, b"--standby")) == 1
+    with running_swarm(p, tmp_path / "o", swarm, "--relays", "1", speed=2.0) as orc:
+        stopped = wait_for(lambda: agent_pid(swarm, 2) if process_state(agent_pid(swarm, 2)) == "T"
+                           else None, 30, "robot 2 to be stopped")
+        procs = agent_pids(swarm) + agent_pids(swarm, b"ringleader.relay")
+        assert len(agent_pids(swarm, b"--standby")) == 1 and len(procs) == 5, procs
         orc.send_signal(signal.SIGKILL)
         orc.wait()
-        # the standby reads end of file and leaves at once ...
-        wait_for(lambda: not agent_pids(swarm, b"--standby"), 10, "the standby to leave")
-        assert len(agent_pids(swarm)) == 3  # ... the robots go on without the orchestrator ...
-        wait_for(lambda: not agent_pids(swarm), 30, "the agents to exit by themselves")
+        wait_for(lambda: not [q for q in procs if process_state(q) not in (None, "Z")], 5,
+                 f"every process of the swarm to go (robot 2, stopped, was pid {stopped})")
+
+
+def test_a_robot_started_by_hand_keeps_going_when_whoever_started_it_is_gone(tmp_path):
+    # No orchestrator: `ringleader agent --t0` started by a shell that exits at once runs its
+    # mission to the end (it is not tied to its parent's life), and says so in its statistics.
+    import time
+
+    from ringleader.transport.zenoh_link import free_port
+
+    p = scenario(tmp_path, "byhand", n=1, t_end=3.0)
+    stats = tmp_path / "robot1.json"
+    agent = [sys.executable, "-m", "ringleader.agent", "--scenario", str(p), "--id", "1",
+             "--swarm", f"t{os.getpid()}-byhand", "--listen", f"tcp/127.0.0.1:{free_port()}",
+             "--t0", repr(time.time() + 1.0), "--stats-out", str(stats)]
+    sh = subprocess.run(["sh", "-c", " ".join(f"'{a}'" for a in agent) + " >/dev/null 2>&1 &"],
+                        timeout=30)
+    assert sh.returncode == 0  # the parent is gone ...
+    wait_for(stats.exists, 60, "the robot's statistics at the end of its mission")
+    st = json.loads(stats.read_text())
+    assert st["ticks"] > 50  # ... and the robot ran its mission (it may have started late) ...
+    assert max(int(k) for k in st["worst_lateness_by_second"]) == 3  # ... to its end, t = 3
 
 
 def test_swarm_and_simulate_at_the_same_period_end_in_the_same_formation(tmp_path):
@@ -433,3 +460,231 @@ def test_relayed_robots_form_the_polygon_and_survive_losing_a_relay(tmp_path):
     for s in agent_stats(out):
         assert s["batches"] > 100 and s["direct_ticks"] == 0  # the survivor was enough
         assert s["peers"]["accepted"] > 4 * 200
+
+
+# -- the observer: untrusted input, bounded memory (no processes) -----------------------------
+
+def _strict_json(path):
+    import json
+
+    def no(c):
+        raise AssertionError(f"{path.name}: JSON constant {c}")
+
+    return json.loads(path.read_text(), parse_constant=no)
+
+
+class _FakeLink:
+    """What the orchestrator's observer drains, given (key, payload) and presence changes."""
+
+    def __init__(self):
+        self.states, self.presence = [], []
+
+    def drain_states_raw(self):
+        out, self.states = self.states, []
+        return out
+
+    def drain_presence(self):
+        out, self.presence = self.presence, []
+        return out
+
+
+def _orchestrator(tmp_path, n=3, t_end=14.0, speed=1.0):
+    import time
+
+    from ringleader.scenario import load_scenario
+    from ringleader.swarm import Orchestrator
+
+    scn = load_scenario(scenario(tmp_path, "obs", n=n, t_end=t_end))
+    orc = Orchestrator(scn, out=tmp_path / "o", speed=speed, cli_spec={}, seed=None, flags=[],
+                       swarm_name="obs")
+    orc.link = _FakeLink()
+    for rid in range(1, n + 1):
+        orc.launched[rid] = {1}
+    orc.t0 = time.time() - 5.0 / speed  # mission time 5
+    return orc
+
+
+def _state(rid, seq, t, x=1.0, y=0.0, *, inc=1, lx=0.0, ly=0.0, vx=0.0, lvx=0.0, status=0):
+    import time
+
+    from ringleader.transport import codec
+
+    return codec.encode(rid, inc, seq, t, x, y, vx, 0.0, 10.0, math.inf, lx, ly, lvx, 0.0,
+                        status=status, wall=time.time())
+
+
+def test_the_observer_keeps_only_plausible_states_of_the_robots_it_launched(tmp_path):
+    # Issue 9: a peer with an unused id and a leader copy of 1e300 made the orchestrator die
+    # writing network.json (inf). Now every such message is refused and counted, and what the
+    # orchestrator writes is strict JSON.
+    from ringleader.output import finite_json, write_json
+    from ringleader.swarm import build_trajectory, network_report
+
+    orc = _orchestrator(tmp_path)
+    k = lambda i: f"ringleader/obs/state/{i}"  # noqa: E731
+    good = [(k(i), _state(i, s, 0.02 * s, x=float(i))) for s in range(1, 200) for i in (1, 2, 3)]
+    bad = [
+        (k(9), _state(9, 1, 1.0, lx=1e300)),                  # a robot we never launched
+        (k(2), _state(2, 500, 3.0, lx=1e300, ly=-1e300)),     # ours, leader copy absurd
+        (k(2), _state(2, 501, 3.0, x=1e6)),                   # ours, a million units away
+        (k(2), _state(2, 502, 3.0, vx=1e8)),                  # ours, too fast
+        (k(3), _state(3, 7, 3.0, inc=0xFFFFFFFF)),            # an incarnation never launched
+        (k(1), _state(1, 900, 1e6)),                          # stamped far ahead of the clock
+        (k(1), _state(1, 901, float("nan"))),                 # NaN
+        (k(1), b"\x00" * 40),                                 # garbage
+    ]
+    bad += [(k(1000 + j), _state(1000 + j, 1, 1.0)) for j in range(5000)]  # a flood of ids
+    orc.link.states = good + bad
+    orc.link.presence = [(9, True), (2000, True), (1, True)]
+    orc._observe()
+    rej = orc.observer_rejects
+    assert rej["unknown_robot"] == 5001
+    assert rej["implausible"] == 3
+    assert rej["unknown_incarnation"] == 1
+    assert rej["stamp"] == 1
+    assert rej["nonfinite"] == 1 and rej["truncated"] == 1
+    assert sorted(orc.log.count) == [1, 2, 3]  # nothing kept of any other id
+    assert [p[1] for p in orc.presence_log] == [1]
+    traj, spread = build_trajectory(orc)
+    assert set(np.unique(traj.ids)) == {0, 1, 2, 3}
+    assert np.all(np.abs(traj.pos) < 10.0) and spread
+    net, nulled = finite_json(network_report(orc, traj, spread))
+    assert nulled == 0 and net["messages_observed"] == {"1": 199, "2": 199, "3": 199}
+    write_json(tmp_path / "network.json", net)
+    assert _strict_json(tmp_path / "network.json")["observer_rejected"]["unknown_robot"] == 5001
+    orc.log.close()
+
+
+def test_the_observer_log_gives_the_trajectory_that_every_message_gives(tmp_path):
+    # The observer keeps one message per robot and sample interval instead of all of them; the
+    # oracle is netsim.build_trajectory fed every message, in arrival order (out-of-order
+    # arrivals, equal stamps and a gap included).
+    from ringleader.netsim import build_trajectory as build
+    from ringleader.swarm import ObserverLog
+
+    orc = _orchestrator(tmp_path, t_end=6.0)
+    net, scn = orc.net, orc.scn
+    ts = max(scn.run.sample, net.control_period)
+    rng = np.random.default_rng(3)
+    every: dict = {}
+    log = ObserverLog(ts, scn.run.t_end, tmp_path, window=1.0, flush_rows=7)
+    for rid in (1, 2, 3):
+        t = np.sort(rng.uniform(-0.01, 6.2, 2000))  # several per sample interval
+        t = t[(t < 2.0) | (t > 2.7)]  # a robot silent for a while
+        t = np.sort(np.r_[t, t[::37]], kind="stable")  # equal stamps, one after the other
+        order = np.arange(t.size)
+        for j in range(0, t.size - 3, 11):  # some arrive a little out of order
+            order[j], order[j + 3] = order[j + 3], order[j]
+        for j in order:
+            row = (float(t[j]), float(rid), float(j), 0.0, 0.0, 0.0, float(j), 0.0, 0.0, 0.0,
+                   1.0, float(j), 0.0)
+            every.setdefault(rid, []).append(row)
+            assert log.add(rid, row)
+    presence = [(1.0, 2, False), (1.5, 2, True)]
+    want_traj, want_spread = build(scn, net, every, presence)
+    got_traj, got_spread = build(scn, net, log.records(), presence)
+    assert log.written < sum(len(v) for v in every.values()) / 2  # it did keep fewer
+    assert log.late > 0
+    for a in ("t", "ids", "pos", "vel", "status"):
+        np.testing.assert_array_equal(getattr(got_traj, a), getattr(want_traj, a))
+    assert got_spread == want_spread
+    for step in (0.02, 0.01, 0.03, 0.007, 1 / 3):  # the sample times, as build_trajectory has them
+        k = np.arange(0, 400_000, 13)
+        lg = ObserverLog(step, 1e5, tmp_path, window=1.0)
+        assert [lg._time(int(i)) for i in k] == np.round(k * step, 12).tolist()
+        lg.close()
+    log.close()
+    orc.log.close()
+
+
+def test_the_observer_memory_does_not_grow_with_the_length_of_the_run(tmp_path):
+    # Issue 9: one row per state message heard, for the whole run. Now a robot costs the same
+    # memory at the end of a long run as after a minute of it.
+    import tracemalloc
+
+    from ringleader.swarm import ObserverLog
+
+    log = ObserverLog(0.02, 3600.0, tmp_path, window=2.0, flush_rows=256)
+    row = lambda t: (t, 1.0, 2.0, 0.0, 0.0, 0.0, 1.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0)  # noqa: E731
+
+    def feed(k0, k1):
+        for k in range(k0, k1):
+            for rid in range(1, 5):
+                log.add(rid, row(k * 0.02))
+
+    feed(0, 3000)  # a minute of mission time at 50 Hz, 4 robots
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    feed(3000, 15000)  # four minutes more
+    grown = tracemalloc.get_traced_memory()[0] - base
+    tracemalloc.stop()
+    assert log.count[1] == 15000 and log.written > 50_000  # it went to the file
+    assert grown < 100_000, f"{grown} bytes more after 48000 messages"
+    recs = log.records()
+    assert sorted(recs) == [1, 2, 3, 4] and len(recs[3]) == 15000
+    log.close()
+
+
+def test_a_log_histogram_gives_percentiles_within_its_bin_width():
+    from ringleader.metrics import LogHistogram
+
+    rng = np.random.default_rng(1)
+    x = rng.lognormal(-4.0, 1.5, 20000)  # latencies around 20 ms, seconds
+    h = LogHistogram()
+    for v in x:
+        h.add(float(v))
+    for bad in (float("nan"), float("inf"), -1e300, 1e300):
+        h.add(bad)
+    assert h.out_of_range == 4 and h.n == x.size
+    for q in (50, 90, 99):
+        assert h.percentile(q) == pytest.approx(np.percentile(x, q), rel=0.012)
+    assert LogHistogram().percentile(50) is None
+
+
+def test_the_derived_bounds_hold_an_honest_run_and_refuse_absurd_values(tmp_path):
+    # The oracle for "honest": the centralized simulation of the paper's Scenario 1 (a moving
+    # leader, obstacles, saturation): every sample of it lies within the derived bounds.
+    import types
+
+    from conftest import PAPER
+    from ringleader.scenario import load_scenario
+    from ringleader.sim import simulate
+    from ringleader.swarm import _workspace_box, plausibility_bounds
+
+    scn = load_scenario(PAPER / "scenario1.toml")
+    b = plausibility_bounds(scn)
+    tr = simulate(scn).traj
+    assert np.all((tr.pos[:, 0] >= b.xmin) & (tr.pos[:, 0] <= b.xmax))
+    assert np.all((tr.pos[:, 1] >= b.ymin) & (tr.pos[:, 1] <= b.ymax))
+    assert np.max(np.hypot(tr.vel[:, 0], tr.vel[:, 1])) <= b.vmax
+    assert b.xmax < 1e5 and b.vmax < 100.0  # ... and a million units away is not
+    # the [network] workspace and max_speed keys override the derivation
+    net = types.SimpleNamespace(control_period=0.02, workspace=[[-5, -6], [7, 8]], max_speed=3.0)
+    o = plausibility_bounds(scn, net)
+    assert (o.xmin, o.xmax, o.ymin, o.ymax, o.vmax) == (-5, 7, -6, 8, 3.0)
+    assert _workspace_box(50.0) == (-50.0, 50.0, -50.0, 50.0)
+    with pytest.raises(ValueError, match="network.workspace"):
+        _workspace_box([[1, 1], [0, 2]])
+    with pytest.raises(ValueError, match="network.max_speed"):
+        plausibility_bounds(scn, types.SimpleNamespace(control_period=0.02, max_speed=-1.0))
+
+
+def test_output_files_are_replaced_whole_or_not_at_all(tmp_path):
+    from ringleader.output import atomic_path, write_json
+
+    f = tmp_path / "network.json"
+    assert write_json(f, {"a": [1.0, float("inf")], "b": float("nan")}) == 2
+    assert _strict_json(f) == {"a": [1.0, None], "b": None}
+    with pytest.raises(RuntimeError):
+        with atomic_path(f) as tmp:
+            tmp.write_text("{half")
+            raise RuntimeError("killed half-way")
+    assert _strict_json(f) == {"a": [1.0, None], "b": None}  # the old file, whole
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["network.json"]  # no temp file left
+    assert oct(f.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
+
+
+def _umask():
+    m = os.umask(0)
+    os.umask(m)
+    return m
