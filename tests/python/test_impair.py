@@ -132,7 +132,8 @@ def test_zero_spec_is_pass_through_with_no_rng_calls():
         p.offer(2, k, 2.0)
     assert p.ready(2.0) == [(2, k) for k in range(100)]
     assert p.stats()["2->1"] == {"offered": 102, "dropped_loss": 0, "dropped_burst": 0,
-                                 "dropped_partition": 0, "duplicated": 0, "delayed": 0,
+                                 "dropped_partition": 0, "dropped_queue": 0, "duplicated": 0,
+                                 "delayed": 0,
                                  "delivered": 102}
 
 
@@ -483,3 +484,101 @@ def test_from_dict_fuzz_raises_only_value_error():
         ok += 1
         assert ImpairmentConfig.from_dict(c.to_dict()) == c
     assert ok > 10
+
+
+# -- bounded whatever the peers send (issue 9) ---------------------------------------------------
+
+def _conserved(c):
+    return c["offered"] + c["duplicated"] == (c["delivered"] + c["dropped_loss"]
+                                              + c["dropped_burst"] + c["dropped_partition"]
+                                              + c["dropped_queue"])
+
+
+@pytest.mark.parametrize("bad", [0, -1, 65536, 2 ** 40, None, 1.0, True, "3"])
+def test_a_sender_id_that_names_no_robot_gets_no_stream(bad):
+    p = ReceivePath(1, ImpairmentConfig(default=LinkSpec(loss=0.5), seed=1))
+    p.offer(bad, b"x", 0.0)
+    p.offer(2, b"y", 0.0)
+    assert p.rejected_sender == 1 and set(p.stats()) == {"2->1"}
+
+
+def test_a_flood_of_distinct_ids_keeps_at_most_max_links_streams_and_the_live_peers():
+    # Issue 9: one stream (random generator, counters) per sender id ever seen. Now the less
+    # recently offered half of the streams makes room; the peers that keep talking keep theirs.
+    p = ReceivePath(1, ImpairmentConfig(default=LinkSpec(loss=0.2, latency="5ms"), seed=3))
+    got = []
+    for k in range(5000):
+        t = k * 0.001
+        p.offer(2, ("peer", k), t)  # a real peer, every message
+        p.offer(10 + k, ("flood", k), t)  # a new id each time
+        got += [m for s, m in p.ready(t) if s == 2]
+    got += [m for s, m in p.ready(1e9) if s == 2]
+    assert len(p._links) <= impair.MAX_LINKS and p.evicted_links >= 5000 + 1 - impair.MAX_LINKS
+    assert "2->1" in p.stats() and p.stats()["2->1"]["offered"] == 5000  # never evicted
+    tot = p.totals()
+    assert tot["offered"] == 10000 and _conserved(tot)  # the evicted streams' counts stay
+    assert 0.7 * 5000 < len(got) < 0.9 * 5000  # the peer's own loss, nothing else
+    # the same peer's stream is the same with or without the flood (its own seeded stream)
+    q = ReceivePath(1, ImpairmentConfig(default=LinkSpec(loss=0.2, latency="5ms"), seed=3))
+    alone = []
+    for k in range(5000):
+        q.offer(2, ("peer", k), k * 0.001)
+        alone += [m for _s, m in q.ready(k * 0.001)]
+    alone += [m for _s, m in q.ready(1e9)]
+    assert got == alone
+
+
+def test_a_path_given_its_senders_keeps_streams_for_them_only():
+    p = ReceivePath(1, senders=[2, 3])
+    for s in (2, 3, 4, 5000):
+        p.offer(s, b"m", 0.0)
+    assert [s for s, _ in p.ready(0.0)] == [2, 3]
+    assert p.rejected_sender == 2 and p.bounds()["links"] == 2
+
+
+def test_a_peer_at_a_hundred_times_the_rate_cannot_grow_a_queue():
+    # 50 ms of latency: an honest peer at 50 Hz has 2-3 messages in flight; one at 100 times the
+    # rate would have 250 -- and any number at a higher rate still. Each link holds at most
+    # max_pending_per_link; the others are not crowded out.
+    cap = 64
+    p = ReceivePath(1, ImpairmentConfig(default=LinkSpec(latency="50ms"), seed=1),
+                    max_pending_per_link=cap, max_pending=200)
+    honest, most = [], 0
+    for k in range(20000):
+        t = k * 0.0002  # 5000 Hz from peer 9 ...
+        p.offer(9, k, t)
+        if k % 100 == 0:  # ... 50 Hz from peers 2..4
+            for s in (2, 3, 4):
+                p.offer(s, k, t)
+        most = max(most, p.pending)
+        honest += [s for s, _ in p.ready(t) if s != 9]
+    honest += [s for s, _ in p.ready(1e9) if s != 9]
+    assert most <= cap + 3 * 4
+    c = p.stats()
+    # it gets through at most cap messages per 50 ms of latency: 5120 of its 20000 in 4 s
+    assert 14000 < c["9->1"]["dropped_queue"] < 16000 and _conserved(c["9->1"])
+    assert len(honest) == 3 * 200 and all(c[f"{s}->1"]["dropped_queue"] == 0 for s in (2, 3, 4))
+
+
+def test_a_pass_through_path_holds_at_most_the_cap_of_one_link_between_two_reads():
+    p = ReceivePath(1, max_pending_per_link=100)
+    for k in range(1000):
+        p.offer(7, k, 0.0)
+    p.offer(8, "other", 0.0)
+    out = p.ready(0.0)
+    assert [m for s, m in out if s == 7] == list(range(100)) and (8, "other") in out
+    assert p.stats()["7->1"]["dropped_queue"] == 900
+    for k in range(50):  # the cap is per read: the next tick takes as many again
+        p.offer(7, k, 0.02)
+    assert len(p.ready(0.02)) == 50
+
+
+def test_an_evicted_stream_still_delivers_what_it_had_scheduled_and_counts_it():
+    p = ReceivePath(1, ImpairmentConfig(default=LinkSpec(latency="10ms"), seed=1), max_links=2)
+    p.offer(2, "a", 0.0)
+    p.offer(3, "b", 0.0)
+    p.offer(4, "c", 0.0)  # evicts 2's stream, whose message is still in flight
+    assert p.evicted_links == 1 and set(p.stats()) == {"3->1", "4->1"}
+    assert sorted(p.ready(1.0)) == [(2, "a"), (3, "b"), (4, "c")]
+    tot = p.totals()
+    assert tot["offered"] == 3 and tot["delivered"] == 3

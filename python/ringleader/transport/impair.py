@@ -21,6 +21,15 @@ Per offered message, in this order (a drop ends the sequence):
 A link whose spec is all zero (and which is not partitioned) makes no random draws at all; when
 every link of a path is so, offer/ready is a plain FIFO pass-through delivering at ``now``.
 
+Bounded whatever the peers send: a sender id outside 1..65535 (or not among ``senders``, when
+the path is given them) gets no stream and its messages are dropped (``rejected_sender``); at
+most ``max_links`` streams are kept (default MAX_LINKS): when a new sender finds them all taken,
+the less recently offered half makes room (``evicted_links``; their counters stay in
+:meth:`totals`; a peer that talks every tick is never among them); a link holds at
+most ``max_pending_per_link`` messages not yet handed out, the path ``max_pending`` in all, and a
+message beyond that is dropped (``dropped_queue``: a peer at many times the rate cannot grow a
+queue, nor crowd the other links out of theirs).
+
 Random streams: ``random.Random`` (Mersenne Twister, cheap per draw) seeded with 128 bits from
 ``numpy.random.SeedSequence([seed, sender, receiver])``: stable across runs, platforms and Python
 versions, independent between links. Never Python's salted ``hash()``.
@@ -45,6 +54,9 @@ __all__ = [
     "ReceivePath",
     "Partition",
     "REORDER_MIN_DELAY",
+    "MAX_LINKS",
+    "MAX_PENDING_PER_LINK",
+    "MAX_PENDING",
     "parse_duration",
     "parse_probability",
     "skewed_time",
@@ -52,6 +64,10 @@ __all__ = [
 
 # s: reorder's base delay on a link with no latency and no jitter (2.5 ticks at 50 Hz)
 REORDER_MIN_DELAY = 0.05
+MAX_SENDER = 0xFFFF  # robot ids are u16, >= 1 (docs/protocol.md)
+MAX_LINKS = 1024  # random streams (and counters) one receive path keeps, least recent evicted
+MAX_PENDING_PER_LINK = 1024  # messages of one link not yet handed out (20 s of a 50 Hz peer)
+MAX_PENDING = 65536  # messages of all links not yet handed out
 
 # -- parsing ------------------------------------------------------------------------------------
 
@@ -324,44 +340,60 @@ def counter_names() -> tuple:
     return _COUNTERS
 
 
-_COUNTERS = ("offered", "dropped_loss", "dropped_burst", "dropped_partition", "duplicated",
-             "delayed", "delivered")
+_COUNTERS = ("offered", "dropped_loss", "dropped_burst", "dropped_partition", "dropped_queue",
+             "duplicated", "delayed", "delivered")
 
 
 class _Link:
-    __slots__ = ("sender", "spec", "rng", "bad", "blocked", "fast",
-                 "offered", "dropped_loss", "dropped_burst", "dropped_partition",
-                 "duplicated", "delayed", "delivered")
+    __slots__ = ("sender", "spec", "rng", "bad", "blocked", "fast", "pending", "gen", "now_q",
+                 "last", "retired", "offered", "dropped_loss", "dropped_burst", "dropped_partition",
+                 "dropped_queue", "duplicated", "delayed", "delivered")
 
-    def __init__(self, sender: int, spec: LinkSpec, rng: random.Random, blocked: bool):
+    def __init__(self, sender: int, spec: LinkSpec, rng: Optional[random.Random], blocked: bool):
         self.sender = sender
         self.spec = spec
-        self.rng = rng
+        self.rng = rng  # None until the link's first draw (ReceivePath._rng_of)
         self.bad = False
         self.blocked = blocked
         self.fast = spec.is_zero and not blocked
+        self.pending = 0  # in the delay heap
+        self.gen = -1     # ReceivePath._gen when now_q was last counted
+        self.now_q = 0    # in the immediate list since it was last handed out
+        self.last = -1    # ReceivePath._gen of its last offer on the impaired path
+        self.retired = False  # evicted: its later deliveries count in the path's evicted totals
         self.offered = self.dropped_loss = self.dropped_burst = self.dropped_partition = 0
-        self.duplicated = self.delayed = self.delivered = 0
+        self.dropped_queue = self.duplicated = self.delayed = self.delivered = 0
 
     def counters(self) -> dict:
         return {"offered": self.offered, "dropped_loss": self.dropped_loss,
                 "dropped_burst": self.dropped_burst, "dropped_partition": self.dropped_partition,
-                "duplicated": self.duplicated, "delayed": self.delayed,
-                "delivered": self.delivered}
+                "dropped_queue": self.dropped_queue, "duplicated": self.duplicated,
+                "delayed": self.delayed, "delivered": self.delivered}
 
 
 class ReceivePath:
     """One robot's receive path. ``offer`` every received payload with the receiver's mission
     time; ``ready(now)`` returns what is due, in delivery-time order (ties: offer order)."""
 
-    def __init__(self, receiver_id: int, config: Optional[ImpairmentConfig] = None):
+    def __init__(self, receiver_id: int, config: Optional[ImpairmentConfig] = None, *,
+                 senders: Optional[Iterable[int]] = None, max_links: int = MAX_LINKS,
+                 max_pending_per_link: int = MAX_PENDING_PER_LINK,
+                 max_pending: int = MAX_PENDING):
         self.receiver_id = receiver_id
         self.config = config if config is not None else ImpairmentConfig()
         self.partition: Optional[Partition] = None
+        self._senders = None if senders is None else frozenset(int(i) for i in senders)
+        self._max_links = max(1, int(max_links))
+        self._link_cap = max(1, int(max_pending_per_link))
+        self._max_pending = max(1, int(max_pending))
         self._links: dict[int, _Link] = {}
         self._heap: list = []
         self._immediate: list = []
+        self._gen = 0  # bumped by each ready(): the links' recency, and the per-read queue cap
         self._n = 0  # tie-breaker: offer order
+        self.rejected_sender = 0  # messages of a sender id that gets no stream
+        self.evicted_links = 0    # streams evicted to make room for a new sender
+        self._evicted = dict.fromkeys(_COUNTERS, 0)  # the counters of evicted streams
         self._refresh_passthrough()
 
     # -- configuration --------------------------------------------------------------------------
@@ -371,13 +403,35 @@ class ReceivePath:
         self._passthrough = (self.partition is None and cfg.default.is_zero
                              and all(v.is_zero for (s, r), v in cfg.links.items() if r == rid))
 
-    def _new_link(self, sender: int) -> _Link:
+    def _new_link(self, sender) -> Optional[_Link]:
+        """The stream of a sender heard for the first time; None (counted) for an id that may
+        not have one."""
+        if (type(sender) is not int or not 1 <= sender <= MAX_SENDER
+                or (self._senders is not None and sender not in self._senders)):
+            self.rejected_sender += 1
+            return None
+        links = self._links
+        if len(links) >= self._max_links:  # make room: the less recently offered half goes
+            old = sorted(links.values(), key=lambda ln: max(ln.gen, ln.last))
+            ev = self._evicted
+            for ln in old[:max(1, len(old) // 2)]:
+                del links[ln.sender]
+                ln.retired = True
+                for k, v in ln.counters().items():
+                    ev[k] += v
+                self.evicted_links += 1
         p = self.partition
-        link = _Link(sender, self.config.link(sender, self.receiver_id),
-                     _link_rng(self.config.seed, sender, self.receiver_id),
+        link = _Link(sender, self.config.link(sender, self.receiver_id), None,
                      p is not None and p.blocks(sender, self.receiver_id))
-        self._links[sender] = link
+        links[sender] = link
         return link
+
+    def _rng_of(self, link: _Link) -> random.Random:
+        """The link's random stream, seeded at its first draw (seeding costs ~15 us: a link
+        that never draws, on an unimpaired path, never pays it; the stream is the same)."""
+        if link.rng is None:
+            link.rng = _link_rng(self.config.seed, link.sender, self.receiver_id)
+        return link.rng
 
     def update(self, config: ImpairmentConfig) -> None:
         """New impairments from now on (an ``impair`` event). Messages already scheduled keep
@@ -390,7 +444,7 @@ class ReceivePath:
         for s, link in self._links.items():
             link.spec = config.link(s, rid)
             if reseed:
-                link.rng = _link_rng(config.seed, s, rid)
+                link.rng = None  # the new seed's stream, from its start, at the next draw
                 link.bad = False
             if link.spec.burst is None:
                 link.bad = False
@@ -426,20 +480,28 @@ class ReceivePath:
         link = self._links.get(sender_id)
         if link is None:
             link = self._new_link(sender_id)
+            if link is None:
+                return
         link.offered += 1
         if link.fast:
             if self._passthrough and not self._heap:
+                if link.gen != self._gen:  # its first since the last read: the common case
+                    link.gen = self._gen
+                    link.now_q = 1
+                elif self._full_now(link):
+                    return
                 link.delivered += 1
                 self._immediate.append((sender_id, payload))
             else:  # keep time order with delayed messages of other links
-                self._n += 1
-                heapq.heappush(self._heap, (now, self._n, link, payload))
+                link.last = self._gen
+                self._push(link, now, payload)
             return
+        link.last = self._gen
         if link.blocked:
             link.dropped_partition += 1
             return
         spec = link.spec
-        rnd = link.rng.random
+        rnd = (link.rng or self._rng_of(link)).random
         b = spec.burst
         if b is not None:
             if link.bad:
@@ -470,14 +532,39 @@ class ReceivePath:
             if d > 0.0:
                 link.delayed += 1
             elif not heap:  # due now and nothing earlier pending: no heap needed
+                if link.gen != self._gen:
+                    link.gen = self._gen
+                    link.now_q = 1
+                elif self._full_now(link):
+                    continue
                 link.delivered += 1
                 self._immediate.append((sender_id, payload))
                 continue
-            self._n += 1
-            heapq.heappush(heap, (now + d, self._n, link, payload))
+            self._push(link, now + d, payload)
+
+    def _full_now(self, link: _Link) -> bool:
+        """For a link's second and later message since the last read: True (counted) if the
+        link or the immediate list is full, else it takes one more place. (A link's first
+        message of a read is not checked: at most one per stream, max_links in all.)"""
+        if link.now_q >= self._link_cap or len(self._immediate) >= self._max_pending:
+            link.dropped_queue += 1
+            return True
+        link.now_q += 1
+        return False
+
+    def _push(self, link: _Link, due: float, payload) -> None:
+        """Queue a message for ``due``, unless its link or the path is full (counted)."""
+        if link.pending >= self._link_cap or len(self._heap) + len(self._immediate) \
+                >= self._max_pending:
+            link.dropped_queue += 1
+            return
+        link.pending += 1
+        self._n += 1
+        heapq.heappush(self._heap, (due, self._n, link, payload))
 
     def ready(self, now: float) -> list:
         """[(sender_id, payload), ...] due at ``now`` (delivery time <= now), earliest first."""
+        self._gen += 1
         out = self._immediate
         if out:
             self._immediate = []
@@ -487,7 +574,11 @@ class ReceivePath:
         pop = heapq.heappop
         while heap and heap[0][0] <= now:
             _, _, link, payload = pop(heap)
-            link.delivered += 1
+            link.pending -= 1
+            if link.retired:
+                self._evicted["delivered"] += 1
+            else:
+                link.delivered += 1
             out.append((link.sender, payload))
         return out
 
@@ -512,9 +603,15 @@ class ReceivePath:
         return {f"{s}->{rid}": self._links[s].counters() for s in sorted(self._links)}
 
     def totals(self) -> dict:
-        """The counters summed over this receiver's links."""
-        total = dict.fromkeys(_COUNTERS, 0)
+        """The counters summed over this receiver's links, evicted ones included."""
+        total = dict(self._evicted)
         for link in self._links.values():
             for k, v in link.counters().items():
                 total[k] += v
         return total
+
+    def bounds(self) -> dict:
+        """What the caps cost (JSON-able): messages of senders that got no stream, streams
+        evicted, the counters of the evicted streams, and the streams kept now."""
+        return {"rejected_sender": self.rejected_sender, "evicted_links": self.evicted_links,
+                "evicted_counters": dict(self._evicted), "links": len(self._links)}
