@@ -11,8 +11,9 @@ states arrive as a burst once per tick, and the relay sends the burst's batch as
 one state from every robot heard in the last second, or ``--flush`` (wall time) after the
 burst's first state, whichever comes first. A relayed robot receives about one Zenoh message per
 tick instead of one per peer. A relay decodes nothing: it keeps the key's
-robot id beside each 112-byte message, drops messages of any other size, and every robot still
-checks each record (replay, spoof, NaN) itself. It computes no control.
+robot id beside each 112-byte message, drops messages of any other size (their size read before
+anything is copied), and every robot still checks each record (replay, spoof, NaN) itself. It
+computes no control.
 
 A relay keeps no loop of its own: the records are taken in by a callback on the Zenoh thread that
 received them, and the batch goes out from that thread the moment the burst is complete (no
@@ -88,11 +89,13 @@ class Batcher:
             if len(self._keys) < 4096:  # a rogue peer could send on many keys: bound the cache
                 self._keys[key] = kid
         prefix, sid = kid
-        b = smp.payload.to_bytes()
-        with self._lock:
-            if sid is None or len(b) != self._size:
+        p = smp.payload
+        if sid is None or len(p) != self._size:  # checked before the copy (len: no copy)
+            with self._lock:
                 self.dropped += 1
-                return
+            return
+        b = p.to_bytes()
+        with self._lock:
             t = self._clock()
             self.last_heard = t
             burst = self._swarms.get(prefix)
@@ -116,10 +119,10 @@ class Batcher:
         for sid in burst.senders:
             burst.known[sid] = t
         recs = burst.recs
-        for k in range(0, len(recs), self._max):
-            burst.pub.put(self._encode(recs[k:k + self._max]))
+        self.forwarded += len(recs)  # counted first: a local subscriber may see the batch
+        for k in range(0, len(recs), self._max):  # before put() returns
             self.batches += 1
-        self.forwarded += len(recs)
+            burst.pub.put(self._encode(recs[k:k + self._max]))
         burst.recs, burst.senders = [], set()
 
     # -- the timer thread ----------------------------------------------------------------------

@@ -104,3 +104,95 @@ def test_one_batcher_serves_each_swarm_on_its_own_key(session):
         put_tick(session, "s2", (7,), 1)
         assert sorted(sid for sid, _ in outs["s1"].wait(1)[0]) == [1, 2]
         assert [sid for sid, _ in outs["s2"].wait(1)[0]] == [7]
+
+
+class _Payload:
+    """A sample's payload the size of `n` whose bytes must never be taken."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+
+    def __len__(self) -> int:
+        return self.n
+
+    def to_bytes(self):
+        raise AssertionError("an oversized payload was copied")
+
+
+class _Sample:
+    def __init__(self, key: str, n: int) -> None:
+        self.key_expr, self.payload = key, _Payload(n)
+
+
+def test_a_payload_of_the_wrong_size_is_dropped_before_it_is_copied(session):
+    with relay(session, "big") as (b, out):
+        b._on_state(_Sample("ringleader/big/state/2", 1 << 30))  # what a peer says it sent
+        b._on_state(_Sample("ringleader/big/state/2", 111))
+        assert b.dropped == 2
+        session.put("ringleader/big/state/2", state(2, 1))  # and the relay still works
+        assert [sid for sid, _ in out.wait(1)[0]] == [2]
+
+
+@pytest.fixture
+def link_and_peer():
+    """A robot's SwarmLink (robot 1, relayed) listening on a free port, and a plain session
+    connected to it: a peer that may send anything."""
+    from ringleader.transport.zenoh_link import SwarmLink, free_port
+
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    link = SwarmLink("sz", 1, LinkConfig(listen=[ep]), relayed=True)
+    link.set_direct(True)
+    peer = zenoh.open(make_config(LinkConfig(connect=[ep])))
+    try:
+        yield link, peer
+    finally:
+        peer.close()
+        link.close()
+
+
+def _until(what, cond, timeout=10.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        v = cond()
+        if v:
+            return v
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def test_oversized_payloads_reach_a_robot_as_refusals_not_copies(link_and_peer):
+    # Issue 9: payloads were copied out of Zenoh before their size was checked. Now a payload
+    # larger than the largest valid message of its channel is counted and handed on as a small
+    # stand-in, which the decoders refuse for the same reason as before.
+    from ringleader.transport.zenoh_link import BATCH_MAX_BYTES
+
+    link, peer = link_and_peer
+    pre = "ringleader/sz"
+    _until("the peer's link", lambda: peer.put(f"{pre}/state/2", state(2, 1))
+           or link.drain_states())
+    peer.put(f"{pre}/state/2", state(2, 2) + b"x" * 900)
+    peer.put(f"{pre}/batch/1", b"RB" + b"\0" * BATCH_MAX_BYTES)
+    peer.put(f"{pre}/ctl/all", b'{"cmd": "heal", "pad": "' + b"x" * 70000 + b'"}')
+    peer.put(f"{pre}/state/2", state(2, 3))
+    got = []
+    _until("the states", lambda: got.extend(codec.decode(p, sid) for sid, p in
+                                            link.drain_states()) or
+           any(type(m) is codec.State and m.seq == 3 for m in got))
+    got = [m for m in got if not (type(m) is codec.State and m.seq == 1)]  # the handshake's
+    assert got[0] is codec.Reject.OVERSIZED and got[1].seq == 3
+    assert [codec.decode_batch(b) for b in _until("the batch", link.drain_batches)] == [None]
+    assert [codec.decode_control(c) for c in _until("the command", link.drain_control)] == [None]
+    assert link.oversize == {"state": 1, "batch": 1, "control": 1}
+
+
+def test_zenoh_drops_a_message_over_a_mebibyte_before_python_sees_it(link_and_peer):
+    from ringleader.transport.zenoh_link import RX_MAX_MESSAGE_BYTES
+
+    link, peer = link_and_peer
+    pre = "ringleader/sz"
+    _until("the peer's link", lambda: peer.put(f"{pre}/state/2", state(2, 1))
+           or link.drain_states())
+    peer.put(f"{pre}/ctl/all", b"x" * (2 * RX_MAX_MESSAGE_BYTES))
+    peer.put(f"{pre}/ctl/all", codec.encode_control({"cmd": "heal"}))
+    got = _until("the small command", link.drain_control)
+    assert got == [codec.encode_control({"cmd": "heal"})] and link.oversize["control"] == 0

@@ -15,7 +15,14 @@ docs/protocol.md and the field notes on Zenoh:
   into a bounded deque instead, so a tick does not pay a Zenoh call for each of them;
 - relayed robots subscribe to one relay's batches (their "primary", by id) and move to the next
   relay when it falls silent, so each robot receives about one batch per tick; a batch is taken
-  by a callback into a bounded deque, which can wake a robot waiting for it (``wait_states``).
+  by a callback into a bounded deque, which can wake a robot waiting for it (``wait_states``);
+- a payload's size is checked before it is copied out of Zenoh (``len`` of a ZBytes reads its
+  length, ``to_bytes`` copies; measured: 6 us against 74 ms for 64 MB): one larger than the
+  largest valid message of its channel (state 112 bytes, relay batch 6 + 1024 * 114, control
+  64 KiB) is counted in ``SwarmLink.oversize`` and handed on as a small stand-in that the
+  decoders refuse and count as they did (oversized state, malformed batch, bad control), so
+  the robots' statistics do not change; and Zenoh itself drops any message over
+  RX_MAX_MESSAGE_BYTES (1 MiB) before it reaches Python.
 """
 
 from __future__ import annotations
@@ -28,6 +35,8 @@ import threading
 import time
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
+
+from .codec import BATCH_HEADER, BATCH_MAX, CONTROL_MAX_BYTES, STATE_SIZE
 
 __all__ = ["LinkConfig", "SwarmLink", "free_port", "make_config", "open_router",
            "limit_runtime_threads", "on_zenoh_thread"]
@@ -77,6 +86,17 @@ def limit_runtime_threads(env: Optional[dict] = None) -> dict:
     return env
 
 
+# The largest valid payload of each channel (docs/protocol.md); anything larger is not copied.
+STATE_MAX_BYTES = STATE_SIZE
+BATCH_MAX_BYTES = BATCH_HEADER.size + BATCH_MAX * (2 + STATE_SIZE)
+# Handed on instead of an oversized payload: refused by the decoders for the same reason.
+OVERSIZED_STATE = bytes(STATE_SIZE + 1)  # codec / core: "oversized"
+OVERSIZED_BATCH = b""  # decode_batch: malformed
+OVERSIZED_CONTROL = b""  # decode_control: not a command
+# Zenoh drops a message larger than this before it reaches us (its default is 1 GiB: a peer
+# could make every process hold that much): 8 times the largest valid message.
+RX_MAX_MESSAGE_BYTES = 1 << 20
+
 # Every Zenoh runtime pool handed over to one single-worker pool: one Zenoh thread per robot
 # process. On this kind of machine a thread's wake-up costs tens of microseconds of CPU, so
 # fewer threads woken per received batch or sent state is the point (docs/performance.md).
@@ -108,6 +128,7 @@ def make_config(lc: LinkConfig):
     c.insert_json5("connect/endpoints", json.dumps(list(lc.connect)))
     c.insert_json5("transport/link/tx/lease", json.dumps(int(lc.lease_ms)))
     c.insert_json5("transport/link/tx/keep_alive", "4")
+    c.insert_json5("transport/link/rx/max_message_size", str(RX_MAX_MESSAGE_BYTES))
     # Re-dial quickly (a healed partition or a restarted peer is back in ~0.5 s, not ~4 s).
     c.insert_json5("connect/retry", "{period_init_ms: 100, period_max_ms: 500, "
                                     "period_increase_factor: 2}")
@@ -170,6 +191,8 @@ class SwarmLink:
         self.robot_id = robot_id
         self.session = zenoh.open(make_config(lc))
         self._ring = ring
+        # payloads larger than the largest valid message of their channel, never copied
+        self.oversize = {"state": 0, "batch": 0, "control": 0}
         self._batch_sub = None
         self._batches: collections.deque = collections.deque(maxlen=256)  # oldest dropped
         self._arrived = threading.Event()
@@ -195,8 +218,17 @@ class SwarmLink:
         self._ctl_pubs: dict[str, object] = {}
         self._key_ids: dict[str, Optional[int]] = {}  # key expression -> robot id (or None)
         self._token = None
-        on_ctl = on_zenoh_thread(lambda smp: ctl.append((str(smp.key_expr),
-                                                         smp.payload.to_bytes())))
+        over = self.oversize
+
+        def on_control(smp) -> None:
+            p = smp.payload
+            if len(p) > CONTROL_MAX_BYTES:  # (len reads the length: no copy)
+                over["control"] += 1
+                ctl.append((str(smp.key_expr), OVERSIZED_CONTROL))
+            else:
+                ctl.append((str(smp.key_expr), p.to_bytes()))
+
+        on_ctl = on_zenoh_thread(on_control)
         if robot_id is not None:
             self._ctl_sub = self.session.declare_subscriber(f"{self.prefix}/ctl/*", on_ctl)
             self._pub = self.session.declare_publisher(
@@ -220,10 +252,15 @@ class SwarmLink:
         key = f"{self.prefix}/batch/{self.relay}" if self.relays else f"{self.prefix}/batch/*"
         if self._batch_sub is not None:
             self._batch_sub.undeclare()
-        q, ev = self._batches, self._arrived
+        q, ev, over = self._batches, self._arrived, self.oversize
 
         def on_batch(smp) -> None:  # about one a tick: a bounded deque, and a wake-up only for
-            q.append(smp.payload.to_bytes())  # a robot waiting in wait_states
+            p = smp.payload         # a robot waiting in wait_states
+            if len(p) > BATCH_MAX_BYTES:
+                over["batch"] += 1
+                q.append(OVERSIZED_BATCH)
+            else:
+                q.append(p.to_bytes())
             if self._waiting:
                 ev.set()
 
@@ -298,11 +335,21 @@ class SwarmLink:
                     ids[key] = sid
             if sid is not None and sid == own:
                 continue
-            out.append((sid, s.payload.to_bytes()))
+            out.append((sid, self._state_bytes(s)))
         return out
 
+    def _state_bytes(self, s) -> bytes:
+        p = s.payload
+        if len(p) > STATE_MAX_BYTES:  # (len reads the length: no copy)
+            self.oversize["state"] += 1
+            return OVERSIZED_STATE
+        return p.to_bytes()
+
     def drain_states_raw(self) -> list[tuple[str, bytes]]:
-        return [(str(s.key_expr), s.payload.to_bytes()) for s in _drain(self._state_sub)]
+        """(key, payload) of every state sample since the last call (the observer's)."""
+        if self._state_sub is None:
+            return []
+        return [(str(s.key_expr), self._state_bytes(s)) for s in _drain(self._state_sub)]
 
     # -- presence ----------------------------------------------------------------------------
     def drain_presence(self) -> list[tuple[int, bool]]:
