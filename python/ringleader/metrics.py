@@ -247,9 +247,11 @@ def formation_shape(ids: np.ndarray, pos: np.ndarray, status: np.ndarray,
                     has_leader: bool | None = None) -> Shape:
     """Shape of one sample's ACTIVE robots (ids >= 1, status 0).
 
-    Centre: the leader (id 0) if has_leader is True (required present) or None (used if present);
-    otherwise the centroid of the active robots. Order: increasing atan2 angle about the centre,
-    mapped to [-pi, pi), ties broken by id.
+    Centre: the leader (id 0) if has_leader is True or None (used if present); otherwise the
+    centroid of the active robots. With has_leader True and no leader at this sample (no robot
+    could say where it is: all frozen, or a record without it) the centre is undefined (nan),
+    and so are the radii and the error. Order: increasing atan2 angle about the centre, mapped
+    to [-pi, pi), ties broken by id.
     """
     ids = np.asarray(ids)
     pos = np.asarray(pos, dtype=np.float64)
@@ -259,9 +261,7 @@ def formation_shape(ids: np.ndarray, pos: np.ndarray, status: np.ndarray,
     rid, rpos = ids[robots], pos[robots]
     use_leader = bool(lead.size) if has_leader is None else bool(has_leader)
     if use_leader:
-        if lead.size == 0:
-            raise ValueError("has_leader=True but the leader (id 0) is absent at this sample")
-        centre = pos[lead[0]].copy()
+        centre = pos[lead[0]].copy() if lead.size else np.full(2, np.nan)
     elif rid.size:
         centre = rpos.mean(axis=0)
     else:
@@ -446,6 +446,9 @@ def compute_metrics(traj: Trajectory, run_stats: dict | None, *, radius_alpha: f
 # --------------------------------------------------------------------------------------------
 
 
+_log10 = math.log10
+
+
 class LogHistogram:
     """Percentiles of a stream of durations in fixed memory: bins of equal width in log10 from
     ``lo`` to ``hi`` (``per_decade`` per decade, so a percentile is within half a bin, 0.6 %
@@ -458,7 +461,7 @@ class LogHistogram:
         self.lo, self.hi, self.per_decade = float(lo), float(hi), int(per_decade)
         self._l0 = math.log10(self.lo)
         self.bins = int(math.ceil((math.log10(self.hi) - self._l0) * self.per_decade)) + 1
-        self.counts = np.zeros(self.bins, dtype=np.int64)
+        self.counts = [0] * self.bins  # (a list: adding to a NumPy element costs ~1 us)
         self.n = 0
         self.out_of_range = 0
 
@@ -466,9 +469,10 @@ class LogHistogram:
         if not (0.0 <= x <= self.hi):  # NaN too
             self.out_of_range += 1
             return
-        k = 0 if x < self.lo else min(self.bins - 1, 1 + int((math.log10(x) - self._l0)
-                                                          * self.per_decade))
-        self.counts[k] += 1
+        if x < self.lo:
+            self.counts[0] += 1
+        else:
+            self.counts[min(self.bins - 1, 1 + int((_log10(x) - self._l0) * self.per_decade))] += 1
         self.n += 1
 
     def percentile(self, q: float) -> float | None:
@@ -477,7 +481,7 @@ class LogHistogram:
         if self.n == 0:
             return None
         rank = min(self.n - 1, max(0, int(math.ceil(q / 100.0 * self.n)) - 1))
-        k = int(np.searchsorted(np.cumsum(self.counts), rank + 1))
+        k = int(np.searchsorted(np.cumsum(np.asarray(self.counts, dtype=np.int64)), rank + 1))
         if k == 0:
             return self.lo / 2.0
         return float(10.0 ** (self._l0 + (k - 0.5) / self.per_decade))

@@ -112,16 +112,15 @@ class Bounds:
     vmax: float
 
     def reject(self, st) -> Optional[str]:
-        """None if the decoded state ``st`` (codec.State) is plausible, else what is not."""
-        if not (self.xmin <= st.x <= self.xmax and self.ymin <= st.y <= self.ymax):
-            return "position"
-        if not (self.xmin <= st.lx <= self.xmax and self.ymin <= st.ly <= self.ymax):
-            return "leader position"
-        v2 = self.vmax * self.vmax  # (a product of finite floats overflows to inf, no raise)
-        if st.vx * st.vx + st.vy * st.vy > v2:
-            return "speed"
-        if st.lvx * st.lvx + st.lvy * st.lvy > v2:
-            return "leader speed"
+        """None if the decoded state ``st`` (codec.State) is plausible; else "state" (the
+        robot's own position or speed is not) or "leader" (only its copy of the leader)."""
+        x0, x1, y0, y1, v = self.xmin, self.xmax, self.ymin, self.ymax, self.vmax
+        _m, _v, _s, _i, _f, _inc, _seq, _t, x, y, vx, vy, _q, _r, lx, ly, lvx, lvy, _w = st
+        v2 = v * v  # (a product of finite floats overflows to inf, no raise)
+        if not (x0 <= x <= x1 and y0 <= y <= y1) or vx * vx + vy * vy > v2:
+            return "state"
+        if not (x0 <= lx <= x1 and y0 <= ly <= y1) or lvx * lvx + lvy * lvy > v2:
+            return "leader"
         return None
 
 
@@ -390,6 +389,8 @@ class Orchestrator:
         self.dead_agents: list[_Agent] = []
         # The observer believes only robots it launched: id -> the incarnations it started.
         self.launched: dict[int, set] = {}
+        self._skew = dict(self.net.skew)  # robot id -> clock offset (mission s)
+        self._key_ids: dict = {}  # key expression -> robot id (or None)
         self.bounds = plausibility_bounds(scn, self.net)
         # A stamp may run ahead of the observer's clock by this much (mission s): the robots
         # tick on the same host clock; half a second of wall time is plenty.
@@ -605,9 +606,14 @@ class Orchestrator:
         t_now = self.mission_time()
         horizon = t_now + self.future_tol
         launched = self.launched
-        skew = self.net.skew_of
+        skew = self._skew
+        key_ids = self._key_ids
         for key, payload in self.link.drain_states_raw():
-            sid = codec.id_from_key(key)
+            sid = key_ids.get(key, -1)
+            if sid == -1:  # a key not seen before (a rogue peer could send many: bounded)
+                sid = codec.id_from_key(key)
+                if len(key_ids) < 4096:
+                    key_ids[key] = sid
             st = codec.decode(payload, sid if sid is not None else 0)
             if isinstance(st, codec.Reject):
                 self._reject(st.value)
@@ -619,14 +625,24 @@ class Orchestrator:
             if st.incarnation not in incs:
                 self._reject("unknown_incarnation")
                 continue
-            t_true = st.t - skew(st.id)
+            t_true = st.t - skew.get(st.id, 0.0)
             if not (-self.future_tol <= t_true <= horizon):
                 self._reject("stamp")  # ahead of the mission clock, or before its start
                 continue
-            if self.bounds.reject(st) is not None:
-                self._reject("implausible")
-                continue
-            if not self.log.add(st.id, (t_true, st.x, st.y, st.vx, st.vy, st.status, st.lx,
+            status = st.status
+            why = self.bounds.reject(st)
+            if why is not None:
+                if why == "state":
+                    self._reject("implausible")
+                    continue
+                # Its own state is plausible, its copy of the leader is not (a robot dragged by
+                # a bad peer, say): recorded where it is, its copy left out of the leader's
+                # record (status joining: present, its copy not used, as build_trajectory reads
+                # it).
+                self._reject("implausible_leader")
+                if status == codec.STATUS_ACTIVE:
+                    status = codec.STATUS_JOINING
+            if not self.log.add(st.id, (t_true, st.x, st.y, st.vx, st.vy, status, st.lx,
                                         st.ly, st.lvx, st.lvy, st.incarnation, st.seq,
                                         now_wall)):
                 self._reject("stale")
@@ -1069,14 +1085,18 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
         signal.signal(signal.SIGTERM, old)
     for msg in orc.unexpected:
         print(f"ringleader swarm: {msg}", file=sys.stderr)
-    traj, spread = build_trajectory(orc)
-    if traj.n_samples == 0:
-        print("ringleader swarm: no state message was observed", file=sys.stderr)
-        return 1
-    res = _SwarmResult(scn, traj, orc)
     from .output import atomic_path, finite_json, write_json, write_results
 
+    traj, spread = build_trajectory(orc)
     nulled: dict = {}
+    if traj.n_samples == 0:  # network.json still says what was heard and refused
+        net, nulled["network.json"] = finite_json(network_report(orc, traj, spread))
+        net["nonfinite_nulled"] = nulled
+        write_json(out / "network.json", net)
+        print("ringleader swarm: no usable state message was observed (network.json: "
+              f"observer_rejected {net['observer_rejected']})", file=sys.stderr)
+        return 1
+    res = _SwarmResult(scn, traj, orc)
     m = write_results(res, out, plot=True, nulled=nulled)
     net, nulled["network.json"] = finite_json(network_report(orc, traj, spread))
     net["nonfinite_nulled"] = nulled  # values written as null because they were not finite

@@ -237,6 +237,69 @@ def test_a_peer_sending_garbage_nan_and_spoofed_ids_does_not_stop_the_formation(
     assert m["final_robot_ids"] == [1, 2, 3, 4] and m["final_side_spread"] < 0.02
 
 
+ABSURD = r"""
+import json, math, sys, time, zenoh
+from ringleader.transport import codec
+swarm, port, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+c = zenoh.Config()
+c.insert_json5("mode", '"peer"')
+c.insert_json5("scouting/multicast/enabled", "false")
+c.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
+with zenoh.open(c) as s:
+    pre = f"ringleader/{swarm}/state"
+    st = lambda i, inc, seq, t, x, lx: codec.encode(i, inc, seq, t, x, 0.0, 0.0, 0.0, 10.0,
+                                                    math.inf, lx, lx, 0.0, 0.0)
+    end = time.time() + seconds
+    seq = 0
+    while time.time() < end:
+        seq += 1
+        s.put(f"{pre}/9", st(9, 1, seq, 0.02 * seq, 0.0, 1e300))          # an id never launched
+        s.put(f"{pre}/2", st(2, 1, 10 ** 6 + seq, 1.0, 1e6, 0.0))         # a million units away
+        s.put(f"{pre}/3", st(3, 0xFFFFFFFF, seq, 1.0, 0.5, 0.0))          # a forged restart
+        time.sleep(0.01)
+"""
+
+
+def test_absurd_and_forged_states_never_reach_what_the_orchestrator_writes(tmp_path):
+    # Issue 9: a peer whose leader copy was 1e300 made the orchestrator die writing network.json
+    # (inf is not JSON). Robots' own survival is the robot node's business (asserted by its own
+    # tests); here: whatever the robots do, the orchestrator writes strict JSON and a record
+    # holding only the robots it launched, within the scenario's bounds.
+    from ringleader.transport.zenoh_link import free_port
+
+    p = scenario(tmp_path, "absurd", n=3, t_end=12.0)
+    out = tmp_path / "o"
+    port = free_port()
+    swarm = f"t{os.getpid()}-absurd"
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(out), "--speed",
+           "4", "--quiet", "--no-gif", "--swarm-name", swarm, "--port", str(port)]
+    orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    rogue = None
+    try:
+        wait_for(lambda: len(agent_pids(swarm)) == 3, 60, "three agents")
+        rogue = subprocess.Popen([sys.executable, "-c", ABSURD, swarm, str(port), "4"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        _so, se = orc.communicate(timeout=240)
+    finally:
+        if rogue is not None:
+            rogue.kill()
+            rogue.wait()
+        if orc.poll() is None:
+            orc.kill()
+            orc.communicate()
+        kill_swarm(swarm)
+    assert orc.returncode in (0, 1) and "Traceback" not in se, se
+    n = _strict_json(out / "network.json")
+    _strict_json(out / "metrics.json")
+    rej = n["observer_rejected"]
+    for why in ("unknown_robot", "implausible", "unknown_incarnation"):
+        assert rej.get(why, 0) > 50, (why, rej)
+    assert sorted(n["messages_observed"]) == ["1", "2", "3"]
+    a = _csv(out)
+    assert set(np.unique(a["id"]).astype(int)) <= {0, 1, 2, 3}
+    assert np.all(np.abs(a["x"]) < 100.0) and np.all(np.abs(a["y"]) < 100.0)
+
+
 def test_a_sigkilled_orchestrator_takes_every_process_it_started_with_it(tmp_path):
     # Issue 9: a robot stopped by a `stop` event stayed stopped for ever when the orchestrator
     # was SIGKILLed, and the running ones went on to t_end. Now the kernel kills every process
@@ -525,7 +588,7 @@ def test_the_observer_keeps_only_plausible_states_of_the_robots_it_launched(tmp_
     good = [(k(i), _state(i, s, 0.02 * s, x=float(i))) for s in range(1, 200) for i in (1, 2, 3)]
     bad = [
         (k(9), _state(9, 1, 1.0, lx=1e300)),                  # a robot we never launched
-        (k(2), _state(2, 500, 3.0, lx=1e300, ly=-1e300)),     # ours, leader copy absurd
+        (k(2), _state(2, 500, 3.0, lx=1e300, ly=-1e300)),     # ours, only its leader copy absurd
         (k(2), _state(2, 501, 3.0, x=1e6)),                   # ours, a million units away
         (k(2), _state(2, 502, 3.0, vx=1e8)),                  # ours, too fast
         (k(3), _state(3, 7, 3.0, inc=0xFFFFFFFF)),            # an incarnation never launched
@@ -539,7 +602,8 @@ def test_the_observer_keeps_only_plausible_states_of_the_robots_it_launched(tmp_
     orc._observe()
     rej = orc.observer_rejects
     assert rej["unknown_robot"] == 5001
-    assert rej["implausible"] == 3
+    assert rej["implausible"] == 2
+    assert rej["implausible_leader"] == 1  # kept where it is, its copy of the leader left out
     assert rej["unknown_incarnation"] == 1
     assert rej["stamp"] == 1
     assert rej["nonfinite"] == 1 and rej["truncated"] == 1
@@ -547,9 +611,9 @@ def test_the_observer_keeps_only_plausible_states_of_the_robots_it_launched(tmp_
     assert [p[1] for p in orc.presence_log] == [1]
     traj, spread = build_trajectory(orc)
     assert set(np.unique(traj.ids)) == {0, 1, 2, 3}
-    assert np.all(np.abs(traj.pos) < 10.0) and spread
+    assert np.all(np.abs(traj.pos) < 10.0) and spread  # the leader (id 0) included
     net, nulled = finite_json(network_report(orc, traj, spread))
-    assert nulled == 0 and net["messages_observed"] == {"1": 199, "2": 199, "3": 199}
+    assert nulled == 0 and net["messages_observed"] == {"1": 199, "2": 200, "3": 199}
     write_json(tmp_path / "network.json", net)
     assert _strict_json(tmp_path / "network.json")["observer_rejected"]["unknown_robot"] == 5001
     orc.log.close()
