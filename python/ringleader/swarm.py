@@ -34,6 +34,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Sequence
@@ -269,6 +270,7 @@ class ObserverLog:
         self.ts = float(ts)
         self.n = int(math.floor(t_end / self.ts + 1e-9))  # samples 0..n
         self.window_buckets = max(2, int(math.ceil(window / self.ts)))
+        self._folder = folder
         self._file = tempfile.TemporaryFile(dir=folder, prefix=".observer-")
         self._buf = bytearray()  # rows packed as _ROW (robot id, then the row), to be written
         self._in_buf = 0
@@ -332,26 +334,74 @@ class ObserverLog:
             self._buf = bytearray()
             self._in_buf = 0
 
-    def records(self) -> dict:
-        """{robot id: rows} of everything kept (the rows netsim.build_trajectory takes)."""
+    def records(self) -> "_RobotFiles":
+        """{robot id: rows} of everything kept (the rows a trajectory is built from), a mapping
+        that reads one robot's rows from disk when asked: the rows are sorted out into one
+        unlinked file per robot, a chunk of the log at a time, so that no more than one robot's
+        rows and one chunk are in memory at once (call once, at the end)."""
         for rid, (_b, row) in self._cur.items():
             self._write(rid, row)
         self._cur = {}
         self._flush()
         self._file.flush()
-        self._file.seek(0)
-        a = np.fromfile(self._file, dtype="<f8").reshape(-1, ROW_WIDTH + 1)
-        ids = a[:, 0].astype(np.int64)
-        out = {}
-        for rid in np.unique(ids):
-            out[int(rid)] = a[ids == rid, 1:].view(_Rows)
-        return out
+        rids = sorted(self.count)
+        files: dict = {}
+        width = ROW_WIDTH + 1
+        for g in range(0, len(rids), FILES_AT_ONCE):  # (a bounded number of files open)
+            group = rids[g:g + FILES_AT_ONCE]
+            for rid in group:
+                files[rid] = tempfile.TemporaryFile(dir=self._folder, prefix=".observer-")
+            self._file.seek(0)
+            while True:
+                a = np.fromfile(self._file, dtype="<f8", count=CHUNK_ROWS * width)
+                if a.size == 0:
+                    break
+                a = a.reshape(-1, width)
+                ids = a[:, 0]
+                for rid in group:
+                    m = ids == rid
+                    if m.any():
+                        files[rid].write(a[m, 1:].tobytes())
+            for rid in group:
+                files[rid].flush()
+        self._robot_files = _RobotFiles(files)
+        return self._robot_files
 
     def close(self) -> None:
-        try:
-            self._file.close()
-        except OSError:
-            pass
+        rf = getattr(self, "_robot_files", None)
+        for f in [self._file] + (list(rf.files()) if rf is not None else []):
+            try:
+                f.close()
+            except OSError:
+                pass
+
+
+FILES_AT_ONCE = 256  # per-robot files open at once while sorting the log out
+CHUNK_ROWS = 65536  # rows of the log read at once (7 MB)
+
+
+class _RobotFiles(Mapping):
+    """robot id -> its rows (an array), read from its own file when asked."""
+
+    def __init__(self, files: dict) -> None:
+        self._files = files
+
+    def __getitem__(self, rid: int):
+        f = self._files[rid]
+        f.seek(0)
+        return np.fromfile(f, dtype="<f8").reshape(-1, ROW_WIDTH).view(_Rows)
+
+    def __iter__(self):
+        return iter(sorted(self._files))
+
+    def __len__(self) -> int:
+        return len(self._files)
+
+    def __bool__(self) -> bool:
+        return bool(self._files)
+
+    def files(self):
+        return self._files.values()
 
 
 def _sanitize(name: str) -> str:
@@ -820,11 +870,16 @@ class Orchestrator:
 # -- results ----------------------------------------------------------------------------------
 
 def build_trajectory(orc: Orchestrator):
-    """trajectory rows from what the observer saw (netsim.build_trajectory, shared with
-    simulate's network mode)."""
-    from .netsim import build_trajectory as build
+    """Trajectory rows (and the leader copies' spread) from what the observer kept: the rule of
+    netsim.build_trajectory, shared with simulate's network mode, computed in arrays
+    (metrics.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
+    from .metrics import trajectory_from_messages
 
-    return build(orc.scn, orc.net, orc.log.records(), orc.presence_log)
+    scn, net = orc.scn, orc.net
+    return trajectory_from_messages(orc.log.records(), orc.presence_log,
+                                    sample=max(scn.run.sample, net.control_period),
+                                    t_end=scn.run.t_end, silent_timeout=net.silent_timeout,
+                                    has_leader=scn.leader is not None)
 
 
 def _pct(xs, q):

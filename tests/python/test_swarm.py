@@ -661,6 +661,47 @@ def test_the_observer_log_gives_the_trajectory_that_every_message_gives(tmp_path
     orc.log.close()
 
 
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_array_trajectory_builder_gives_netsims_numbers(seed):
+    # The orchestrator builds its trajectory with metrics.trajectory_from_messages (arrays);
+    # the oracle is netsim.build_trajectory (a Python loop per sample and robot), on records
+    # with every status, silences longer than the timeout, skewed stamps and token changes
+    # (in and out of time order), with and without a leader.
+    import dataclasses
+    import types
+
+    from ringleader.metrics import trajectory_from_messages
+    from ringleader.netsim import build_trajectory as build
+
+    rng = np.random.default_rng(seed)
+    records = {}
+    for rid in (1, 2, 3, 5, 8):
+        t = np.sort(rng.uniform(-0.05, 6.3, int(rng.integers(0, 400))))
+        if rid == 3:
+            t = t[(t < 1.0) | (t > 3.5)]  # silent for longer than the timeout
+        rows = []
+        for j, tj in enumerate(t):
+            st = int(rng.choice([0, 0, 0, 0, 1, 2, 3]))
+            x, y, vx, vy, lx, ly, lvx, lvy = rng.normal(0.0, 3.0, 8)
+            rows.append((float(tj), x, y, vx, vy, float(st), lx, ly, lvx, lvy, 1.0, float(j),
+                         0.0))
+        records[rid] = [rows[i] for i in rng.permutation(len(rows))]  # any arrival order
+    presence = [(0.5, 2, False), (1.2, 2, True), (2.0, 5, False), (1.9, 5, True),
+                (4.0, 8, False)]
+    for sample, timeout, lead in ((0.02, 1.0, True), (0.05, 0.3, True), (0.03, 1.0, False)):
+        scn = types.SimpleNamespace(run=types.SimpleNamespace(sample=sample, t_end=6.0),
+                                    leader=object() if lead else None)
+        net = types.SimpleNamespace(control_period=0.02, silent_timeout=timeout)
+        want, want_spread = build(scn, net, records, presence)
+        got, got_spread = trajectory_from_messages(
+            records, presence, sample=max(sample, 0.02), t_end=6.0, silent_timeout=timeout,
+            has_leader=lead)
+        assert len(want) > 100
+        for a in ("t", "ids", "pos", "vel", "status"):
+            np.testing.assert_array_equal(getattr(got, a), getattr(want, a), err_msg=a)
+        assert got_spread == want_spread
+
+
 def test_the_observer_memory_does_not_grow_with_the_length_of_the_run(tmp_path):
     # Issue 9: one row per state message heard, for the whole run. Now a robot costs the same
     # memory at the end of a long run as after a minute of it.
