@@ -125,118 +125,23 @@ class Bounds:
         return None
 
 
-SPEED_MARGIN = 10.0  # derived speed bound: this times the fastest motion the scenario implies
-SPEED_MARGIN_UNSATURATED = 100.0  # ... when the robots' force is not saturated (charges: 1/d^2)
-PATH_STEPS = 4000  # at most this many steps to trace a force programme's path (the bound only)
+def plausibility_bounds(scn) -> Bounds:
+    """The bounds the observer holds the robots' states to: the robots' own
+    (runtime.plausibility_bounds, docs/protocol.md "What a peer can make a robot do": the box
+    about every start, added robot, obstacle and the leader's own path, widened by 10 formation
+    radii + 10, and 10 x (the leader's peak speed + 1 + the terminal speed + the box's
+    half-width); ``[network] workspace`` (the half-width) and ``max_speed`` override them), so
+    that the record refuses what the robots refuse."""
+    from .runtime import plausibility_bounds as robots_bounds
 
-
-def _program_path(force, p0, v0, mass: float, c: float, t_end: float, h: float):
-    """A force programme's feedback-free path (eq. 10 with its exact zero-order-hold step, at a
-    coarse step h): (least x, least y, largest x, largest y, largest speed). Non-finite forces
-    count as 0 (the core's rule)."""
-    x, y = float(p0[0]), float(p0[1])
-    vx, vy = float(v0[0]), float(v0[1])
-    lo_x = hi_x = x
-    lo_y = hi_y = y
-    vmax = math.hypot(vx, vy)
-    a = c / mass
-    e = math.exp(-a * h)
-    g = (1.0 - e) / a  # integral of e^{-a s} over the step
-    n = max(1, int(math.ceil(t_end / h)))
-    for k in range(n):
-        t = k * h
-        fx = force[0].evaluate(x, y, vx, vy, t)
-        fy = force[1].evaluate(x, y, vx, vy, t)
-        ux, uy = fx / c, fy / c  # terminal velocity under this force
-        x += ux * h + (vx - ux) * g
-        y += uy * h + (vy - uy) * g
-        vx = ux + (vx - ux) * e
-        vy = uy + (vy - uy) * e
-        if not all(math.isfinite(w) for w in (x, y, vx, vy)) or abs(x) > 1e150 or abs(y) > 1e150:
-            return None  # it runs away: no bound from it
-        lo_x, hi_x, lo_y, hi_y = min(lo_x, x), max(hi_x, x), min(lo_y, y), max(hi_y, y)
-        vmax = max(vmax, math.hypot(vx, vy))
-    return lo_x, lo_y, hi_x, hi_y, vmax
-
-
-def _workspace_box(ws, key: str = "network.workspace") -> tuple[float, float, float, float]:
-    """(xmin, xmax, ymin, ymax) from a workspace setting: a half-width w > 0 (the square
-    [-w, w]^2), two corners [[xmin, ymin], [xmax, ymax]], or anything with xmin, xmax, ymin,
-    ymax (attributes or keys). ValueError naming ``key`` otherwise."""
-    try:
-        if isinstance(ws, (int, float)) and not isinstance(ws, bool):
-            w = float(ws)
-            box = (-w, w, -w, w)
-        elif isinstance(ws, dict):
-            box = tuple(float(ws[k]) for k in ("xmin", "xmax", "ymin", "ymax"))
-        elif all(hasattr(ws, k) for k in ("xmin", "xmax", "ymin", "ymax")):
-            box = tuple(float(getattr(ws, k)) for k in ("xmin", "xmax", "ymin", "ymax"))
-        else:
-            (x0, y0), (x1, y1) = ws
-            box = (float(x0), float(x1), float(y0), float(y1))
-    except (TypeError, ValueError, KeyError):
-        raise ValueError(f"{key}: expected a half-width > 0 or two corners "
-                         f"[[xmin, ymin], [xmax, ymax]], got {ws!r}") from None
-    if not (all(math.isfinite(b) for b in box) and box[0] < box[1] and box[2] < box[3]):
-        raise ValueError(f"{key}: must be finite with xmin < xmax and ymin < ymax, got {ws!r}")
-    return box  # type: ignore[return-value]
-
-
-def plausibility_bounds(scn, net=None) -> Bounds:
-    """The bounds the observer holds the robots' states to (docs/swarm.md).
-
-    Speed: ``[network] max_speed`` if the scenario sets it; else SPEED_MARGIN times the fastest
-    motion the scenario implies (1, every initial speed, the saturated robots' terminal speed
-    max_force / (damping + kd), the leader's and the own-force robots' feedback-free paths),
-    SPEED_MARGIN_UNSATURATED times when the robots' force is not saturated. Workspace:
-    ``[network] workspace`` if set; else the box of every start, add and restart position,
-    obstacle and feedback-free path, widened by the speed bound times t_end (nothing moving at
-    most that fast can leave it) and 10 (radius + 1). Generous on purpose: the bounds exist to
-    keep absurd values (1e300, a position a million units away) out of the record, not to judge
-    honest robots."""
-    from .runtime import network_of
-
-    net = net if net is not None else network_of(scn)
-    rob = scn.robot
-    c = rob.damping + rob.kd
-    t_end = scn.run.t_end
-    pts = [r.position for r in scn.robots]
-    pts += [e.position for e in scn.events if e.position is not None]
-    pts += [(o.center[0] + sx * o.half_size[0], o.center[1] + sy * o.half_size[1])
-            for o in scn.obstacles for sx in (-1, 1) for sy in (-1, 1)]
-    speeds = [1.0] + [math.hypot(*r.velocity) for r in scn.robots]
-    if rob.max_force is not None and c > 0:
-        speeds.append(rob.max_force / c)
-    h = max(getattr(net, "control_period", 0.02), t_end / PATH_STEPS)
-    programmes = [(r.force, r.position, r.velocity) for r in scn.robots if r.force is not None]
-    if scn.leader is not None:
-        pts.append(scn.leader.position)
-        speeds.append(math.hypot(*scn.leader.velocity))
-        if not scn.leader.fixed:
-            programmes.append((scn.leader.force, scn.leader.position, scn.leader.velocity))
-    if c > 0:
-        for force, p0, v0 in programmes:
-            path = _program_path(force, p0, v0, rob.mass, c, t_end, h)
-            if path is not None:
-                pts += [(path[0], path[1]), (path[2], path[3])]
-                speeds.append(path[4])
-    vmax = getattr(net, "max_speed", None)
-    if vmax is None:
-        margin = SPEED_MARGIN if rob.max_force is not None else SPEED_MARGIN_UNSATURATED
-        vmax = margin * max(s for s in speeds if math.isfinite(s))
-    elif not (isinstance(vmax, (int, float)) and math.isfinite(vmax) and vmax > 0):
-        raise ValueError(f"network.max_speed: must be a finite number > 0, got {vmax!r}")
-    ws = getattr(net, "workspace", None)
-    if ws is not None:
-        xmin, xmax, ymin, ymax = _workspace_box(ws)
-    else:
-        radius = scn.formation.radius if scn.formation is not None else 0.0
-        grow = vmax * t_end + 10.0 * (radius + 1.0)
-        xs = [p[0] for p in pts] or [0.0]
-        ys = [p[1] for p in pts] or [0.0]
-        xmin, xmax = min(xs) - grow, max(xs) + grow
-        ymin, ymax = min(ys) - grow, max(ys) + grow
-    return Bounds(float(xmin), float(xmax), float(ymin), float(ymax), float(vmax))
+    b = robots_bounds(scn)
+    e = float(b["extent"])
+    v = float(b["max_speed"])
+    if not (math.isfinite(e) and e > 0.0):
+        raise ValueError(f"network.workspace: must be a finite half-width > 0, got {e!r}")
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"network.max_speed: must be a finite number > 0, got {v!r}")
+    return Bounds(b["cx"] - e, b["cx"] + e, b["cy"] - e, b["cy"] + e, v)
 
 
 class _Rows(np.ndarray):
@@ -441,7 +346,7 @@ class Orchestrator:
         self.launched: dict[int, set] = {}
         self._skew = dict(self.net.skew)  # robot id -> clock offset (mission s)
         self._key_ids: dict = {}  # key expression -> robot id (or None)
-        self.bounds = plausibility_bounds(scn, self.net)
+        self.bounds = plausibility_bounds(scn)
         # A stamp may run ahead of the observer's clock by this much (mission s): the robots
         # tick on the same host clock; half a second of wall time is plenty.
         self.future_tol = FUTURE_TOL_WALL_S * speed + 2.0 * self.net.control_period

@@ -746,32 +746,41 @@ def test_a_log_histogram_gives_percentiles_within_its_bin_width():
     assert LogHistogram().percentile(50) is None
 
 
-def test_the_derived_bounds_hold_an_honest_run_and_refuse_absurd_values(tmp_path):
-    # The oracle for "honest": the centralized simulation of the paper's Scenario 1 (a moving
-    # leader, obstacles, saturation): every sample of it lies within the derived bounds.
-    import types
+def test_the_observer_holds_states_to_the_robots_bounds_which_hold_an_honest_run(tmp_path):
+    # The observer refuses what the robots refuse (runtime.plausibility_bounds); the oracle for
+    # "honest": the centralized simulation of the paper's Scenario 1 (a moving leader,
+    # obstacles, saturation): every sample of it lies within them.
+    import dataclasses
 
     from conftest import PAPER
+    from ringleader.runtime import plausibility_bounds as robots_bounds
     from ringleader.scenario import load_scenario
     from ringleader.sim import simulate
-    from ringleader.swarm import _workspace_box, plausibility_bounds
+    from ringleader.swarm import plausibility_bounds
 
     scn = load_scenario(PAPER / "scenario1.toml")
-    b = plausibility_bounds(scn)
+    b, r = plausibility_bounds(scn), robots_bounds(scn)
+    assert (b.xmin, b.xmax, b.vmax) == (r["cx"] - r["extent"], r["cx"] + r["extent"],
+                                        r["max_speed"])
     tr = simulate(scn).traj
     assert np.all((tr.pos[:, 0] >= b.xmin) & (tr.pos[:, 0] <= b.xmax))
     assert np.all((tr.pos[:, 1] >= b.ymin) & (tr.pos[:, 1] <= b.ymax))
     assert np.max(np.hypot(tr.vel[:, 0], tr.vel[:, 1])) <= b.vmax
-    assert b.xmax < 1e5 and b.vmax < 100.0  # ... and a million units away is not
-    # the [network] workspace and max_speed keys override the derivation
-    net = types.SimpleNamespace(control_period=0.02, workspace=[[-5, -6], [7, 8]], max_speed=3.0)
-    o = plausibility_bounds(scn, net)
-    assert (o.xmin, o.xmax, o.ymin, o.ymax, o.vmax) == (-5, 7, -6, 8, 3.0)
-    assert _workspace_box(50.0) == (-50.0, 50.0, -50.0, 50.0)
-    with pytest.raises(ValueError, match="network.workspace"):
-        _workspace_box([[1, 1], [0, 2]])
+    assert b.xmax < 1e5 and b.vmax < 1e5  # ... and a million units away is not
+    # [network] workspace (a half-width) and max_speed override them
+    from ringleader.runtime import network_of
+
+    class Net:  # the scenario's [network] section with the two keys set
+        def __init__(self, **keys):
+            self.__dict__.update(keys)
+
+        def __getattr__(self, name):
+            return getattr(network_of(scn), name)
+
+    o = plausibility_bounds(dataclasses.replace(scn, network=Net(workspace=50.0, max_speed=3.0)))
+    assert (o.xmax - o.xmin, o.ymax - o.ymin, o.vmax) == (100.0, 100.0, 3.0)
     with pytest.raises(ValueError, match="network.max_speed"):
-        plausibility_bounds(scn, types.SimpleNamespace(control_period=0.02, max_speed=-1.0))
+        plausibility_bounds(dataclasses.replace(scn, network=Net(max_speed=-1.0)))
 
 
 def test_output_files_are_replaced_whole_or_not_at_all(tmp_path):
