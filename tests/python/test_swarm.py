@@ -665,9 +665,8 @@ def test_the_observer_log_gives_the_trajectory_that_every_message_gives(tmp_path
 def test_the_array_trajectory_builder_gives_netsims_numbers(seed):
     # The orchestrator builds its trajectory with metrics.trajectory_from_messages (arrays);
     # the oracle is netsim.build_trajectory (a Python loop per sample and robot), on records
-    # with every status, silences longer than the timeout, skewed stamps and token changes
-    # (in and out of time order), with and without a leader.
-    import dataclasses
+    # with every status, silences longer than the timeout, stamps before the start and token
+    # changes (in and out of time order), with and without a leader.
     import types
 
     from ringleader.metrics import trajectory_from_messages
