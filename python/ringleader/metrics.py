@@ -24,6 +24,8 @@ __all__ = [
     "ellipse_semi_axes",
     "ACTIVE",
     "FROZEN",
+    "LogHistogram",
+    "trajectory_from_messages",
 ]
 
 ACTIVE = 0
@@ -187,15 +189,21 @@ def _rect_distance(p: np.ndarray, center: Sequence[float], half: Sequence[float]
 
 
 def _spread(x: np.ndarray) -> float:
-    """(max - min) / mean; 0 for one value; nan when empty or mean <= 0."""
+    """(max - min) / mean of lengths (x >= 0); 0 for one value; nan when empty, mean <= 0 or a
+    value not finite. Computed on x / max(x), so that lengths near the float range's end do not
+    overflow the sum into inf (the same quotient otherwise)."""
     if x.size == 0:
         return math.nan
     if x.size == 1:
         return 0.0
-    m = float(np.mean(x))
+    hi = float(np.max(x))
+    if not (math.isfinite(hi) and hi > 0.0) or not np.all(np.isfinite(x)):
+        return math.nan
+    y = x / hi
+    m = float(np.mean(y))
     if not (m > 0.0):
         return math.nan
-    return float((np.max(x) - np.min(x)) / m)
+    return float((1.0 - float(np.min(y))) / m)
 
 
 def _min_pair_distance(p: np.ndarray) -> float:
@@ -240,9 +248,11 @@ def formation_shape(ids: np.ndarray, pos: np.ndarray, status: np.ndarray,
                     has_leader: bool | None = None) -> Shape:
     """Shape of one sample's ACTIVE robots (ids >= 1, status 0).
 
-    Centre: the leader (id 0) if has_leader is True (required present) or None (used if present);
-    otherwise the centroid of the active robots. Order: increasing atan2 angle about the centre,
-    mapped to [-pi, pi), ties broken by id.
+    Centre: the leader (id 0) if has_leader is True or None (used if present); otherwise the
+    centroid of the active robots. With has_leader True and no leader at this sample (no robot
+    could say where it is: all frozen, or a record without it) the centre is undefined (nan),
+    and so are the radii and the error. Order: increasing atan2 angle about the centre, mapped
+    to [-pi, pi), ties broken by id.
     """
     ids = np.asarray(ids)
     pos = np.asarray(pos, dtype=np.float64)
@@ -252,9 +262,7 @@ def formation_shape(ids: np.ndarray, pos: np.ndarray, status: np.ndarray,
     rid, rpos = ids[robots], pos[robots]
     use_leader = bool(lead.size) if has_leader is None else bool(has_leader)
     if use_leader:
-        if lead.size == 0:
-            raise ValueError("has_leader=True but the leader (id 0) is absent at this sample")
-        centre = pos[lead[0]].copy()
+        centre = pos[lead[0]].copy() if lead.size else np.full(2, np.nan)
     elif rid.size:
         centre = rpos.mean(axis=0)
     else:
@@ -432,3 +440,143 @@ def compute_metrics(traj: Trajectory, run_stats: dict | None, *, radius_alpha: f
     out["inside_ellipse_steps"] = int(run_stats.get("inside_ellipse_steps", 0))
     out["nonfinite_steps"] = int(run_stats.get("nonfinite_steps", 0))
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# A trajectory from observed state messages
+# --------------------------------------------------------------------------------------------
+
+
+def trajectory_from_messages(records: dict, presence_log: Sequence, *, sample: float,
+                             t_end: float, silent_timeout: float, has_leader: bool
+                             ) -> tuple[Trajectory, list]:
+    """The Trajectory that ``netsim.build_trajectory`` builds from the state messages seen, the
+    same numbers (a test holds them equal), in arrays: memory of the order of the trajectory
+    itself instead of Python objects per row, and whole-column NumPy instead of a Python loop
+    per robot and sample.
+
+    ``records[id]``: rows (t_true, x, y, vx, vy, status, lx, ly, lvx, lvy, incarnation, seq,
+    wall); ``presence_log``: (t, id, alive) in time order. At each sample time t_k =
+    round(k * sample, 12), k = 0..floor(t_end / sample + 1e-9): each robot whose latest row
+    stamped at or before t_k + 1e-9 is at most ``silent_timeout`` old, whose token was up
+    (no change known before t_k counts as up) and which is not leaving (status 2); id 0 (if
+    ``has_leader`` and some such robot is active, status 0) = the mean of the active robots'
+    leader copies, each carried to t_k along its velocity. Status written: 1 frozen, else 0
+    (joining counts as active). Also returns [(t_k, spread)]: the largest distance of a copy
+    from that mean."""
+    n = int(math.floor(t_end / sample + 1e-9))
+    times = np.round(np.arange(n + 1) * sample, 12)
+    tq = times + 1e-9
+    rids = sorted(rid for rid, rows in records.items() if len(rows))
+    m = len(rids)
+    cols = m + 1  # column 0: the leader
+    present = np.zeros((n + 1, cols), dtype=bool)
+    pos = np.zeros((n + 1, cols, 2))
+    vel = np.zeros((n + 1, cols, 2))
+    status = np.zeros((n + 1, cols), dtype=np.int8)
+    lsum = np.zeros((n + 1, 4))  # the leads' sums, added in id order (as np.mean adds rows)
+    lcount = np.zeros(n + 1, dtype=np.int64)
+    events: dict = {}
+    for t, rid, alive in presence_log:
+        events.setdefault(rid, []).append((t, alive))
+
+    def latest(rid):
+        """Per sample: used (bool), status, the row used; and the active robots' lead."""
+        a = np.asarray(records[rid], dtype=np.float64)
+        a = a[np.argsort(a[:, 0], kind="stable")]
+        k = np.searchsorted(a[:, 0], tq, side="right") - 1
+        ok = k >= 0
+        r = a[np.where(ok, k, 0)]
+        ok &= ~(times - r[:, 0] > silent_timeout)
+        ev = events.get(rid)
+        if ev:  # the state of the last change before the first one after t (netsim's rule)
+            te = np.maximum.accumulate(np.array([e[0] for e in ev], dtype=np.float64))
+            up = np.array([bool(e[1]) for e in ev])
+            first_after = np.searchsorted(te, times, side="right")
+            ok &= np.where(first_after == 0, True, up[np.maximum(first_after - 1, 0)])
+        st = r[:, 5].astype(np.int64)
+        ok &= st != 2
+        act = ok & (st == 0)
+        lead = np.zeros((n + 1, 4))  # computed where used only (elsewhere it may be anything)
+        ra = r[act]
+        dt = times[act] - ra[:, 0]
+        lead[act] = np.column_stack([ra[:, 6] + ra[:, 8] * dt, ra[:, 7] + ra[:, 9] * dt,
+                                     ra[:, 8], ra[:, 9]])
+        return ok, act, r, lead
+
+    for j, rid in enumerate(rids, start=1):
+        ok, act, r, lead = latest(rid)
+        present[:, j] = ok
+        pos[:, j] = r[:, 1:3]
+        vel[:, j] = r[:, 3:5]
+        status[:, j] = r[:, 5].astype(np.int64) == 1
+        first = act & (lcount == 0)
+        more = act & (lcount > 0)
+        lsum[first] = lead[first]
+        lsum[more] += lead[more]
+        lcount += act
+    spread = []
+    if has_leader:
+        have = lcount > 0
+        c = np.zeros((n + 1, 4))
+        c[have] = lsum[have] / lcount[have, None]
+        far = np.full(n + 1, -np.inf)
+        for rid in rids:  # again, rather than hold every robot's leads at once
+            _ok, act, _r, lead = latest(rid)
+            dx, dy = lead[act, 0] - c[act, 0], lead[act, 1] - c[act, 1]
+            far[act] = np.maximum(far[act], np.sqrt(dx * dx + dy * dy))
+        present[:, 0] = have
+        pos[:, 0] = c[:, :2]
+        vel[:, 0] = c[:, 2:4]
+        spread = [(float(t), float(f)) for t, f in zip(times[have], far[have])]
+    ids = np.broadcast_to(np.array([0] + rids, dtype=np.int64), present.shape)
+    tt = np.broadcast_to(times[:, None], present.shape)
+    traj = Trajectory(t=tt[present], ids=ids[present], pos=pos[present], vel=vel[present],
+                      status=status[present])
+    return traj, spread
+
+
+# --------------------------------------------------------------------------------------------
+# Fixed-size statistics
+# --------------------------------------------------------------------------------------------
+
+
+_log10 = math.log10
+
+
+class LogHistogram:
+    """Percentiles of a stream of durations in fixed memory: bins of equal width in log10 from
+    ``lo`` to ``hi`` (``per_decade`` per decade, so a percentile is within half a bin, 0.6 %
+    at 200, of the exact one), values in [0, lo) in bin 0; a value that is not finite,
+    negative or above ``hi`` is counted in ``out_of_range`` and left out."""
+
+    def __init__(self, lo: float = 1e-6, hi: float = 1e3, per_decade: int = 200) -> None:
+        if not (0.0 < lo < hi and math.isfinite(hi)) or per_decade < 1:
+            raise ValueError("LogHistogram: need 0 < lo < hi (finite), per_decade >= 1")
+        self.lo, self.hi, self.per_decade = float(lo), float(hi), int(per_decade)
+        self._l0 = math.log10(self.lo)
+        self.bins = int(math.ceil((math.log10(self.hi) - self._l0) * self.per_decade)) + 1
+        self.counts = [0] * self.bins  # (a list: adding to a NumPy element costs ~1 us)
+        self.n = 0
+        self.out_of_range = 0
+
+    def add(self, x: float) -> None:
+        if not (0.0 <= x <= self.hi):  # NaN too
+            self.out_of_range += 1
+            return
+        if x < self.lo:
+            self.counts[0] += 1
+        else:
+            self.counts[min(self.bins - 1, 1 + int((_log10(x) - self._l0) * self.per_decade))] += 1
+        self.n += 1
+
+    def percentile(self, q: float) -> float | None:
+        """The q-th percentile (0..100) of what was added, None if nothing was: the geometric
+        centre of the bin holding it (bin 0: lo / 2)."""
+        if self.n == 0:
+            return None
+        rank = min(self.n - 1, max(0, int(math.ceil(q / 100.0 * self.n)) - 1))
+        k = int(np.searchsorted(np.cumsum(np.asarray(self.counts, dtype=np.int64)), rank + 1))
+        if k == 0:
+            return self.lo / 2.0
+        return float(10.0 ** (self._l0 + (k - 0.5) / self.per_decade))
