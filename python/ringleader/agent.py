@@ -204,6 +204,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 
 def _run(args) -> int:
+    from .metrics import LogHistogram
     from .runtime import NetworkModel, RobotRuntime, network_of
     from .scenario import load_scenario
     from .transport import codec
@@ -249,7 +250,8 @@ def _run(args) -> int:
                                 connect=args.connect, mode=args.mode,
                                 lease_ms=args.lease_ms), relayed=args.relayed,
                      relays=args.relays if args.relays > 0 else 0)
-    stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "lateness": [], "bad_control": 0,
+    lateness = LogHistogram(lo=1e-6, hi=3600.0, per_decade=100)  # wall s; fixed memory
+    stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "bad_control": 0,
                    "batches": 0, "bad_batches": 0, "direct_ticks": 0, "relay_switches": 0,
                    "in_step_waits": 0, "in_step_timeouts": 0, "in_step_wait_s": 0.0}
     # Waiting makes sense only when every state a peer sends comes at once: no impairment
@@ -369,7 +371,7 @@ def _run(args) -> int:
                 stats["in_step_wait_s"] += now_w - wall
                 wall = now_w
                 late = wall - due
-            stats["lateness"].append(late)
+            lateness.add(max(0.0, late))
             sec = int(t_tick)
             if late > worst.get(sec, 0.0):
                 worst[sec] = late
@@ -393,12 +395,12 @@ def _run(args) -> int:
             pass
         link.close()
         if args.stats_out:
-            lat = sorted(stats.pop("lateness"))
             out = rt.stats(now)
             out.update(stats)
+            out["oversize_dropped"] = dict(link.oversize)
             out["worst_lateness_by_second"] = {str(k): v for k, v in sorted(worst.items())}
-            out["tick_lateness_p50_s"] = lat[len(lat) // 2] if lat else None
-            out["tick_lateness_p99_s"] = lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else None
+            out["tick_lateness_p50_s"] = lateness.percentile(50)
+            out["tick_lateness_p99_s"] = lateness.percentile(99)
             tmp = Path(args.stats_out + ".tmp")
             tmp.write_text(json.dumps(out, allow_nan=False, default=float) + "\n")
             os.replace(tmp, args.stats_out)

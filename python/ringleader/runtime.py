@@ -269,7 +269,7 @@ class RobotRuntime:
             ls = ((0.0, 0.0), (0.0, 0.0))
         self.node.start(tuple(position), tuple(velocity), tuple(ls[0]), tuple(ls[1]),
                         bool(joining))
-        self.rx = ReceivePath(self.id, impairments)
+        self.rx = ReceivePath(self.id, impairments, senders=mission_ids(scn))
         self.flags = 0
 
     # -- inputs ------------------------------------------------------------------------------
@@ -398,6 +398,7 @@ class RobotRuntime:
             "incarnation": self.incarnation,
             "sent": self.node.seq,
             "receive_path": rx,
+            "receive_path_bounds": self.rx.bounds(),
             "peers": table_stats(self.id, self.node.live, self.node.counters(), peers, now),
             "forgotten": [{"t": t, "peer": p, "why": why.get(w, w)}
                           for t, p, w in self.node.forgotten()],
