@@ -18,7 +18,8 @@ k + 1 -- what happens over a real network too, where all robots wake at the same
 token is gone at once (its peers forget it at the same tick); a stopped one is only noticed by the
 silent timeout; a partition hides messages, not tokens, in this model.
 
-The trajectory is built, as the orchestrator builds it, from every message said.
+The trajectory is built, as the orchestrator builds it, from every message said
+(``metrics.trajectory_from_messages``).
 """
 
 from __future__ import annotations
@@ -29,15 +30,18 @@ from typing import Optional
 
 import numpy as np
 
-from .metrics import Trajectory
+from .metrics import Trajectory, trajectory_from_messages
 from .runtime import NetworkModel, RobotRuntime, network_of
 from .scenario import Scenario
+from .transport import codec
 
 __all__ = ["simulate_network", "build_trajectory", "sampled_stats"]
 
 
 def build_trajectory(scn: Scenario, net, records: dict, presence_log: list):
-    """Rows from the messages seen: at each sample time (every max(run.sample, control_period)),
+    """The reference of ``metrics.trajectory_from_messages`` (which simulate and swarm use: the
+    same numbers in arrays; tests hold them equal), written as a loop. Rows from the messages
+    seen: at each sample time (every max(run.sample, control_period)),
     every robot whose token was up and whose latest message is at most one silent_timeout old and
     not 'leaving'; id 0 = the mean of the active robots' leader copies (each carried along its
     velocity from its message's stamp to the sample time). records[id] = rows
@@ -214,7 +218,11 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         heard_by = list(robots.values())
     for rid in list(robots):
         finished.append(robots[rid].stats(n_ticks * period))
-    traj, spread = build_trajectory(scn, net, records, presence)
+    traj, spread = trajectory_from_messages(records, presence,
+                                            sample=max(scn.run.sample, net.control_period),
+                                            t_end=scn.run.t_end,
+                                            silent_timeout=net.silent_timeout,
+                                            has_leader=scn.leader is not None)
     res = SimResult(scenario=scn, traj=traj, stats=sampled_stats(traj, scn), dt=scn.run.dt,
                     t_end=n_ticks * period, events=events_done,
                     wall_s=_time.perf_counter() - wall0)
@@ -223,7 +231,5 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
 
 
 def _row(t: float, payload: bytes) -> tuple:
-    from .transport import codec
-
     s = codec.decode(payload)
     return (t, s.x, s.y, s.vx, s.vy, s.status, s.lx, s.ly, s.lvx, s.lvy, s.incarnation, s.seq, 0.0)
