@@ -1,4 +1,5 @@
-// ringleader C API (cpp/include/ringleader/c/ringleader.h) over ringleader::Onboard<float, N, M>.
+// ringleader C API (cpp/include/ringleader/c/ringleader.h) over ringleader::Onboard<float, N, M>
+// (rl_robot_*) and ringleader::Node<float, N, M, H> (rl_node_*).
 // Translation only: no control logic here. Placement-new into the caller's storage; no heap, no
 // exceptions, no RTTI, no static data.
 #include "ringleader/c/ringleader.h"
@@ -13,6 +14,7 @@
 #include <new>
 #include <type_traits>
 
+#include "ringleader/node.hpp"
 #include "ringleader/onboard.hpp"
 
 namespace {
@@ -249,6 +251,270 @@ rl_real rl_robot_min_obstacle_radius(const rl_robot* r) {
   const Impl* im = impl(r);
   return im == nullptr ? std::numeric_limits<S>::infinity()
                        : im->robot.controller().min_obstacle_radius();
+}
+
+}  // extern "C"
+
+// --- the robot node (rl_node_*) over ringleader::Node<float, N, M, H> ----------------------------
+
+namespace {
+
+using NodeT = ringleader::Node<S, RL_MAX_NEIGHBOURS, RL_MAX_OBSTACLES, RL_NODE_HISTORY>;
+constexpr std::uint32_t kNodeMagic = 0x524c4e44u;  // "RLND": rl_node_init() succeeded
+
+struct NodeImpl {
+  NodeT node;
+  std::uint32_t magic;
+};
+
+static_assert(sizeof(NodeImpl) <= sizeof(rl_node), "RL_NODE_BYTES too small for this build");
+static_assert(sizeof(rl_node) - sizeof(NodeImpl) <= 512, "RL_NODE_BYTES needlessly loose");
+static_assert(alignof(NodeImpl) <= alignof(rl_node), "rl_node under-aligned");
+static_assert(RL_STATE_BYTES == ringleader::wire::kStateSize, "RL_STATE_BYTES: state message v1");
+static_assert(RL_MAX_OUTSIDE == ringleader::kMaxOutside, "RL_MAX_OUTSIDE must equal kMaxOutside");
+static_assert(RL_PEER_REJECTED == ringleader::kPeerRejected &&
+                  RL_LEADER_OUTLIER == ringleader::kLeaderOutlier &&
+                  RL_AWAITING_LEADER == ringleader::kAwaitingLeader,
+              "C node status flags must equal ringleader::StatusFlag");
+using V = ringleader::wire::Verdict;
+constexpr int verdict(V v) { return static_cast<int>(v); }
+static_assert(RL_VERDICT_ACCEPTED == verdict(V::kAccepted) &&
+                  RL_VERDICT_TRUNCATED == verdict(V::kTruncated) &&
+                  RL_VERDICT_OVERSIZED == verdict(V::kOversized) &&
+                  RL_VERDICT_MALFORMED == verdict(V::kMalformed) &&
+                  RL_VERDICT_NONFINITE == verdict(V::kNonfinite) &&
+                  RL_VERDICT_SPOOFED == verdict(V::kSpoofed) &&
+                  RL_VERDICT_REPLAYED == verdict(V::kReplayed) &&
+                  RL_VERDICT_SELF == verdict(V::kSelf) && RL_VERDICT_DEAD == verdict(V::kDead) &&
+                  RL_VERDICT_CAPACITY == verdict(V::kCapacity) &&
+                  RL_VERDICT_FOREIGN == verdict(V::kForeign) &&
+                  RL_VERDICT_IMPLAUSIBLE == verdict(V::kImplausible) &&
+                  RL_VERDICT_FUTURE == verdict(V::kFuture) &&
+                  RL_VERDICT_COUNT == verdict(V::kCount),
+              "C verdicts must equal ringleader::wire::Verdict");
+static_assert(RL_SAYS_ACTIVE == ringleader::wire::kActive &&
+                  RL_SAYS_FROZEN == ringleader::wire::kFrozen &&
+                  RL_SAYS_LEAVING == ringleader::wire::kLeaving &&
+                  RL_SAYS_JOINING == ringleader::wire::kJoining,
+              "C sender status must equal ringleader::wire's");
+
+NodeImpl* node_impl(rl_node* n) {
+  if (n == nullptr) return nullptr;
+  NodeImpl* p = std::launder(static_cast<NodeImpl*>(static_cast<void*>(n)));
+  return p->magic == kNodeMagic ? p : nullptr;
+}
+const NodeImpl* node_impl(const rl_node* n) {
+  if (n == nullptr) return nullptr;
+  const NodeImpl* p = std::launder(static_cast<const NodeImpl*>(static_cast<const void*>(n)));
+  return p->magic == kNodeMagic ? p : nullptr;
+}
+
+// rl_params -> the core's parameters of one robot (its controller, body model and leader). The
+// core validates them (Onboard::configure); here only what the C types cannot say.
+bool robot_params(const rl_params& p, ringleader::ControllerParams<S>& cp,
+                  ringleader::BodyModel<S>& m, ringleader::LeaderParams<S>& lp) {
+  if (p.field != RL_FIELD_ROTATIONAL && p.field != RL_FIELD_TRADITIONAL) return false;
+  if (p.mode != RL_MODE_FORMATION && p.mode != RL_MODE_OWN_FORCE) return false;
+  cp.formation.alpha = p.alpha;
+  cp.formation.kr = p.kr;
+  cp.formation.min_distance = p.min_distance;
+  cp.ks = p.ks;
+  cp.q = p.q;
+  cp.max_force = p.max_force;
+  cp.ra = p.ra;
+  cp.tau = p.tau;
+  cp.r_floor = p.r_floor;
+  cp.field = static_cast<ringleader::FieldKind>(p.field);
+  cp.mode = static_cast<ringleader::DesiredMode>(p.mode);
+  if (!load(cp.own_force.fx, p.own_fx) || !load(cp.own_force.fy, p.own_fy)) return false;
+  m.mass = p.mass;
+  m.damping = p.damping;
+  m.kd = p.kd;
+  lp.fixed = p.leader_fixed != 0;
+  lp.kp = p.leader_kp;
+  lp.tau = p.leader_tau;
+  lp.ra = p.leader_ra;
+  if (!std::isfinite(lp.kp) || !(lp.tau > S(0)) || !(lp.ra > S(0))) return false;
+  return load(lp.program.fx, p.leader_fx) && load(lp.program.fy, p.leader_fy);
+}
+
+// rl_obstacle[0..n) -> Obstacle (through set(): a half size <= 0 or a non-finite one is refused).
+bool obstacles(const rl_obstacle* obs, int32_t n, ringleader::Obstacle<S>* out) {
+  for (int32_t j = 0; j < n; ++j) {
+    if (!out[j].set(ringleader::Vec2<S>(obs[j].cx, obs[j].cy),
+                    ringleader::Vec2<S>(obs[j].half_x, obs[j].half_y)) ||
+        !ringleader::all_finite(out[j].center))
+      return false;
+  }
+  return true;
+}
+
+ringleader::BodyState<S> body(const rl_real p[2], const rl_real v[2]) {
+  ringleader::BodyState<S> b;
+  if (p != nullptr) b.p = vec(p);
+  if (v != nullptr) b.v = vec(v);
+  return b;
+}
+
+}  // namespace
+
+extern "C" {
+
+size_t rl_node_storage_size(void) { return sizeof(NodeImpl); }
+
+void rl_node_params_default(rl_node_params* p) {
+  if (p == nullptr) return;
+  const ringleader::NodeParams<S> np{};
+  *p = rl_node_params{};
+  rl_params_default(&p->robot);
+  p->robot.dt = np.dt;
+  p->robot.has_leader = np.has_leader ? 1 : 0;
+  p->id = np.id;
+  p->incarnation = np.incarnation;
+  p->period = np.period;
+  p->silent_timeout = np.silent_timeout;
+  p->consensus = np.consensus;
+  p->max_id = np.max_id;
+  p->bounds.cx = np.bounds.cx;
+  p->bounds.cy = np.bounds.cy;
+  p->bounds.extent = np.bounds.extent;
+  p->bounds.max_speed = np.bounds.max_speed;
+  p->bounds.max_charge = np.bounds.max_charge;
+  p->bounds.stamp_tolerance = np.bounds.stamp_tolerance;
+  p->bounds.leader_tolerance = np.bounds.leader_tolerance;
+  p->n_outside = np.n_outside;
+}
+
+rl_status rl_node_init(rl_node* n, const rl_node_params* p) {
+  if (n == nullptr) return RL_INVALID_ARGUMENT;
+  NodeImpl* im = ::new (static_cast<void*>(n)) NodeImpl{};
+  im->magic = 0;
+  if (p == nullptr) return RL_INVALID_ARGUMENT;
+  ringleader::NodeParams<S> np;  // ~2.3 KiB with its force programs (docs/firmware.md: set-up)
+  if (!robot_params(p->robot, np.controller, np.model, np.leader)) return RL_INVALID_ARGUMENT;
+  np.has_leader = p->robot.has_leader != 0;
+  np.dt = p->robot.dt;
+  np.id = p->id;
+  np.incarnation = p->incarnation;
+  np.period = p->period;
+  np.silent_timeout = p->silent_timeout;
+  np.consensus = p->consensus;
+  np.max_id = p->max_id;
+  np.bounds.cx = p->bounds.cx;
+  np.bounds.cy = p->bounds.cy;
+  np.bounds.extent = p->bounds.extent;
+  np.bounds.max_speed = p->bounds.max_speed;
+  np.bounds.max_charge = p->bounds.max_charge;
+  np.bounds.stamp_tolerance = p->bounds.stamp_tolerance;
+  np.bounds.leader_tolerance = p->bounds.leader_tolerance;
+  np.n_outside = p->n_outside;
+  if (p->n_outside < 0 || p->n_outside > RL_MAX_OUTSIDE) return RL_INVALID_ARGUMENT;
+  for (int32_t i = 0; i < p->n_outside; ++i)
+    np.outside[static_cast<std::size_t>(i)] = p->outside[i];
+  const rl_status st = im->node.configure(np);
+  if (st != RL_OK) return st;
+  im->magic = kNodeMagic;
+  return RL_OK;
+}
+
+rl_status rl_node_set_obstacles(rl_node* n, const rl_obstacle* obs, int32_t count) {
+  NodeImpl* im = node_impl(n);
+  if (im == nullptr || count < 0 || (count > 0 && obs == nullptr)) return RL_INVALID_ARGUMENT;
+  rl_status st = RL_OK;
+  if (count > RL_MAX_OBSTACLES) {
+    st |= RL_CAPACITY_EXCEEDED;
+    count = RL_MAX_OBSTACLES;
+  }
+  ringleader::Obstacle<S> buf[RL_MAX_OBSTACLES];
+  if (!obstacles(obs, count, buf)) return RL_INVALID_ARGUMENT;
+  return st | im->node.set_obstacles(buf, count);
+}
+
+void rl_node_start(rl_node* n, const rl_real self_p[2], const rl_real self_v[2],
+                   const rl_real leader_p[2], const rl_real leader_v[2], int32_t joining) {
+  NodeImpl* im = node_impl(n);
+  if (im != nullptr) im->node.start(body(self_p, self_v), body(leader_p, leader_v), joining != 0);
+}
+
+void rl_node_reset(rl_node* n) {
+  NodeImpl* im = node_impl(n);
+  if (im != nullptr) im->node.reset();
+}
+
+int32_t rl_node_receive(rl_node* n, const unsigned char* bytes, size_t len, int32_t key_id,
+                        double now) {
+  NodeImpl* im = node_impl(n);
+  if (im == nullptr) return RL_VERDICT_INVALID;
+  return static_cast<int32_t>(im->node.receive(bytes, len, key_id, now));
+}
+
+int32_t rl_node_receive_batch(rl_node* n, const unsigned char* bytes, size_t len, double now) {
+  NodeImpl* im = node_impl(n);
+  if (im == nullptr) return -1;
+  return im->node.receive_batch(bytes, len, now);
+}
+
+void rl_node_begin_batches(rl_node* n) {
+  NodeImpl* im = node_impl(n);
+  if (im != nullptr) im->node.begin_batches();
+}
+
+void rl_node_presence(rl_node* n, int32_t id, int32_t alive, double now) {
+  NodeImpl* im = node_impl(n);
+  if (im != nullptr) im->node.presence(id, alive != 0, now);
+}
+
+rl_status rl_node_tick(rl_node* n, double now, int32_t advance, double wall, unsigned char* out) {
+  NodeImpl* im = node_impl(n);
+  if (im == nullptr || out == nullptr) return RL_INVALID_ARGUMENT;
+  return im->node.tick(now, advance != 0, wall, out);
+}
+
+void rl_node_force(const rl_node* n, rl_real f[2]) {
+  const NodeImpl* im = node_impl(n);
+  if (f == nullptr) return;
+  if (im == nullptr) {
+    f[0] = f[1] = S(0);
+    return;
+  }
+  f[0] = im->node.force().x();
+  f[1] = im->node.force().y();
+}
+
+void rl_node_state(const rl_node* n, rl_real p[2], rl_real v[2]) {
+  const NodeImpl* im = node_impl(n);
+  if (im != nullptr) write_state(im->node.state(), p, v);
+}
+
+void rl_node_leader(const rl_node* n, rl_real p[2], rl_real v[2]) {
+  const NodeImpl* im = node_impl(n);
+  if (im != nullptr) write_state(im->node.leader(), p, v);
+}
+
+void rl_node_set_frozen(rl_node* n, int32_t frozen) {
+  NodeImpl* im = node_impl(n);
+  if (im != nullptr) im->node.set_frozen(frozen != 0);
+}
+
+void rl_node_leave(rl_node* n) {
+  NodeImpl* im = node_impl(n);
+  if (im != nullptr) im->node.leave();
+}
+
+void rl_node_get_stats(const rl_node* n, rl_node_stats* out) {
+  if (out == nullptr) return;
+  *out = rl_node_stats{};
+  const NodeImpl* im = node_impl(n);
+  if (im == nullptr) return;
+  const NodeT::Stats& s = im->node.stats();
+  const NodeT::Table& t = im->node.table();
+  out->ticks = s.ticks;
+  out->accepted = t.accepted();
+  for (int v = 1; v < RL_VERDICT_COUNT; ++v) out->rejected[v] = t.verdicts(static_cast<V>(v));
+  out->leader_outliers = s.leader_outliers;
+  out->leader_updates = s.leader_updates;
+  out->live_peers = t.live_count();
+  out->flags = s.flags;
 }
 
 }  // extern "C"

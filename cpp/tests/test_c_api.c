@@ -1,7 +1,10 @@
 /* The C API (ringleader/c/ringleader.h) from C: static storage, parameters, neighbours and
- * obstacles, a step, the force and the status; bad input refused with RL_INVALID_ARGUMENT. */
+ * obstacles, a step, the force and the status; bad input refused with RL_INVALID_ARGUMENT. Then
+ * the robot node (rl_node_*): three nodes exchanging their state messages through the C API only,
+ * against values computed here by hand, and what a bad message gets (its verdict). */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "ringleader/c/ringleader.h"
 
@@ -20,6 +23,377 @@ static int near(float a, float b, float rel) {
 }
 
 static rl_robot g_robot; /* zero-initialised static storage, as firmware declares it */
+
+/* ---- the robot node ---------------------------------------------------------------------- */
+
+#define NN 3
+#define PERIOD 0.02
+static rl_node g_nodes[NN];
+static unsigned char g_bus[NN][RL_STATE_BYTES];
+
+/* Little-endian f64 / u16 / u32 fields of a state message (docs/protocol.md, state message v1). */
+static void put_f64(unsigned char* m, int off, double d) {
+  uint64_t u;
+  int i;
+  memcpy(&u, &d, sizeof u);
+  for (i = 0; i < 8; ++i) m[off + i] = (unsigned char)(u >> (8 * i));
+}
+static double get_f64(const unsigned char* m, int off) {
+  uint64_t u = 0;
+  double d;
+  int i;
+  for (i = 7; i >= 0; --i) u = (u << 8) | m[off + i];
+  memcpy(&d, &u, sizeof d);
+  return d;
+}
+static void put_u16(unsigned char* m, int off, unsigned v) {
+  m[off] = (unsigned char)(v & 0xffu);
+  m[off + 1] = (unsigned char)(v >> 8);
+}
+static unsigned get_u16(const unsigned char* m, int off) {
+  return (unsigned)m[off] | ((unsigned)m[off + 1] << 8);
+}
+static void put_u32(unsigned char* m, int off, uint32_t v) {
+  int i;
+  for (i = 0; i < 4; ++i) m[off + i] = (unsigned char)(v >> (8 * i));
+}
+static uint32_t get_u32(const unsigned char* m, int off) {
+  return (uint32_t)m[off] | ((uint32_t)m[off + 1] << 8) | ((uint32_t)m[off + 2] << 16) |
+         ((uint32_t)m[off + 3] << 24);
+}
+
+/* Gains of the firmware example's swarm (ks = 10, kr = 1, q = 10, alpha = 3), a fixed centre at
+ * the origin (Example 1), one control step per period. */
+static void node_params(rl_node_params* p, int id) {
+  rl_node_params_default(p);
+  p->robot.ks = 10.0f;
+  p->robot.kr = 1.0f;
+  p->robot.q = 10.0f;
+  p->robot.max_force = 20.0f;
+  p->robot.dt = 0.02f;
+  p->robot.leader_fixed = 1;
+  p->id = id;
+  p->period = PERIOD;
+  p->silent_timeout = 0.5;
+  p->max_id = 100;
+  p->bounds.extent = 100.0;
+  p->bounds.max_speed = 50.0;
+  p->bounds.max_charge = 100.0;
+  p->bounds.stamp_tolerance = 0.1;
+}
+
+static const rl_real g_start[NN][2] = {{4.0f, 0.5f}, {-1.0f, 3.0f}, {-2.0f, -3.5f}};
+
+/* One tick of the bus: every node ticks, then every message goes to every other node. The
+ * verdicts are checked to be RL_VERDICT_ACCEPTED; returns node 1's tick status. */
+static rl_status bus_tick(int k) {
+  const double now = (double)k * PERIOD;
+  rl_status st[NN];
+  int i, j;
+  for (i = 0; i < NN; ++i) st[i] = rl_node_tick(&g_nodes[i], now, 1, 0.0, g_bus[i]);
+  for (i = 0; i < NN; ++i)
+    for (j = 0; j < NN; ++j)
+      if (j != i)
+        CHECK(rl_node_receive(&g_nodes[j], g_bus[i], RL_STATE_BYTES, i + 1, now) ==
+              RL_VERDICT_ACCEPTED);
+  return st[0];
+}
+
+static void node_refuses_until_initialised(void) {
+  static rl_node n; /* zero storage: not a node */
+  unsigned char out[RL_STATE_BYTES];
+  rl_node_stats s;
+  rl_real f[2] = {1.0f, 1.0f};
+  rl_node_params p;
+  memset(out, 0xab, sizeof out);
+  CHECK(rl_node_storage_size() <= sizeof(rl_node));
+  CHECK(rl_node_tick(&n, 0.0, 1, 0.0, out) == RL_INVALID_ARGUMENT);
+  CHECK(out[0] == 0xab); /* nothing written */
+  CHECK(rl_node_receive(&n, out, sizeof out, 2, 0.0) == RL_VERDICT_INVALID);
+  CHECK(rl_node_receive_batch(&n, out, sizeof out, 0.0) == -1);
+  rl_node_force(&n, f);
+  CHECK(f[0] == 0.0f && f[1] == 0.0f);
+  rl_node_get_stats(&n, &s);
+  CHECK(s.ticks == 0 && s.accepted == 0 && s.live_peers == 0);
+
+  rl_node_params_default(&p); /* the C++ defaults */
+  CHECK(p.id == 1 && p.incarnation == 1 && p.period == 0.02 && p.silent_timeout == 1.0);
+  CHECK(p.consensus == 0.1 && p.max_id == 65535 && p.n_outside == 0);
+  CHECK(p.bounds.extent == 1e9 && p.bounds.stamp_tolerance == 0.5);
+  CHECK(p.robot.alpha == 3.0f && p.robot.ks == 100.0f && p.robot.dt == 0.001f);
+
+  /* Bad parameters: refused, the node left unusable. */
+  node_params(&p, 0);
+  CHECK(rl_node_init(&n, &p) == RL_INVALID_ARGUMENT); /* id 0 */
+  node_params(&p, 101);
+  CHECK(rl_node_init(&n, &p) == RL_INVALID_ARGUMENT); /* id > max_id */
+  node_params(&p, 1);
+  p.consensus = 1.5;
+  CHECK(rl_node_init(&n, &p) == RL_INVALID_ARGUMENT);
+  node_params(&p, 1);
+  p.period = 0.001; /* less than one sub-step */
+  CHECK(rl_node_init(&n, &p) == RL_INVALID_ARGUMENT);
+  node_params(&p, 1);
+  p.n_outside = RL_MAX_OUTSIDE + 1;
+  CHECK(rl_node_init(&n, &p) == RL_INVALID_ARGUMENT);
+  node_params(&p, 1);
+  p.robot.alpha = -1.0f; /* the controller's own validation */
+  CHECK(rl_node_init(&n, &p) == RL_INVALID_ARGUMENT);
+  node_params(&p, 1);
+  p.bounds.extent = NAN;
+  CHECK(rl_node_init(&n, &p) == RL_INVALID_ARGUMENT);
+  CHECK(rl_node_tick(&n, 0.0, 1, 0.0, out) == RL_INVALID_ARGUMENT);
+  CHECK(rl_node_init(&n, NULL) == RL_INVALID_ARGUMENT);
+}
+
+/* Three nodes see each other through their messages and the first force from what they heard is
+ * eq. (5)-(6) computed here: f = -ks (|p|^2 - alpha^2) p + sum_j kr q^2 (p - p_j) / |p - p_j|^3. */
+static void three_nodes_see_each_other(void) {
+  rl_node_params p;
+  rl_node_stats s;
+  const rl_real zero[2] = {0.0f, 0.0f};
+  rl_real x[2], v[2], f[2];
+  int i;
+  for (i = 0; i < NN; ++i) {
+    node_params(&p, i + 1);
+    CHECK(rl_node_init(&g_nodes[i], &p) == RL_OK);
+    rl_node_start(&g_nodes[i], g_start[i], zero, zero, zero, 0);
+  }
+  CHECK(bus_tick(0) == RL_SATURATED); /* nobody known yet: the circle's pull alone, saturated */
+  /* What node 1 said at t = 0: its start, its id, 'active', seq 1. */
+  CHECK(g_bus[0][0] == 'R' && g_bus[0][1] == 'L' && g_bus[0][2] == 1);
+  CHECK(g_bus[0][3] == RL_SAYS_ACTIVE && get_u16(g_bus[0], 4) == 1 && get_u32(g_bus[0], 12) == 1);
+  CHECK(get_f64(g_bus[0], 16) == 0.0 && get_f64(g_bus[0], 24) == 4.0 && get_f64(g_bus[0], 32) == 0.5);
+  CHECK(get_f64(g_bus[0], 56) == 10.0 && isinf(get_f64(g_bus[0], 64)));
+  rl_node_get_stats(&g_nodes[0], &s);
+  CHECK(s.ticks == 1 && s.accepted == 2);
+  /* Node 1's next control step: its own state now, the others where they said they were. */
+  rl_node_state(&g_nodes[0], x, v);
+  CHECK(x[0] < 4.0f && fabsf(x[1]) < 0.5f); /* pulled toward the circle of radius 3 */
+  {
+    const double ks = 10.0, kr = 1.0, q = 10.0, alpha = 3.0;
+    const double px = x[0], py = x[1], d2 = px * px + py * py;
+    double fx = -ks * (d2 - alpha * alpha) * px, fy = -ks * (d2 - alpha * alpha) * py;
+    int j;
+    for (j = 1; j < NN; ++j) {
+      const double dx = px - (double)g_start[j][0], dy = py - (double)g_start[j][1];
+      const double r = sqrt(dx * dx + dy * dy);
+      fx += kr * q * q * dx / (r * r * r);
+      fy += kr * q * q * dy / (r * r * r);
+    }
+    {
+      const double norm = sqrt(fx * fx + fy * fy), scale = norm > 20.0 ? 20.0 / norm : 1.0;
+      CHECK(bus_tick(1) == (norm > 20.0 ? RL_SATURATED : RL_OK));
+      rl_node_force(&g_nodes[0], f);
+      CHECK(near(f[0], (float)(fx * scale), 1e-5f) && near(f[1], (float)(fy * scale), 1e-5f));
+    }
+  }
+  rl_node_get_stats(&g_nodes[0], &s);
+  CHECK(s.ticks == 2 && s.accepted == 4 && s.live_peers == 2 && s.rejected[RL_VERDICT_REPLAYED] == 0);
+  /* Run on: the three form the equilateral triangle about the centre (equal sides within 1 %),
+   * every force finite. */
+  for (i = 2; i < 1500; ++i) {
+    int j;
+    bus_tick(i);
+    for (j = 0; j < NN; ++j) {
+      rl_node_force(&g_nodes[j], f);
+      CHECK(isfinite(f[0]) && isfinite(f[1]));
+    }
+  }
+  {
+    rl_real a[2], b[2], c[2];
+    double ab, bc, ca, lo, hi;
+    rl_node_state(&g_nodes[0], a, v);
+    rl_node_state(&g_nodes[1], b, v);
+    rl_node_state(&g_nodes[2], c, v);
+    ab = hypot(a[0] - b[0], a[1] - b[1]);
+    bc = hypot(b[0] - c[0], b[1] - c[1]);
+    ca = hypot(c[0] - a[0], c[1] - a[1]);
+    lo = fmin(ab, fmin(bc, ca));
+    hi = fmax(ab, fmax(bc, ca));
+    printf("triangle: sides %.6f %.6f %.6f, radius %.6f\n", ab, bc, ca, hypot(a[0], a[1]));
+    CHECK(lo > 4.0 && (hi - lo) / lo < 0.01);
+    CHECK(fabs(hypot(a[0], a[1]) - hypot(b[0], b[1])) < 0.01);
+  }
+  rl_node_get_stats(&g_nodes[1], &s);
+  CHECK(s.ticks == 1500 && s.accepted == 3000 && (s.flags & RL_INVALID_ARGUMENT) == 0);
+}
+
+/* Bad messages: each gets its verdict, is counted, flags the next tick, and moves nothing. */
+static void bad_messages_get_their_verdicts(void) {
+  rl_node* n = &g_nodes[0];
+  unsigned char m[RL_STATE_BYTES + 4];
+  rl_node_stats s0, s;
+  rl_real x0[2], x[2], v[2], f0[2], f[2];
+  const double now = 1500 * PERIOD;
+  int k;
+  rl_node_get_stats(n, &s0);
+  rl_node_state(n, x0, v);
+  rl_node_force(n, f0);
+  memcpy(m, g_bus[1], RL_STATE_BYTES); /* robot 2's last message, already taken in */
+  CHECK(rl_node_receive(n, m, 50, 2, now) == RL_VERDICT_TRUNCATED);
+  CHECK(rl_node_receive(n, m, RL_STATE_BYTES + 4, 2, now) == RL_VERDICT_OVERSIZED);
+  CHECK(rl_node_receive(n, m, RL_STATE_BYTES, 2, now) == RL_VERDICT_REPLAYED);
+  CHECK(rl_node_receive(n, m, RL_STATE_BYTES, 3, now) == RL_VERDICT_SPOOFED);
+  CHECK(rl_node_receive(n, g_bus[0], RL_STATE_BYTES, 1, now) == RL_VERDICT_SELF);
+  CHECK(rl_node_receive(n, NULL, RL_STATE_BYTES, 2, now) == RL_VERDICT_MALFORMED);
+  m[0] = 'X';
+  CHECK(rl_node_receive(n, m, RL_STATE_BYTES, 2, now) == RL_VERDICT_MALFORMED);
+  memcpy(m, g_bus[1], RL_STATE_BYTES);
+  put_f64(m, 24, NAN);
+  CHECK(rl_node_receive(n, m, RL_STATE_BYTES, 2, now) == RL_VERDICT_NONFINITE);
+  memcpy(m, g_bus[1], RL_STATE_BYTES);
+  put_f64(m, 72, 1e300); /* the leader copy that crashed every robot of issue 9 */
+  CHECK(rl_node_receive(n, m, RL_STATE_BYTES, 2, now) == RL_VERDICT_IMPLAUSIBLE);
+  memcpy(m, g_bus[1], RL_STATE_BYTES);
+  put_f64(m, 16, now + 1.0); /* 1 s ahead of our clock; tolerance 0.1 s */
+  CHECK(rl_node_receive(n, m, RL_STATE_BYTES, 2, now) == RL_VERDICT_FUTURE);
+  memcpy(m, g_bus[1], RL_STATE_BYTES);
+  put_u16(m, 4, 101); /* id above max_id */
+  CHECK(rl_node_receive(n, m, RL_STATE_BYTES, 101, now) == RL_VERDICT_FOREIGN);
+  rl_node_get_stats(n, &s);
+  CHECK(s.accepted == s0.accepted);
+  CHECK(s.rejected[RL_VERDICT_ACCEPTED] == 0);
+  for (k = 1; k < RL_VERDICT_COUNT; ++k) {
+    const uint64_t want = (k == RL_VERDICT_MALFORMED) ? 2u : (k == RL_VERDICT_DEAD ||
+                                                              k == RL_VERDICT_CAPACITY) ? 0u : 1u;
+    CHECK(s.rejected[k] - s0.rejected[k] == want);
+  }
+  /* Nothing of them reached the robot: its state and force are unchanged, and the next tick says
+   * a message was rejected (the one after does not). */
+  rl_node_state(n, x, v);
+  rl_node_force(n, f);
+  CHECK(x[0] == x0[0] && x[1] == x0[1] && f[0] == f0[0] && f[1] == f0[1]);
+  CHECK((bus_tick(1500) & RL_PEER_REJECTED) != 0);
+  CHECK((bus_tick(1501) & RL_PEER_REJECTED) == 0);
+  rl_node_force(n, f);
+  CHECK(isfinite(f[0]) && isfinite(f[1]) && hypotf(f[0], f[1]) <= 20.0f * (1.0f + 1e-6f));
+}
+
+/* More peers than RL_MAX_NEIGHBOURS: the rest get RL_VERDICT_CAPACITY; a relay batch; presence. */
+static void capacity_batches_and_presence(void) {
+  static rl_node n;
+  rl_node_params p;
+  rl_node_stats s;
+  unsigned char m[RL_STATE_BYTES];
+  unsigned char batch[6 + 2 * (2 + RL_STATE_BYTES)];
+  const rl_real zero[2] = {0.0f, 0.0f};
+  int id;
+  node_params(&p, 1);
+  CHECK(rl_node_init(&n, &p) == RL_OK);
+  rl_node_start(&n, g_start[0], zero, zero, zero, 0);
+  memcpy(m, g_bus[1], sizeof m);
+  put_f64(m, 16, 0.0);
+  for (id = 2; id <= RL_MAX_NEIGHBOURS + 2; ++id) {
+    put_u16(m, 4, (unsigned)id);
+    CHECK(rl_node_receive(&n, m, sizeof m, id, 0.0) ==
+          (id <= RL_MAX_NEIGHBOURS + 1 ? RL_VERDICT_ACCEPTED : RL_VERDICT_CAPACITY));
+  }
+  rl_node_get_stats(&n, &s);
+  CHECK(s.live_peers == RL_MAX_NEIGHBOURS && s.rejected[RL_VERDICT_CAPACITY] == 1);
+
+  /* A batch of robots 2 and 3's last messages: two records taken in; a bad header: -1. */
+  node_params(&p, 1);
+  CHECK(rl_node_init(&n, &p) == RL_OK);
+  rl_node_start(&n, g_start[0], zero, zero, zero, 0);
+  batch[0] = 'R';
+  batch[1] = 'B';
+  batch[2] = 1;
+  batch[3] = 0;
+  put_u16(batch, 4, 2);
+  put_u16(batch, 6, 2);
+  memcpy(batch + 8, g_bus[1], RL_STATE_BYTES);
+  put_u16(batch, 8 + RL_STATE_BYTES, 3);
+  memcpy(batch + 10 + RL_STATE_BYTES, g_bus[2], RL_STATE_BYTES);
+  {
+    const double now = get_f64(g_bus[1], 16);
+    rl_node_begin_batches(&n);
+    CHECK(rl_node_receive_batch(&n, batch, sizeof batch, now) == 2);
+    rl_node_get_stats(&n, &s);
+    CHECK(s.accepted == 2 && s.live_peers == 2);
+    batch[0] = 'X';
+    CHECK(rl_node_receive_batch(&n, batch, sizeof batch, now) == -1);
+    CHECK(rl_node_receive_batch(&n, batch, sizeof batch - 1, now) == -1);
+    /* Robot 2's token goes away: what it said before is late (in flight then), not used. */
+    rl_node_presence(&n, 2, 0, now + 0.01);
+    memcpy(m, g_bus[1], sizeof m);
+    put_u32(m, 12, get_u32(m, 12) + 1); /* a newer seq, stamped before the token went */
+    CHECK(rl_node_receive(&n, m, sizeof m, 2, now + 0.01) == RL_VERDICT_DEAD);
+    put_f64(m, 16, now + 0.02); /* said after: it is back */
+    rl_node_presence(&n, 2, 1, now + 0.02);
+    CHECK(rl_node_receive(&n, m, sizeof m, 2, now + 0.02) == RL_VERDICT_ACCEPTED);
+  }
+}
+
+/* Frozen, leaving, joining, reset: what the node says and does. */
+static void frozen_leaving_joining_reset(void) {
+  static rl_node a, b, j;
+  rl_node_params p;
+  rl_node_stats s;
+  unsigned char ma[RL_STATE_BYTES], mb[RL_STATE_BYTES], mj[RL_STATE_BYTES];
+  const rl_real zero[2] = {0.0f, 0.0f};
+  const rl_real lead[2] = {5.0f, 5.0f}, lv[2] = {0.5f, 0.0f};
+  const rl_real pa[2] = {8.0f, 5.0f}, pb[2] = {2.0f, 5.0f}, pj[2] = {5.0f, 9.0f};
+  rl_real x[2], v[2], x2[2], l[2];
+  int k;
+  /* a moving leader (no force: it coasts, eq. 10), known to a and b, not to the joiner j */
+  node_params(&p, 1);
+  p.robot.leader_fixed = 0;
+  CHECK(rl_node_init(&a, &p) == RL_OK);
+  rl_node_start(&a, pa, zero, lead, lv, 0);
+  node_params(&p, 2);
+  p.robot.leader_fixed = 0;
+  CHECK(rl_node_init(&b, &p) == RL_OK);
+  rl_node_start(&b, pb, zero, lead, lv, 0);
+  node_params(&p, 3);
+  p.robot.leader_fixed = 0;
+  CHECK(rl_node_init(&j, &p) == RL_OK);
+  rl_node_start(&j, pj, zero, zero, zero, 1);
+  CHECK((rl_node_tick(&j, 0.0, 1, 0.0, mj) & RL_AWAITING_LEADER) != 0);
+  CHECK(mj[3] == RL_SAYS_JOINING);
+  rl_node_state(&j, x, v);
+  CHECK(x[0] == pj[0] && x[1] == pj[1]); /* it holds still */
+  rl_node_tick(&a, 0.0, 1, 0.0, ma);
+  rl_node_tick(&b, 0.0, 1, 0.0, mb);
+  CHECK(rl_node_receive(&j, ma, sizeof ma, 1, 0.0) == RL_VERDICT_ACCEPTED);
+  CHECK(rl_node_receive(&j, mb, sizeof mb, 2, 0.0) == RL_VERDICT_ACCEPTED);
+  CHECK(rl_node_receive(&a, mj, sizeof mj, 3, 0.0) == RL_VERDICT_ACCEPTED); /* it repels */
+  /* Its next tick adopts their copy (identical: the median is it), carried forward to now. */
+  CHECK((rl_node_tick(&j, PERIOD, 0, 0.0, mj) & RL_AWAITING_LEADER) == 0);
+  CHECK(mj[3] == RL_SAYS_ACTIVE);
+  rl_node_leader(&j, l, v);
+  CHECK(near(l[0], 5.0f + 0.5f * (float)PERIOD, 1e-6f) && l[1] == 5.0f && v[0] == 0.5f);
+  rl_node_get_stats(&j, &s);
+  CHECK(s.ticks == 2 && s.live_peers == 2);
+
+  /* Frozen: it says so and does not move. */
+  rl_node_set_frozen(&a, 1);
+  rl_node_state(&a, x, v);
+  rl_node_tick(&a, PERIOD, 1, 0.0, ma);
+  CHECK(ma[3] == RL_SAYS_FROZEN);
+  rl_node_state(&a, x2, v);
+  CHECK(x2[0] == x[0] && x2[1] == x[1] && v[0] == 0.0f && v[1] == 0.0f);
+  rl_node_set_frozen(&a, 0);
+  rl_node_tick(&a, 2 * PERIOD, 1, 0.0, ma);
+  CHECK(ma[3] == RL_SAYS_ACTIVE);
+  /* Leaving: it says so, and a peer that hears it forgets it. */
+  rl_node_leave(&a);
+  rl_node_tick(&a, 3 * PERIOD, 1, 0.0, ma);
+  CHECK(ma[3] == RL_SAYS_LEAVING);
+  CHECK(rl_node_receive(&j, ma, sizeof ma, 1, 3 * PERIOD) == RL_VERDICT_ACCEPTED);
+  rl_node_tick(&j, 3 * PERIOD, 1, 0.0, mj);
+  rl_node_get_stats(&j, &s);
+  CHECK(s.live_peers == 1);
+  /* Reset: back to the start, statistics and sequence numbers forgotten. */
+  for (k = 4; k < 10; ++k) rl_node_tick(&b, k * PERIOD, 1, 0.0, mb);
+  rl_node_reset(&b);
+  rl_node_get_stats(&b, &s);
+  CHECK(s.ticks == 0 && s.accepted == 0 && s.live_peers == 0);
+  rl_node_state(&b, x, v);
+  CHECK(x[0] == pb[0] && x[1] == pb[1] && v[0] == 0.0f);
+  rl_node_tick(&b, 0.0, 1, 0.0, mb);
+  CHECK(get_u32(mb, 12) == 1); /* seq starts again */
+}
 
 int main(void) {
   rl_params p;
@@ -130,6 +504,14 @@ int main(void) {
     rl_robot_get_state(&g_robot, x2, v2);
     CHECK(x2[0] == x[0] && x2[1] == x[1] && v2[0] == 0.0f && v2[1] == 0.0f);
   }
+
+  printf("rl_node: %u bytes (object %u), RL_NODE_HISTORY %d\n", (unsigned)sizeof(rl_node),
+         (unsigned)rl_node_storage_size(), RL_NODE_HISTORY);
+  node_refuses_until_initialised();
+  three_nodes_see_each_other();
+  bad_messages_get_their_verdicts();
+  capacity_batches_and_presence();
+  frozen_leaving_joining_reset();
 
   printf("%d checks, %d failures\n", g_checks, g_failures);
   return g_failures == 0 ? 0 : 1;

@@ -152,6 +152,171 @@ rl_status rl_robot_status(const rl_robot* r);
  * the others as their r_min. */
 rl_real rl_robot_min_obstacle_radius(const rl_robot* r);
 
+/* ---------------------------------------------------------------------------------------------
+ * A robot in a swarm: the robot node (ringleader::Node<float, RL_MAX_NEIGHBOURS, RL_MAX_OBSTACLES,
+ * RL_NODE_HISTORY> in ringleader/node.hpp). Everything one robot does between the bytes it
+ * receives and the force it applies: decoding the peers' state messages (docs/protocol.md, state
+ * message v1, RL_STATE_BYTES bytes), the plausibility, replay and identity rules, what it knows of
+ * its peers (sample and hold, expiry after silent_timeout), its own dynamics and controller (the
+ * rl_robot above), its leader copy with the median agreement and the IV-B feedback, joining a
+ * running mission, leaving, and its own state message. The loop, once per control period:
+ *
+ *   static rl_node node;
+ *   rl_node_params p; rl_node_params_default(&p); p.id = 3; ... ; rl_node_init(&node, &p);
+ *   rl_node_start(&node, pos, vel, leader_pos, leader_vel, 0);
+ *   for (;;) {
+ *     while (a message m of n bytes arrived on robot k's key)
+ *       rl_node_receive(&node, m, n, k, now);             (a verdict, RL_VERDICT_*)
+ *     rl_status st = rl_node_tick(&node, now, 1, wall, out); (send out[0..RL_STATE_BYTES))
+ *     rl_node_force(&node, f);                              (apply f until the next tick)
+ *   }
+ *
+ * Times (now, wall, the bounds' tolerances) are double: mission seconds stay exact to well below a
+ * period after hours, which a float would not (at t = 1e4 s a float's step is 1e-3 s). Every call
+ * is allocation-free; on storage rl_node_init() has not accepted, calls do nothing and say so. */
+
+#ifndef RL_NODE_HISTORY
+#define RL_NODE_HISTORY 64 /* ticks of its own leader copy a node keeps for the agreement */
+#endif
+#define RL_STATE_BYTES 112 /* one state message v1 */
+#define RL_MAX_OUTSIDE 32  /* ids a node may list as outside the formation (own-force robots) */
+
+/* Storage of one node, in bytes: an upper bound on sizeof(the C++ object) (the same on 32- and
+ * 64-bit targets: it holds no pointer), checked by a static_assert in the library, which also
+ * checks it is not loose by more than 512 bytes. Per neighbour: its peer-table slot (the last
+ * message, decoded), the held knowledge and the agreement's workspace; per history tick: a
+ * leader copy (4 doubles) and its tick number; per instruction: 8 copies (the parameters' and
+ * the loop's force programs, 2 components each). */
+#define RL_NODE_BYTES                                                                   \
+  (3920 + 64 * (RL_MAX_PROGRAM_CODE) + 248 * (RL_MAX_NEIGHBOURS) + 32 * (RL_MAX_OBSTACLES) + \
+   40 * (RL_NODE_HISTORY))
+
+/* Node status flags of rl_node_tick() (besides the control step's RL_* above). */
+#define RL_PEER_REJECTED (1u << 9)   /* a message since the last tick was rejected (a verdict) */
+#define RL_LEADER_OUTLIER (1u << 10) /* a peer's leader copy too far from ours to average in */
+#define RL_AWAITING_LEADER (1u << 11) /* joining: no leader copy heard yet, the robot holds still */
+
+/* Verdicts of rl_node_receive() (why a message was not used; 0: it was), ringleader::wire. */
+#define RL_VERDICT_ACCEPTED 0
+#define RL_VERDICT_TRUNCATED 1   /* shorter than RL_STATE_BYTES */
+#define RL_VERDICT_OVERSIZED 2   /* longer than RL_STATE_BYTES */
+#define RL_VERDICT_MALFORMED 3   /* bad magic/version/status/flags, id 0, q < 0 or r_min < 0 */
+#define RL_VERDICT_NONFINITE 4   /* NaN/Inf in a float field */
+#define RL_VERDICT_SPOOFED 5     /* the payload's id is not the id its key names */
+#define RL_VERDICT_REPLAYED 6    /* older incarnation, or same incarnation and seq <= the last */
+#define RL_VERDICT_SELF 7        /* carries the receiver's own id */
+#define RL_VERDICT_DEAD 8        /* said before its sender's liveliness token went away */
+#define RL_VERDICT_CAPACITY 9    /* the peer table is full of live peers */
+#define RL_VERDICT_FOREIGN 10    /* an id above the mission's largest (max_id) */
+#define RL_VERDICT_IMPLAUSIBLE 11 /* outside the plausibility bounds */
+#define RL_VERDICT_FUTURE 12     /* stamped further ahead of our clock than stamp_tolerance */
+#define RL_VERDICT_COUNT 13
+#define RL_VERDICT_INVALID (-1)  /* not a verdict: the node is not initialised */
+
+/* The status byte of a state message (byte 3). */
+#define RL_SAYS_ACTIVE 0
+#define RL_SAYS_FROZEN 1
+#define RL_SAYS_LEAVING 2
+#define RL_SAYS_JOINING 3
+
+/* What a peer's message may claim before the node uses it (docs/protocol.md, "What a peer can
+ * make a robot do"). Positions nondimensional, speeds per mission second, times mission s. */
+typedef struct rl_bounds {
+  double cx, cy;           /* workspace centre */
+  double extent;           /* |x - cx|, |y - cy| of the state and the leader copy at most this */
+  double max_speed;        /* |v| of the state and of the leader copy at most this */
+  double max_charge;       /* q at most this (eq. 6) */
+  double stamp_tolerance;  /* a stamp at most this far ahead of our clock */
+  double leader_tolerance; /* a leader copy farther than this from ours is not averaged in */
+} rl_bounds;
+
+/* Everything rl_node_init() needs. rl_node_params_default() fills in the C++ defaults (and
+ * rl_params_default()'s for robot). */
+typedef struct rl_node_params {
+  rl_params robot;       /* its controller, body model and leader, as for rl_robot_init();
+                            robot.dt is the physics sub-step */
+  int32_t id;            /* 1..max_id */
+  uint32_t incarnation;  /* a restarted robot says a larger one */
+  double period;         /* control period (mission s), a whole number of robot.dt */
+  double silent_timeout; /* a peer silent this long is forgotten (receiver s) */
+  double consensus;      /* leader agreement gain, 0..1 (0: none) */
+  int32_t max_id;        /* ids above are not of this mission (RL_VERDICT_FOREIGN) */
+  rl_bounds bounds;
+  uint16_t outside[RL_MAX_OUTSIDE]; /* peers outside the formation (their own desired force) */
+  int32_t n_outside;
+} rl_node_params;
+
+/* Statistics of a node (fixed size). */
+typedef struct rl_node_stats {
+  uint64_t ticks;
+  uint64_t accepted;                  /* messages taken in */
+  uint64_t rejected[RL_VERDICT_COUNT]; /* by verdict ([RL_VERDICT_ACCEPTED] is 0) */
+  uint64_t leader_outliers;           /* peer leader copies not averaged in */
+  uint64_t leader_updates;            /* ticks at which the agreement moved our copy */
+  int32_t live_peers;                 /* peers known now */
+  rl_status flags;                    /* OR of every tick's status */
+} rl_node_stats;
+
+/* One node: opaque, suitably aligned storage; declare it anywhere (static, stack, struct). */
+typedef struct rl_node {
+  union {
+    unsigned char bytes[RL_NODE_BYTES];
+    double align_d;
+    int64_t align_i;
+    void* align_p;
+  } u;
+} rl_node;
+
+/* sizeof the C++ object actually used (<= RL_NODE_BYTES). */
+size_t rl_node_storage_size(void);
+
+void rl_node_params_default(rl_node_params* p);
+
+/* Build the node in *n from *p (state and leader copy zero, no peers, no obstacles); then
+ * rl_node_start(). RL_INVALID_ARGUMENT (node left unusable) if a parameter is out of range. */
+rl_status rl_node_init(rl_node* n, const rl_node_params* p);
+/* Copied; as rl_robot_set_obstacles(). */
+rl_status rl_node_set_obstacles(rl_node* n, const rl_obstacle* obs, int32_t count);
+
+/* Where it starts: its own state and its leader copy; joining != 0: it joins a running mission
+ * (holds still, says RL_SAYS_JOINING and adopts the median of the first leader copies it hears,
+ * or keeps its own after silent_timeout with none). Forgets peers and statistics. */
+void rl_node_start(rl_node* n, const rl_real self_p[2], const rl_real self_v[2],
+                   const rl_real leader_p[2], const rl_real leader_v[2], int32_t joining);
+/* Back to the last rl_node_start() (as at power-on). */
+void rl_node_reset(rl_node* n);
+
+/* One message of len bytes that arrived on robot key_id's key (-1: no key check) at our time
+ * `now`: its verdict (RL_VERDICT_*; counted), or RL_VERDICT_INVALID. */
+int32_t rl_node_receive(rl_node* n, const unsigned char* bytes, size_t len, int32_t key_id,
+                        double now);
+/* A relay batch (docs/protocol.md, "Relays"): every record as by rl_node_receive(). Call
+ * rl_node_begin_batches() once per tick before its batches. Returns the number of records, -1 for
+ * a malformed batch (nothing taken in) or an uninitialised node. */
+int32_t rl_node_receive_batch(rl_node* n, const unsigned char* bytes, size_t len, double now);
+void rl_node_begin_batches(rl_node* n);
+/* Peer id's liveliness token appeared (alive != 0) or went away, at our time `now`. */
+void rl_node_presence(rl_node* n, int32_t id, int32_t alive, double now);
+
+/* One control tick at mission time `now`: forget the silent, agree on the leader, write our
+ * state message stamped `now` into out[0..RL_STATE_BYTES) (wall: our wall clock, statistics only),
+ * then, if advance != 0, the control force and dynamics to now + period. Returns the tick's
+ * status (RL_* flags; RL_INVALID_ARGUMENT and nothing written if not initialised). */
+rl_status rl_node_tick(rl_node* n, double now, int32_t advance, double wall, unsigned char* out);
+
+/* The force of the last control step (finite), its own state, its leader copy. */
+void rl_node_force(const rl_node* n, rl_real f[2]);
+void rl_node_state(const rl_node* n, rl_real p[2], rl_real v[2]);
+void rl_node_leader(const rl_node* n, rl_real p[2], rl_real v[2]);
+
+/* Hold still and say RL_SAYS_FROZEN (frozen != 0), or resume. */
+void rl_node_set_frozen(rl_node* n, int32_t frozen);
+/* Say RL_SAYS_LEAVING from the next message on (peers forget us when they receive it). */
+void rl_node_leave(rl_node* n);
+
+/* Its statistics (zeros if not initialised). */
+void rl_node_get_stats(const rl_node* n, rl_node_stats* out);
+
 #ifdef __cplusplus
 }
 #endif
