@@ -66,7 +66,7 @@ if(RINGLEADER_C_API)
   # The firmware example's C program built for the host, compared with the double reference
   # (the firmware preset runs the same comparison on the Cortex-M4F image under QEMU).
   set(FW ${PROJECT_SOURCE_DIR}/examples/firmware)
-  add_executable(fw_scenario_host ${FW}/host_main.c ${FW}/run_scenario.c)
+  add_executable(fw_scenario_host ${FW}/host_main.c ${FW}/run_scenario.c ${FW}/run_swarm.c)
   set_target_properties(fw_scenario_host PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
   target_link_libraries(fw_scenario_host PRIVATE ringleader::c ringleader_strict_warnings)
   ringleader_sanitize(fw_scenario_host)

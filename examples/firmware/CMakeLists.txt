@@ -11,7 +11,7 @@ if(NOT TARGET ringleader_c)
 endif()
 
 set(FW_LD ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
-add_executable(ringleader_firmware main.c startup.c semihost.c run_scenario.c)
+add_executable(ringleader_firmware main.c startup.c semihost.c run_scenario.c run_swarm.c)
 set_target_properties(ringleader_firmware PROPERTIES SUFFIX .elf C_STANDARD 99
                       C_STANDARD_REQUIRED ON C_EXTENSIONS OFF LINK_DEPENDS ${FW_LD})
 target_link_libraries(ringleader_firmware PRIVATE ringleader::c ringleader_strict_warnings)
