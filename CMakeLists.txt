@@ -34,6 +34,7 @@ option(RINGLEADER_EMBEDDED
 option(RINGLEADER_FIRMWARE "Build the Cortex-M4F example (examples/firmware; cross toolchain)" OFF)
 set(RINGLEADER_MAX_NEIGHBOURS 16 CACHE STRING "Embedded profile / C API: neighbours one robot holds")
 set(RINGLEADER_MAX_OBSTACLES 4 CACHE STRING "Embedded profile / C API: obstacles one robot handles")
+set(RINGLEADER_NODE_HISTORY 64 CACHE STRING "C API: ticks of leader history one rl_node keeps")
 set(RINGLEADER_SANITIZE "" CACHE STRING "Sanitizers for the host tests, e.g. address,undefined")
 
 # The core: header-only, depends on Eigen 3.4 and nothing else of ours.
@@ -101,7 +102,8 @@ if(RINGLEADER_C_API)
   target_link_libraries(ringleader_c PUBLIC ringleader_core
                         PRIVATE $<BUILD_INTERFACE:ringleader_strict_warnings>)
   target_compile_definitions(ringleader_c PUBLIC
-    RL_MAX_NEIGHBOURS=${RINGLEADER_MAX_NEIGHBOURS} RL_MAX_OBSTACLES=${RINGLEADER_MAX_OBSTACLES})
+    RL_MAX_NEIGHBOURS=${RINGLEADER_MAX_NEIGHBOURS} RL_MAX_OBSTACLES=${RINGLEADER_MAX_OBSTACLES}
+    RL_NODE_HISTORY=${RINGLEADER_NODE_HISTORY})
   if(RINGLEADER_EMBEDDED)
     target_link_libraries(ringleader_c PRIVATE ringleader_embedded)
   endif()

@@ -67,6 +67,49 @@ bool load(ringleader::Program<S>& out, const rl_program& in) {
   return out.assign(in.ops, in.args, in.size);
 }
 
+// rl_params -> the core's parameters of one robot (its controller, body model and leader), for
+// rl_robot_init() and rl_node_init() alike. The core validates them (invalid_parameter(), also
+// run by configure()); here only what the C types cannot say: an int32 outside the enums' range
+// would not survive the cast to int8 intact, and leader_ra / leader_tau (kept for source
+// compatibility) must say the controller's ra and tau (one r_a, one tau: eq. 21-23, IV-B).
+bool robot_params(const rl_params& p, ringleader::ControllerParams<S>& cp,
+                  ringleader::BodyModel<S>& m, ringleader::LeaderParams<S>& lp) {
+  if (p.field != RL_FIELD_ROTATIONAL && p.field != RL_FIELD_TRADITIONAL) return false;
+  if (p.mode != RL_MODE_FORMATION && p.mode != RL_MODE_OWN_FORCE) return false;
+  cp.formation.alpha = p.alpha;
+  cp.formation.kr = p.kr;
+  cp.formation.min_distance = p.min_distance;
+  cp.ks = p.ks;
+  cp.q = p.q;
+  cp.max_force = p.max_force;
+  cp.avoidance.ra = p.ra;
+  cp.avoidance.tau = p.tau;
+  cp.avoidance.r_floor = p.r_floor;
+  cp.avoidance.field = static_cast<ringleader::FieldKind>(p.field);
+  cp.mode = static_cast<ringleader::DesiredMode>(p.mode);
+  if (!load(cp.own_force.fx, p.own_fx) || !load(cp.own_force.fy, p.own_fy)) return false;
+  m.mass = p.mass;
+  m.damping = p.damping;
+  m.kd = p.kd;
+  lp.fixed = p.leader_fixed != 0;
+  lp.kp = p.leader_kp;
+  if (!(p.leader_tau == p.tau) || !(p.leader_ra == p.ra)) return false;
+  if (!load(lp.program.fx, p.leader_fx) || !load(lp.program.fy, p.leader_fy)) return false;
+  return ringleader::invalid_parameter(cp) == nullptr &&
+         ringleader::invalid_parameter(m) == nullptr && ringleader::invalid_parameter(lp) == nullptr;
+}
+
+// rl_obstacle[0..n) -> Obstacle (through set(): a half size <= 0 or a non-finite one is refused).
+bool obstacles(const rl_obstacle* obs, int32_t n, ringleader::Obstacle<S>* out) {
+  for (int32_t j = 0; j < n; ++j) {
+    if (!out[j].set(ringleader::Vec2<S>(obs[j].cx, obs[j].cy),
+                    ringleader::Vec2<S>(obs[j].half_x, obs[j].half_y)) ||
+        !ringleader::all_finite(out[j].center))
+      return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 extern "C" {
@@ -107,39 +150,10 @@ rl_status rl_robot_init(rl_robot* r, const rl_params* p) {
   im->last = RL_OK;
   im->magic = 0;
   if (p == nullptr) return RL_INVALID_ARGUMENT;
-  // An int32 outside the enums' range would not survive the cast to int8 intact.
-  if (p->field != RL_FIELD_ROTATIONAL && p->field != RL_FIELD_TRADITIONAL) return RL_INVALID_ARGUMENT;
-  if (p->mode != RL_MODE_FORMATION && p->mode != RL_MODE_OWN_FORCE) return RL_INVALID_ARGUMENT;
   ringleader::ControllerParams<S> cp;
-  cp.formation.alpha = p->alpha;
-  cp.formation.kr = p->kr;
-  cp.formation.min_distance = p->min_distance;
-  cp.ks = p->ks;
-  cp.q = p->q;
-  cp.max_force = p->max_force;
-  cp.avoidance.ra = p->ra;
-  cp.avoidance.tau = p->tau;
-  cp.avoidance.r_floor = p->r_floor;
-  cp.avoidance.field = static_cast<ringleader::FieldKind>(p->field);
-  cp.mode = static_cast<ringleader::DesiredMode>(p->mode);
-  if (!load(cp.own_force.fx, p->own_fx) || !load(cp.own_force.fy, p->own_fy))
-    return RL_INVALID_ARGUMENT;
   ringleader::BodyModel<S> m;
-  m.mass = p->mass;
-  m.damping = p->damping;
-  m.kd = p->kd;
   ringleader::LeaderParams<S> lp;
-  lp.fixed = p->leader_fixed != 0;
-  lp.kp = p->leader_kp;
-  // The leader feedback's r_a and tau are the controller's (one r_a, one tau: eq. 21-23, IV-B);
-  // leader_ra and leader_tau are kept for source compatibility and must say the same.
-  if (!(p->leader_tau == p->tau) || !(p->leader_ra == p->ra)) return RL_INVALID_ARGUMENT;
-  if (!load(lp.program.fx, p->leader_fx) || !load(lp.program.fy, p->leader_fy))
-    return RL_INVALID_ARGUMENT;
-  // The one validation of each struct (also run by configure() below).
-  if (ringleader::invalid_parameter(cp) != nullptr || ringleader::invalid_parameter(m) != nullptr ||
-      ringleader::invalid_parameter(lp) != nullptr)
-    return RL_INVALID_ARGUMENT;
+  if (!robot_params(*p, cp, m, lp)) return RL_INVALID_ARGUMENT;
   const rl_status st = im->robot.configure(cp, m, lp, p->has_leader != 0, p->dt);
   if (st != RL_OK) return st;
   im->magic = kMagic;
@@ -219,12 +233,7 @@ rl_status rl_robot_set_obstacles(rl_robot* r, const rl_obstacle* obs, int32_t n)
     n = RL_MAX_OBSTACLES;
   }
   ringleader::Obstacle<S> buf[RL_MAX_OBSTACLES];
-  for (int32_t j = 0; j < n; ++j) {
-    if (!buf[j].set(ringleader::Vec2<S>(obs[j].cx, obs[j].cy),
-                    ringleader::Vec2<S>(obs[j].half_x, obs[j].half_y)) ||
-        !ringleader::all_finite(buf[j].center))
-      return RL_INVALID_ARGUMENT;
-  }
+  if (!obstacles(obs, n, buf)) return RL_INVALID_ARGUMENT;
   return st | im->robot.set_obstacles(buf, n);
 }
 
@@ -312,46 +321,6 @@ const NodeImpl* node_impl(const rl_node* n) {
   if (n == nullptr) return nullptr;
   const NodeImpl* p = std::launder(static_cast<const NodeImpl*>(static_cast<const void*>(n)));
   return p->magic == kNodeMagic ? p : nullptr;
-}
-
-// rl_params -> the core's parameters of one robot (its controller, body model and leader). The
-// core validates them (Onboard::configure); here only what the C types cannot say.
-bool robot_params(const rl_params& p, ringleader::ControllerParams<S>& cp,
-                  ringleader::BodyModel<S>& m, ringleader::LeaderParams<S>& lp) {
-  if (p.field != RL_FIELD_ROTATIONAL && p.field != RL_FIELD_TRADITIONAL) return false;
-  if (p.mode != RL_MODE_FORMATION && p.mode != RL_MODE_OWN_FORCE) return false;
-  cp.formation.alpha = p.alpha;
-  cp.formation.kr = p.kr;
-  cp.formation.min_distance = p.min_distance;
-  cp.ks = p.ks;
-  cp.q = p.q;
-  cp.max_force = p.max_force;
-  cp.ra = p.ra;
-  cp.tau = p.tau;
-  cp.r_floor = p.r_floor;
-  cp.field = static_cast<ringleader::FieldKind>(p.field);
-  cp.mode = static_cast<ringleader::DesiredMode>(p.mode);
-  if (!load(cp.own_force.fx, p.own_fx) || !load(cp.own_force.fy, p.own_fy)) return false;
-  m.mass = p.mass;
-  m.damping = p.damping;
-  m.kd = p.kd;
-  lp.fixed = p.leader_fixed != 0;
-  lp.kp = p.leader_kp;
-  lp.tau = p.leader_tau;
-  lp.ra = p.leader_ra;
-  if (!std::isfinite(lp.kp) || !(lp.tau > S(0)) || !(lp.ra > S(0))) return false;
-  return load(lp.program.fx, p.leader_fx) && load(lp.program.fy, p.leader_fy);
-}
-
-// rl_obstacle[0..n) -> Obstacle (through set(): a half size <= 0 or a non-finite one is refused).
-bool obstacles(const rl_obstacle* obs, int32_t n, ringleader::Obstacle<S>* out) {
-  for (int32_t j = 0; j < n; ++j) {
-    if (!out[j].set(ringleader::Vec2<S>(obs[j].cx, obs[j].cy),
-                    ringleader::Vec2<S>(obs[j].half_x, obs[j].half_y)) ||
-        !ringleader::all_finite(out[j].center))
-      return false;
-  }
-  return true;
 }
 
 ringleader::BodyState<S> body(const rl_real p[2], const rl_real v[2]) {
