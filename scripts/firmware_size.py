@@ -225,7 +225,8 @@ def main() -> int:
     stack_static, stack_path = cg.deepest("rl_robot_step")
     tick_static, tick_path = cg.deepest("rl_node_tick")
     recv_static, _ = cg.deepest("rl_node_receive")
-    setup = {r: cg.deepest(r)[0] for r in ("rl_robot_init", "rl_node_init")}
+    setup = {r: cg.deepest(r)[0] for r in ("rl_robot_init", "rl_node_init", "rl_node_start",
+                                           "rl_node_reset")}
     measured = first_int(a.qemu_output, "STACK")
     measured_tick = first_int(a.qemu_output, "STACK_TICK")
     node_bytes = first_int(a.qemu_output, "NODE_BYTES")
@@ -260,7 +261,8 @@ def main() -> int:
     if measured_tick is not None:
         print(f"stack of one node tick measured under QEMU (libm included): {measured_tick} B")
     print(f"stack of rl_node_receive: {recv_static} B; set-up: rl_robot_init "
-          f"{setup['rl_robot_init']} B, rl_node_init {setup['rl_node_init']} B (library frames)")
+          f"{setup['rl_robot_init']} B, rl_node_init {setup['rl_node_init']} B, rl_node_start "
+          f"{setup['rl_node_start']} B, rl_node_reset {setup['rl_node_reset']} B (library frames)")
     print(f"heap symbols in the image: {', '.join(forbidden) if forbidden else 'none'}")
     print(f"whole image: flash {flash} B (.text {whole.get('.text', 0)}, .data {whole.get('.data', 0)}), "
           f"static RAM {ram} B (.data + .bss {whole.get('.bss', 0)})")
@@ -283,7 +285,10 @@ def main() -> int:
         print(f"| stack, one control step: measured under QEMU (libm included) | {opt(measured)} | |")
         print(f"| stack, one node tick: library frames (deepest path) | {tick_static} | |")
         print(f"| stack, one node tick: measured under QEMU (libm included) | {opt(measured_tick)} | |")
-        print(f"| stack, set-up: `rl_robot_init` / `rl_node_init` (library frames) | {setup['rl_robot_init']} / {setup['rl_node_init']} | |")
+        print(f"| stack, one `rl_node_receive` (library frames) | {recv_static} | |")
+        print(f"| stack, set-up: `rl_robot_init` / `rl_node_init` / `rl_node_start`, `rl_node_reset` "
+              f"(library frames) | {setup['rl_robot_init']} / {setup['rl_node_init']} / "
+              f"{setup['rl_node_start']}, {setup['rl_node_reset']} | |")
         print(f"| whole image: flash (`.isr_vector`+`.text`+`.data` init) | {flash} | |")
         print(f"| whole image: static RAM (`.data`+`.bss`, stack not included) | {ram} | |")
         print(f"| `malloc`/`free`/`operator new` in the image | {'none' if not forbidden else ', '.join(forbidden)} | none |")
