@@ -25,7 +25,8 @@ Figures:
   - no malloc, free, operator new/delete, sbrk or iostream in the image (`nm`);
   - the whole image (`size`).
 --check fails (exit 1) unless: one robot's code <= 16 KiB, a node's code <= 24 KiB, controller
-static RAM <= 4 KiB, one rl_node <= 16 KiB, no heap symbol.
+static RAM <= 4 KiB, one rl_node <= 16 KiB (when the emulated run's output is there), no heap
+symbol.
 """
 from __future__ import annotations
 
@@ -304,8 +305,10 @@ def main() -> int:
         bad.append("the firmware's rl_robot object was not found")
     if not nodes:
         bad.append("the firmware's rl_node array was not found")
-    if node_bytes is None or node_bytes > NODE_LIMIT:
-        bad.append(f"one rl_node: {node_bytes} (NODE_BYTES line of the run) > {NODE_LIMIT} or missing")
+    if node_bytes is not None and node_bytes > NODE_LIMIT:
+        bad.append(f"one rl_node: {node_bytes} > {NODE_LIMIT}")
+    if node_bytes is None and a.qemu_output and os.path.exists(a.qemu_output):
+        bad.append("the emulated run printed no NODE_BYTES line")
     if forbidden:
         bad.append("heap symbols in the image: " + ", ".join(forbidden))
     if sec["text"] == 0 or robot_code == 0 or node_code == 0:

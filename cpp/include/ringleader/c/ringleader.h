@@ -302,7 +302,8 @@ void rl_node_presence(rl_node* n, int32_t id, int32_t alive, double now);
 /* One control tick at mission time `now`: forget the silent, agree on the leader, write our
  * state message stamped `now` into out[0..RL_STATE_BYTES) (wall: our wall clock, statistics only),
  * then, if advance != 0, the control force and dynamics to now + period. Returns the tick's
- * status (RL_* flags; RL_INVALID_ARGUMENT and nothing written if not initialised). */
+ * status (RL_* flags; RL_INVALID_ARGUMENT and nothing written if not initialised or out is
+ * NULL). */
 rl_status rl_node_tick(rl_node* n, double now, int32_t advance, double wall, unsigned char* out);
 
 /* The force of the last control step (finite), its own state, its leader copy. */
