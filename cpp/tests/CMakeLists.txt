@@ -26,16 +26,65 @@ foreach(src ${RINGLEADER_TEST_SOURCES})
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
 
-# The same kernel test compiled for this machine's CPU, so the AVX-512 path (if the CPU has it)
-# is checked against the portable loop; the generic build above checks the portable path alone.
+# The same kernel test compiled for this machine's CPU, so that the AVX-512 kernel (if the CPU
+# has it) is checked against the test's scalar reference too; the generic build above checks the
+# portable loop against it. When -march=native targets AVX-512F, the test is told to expect the
+# kernel (--expect-avx512) and fails if it is not compiled in.
 include(CheckCXXCompilerFlag)
+include(CheckCXXSourceCompiles)
 check_cxx_compiler_flag(-march=native RINGLEADER_HAS_MARCH_NATIVE)
 if(RINGLEADER_HAS_MARCH_NATIVE)
+  set(CMAKE_REQUIRED_FLAGS -march=native)
+  check_cxx_source_compiles("#ifndef __AVX512F__\n#error no AVX-512F\n#endif\nint main() { return 0; }"
+                            RINGLEADER_MARCH_NATIVE_AVX512F)
+  unset(CMAKE_REQUIRED_FLAGS)
   add_executable(test_pairs_native_cpu test_pairs_native.cpp)
   target_link_libraries(test_pairs_native_cpu PRIVATE ringleader::core ringleader_fast)
   target_compile_options(test_pairs_native_cpu PRIVATE -march=native -Wall -Wextra -Wpedantic -Werror)
-  add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu)
+  if(RINGLEADER_MARCH_NATIVE_AVX512F)
+    add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu --expect-avx512)
+  else()
+    add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu)
+  endif()
 endif()
+
+# --- README.md's C++ snippet: its first ```cpp block, compiled and run -----------------------
+# Extracted at configure time (a README edit re-runs the configure); readme_snippet_check
+# computes the same force from the paper's equations and compares it with what the snippet prints.
+set(RL_README ${PROJECT_SOURCE_DIR}/README.md)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${RL_README})
+file(READ ${RL_README} RL_README_TEXT)
+string(FIND "${RL_README_TEXT}" "```cpp\n" RL_SNIPPET_BEGIN)
+if(RL_SNIPPET_BEGIN EQUAL -1)
+  message(FATAL_ERROR "${RL_README}: no ```cpp block found (ctest readme_snippet compiles the "
+                      "first one, the program of the section \"From C++\")")
+endif()
+math(EXPR RL_SNIPPET_BEGIN "${RL_SNIPPET_BEGIN} + 7")
+string(SUBSTRING "${RL_README_TEXT}" ${RL_SNIPPET_BEGIN} -1 RL_SNIPPET)
+string(FIND "${RL_SNIPPET}" "\n```" RL_SNIPPET_END)
+if(RL_SNIPPET_END EQUAL -1)
+  message(FATAL_ERROR "${RL_README}: the first ```cpp block has no closing ```")
+endif()
+string(SUBSTRING "${RL_SNIPPET}" 0 ${RL_SNIPPET_END} RL_SNIPPET)
+if(NOT RL_SNIPPET MATCHES "int main\\(")
+  message(FATAL_ERROR "${RL_README}: the first ```cpp block is not a whole program (no main)")
+endif()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/readme_snippet.cpp.new
+     "// Extracted from ${RL_README} at configure time; do not edit.\n${RL_SNIPPET}\n")
+configure_file(${CMAKE_CURRENT_BINARY_DIR}/readme_snippet.cpp.new
+               ${CMAKE_CURRENT_BINARY_DIR}/readme_snippet.cpp COPYONLY)  # rebuilt only if changed
+add_executable(readme_snippet ${CMAKE_CURRENT_BINARY_DIR}/readme_snippet.cpp)
+target_link_libraries(readme_snippet PRIVATE ringleader::core)
+add_executable(readme_snippet_check readme_snippet_check.cpp)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(readme_snippet PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  target_compile_options(readme_snippet_check PRIVATE -Wall -Wextra -Wpedantic -Werror)
+endif()
+ringleader_sanitize(readme_snippet)
+add_test(NAME readme_snippet
+         COMMAND ${CMAKE_COMMAND} -DSNIPPET=$<TARGET_FILE:readme_snippet>
+                 -DCHECKER=$<TARGET_FILE:readme_snippet_check>
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_snippet.cmake)
 
 # --- The embedded profile, checked on the host ----------------------------------------------
 # Every header under the strict warnings (-Wconversion -Wdouble-promotion -Wshadow ... -Werror),
@@ -66,7 +115,7 @@ if(RINGLEADER_C_API)
   # The firmware example's C program built for the host, compared with the double reference
   # (the firmware preset runs the same comparison on the Cortex-M4F image under QEMU).
   set(FW ${PROJECT_SOURCE_DIR}/examples/firmware)
-  add_executable(fw_scenario_host ${FW}/host_main.c ${FW}/run_scenario.c)
+  add_executable(fw_scenario_host ${FW}/host_main.c ${FW}/run_scenario.c ${FW}/run_swarm.c)
   set_target_properties(fw_scenario_host PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
   target_link_libraries(fw_scenario_host PRIVATE ringleader::c ringleader_strict_warnings)
   ringleader_sanitize(fw_scenario_host)
@@ -95,6 +144,16 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
                    --build-options -DCMAKE_BUILD_TYPE=Release
                                    -DRINGLEADER_SOURCE_DIR=${PROJECT_SOURCE_DIR}
                    --test-command consumer_app)
+  # examples/cpp (one robot's loop) from the source tree: its add_subdirectory fallback.
+  set(RL_EXAMPLE_CPP ${PROJECT_SOURCE_DIR}/examples/cpp)
+  add_test(NAME example_cpp_source_tree
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_EXAMPLE_CPP}
+                   ${RL_CONSUMERS_BIN}/example_cpp_source_tree ${RL_CONSUMER_ARGS}
+                   --build-project ringleader_example_cpp
+                   --build-options -DCMAKE_BUILD_TYPE=Release
+                                   -DCMAKE_DISABLE_FIND_PACKAGE_ringleader=ON
+                                   -DRINGLEADER_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   --test-command one_robot)
   if(RINGLEADER_INSTALL)
     # find_package(ringleader CONFIG) after `cmake --install` of this build into a staging prefix.
     add_test(NAME consumer_install
@@ -109,5 +168,15 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
                                      -DCMAKE_PREFIX_PATH=${RL_CONSUMERS_BIN}/stage
                      --test-command consumer_app)
     set_tests_properties(consumer_find_package PROPERTIES FIXTURES_REQUIRED ringleader_staged)
+    # examples/cpp against the installed package (its fallback to the source tree turned off).
+    add_test(NAME example_cpp_installed
+             COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_EXAMPLE_CPP}
+                     ${RL_CONSUMERS_BIN}/example_cpp_installed ${RL_CONSUMER_ARGS}
+                     --build-project ringleader_example_cpp
+                     --build-options -DCMAKE_BUILD_TYPE=Release
+                                     -DCMAKE_PREFIX_PATH=${RL_CONSUMERS_BIN}/stage
+                                     -DRINGLEADER_SOURCE_DIR=
+                     --test-command one_robot)
+    set_tests_properties(example_cpp_installed PROPERTIES FIXTURES_REQUIRED ringleader_staged)
   endif()
 endif()

@@ -9,14 +9,17 @@ leader runs s ahead). Here s is rounded to whole control periods (m = round(s / 
 ``ringleader swarm`` applies it exactly.
 
 Per control tick k (true mission time t = k * period): events due are applied; every running robot
-ticks (delivers what is due to it, updates its knowledge, agrees on the leader, says its state,
-integrates to t + period); then every message is offered to every other robot's receive path at
-time t, so with no impairment a robot uses its peers' tick-k states at tick k + 1 -- what happens
-over a real network too, where all robots wake at the same instant. Presence: a killed robot's
+ticks (its robot node, ``_core.Node``: knowledge, leader agreement, its state message, integration
+to t + period); the tick's messages are in flight until the next tick, where, after that tick's
+events, they go to every robot that was there to hear them, in one call per receiver (the node
+decodes and checks them in C++; a receiver with impairments takes them through its seeded receive
+path at their send time), so with no impairment a robot uses its peers' tick-k states at tick
+k + 1 -- what happens over a real network too, where all robots wake at the same instant. Presence: a killed robot's
 token is gone at once (its peers forget it at the same tick); a stopped one is only noticed by the
 silent timeout; a partition hides messages, not tokens, in this model.
 
-The trajectory is built, as the orchestrator builds it, from every message said.
+The trajectory is built, as the orchestrator builds it, from every message said
+(``metrics.trajectory_from_messages``).
 """
 
 from __future__ import annotations
@@ -27,15 +30,18 @@ from typing import Optional
 
 import numpy as np
 
-from .metrics import Trajectory
+from .metrics import Trajectory, trajectory_from_messages
 from .runtime import NetworkModel, RobotRuntime, network_of
 from .scenario import Scenario
+from .transport import codec
 
 __all__ = ["simulate_network", "build_trajectory", "sampled_stats"]
 
 
 def build_trajectory(scn: Scenario, net, records: dict, presence_log: list):
-    """Rows from the messages seen: at each sample time (every max(run.sample, control_period)),
+    """The reference of ``metrics.trajectory_from_messages`` (which simulate and swarm use: the
+    same numbers in arrays; tests hold them equal), written as a loop. Rows from the messages
+    seen: at each sample time (every max(run.sample, control_period)),
     every robot whose token was up and whose latest message is at most one silent_timeout old and
     not 'leaving'; id 0 = the mean of the active robots' leader copies (each carried along its
     velocity from its message's stamp to the sample time). records[id] = rows
@@ -157,6 +163,8 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         for j in range(shift[r.id]):  # a clock ahead: its mission began m ticks before ours
             robots[r.id].tick(j * period)
     events = list(scn.events)
+    said: list = []
+    heard_by: list = []
     for k in range(n_ticks + 1):
         t = k * period
         while events and events[0].t <= t + 1e-9:
@@ -176,7 +184,7 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                 start(ev.robot, ev.position, (0.0, 0.0), True)
                 presence.append((t, ev.robot, True))
             elif ev.action == "restart" and rt:
-                s = rt.onboard.state
+                s = rt.state4
                 pos = ev.position if ev.position is not None else (float(s[0]), float(s[1]))
                 gone(ev.robot, t)
                 start(ev.robot, pos, (0.0, 0.0), True)
@@ -192,6 +200,12 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                 model.apply_impair(ev)
                 for rid, o in robots.items():
                     o.control({"cmd": "impair", "spec": model.config_for(rid, ids).to_dict()}, t)
+        # Last tick's messages, in flight until now (so an event of this tick, a kill, comes
+        # first): to every robot that was there to hear them, one call each (the node skips its
+        # own); an impaired receiver takes them through its receive path at their send time.
+        for o in heard_by:
+            if robots.get(o.id) is o:
+                o.take_in([], said, own(o.id, t if o.rx.transparent else t - period))
         said = []
         for rid in sorted(robots):
             if rid in stopped or own(rid, t) < -1e-9:  # stopped, or its clock not at 0 yet
@@ -201,13 +215,14 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
             said.append((rid, payload))
             # the observer's row: what this message says (state at t, before the advance)
             records.setdefault(rid, []).append(_row(t, payload))
-        for rid, payload in said:
-            for other, o in robots.items():
-                if other != rid:
-                    o.offer(rid, payload, own(other, t))
+        heard_by = list(robots.values())
     for rid in list(robots):
         finished.append(robots[rid].stats(n_ticks * period))
-    traj, spread = build_trajectory(scn, net, records, presence)
+    traj, spread = trajectory_from_messages(records, presence,
+                                            sample=max(scn.run.sample, net.control_period),
+                                            t_end=scn.run.t_end,
+                                            silent_timeout=net.silent_timeout,
+                                            has_leader=scn.leader is not None)
     res = SimResult(scenario=scn, traj=traj, stats=sampled_stats(traj, scn), dt=scn.run.dt,
                     t_end=n_ticks * period, events=events_done,
                     wall_s=_time.perf_counter() - wall0)
@@ -216,7 +231,5 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
 
 
 def _row(t: float, payload: bytes) -> tuple:
-    from .transport import codec
-
     s = codec.decode(payload)
     return (t, s.x, s.y, s.vx, s.vy, s.status, s.lx, s.ly, s.lvx, s.lvy, s.incarnation, s.seq, 0.0)
