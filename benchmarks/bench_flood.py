@@ -6,10 +6,10 @@ Two measurements, each printed as a table and saved in benchmarks/results/flood[
 
 in process (--in-process, a few seconds)
     One robot's runtime (ringleader.runtime.RobotRuntime: what `ringleader agent` runs at each
-    tick) of a 5-robot scenario, fed each tick the states of its 4 honest peers, and in the
-    flood conditions also --flood-per-tick (default 40: 2000 per second at 50 Hz) valid-looking
-    states from distinct ids (cycling over 5000 ids, among the robots) or --fast-factor x 1 (100)
-    states of one more peer; each condition has its own runtime, run in interleaved blocks.
+    tick) of a 5-robot scenario (ids 1, 2, 3, 4, 7), fed each tick the states of its 4 honest
+    peers, and in the flood conditions also --flood-per-tick (default 40: 2000 per second at
+    50 Hz) valid-looking states from distinct ids (cycling over 5000 ids from 1000, among the
+    robots) or --fast-factor x 1 (100) states of peer 6 (an unused id within the mission's); each condition has its own runtime, run in interleaved blocks.
     Tick time = wall time of handing the tick's messages in (take_in: one call, as the agent
     does; offer per message for a runtime from before the node) and the tick itself, the
     payloads encoded beforehand. Median and p90 over the ticks, and the ratio to the baseline.
@@ -17,7 +17,8 @@ in process (--in-process, a few seconds)
 live (--live, about 2 minutes)
     A 5-robot `ringleader swarm` at speed 1 (50 Hz); this process attacks it through
     tests/python/hostile.py in phases of --phase seconds: none, flood-ids (--flood-rate per wall
-    second, default 2000, 5000 distinct ids), none, fast (--fast-factor x the control rate), none.
+    second, default 2000, 5000 distinct ids), none, fast (peer 6 at --fast-factor x the control
+    rate), none.
     Tick time = CPU time of each robot process (utime + stime, /proc/PID/stat: its Zenoh thread
     that receives the flood included) per control tick in the phase; ratio = a phase over the
     mean of the attack-free phases around it.
@@ -47,6 +48,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "pytho
 
 PERIOD = 0.02
 N = 5
+IDS = [1, 2, 3, 4, 7]  # the mission's robots: 5 and 6 are unused ids within its range
+FAST_ID = 6  # the fast peer: an id of the mission's range (ids above it are refused outright)
 RADIUS = 3.0
 SCN = """name = "flood"
 [robot]
@@ -77,7 +80,7 @@ def _vertex(k: int) -> tuple[float, float]:
 
 
 def scenario(folder: Path, t_end: float) -> Path:
-    robots = "\n".join(f"[[robots]]\nposition = [{0.8 * _vertex(k)[0]:.6f}, "
+    robots = "\n".join(f"[[robots]]\nid = {IDS[k]}\nposition = [{0.8 * _vertex(k)[0]:.6f}, "
                        f"{0.8 * _vertex(k)[1]:.6f}]" for k in range(N))
     p = folder / "flood.toml"
     p.write_text(SCN.format(radius=RADIUS, robots=robots, period=PERIOD, t_end=t_end))
@@ -105,8 +108,8 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
         out = []
         for j in range(1, N):  # the four honest peers, at rest on the pentagon
             x, y = _vertex(j)
-            out.append((j + 1, codec.encode(j + 1, 1, k + 1, t, x, y, 0.0, 0.0, 10.0, math.inf,
-                                            0.0, 0.0, 0.0, 0.0)))
+            out.append((IDS[j], codec.encode(IDS[j], 1, k + 1, t, x, y, 0.0, 0.0, 10.0,
+                                             math.inf, 0.0, 0.0, 0.0, 0.0)))
         if cond == "flood-ids":
             for _ in range(flood_per_tick):
                 rid = 1000 + flood_k[0] % flood_ids
@@ -117,7 +120,7 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
                                               0.0, 0.0, 10.0, math.inf, 0.0, 0.0, 0.0, 0.0)))
         elif cond == "fast":
             for i in range(fast_factor):
-                out.append((8, codec.encode(8, 1, k * fast_factor + i + 1,
+                out.append((FAST_ID, codec.encode(FAST_ID, 1, k * fast_factor + i + 1,
                                             t - (fast_factor - 1 - i) * PERIOD / fast_factor,
                                             0.0, 3 * RADIUS, 0.0, 0.0, 0.0, math.inf, 0.0, 0.0,
                                             0.0, 0.0)))
@@ -200,7 +203,8 @@ def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> d
     rows = []
     try:
         atk = hostile.Attack(swarm, [f"tcp/127.0.0.1:{port}"], ["watch"], speed=1.0,
-                             period=PERIOD, flood_rate=flood_rate, fast_factor=fast_factor)
+                             period=PERIOD, flood_rate=flood_rate, fast_factor=fast_factor,
+                             ids=(5, 5, FAST_ID))
         # the mission runs and the formation has settled
         atk.run(start_t=10.0, duration=0.1, give_up=120.0)
         if not atk.clock.known():

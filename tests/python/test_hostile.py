@@ -295,12 +295,12 @@ def test_a_forged_newer_incarnation_deafens_the_robots_to_robot_3_only_while_it_
 
 def test_a_dragging_peer_a_fast_peer_and_a_forged_sequence_move_no_leader(tmp_path):
     # From t = 2 to 12 of 14: peer 6 says the swarm's own leader copy + (0.25, 0) at every tick
-    # (a mean of the copies would follow it away: ~0.2 per second), peer 8 a valid state at 100
-    # times the control rate, and robot 3's messages come again with its sequence numbers
-    # counting up to 0xFFFFFFFF.
+    # (a mean of the copies would follow it away: ~0.2 per second), peer 5 a valid state at 100
+    # times the control rate (both unused ids within the mission's), and robot 3's messages come
+    # again with its sequence numbers counting up to 0xFFFFFFFF.
     stop = 12.0
     run = attacked_run(tmp_path, "drag", "drag,fast,forge-seq", "--start-t", "2", "--stop-t",
-                       str(stop), "--duration", "40", t_end=stop + SILENT + 1.0)
+                       str(stop), "--duration", "40", "--ids", "6,6,5", t_end=stop + SILENT + 1.0)
     stats = check_survived(run)
     rep = run.report
     span = (rep["last_t"] - rep["first_t"]) / SPEED  # wall seconds of attack
