@@ -16,7 +16,7 @@ Modes (several may run at once, comma-separated):
   forge-incarnation  the victim's own messages (--victim), echoed with incarnation 0xFFFFFFFF
   forge-seq          the victim's own messages echoed with its real incarnation and sequence
                      numbers from 0xFFFFFFFF - 500 up to 0xFFFFFFFF (then repeated)
-  garbage            random bytes, truncated, oversized (113 bytes .. 1 MB) and NaN payloads,
+  garbage            random bytes, truncated, oversized (113 bytes .. 1 MiB) and NaN payloads,
                      bad headers, spoofed ids, on the robots' keys and on state keys naming no
                      robot; garbage relay batches; liveliness tokens on keys naming no robot
   flood-ids          valid-looking states from thousands of distinct ids (--flood-ids, from
@@ -42,7 +42,8 @@ drag, fast, absurd-leader) wait for them; garbage, control and flood-ids begin a
 the mission starts, if the attacker is up before the start command).
 
 At exit it prints one JSON object (and writes it to --report): messages sent per mode, the
-mission time of the first and last attack message, the learned speed and period, and the last
+mission time the attack began (null: before any robot published, so before the mission
+started), of the first and last attack message while the mission time was known, the learned speed and period, and the last
 state each honest robot was seen to publish while active (its position and leader copy), taken
 until --linger wall seconds after the attack or until every robot said 'leaving'.
 """
@@ -162,6 +163,8 @@ class Attack:
         self.first_t: Optional[float] = None
         self.last_t: Optional[float] = None
         self.first_wall: Optional[float] = None
+        self.began_t: Optional[float] = None  # mission time the attack began (None: before any
+        # robot published, i.e. before the mission started)
         self.seen: dict[int, Seen] = {}
         self.robot_ids: set = set()  # from liveliness tokens and messages
         self.victim_seq_at_stop: Optional[int] = None
@@ -365,9 +368,10 @@ class Attack:
                           self._state(3, t, 1.0, 1.0, (0, 0, 0, 0)))
             self._put("garbage", f"{pre}/batch/1", bytes(rng.getrandbits(8) for _ in range(50)))
             self._put("garbage", f"{pre}/batch/1", b"RB\x01\x00\xff\xff" + good)  # count lies
-        if now_wall - self._last_huge > 0.5:  # a payload far too large, twice a second
-            self._last_huge = now_wall
-            self._put("garbage", self._key(rng.choice(robots)), os.urandom(1 << 20))
+        if now_wall - self._last_huge > 0.25:  # payloads far too large, four a second: 200 kB
+            self._last_huge = now_wall  # (Zenoh carries it), or just over 1 MiB
+            size = 200_000 if rng.random() < 0.5 else (1 << 20) + 1024
+            self._put("garbage", self._key(rng.choice(robots)), os.urandom(size))
         if not self._tokens:  # presence on keys that name no robot
             lv = self.session.liveliness()
             self._tokens = [lv.declare_token(f"{pre}/alive/{k}") for k in ("junk", "0", "99999")]
@@ -478,6 +482,7 @@ class Attack:
                     continue
                 attacking = True
                 self.first_wall = now_wall
+                self.began_t = t
                 if mark:  # tell whoever waits that the attack begins now
                     _write_json(mark, {"t": t, "wall": now_wall})
             if duration is not None and self.first_wall is not None and \
@@ -517,7 +522,8 @@ class Attack:
                 {"t": m.t, "x": m.x, "y": m.y, "lx": m.lx, "ly": m.ly, "lvx": m.lvx,
                  "lvy": m.lvy, "incarnation": m.incarnation, "seq": m.seq}
                 if m is not None else {})}
-        return {"modes": self.modes, "sent": self.sent, "first_t": self.first_t,
+        return {"modes": self.modes, "sent": self.sent, "began_t": self.began_t,
+                "began_wall": self.first_wall, "first_t": self.first_t,
                 "last_t": self.last_t, "stopped_t": getattr(self, "stopped_t", None),
                 "speed": self.clock.speed, "period": self.clock.period,
                 "victim": self.victim, "victim_incarnation": self.victim_incarnation,

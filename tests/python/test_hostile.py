@@ -252,9 +252,10 @@ def test_absurd_leader_copies_garbage_and_bad_control_messages_crash_nobody(tmp_
     run = attacked_run(tmp_path, "absurd", "absurd-leader,garbage,control", "--stop-t", "11",
                        "--duration", "40", t_end=14.0, early=True)
     stats = check_survived(run)
-    sent = run.report["sent"]  # (it did attack: while the robots waited for the start, too)
+    sent = run.report["sent"]  # (it did attack, from before the start: no robot had spoken)
     assert sent["absurd-leader"] > 500 and sent["garbage"] > 1000 and sent["control"] > 500, sent
-    assert run.report["first_t"] is not None and run.report["first_t"] < 1.0, run.report
+    assert run.report["began_t"] is None, (
+        f"the attack began at mission time {run.report['began_t']}, after the start: run again")
     check_pentagon(run)
     check_leader(run)
     rej = run.network["rejected"]
@@ -319,8 +320,8 @@ def test_a_dragging_peer_a_fast_peer_and_a_forged_sequence_move_no_leader(tmp_pa
 def test_a_flood_of_thousands_of_ids_neither_moves_the_robots_nor_grows_their_memory(tmp_path):
     # 5000 distinct ids (1000..5999), each a valid-looking state among the robots with the
     # robots' charge, 2000 messages per wall second from t = 2 to 12 of 14 (5 s of wall time).
-    # Without the flood a robot's RSS grows by 1-2 MB over those 10 s (its statistics); with
-    # one stream kept per sender id ever seen, by 20-27 MB.
+    # (Before the robot node, a robot's RSS grew by 1-2 MB over those 10 s without a flood and
+    # by 20-27 MB with it: one receive stream was kept per sender id ever seen.)
     run = attacked_run(tmp_path, "flood", "flood-ids", "--start-t", "2", "--stop-t", "12",
                        "--duration", "40", t_end=14.0, rss=True)
     check_survived(run)
