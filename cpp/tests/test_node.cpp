@@ -213,6 +213,22 @@ void a_joining_robot_adopts_the_median_copy_and_holds_still_until_then() {
   CHECK(said.status == wire::kActive);
   CHECK_NEAR(said.lx, 10.5 + 0.02, 1e-5);  // the median, not the mean 16.83
   CHECK_NEAR(said.lvx, 1.0, 1e-6);
+  // A peer whose stamp is old (1000 s ago, copy moving at 5: carried 5000 units) or absurd is
+  // left out of the adoption (found by fuzz_node): the median of the rest.
+  TestNode<S> j2;
+  CHECK(j2.configure(p) == kOk);
+  j2.start(self, BodyState<S>{}, true);
+  tick(j2, 1000.0);
+  auto old_stamp = msg(2, 1, 1, 0.0, 0, 2);
+  old_stamp.lx = 10.0;
+  old_stamp.lvx = 5.0;
+  CHECK(send(j2, old_stamp, 1000.0) == wire::Verdict::kAccepted);  // (its state is plausible)
+  auto ok = msg(3, 1, 1, 1000.0, 0, -2);
+  ok.lx = 12.0;
+  CHECK(send(j2, ok, 1000.0) == wire::Verdict::kAccepted);
+  said = tick(j2, 1000.02);
+  CHECK(!j2.awaiting_leader());
+  CHECK_NEAR(said.lx, 12.0, 1e-5);
   // Nobody to hear: after silent_timeout it keeps its own copy and moves.
   TestNode<S> alone;
   CHECK(alone.configure(p) == kOk);

@@ -115,7 +115,7 @@ class Node {
     std::uint64_t leader_outliers = 0;  ///< peer leader copies not averaged in (tolerance)
     std::uint64_t leader_updates = 0;   ///< ticks at which the agreement moved our copy
     std::uint64_t age_samples = 0;
-    std::array<std::uint64_t, static_cast<std::size_t>(kAgeBins)> age_hist{};
+    std::array<std::uint32_t, static_cast<std::size_t>(kAgeBins)> age_hist{};  ///< saturates
     Status flags = kOk;                 ///< OR of every tick's flags
   };
 
@@ -164,7 +164,9 @@ class Node {
     join_deadline_ = -1.0;
     seq_ = 0;
     status_ = wire::kActive;
-    stats_ = Stats();
+    stats_.ticks = stats_.leader_outliers = stats_.leader_updates = stats_.age_samples = 0;
+    stats_.age_hist.fill(0);  // in place: no 1 KiB temporary on the stack
+    stats_.flags = kOk;
     rejected_ = false;
   }
 
@@ -357,8 +359,11 @@ class Node {
   void record_age(double age) {
     const double k = std::nearbyint(age / p_.period);
     int bin = k < double(kAgeMin) ? kAgeMin : (k > double(kAgeMax) ? kAgeMax : int(k));
-    ++stats_.age_hist[static_cast<std::size_t>(bin - kAgeMin)];
-    ++stats_.age_samples;
+    std::uint32_t& c = stats_.age_hist[static_cast<std::size_t>(bin - kAgeMin)];
+    if (c != UINT32_MAX) {  // (a bin saturates after 2^32 samples: 2.7 years at 50 Hz)
+      ++c;
+      ++stats_.age_samples;
+    }
   }
 
   /// Median of v[0..n) (n >= 1), reordering v.
@@ -372,8 +377,9 @@ class Node {
   }
 
   /// Each active peer's copy, stamped at its tick t_s, against ours at that tick (agreement.hpp:
-  /// identical computations differ by exactly zero); a copy older than our history is carried
-  /// forward along its velocity and compared with ours now. Differences beyond
+  /// identical computations differ by exactly zero); a copy older than our history (but stamped
+  /// within silent_timeout) is carried forward along its velocity and compared with ours now.
+  /// Differences beyond
   /// leader_tolerance (position) are left out; our copy then moves by consensus x the
   /// component-wise median of the differences, ours counted as zero.
   void agree(double now, Status& st) {
@@ -392,6 +398,11 @@ class Node {
         for (int i = 0; i < 4; ++i) d[i] = c[i] - own[i];
       } else {
         const double a = now - s.t;
+        if (!(a <= p_.silent_timeout)) {  // stamped long ago: not a copy to compare
+          ++stats_.leader_outliers;
+          st |= kLeaderOutlier;
+          return;
+        }
         const double f[4] = {c[0] + c[2] * a, c[1] + c[3] * a, c[2], c[3]};
         for (int i = 0; i < 4; ++i) d[i] = f[i] - lead[i];
       }
@@ -423,14 +434,19 @@ class Node {
   }
 
   /// A robot that joined a running mission takes the component-wise median of the active peers'
-  /// leader copies, each carried forward along its velocity to `now`. Nothing heard: nothing.
+  /// leader copies, each carried forward along its velocity to `now`: copies stamped more than
+  /// silent_timeout ago, or carried outside the workspace, are left out (a peer's old stamp times
+  /// its copy's speed would put the copy anywhere: found by fuzz_node). Nothing heard: nothing.
   void adopt_leader(double now) {
     int n = 0;
     table_.for_each_fresh(now, [&](const typename Table::Peer& p) {
       const wire::StateMsg& s = p.state;
       if (s.status != wire::kActive || n >= MaxPeers) return;
       const double a = now - s.t;
+      if (!(a <= p_.silent_timeout)) return;  // stamped long ago: carried that far, anything
       const double f[4] = {s.lx + s.lvx * a, s.ly + s.lvy * a, s.lvx, s.lvy};
+      const PlausibilityBounds& b = p_.bounds;
+      if (!(std::fabs(f[0] - b.cx) <= b.extent && std::fabs(f[1] - b.cy) <= b.extent)) return;
       for (int i = 0; i < 4; ++i)
         diff_[static_cast<std::size_t>(i)][static_cast<std::size_t>(n)] = f[i];
       ++n;

@@ -80,7 +80,7 @@ class PeerTable {
   /// used and false returned); ids above max_id (1..65535) are kForeign; at most max_peers
   /// (1..Capacity; 0: Capacity) slots are used.
   bool reset(int self_id, double silent_timeout, int max_id = 65535, int max_peers = 0) {
-    *this = PeerTable();
+    clear();  // in place: no temporary table on the stack (a firmware task's stack is small)
     self_id_ = self_id;
     const bool ok = silent_timeout > 0.0 && silent_timeout < 1e9 && max_id >= 1 &&
                     max_id <= 65535 && max_peers >= 0 && max_peers <= Capacity;
@@ -399,6 +399,21 @@ class PeerTable {
     slots_[s] = Peer();
     slots_[s].id = id;
     return &slots_[s];
+  }
+
+  void clear() {
+    for (Peer& p : slots_) p = Peer();
+    index_.fill(0);
+    used_ = 0;
+    call_ = 0;
+    verdicts_.fill(0);
+    forgotten_.fill(0);
+    accepted_ = batches_ = bad_batches_ = relay_duplicates_ = 0;
+    batch_arrived_other_ = takeovers_ = 0;
+    for (ForgetEvent& e : forget_log_) e = ForgetEvent();
+    forget_n_ = 0;
+    forget_head_ = 0;
+    last_ = wire::Verdict::kAccepted;
   }
 
   std::array<Peer, static_cast<std::size_t>(Capacity)> slots_{};
