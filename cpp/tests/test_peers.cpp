@@ -235,6 +235,18 @@ void only_peers_behind_but_keeping_up_count_as_lagging() {
   CHECK(t.mark_dead(3, 13 * P) && t.lagging(13 * P, max_age, window) == 1);  // a dead one: no
 }
 
+void the_last_verdict_is_the_last_message_s_accepted_or_not() {
+  PeerTable<8> t(1, 1.0);
+  Buf b = enc(msg(2, 1, 1, 0.0));
+  CHECK(t.offer(b.b, sizeof b.b, 2, 0.0) == Verdict::kAccepted && t.last_verdict() == Verdict::kAccepted);
+  CHECK(t.offer(b.b, sizeof b.b, 2, 0.0) == Verdict::kReplayed && t.last_verdict() == Verdict::kReplayed);
+  b = enc(msg(2, 1, 2, 0.0));
+  CHECK(t.offer(b.b, sizeof b.b, 2, 0.0) == Verdict::kAccepted);
+  CHECK(t.last_verdict() == Verdict::kAccepted);  // not the replay before it
+  CHECK(t.accept(msg(2, 1, 2, 0.0), 0.0) == Verdict::kReplayed && t.last_verdict() == Verdict::kReplayed);
+  CHECK(t.accept(msg(3, 1, 1, 0.0), 0.0) == Verdict::kAccepted && t.last_verdict() == Verdict::kAccepted);
+}
+
 }  // namespace
 
 int main() {
@@ -248,5 +260,6 @@ int main() {
   a_relay_batch_is_taken_in_whole_without_own_records_or_second_copies();
   identical_leader_copies_disagree_by_exactly_zero();
   only_peers_behind_but_keeping_up_count_as_lagging();
+  the_last_verdict_is_the_last_message_s_accepted_or_not();
   TEST_MAIN_END();
 }

@@ -119,6 +119,7 @@ class PeerTable {
     p->last_call = call_;
     ++p->accepted;
     ++accepted_;
+    last_ = wire::Verdict::kAccepted;
     if (m.status == wire::kLeaving) {
       if (was_live && m.t > now) {  // it leaves at its time m.t, ahead of ours: wait for it
         p->state.status = was_status;
@@ -289,6 +290,7 @@ class PeerTable {
     last_ = v;
     return v;
   }
+  /// The verdict of the last message offered or accepted (kAccepted included).
   wire::Verdict last_verdict() const { return last_; }
 
  private:
