@@ -32,6 +32,9 @@ option(RINGLEADER_EMBEDDED
        "Embedded profile: build the C library with the profile (no exceptions, no RTTI) and test it"
        OFF)
 option(RINGLEADER_FIRMWARE "Build the Cortex-M4F example (examples/firmware; cross toolchain)" OFF)
+option(RINGLEADER_FUZZ
+       "Build the libFuzzer harnesses of the receive path and their ctest (clang; docs/fuzzing.md)"
+       OFF)
 set(RINGLEADER_MAX_NEIGHBOURS 16 CACHE STRING "Embedded profile / C API: neighbours one robot holds")
 set(RINGLEADER_MAX_OBSTACLES 4 CACHE STRING "Embedded profile / C API: obstacles one robot handles")
 set(RINGLEADER_SANITIZE "" CACHE STRING "Sanitizers for the host tests, e.g. address,undefined")
@@ -124,6 +127,12 @@ endif()
 
 if(RINGLEADER_FIRMWARE)
   add_subdirectory(examples/firmware)
+endif()
+
+# libFuzzer + ASan + UBSan on the receive path (cpp/tests/fuzz/, the `fuzz` preset).
+if(RINGLEADER_FUZZ)
+  enable_testing()
+  add_subdirectory(cpp/tests/fuzz)
 endif()
 
 if(RINGLEADER_PYTHON)

@@ -1,0 +1,239 @@
+// Fuzz target: one robot's peer table, cpp/include/ringleader/peers.hpp (docs/fuzzing.md).
+//
+// The input is a script (fuzz_check.hpp's Script; tests/fuzz/make_corpus.py writes seeds):
+//   header: self id u8 (mod 9), silent timeout u8 (0.1 s x (b + 1))
+//   then ops, opcode u8 mod 12:
+//     0 offer          a message (read_msg) on key u8 (< 128: its own id; else b mod 10 - 1)
+//     1 offer raw      key u8 as above, n u8, then n payload bytes
+//     2 batch          count u8 (mod 8), corrupt u8 (1: drop the last byte, 2: bad magic),
+//                      then count x (sender u8 mod 10, message)
+//     3 batch raw      n u16, then n bytes
+//     4 begin_ingest   5 mark_dead id u8    6 mark_alive id u8    7 forget id u8
+//     8 expire         max_out u8 (mod 6)
+//     9 advance        the receiver's clock by 0.05 s x u8
+//    10 lagging        max_age u8 (0.05 s x), window u8 (0.1 s x)
+//    11 reset          self id u8, silent timeout u8 (as the header)
+// Ids are small (0..8, 0 invalid) on a 4-slot table so that the table fills, evicts and refuses.
+// After every op: live_count() <= capacity; for_each_fresh() yields finite, in-range states of
+// live peers in increasing id order, never the receiver's own; for_each_known_ever() is sorted;
+// each offer is counted exactly once; an accepted message is newer than the slot's watermark and
+// a replayed one is not; expire() forgets exactly what it reports and leaves every live peer fresh.
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "fuzz_check.hpp"
+#include "ringleader/peers.hpp"
+#include "ringleader/wire.hpp"
+
+// -DRL_FUZZ_TRACE: print each op and verdict to stderr (to read what a saved input does).
+#ifdef RL_FUZZ_TRACE
+#define TRACE(...) std::fprintf(stderr, __VA_ARGS__)
+#else
+#define TRACE(...) ((void)0)
+#endif
+
+namespace {
+
+namespace wire = ringleader::wire;
+using wire::StateMsg;
+using wire::Verdict;
+constexpr int kCap = 4;
+using Table = ringleader::PeerTable<kCap>;
+
+std::uint64_t total_verdicts(const Table& t) {
+  std::uint64_t n = t.accepted();
+  for (int v = 1; v < static_cast<int>(Verdict::kCount); ++v)
+    n += t.verdicts(static_cast<Verdict>(v));
+  return n;
+}
+
+bool newer(std::uint32_t inc, std::uint32_t seq, const StateMsg& old) {
+  return inc > old.incarnation || (inc == old.incarnation && seq > old.seq);
+}
+
+int fresh_count(const Table& t, double now) {
+  int n = 0, last = -1;
+  const int got = t.for_each_fresh(now, [&](const Table::Peer& p) {
+    FUZZ_CHECK(p.live && p.has_state);
+    FUZZ_CHECK(static_cast<int>(p.id) > last);  // id order, no duplicates
+    last = p.id;
+    FUZZ_CHECK(p.id != 0 && p.id != t.self_id());
+    FUZZ_CHECK(p.state.id == p.id);
+    FUZZ_CHECK(rl_fuzz::plausible(p.state));
+    FUZZ_CHECK(t.peer(p.id) == &p);
+    ++n;
+  });
+  FUZZ_CHECK(got == n);
+  return n;
+}
+
+void check_invariants(const Table& t, double now) {
+  const int live = t.live_count();
+  FUZZ_CHECK(live >= 0 && live <= kCap);
+  FUZZ_CHECK(fresh_count(t, now) <= live);
+  int last = -1, known = 0;
+  t.for_each_known_ever([&](const Table::Peer& p) {
+    FUZZ_CHECK(static_cast<int>(p.id) > last);
+    last = p.id;
+    FUZZ_CHECK(!p.live || p.has_state);
+    ++known;
+  });
+  FUZZ_CHECK(known <= kCap);
+}
+
+int key_from(std::uint8_t k, int id) { return k < 128 ? id : k % 10 - 1; }
+
+double timeout_from(std::uint8_t b) { return 0.1 * (b + 1); }
+
+// Offer one payload and check the verdict against the slot's watermark before it.
+void offer(Table& t, const unsigned char* p, std::size_t n, int key, double now) {
+  StateMsg m;
+  const Verdict dv = wire::decode(p, n, key, m);
+  const Table::Peer* before = dv == Verdict::kAccepted ? t.peer(m.id) : nullptr;
+  const bool had = before != nullptr && before->has_state;
+  const StateMsg old = had ? before->state : StateMsg();
+  const std::uint64_t counted = total_verdicts(t);
+  const Verdict v = t.offer(p, n, key, now);
+  TRACE("t=%.2f offer n=%zu key=%d id=%d inc=%u seq=%u: %s\n", now, n, key,
+        dv == Verdict::kAccepted ? m.id : -1, m.incarnation, m.seq, wire::reject_name(v));
+  FUZZ_CHECK(total_verdicts(t) == counted + 1);  // counted once
+  FUZZ_CHECK(t.last_verdict() == v);
+  if (dv != Verdict::kAccepted) {
+    FUZZ_CHECK(v == dv);  // the decoder's verdict, unchanged
+    return;
+  }
+  FUZZ_CHECK(v != Verdict::kTruncated && v != Verdict::kOversized && v != Verdict::kMalformed &&
+             v != Verdict::kNonfinite && v != Verdict::kSpoofed);
+  if (v == Verdict::kSelf) FUZZ_CHECK(m.id == t.self_id());
+  if (had && v == Verdict::kAccepted) FUZZ_CHECK(newer(m.incarnation, m.seq, old));
+  if (had && v == Verdict::kReplayed) FUZZ_CHECK(!newer(m.incarnation, m.seq, old));
+  if (v == Verdict::kAccepted) {
+    const Table::Peer* p2 = t.peer(m.id);
+    FUZZ_CHECK(p2 != nullptr && p2->has_state && p2->received == now);
+    FUZZ_CHECK(p2->state.seq == m.seq && p2->state.incarnation == m.incarnation);
+    if (m.status != wire::kLeaving) FUZZ_CHECK(p2->live);
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  rl_fuzz::Script s(data, size);
+  Table t;
+  {
+    const int self = s.u8() % 9;
+    t.reset(self, timeout_from(s.u8()));
+  }
+  double now = 0.0;
+  unsigned char buf[wire::kBatchHeader + 8 * wire::kBatchRecord + 256];
+  for (int step = 0; step < 4096 && !s.done(); ++step) {
+    switch (s.u8() % 12) {
+      case 0: {
+        const StateMsg m = rl_fuzz::read_msg(s, now);
+        const int key = key_from(s.u8(), m.id);
+        wire::encode(m, buf);
+        offer(t, buf, wire::kStateSize, key, now);
+        break;
+      }
+      case 1: {
+        const int key = key_from(s.u8(), -1);
+        const std::size_t n = s.bytes(buf, s.u8());
+        offer(t, buf, n, key, now);
+        break;
+      }
+      case 2: {
+        const int count = s.u8() % 8;
+        const int corrupt = s.u8() % 3;
+        buf[0] = 'R';
+        buf[1] = 'B';
+        buf[2] = 1;
+        buf[3] = 0;
+        wire::detail::put16(buf + 4, static_cast<std::uint16_t>(count));
+        std::size_t n = wire::kBatchHeader;
+        for (int i = 0; i < count; ++i) {
+          wire::detail::put16(buf + n, static_cast<std::uint16_t>(s.u8() % 10));
+          wire::encode(rl_fuzz::read_msg(s, now), buf + n + 2);
+          n += wire::kBatchRecord;
+        }
+        if (corrupt == 1) --n;
+        if (corrupt == 2) buf[0] = 'X';
+        const std::uint64_t counted = total_verdicts(t), bad = t.bad_batches();
+        const int got = t.ingest_batch(buf, n, now);
+        TRACE("t=%.2f batch of %d (corrupt %d): %d, accepted %llu\n", now, count, corrupt, got,
+              static_cast<unsigned long long>(t.accepted()));
+        FUZZ_CHECK(got == (corrupt ? -1 : count));
+        FUZZ_CHECK(t.bad_batches() == bad + (got < 0 ? 1 : 0));
+        FUZZ_CHECK(total_verdicts(t) >= counted &&
+                   total_verdicts(t) <= counted + static_cast<std::uint64_t>(count));
+        break;
+      }
+      case 3: {
+        const std::size_t want = s.u16() % sizeof buf;
+        const std::size_t n = s.bytes(buf, want);
+        const std::uint64_t counted = total_verdicts(t);
+        const int got = t.ingest_batch(buf, n, now);
+        TRACE("t=%.2f raw batch n=%zu: %d, accepted %llu\n", now, n, got,
+              static_cast<unsigned long long>(t.accepted()));
+        FUZZ_CHECK(got == wire::batch_count(buf, n));
+        FUZZ_CHECK(total_verdicts(t) <= counted + static_cast<std::uint64_t>(got < 0 ? 0 : got));
+        break;
+      }
+      case 4:
+        t.begin_ingest();
+        break;
+      case 5: {
+        const int id = s.u8() % 9;
+        const bool was = t.mark_dead(id, now);
+        if (was) FUZZ_CHECK(!t.peer(id)->live);
+        break;
+      }
+      case 6:
+        t.mark_alive(s.u8() % 9);
+        break;
+      case 7: {
+        const int id = s.u8() % 9;
+        const Table::Peer* p = t.peer(id);
+        const bool was = p != nullptr && p->live;
+        FUZZ_CHECK(t.forget(id) == was);
+        FUZZ_CHECK(p == nullptr || !p->live);
+        break;
+      }
+      case 8: {
+        const int max_out = s.u8() % 6;
+        int out[kCap + 1];
+        for (int& o : out) o = -7;
+        const int live = t.live_count();
+        const int n = t.expire(now, out, max_out);
+        FUZZ_CHECK(n >= 0 && n <= live);
+        const int written = n < max_out ? n : max_out;
+        for (int i = 0; i < written; ++i) {
+          FUZZ_CHECK(i == 0 || out[i] > out[i - 1]);
+          const Table::Peer* p = t.peer(out[i]);
+          FUZZ_CHECK(p != nullptr && !p->live);
+        }
+        for (int i = written; i <= kCap; ++i) FUZZ_CHECK(out[i] == -7);  // no write past max_out
+        FUZZ_CHECK(fresh_count(t, now) == t.live_count());  // what is left is fresh
+        break;
+      }
+      case 9:
+        now += 0.05 * s.u8();
+        break;
+      case 10: {
+        const double max_age = 0.05 * s.u8(), window = 0.1 * s.u8();
+        const int lag = t.lagging(now, max_age, window);
+        FUZZ_CHECK(lag >= 0 && lag <= fresh_count(t, now));
+        break;
+      }
+      default: {
+        const int self = s.u8() % 9;
+        t.reset(self, timeout_from(s.u8()));
+        FUZZ_CHECK(t.live_count() == 0 && total_verdicts(t) == 0);
+        break;
+      }
+    }
+    check_invariants(t, now);
+    TRACE("  live %d fresh %d\n", t.live_count(), fresh_count(t, now));
+  }
+  return 0;
+}
