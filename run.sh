@@ -2,7 +2,8 @@
 # ringleader: set up and run, from a fresh checkout, with nothing installed by hand first.
 #
 #   ./run.sh demo   set up, then run the main job (ringleader demo)
-#   ./run.sh test   set up, then run every test: the C++ core's ctest and the Python pytest suite
+#   ./run.sh test   set up, then run every test: the C++ core's ctest (host, embedded, firmware and
+#                   fuzz presets) and the Python pytest suite
 #
 # Set-up (idempotent): Eigen 3.4 from Debian's libeigen3-dev (apt-get, as root or through sudo),
 # a virtual environment in .venv with the package installed from this checkout (pip install .),
@@ -69,6 +70,12 @@ case "$cmd" in
       DEBIAN_FRONTEND=noninteractive $FW_SUDO apt-get install -y -qq --no-install-recommends \
         "${fw_missing[@]}" >/dev/null
     fi
+    # The fuzz preset's clang and its libFuzzer runtime (docs/fuzzing.md). clang only recommends
+    # the runtime (libclang-rt-<major>-dev), so an install without recommends lacks it.
+    need_apt clang
+    FUZZ_RT="$(clang --print-runtime-dir)/libclang_rt.fuzzer-$(uname -m).a"
+    [ -f "$FUZZ_RT" ] || need_apt "libclang-rt-$(clang -dumpversion | cut -d. -f1)-dev"
+    [ -f "$FUZZ_RT" ] || { log "no libFuzzer runtime at $FUZZ_RT after installing it"; exit 1; }
     NINJA=(-G Ninja -DCMAKE_MAKE_PROGRAM="$VENV/bin/ninja")
     log "C++ core: configure, build, ctest"
     "$VENV/bin/cmake" -S . -B build/ctest "${NINJA[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -82,6 +89,10 @@ case "$cmd" in
     "$VENV/bin/cmake" --preset firmware "${NINJA[@]}" >/dev/null
     "$VENV/bin/cmake" --build --preset firmware
     "$VENV/bin/ctest" --preset firmware
+    log "fuzzing the receive path (libFuzzer, ASan + UBSan, 20 s a target): cmake --preset fuzz"
+    "$VENV/bin/cmake" --preset fuzz "${NINJA[@]}" >/dev/null
+    "$VENV/bin/cmake" --build --preset fuzz
+    "$VENV/bin/ctest" --preset fuzz
     log "Python: pytest"
     exec "$VENV/bin/python" -m pytest
     ;;
