@@ -129,7 +129,8 @@ def forget(id: int) -> bytes:
     return bytes([7, id])
 
 
-def expire(max_out: int = 5) -> bytes:
+def expire(max_out: int = 4) -> bytes:
+    """Op 8: at most max_out ids written (5: no output array)."""
     return bytes([8, max_out])
 
 
@@ -147,7 +148,7 @@ def reset(self_id: int, timeout: int = 9) -> bytes:
 
 
 def header(self_id: int = 1, timeout: int = 9) -> bytes:
-    """Receiver id and silent timeout (0.1 s x (timeout + 1): 9 is 1 s)."""
+    """Receiver id and silent timeout (0.1 s x (timeout + 1): 9 is 1 s; 255: -1 s, invalid)."""
     return bytes([self_id, timeout])
 
 
@@ -159,7 +160,8 @@ def peers_seeds() -> dict[str, bytes]:
                       + expire() + offer(msg(1)))
     s["capacity.bin"] = (header() + b"".join(offer(msg(i)) for i in range(2, 9)) + advance(30)
                          + expire(2) + offer(msg(8, seq=2)) + offer(msg(7, seq=2))
-                         + offer(msg(6, seq=2)) + offer(msg(5, seq=2)) + offer(msg(4, seq=2)))
+                         + offer(msg(6, seq=2)) + offer(msg(5, seq=2)) + offer(msg(4, seq=2))
+                         + advance(25) + expire(5) + reset(2, 255) + offer(msg(3)))
     s["restart_dead.bin"] = (header(5) + offer(msg(3, 1, 1)) + advance(2) + dead(3)
                              + offer(msg(3, 1, 2, dt=-1)) + offer(msg(3, 1, 3, dt=3))
                              + dead(3) + alive(3) + offer(msg(3, 2, 1)) + offer(msg(3, 1, 9))

@@ -1,7 +1,7 @@
 // Fuzz target: one robot's peer table, cpp/include/ringleader/peers.hpp (docs/fuzzing.md).
 //
 // The input is a script (fuzz_check.hpp's Script; tests/fuzz/make_corpus.py writes seeds):
-//   header: self id u8 (mod 9), silent timeout u8 (0.1 s x (b + 1))
+//   header: self id u8 (mod 9), silent timeout u8 (0.1 s x (b + 1); 255: -1 s, invalid)
 //   then ops, opcode u8 mod 12:
 //     0 offer          a message (read_msg) on key u8 (< 128: its own id; else b mod 10 - 1)
 //     1 offer raw      key u8 as above, n u8, then n payload bytes
@@ -9,7 +9,7 @@
 //                      then count x (sender u8 mod 10, message)
 //     3 batch raw      n u16, then n bytes
 //     4 begin_ingest   5 mark_dead id u8    6 mark_alive id u8    7 forget id u8
-//     8 expire         max_out u8 (mod 6)
+//     8 expire         max_out u8 (mod 6; 5: no output array)
 //     9 advance        the receiver's clock by 0.05 s x u8
 //    10 lagging        max_age u8 (0.05 s x), window u8 (0.1 s x)
 //    11 reset          self id u8, silent timeout u8 (as the header)
@@ -36,6 +36,7 @@
 namespace {
 
 namespace wire = ringleader::wire;
+using rl_fuzz::Script;
 using wire::StateMsg;
 using wire::Verdict;
 constexpr int kCap = 4;
@@ -84,7 +85,16 @@ void check_invariants(const Table& t, double now) {
 
 int key_from(std::uint8_t k, int id) { return k < 128 ? id : k % 10 - 1; }
 
-double timeout_from(std::uint8_t b) { return 0.1 * (b + 1); }
+double timeout_from(std::uint8_t b) { return b == 255 ? -1.0 : 0.1 * (b + 1); }
+
+// reset() with a script's self id and timeout byte: an invalid timeout is refused, 1 s used.
+void reset(Table& t, Script& s) {
+  const int self = s.u8() % 9;
+  const double timeout = timeout_from(s.u8());
+  FUZZ_CHECK(t.reset(self, timeout) == (timeout > 0.0));
+  FUZZ_CHECK(t.self_id() == self && t.silent_timeout() == (timeout > 0.0 ? timeout : 1.0));
+  FUZZ_CHECK(t.live_count() == 0 && total_verdicts(t) == 0);
+}
 
 // Offer one payload and check the verdict against the slot's watermark before it.
 void offer(Table& t, const unsigned char* p, std::size_t n, int key, double now) {
@@ -121,10 +131,7 @@ void offer(Table& t, const unsigned char* p, std::size_t n, int key, double now)
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   rl_fuzz::Script s(data, size);
   Table t;
-  {
-    const int self = s.u8() % 9;
-    t.reset(self, timeout_from(s.u8()));
-  }
+  reset(t, s);
   double now = 0.0;
   unsigned char buf[wire::kBatchHeader + 8 * wire::kBatchRecord + 256];
   for (int step = 0; step < 4096 && !s.done(); ++step) {
@@ -204,9 +211,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         int out[kCap + 1];
         for (int& o : out) o = -7;
         const int live = t.live_count();
-        const int n = t.expire(now, out, max_out);
+        const int n = t.expire(now, max_out == 5 ? nullptr : out, max_out);
         FUZZ_CHECK(n >= 0 && n <= live);
-        const int written = n < max_out ? n : max_out;
+        const int written = max_out == 5 ? 0 : (n < max_out ? n : max_out);
         for (int i = 0; i < written; ++i) {
           FUZZ_CHECK(i == 0 || out[i] > out[i - 1]);
           const Table::Peer* p = t.peer(out[i]);
@@ -225,12 +232,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         FUZZ_CHECK(lag >= 0 && lag <= fresh_count(t, now));
         break;
       }
-      default: {
-        const int self = s.u8() % 9;
-        t.reset(self, timeout_from(s.u8()));
-        FUZZ_CHECK(t.live_count() == 0 && total_verdicts(t) == 0);
+      default:
+        reset(t, s);
         break;
-      }
     }
     check_invariants(t, now);
     TRACE("  live %d fresh %d\n", t.live_count(), fresh_count(t, now));

@@ -79,6 +79,12 @@ void check_message(const unsigned char* p, std::size_t n, int key_id) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) {  // no payload at all (a null pointer): refused, nothing read
+    StateMsg m = sentinel();
+    FUZZ_CHECK(wire::decode(nullptr, wire::kStateSize, -1, m) == Verdict::kMalformed);
+    FUZZ_CHECK(is_sentinel(m));
+    FUZZ_CHECK(wire::batch_count(nullptr, wire::kBatchHeader) == -1);
+  }
   // As a direct message, with no key check; and its first 112 bytes, so that batch-sized
   // inputs exercise the message checks too.
   check_message(data, size, -1);
