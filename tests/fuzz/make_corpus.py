@@ -143,13 +143,14 @@ def lagging(max_age: int = 2, window: int = 20) -> bytes:
     return bytes([10, max_age, window])
 
 
-def reset(self_id: int, timeout: int = 9) -> bytes:
-    return bytes([11, self_id, timeout])
+def reset(self_id: int, timeout: int = 9, max_id: int = 0) -> bytes:
+    return bytes([11, self_id, timeout, max_id])
 
 
-def header(self_id: int = 1, timeout: int = 9) -> bytes:
-    """Receiver id and silent timeout (0.1 s x (timeout + 1): 9 is 1 s; 255: -1 s, invalid)."""
-    return bytes([self_id, timeout])
+def header(self_id: int = 1, timeout: int = 9, max_id: int = 0) -> bytes:
+    """Receiver id, silent timeout (0.1 s x (timeout + 1): 9 is 1 s; 255: -1 s, invalid) and
+    largest mission id (0: 65535; 255: 0, invalid; else max_id mod 9 + 1)."""
+    return bytes([self_id, timeout, max_id])
 
 
 def peers_seeds() -> dict[str, bytes]:
@@ -184,6 +185,9 @@ def peers_seeds() -> dict[str, bytes]:
                           + offer(msg(3, raw=(6, -INF))) + offer(msg(3, raw=(10, 1e308)))
                           + offer(msg(3, seq=2, raw=(0, 1e300))) + offer(msg(4, raw=(5, -0.0)))
                           + lagging(0, 255) + expire())
+    s["foreign.bin"] = (header(1, 9, 4) + offer(msg(6)) + offer(msg(5)) + BEGIN
+                        + batch([(7, msg(7)), (5, msg(5, seq=2)), (8, msg(3))]) + advance(30)
+                        + offer(msg(5, seq=3)) + reset(1, 9, 255) + offer(msg(8)))
     codec_batch = codec.encode_batch([(2, state(2, 1, 5, 0.0)), (3, state(3, 1, 5, 0.0)),
                                       (1, state(1, 1, 5, 0.0)), (4, state(5, 1, 5, 0.0))])
     s["codec_bytes.bin"] = (header(1) + offer_raw(state(2, 1, 1, 0.0), key=2)

@@ -1,7 +1,8 @@
 // Fuzz target: one robot's peer table, cpp/include/ringleader/peers.hpp (docs/fuzzing.md).
 //
 // The input is a script (fuzz_check.hpp's Script; tests/fuzz/make_corpus.py writes seeds):
-//   header: self id u8 (mod 9), silent timeout u8 (0.1 s x (b + 1); 255: -1 s, invalid)
+//   header: self id u8 (mod 9), silent timeout u8 (0.1 s x (b + 1); 255: -1 s, invalid),
+//           max id u8 (0: 65535; 255: 0, invalid; else b mod 9 + 1)
 //   then ops, opcode u8 mod 12:
 //     0 offer          a message (read_msg) on key u8 (< 128: its own id; else b mod 10 - 1)
 //     1 offer raw      key u8 as above, n u8, then n payload bytes
@@ -12,12 +13,14 @@
 //     8 expire         max_out u8 (mod 6; 5: no output array)
 //     9 advance        the receiver's clock by 0.05 s x u8
 //    10 lagging        max_age u8 (0.05 s x), window u8 (0.1 s x)
-//    11 reset          self id u8, silent timeout u8 (as the header)
+//    11 reset          self id u8, silent timeout u8, max id u8 (as the header)
 // Ids are small (0..8, 0 invalid) on a 4-slot table so that the table fills, evicts and refuses.
 // After every op: live_count() <= capacity; for_each_fresh() yields finite, in-range states of
 // live peers in increasing id order, never the receiver's own; for_each_known_ever() is sorted;
-// each offer is counted exactly once; an accepted message is newer than the slot's watermark and
-// a replayed one is not; expire() forgets exactly what it reports and leaves every live peer fresh.
+// each offer is counted exactly once; an accepted message is newer than the slot's watermark or
+// a takeover of a stream silent for more than silent_timeout by a recent message (counted), a
+// replayed one is neither; ids above max_id are kForeign and never take a slot; expire() forgets
+// exactly what it reports and leaves every live peer fresh; each forgetting is logged once.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -81,19 +84,33 @@ void check_invariants(const Table& t, double now) {
     ++known;
   });
   FUZZ_CHECK(known <= kCap);
+  t.for_each_known_ever([&](const Table::Peer& p) { FUZZ_CHECK(p.id <= t.max_id()); });
+  // The forgettings log: the newest kept ones are in order of time, within the clock so far.
+  const std::uint64_t events = t.forget_events();
+  const int kept = events < static_cast<std::uint64_t>(Table::kForgetLog)
+                       ? static_cast<int>(events) : Table::kForgetLog;
+  for (int i = 0; i < kept; ++i) {
+    const ringleader::ForgetEvent& e = t.forget_event(i);
+    FUZZ_CHECK(e.t <= now && e.id != 0 && e.why < ringleader::Forgotten::kCount);
+    FUZZ_CHECK(i == 0 || t.forget_event(i - 1).t <= e.t);
+  }
 }
 
 int key_from(std::uint8_t k, int id) { return k < 128 ? id : k % 10 - 1; }
 
 double timeout_from(std::uint8_t b) { return b == 255 ? -1.0 : 0.1 * (b + 1); }
+int max_id_from(std::uint8_t b) { return b == 0 ? 65535 : (b == 255 ? 0 : b % 9 + 1); }
 
-// reset() with a script's self id and timeout byte: an invalid timeout is refused, 1 s used.
+// reset() with a script's self id, timeout and max id bytes: an invalid timeout or max id is
+// refused (1 s, 65535 used).
 void reset(Table& t, Script& s) {
   const int self = s.u8() % 9;
   const double timeout = timeout_from(s.u8());
-  FUZZ_CHECK(t.reset(self, timeout) == (timeout > 0.0));
+  const int max_id = max_id_from(s.u8());
+  FUZZ_CHECK(t.reset(self, timeout, max_id) == (timeout > 0.0 && max_id >= 1));
   FUZZ_CHECK(t.self_id() == self && t.silent_timeout() == (timeout > 0.0 ? timeout : 1.0));
-  FUZZ_CHECK(t.live_count() == 0 && total_verdicts(t) == 0);
+  FUZZ_CHECK(t.max_id() == (max_id >= 1 ? max_id : 65535));
+  FUZZ_CHECK(t.live_count() == 0 && total_verdicts(t) == 0 && t.forget_events() == 0);
 }
 
 // Offer one payload and check the verdict against the slot's watermark before it.
@@ -103,7 +120,8 @@ void offer(Table& t, const unsigned char* p, std::size_t n, int key, double now)
   const Table::Peer* before = dv == Verdict::kAccepted ? t.peer(m.id) : nullptr;
   const bool had = before != nullptr && before->has_state;
   const StateMsg old = had ? before->state : StateMsg();
-  const std::uint64_t counted = total_verdicts(t);
+  const double old_received = had ? before->received : 0.0;
+  const std::uint64_t counted = total_verdicts(t), takeovers = t.takeovers();
   const Verdict v = t.offer(p, n, key, now);
   TRACE("t=%.2f offer n=%zu key=%d id=%d inc=%u seq=%u: %s\n", now, n, key,
         dv == Verdict::kAccepted ? m.id : -1, m.incarnation, m.seq, wire::reject_name(v));
@@ -116,8 +134,16 @@ void offer(Table& t, const unsigned char* p, std::size_t n, int key, double now)
   FUZZ_CHECK(v != Verdict::kTruncated && v != Verdict::kOversized && v != Verdict::kMalformed &&
              v != Verdict::kNonfinite && v != Verdict::kSpoofed);
   if (v == Verdict::kSelf) FUZZ_CHECK(m.id == t.self_id());
-  if (had && v == Verdict::kAccepted) FUZZ_CHECK(newer(m.incarnation, m.seq, old));
-  if (had && v == Verdict::kReplayed) FUZZ_CHECK(!newer(m.incarnation, m.seq, old));
+  FUZZ_CHECK((v == Verdict::kForeign) == (m.id > t.max_id()));
+  if (v == Verdict::kForeign) FUZZ_CHECK(t.peer(m.id) == nullptr);
+  // The stream it would replace fell silent and this message is recent: a takeover.
+  const bool silent = now - old_received > t.silent_timeout() && m.t >= now - t.silent_timeout();
+  const bool took_over = t.takeovers() == takeovers + 1;
+  FUZZ_CHECK(took_over || t.takeovers() == takeovers);
+  if (had && v == Verdict::kAccepted)
+    FUZZ_CHECK(newer(m.incarnation, m.seq, old) ? !took_over : (took_over && silent));
+  if (had && v == Verdict::kReplayed) FUZZ_CHECK(!newer(m.incarnation, m.seq, old) && !silent);
+  if (v != Verdict::kAccepted) FUZZ_CHECK(!took_over);
   if (v == Verdict::kAccepted) {
     const Table::Peer* p2 = t.peer(m.id);
     FUZZ_CHECK(p2 != nullptr && p2->has_state && p2->received == now);
@@ -191,8 +217,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         break;
       case 5: {
         const int id = s.u8() % 9;
+        const std::uint64_t events = t.forget_events();
         const bool was = t.mark_dead(id, now);
         if (was) FUZZ_CHECK(!t.peer(id)->live);
+        FUZZ_CHECK(t.forget_events() == events + (was ? 1 : 0));
         break;
       }
       case 6:
@@ -202,8 +230,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const int id = s.u8() % 9;
         const Table::Peer* p = t.peer(id);
         const bool was = p != nullptr && p->live;
-        FUZZ_CHECK(t.forget(id) == was);
+        const std::uint64_t events = t.forget_events();
+        FUZZ_CHECK(t.forget(id, ringleader::Forgotten::kLiveliness, now) == was);
         FUZZ_CHECK(p == nullptr || !p->live);
+        FUZZ_CHECK(t.forget_events() == events + (was ? 1 : 0));
+        if (was) {
+          const int last = static_cast<int>(
+              (t.forget_events() < Table::kForgetLog ? t.forget_events() : Table::kForgetLog) - 1);
+          FUZZ_CHECK(t.forget_event(last).id == id && t.forget_event(last).t == now);
+        }
         break;
       }
       case 8: {
@@ -211,8 +246,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         int out[kCap + 1];
         for (int& o : out) o = -7;
         const int live = t.live_count();
+        const std::uint64_t events = t.forget_events();
         const int n = t.expire(now, max_out == 5 ? nullptr : out, max_out);
         FUZZ_CHECK(n >= 0 && n <= live);
+        // n silent ones, and those whose announced leaving time came
+        FUZZ_CHECK(t.forget_events() == events + static_cast<std::uint64_t>(live - t.live_count()));
+        FUZZ_CHECK(live - t.live_count() >= n);
         const int written = max_out == 5 ? 0 : (n < max_out ? n : max_out);
         for (int i = 0; i < written; ++i) {
           FUZZ_CHECK(i == 0 || out[i] > out[i - 1]);
