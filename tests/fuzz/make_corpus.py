@@ -4,8 +4,8 @@
 
 The state messages and batches are made by the Python codec (ringleader.transport.codec), so the
 seeds are the bytes a Python robot sends; the near misses are one field or one byte off. The
-peers target reads a script of operations; the layout here is the one documented at the top of
-cpp/tests/fuzz/fuzz_peers.cpp (and fuzz_check.hpp's read_msg). Deterministic: the same files
+peers and node targets read a script of operations; the layouts here are the ones documented at
+the top of cpp/tests/fuzz/fuzz_peers.cpp and fuzz_node.cpp (and fuzz_check.hpp's read_msg). Deterministic: the same files
 every run. Needs Python 3 only (the codec is pure Python; the compiled module is not imported).
 """
 
@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT / "python"))
 
 from ringleader.transport import codec  # noqa: E402
 
-__all__ = ["wire_seeds", "peers_seeds", "main"]
+__all__ = ["wire_seeds", "peers_seeds", "node_seeds", "main"]
 
 INF = math.inf
 NAN = math.nan
@@ -80,10 +80,12 @@ def i8(v: int) -> int:
 
 
 def msg(id: int, inc: int = 1, seq: int = 1, status: int = 0, dt: int = 0, x: int = 4, y: int = -8,
-        q: int = 100, rmin: int = 255, raw: tuple[int, float] | None = None) -> bytes:
-    """read_msg()'s 16 (+8) bytes: stamp now + 0.1 s x dt, x and y in quarters, q in tenths,
-    rmin in tenths (255: +inf), raw = (field index in wire order, value) for any float."""
-    b = bytes([id, inc, seq, status, i8(dt), i8(x), i8(y), 2, 0, 2, 0, 0, 0, q, rmin])
+        q: int = 100, rmin: int = 255, raw: tuple[int, float] | None = None, vx: int = 2,
+        lx: int = 2, lvx: int = 0) -> bytes:
+    """read_msg()'s 16 (+8) bytes: stamp now + 0.1 s x dt, x, y, vx, lx, lvx in quarters, q in
+    tenths, rmin in tenths (255: +inf), raw = (field index in wire order, value) for any float."""
+    b = bytes([id, inc, seq, status, i8(dt), i8(x), i8(y), i8(vx), 0, i8(lx), 0, i8(lvx), 0, q,
+               rmin])
     if raw is None:
         return b + bytes([15])
     return b + bytes([raw[0]]) + struct.pack("<d", raw[1])
@@ -200,7 +202,122 @@ def peers_seeds() -> dict[str, bytes]:
     return s
 
 
-TARGETS = {"wire": wire_seeds, "peers": peers_seeds}
+# -- the node target's script (fuzz_node.cpp) -----------------------------------------------------
+
+HAS_LEADER, JOINING, FIXED, TIGHT, OUTSIDE2, FLOAT, MAX_ID8, OWN_FORCE = (1 << i for i in range(8))
+
+
+def node_header(id: int = 1, flags: int = HAS_LEADER, max_force: int = 19, consensus: int = 128,
+                kp: int = 0, fx: int = 0, fy: int = 0, period: int = 1, x: int = 8, y: int = 0,
+                obstacles: tuple = ()) -> bytes:
+    """fuzz_node's header: id mod 8 + 1 (so id - 1 here), flags, max_force 0.25 x (b + 1)
+    (19: 5), consensus b / 255, leader kp 0.1 x b, leader force 0.05 x (fx, fy), period
+    0.01 s x (b + 1), start 0.25 x (x, y), obstacles ((cx, cy, hx, hy), ...)."""
+    b = bytes([id - 1, flags, max_force, consensus, kp, i8(fx), i8(fy), period, i8(x), i8(y),
+               len(obstacles)])
+    for cx, cy, hx, hy in obstacles:
+        b += bytes([i8(cx), i8(cy), hx, hy])
+    return b
+
+
+def n_offer(m: bytes, key: int | None = None) -> bytes:
+    return bytes([0]) + m + bytes([0 if key is None else key_byte(key)])
+
+
+def n_offer_raw(payload: bytes, key: int = -1) -> bytes:
+    return bytes([1, key_byte(key), len(payload)]) + payload
+
+
+def n_batch(records: list[tuple[int, bytes]]) -> bytes:
+    out = bytes([2, len(records)])
+    for sender, m in records:
+        out += bytes([sender]) + m
+    return out
+
+
+def n_batch_raw(payload: bytes) -> bytes:
+    return bytes([3]) + struct.pack("<H", len(payload)) + payload
+
+
+N_BEGIN = bytes([4])
+
+
+def presence(id: int, alive: bool) -> bytes:
+    return bytes([5, id, int(alive)])
+
+
+def n_advance(hundredths: int) -> bytes:
+    return bytes([6, hundredths])
+
+
+def tick(periods: int = 1, advance: bool = True, wall: float = 1.7e9) -> bytes:
+    """Op 7: the clock moves on by periods x period, then one tick (integrating if advance)."""
+    return bytes([7, periods, int(advance)]) + struct.pack("<d", wall)
+
+
+FROZEN, UNFROZEN, LEAVE, STAND_STILL = (bytes([8, c]) for c in range(4))
+N_RESET = bytes([9])
+
+
+def ring(ids: tuple[int, ...], ticks: int, seq0: int = 1, **kw) -> bytes:
+    """Each peer says its state (stamped now), then the node ticks; `ticks` times."""
+    out = b""
+    for k in range(ticks):
+        for j, i in enumerate(ids):
+            out += n_offer(msg(i, seq=seq0 + k, x=[8, -8, 0, 0][j % 4], y=[0, 0, 8, -8][j % 4],
+                               **kw))
+        out += tick()
+    return out
+
+
+def node_seeds() -> dict[str, bytes]:
+    """fuzz_node: a formation, each plausibility rule, joining, batches and presence, commands."""
+    s = {}
+    s["formation.bin"] = node_header() + ring((2, 3, 4), 25)
+    # tight bounds: workspace 20, speed 5, charge 5, stamps 0.1 s ahead, leader copies within 1
+    s["tight_bounds.bin"] = (node_header(flags=HAS_LEADER | TIGHT | MAX_ID8)
+                             + ring((2, 3), 3, q=10)
+                             + n_offer(msg(2, seq=9, q=10, raw=(1, 100.0)))  # outside
+                             + n_offer(msg(3, seq=9, q=10, dt=5))            # 0.5 s ahead
+                             + n_offer(msg(4, q=10, raw=(7, 50.0)))          # leader copy outside
+                             + n_offer(msg(5, q=10, raw=(3, 30.0)))          # too fast
+                             + n_offer(msg(6, q=200))                        # charge too large
+                             + n_offer(msg(7, q=10, raw=(7, 3.0)))           # leader copy far off
+                             + n_offer(msg(8, q=10, raw=(8, 0.75))) + tick() + tick())
+    s["joining.bin"] = (node_header(flags=HAS_LEADER | JOINING, kp=5) + tick() + tick()
+                        + ring((2, 3), 5) + N_RESET + tick(30) + tick())
+    s["batch_presence.bin"] = (node_header(3) + N_BEGIN
+                               + n_batch([(2, msg(2)), (3, msg(3)), (4, msg(4)), (1, msg(1))])
+                               + n_batch([(2, msg(2)), (5, msg(5)), (6, msg(6))]) + tick()
+                               + presence(2, False) + N_BEGIN + n_batch([(2, msg(2, seq=2))])
+                               + tick() + presence(2, True) + n_batch([(2, msg(2, seq=3))])
+                               + tick() + n_advance(80) + tick() + tick(0))
+    s["float_obstacles.bin"] = (node_header(flags=HAS_LEADER | FLOAT, fx=4, kp=10, period=3,
+                                            obstacles=((12, 0, 10, 10), (-6, 6, 4, 20)))
+                                + ring((2, 3, 4), 20, rmin=5))
+    s["commands.bin"] = (node_header(1, flags=HAS_LEADER | OUTSIDE2, consensus=255)
+                         + ring((2, 3), 3) + FROZEN + tick() + UNFROZEN + tick(advance=False)
+                         + STAND_STILL + tick(wall=NAN) + LEAVE + tick() + tick(0)
+                         + N_RESET + ring((3, 4), 2))
+    s["own_force.bin"] = (node_header(4, flags=HAS_LEADER | FIXED | OWN_FORCE, max_force=0)
+                          + ring((2, 3, 5), 5))
+    # A peer's state stamped long ago (only stamps ahead are refused) with a leader velocity
+    # within the speed bound: a joining robot carries its leader copy forward to now.
+    s["joining_old_stamp.bin"] = (node_header(flags=HAS_LEADER | JOINING | TIGHT) + tick()
+                                  + n_offer(msg(2, q=10, lvx=8, raw=(0, -1e300))) + tick()
+                                  + ring((2, 3), 3, seq0=2, q=10))
+    cb = codec.encode_batch([(2, state(2, 1, 5, 0.0)), (3, state(3, 1, 5, 0.0)),
+                             (1, state(1, 1, 5, 0.0)), (4, state(5, 1, 5, 0.0))])
+    s["codec_bytes.bin"] = (node_header() + n_offer_raw(state(2, 1, 1, 0.0), key=2)
+                            + n_offer_raw(state(3, 1, 1, 0.0, y=NAN), key=3)
+                            + n_offer_raw(state(3, 1, 1, 0.0, lx=1e300), key=3)
+                            + n_offer_raw(state(3, 1, 1, 0.0)[:60], key=3) + N_BEGIN
+                            + n_batch_raw(cb) + n_batch_raw(cb[:-1]) + tick()
+                            + n_offer_raw(state(4, 0xFFFFFFFF, 1, 0.02), key=4) + tick())
+    return s
+
+
+TARGETS = {"wire": wire_seeds, "peers": peers_seeds, "node": node_seeds}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -40,3 +40,4 @@ endfunction()
 
 ringleader_fuzz_target(wire 4096)    # a message, a batch of up to 35 records
 ringleader_fuzz_target(peers 4096)   # a script of up to a few hundred ops
+ringleader_fuzz_target(node 4096)    # the same, with ticks
