@@ -65,6 +65,7 @@ def wire_seeds() -> dict[str, bytes]:
                                          (2, state(2, y=NAN))]),
         "batch_empty.bin": codec.encode_batch([]),
     }
+    s["empty.bin"] = b""
     s["batch_short.bin"] = s["batch.bin"][:-1]
     s["batch_bad_reserved.bin"] = patched(s["batch.bin"], 3, b"\x01")
     s["batch_count_over.bin"] = struct.pack("<2sBBH", b"RB", 1, 0, 1025)
@@ -145,14 +146,15 @@ def lagging(max_age: int = 2, window: int = 20) -> bytes:
     return bytes([10, max_age, window])
 
 
-def reset(self_id: int, timeout: int = 9, max_id: int = 0) -> bytes:
-    return bytes([11, self_id, timeout, max_id])
+def reset(self_id: int, timeout: int = 9, max_id: int = 0, max_peers: int = 0) -> bytes:
+    return bytes([11, self_id, timeout, max_id, max_peers])
 
 
-def header(self_id: int = 1, timeout: int = 9, max_id: int = 0) -> bytes:
-    """Receiver id, silent timeout (0.1 s x (timeout + 1): 9 is 1 s; 255: -1 s, invalid) and
-    largest mission id (0: 65535; 255: 0, invalid; else max_id mod 9 + 1)."""
-    return bytes([self_id, timeout, max_id])
+def header(self_id: int = 1, timeout: int = 9, max_id: int = 0, max_peers: int = 0) -> bytes:
+    """Receiver id, silent timeout (0.1 s x (timeout + 1): 9 is 1 s; 255: -1 s, invalid),
+    largest mission id (0: 65535; 255: 0, invalid; else max_id mod 9 + 1) and slots used at most
+    (0: the capacity, 4; 5: invalid)."""
+    return bytes([self_id, timeout, max_id, max_peers])
 
 
 def peers_seeds() -> dict[str, bytes]:
@@ -164,7 +166,9 @@ def peers_seeds() -> dict[str, bytes]:
     s["capacity.bin"] = (header() + b"".join(offer(msg(i)) for i in range(2, 9)) + advance(30)
                          + expire(2) + offer(msg(8, seq=2)) + offer(msg(7, seq=2))
                          + offer(msg(6, seq=2)) + offer(msg(5, seq=2)) + offer(msg(4, seq=2))
-                         + advance(25) + expire(5) + reset(2, 255) + offer(msg(3)))
+                         + advance(25) + expire(5) + reset(2, 255) + offer(msg(3))
+                         + reset(1, 9, 0, 2) + offer(msg(2)) + offer(msg(3)) + offer(msg(4))
+                         + forget(2) + offer(msg(4)) + reset(1, 9, 0, 5) + offer(msg(2)))
     s["restart_dead.bin"] = (header(5) + offer(msg(3, 1, 1)) + advance(2) + dead(3)
                              + offer(msg(3, 1, 2, dt=-1)) + offer(msg(3, 1, 3, dt=3))
                              + dead(3) + alive(3) + offer(msg(3, 2, 1)) + offer(msg(3, 1, 9))

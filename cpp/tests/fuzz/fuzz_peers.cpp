@@ -2,7 +2,8 @@
 //
 // The input is a script (fuzz_check.hpp's Script; tests/fuzz/make_corpus.py writes seeds):
 //   header: self id u8 (mod 9), silent timeout u8 (0.1 s x (b + 1); 255: -1 s, invalid),
-//           max id u8 (0: 65535; 255: 0, invalid; else b mod 9 + 1)
+//           max id u8 (0: 65535; 255: 0, invalid; else b mod 9 + 1), max peers u8 (mod 6:
+//           0 is the capacity, 5 is more than the capacity, invalid)
 //   then ops, opcode u8 mod 12:
 //     0 offer          a message (read_msg) on key u8 (< 128: its own id; else b mod 10 - 1)
 //     1 offer raw      key u8 as above, n u8, then n payload bytes
@@ -13,9 +14,9 @@
 //     8 expire         max_out u8 (mod 6; 5: no output array)
 //     9 advance        the receiver's clock by 0.05 s x u8
 //    10 lagging        max_age u8 (0.05 s x), window u8 (0.1 s x)
-//    11 reset          self id u8, silent timeout u8, max id u8 (as the header)
+//    11 reset          self id u8, silent timeout u8, max id u8, max peers u8 (as the header)
 // Ids are small (0..8, 0 invalid) on a 4-slot table so that the table fills, evicts and refuses.
-// After every op: live_count() <= capacity; for_each_fresh() yields finite, in-range states of
+// After every op: live_count() <= max_peers() <= capacity; for_each_fresh() yields finite, in-range states of
 // live peers in increasing id order, never the receiver's own; for_each_known_ever() is sorted;
 // each offer is counted exactly once; an accepted message is newer than the slot's watermark or
 // a takeover of a stream silent for more than silent_timeout by a recent message (counted), a
@@ -74,7 +75,7 @@ int fresh_count(const Table& t, double now) {
 
 void check_invariants(const Table& t, double now) {
   const int live = t.live_count();
-  FUZZ_CHECK(live >= 0 && live <= kCap);
+  FUZZ_CHECK(live >= 0 && live <= t.max_peers() && t.max_peers() <= kCap);
   FUZZ_CHECK(fresh_count(t, now) <= live);
   int last = -1, known = 0;
   t.for_each_known_ever([&](const Table::Peer& p) {
@@ -83,7 +84,7 @@ void check_invariants(const Table& t, double now) {
     FUZZ_CHECK(!p.live || p.has_state);
     ++known;
   });
-  FUZZ_CHECK(known <= kCap);
+  FUZZ_CHECK(known <= t.max_peers());
   t.for_each_known_ever([&](const Table::Peer& p) { FUZZ_CHECK(p.id <= t.max_id()); });
   // The forgettings log: the newest kept ones are in order of time, within the clock so far.
   const std::uint64_t events = t.forget_events();
@@ -107,9 +108,12 @@ void reset(Table& t, Script& s) {
   const int self = s.u8() % 9;
   const double timeout = timeout_from(s.u8());
   const int max_id = max_id_from(s.u8());
-  FUZZ_CHECK(t.reset(self, timeout, max_id) == (timeout > 0.0 && max_id >= 1));
+  const int max_peers = s.u8() % 6;
+  FUZZ_CHECK(t.reset(self, timeout, max_id, max_peers) ==
+             (timeout > 0.0 && max_id >= 1 && max_peers <= kCap));
   FUZZ_CHECK(t.self_id() == self && t.silent_timeout() == (timeout > 0.0 ? timeout : 1.0));
   FUZZ_CHECK(t.max_id() == (max_id >= 1 ? max_id : 65535));
+  FUZZ_CHECK(t.max_peers() == (max_peers >= 1 && max_peers <= kCap ? max_peers : kCap));
   FUZZ_CHECK(t.live_count() == 0 && total_verdicts(t) == 0 && t.forget_events() == 0);
 }
 
