@@ -310,6 +310,9 @@ def node_seeds() -> dict[str, bytes]:
     s["joining_old_stamp.bin"] = (node_header(flags=HAS_LEADER | JOINING | TIGHT) + tick()
                                   + n_offer(msg(2, q=10, lvx=8, raw=(0, -1e300))) + tick()
                                   + ring((2, 3), 3, seq0=2, q=10))
+    s["joining_stamp_1000s_ago.bin"] = (node_header(flags=HAS_LEADER | JOINING | TIGHT) + tick()
+                                        + n_offer(msg(2, q=10, lvx=20, raw=(0, -1000.0)))
+                                        + tick() + ring((2, 3), 3, seq0=2, q=10))
     cb = codec.encode_batch([(2, state(2, 1, 5, 0.0)), (3, state(3, 1, 5, 0.0)),
                              (1, state(1, 1, 5, 0.0)), (4, state(5, 1, 5, 0.0))])
     s["codec_bytes.bin"] = (node_header() + n_offer_raw(state(2, 1, 1, 0.0), key=2)

@@ -22,7 +22,8 @@
 //     8 command        u8 mod 4: frozen, unfrozen, leave, stand still
 //     9 reset
 // Peer ids are 0..8 on a 4-peer node (full tables, refusals, evictions). After every tick: the
-// force is finite and |f| <= max_force, state and leader copy finite, no kNonFiniteOutput, the
+// force is finite and |f| <= max_force, state and leader copy finite (and inside the workspace at
+// the tick a joining robot adopts one), no kNonFiniteOutput, the
 // message out decodes under the node's id with seq one more than the last, stamp now, status
 // valid; the table holds at most 4 live peers.
 #include <cmath>
@@ -170,6 +171,7 @@ void run(Script& s, int id, std::uint8_t flags) {
         const bool advance = (s.u8() & 1) != 0;
         const double wall = s.f64();
         const std::uint64_t ticks = node.stats().ticks;
+        const bool awaiting = node.awaiting_leader();
         const ringleader::Status st = node.tick(now, advance, wall, out);
         TRACE("t=%.2f tick: flags 0x%x, live %d, |f| %g, p (%g, %g), leader (%g, %g)\n", now,
               static_cast<unsigned>(st), node.table().live_count(),
@@ -190,6 +192,12 @@ void run(Script& s, int id, std::uint8_t flags) {
         FUZZ_CHECK(m.t == now);
         FUZZ_CHECK(m.wall == (std::isfinite(wall) ? wall : 0.0));
         last_seq = m.seq;
+        if (awaiting && !node.awaiting_leader()) {
+          // It has just adopted the peers' copy (or kept its own): the copy it says, as of
+          // before this tick's integration, is inside the workspace.
+          const ringleader::PlausibilityBounds& b = p.bounds;
+          FUZZ_CHECK(std::fabs(m.lx - b.cx) <= b.extent && std::fabs(m.ly - b.cy) <= b.extent);
+        }
         FUZZ_CHECK(node.table().live_count() <= kPeers);
         break;
       }
