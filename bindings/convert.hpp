@@ -57,6 +57,25 @@ inline ForceProgram<S> force_program(const py::handle& h, const char* what) {
   return f;
 }
 
+/// The Python keyword of a core parameter's field ("robot.avoidance.ra" -> "ra", "q" -> "charge").
+inline std::string keyword(const char* field) {
+  const std::string f(field);
+  const std::size_t dot = f.rfind('.');
+  const std::string k = dot == std::string::npos ? f : f.substr(dot + 1);
+  return k == "q" ? "charge" : k;
+}
+
+/// The core's one validation of each parameter struct (invalid_parameter()) as a ValueError
+/// naming the keyword, the rule and the core's field: "World: ra is out of range: must be > 0
+/// and finite (robot.avoidance.ra)".
+template <class P>
+void check_params(const char* what, const P& p) {
+  const char* rule = nullptr;
+  if (const char* f = invalid_parameter(p, &rule))
+    throw py::value_error(std::string(what) + ": " + keyword(f) + " is out of range: " + rule +
+                          " (" + f + ")");
+}
+
 inline FieldKind field_kind(const std::string& s) {
   if (s == "rotational") return FieldKind::kRotational;
   if (s == "traditional") return FieldKind::kTraditional;
@@ -75,10 +94,10 @@ inline ControllerParams<double> controller_params(double alpha, double kr, doubl
   p.ks = ks;
   p.q = charge;
   p.max_force = max_force;
-  p.ra = ra;
-  p.tau = tau;
-  p.r_floor = r_floor;
-  p.field = field_kind(field);
+  p.avoidance.ra = ra;
+  p.avoidance.tau = tau;
+  p.avoidance.r_floor = r_floor;
+  p.avoidance.field = field_kind(field);
   if (!force.is_none()) {
     p.mode = DesiredMode::kOwnForce;
     p.own_force = force_program<double>(force, "force");

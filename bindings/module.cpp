@@ -37,24 +37,20 @@ class PyWorld {
           double dt) {
     WorldParams<S> p;
     p.model = {static_cast<S>(mass), static_cast<S>(damping), static_cast<S>(kd)};
-    p.formation.alpha = static_cast<S>(alpha);
-    p.formation.kr = static_cast<S>(kr);
-    p.formation.min_distance = static_cast<S>(min_distance);
-    p.max_force = static_cast<S>(max_force);
-    p.ra = static_cast<S>(ra);
-    p.tau = static_cast<S>(tau);
-    p.r_floor = static_cast<S>(r_floor);
-    p.field = field_kind(field);
+    p.robot.formation.alpha = static_cast<S>(alpha);
+    p.robot.formation.kr = static_cast<S>(kr);
+    p.robot.formation.min_distance = static_cast<S>(min_distance);
+    p.robot.max_force = static_cast<S>(max_force);
+    p.robot.avoidance.ra = static_cast<S>(ra);
+    p.robot.avoidance.tau = static_cast<S>(tau);
+    p.robot.avoidance.r_floor = static_cast<S>(r_floor);
+    p.robot.avoidance.field = field_kind(field);
     p.has_leader = has_leader;
     p.leader.fixed = leader_fixed;
     p.leader.kp = static_cast<S>(kp);
-    p.leader.tau = p.tau;
-    p.leader.ra = p.ra;
     p.leader.program = force_program<S>(leader_force, "leader_force");
-    if (w_.configure(p) != kOk)
-      throw py::value_error("World: a parameter is out of range (mass > 0, damping >= 0, kd >= 0, "
-                            "alpha > 0, kr >= 0, ra > 0, tau > 0, kp >= 0, r_floor > 0, "
-                            "min_distance > 0, all finite)");
+    check_params("World", p);
+    if (w_.configure(p) != kOk) throw py::value_error("World: the parameters were refused");
     if (w_.set_dt(static_cast<S>(dt)) != kOk) throw py::value_error("World: dt must be > 0");
   }
 
@@ -252,7 +248,8 @@ class PyController {
                py::object force) {
     const ControllerParams<double> p = controller_params(alpha, kr, ks, charge, max_force, ra,
                                                          tau, r_floor, min_distance, field, force);
-    if (c_.set_params(p) != kOk) throw py::value_error("Controller: a parameter is out of range");
+    check_params("Controller", p);
+    if (c_.set_params(p) != kOk) throw py::value_error("Controller: the parameters were refused");
   }
 
   void set_obstacles(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
@@ -304,10 +301,13 @@ class PyOnboard {
     lp.program = force_program<double>(leader_force, "leader_force");
     lp.fixed = leader_fixed;
     lp.kp = kp;
-    lp.tau = tau;
-    lp.ra = ra;
-    if (o_.configure(p, {mass, damping, kd}, lp, has_leader, dt) != kOk || !(kp >= 0.0))
-      throw py::value_error("Onboard: a parameter is out of range");
+    const BodyModel<double> model{mass, damping, kd};
+    check_params("Onboard", p);
+    check_params("Onboard", model);
+    check_params("Onboard", lp);
+    if (!(dt > 0.0 && std::isfinite(dt))) throw py::value_error("Onboard: dt must be > 0 and finite");
+    if (o_.configure(p, model, lp, has_leader, dt) != kOk)
+      throw py::value_error("Onboard: the parameters were refused");
   }
 
   void set_state(py::handle p, py::handle v) {
@@ -423,7 +423,7 @@ PYBIND11_MODULE(_core, m) {
           Obstacle<double> o;
           if (!o.set(vec2<double>(c, "center"), vec2<double>(h, "half_size")))
             throw py::value_error("half_size must be > 0");
-          return std::make_pair(o.A2, o.B2);
+          return std::make_pair(o.a2(), o.b2());
         }, py::arg("center"), py::arg("half_size"),
         "Lemma 2: (A^2, B^2) = (1/(2 v1^2), 1/(2 v2^2)).");
 

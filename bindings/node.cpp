@@ -45,8 +45,6 @@ class PyNode {
     p.leader.program = force_program<double>(leader_force, "leader_force");
     p.leader.fixed = leader_fixed;
     p.leader.kp = kp;
-    p.leader.tau = tau;
-    p.leader.ra = ra;
     p.has_leader = has_leader;
     p.dt = dt;
     p.period = period;
@@ -70,6 +68,9 @@ class PyNode {
       p.outside[i] = static_cast<std::uint16_t>(outside[i]);
     }
     p.n_outside = static_cast<int>(outside.size());
+    check_params("Node", p.controller);
+    check_params("Node", p.model);
+    check_params("Node", p.leader);
     if (n_->configure(p) != kOk)
       throw py::value_error("Node: a parameter is out of range (id 1..max_id <= 65535, dt > 0, "
                             "period a whole number of dt, silent_timeout > 0, consensus 0..1, "

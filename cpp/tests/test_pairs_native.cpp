@@ -80,7 +80,7 @@ struct Worst {
 template <class S>
 void make_world(int n, S spread, bool crowd, Stepper<S>& w, std::vector<Body>& bodies) {
   WorldParams<S> p;
-  p.formation.kr = S(kKr);
+  p.robot.formation.kr = S(kKr);
   p.leader.fixed = true;
   CHECK(w.configure(p) == kOk);
   unsigned seed = 12345u + unsigned(n);
@@ -138,7 +138,7 @@ void run(const char* name, double tol) {
       make_world<S>(n, S(10), crowd, w, bodies);
       std::vector<double> fx, fy, mag;
       double min_r2 = 0;
-      reference(bodies, double(w.params().formation.min_distance), fx, fy, mag, min_r2);
+      reference(bodies, double(w.params().robot.formation.min_distance), fx, fy, mag, min_r2);
       Stepper<S> v = w;
       v.sum_repulsion_portable();
       compare(v, fx, fy, mag, min_r2, portable);

@@ -160,7 +160,7 @@ def plausibility_bounds(scn: Scenario) -> dict:
     from the scenario: the workspace is the box holding every robot's start, every added robot,
     every obstacle and the leader's own path, widened by 10 formation radii + 10 (robots circle
     the leader at the radius and overshoot while they gather); the speed bound 10 x (the
-    leader's peak speed + 1 + max_force / (damping + kd)); the charge bound 10 x the largest
+    leader's peak speed + 1 + max_force / (damping + kd) + the box's half-width); the charge bound 10 x the largest
     charge (+1); stamps at most ``stamp_tolerance`` (0.5 s) plus the scenario's clock skew
     spread ahead; leader copies averaged in within ``leader_tolerance`` (default: 2 formation
     radii, at least 1). ``[network]`` keys override each (workspace: the half-width of the box,
@@ -185,7 +185,9 @@ def plausibility_bounds(scn: Scenario) -> dict:
     extent = max(max(xs) - min(xs), max(ys) - min(ys)) / 2 + 10 * alpha + 10
     f = scn.robot.max_force or 0.0
     v_term = f / (scn.robot.damping + scn.robot.kd) if f > 0 else 0.0
-    max_speed = 10 * (vlead + 1 + v_term)
+    # (a robot pulled from afar without saturation is fast: Example 1 reaches 15 per second,
+    # in a workspace 44 wide; the speed bound only refuses the absurd, the box bounds the rest)
+    max_speed = 10 * (vlead + 1 + v_term + extent)
     charges = [r.charge for r in scn.robots] + [scn.formation.charge if scn.formation else 0.0]
     skews = [v for _, v in net.skew] + [0.0]
     out = {"cx": cx, "cy": cy, "extent": extent, "max_speed": max_speed,
@@ -200,8 +202,12 @@ def plausibility_bounds(scn: Scenario) -> dict:
     return out
 
 
-def node_config(scn: Scenario, robot_id: int, incarnation: int = 1) -> dict:
-    """The keyword arguments of ``_core.Node`` for robot ``robot_id`` of the scenario."""
+def node_config(scn: Scenario, robot_id: int, incarnation: int = 1,
+                stamp_slack: float = 0.0) -> dict:
+    """The keyword arguments of ``_core.Node`` for robot ``robot_id`` of the scenario.
+    stamp_slack (mission seconds) widens the stamp tolerance: a robot process may run behind its
+    schedule by up to its hang threshold before it skips ahead (agent.py), and then sees its
+    peers' stamps that far ahead."""
     net = network_of(scn)
     spec = next((r for r in scn.robots if r.id == robot_id), None)
     form = scn.formation
@@ -224,8 +230,14 @@ def node_config(scn: Scenario, robot_id: int, incarnation: int = 1) -> dict:
         dt=scn.run.dt, period=net.control_period, silent_timeout=net.silent_timeout,
         consensus=net.leader_consensus, max_id=max(ids + [int(robot_id)]),
         max_peers=int(getattr(net, "max_peers", None) or 0),
-        bounds=plausibility_bounds(scn),
+        bounds=_widen(plausibility_bounds(scn), stamp_slack),
         outside=[r.id for r in scn.robots if r.force is not None])
+
+
+def _widen(bounds: dict, stamp_slack: float) -> dict:
+    out = dict(bounds)
+    out["stamp_tolerance"] += max(0.0, float(stamp_slack))
+    return out
 
 
 class RobotRuntime:
@@ -233,7 +245,7 @@ class RobotRuntime:
 
     def __init__(self, scn: Scenario, robot_id: int, *, position, velocity=(0.0, 0.0),
                  incarnation: int = 1, impairments: Optional[ImpairmentConfig] = None,
-                 leader_state=None, joining: bool = False) -> None:
+                 leader_state=None, joining: bool = False, stamp_slack: float = 0.0) -> None:
         net = network_of(scn)
         self.scn = scn
         self.id = int(robot_id)
@@ -242,7 +254,7 @@ class RobotRuntime:
         self.dt = scn.run.dt
         self.silent_timeout = net.silent_timeout
         self.has_leader = scn.leader is not None
-        self.node = _core.Node(**node_config(scn, self.id, self.incarnation))
+        self.node = _core.Node(**node_config(scn, self.id, self.incarnation, stamp_slack))
         self.n_sub = self.node.sub_steps
         if scn.obstacles:
             self.node.set_obstacles(np.array(
@@ -257,7 +269,7 @@ class RobotRuntime:
             ls = ((0.0, 0.0), (0.0, 0.0))
         self.node.start(tuple(position), tuple(velocity), tuple(ls[0]), tuple(ls[1]),
                         bool(joining))
-        self.rx = ReceivePath(self.id, impairments)
+        self.rx = ReceivePath(self.id, impairments, senders=mission_ids(scn))
         self.flags = 0
 
     # -- inputs ------------------------------------------------------------------------------
@@ -386,6 +398,7 @@ class RobotRuntime:
             "incarnation": self.incarnation,
             "sent": self.node.seq,
             "receive_path": rx,
+            "receive_path_bounds": self.rx.bounds(),
             "peers": table_stats(self.id, self.node.live, self.node.counters(), peers, now),
             "forgotten": [{"t": t, "peer": p, "why": why.get(w, w)}
                           for t, p, w in self.node.forgotten()],
