@@ -1,6 +1,6 @@
 """Error types for user input (scenario files and force expressions).
 
-The CLI catches :class:`ScenarioError`, prints ``str(e)`` as one line on stderr and exits 2.
+The CLI catches :class:`ScenarioError`, prints ``str(e)`` (always one line) on stderr and exits 2.
 """
 
 from __future__ import annotations
@@ -37,6 +37,19 @@ class ScenarioError(Exception):
         self.message = str(message)
 
     def __str__(self) -> str:
-        if self.key:
-            return f"{self.file}: {self.key}: {self.message}"
-        return f"{self.file}: {self.message}"
+        """One line, always: characters that are not printable (a newline in a quoted TOML key
+        or in a file name, an escape sequence) are shown escaped, and a very long key or
+        message is cut."""
+        file, key, msg = _one_line(self.file), _one_line(self.key, 200), _one_line(self.message,
+                                                                                 1000)
+        if key:
+            return f"{file}: {key}: {msg}"
+        return f"{file}: {msg}"
+
+
+def _one_line(s: str, limit: int = 0) -> str:
+    if not s.isprintable():
+        s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in s)
+    if limit and len(s) > limit:
+        s = s[:limit] + "..."
+    return s

@@ -8,6 +8,7 @@ indices: ``robots[2].position``, ``leader.force[1]``, ``events[0].t``).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import re
@@ -46,6 +47,19 @@ __all__ = [
     "DEFAULT_CONTROL_PERIOD",
     "DEFAULT_SILENT_TIMEOUT",
     "DEFAULT_LEADER_CONSENSUS",
+    "DEFAULT_STAMP_TOLERANCE",
+    "MAX_ROBOT_ID",
+    "MAX_OBSTACLES",
+    "MAX_MAGNITUDE",
+    "MIN_DIVISOR",
+    "ONE_DAY",
+    "MAX_T_END",
+    "MAX_STEPS",
+    "MAX_STEPS_PER_PERIOD",
+    "MAX_SAMPLES",
+    "MAX_ROWS",
+    "MAX_PEERS",
+    "MAX_FILE_BYTES",
 ]
 
 Vec2 = tuple[float, float]
@@ -61,8 +75,26 @@ DEFAULT_SILENT_TIMEOUT = 1.0
 DEFAULT_LEADER_CONSENSUS = 0.1
 DEFAULT_DT = 0.001
 DEFAULT_SAMPLE = 0.01
+DEFAULT_STAMP_TOLERANCE = 0.5
 MULTIPLE_RTOL = 1e-9
 _NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
+
+# Bounds (docs/scenarios.md, "Bounds"): generous, but finite where the code that runs a scenario
+# needs a bound (an id in a u16, a count of samples to allocate, a time a clock can sleep, ...).
+MAX_ROBOT_ID = 0xFFFF  # the state message's id is a u16 (docs/protocol.md)
+MAX_OBSTACLES = 16  # the core's capacity (bindings: kMaxObs)
+MAX_MAGNITUDE = 1e12  # every number of a file (force expressions apart)
+MIN_DIVISOR = 1e-12  # robot.mass and obstacle half sizes, which the law divides by
+ONE_DAY = 86400.0  # mission s: silent_timeout, skews, latency, jitter, stamp_tolerance
+MAX_T_END = 1e9  # mission s (about 32 years): a clock sleeps until then
+MAX_STEPS = 10 ** 12  # t_end / dt: integration steps of a run
+MAX_STEPS_PER_PERIOD = 10 ** 9  # control_period / dt: physics sub-steps per tick (a C int)
+MAX_SAMPLES = 10 ** 7  # t_end / sample, and t_end / control_period (ticks) with [network]
+MAX_ROWS = 10 ** 8  # samples x bodies: trajectory rows the simulator allocates (40 B each)
+MAX_PEERS = 1024  # network.max_peers
+MAX_FILE_BYTES = 16 * 1024 * 1024
+MAX_KEY_PARTS = 64  # parts of one dotted TOML key (tomllib's cost grows with their square)
+_INT64 = 2 ** 63
 
 
 # --------------------------------------------------------------------------------------------
@@ -203,6 +235,12 @@ class NetworkCfg:
     default: LinkSpecCfg
     links: tuple[LinkOverrideCfg, ...]
     skew: tuple[tuple[int, float], ...]  # (robot id, clock offset), sorted by id
+    # Plausibility bounds: what a peer's message may claim (None: the robot node derives one).
+    workspace: Optional[float] = None  # a peer's (and leader copy's) position bound
+    max_speed: Optional[float] = None  # a peer's (and leader copy's) speed bound
+    stamp_tolerance: float = DEFAULT_STAMP_TOLERANCE  # s a stamp may be ahead of our clock
+    leader_tolerance: Optional[float] = None  # a leader copy farther than this: not averaged
+    max_peers: Optional[int] = None  # peers one robot keeps
 
     def spec_for(self, sender: int, receiver: int) -> LinkSpecCfg:
         """The link's impairments at t = 0: the last matching override (file order), else the
@@ -269,10 +307,14 @@ class Scenario:
         run = _check_run(v, new_t_end, new_dt, self.run.sample, t_key, dt_key, "run.sample",
                          sample_tend_key=t_key if t_end is not None else "run.sample",
                          sample_dt_key=dt_key if dt is not None else "run.sample")
-        if self.network is not None:
-            _check_control_period(v, self.network.control_period, run.dt,
-                                  dt_key if dt is not None else "network.control_period")
         events = tuple(e for e in self.events if e.t <= run.t_end)
+        bodies = len({r.id for r in self.robots} | {e.robot for e in events if e.action == "add"})
+        _check_rows(v, run, bodies + (self.leader is not None), self.network,
+                    t_key if t_end is not None else None)
+        if self.network is not None:
+            _check_control_period(v, self.network.control_period, run,
+                                  dt_key if dt is not None else "network.control_period",
+                                  t_key if t_end is not None else "network.control_period")
         return dataclasses.replace(self, run=run, events=events)
 
 
@@ -313,15 +355,22 @@ class _V:
 
     # --- values
 
-    def number(self, value: Any, key: str) -> float:
+    def number(self, value: Any, key: str, what: str = "") -> float:
+        """A finite number of magnitude <= MAX_MAGNITUDE (``what``: "element 0 " and the like,
+        for a message about a part of the value)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.err(key, f"must be a number, got {_typename(value)}")
-        try:
+            raise self.err(key, f"{what}must be a number, got {_typename(value)}")
+        if isinstance(value, int):
+            if not -_INT64 <= value < _INT64:
+                raise self.err(key, f"{what}is out of range (TOML integers are 64-bit)")
             f = float(value)
-        except OverflowError:
-            raise self.err(key, f"number {value} is too large") from None
-        if not math.isfinite(f):
-            raise self.err(key, f"must be finite, got {value!r}")
+        else:
+            f = value
+            if not math.isfinite(f):
+                raise self.err(key, f"{what}must be finite, got {value!r}")
+        if not abs(f) <= MAX_MAGNITUDE:
+            raise self.err(key, f"{what}must be at most {MAX_MAGNITUDE:g} in magnitude, "
+                           f"got {_fmt(f)}")
         return f
 
     def positive(self, value: Any, key: str) -> float:
@@ -359,12 +408,33 @@ class _V:
         else:
             f = self.number(value, key)
         if not f >= 0.0:
-            raise self.err(key, f"must be >= 0, got {value!r}")
+            raise self.err(key, f"must be >= 0, got {_short(value)}")
+        if not f <= ONE_DAY:
+            raise self.err(key, f"must be at most one day ({ONE_DAY:g} s), got {_short(value)}")
         return f
+
+    def at_least(self, value: Any, key: str, low: float) -> float:
+        """A number >= ``low`` > 0 (something the law divides by)."""
+        f = self.positive(value, key)
+        if not f >= low:
+            raise self.err(key, f"must be at least {low:g}, got {_fmt(f)}")
+        return f
+
+    def robot_id(self, value: Any, key: str) -> int:
+        """A robot id: an integer in 1..65535 (the wire format's u16; 0 is the leader)."""
+        rid = self.integer(value, key)
+        if rid < 1:
+            raise self.err(key, f"must be >= 1 (0 is the leader), got {rid}")
+        if rid > MAX_ROBOT_ID:
+            raise self.err(key, f"must be <= {MAX_ROBOT_ID} (robot ids are 16-bit on the "
+                           f"wire), got {rid}")
+        return rid
 
     def integer(self, value: Any, key: str) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.err(key, f"must be an integer, got {_typename(value)}")
+        if not -_INT64 <= value < _INT64:
+            raise self.err(key, "is out of range (TOML integers are 64-bit)")
         return value
 
     def boolean(self, value: Any, key: str) -> bool:
@@ -381,12 +451,8 @@ class _V:
         if not isinstance(value, list) or len(value) != 2:
             raise self.err(key, f"must be an array of 2 numbers [x, y], got {_typename(value)}"
                            + (f" of length {len(value)}" if isinstance(value, list) else ""))
-        for i, c in enumerate(value):
-            if isinstance(c, bool) or not isinstance(c, (int, float)):
-                raise self.err(key, f"element {i} must be a number, got {_typename(c)}")
-            if not math.isfinite(float(c)):
-                raise self.err(key, f"element {i} must be finite, got {c!r}")
-        return (float(value[0]), float(value[1]))
+        x, y = (self.number(c, key, f"element {i} ") for i, c in enumerate(value))
+        return (x, y)
 
     def force(self, value: Any, key: str) -> tuple[Expr, Expr]:
         if not isinstance(value, list) or len(value) != 2:
@@ -398,8 +464,8 @@ class _V:
             k = f"{key}[{i}]"
             if isinstance(src, bool) or not isinstance(src, (str, int, float)):
                 raise self.err(k, f"must be an expression string or a number, got {_typename(src)}")
-            if isinstance(src, float) and not math.isfinite(src):
-                raise self.err(k, f"must be finite, got {src!r}")
+            if not isinstance(src, str):
+                src = self.number(src, k)
             try:
                 out.append(compile_expr(src))
             except ExprError as e:
@@ -413,7 +479,14 @@ _DURATION_UNITS = {"us": 1e-6, "ms": 1e-3, "s": 1.0}
 
 
 def _join(prefix: str, key: str) -> str:
+    """The dotted path of ``key`` in table ``prefix``; a key that is not a bare TOML key (empty,
+    or with a dot, a space, ...) is written quoted, as in TOML (``network.skew."a.b"``)."""
+    if not (isinstance(key, str) and _BARE_KEY_RE.fullmatch(key)):
+        key = json.dumps(str(key), ensure_ascii=False)
     return f"{prefix}.{key}" if prefix else key
+
+
+_BARE_KEY_RE = re.compile(r"[A-Za-z0-9_-]+")
 
 
 def _typename(v: Any) -> str:
@@ -436,8 +509,25 @@ def _fmt(f: float) -> str:
     return f"{f:g}"
 
 
+def _short(v: Any, n: int = 40) -> str:
+    """repr(v), cut to about n characters (a value from the file in a one-line message)."""
+    r = repr(v) if not isinstance(v, int) or abs(v) < 10 ** 30 else f"{float(v):g}" \
+        if abs(v) < 10 ** 300 else "a huge integer"
+    return r if len(r) <= n else r[:n] + "..."
+
+
+def _ids_text(ids, n: int = 12) -> str:
+    """Sorted ids, comma-separated, at most n of them (and how many more)."""
+    s = sorted(ids)
+    more = f", ... ({len(s) - n} more)" if len(s) > n else ""
+    return ", ".join(str(i) for i in s[:n]) + more
+
+
 def _is_multiple(value: float, step: float) -> bool:
-    n = round(value / step)
+    q = value / step
+    if not math.isfinite(q):
+        return False
+    n = round(q)
     return n >= 1 and abs(value - n * step) <= MULTIPLE_RTOL * abs(value)
 
 
@@ -447,10 +537,22 @@ def _check_run(v: _V, t_end: float, dt: float, sample: float,
                sample_dt_key: Optional[str] = None) -> RunCfg:
     if not t_end > 0.0:
         raise v.err(t_key, f"t_end must be > 0, got {_fmt(t_end)}")
+    if not t_end <= MAX_T_END:
+        raise v.err(t_key, f"t_end must be at most {MAX_T_END:g} (mission seconds), got "
+                    f"{_fmt(t_end)}")
     if not dt > 0.0:
         raise v.err(dt_key, f"dt must be > 0, got {_fmt(dt)}")
     if not sample > 0.0:
         raise v.err(sample_key, f"sample must be > 0, got {_fmt(sample)}")
+    if not t_end / dt <= MAX_STEPS:
+        # (a command-line override is to blame if there is one; --dt first)
+        raise v.err(t_key if t_key.startswith("--") and not dt_key.startswith("--") else dt_key,
+                    f"t_end / dt = {_fmt(t_end / dt)} integration steps, at most "
+                    f"{MAX_STEPS:.0e} (raise dt or lower t_end)")
+    if not t_end / sample <= MAX_SAMPLES:
+        raise v.err(sample_tend_key or sample_key,
+                    f"t_end / sample = {_fmt(t_end / sample)} samples, at most {MAX_SAMPLES} "
+                    "(raise sample or lower t_end)")
     if sample > t_end:
         raise v.err(sample_tend_key or sample_key, f"sample ({_fmt(sample)}) must be <= t_end ({_fmt(t_end)})")
     if not _is_multiple(sample, dt):
@@ -462,10 +564,32 @@ def _check_run(v: _V, t_end: float, dt: float, sample: float,
     return RunCfg(t_end=t_end, dt=dt, sample=sample)
 
 
-def _check_control_period(v: _V, period: float, dt: float, key: str) -> None:
+def _check_control_period(v: _V, period: float, run: RunCfg, key: str,
+                          t_key: str = "network.control_period") -> None:
+    dt = run.dt
+    if not period / dt <= MAX_STEPS_PER_PERIOD:
+        raise v.err(key, f"network.control_period / run.dt = {_fmt(period / dt)} steps per "
+                    f"control period, at most {MAX_STEPS_PER_PERIOD:.0e}")
     if not _is_multiple(period, dt):
         raise v.err(key, f"network.control_period ({_fmt(period)}) must be an integer multiple "
                     f"of run.dt ({_fmt(dt)})")
+    if not run.t_end / period <= MAX_SAMPLES:
+        raise v.err(t_key, f"run.t_end / network.control_period = {_fmt(run.t_end / period)} "
+                    f"control ticks, at most {MAX_SAMPLES} (raise control_period or lower t_end)")
+
+
+def _check_rows(v: _V, run: RunCfg, bodies: int, network: Any,
+                key: Optional[str] = None) -> None:
+    """The trajectory a run records: (t_end / sample + 1) x bodies rows, or per control tick
+    with [network] (the runtimes record every state message). ``key``: default run.sample or
+    network.control_period."""
+    key = key or ("run.sample" if network is None else "network.control_period")
+    every, what = (run.sample, "sample") if network is None else \
+        (network.control_period, "network.control_period")
+    rows = (run.t_end / every + 1.0) * max(1, bodies)
+    if not rows <= MAX_ROWS:
+        raise v.err(key, f"the run would record {_fmt(rows)} trajectory rows ((t_end / {what} "
+                    f"+ 1) x {bodies} bodies), at most {MAX_ROWS:.0e}")
 
 
 def _burst(v: _V, value: Any, key: str) -> BurstCfg:
@@ -505,18 +629,16 @@ def _id_list(v: _V, value: Any, key: str, known: set[int]) -> tuple[int, ...]:
     if not isinstance(value, list) or not value:
         raise v.err(key, "must be a non-empty array of robot ids, got "
                     + ("an empty array" if isinstance(value, list) else _typename(value)))
-    out: list[int] = []
+    out: dict[int, int] = {}  # id -> its index
     for j, x in enumerate(value):
         k = f"{key}[{j}]"
-        rid = v.integer(x, k)
-        if rid < 1:
-            raise v.err(k, f"must be a robot id >= 1 (0 is the leader), got {rid}")
+        rid = v.robot_id(x, k)
         if rid in out:
-            raise v.err(k, f"duplicate robot id {rid} (also {key}[{out.index(rid)}])")
+            raise v.err(k, f"duplicate robot id {rid} (also {key}[{out[rid]}])")
         if rid not in known:
             raise v.err(k, f"robot {rid} never exists in this scenario (robots: "
-                        + ", ".join(str(i) for i in sorted(known)) + ")")
-        out.append(rid)
+                        + _ids_text(known) + ")")
+        out[rid] = j
     return tuple(out)
 
 
@@ -538,19 +660,39 @@ def load_scenario(path: Union[str, os.PathLike]) -> Scenario:
     file = os.fspath(path)
     try:
         with open(file, "rb") as fh:
-            raw = fh.read()
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as e:
         raise ScenarioError(file, "", f"cannot read file: {e.strerror or e}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(file, "", f"file is larger than {MAX_FILE_BYTES // 2 ** 20} MiB")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise ScenarioError(file, "", f"invalid TOML: not UTF-8 ({e.reason} at byte {e.start})")\
             from None
+    m = _LONG_KEY_RE.search(text)
+    if m is not None:
+        line = text.count("\n", 0, m.start()) + 1
+        raise ScenarioError(file, "", f"invalid TOML: a dotted key of more than {MAX_KEY_PARTS} "
+                            f"parts (at line {line})")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(file, "", f"invalid TOML: {e}") from None
+    except RecursionError:
+        raise ScenarioError(file, "", "invalid TOML: arrays or tables nested too deeply") \
+            from None
+    except ValueError as e:  # an integer of more than 4300 digits
+        raise ScenarioError(file, "", f"invalid TOML: {e}") from None
     return parse_scenario(data, file)
+
+
+# A key of MAX_KEY_PARTS dotted parts where a key may start (line start, after [ { or ,).
+# tomllib's time and memory grow with the square of a key's parts (a 200 kB line of "a.a.a..."
+# takes tens of GB), and no key of the schema has more than 4.
+_KEY_PART = r"""(?:[A-Za-z0-9_-]+|"[^"\n]*"|'[^'\n]*')"""
+_LONG_KEY_RE = re.compile(r"(?m)(?:^|[\[{,])[ \t]*(?:" + _KEY_PART + r"[ \t]*\.[ \t]*){"
+                          + str(MAX_KEY_PARTS) + "}")
 
 
 _TOP_REQUIRED = ("name", "robot", "robots", "run")
@@ -574,7 +716,7 @@ def parse_scenario(data: dict, file: str) -> Scenario:
     d = v.table(data["robot"], "robot")
     v.keys(d, "robot", ("mass", "damping", "kd"), ("max_force",))
     robot = RobotModelCfg(
-        mass=v.positive(d["mass"], "robot.mass"),
+        mass=v.at_least(d["mass"], "robot.mass", MIN_DIVISOR),
         damping=v.nonneg(d["damping"], "robot.damping"),
         kd=v.nonneg(d["kd"], "robot.kd"),
         max_force=v.positive(d["max_force"], "robot.max_force") if "max_force" in d else None,
@@ -640,7 +782,11 @@ def parse_scenario(data: dict, file: str) -> Scenario:
 
     # [[obstacles]]
     obstacles: list[ObstacleCfg] = []
-    for i, d in enumerate(v.table_array(data.get("obstacles", []), "obstacles")):
+    raw_obstacles = v.table_array(data.get("obstacles", []), "obstacles")
+    if len(raw_obstacles) > MAX_OBSTACLES:
+        raise v.err(f"obstacles[{MAX_OBSTACLES}]", f"at most {MAX_OBSTACLES} obstacles (the "
+                    f"core's capacity), got {len(raw_obstacles)}")
+    for i, d in enumerate(raw_obstacles):
         p = f"obstacles[{i}]"
         v.keys(d, p, ("center", "half_size"), ())
         center = v.vec2(d["center"], f"{p}.center")
@@ -648,6 +794,9 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         if not (half[0] > 0.0 and half[1] > 0.0):
             raise v.err(f"{p}.half_size", f"both components must be > 0, got "
                         f"[{_fmt(half[0])}, {_fmt(half[1])}]")
+        if not (half[0] >= MIN_DIVISOR and half[1] >= MIN_DIVISOR):
+            raise v.err(f"{p}.half_size", f"both components must be at least {MIN_DIVISOR:g}, "
+                        f"got [{_fmt(half[0])}, {_fmt(half[1])}]")
         obstacles.append(ObstacleCfg(center=center, half_size=half))
     if obstacles and avoidance is None:
         raise v.err("avoidance", "missing required section [avoidance] (there are obstacles)")
@@ -660,19 +809,18 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         raise v.err("robots", "at least one robot is required")
     robots: list[RobotSpec] = []
     seen: dict[int, int] = {}
+    seen_at: dict[Vec2, int] = {}
     for i, d in enumerate(robot_list):
         p = f"robots[{i}]"
         v.keys(d, p, ("position",), ("id", "velocity", "charge", "ks", "force"))
-        rid = v.integer(d["id"], f"{p}.id") if "id" in d else i + 1
-        if rid < 1:
-            raise v.err(f"{p}.id", f"must be >= 1 (0 is the leader), got {rid}")
+        rid = v.robot_id(d["id"] if "id" in d else i + 1, f"{p}.id")
         if rid in seen:
             raise v.err(f"{p}.id", f"duplicate robot id {rid} (also robots[{seen[rid]}])")
         seen[rid] = i
         pos = v.vec2(d["position"], f"{p}.position")
-        for j, other in enumerate(robots):
-            if other.position == pos:
-                raise v.err(f"{p}.position", f"same position as robots[{j}]")
+        if pos in seen_at:  # (-0.0 == 0.0: the same point, as before)
+            raise v.err(f"{p}.position", f"same position as robots[{seen_at[pos]}]")
+        seen_at[pos] = i
         for j, ob in enumerate(obstacles):
             if _inside_ellipse(pos, ob):
                 raise v.err(f"{p}.position", f"inside the avoidance ellipse of obstacles[{j}]")
@@ -707,7 +855,7 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         for k in required:
             if k not in d:
                 raise v.err(f"{p}.{k}", f"missing required key (required for {action})")
-        rid = v.integer(d["robot"], f"{p}.robot") if "robot" in d else 0
+        rid = v.robot_id(d["robot"], f"{p}.robot") if "robot" in d else 0
         position = None
         if "position" in d:
             position = v.vec2(d["position"], f"{p}.position")
@@ -725,6 +873,7 @@ def parse_scenario(data: dict, file: str) -> Scenario:
                             "robot ids), got " + (f"{len(g)} group{'s' * (len(g) != 1)}"
                                                   if isinstance(g, list) else _typename(g)))
             groups = []
+            group_of: dict[int, int] = {}  # robot id -> its group
             for gi, grp in enumerate(g):
                 gk = f"{p}.groups[{gi}]"
                 if not isinstance(grp, list) or not grp:
@@ -733,15 +882,13 @@ def parse_scenario(data: dict, file: str) -> Scenario:
                 ids = []
                 for j, x in enumerate(grp):
                     k = f"{gk}[{j}]"
-                    r = v.integer(x, k)
-                    if r < 1:
-                        raise v.err(k, f"must be a robot id >= 1 (0 is the leader), got {r}")
-                    if r in ids:
+                    r = v.robot_id(x, k)
+                    if group_of.get(r) == gi:
                         raise v.err(k, f"robot {r} is listed twice in {gk}")
-                    for gj, other in enumerate(groups):
-                        if r in other:
-                            raise v.err(k, f"robot {r} is already in {p}.groups[{gj}] "
-                                        "(groups must be disjoint)")
+                    if r in group_of:
+                        raise v.err(k, f"robot {r} is already in {p}.groups[{group_of[r]}] "
+                                    "(groups must be disjoint)")
+                    group_of[r] = gi
                     ids.append(r)
                 groups.append(tuple(ids))
             extra["groups"] = tuple(groups)
@@ -782,8 +929,6 @@ def parse_scenario(data: dict, file: str) -> Scenario:
                 raw_events[n] = (i, dataclasses.replace(e, senders=senders, receivers=receivers))
             continue
         if e.action == "add":
-            if e.robot < 1:
-                raise v.err(k, f"must be >= 1 (0 is the leader), got {e.robot}")
             if s is not None:
                 raise v.err(k, f"cannot add robot {e.robot} {at}: the id is "
                             + ("already in use" if not s.killed else "of a killed robot"))
@@ -831,6 +976,7 @@ def parse_scenario(data: dict, file: str) -> Scenario:
     network: Optional[NetworkCfg] = None
     if "network" in data:
         network = _parse_network(v, v.table(data["network"], "network"), run, ever)
+    _check_rows(v, run, len(ever) + ("leader" in data), network)
 
     return Scenario(
         name=name,
@@ -847,19 +993,24 @@ def parse_scenario(data: dict, file: str) -> Scenario:
     )
 
 
+_PLAUSIBILITY_KEYS = ("workspace", "max_speed", "stamp_tolerance", "leader_tolerance",
+                      "max_peers")
 _NETWORK_KEYS = ("control_period", "silent_timeout", "seed", "leader_consensus", "links",
-                 "skew") + LINK_SPEC_KEYS
+                 "skew") + LINK_SPEC_KEYS + _PLAUSIBILITY_KEYS
 
 
 def _parse_network(v: _V, d: dict, run: RunCfg, ever: set[int]) -> NetworkCfg:
     v.keys(d, "network", (), _NETWORK_KEYS)
     period = v.positive(d.get("control_period", DEFAULT_CONTROL_PERIOD),
                         "network.control_period")
-    _check_control_period(v, period, run.dt, "network.control_period")
+    _check_control_period(v, period, run, "network.control_period")
     timeout = v.number(d.get("silent_timeout", DEFAULT_SILENT_TIMEOUT), "network.silent_timeout")
     if not timeout > period:
         raise v.err("network.silent_timeout", f"must be > network.control_period "
                     f"({_fmt(period)}), got {_fmt(timeout)}")
+    if not timeout <= ONE_DAY:
+        raise v.err("network.silent_timeout", f"must be at most one day ({ONE_DAY:g} s), got "
+                    f"{_fmt(timeout)}")
     seed = v.integer(d.get("seed", 0), "network.seed")
     if not 0 <= seed < 2 ** 63:
         raise v.err("network.seed", f"must be in [0, 2^63), got {seed}")
@@ -883,18 +1034,41 @@ def _parse_network(v: _V, d: dict, run: RunCfg, ever: set[int]) -> NetworkCfg:
     skew = []
     raw_skew = v.table(d.get("skew", {}), "network.skew")
     for k, val in raw_skew.items():
-        key = f"network.skew.{k}"
-        if not re.fullmatch(r"[1-9][0-9]*", k):
+        key = _join("network.skew", k)
+        if not (isinstance(k, str) and re.fullmatch(r"[1-9][0-9]*", k)):
             raise v.err(key, "must be a robot id (a decimal integer >= 1, as a string key: "
                         '"3" = 0.05)')
-        rid = int(k)
+        if len(k) > 5:
+            raise v.err(key, f"must be <= {MAX_ROBOT_ID} (robot ids are 16-bit on the wire)")
+        rid = v.robot_id(int(k), key)
         if rid not in ever:
             raise v.err(key, f"robot {rid} never exists in this scenario (robots: "
-                        + ", ".join(str(i) for i in sorted(ever)) + ")")
-        skew.append((rid, v.number(val, key)))
+                        + _ids_text(ever) + ")")
+        off = v.number(val, key)
+        if not abs(off) <= ONE_DAY:
+            raise v.err(key, f"a clock offset must be at most one day ({ONE_DAY:g} s) either "
+                        f"way, got {_fmt(off)}")
+        skew.append((rid, off))
+
+    # plausibility bounds: what a peer's message may claim (the robot node uses them)
+    plaus: dict[str, Any] = {}
+    for k in ("workspace", "max_speed", "leader_tolerance"):
+        if k in d:
+            plaus[k] = v.positive(d[k], f"network.{k}")
+    if "stamp_tolerance" in d:
+        tol = v.nonneg(d["stamp_tolerance"], "network.stamp_tolerance")
+        if not tol <= ONE_DAY:
+            raise v.err("network.stamp_tolerance", f"must be at most one day ({ONE_DAY:g} s), "
+                        f"got {_fmt(tol)}")
+        plaus["stamp_tolerance"] = tol
+    if "max_peers" in d:
+        n = v.integer(d["max_peers"], "network.max_peers")
+        if not 1 <= n <= MAX_PEERS:
+            raise v.err("network.max_peers", f"must be in 1..{MAX_PEERS}, got {n}")
+        plaus["max_peers"] = n
     return NetworkCfg(control_period=period, silent_timeout=timeout, seed=seed,
                       leader_consensus=consensus, default=default, links=tuple(links),
-                      skew=tuple(sorted(skew)))
+                      skew=tuple(sorted(skew)), **plaus)
 
 
 class _Life:

@@ -1206,3 +1206,224 @@ def test_every_toml_example_in_docs_loads(tmp_path):
         load_scenario(p)
     net = [b for b in full if "[network]" in b]
     assert net and load_scenario(tmp_path / f"doc{full.index(net[0])}.toml").network is not None
+
+
+# --- bounds: values the code that runs a scenario cannot take ----------------------------------
+# (each of these ended in a traceback or a MemoryError in simulate or swarm before it was bounded)
+
+from ringleader.scenario import (  # noqa: E402
+    MAX_OBSTACLES,
+    MAX_ROBOT_ID,
+    MAX_SAMPLES,
+    ONE_DAY,
+)
+
+
+def _many_robots(n):
+    def f(d):
+        d["robots"] = [{"position": [float(i), -10.0]} for i in range(n)]
+    return f
+
+
+BOUND_BAD = [
+    ("id-above-u16", SET(("robots", 1, "id"), 70000), "robots[1].id"),
+    ("id-int64", SET(("robots", 1, "id"), 2 ** 63), "robots[1].id"),
+    ("add-id-above-u16", SET(("events", 2, "robot"), 65536), "events[2].robot"),
+    ("kill-id-above-u16", SET(("events", 1, "robot"), 70000), "events[1].robot"),
+    ("mass-tiny", SET(("robot", "mass"), 1e-308), "robot.mass"),
+    ("mass-below-bound", SET(("robot", "mass"), 1e-13), "robot.mass"),
+    ("half-size-tiny", SET(("obstacles", 0, "half_size"), [1e-308, 3.0]),
+     "obstacles[0].half_size"),
+    ("half-size-huge", SET(("obstacles", 0, "half_size"), [4.0, 1e200]), "obstacles[0].half_size"),
+    ("too-many-obstacles", SET(("obstacles",), [{"center": [25.0, 25.0 + 10 * i],
+                                                 "half_size": [1.0, 1.0]} for i in range(17)]),
+     "obstacles[16]"),
+    ("position-huge", SET(("robots", 0, "position"), [1e13, 0.0]), "robots[0].position"),
+    ("position-int-huge", SET(("robots", 0, "position"), [0, 2 ** 64]), "robots[0].position"),
+    ("charge-huge", SET(("formation", "charge"), 1e300), "formation.charge"),
+    ("damping-huge", SET(("robot", "damping"), 1e308), "robot.damping"),
+    ("leader-velocity-huge", SET(("leader", "velocity"), [-1e13, 0.0]), "leader.velocity"),
+    ("force-number-huge", SET(("leader", "force"), [1e300, "0"]), "leader.force[0]"),
+    ("t-end-1e12", SET(("run", "t_end"), 1e12), "run.t_end"),
+    ("t-end-above-bound", SET(("run", "t_end"), 2e9), "run.t_end"),
+    ("samples-above-bound", SET(("run", "t_end"), 1e6), "run.sample"),
+    ("dt-subnormal", SET(("run", "dt"), 5e-324), "run.dt"),
+    ("steps-above-bound", DO(SET(("run", "dt"), 1e-12), SET(("run", "sample"), 0.01)),
+     "run.dt"),
+    ("rows-above-bound", DO(_many_robots(16), SET(("run", "t_end"), 1e5), SET(("events",), [])),
+     "run.sample"),
+    ("group-id-above-u16", SET(("events",), [{"t": 1.0, "action": "partition",
+                                              "groups": [[1], [2, 70000]]}]),
+     "events[0].groups[1][1]"),
+    ("impair-from-above-u16", SET(("events",), [{"t": 1.0, "action": "impair", "loss": 0.1,
+                                                 "from": [70000]}]), "events[0].from[0]"),
+]
+
+
+@pytest.mark.parametrize("mutate,key", [b[1:] for b in BOUND_BAD], ids=[b[0] for b in BOUND_BAD])
+def test_values_beyond_the_bounds_name_file_and_key(tmp_path, mutate, key):
+    d = base()
+    mutate(d)
+    path = write(tmp_path, d)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    e = info.value
+    assert (e.file, e.key) == (str(path), key), e.message
+    assert e.message and "\n" not in str(e)
+
+
+NET_BOUND_BAD = [
+    ("silent-timeout-1e308", SET(("network", "silent_timeout"), 1e308), "network.silent_timeout"),
+    ("silent-timeout-above-a-day", SET(("network", "silent_timeout"), 86401.0),
+     "network.silent_timeout"),
+    ("skew-1e308", SET(("network", "skew", "3"), 1e308), "network.skew.3"),
+    ("skew-above-a-day", SET(("network", "skew", "1"), -86400.5), "network.skew.1"),
+    ("skew-id-above-u16", SET(("network", "skew", "70000"), 0.1), "network.skew.70000"),
+    ("skew-id-long", SET(("network", "skew", "1" * 5000), 0.1), "network.skew." + "1" * 5000),
+    ("latency-above-a-day", SET(("network", "latency"), 86401), "network.latency"),
+    ("latency-string-above-a-day", SET(("network", "latency"), "86401s"), "network.latency"),
+    ("jitter-1e300", SET(("network", "jitter"), "1e300s"), "network.jitter"),
+    ("link-latency-above-a-day", SET(("network", "links", 1, "latency"), 1e6),
+     "network.links[1].latency"),
+    ("link-from-above-u16", SET(("network", "links", 0, "from"), [1, 65536]),
+     "network.links[0].from[1]"),
+    ("period-steps-above-bound", DO(SET(("run", "dt"), 1e-11), SET(("run", "t_end"), 0.5),
+                                    SET(("events",), [])), "network.control_period"),
+    ("ticks-above-bound", DO(SET(("run", "t_end"), 1e6), SET(("run", "sample"), 1.0)),
+     "network.control_period"),
+    ("workspace-zero", SET(("network", "workspace"), 0.0), "network.workspace"),
+    ("workspace-negative", SET(("network", "workspace"), -5.0), "network.workspace"),
+    ("workspace-inf", SET(("network", "workspace"), math.inf), "network.workspace"),
+    ("workspace-string", SET(("network", "workspace"), "100"), "network.workspace"),
+    ("max-speed-zero", SET(("network", "max_speed"), 0), "network.max_speed"),
+    ("max-speed-nan", SET(("network", "max_speed"), math.nan), "network.max_speed"),
+    ("stamp-tolerance-negative", SET(("network", "stamp_tolerance"), -0.1),
+     "network.stamp_tolerance"),
+    ("stamp-tolerance-above-a-day", SET(("network", "stamp_tolerance"), 86401.0),
+     "network.stamp_tolerance"),
+    ("stamp-tolerance-string", SET(("network", "stamp_tolerance"), "500ms"),
+     "network.stamp_tolerance"),
+    ("leader-tolerance-zero", SET(("network", "leader_tolerance"), 0.0),
+     "network.leader_tolerance"),
+    ("max-peers-zero", SET(("network", "max_peers"), 0), "network.max_peers"),
+    ("max-peers-above-bound", SET(("network", "max_peers"), 1025), "network.max_peers"),
+    ("max-peers-float", SET(("network", "max_peers"), 64.0), "network.max_peers"),
+    ("max-peers-bool", SET(("network", "max_peers"), True), "network.max_peers"),
+]
+
+
+@pytest.mark.parametrize("mutate,key", [b[1:] for b in NET_BOUND_BAD],
+                         ids=[b[0] for b in NET_BOUND_BAD])
+def test_network_values_beyond_the_bounds_name_file_and_key(tmp_path, mutate, key):
+    d = net_base()
+    mutate(d)
+    path = write(tmp_path, d)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    e = info.value
+    assert (e.file, e.key) == (str(path), key), e.message
+    assert e.message and "\n" not in str(e)
+
+
+def test_values_at_the_bounds_are_accepted(tmp_path):
+    d = net_base()
+    d["robots"][0]["id"] = MAX_ROBOT_ID
+    d["events"] = [{"t": 1.0, "action": "add", "robot": 5, "position": [0.0, 0.0]}]
+    d["robot"]["mass"] = 1e-12
+    d["obstacles"] = [{"center": [25.0 + 3 * i, 25.0], "half_size": [1e-12, 1e12 if i else 1.0]}
+                      for i in range(MAX_OBSTACLES)]
+    d["robots"] = [{"id": MAX_ROBOT_ID, "position": [5.0, 5.0]}, {"position": [2.0, 4.0]},
+                   {"position": [4.0, 1e12]}, {"position": [-1e12, 1.0]}]
+    d["network"].update(silent_timeout=ONE_DAY, latency="86400s", jitter=ONE_DAY,
+                        skew={"3": ONE_DAY, "5": -ONE_DAY}, stamp_tolerance=ONE_DAY,
+                        max_peers=1024, workspace=1e12)
+    d["network"]["links"] = [{"from": [MAX_ROBOT_ID], "to": [2], "latency": ONE_DAY}]
+    d["run"] = {"t_end": MAX_SAMPLES * 0.02, "dt": 0.01, "sample": 0.02}  # 1e7 samples, ticks
+    s = load(tmp_path, d)
+    assert s.robots[0].id == MAX_ROBOT_ID and len(s.obstacles) == MAX_OBSTACLES
+    assert s.network.silent_timeout == ONE_DAY and s.network.skew == ((3, ONE_DAY),
+                                                                      (5, -ONE_DAY))
+    assert s.network.default.latency == ONE_DAY and s.network.max_peers == 1024
+    d["network"]["max_peers"] = 1
+    d["network"]["stamp_tolerance"] = 0
+    assert load(tmp_path, d).network.stamp_tolerance == 0.0
+
+
+def test_plausibility_bounds_parse_with_their_defaults(tmp_path):
+    d = net_base()
+    n = load(tmp_path, d).network
+    assert (n.workspace, n.max_speed, n.stamp_tolerance, n.leader_tolerance, n.max_peers) == \
+        (None, None, 0.5, None, None)
+    d["network"].update(workspace=50, max_speed=12.5, stamp_tolerance=0.25,
+                        leader_tolerance=3, max_peers=32)
+    n = load(tmp_path, d).network
+    assert (n.workspace, n.max_speed, n.stamp_tolerance, n.leader_tolerance, n.max_peers) == \
+        (50.0, 12.5, 0.25, 3.0, 32)
+    assert type(n.workspace) is float and type(n.leader_tolerance) is float
+
+
+@pytest.mark.parametrize("kwargs,key", [
+    ({"t_end": 1e12}, "--t-end"),
+    ({"t_end": 1e6}, "--t-end"),      # 1e8 samples
+    ({"dt": 1e-13}, "--dt"),          # 5e14 steps
+    ({"dt": 5e-324}, "--dt"),
+])
+def test_with_run_bounds_name_the_option(tmp_path, kwargs, key):
+    p = write(tmp_path, base())
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p).with_run(**kwargs)
+    assert (info.value.file, info.value.key) == (str(p), key), info.value.message
+
+
+def test_huge_integers_given_as_a_dict_are_errors_not_overflows():
+    for path, key in ((("robots", 0, "position"), "robots[0].position"),
+                      (("formation", "charge"), "formation.charge"),
+                      (("robots", 1, "id"), "robots[1].id"),
+                      (("leader", "force"), "leader.force[1]")):
+        d = base()
+        _parent(d, path)[path[-1]] = ["0", 10 ** 5000] if key.startswith("leader") else \
+            [1.0, 10 ** 5000] if key.endswith("position") else 10 ** 5000
+        with pytest.raises(ScenarioError) as info:
+            parse_scenario(d, "d.toml")
+        assert info.value.key == key and "64-bit" in info.value.message
+
+
+@pytest.mark.parametrize("text,what", [
+    ("name = 'x'\nn = " + "1" * 5000 + "\n", "4300 digits"),            # tomllib: ValueError
+    ("name = 'x'\na = " + "[" * 100000 + "]" * 100000 + "\n", "nested"),  # RecursionError
+    ("a." * 200000 + "b = 1\n", "dotted key"),                         # quadratic in tomllib
+    ("[" + "a." * 100 + "b]\n", "dotted key"),
+])
+def test_pathological_toml_is_an_error_of_the_file(tmp_path, text, what):
+    p = tmp_path / "p.toml"
+    p.write_text(text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p)
+    e = info.value
+    assert (e.file, e.key) == (str(p), "") and what in e.message, e.message
+    assert e.message.startswith("invalid TOML")
+
+
+def test_a_file_beyond_16_mib_is_refused_unread(tmp_path):
+    p = tmp_path / "big.toml"
+    p.write_bytes(b"# " + b"x" * (16 * 1024 * 1024) + b"\n")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p)
+    assert info.value.key == "" and "16 MiB" in info.value.message
+
+
+def test_error_text_is_one_line_whatever_the_key_or_the_file_name_holds(tmp_path):
+    p = tmp_path / "k.toml"
+    p.write_text('name = "x"\n"a\\nb\\u001b[31m" = 1\n')
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p)
+    e = info.value
+    assert e.key == '"a\\nb\\u001b[31m"'  # a key that is not bare is quoted, as in TOML
+    assert str(e) == f"{p}: {e.key}: {e.message}"
+    d = base()
+    d["network"] = {"skew": {"1.5": 0.1}}
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(d, "a\nb.toml")
+    e = info.value
+    assert e.key == 'network.skew."1.5"' and e.file == "a\nb.toml"
+    assert str(e) == f"a\\nb.toml: {e.key}: {e.message}"  # one line: the newline escaped
