@@ -4,6 +4,7 @@ import json
 import math
 import random
 import struct
+import time
 
 import pytest
 
@@ -313,3 +314,107 @@ def test_pure_python_modules_do_not_import_zenoh():
     env["PYTHONPATH"] = os.pathsep.join(
         [os.path.dirname(os.path.dirname(ringleader.__file__)), env.get("PYTHONPATH", "")])
     subprocess.run([sys.executable, "-c", code], check=True, env=env, timeout=60)
+
+
+# -- check_control: the one complete check of a control message ----------------------------------
+
+NOW = 1.7e9
+
+
+def test_start_t0_must_be_finite_and_within_a_day_of_the_receivers_clock():
+    ok = {"cmd": "start", "t0": NOW + 2.0}
+    assert codec.check_control(ok, now_wall=NOW) is None
+    assert codec.check_control({"cmd": "start", "t0": NOW - 86400}, now_wall=NOW) is None
+    for t0 in (NOW + 86400.5, NOW - 1e6, 0, 1e308, 10 ** 400, math.nan, math.inf, True, "1.7e9",
+               None):
+        why = codec.check_control({"cmd": "start", "t0": t0}, now_wall=NOW)
+        assert why is not None and "t0" in why and "\n" not in why, t0
+    # without now_wall: the receiver's clock is read
+    assert codec.check_control({"cmd": "start", "t0": time.time() + 1.0}) is None
+    assert codec.check_control({"cmd": "start", "t0": NOW - 365 * 86400.0}) is not None
+
+
+def _impair(spec):
+    return codec.check_control({"cmd": "impair", "spec": spec}, now_wall=NOW)
+
+
+@pytest.mark.parametrize("spec,field", [
+    ({"default": {"loss": 2}}, "spec.default.loss"),
+    ({"default": {"loss": 10 ** 400}}, "spec.default.loss"),    # from_dict: OverflowError
+    ({"default": {"duplicate": "150%"}}, "spec.default.duplicate"),
+    ({"default": {"reorder": True}}, "spec.default.reorder"),
+    ({"default": {"latency": -0.001}}, "spec.default.latency"),
+    ({"default": {"latency": 10 ** 400}}, "spec.default.latency"),  # from_dict: OverflowError
+    ({"default": {"latency": "1e400s"}}, "spec.default.latency"),
+    ({"default": {"latency": 86400.5}}, "spec.default.latency"),  # from_dict takes it
+    ({"default": {"jitter": "2e5s"}}, "spec.default.jitter"),     # from_dict takes it
+    ({"default": {"jitter": [1]}}, "spec.default.jitter"),
+    ({"default": {"delay": 0.1}}, "spec.default"),
+    ({"default": []}, "spec.default"),
+    ({"default": None}, "spec.default"),
+    ({"default": {"burst": {"p_enter": 0.1}}}, "spec.default.burst.p_exit"),
+    ({"default": {"burst": {"p_enter": 0.1, "p_exit": 7}}}, "spec.default.burst.p_exit"),
+    ({"default": {"burst": {"p_enter": 0.1, "p_exit": 0.5, "p_stay": 1}}},
+     "spec.default.burst"),
+    ({"default": {"burst": False}}, "spec.default.burst"),
+    ({"links": {"1->70000": {"loss": 0.1}}}, "spec.links"),
+    ({"links": {"01->2": {}}}, "spec.links"),                   # not how a link is written
+    ({"links": {"1-2": {}}}, "spec.links"),
+    ({"links": {"1->2": {"loss": -1}}}, "spec.links.1->2.loss"),
+    ({"links": {"1->2": "lossy"}}, "spec.links.1->2"),
+    ({"links": [1, 2]}, "spec.links"),
+    ({"skew": {"3": 1e308}}, "spec.skew.3"),                    # from_dict takes it
+    ({"skew": {"3": 10 ** 400}}, "spec.skew.3"),                # from_dict: OverflowError
+    ({"skew": {"3": "-86401s"}}, "spec.skew.3"),
+    ({"skew": {"3": "--1s"}}, "spec.skew.3"),
+    ({"skew": {"3": None}}, "spec.skew.3"),
+    ({"skew": {"70000": 0.1}}, "spec.skew"),
+    ({"skew": {"\u0663": 0.1}}, "spec.skew"),                   # a digit, not an ASCII one
+    ({"skew": 0.1}, "spec.skew"),
+    ({"seed": -1}, "spec.seed"),
+    ({"seed": 2 ** 64}, "spec.seed"),                           # SeedSequence takes it, slowly
+    ({"seed": 1.0}, "spec.seed"),
+    ({"seed": True}, "spec.seed"),
+    ({"bogus": 1}, "spec"),
+])
+def test_impair_spec_every_value_checked_with_its_field_named(spec, field):
+    why = _impair(spec)
+    assert why is not None and why.startswith(f"impair: {field}"), why
+    assert "\n" not in why and len(why) < 200
+
+
+def test_impair_spec_values_check_control_passes_are_taken_by_from_dict():
+    from ringleader.transport.impair import ImpairmentConfig
+
+    spec = {"default": {"loss": "5%", "latency": "20ms", "jitter": 0.005, "duplicate": 0,
+                        "reorder": 1, "burst": {"p_enter": 0, "p_exit": 1.0, "loss_good": 0.1}},
+            "links": {"1->2": {"loss": 0.5, "burst": None}, "65535->3": {"latency": "86400s"}},
+            "skew": {"3": "-15ms", "4": 86400, "5": "- 1s"}, "seed": 2 ** 64 - 1}
+    assert _impair(spec) is None
+    cfg = ImpairmentConfig.from_dict(spec)
+    assert cfg.links[(65535, 3)].latency == 86400.0 and cfg.skew[5] == -1.0
+    assert _impair({}) is None and ImpairmentConfig.from_dict({}) == ImpairmentConfig()
+
+
+def test_partition_bounds():
+    assert codec.check_control({"cmd": "partition", "groups": [[i] for i in range(1, 1025)]},
+                               now_wall=NOW) is None
+    assert "1024 groups" in codec.check_control(
+        {"cmd": "partition", "groups": [[i] for i in range(1, 1026)]}, now_wall=NOW)
+    all_ids = list(range(1, 65536))
+    assert codec.check_control({"cmd": "partition", "groups": [all_ids[:100], all_ids[100:]]},
+                               now_wall=NOW) is None
+    assert "65535 robot ids" in codec.check_control(
+        {"cmd": "partition", "groups": [all_ids, [1]]}, now_wall=NOW)
+    for groups in ([[0]], [[65536]], [[1], [2, "3"]], [[1, 1.0]], [{"a": 1}], {"a": [1]}, "1"):
+        why = codec.check_control({"cmd": "partition", "groups": groups}, now_wall=NOW)
+        assert why is not None and why.startswith("partition") and "\n" not in why, groups
+
+
+def test_commands_without_fields_pass_with_extra_keys_and_odd_commands_do_not_raise():
+    for cmd in ("freeze", "unfreeze", "heal", "leave"):
+        assert codec.check_control({"cmd": cmd, "from_a_newer_orchestrator": [1]}) is None
+    for msg in ({"cmd": [1]}, {"cmd": {"a": 1}}, {"cmd": None}, {}, {"cmd": "x" * 10000}):
+        why = codec.check_control(msg)
+        assert why.startswith("unknown command") and len(why) < 100
+    assert codec.check_control([1, 2]) is not None

@@ -22,7 +22,8 @@ State message v1: little-endian, exactly 112 bytes, ``struct`` format ``<2sBBHHI
 ``isinstance(m, Reject)``.
 
 Control messages (orchestrator -> agents, low rate): a UTF-8 JSON object with a string ``"cmd"``,
-at most 64 KiB.
+at most 64 KiB. ``check_control`` is their one complete check (it uses ``impair``'s parsers for
+the impair spec's durations and probabilities, imported when an impair message is checked).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from __future__ import annotations
 import enum
 import json
 import math
+import re
 import struct
 import time
 from collections import namedtuple
@@ -52,6 +54,9 @@ __all__ = [
     "encode_control",
     "decode_control",
     "check_control",
+    "CONTROL_MAX_SKEW_S",
+    "CONTROL_MAX_GROUPS",
+    "CONTROL_MAX_ENTRIES",
     "swarm_prefix",
     "key_for",
     "id_from_key",
@@ -246,29 +251,191 @@ def _is_id(v) -> bool:
     return isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= MAX_ID
 
 
-def check_control(msg: dict) -> Optional[str]:
-    """None if msg is a well-formed known command, else a one-line reason. Validates the shape
-    only (the impair spec's values are validated by impair.ImpairmentConfig.from_dict)."""
+# Bounds of check_control (docs/protocol.md, "Control messages").
+CONTROL_MAX_SKEW_S = 86400.0  # start's t0 from the receiver's clock; delays and clock offsets
+CONTROL_MAX_GROUPS = 1024  # partition groups
+CONTROL_MAX_ENTRIES = MAX_ID  # entries of an impair spec's links and skew
+_SPEC_KEYS = frozenset({"default", "links", "skew", "seed"})
+_LINK_KEYS = frozenset({"loss", "latency", "jitter", "duplicate", "reorder", "burst"})
+_BURST_KEYS = frozenset({"p_enter", "p_exit", "loss_bad", "loss_good"})
+_ID_TEXT = re.compile(r"[1-9][0-9]{0,4}")
+_LINK_TEXT = re.compile(r"([1-9][0-9]{0,4})->([1-9][0-9]{0,4})")
+
+
+def _short(v) -> str:
+    """A value of a message in a one-line reason: repr, cut (never a 4300-digit int)."""
+    if isinstance(v, int) and not isinstance(v, bool) and not -10 ** 30 < v < 10 ** 30:
+        return "a huge integer"
+    r = repr(v)
+    return r if len(r) <= 40 else r[:40] + "..."
+
+
+def _real(v) -> Optional[float]:
+    """v as a float if it is a JSON number (not a boolean) a float can hold, else None."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        return float(v)
+    except OverflowError:
+        return None
+
+
+def _probability(v, field: str) -> Optional[str]:
+    from .impair import parse_probability  # (the spec's own parser: the same formats)
+
+    x = v
+    if isinstance(v, int) and not isinstance(v, bool):
+        x = _real(v)  # (parse_probability would raise OverflowError on a huge one)
+        if x is None:
+            return f"{field}: must be a probability in [0, 1], got a huge integer"
+    try:
+        parse_probability(x)
+    except ValueError:
+        return f"{field}: must be a probability in [0, 1] (a number or \"5%\"), got {_short(v)}"
+    return None
+
+
+def _seconds(v, field: str, signed: bool = False) -> Optional[str]:
+    """A duration (or, signed, a clock offset) of at most one day: a number of seconds or a
+    string such as "20ms" (impair.parse_duration; signed: a leading "-" allowed)."""
+    from .impair import parse_duration
+
+    what = "a clock offset" if signed else "a duration"
+    if isinstance(v, str):
+        text = v.strip()
+        neg = signed and text.startswith("-")
+        try:
+            x = parse_duration(text[1:] if neg else v)
+        except ValueError:
+            return f"{field}: not {what}: {_short(v)}"
+    else:
+        x = _real(v)
+        if x is None or not math.isfinite(x):
+            return f"{field}: must be {what} (seconds or a string like \"20ms\"), got {_short(v)}"
+        if not signed and x < 0.0:
+            return f"{field}: must be >= 0, got {_short(v)}"
+    if not abs(x) <= CONTROL_MAX_SKEW_S:
+        return f"{field}: must be at most one day ({CONTROL_MAX_SKEW_S:g} s), got {_short(v)}"
+    return None
+
+
+def _unknown(d: dict, allowed: frozenset, field: str) -> Optional[str]:
+    for k in d:
+        if k not in allowed:
+            return f"{field}.{_short(k)}: unknown key (allowed: {', '.join(sorted(allowed))})"
+    return None
+
+
+def _check_link(d, field: str) -> Optional[str]:
+    if not isinstance(d, dict):
+        return f"{field}: must be an object, got {type(d).__name__}"
+    why = _unknown(d, _LINK_KEYS, field)
+    if why:
+        return why
+    for k in ("loss", "duplicate", "reorder"):
+        if k in d and (why := _probability(d[k], f"{field}.{k}")):
+            return why
+    for k in ("latency", "jitter"):
+        if k in d and (why := _seconds(d[k], f"{field}.{k}")):
+            return why
+    b = d.get("burst")
+    if b is not None:
+        if not isinstance(b, dict):
+            return f"{field}.burst: must be an object or null, got {type(b).__name__}"
+        why = _unknown(b, _BURST_KEYS, f"{field}.burst")
+        if why:
+            return why
+        for k in ("p_enter", "p_exit"):
+            if k not in b:
+                return f"{field}.burst.{k}: missing"
+        for k in _BURST_KEYS:
+            if k in b and (why := _probability(b[k], f"{field}.burst.{k}")):
+                return why
+    return None
+
+
+def _check_spec(spec) -> Optional[str]:
+    """Every value of an impairment spec (the ``impair`` command), so that
+    impair.ImpairmentConfig.from_dict takes it without raising and its delays and offsets are
+    at most one day."""
+    if not isinstance(spec, dict):
+        return "impair needs an object 'spec'"
+    why = _unknown(spec, _SPEC_KEYS, "spec")
+    if why:
+        return why
+    if "default" in spec and (why := _check_link(spec["default"], "spec.default")):
+        return why
+    links = spec.get("links", {})
+    if not isinstance(links, dict) or len(links) > CONTROL_MAX_ENTRIES:
+        return f"spec.links: must be an object of at most {CONTROL_MAX_ENTRIES} links"
+    for k, v in links.items():
+        m = _LINK_TEXT.fullmatch(k) if isinstance(k, str) else None
+        if m is None or int(m.group(1)) > MAX_ID or int(m.group(2)) > MAX_ID:
+            return f"spec.links: {_short(k)} is not a link \"sender->receiver\" of robot ids"
+        if why := _check_link(v, f"spec.links.{k}"):
+            return why
+    skew = spec.get("skew", {})
+    if not isinstance(skew, dict) or len(skew) > CONTROL_MAX_ENTRIES:
+        return f"spec.skew: must be an object of at most {CONTROL_MAX_ENTRIES} clock offsets"
+    for k, v in skew.items():
+        if not isinstance(k, str) or _ID_TEXT.fullmatch(k) is None or int(k) > MAX_ID:
+            return f"spec.skew: {_short(k)} is not a robot id"
+        if why := _seconds(v, f"spec.skew.{k}", signed=True):
+            return why
+    seed = spec.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 64:
+        return f"spec.seed: must be an integer in [0, 2^64), got {_short(seed)}"
+    return None
+
+
+def check_control(msg: dict, now_wall: Optional[float] = None) -> Optional[str]:
+    """None if msg is a known command that an agent can apply, else a one-line reason naming
+    the field. Never raises. A message it passes cannot make the agent raise:
+
+    - ``start``: ``t0`` a finite number within one day of ``now_wall`` (the receiver's
+      ``time.time()``; None: read it now);
+    - ``impair``: every value of ``spec`` (known keys only; probabilities in [0, 1]; durations
+      finite, >= 0 and at most one day; clock offsets at most one day either way; link and
+      robot keys of ids 1..65535, at most 65535 of each; seed in [0, 2^64)): what
+      ``impair.ImpairmentConfig.from_dict`` takes;
+    - ``partition``: ``groups`` at most 1024 lists of distinct robot ids, 65535 ids in all;
+      ``oneway`` a boolean;
+    - ``freeze``, ``unfreeze``, ``heal``, ``leave``: no fields.
+
+    Keys a command does not use are ignored (a newer orchestrator may send more)."""
+    if not isinstance(msg, dict):
+        return "a control message is a JSON object"
     cmd = msg.get("cmd")
-    if cmd not in CONTROL_COMMANDS:
-        return f"unknown command {cmd!r}"
+    if not isinstance(cmd, str) or cmd not in CONTROL_COMMANDS:
+        return f"unknown command {_short(cmd)}"
     if cmd == "start":
-        t0 = msg.get("t0")
-        if isinstance(t0, bool) or not isinstance(t0, (int, float)) or not math.isfinite(t0):
+        t0 = _real(msg.get("t0"))
+        if t0 is None or not math.isfinite(t0):
             return "start needs a finite number 't0' (wall-clock seconds of mission time 0)"
+        now = time.time() if now_wall is None else now_wall
+        if not abs(t0 - now) <= CONTROL_MAX_SKEW_S:
+            return (f"start: t0 = {t0!r} is more than one day from this robot's clock "
+                    f"({now!r})")
     elif cmd == "impair":
-        if not isinstance(msg.get("spec"), dict):
-            return "impair needs an object 'spec'"
+        why = _check_spec(msg.get("spec"))
+        if why:
+            return why if why.startswith("impair") else f"impair: {why}"
     elif cmd == "partition":
         groups = msg.get("groups")
-        if not isinstance(groups, list) or not all(
-                isinstance(g, list) and all(_is_id(i) for i in g) for g in groups):
+        if not isinstance(groups, list) or not all(isinstance(g, list) for g in groups):
             return "partition needs 'groups': a list of lists of robot ids"
+        if len(groups) > CONTROL_MAX_GROUPS:
+            return f"partition: at most {CONTROL_MAX_GROUPS} groups, got {len(groups)}"
+        n = sum(len(g) for g in groups)
+        if n > MAX_ID:
+            return f"partition: at most {MAX_ID} robot ids in all, got {n}"
         seen: set = set()
-        for g in groups:
+        for gi, g in enumerate(groups):
             for i in g:
+                if not _is_id(i):
+                    return f"partition: groups[{gi}] holds {_short(i)}, not a robot id 1..65535"
                 if i in seen:
-                    return f"robot {i} is in two partition groups"
+                    return f"partition: robot {i} is in two groups"
                 seen.add(i)
         if not isinstance(msg.get("oneway", False), bool):
             return "partition 'oneway' must be a boolean"
