@@ -93,14 +93,31 @@ def test_demo_local_predicts_the_same_run_in_one_process(tmp_path):
     assert not m["collided"]
 
 
+# name -> (file text or None for GOOD with _file(name)'s change, the key the error names)
 BAD = {
-    "malformed": ("name = 'x'\n[robot\n", "", "TOML"),
-    "unknown_key": ("name='x'\nbogus=1\n", "bogus", "unknown"),
-    "negative_mass": (None, "robot.mass", ""),
-    "nan": (None, "formation.radius", ""),
-    "t_end": (None, "run.t_end", ""),
-    "dup_id": (None, "robots[1].id", ""),
-    "event_unknown_robot": (None, "events[0].robot", ""),
+    "malformed": ("name = 'x'\n[robot\n", "invalid TOML"),
+    "unknown_key": ("name='x'\nbogus=1\n", "bogus"),
+    "negative_mass": (None, "robot.mass"),
+    "nan": (None, "formation.radius"),
+    "t_end": (None, "run.t_end"),
+    "dup_id": (None, "robots[1].id"),
+    "event_unknown_robot": (None, "events[0].robot"),
+    # values that ended in a traceback (or a MemoryError) before they were bounded
+    "id_above_u16": (None, "robots[0].id"),
+    "add_id_above_u16": (None, "events[0].robot"),
+    "group_id_above_u16": (None, "events[0].groups[1][0]"),
+    "silent_timeout_1e308": (None, "network.silent_timeout"),
+    "skew_1e308": (None, "network.skew.1"),
+    "skew_id_above_u16": (None, "network.skew.70000"),
+    "latency_above_a_day": (None, "network.latency"),
+    "t_end_1e12": (None, "run.t_end"),
+    "samples_above_bound": (None, "run.sample"),
+    "dt_subnormal": (None, "run.dt"),
+    "half_size_tiny": (None, "obstacles[0].half_size"),
+    "mass_tiny": (None, "robot.mass"),
+    "seventeen_obstacles": (None, "obstacles[16]"),
+    "integer_of_5000_digits": ("name = 'x'\nn = " + "1" * 5000 + "\n", "invalid TOML"),
+    "long_dotted_key": ("a." * 100000 + "b = 1\n", "invalid TOML"),
 }
 
 GOOD = """name = "x"
@@ -116,6 +133,7 @@ charge = 10.0
 [leader]
 position = [0.0, 0.0]
 fixed = true
+{obstacles}
 [[robots]]
 position = [1.0, 1.0]
 {id1}
@@ -125,11 +143,17 @@ position = [2.0, 1.0]
 {events}
 [run]
 t_end = {t_end}
+{run}
+{network}
 """
+
+OBSTACLE = "[avoidance]\nra = 1.0\nkp = 0.0\ntau = 4.0\n" + \
+    "[[obstacles]]\ncenter = [20.0, 20.0]\nhalf_size = [{half}, 1.0]\n"
 
 
 def _file(case):
-    kw = dict(mass="1.0", radius="3.0", t_end="1.0", id1="", id2="", events="")
+    kw = dict(mass="1.0", radius="3.0", t_end="1.0", id1="", id2="", events="", run="",
+              network="", obstacles="")
     if case == "negative_mass":
         kw["mass"] = "-1.0"
     elif case == "nan":
@@ -140,29 +164,127 @@ def _file(case):
         kw["id1"] = kw["id2"] = "id = 3"
     elif case == "event_unknown_robot":
         kw["events"] = '[[events]]\nt = 0.5\naction = "kill"\nrobot = 9'
+    elif case == "id_above_u16":
+        kw["id1"] = "id = 70000"
+    elif case == "add_id_above_u16":
+        kw["events"] = '[[events]]\nt = 0.5\naction = "add"\nrobot = 70000\nposition = [5.0, 5.0]'
+    elif case == "group_id_above_u16":
+        kw["events"] = '[[events]]\nt = 0.5\naction = "partition"\ngroups = [[1], [70000]]'
+        kw["network"] = "[network]"
+    elif case == "silent_timeout_1e308":
+        kw["network"] = "[network]\nsilent_timeout = 1e308"
+    elif case == "skew_1e308":
+        kw["network"] = '[network]\nskew = { "1" = 1e308 }'
+    elif case == "skew_id_above_u16":
+        kw["network"] = '[network]\nskew = { "70000" = 0.1 }'
+    elif case == "latency_above_a_day":
+        kw["network"] = '[network]\nlatency = "2e5s"'
+    elif case == "t_end_1e12":
+        kw["t_end"] = "1e12"
+    elif case == "samples_above_bound":
+        kw["t_end"] = "1e6"
+    elif case == "dt_subnormal":
+        kw["run"] = "dt = 5e-324"
+    elif case == "half_size_tiny":
+        kw["obstacles"] = OBSTACLE.format(half="1e-308")
+    elif case == "mass_tiny":
+        kw["mass"] = "1e-308"
+    elif case == "seventeen_obstacles":
+        kw["obstacles"] = OBSTACLE.format(half="1.0") + "".join(
+            f"[[obstacles]]\ncenter = [20.0, {30.0 + 5 * i}]\nhalf_size = [1.0, 1.0]\n"
+            for i in range(16))
     return GOOD.format(**kw)
+
+
+def _one_line_naming(r, *names):
+    """Exit status 2, exactly one line on stderr, no traceback, every name in that line."""
+    assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
+    assert "Traceback" not in r.stderr, r.stderr[-2000:]
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1, r.stderr[-2000:]
+    for name in names:
+        assert name in lines[0], (name, lines[0])
+    return lines[0]
+
+
+def _bad_file(tmp_path, case):
+    text, _ = BAD[case]
+    path = tmp_path / f"{case}.toml"
+    path.write_text(text if text is not None else _file(case))
+    return path
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_input_exits_2_with_one_line_naming_file_and_key(case, tmp_path):
-    text, key, word = BAD[case]
-    path = tmp_path / f"{case}.toml"
-    path.write_text(text if text is not None else _file(case))
+    path = _bad_file(tmp_path, case)
     r = _run("simulate", str(path), "--out", str(tmp_path / "o"))
-    assert r.returncode == 2
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1, r.stderr
-    assert str(path) in lines[0] and "Traceback" not in r.stderr
-    assert key in lines[0] and word in lines[0]
+    _one_line_naming(r, str(path), BAD[case][1])
     assert not (tmp_path / "o").exists()  # nothing written on bad input
 
 
+def test_the_good_file_the_bad_cases_start_from_runs(tmp_path):
+    path = tmp_path / "good.toml"
+    path.write_text(_file("none"))
+    r = _run("simulate", str(path), "--out", str(tmp_path / "o"), "--no-plot")
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("case", ["id_above_u16", "silent_timeout_1e308", "skew_1e308",
+                                  "seventeen_obstacles", "malformed"])
+def test_swarm_with_a_bad_scenario_exits_2_with_one_line_and_starts_nothing(case, tmp_path):
+    path = _bad_file(tmp_path, case)
+    r = _run("swarm", str(path), "--out", str(tmp_path / "o"), "--quiet", "--no-gif")
+    _one_line_naming(r, str(path), BAD[case][1])
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("flags,names", [
+    (["--loss", "2"], ["--loss"]),
+    (["--latency=-5ms"], ["--latency"]),
+    (["--burst", "0.5"], ["--burst"]),
+    (["--speed", "0"], ["--speed"]),
+    (["--speed", "nan"], ["--speed"]),
+    (["--seed", "-1"], ["--seed"]),
+    (["--swarm-name", "a/b"], ["--swarm-name"]),
+])
+def test_swarm_bad_flags_exit_2_with_one_line_naming_the_flag(flags, names, tmp_path):
+    r = _run("swarm", str(PAPER / "example1.toml"), "--out", str(tmp_path / "o"), "--quiet",
+             "--no-gif", *flags)
+    _one_line_naming(r, *names)
+    assert not (tmp_path / "o").exists()
+
+
+def _agent(scenario, *flags):
+    return _run("agent", "--scenario", str(scenario), "--swarm", "cli-test-never-started",
+                "--start-timeout", "1", *flags)
+
+
+@pytest.mark.parametrize("case", ["id_above_u16", "silent_timeout_1e308", "malformed"])
+def test_agent_with_a_bad_scenario_exits_2_with_one_line_naming_file_and_key(case, tmp_path):
+    path = _bad_file(tmp_path, case)
+    r = _agent(path, "--id", "1")
+    _one_line_naming(r, str(path), BAD[case][1])
+
+
+@pytest.mark.parametrize("flags,names", [
+    (["--id", "99"], ["--id", "example1.toml"]),  # not a robot of the scenario
+    (["--id", "1", "--loss", "2"], ["--loss"]),
+    (["--id", "1", "--speed", "0"], ["--speed"]),
+    (["--id", "1", "--position", "1,nan"], ["--position"]),
+    (["--id", "1", "--nice", "30"], ["--nice"]),
+])
+def test_agent_bad_flags_exit_2_with_one_line_naming_the_flag(flags, names):
+    _one_line_naming(_agent(PAPER / "example1.toml", *flags), *names)
+
+
 def test_bad_flags_and_missing_file_exit_2(tmp_path):
-    r = _run("simulate", str(tmp_path / "nope.toml"))
-    assert r.returncode == 2 and "nope.toml" in r.stderr and "Traceback" not in r.stderr
-    r = _run("simulate", str(PAPER / "scenario1.toml"), "--t-end", "nan")
-    assert r.returncode == 2 and "--t-end" in r.stderr
-    r = _run("simulate", str(PAPER / "scenario1.toml"), "--t-end", "-1", "--out", str(tmp_path))
-    assert r.returncode == 2 and "--t-end" in r.stderr
-    r = _run("frobnicate")
-    assert r.returncode == 2
+    _one_line_naming(_run("simulate", str(tmp_path / "nope.toml")), str(tmp_path / "nope.toml"),
+                     "cannot read")
+    _one_line_naming(_run("simulate", str(PAPER / "scenario1.toml"), "--t-end", "nan"),
+                     "--t-end")
+    for flags in (["--t-end", "-1"], ["--t-end", "1e12"], ["--dt", "1e-15"]):
+        r = _run("simulate", str(PAPER / "scenario1.toml"), *flags, "--out", str(tmp_path / "o"))
+        _one_line_naming(r, str(PAPER / "scenario1.toml"), flags[0])
+    assert not (tmp_path / "o").exists()
+    _one_line_naming(_run("frobnicate"), "frobnicate")
+    _one_line_naming(_run("demo", "--speed", "0"), "--speed")
