@@ -83,7 +83,7 @@ _NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
 # needs a bound (an id in a u16, a count of samples to allocate, a time a clock can sleep, ...).
 MAX_ROBOT_ID = 0xFFFF  # the state message's id is a u16 (docs/protocol.md)
 MAX_OBSTACLES = 16  # the core's capacity (bindings: kMaxObs)
-MAX_MAGNITUDE = 1e12  # every number of a file (force expressions apart)
+MAX_MAGNITUDE = 1e12  # every number of a file (expression strings apart)
 MIN_DIVISOR = 1e-12  # robot.mass and obstacle half sizes, which the law divides by
 ONE_DAY = 86400.0  # mission s: silent_timeout, skews, latency, jitter, stamp_tolerance
 MAX_T_END = 1e9  # mission s (about 32 years): a clock sleeps until then
