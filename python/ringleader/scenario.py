@@ -59,6 +59,7 @@ __all__ = [
     "MAX_SAMPLES",
     "MAX_ROWS",
     "MAX_PEERS",
+    "MAX_GROUPS",
     "MAX_FILE_BYTES",
 ]
 
@@ -92,6 +93,7 @@ MAX_STEPS_PER_PERIOD = 10 ** 9  # control_period / dt: physics sub-steps per tic
 MAX_SAMPLES = 10 ** 7  # t_end / sample, and t_end / control_period (ticks) with [network]
 MAX_ROWS = 10 ** 8  # samples x bodies: trajectory rows the simulator allocates (40 B each)
 MAX_PEERS = 1024  # network.max_peers
+MAX_GROUPS = 1024  # groups of a partition (codec.check_control takes at most as many)
 MAX_FILE_BYTES = 16 * 1024 * 1024
 MAX_KEY_PARTS = 64  # parts of one dotted TOML key (tomllib's cost grows with their square)
 _INT64 = 2 ** 63
@@ -872,6 +874,9 @@ def parse_scenario(data: dict, file: str) -> Scenario:
                 raise v.err(f"{p}.groups", "must be an array of at least 2 groups (arrays of "
                             "robot ids), got " + (f"{len(g)} group{'s' * (len(g) != 1)}"
                                                   if isinstance(g, list) else _typename(g)))
+            if len(g) > MAX_GROUPS:
+                raise v.err(f"{p}.groups", f"at most {MAX_GROUPS} groups (what a robot takes in "
+                            f"a partition message), got {len(g)}")
             groups = []
             group_of: dict[int, int] = {}  # robot id -> its group
             for gi, grp in enumerate(g):

@@ -1257,6 +1257,9 @@ BOUND_BAD = [
      "events[0].groups[1][1]"),
     ("impair-from-above-u16", SET(("events",), [{"t": 1.0, "action": "impair", "loss": 0.1,
                                                  "from": [70000]}]), "events[0].from[0]"),
+    ("partition-groups-above-bound", DO(_many_robots(1025), SET(("events",), [
+        {"t": 1.0, "action": "partition", "groups": [[i] for i in range(1, 1026)]}])),
+     "events[0].groups"),
 ]
 
 
@@ -1427,3 +1430,16 @@ def test_error_text_is_one_line_whatever_the_key_or_the_file_name_holds(tmp_path
     e = info.value
     assert e.key == 'network.skew."1.5"' and e.file == "a\nb.toml"
     assert str(e) == f"a\\nb.toml: {e.key}: {e.message}"  # one line: the newline escaped
+
+
+def test_a_partition_at_the_bound_makes_a_control_message_robots_take(tmp_path):
+    from ringleader.scenario import MAX_GROUPS
+    from ringleader.transport import codec
+
+    d = base()
+    _many_robots(MAX_GROUPS)(d)
+    d["events"] = [{"t": 1.0, "action": "partition",
+                    "groups": [[i] for i in range(1, MAX_GROUPS + 1)]}]
+    e = load(tmp_path, d).events[0]
+    msg = {"cmd": "partition", "groups": [list(g) for g in e.groups], "oneway": e.oneway}
+    assert len(e.groups) == MAX_GROUPS and codec.check_control(msg) is None
