@@ -238,7 +238,7 @@ class NetworkCfg:
     links: tuple[LinkOverrideCfg, ...]
     skew: tuple[tuple[int, float], ...]  # (robot id, clock offset), sorted by id
     # Plausibility bounds: what a peer's message may claim (None: the robot node derives one).
-    workspace: Optional[float] = None  # a peer's (and leader copy's) position bound
+    workspace: Optional[float] = None  # half-width of the box a peer's position must lie in
     max_speed: Optional[float] = None  # a peer's (and leader copy's) speed bound
     stamp_tolerance: float = DEFAULT_STAMP_TOLERANCE  # s a stamp may be ahead of our clock
     leader_tolerance: Optional[float] = None  # a leader copy farther than this: not averaged
