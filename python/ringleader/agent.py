@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .errors import ScenarioError
+from .errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "add_impairment_flags", "impairment_overrides"]
 
@@ -59,6 +59,8 @@ CATCH_UP_LATE = 0.05
 CATCH_UP_WAIT = 3.0
 CATCH_UP_MAX_LATE = 10.0
 ORCHESTRATOR_GRACE_S = 30.0  # an orchestrator gone this long before the start: leave
+MAX_DELAY_S = 86400.0  # a day: the bound on delays and start times (codec.check_control's)
+MIN_SPEED, MAX_SPEED = 1e-3, 1e3  # mission seconds per wall second
 
 
 class _Leave(Exception):
@@ -92,6 +94,9 @@ def impairment_overrides(args) -> tuple[dict, Optional[int]]:
             out[name] = conv(v)
         except ValueError as e:
             raise ValueError(f"--{name}: {e}") from None
+        if name in ("latency", "jitter") and out[name] > MAX_DELAY_S:
+            # (what an agent accepts in an impair message too: codec.check_control)
+            raise ValueError(f"--{name}: at most one day ({MAX_DELAY_S:g} s), got {v!r}")
     if getattr(args, "burst", None):
         try:
             parts = [parse_probability(x) for x in args.burst.split(",")]
@@ -101,8 +106,8 @@ def impairment_overrides(args) -> tuple[dict, Optional[int]]:
             raise ValueError(f"--burst: {e}") from None
         out["burst"] = BurstCfg(parts[0], parts[1], parts[2] if len(parts) == 3 else 1.0, 0.0)
     seed = getattr(args, "seed", None)
-    if seed is not None and seed < 0:
-        raise ValueError("--seed: must be >= 0")
+    if seed is not None and not 0 <= seed < 2 ** 63:
+        raise ValueError("--seed: must be 0 <= seed < 2^63")
     return out, seed
 
 
@@ -117,7 +122,7 @@ def _pair(s: str, flag: str) -> tuple[float, float]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="ringleader agent", description="one robot process")
+    p = OneLineParser(prog="ringleader agent", description="one robot process")
     p.add_argument("--scenario", required=True)
     p.add_argument("--id", type=int, required=True)
     p.add_argument("--swarm", required=True, help="swarm name (the key-expression prefix)")
@@ -215,8 +220,14 @@ def _run(args) -> int:
     if args.nice:
         os.nice(args.nice)
     scn = load_scenario(args.scenario)
-    if not (args.speed > 0 and math.isfinite(args.speed)):
-        raise ValueError("--speed: must be > 0")
+    if not (MIN_SPEED <= args.speed <= MAX_SPEED):
+        raise ValueError(f"--speed: must be {MIN_SPEED:g}..{MAX_SPEED:g}, got {args.speed!r}")
+    if args.t0 is not None and not (math.isfinite(args.t0)
+                                    and abs(args.t0 - time.time()) <= MAX_DELAY_S):
+        # the rule of a start command (codec.check_control): within a day of our clock
+        raise ValueError(f"--t0: must be within one day of this machine's clock, got {args.t0!r}")
+    if not (0 < args.start_timeout <= MAX_DELAY_S):
+        raise ValueError("--start-timeout: must be > 0 and at most one day")
     ids = {r.id for r in scn.robots} | {e.robot for e in scn.events if e.action == "add"}
     if args.id not in ids:
         raise ValueError(f"--id: robot {args.id} is not in {args.scenario}")
@@ -287,7 +298,8 @@ def _run(args) -> int:
                 return 0
             for raw in link.drain_control():
                 msg = codec.decode_control(raw)
-                if msg and msg.get("cmd") == "start" and codec.check_control(msg) is None:
+                if (msg and msg.get("cmd") == "start"
+                        and codec.check_control(msg, now_wall=time.time()) is None):
                     t0 = float(msg["t0"])
             if t0 is None:
                 if time.time() > deadline:
@@ -328,13 +340,15 @@ def _run(args) -> int:
                 rt.presence(pid, alive, t_tick)
             for raw in link.drain_control():
                 msg = codec.decode_control(raw)
-                if msg is None or codec.check_control(msg) is not None:
+                if msg is None or codec.check_control(msg, now_wall=wall) is not None:
                     stats["bad_control"] += 1
                     continue
                 try:
                     if rt.control(msg, t_tick) == "leave":
                         raise _Leave()
-                except ValueError:
+                except (ValueError, TypeError, KeyError, OverflowError):
+                    # (check_control passes only what applies; this is the belt to its braces:
+                    # no control message may end a robot)
                     stats["bad_control"] += 1
             nb = take_in(t_tick)
             if args.relayed:

@@ -18,14 +18,16 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .errors import ScenarioError
+from .errors import OneLineParser, ScenarioError
 
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
 
 
-class _Parser(argparse.ArgumentParser):
+class _Parser(OneLineParser):
+    """(the subcommands' parsers say "ringleader: ...", as they always have)"""
+
     def error(self, message: str) -> None:  # exit 2 with one line, as for bad scenario input
         self.exit(EXIT_BAD_INPUT, f"ringleader: {message}\n")
 

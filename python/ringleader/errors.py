@@ -5,7 +5,19 @@ The CLI catches :class:`ScenarioError`, prints ``str(e)`` (always one line) on s
 
 from __future__ import annotations
 
-__all__ = ["ExprError", "ScenarioError"]
+import argparse
+
+__all__ = ["ExprError", "OneLineParser", "ScenarioError", "EXIT_BAD_INPUT"]
+
+EXIT_BAD_INPUT = 2
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr and exit status 2, like a bad
+    scenario: "ringleader swarm: argument --speed: ..." (no usage block)."""
+
+    def error(self, message: str) -> None:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message}\n")
 
 
 class ExprError(ValueError):

@@ -165,6 +165,7 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     events = list(scn.events)
     said: list = []
     heard_by: list = []
+    unusable: dict[int, int] = {}  # robot -> its messages the codec refused
     for k in range(n_ticks + 1):
         t = k * period
         while events and events[0].t <= t + 1e-9:
@@ -213,8 +214,13 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
             rt = robots[rid]
             payload = rt.tick(own(rid, t), advance=k < n_ticks)
             said.append((rid, payload))
-            # the observer's row: what this message says (state at t, before the advance)
-            records.setdefault(rid, []).append(_row(t, payload))
+            # the observer's row: what this message says (state at t, before the advance); a
+            # message the codec refuses (a state driven non-finite) is heard by nobody
+            row = _row(t, payload)
+            if row is None:
+                unusable[rid] = unusable.get(rid, 0) + 1
+            else:
+                records.setdefault(rid, []).append(row)
         heard_by = list(robots.values())
     for rid in list(robots):
         finished.append(robots[rid].stats(n_ticks * period))
@@ -226,10 +232,13 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     res = SimResult(scenario=scn, traj=traj, stats=sampled_stats(traj, scn), dt=scn.run.dt,
                     t_end=n_ticks * period, events=events_done,
                     wall_s=_time.perf_counter() - wall0)
-    res.network = {"robots": finished, "leader_copy_spread": spread}
+    res.network = {"robots": finished, "leader_copy_spread": spread,
+                   "unusable_messages": {str(k): v for k, v in sorted(unusable.items())}}
     return res
 
 
-def _row(t: float, payload: bytes) -> tuple:
+def _row(t: float, payload: bytes) -> Optional[tuple]:
     s = codec.decode(payload)
+    if type(s) is not codec.State:
+        return None
     return (t, s.x, s.y, s.vx, s.vy, s.status, s.lx, s.ly, s.lvx, s.lvy, s.incarnation, s.seq, 0.0)

@@ -29,13 +29,13 @@ having spoken (120 s before that): no relay outlives its mission.
 
 from __future__ import annotations
 
-import argparse
 import gc
 import signal
 import sys
 import threading
 import time
 from typing import Callable, Optional, Sequence
+from .errors import OneLineParser
 
 __all__ = ["Batcher", "check_options", "main"]
 
@@ -206,7 +206,7 @@ def check_options(flush: str, relay_id: Optional[int], id_flag: str) -> float:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from .transport.zenoh_link import LinkConfig, make_config
 
-    p = argparse.ArgumentParser(prog="ringleader relay", description=__doc__.split("\n")[0])
+    p = OneLineParser(prog="ringleader relay", description=__doc__.split("\n")[0])
     p.add_argument("--swarm", required=True)
     p.add_argument("--id", type=int, required=True, help="relay number (its batch key)")
     p.add_argument("--listen", action="append", default=[])

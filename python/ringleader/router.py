@@ -14,17 +14,17 @@ batches leave from where the robots are connected (``ringleader swarm --router E
 
 from __future__ import annotations
 
-import argparse
 import signal
 import sys
 import threading
 from typing import Optional, Sequence
+from .errors import OneLineParser
 
 __all__ = ["main"]
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    p = argparse.ArgumentParser(prog="ringleader router", description=__doc__.split("\n")[0])
+    p = OneLineParser(prog="ringleader router", description=__doc__.split("\n")[0])
     p.add_argument("--listen", action="append", default=[],
                    help="endpoint to listen on (repeatable); default tcp/0.0.0.0:7447")
     p.add_argument("--lease-ms", type=int, default=1000)

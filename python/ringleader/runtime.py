@@ -82,8 +82,11 @@ class NetworkModel:
         names none: the default and every override)."""
         part = ev.spec
         if ev.senders is None and ev.receivers is None:
+            # every link: the default, and every override as it resolves now (a partial one
+            # taken at an earlier event is a tuple: merge over what it resolves to, lazily)
+            self.overrides.append((None, None, ("partial", part, list(self.overrides),
+                                                self.default)))
             self.default = part.merged_over(self.default)
-            self.overrides = [(s, r, part.merged_over(sp)) for s, r, sp in self.overrides]
         else:
             s = frozenset(ev.senders) if ev.senders is not None else None
             r = frozenset(ev.receivers) if ev.receivers is not None else None

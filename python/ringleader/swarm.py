@@ -21,7 +21,6 @@ streamed to an unlinked temporary file in DIR and read back at the end.
 
 from __future__ import annotations
 
-import argparse
 import ctypes
 import json
 import math
@@ -41,7 +40,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .errors import ScenarioError
+from .errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "Orchestrator", "Bounds", "plausibility_bounds", "ObserverLog",
            "die_with_parent"]
@@ -946,7 +945,7 @@ def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120, half: 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from .agent import add_impairment_flags
 
-    p = argparse.ArgumentParser(prog="ringleader swarm",
+    p = OneLineParser(prog="ringleader swarm",
                                 description="one process per robot over Zenoh, faults injected")
     p.add_argument("scenario")
     p.add_argument("--out", help="output folder (default out/<name>-swarm/)")
@@ -998,8 +997,10 @@ def run_swarm(args, *, summary: bool = True) -> int:
 
     try:
         scn = load_scenario(args.scenario)
-        if not (args.speed > 0 and math.isfinite(args.speed)):
-            raise ValueError("--speed: must be a number > 0")
+        from .agent import MAX_SPEED, MIN_SPEED
+
+        if not (MIN_SPEED <= args.speed <= MAX_SPEED):  # (what each robot accepts)
+            raise ValueError(f"--speed: must be {MIN_SPEED:g}..{MAX_SPEED:g}, got {args.speed!r}")
         name = getattr(args, "swarm_name", None)
         if name is not None and not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", name):
             raise ValueError("--swarm-name: letters, digits, _ and - only (1-64)")

@@ -193,3 +193,22 @@ def test_restart_in_the_network_mode_has_no_ghost(tmp_path):
         known = s["peers"]["peers"]["2"]
         assert known["incarnation"] == 2 and known["live"] and known["restarts"] == 1
     assert _final(res)["final_side_spread"] < 0.05
+
+
+def test_an_impair_of_every_link_after_one_of_some_links_merges_over_both(tmp_path):
+    # (this raised TypeError in NetworkModel.apply_impair, ending simulate and swarm)
+    from ringleader.runtime import NetworkModel
+
+    ev = ('[[events]]\nt = 0.2\naction = "impair"\nfrom = [1]\nlatency = "20ms"\n'
+          '[[events]]\nt = 0.4\naction = "impair"\nloss = 0.1')
+    p = scenario(tmp_path, "impairs", n=3, t_end=1.0, events=ev)
+    scn = load_scenario(p)
+    m = NetworkModel.from_scenario(scn)
+    for e in scn.events:
+        m.apply_impair(e)
+    one_two = m._spec(1, 2)
+    assert one_two.latency == 0.02 and one_two.loss == 0.1  # both events on link 1 -> 2
+    two_one = m._spec(2, 1)
+    assert two_one.latency == 0.0 and two_one.loss == 0.1  # the second only
+    res = simulate(scn)  # and the run goes through
+    assert res.network["robots"]

@@ -344,11 +344,10 @@ BASE = {
         {"t": 0.3, "action": "add", "robot": 7, "position": [4.0, 4.0]},
         {"t": 0.4, "action": "partition", "groups": [[1, 2], [3]], "oneway": False},
         {"t": 0.5, "action": "heal"},
-        # (both with from/to: an impair of every link after one with from/to is a TypeError in
-        # runtime.NetworkModel.apply_impair, reported; ringleader simulate and swarm die on it)
         {"t": 0.6, "action": "impair", "jitter": 0.01, "to": [2, 3]},
         {"t": 0.65, "action": "impair", "latency": "20ms", "loss": 0.1, "from": [2], "to": [1],
          "burst": {"p_enter": 0.1, "p_exit": 0.5}},
+        {"t": 0.68, "action": "impair", "duplicate": 0.02},  # every link, after some with from/to
         {"t": 0.7, "action": "stop", "robot": 2},
         {"t": 0.8, "action": "resume", "robot": 2},
         {"t": 0.9, "action": "restart", "robot": 3, "position": [1.0, 4.0]},
