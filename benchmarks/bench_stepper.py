@@ -23,6 +23,15 @@ module was built with (ringleader._core.PAIRS_KERNEL):
 An FMA counts 2; the softening max and the pair-distance min are not counted.
 
     python3 benchmarks/bench_stepper.py [--quick]
+
+Before/after a change of the core (`--before PATH`: another build's ringleader/_core*.so, e.g. a
+copy of the installed one taken before rebuilding): two worker processes, one per module (two
+pybind11 modules of the same name cannot share one interpreter), each holding the same world;
+this process asks them in turn, order rotated every round, to time World.step(k) (double and
+float) and World.sum_repulsion(k) for N = 100, 1000, 5000, and prints the medians and the ratio
+after / before. Only one worker runs at a time.
+
+    python3 benchmarks/bench_stepper.py --before /tmp/before/_core.cpython-311-x86_64-linux-gnu.so
 """
 
 from __future__ import annotations
@@ -38,7 +47,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import median, save, table, use_repo_python  # noqa: E402
 
-use_repo_python()
+if "--worker" not in sys.argv:  # a --before worker loads its own module (see before_after())
+    use_repo_python()
 
 import numpy as np  # noqa: E402
 
@@ -123,10 +133,105 @@ def bench_kernel(n: int, reps: int, budget: float) -> dict:
     return out
 
 
+def _load_core(path: str):
+    """The extension module at path, imported under the name _core (not as ringleader._core)."""
+    import importlib.machinery
+    import importlib.util
+
+    loader = importlib.machinery.ExtensionFileLoader("_core", path)
+    spec = importlib.util.spec_from_file_location("_core", path, loader=loader)
+    mod = importlib.util.module_from_spec(spec)
+    loader.exec_module(mod)
+    return mod
+
+
+def _worker(path: str, n: int) -> int:
+    """--worker: hold World (f64, f32) of n robots built by the module at path (empty: the
+    installed one); answer "<what> <k>" lines on stdin with the seconds k calls took."""
+    if path:
+        core = _load_core(path)
+    else:
+        from ringleader import _core as core
+    pos, vel, q, ks, alpha = ref.initial_state(n)
+    worlds = {}
+    for name, cls in (("f64", core.World), ("f32", core.WorldF32)):
+        w = cls(has_leader=True, leader_fixed=True, leader_force=[[(0, 0.0)], [(0, 0.0)]],
+                alpha=alpha, dt=DT, min_distance=1e-3)
+        w.set_leader((0.0, 0.0), (0.0, 0.0))
+        for i in range(n):
+            w.add_robot(i + 1, pos[i], vel[i], float(q[i]), float(ks[i]))
+        worlds[name] = w
+    fns = {"step_f64": worlds["f64"].step, "step_f32": worlds["f32"].step,
+           "kernel_f64": worlds["f64"].sum_repulsion, "kernel_f32": worlds["f32"].sum_repulsion}
+    print(f"ready {getattr(core, 'PAIRS_KERNEL', 'portable')} {core.__file__}", flush=True)
+    for line in sys.stdin:
+        what, k = line.split()
+        t0 = time.perf_counter()
+        fns[what](int(k))
+        print(f"{time.perf_counter() - t0!r}", flush=True)
+    return 0
+
+
+def before_after(before: str, plan) -> list:
+    """Time the module at `before` against the installed one, side by side (see the docstring)."""
+    import subprocess
+
+    rows, out = [], []
+    for n, reps, budget in plan:
+        procs = {}
+        for tag, path in (("before", before), ("after", "")):
+            p = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--worker", path, str(n)],
+                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+            ready = p.stdout.readline().split()
+            procs[tag] = (p, ready[1] if len(ready) > 1 else "?")
+
+        def ask(tag, what, k):
+            p = procs[tag][0]
+            p.stdin.write(f"{what} {k}\n")
+            p.stdin.flush()
+            return float(p.stdout.readline())
+
+        res = {"n": n, "reps": reps, "kernel": {t: procs[t][1] for t in procs}}
+        for what in ("step_f64", "step_f32", "kernel_f64", "kernel_f32"):
+            ask("after", what, 1)
+            k = _steps_for(ask("after", what, 1), budget, 1000)
+            samples = {"before": [], "after": []}
+            tags = ["before", "after"]
+            for r in range(reps):
+                for tag in tags[r % 2:] + tags[:r % 2]:
+                    samples[tag].append(ask(tag, what, k) / k)
+            b, a = median(samples["before"]), median(samples["after"])
+            res[what] = {"k": k, "before_s": b, "after_s": a, "after_over_before": a / b,
+                         "before_all": samples["before"], "after_all": samples["after"]}
+            rows.append([n, what, k, f"{b * 1e3:.4f}", f"{a * 1e3:.4f}", f"{a / b:.3f}",
+                         f"{min(samples['after']) / min(samples['before']):.3f}"])
+        for p, _ in procs.values():
+            p.stdin.close()
+            p.wait()
+        out.append(res)
+    print(f"before: {before}")
+    print(table(["N", "what", "calls", "before ms/call", "after ms/call", "after/before (median)",
+                 "after/before (best)"], rows))
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="small N, few steps (CI smoke, < 20 s)")
+    ap.add_argument("--before", metavar="PATH", help="another build's _core*.so: time it against "
+                    "the installed one, side by side (and nothing else)")
+    ap.add_argument("--worker", nargs=2, metavar=("PATH", "N"), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.worker:
+        return _worker(args.worker[0], int(args.worker[1]))
+    if args.before:
+        plan = [(100, 5, 0.05), (1000, 5, 0.2)] if args.quick else \
+            [(100, 9, 0.3), (1000, 9, 0.6), (5000, 5, 1.2)]
+        res = before_after(args.before, plan)
+        path = save("quick/bench_stepper_before_after" if args.quick else "bench_stepper_before_after",
+                    {"before": args.before, "dt": DT, "results": res})
+        print("saved", path)
+        return 0
     if args.quick:
         plan = [(10, 5, 0.02), (100, 5, 0.02), (300, 3, 0.05)]
         kplan = [(300, 3, 0.02)]

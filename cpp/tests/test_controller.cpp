@@ -301,7 +301,9 @@ void degenerate_inputs_stay_finite() {
     }
 }
 
-// update() with a neighbour buffer == update_with_repulsion() with the summed push.
+// update() with a neighbour buffer == update_with_repulsion() with the push summed by
+// charge_push_sum() (charges.hpp) over the same neighbours as structure of arrays, and close to
+// the pair-by-pair sum of eq. (6).
 template <class S>
 void update_equals_update_with_repulsion() {
   ControllerParams<S> p = base_params<S>();
@@ -311,20 +313,70 @@ void update_equals_update_with_repulsion() {
   const Obstacle<S> o = obstacle0<S>();
   const Neighbour<S> nb[4] = {{Vec2<S>(S(1), S(5)), S(2)}, {Vec2<S>(S(-4), S(1)), S(10)},
                               {Vec2<S>(S(-3.9), S(-0.5)), S(1)}, {Vec2<S>(S(6), S(6)), S(0)}};
+  S x[4], y[4], q[4];
+  for (int i = 0; i < 4; ++i) {
+    x[i] = nb[i].p.x();
+    y[i] = nb[i].p.y();
+    q[i] = nb[i].q;
+  }
+  Charges<S> c;
+  c.x = x;
+  c.y = y;
+  c.q = q;
+  c.n = 4;
+  const double tol = is_double<S>() ? 1e-13 : 1e-5;
   BodyState<S> s;
   s.v = Vec2<S>(S(0.5), S(0.1));
   for (int k = 0; k < 30; ++k) {
     s.p = Vec2<S>(S(-6) + S(k) * S(0.2), S(0.3));
     Status sa = a.update(s, S(k), Vec2<S>(S(1), S(1)), nb, 4, &o, 1);
-    Vec2<S> rep = Vec2<S>::Zero();
     Status sr = kOk;
+    S m2;
+    const Vec2<S> rep =
+        charge_push_sum(s.p, p.q, 0, c, -1, p.formation.kr, p.formation.min_distance, m2, sr);
+    Vec2<S> pairs = Vec2<S>::Zero();
     for (const auto& n : nb)
-      rep += charge_push(s.p, p.q, n.p, n.q, p.formation.kr, p.formation.min_distance, sr);
+      pairs += charge_push(s.p, p.q, n.p, n.q, p.formation.kr, p.formation.min_distance, sr);
+    CHECK_NEAR((rep - pairs).norm(), 0, tol * double(pairs.norm()));
     Status sb = b.update_with_repulsion(s, S(k), Vec2<S>(S(1), S(1)), rep, &o, 1) | sr;
-    CHECK(a.force() == b.force());
+    // (to rounding: the compiler may vectorize the inlined sum's reduction differently here)
+    CHECK_NEAR((a.force() - b.force()).norm(), 0, tol * (1.0 + double(b.force().norm())));
     CHECK(sa == sb);
     CHECK(a.rotation(0) == b.rotation(0));
   }
+}
+
+// More neighbours than update()'s chunk of structure of arrays on the stack, with NaN/Inf
+// entries among them: the push is the pair-by-pair sum over the finite ones.
+template <class S>
+void update_sums_any_number_of_neighbours() {
+  ControllerParams<S> p = base_params<S>();
+  p.q = S(2);
+  p.formation.kr = S(3);
+  const S nan = std::numeric_limits<S>::quiet_NaN();
+  Neighbour<S> nb[53];
+  Vec2<S> want = Vec2<S>::Zero();
+  const BodyState<S> self{Vec2<S>(S(0.25), S(-0.5)), Vec2<S>::Zero()};
+  Status sw = kOk;
+  for (int i = 0; i < 53; ++i) {
+    const S a = S(0.37) * S(i);
+    nb[i] = {Vec2<S>(S(4) * std::cos(a) + S(0.1) * S(i), S(4) * std::sin(a)), S(1) + S(i % 5)};
+    if (i % 17 == 3) nb[i].p.x() = nan;
+    if (i % 17 == 9) nb[i].q = std::numeric_limits<S>::infinity();
+    if (i % 17 != 3 && i % 17 != 9)
+      want += charge_push(self.p, p.q, nb[i].p, nb[i].q, p.formation.kr,
+                          p.formation.min_distance, sw);
+  }
+  // Far from the circle's centre so the pull does not swamp the push; no saturation.
+  Controller<S> c(p);
+  const Vec2<S> leader(S(0.25), S(-3.5));  // |p - leader| = alpha: the pull is ~0
+  const Status st = c.update(self, S(0), leader, nb, 53, nullptr, 0);
+  CHECK((st & kNonFiniteInput) != 0);
+  Status s0 = kOk;
+  const Vec2<S> pull = circle_pull(self.p, leader, p.formation.alpha, p.ks, s0);
+  const double tol = is_double<S>() ? 1e-12 : 1e-4;
+  CHECK(want.norm() > S(1));
+  CHECK_NEAR((c.force() - pull - want).norm(), 0, tol * double(want.norm()));
 }
 
 // Two obstacles in a row (beyond the paper): own force (8, 8) from (0, 0) past obstacles at
@@ -436,6 +488,7 @@ void run() {
   bad_inputs<S>();
   degenerate_inputs_stay_finite<S>();
   update_equals_update_with_repulsion<S>();
+  update_sums_any_number_of_neighbours<S>();
   two_obstacles_in_a_row<S>();
 }
 

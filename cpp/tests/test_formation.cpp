@@ -87,6 +87,111 @@ void charge_push_inverse_square() {
   CHECK(s3 == kOk);
 }
 
+// charges.hpp: the one sum of eq. (6). One robot against a set (skipping its own entry, or an
+// entry that is not where the robot is: a held copy of itself) is the pair-by-pair sum over
+// the others; the all-pairs sum (the AVX-512 kernel where this build targets it) equals the
+// one-robot sum for each; min_d2 is the least distance to the others.
+template <class S>
+void charge_sums_one_and_all() {
+  const double tol = is_double<S>() ? 1e-12 : 2e-5;
+  const S kr = S(0.7), md = S(1e-3);
+  constexpr int n = 21;
+  S x[n], y[n], q[n], fx[n], fy[n];
+  int id[n];
+  unsigned seed = 7u;
+  auto rnd = [&seed]() {
+    seed = seed * 1664525u + 1013904223u;
+    return S((seed >> 8) & 0xffff) / S(65536);
+  };
+  for (int i = 0; i < n; ++i) {
+    x[i] = S(10) * rnd();
+    y[i] = S(10) * rnd();
+    q[i] = S(1) + S(4) * rnd();
+    id[i] = 100 - 3 * i;
+  }
+  Charges<S> c;
+  c.x = x;
+  c.y = y;
+  c.q = q;
+  c.id = id;
+  c.n = n;
+  Status sa = kOk;
+  const S m2all = charge_push_all(c, kr, md, fx, fy, sa);
+  CHECK(sa == kOk);
+  S least = std::numeric_limits<S>::infinity();
+  for (int k = 0; k < n; ++k) {
+    const Vec2<S> pk(x[k], y[k]);
+    Vec2<S> want = Vec2<S>::Zero();
+    S want_m2 = std::numeric_limits<S>::infinity();
+    Status st = kOk;
+    for (int i = 0; i < n; ++i) {
+      if (i == k) continue;
+      want += charge_push(pk, q[k], Vec2<S>(x[i], y[i]), q[i], kr, md, st);
+      want_m2 = std::fmin(want_m2, (pk - Vec2<S>(x[i], y[i])).squaredNorm());
+    }
+    S m2 = S(-1);
+    const Vec2<S> got = charge_push_sum(pk, q[k], id[k], c, k, kr, md, m2, st);
+    CHECK_NEAR((got - want).norm(), 0, tol * double(want.norm()));
+    CHECK_NEAR(m2, want_m2, tol * double(want_m2));
+    CHECK_NEAR((Vec2<S>(fx[k], fy[k]) - want).norm(), 0, tol * double(want.norm()));
+    least = std::fmin(least, want_m2);
+    // Its entry somewhere else (a held copy of itself): still left out.
+    const S keep_x = x[k];
+    x[k] = keep_x + S(0.5);
+    const Vec2<S> held = charge_push_sum(pk, q[k], id[k], c, k, kr, md, m2, st);
+    x[k] = keep_x;
+    CHECK_NEAR((held - want).norm(), 0, tol * double(want.norm()));
+    CHECK(st == kOk);
+  }
+  CHECK_NEAR(m2all, least, tol * double(least));
+  // No others: nothing, and min_d2 = +inf.
+  c.n = 1;
+  S m2 = S(0);
+  Status st = kOk;
+  CHECK(charge_push_sum(Vec2<S>(x[0], y[0]), q[0], id[0], c, 0, kr, md, m2, st) ==
+        Vec2<S>::Zero());
+  CHECK(std::isinf(m2) && st == kOk);
+}
+
+// The coincident rule: two robots at one point push each other apart along +-x by id, at the
+// floored magnitude kr q_k q_i / md^2; without ids the softened push alone (zero there). Both
+// report kCoincident, in the one-robot and the all-pairs sums alike.
+template <class S>
+void coincident_rule_by_id() {
+  const S kr = S(2), md = S(0.01);
+  S x[3] = {S(1), S(1), S(5)}, y[3] = {S(2), S(2), S(2)}, q[3] = {S(3), S(5), S(1)};
+  int id[3] = {7, 3, 9};
+  Charges<S> c;
+  c.x = x;
+  c.y = y;
+  c.q = q;
+  c.id = id;
+  c.n = 3;
+  const S mag = kr * S(3) * S(5) / (md * md);  // 3e5
+  Status st = kOk;
+  S m2;
+  const Vec2<S> f0 = charge_push_sum(Vec2<S>(x[0], y[0]), q[0], id[0], c, 0, kr, md, m2, st);
+  Status s1 = kOk;
+  const Vec2<S> far = charge_push(Vec2<S>(x[0], y[0]), q[0], Vec2<S>(x[2], y[2]), q[2], kr, md, s1);
+  CHECK((st & kCoincident) != 0 && m2 == S(0));
+  CHECK_NEAR(f0.x(), double(mag + far.x()), 1e-6 * double(mag));  // id 7 > 3: toward +x
+  CHECK_NEAR(f0.y(), 0, 1e-9);
+  S fx[3], fy[3];
+  Status sa = kOk;
+  charge_push_all(c, kr, md, fx, fy, sa);
+  CHECK((sa & kCoincident) != 0);
+  CHECK_NEAR(fx[0], double(f0.x()), 1e-6 * double(mag));
+  CHECK_NEAR(fx[1], double(-mag) + double(charge_push(Vec2<S>(x[1], y[1]), q[1], Vec2<S>(x[2], y[2]),
+                                                      q[2], kr, md, s1).x()),
+             1e-6 * double(mag));  // id 3 < 7: toward -x
+  // Without ids: no rule, the softened push of the coincident pair is zero.
+  c.id = nullptr;
+  st = kOk;
+  const Vec2<S> g = charge_push_sum(Vec2<S>(x[0], y[0]), q[0], 0, c, 0, kr, md, m2, st);
+  CHECK((st & kCoincident) != 0);
+  CHECK_NEAR((g - far).norm(), 0, 1e-5 * double(far.norm()));
+}
+
 template <class S>
 void saturation() {
   const S tol = is_double<S>() ? S(1e-13) : S(1e-5);
@@ -139,6 +244,8 @@ template <class S>
 void run() {
   circle_pull_sign_and_magnitude<S>();
   charge_push_inverse_square<S>();
+  charge_sums_one_and_all<S>();
+  coincident_rule_by_id<S>();
   saturation<S>();
   lemma1<S>();
 }

@@ -25,6 +25,7 @@
 #include <limits>
 
 #include "ringleader/behaviour.hpp"
+#include "ringleader/charges.hpp"
 #include "ringleader/dynamics.hpp"
 #include "ringleader/ellipse.hpp"
 #include "ringleader/expression.hpp"
@@ -118,20 +119,37 @@ class Controller {
   }
 
   /// One control step from what the robot knows of the others: n neighbours in `nb` (a buffer
-  /// the caller owns; NaN/Inf entries are skipped). Computes the charges' push (6) and calls
+  /// the caller owns; NaN/Inf entries are skipped with kNonFiniteInput). Computes the charges'
+  /// push (6) with charge_push_sum() (charges.hpp; no ids, so no coincident rule) over the
+  /// neighbours taken kChunk at a time into structure of arrays on the stack, and calls
   /// update_with_repulsion().
   Status update(const BodyState<S>& self, S t, const Vec2<S>& leader, const Neighbour<S>* nb, int n,
                 const Obstacle<S>* obs, int n_obs) {
     Status st = kOk;
     Vec2<S> rep = Vec2<S>::Zero();
     if (params_.mode == DesiredMode::kFormation) {
+      constexpr int kChunk = 16;
+      S x[kChunk], y[kChunk], q[kChunk];
+      Charges<S> c;
+      c.x = x;
+      c.y = y;
+      c.q = q;
       for (int i = 0; i < n; ++i) {
         if (!all_finite(nb[i].p) || !std::isfinite(nb[i].q)) {
           st |= kNonFiniteInput;
-          continue;
+        } else {
+          const auto u = static_cast<std::size_t>(c.n);
+          x[u] = nb[i].p.x();
+          y[u] = nb[i].p.y();
+          q[u] = nb[i].q;
+          ++c.n;
         }
-        rep += charge_push(self.p, params_.q, nb[i].p, nb[i].q, params_.formation.kr,
-                           params_.formation.min_distance, st);
+        if (c.n == kChunk || (i == n - 1 && c.n > 0)) {
+          S m2;
+          rep += charge_push_sum(self.p, params_.q, 0, c, -1, params_.formation.kr,
+                                 params_.formation.min_distance, m2, st);
+          c.n = 0;
+        }
       }
     }
     return st | update_with_repulsion(self, t, leader, rep, obs, n_obs);

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "ringleader/charges.hpp"
 #include "ringleader/detail/check.hpp"
 #include "ringleader/types.hpp"
 
@@ -47,21 +48,20 @@ inline Vec2<S> circle_pull(const Vec2<S>& p, const Vec2<S>& c, S alpha, S ks, St
 }
 
 /// Push on charge k from charge i, eq. (6): kr q_k q_i / r^2 along (p_k - p_i) / r.
-/// Closer than min_distance the distance is floored (finite, never NaN); two robots at exactly
-/// the same point push nothing on each other here (the stepper separates them by id).
+/// Closer than min_distance the distance is floored (finite, never NaN) and kCoincident set; two
+/// robots at exactly the same point push nothing on each other here (no ids: the coincident
+/// rule of charges.hpp needs them). The one-pair case of charge_push_sum() (charges.hpp).
 template <class S>
 inline Vec2<S> charge_push(const Vec2<S>& pk, S qk, const Vec2<S>& pi, S qi, S kr,
                            S min_distance, Status& st) {
-  using std::sqrt;
-  const Vec2<S> d = pk - pi;
-  S r2 = d.squaredNorm();
-  const S m2 = min_distance * min_distance;
-  if (r2 < m2) {
-    st |= kCoincident;
-    r2 = m2;
-  }
-  const S inv_r3 = S(1) / (r2 * sqrt(r2));
-  return (kr * qk * qi * inv_r3) * d;
+  const S x = pi.x(), y = pi.y();
+  Charges<S> c;
+  c.x = &x;
+  c.y = &y;
+  c.q = &qi;
+  c.n = 1;
+  S m2;
+  return charge_push_sum(pk, qk, 0, c, -1, kr, min_distance, m2, st);
 }
 
 /// Saturation |f| <= max_force (NOTES item 7), scaling the vector. max_force <= 0 means none.

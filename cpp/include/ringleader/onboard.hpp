@@ -9,8 +9,10 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
+#include "ringleader/charges.hpp"
 #include "ringleader/controller.hpp"
 #include "ringleader/leader.hpp"
 
@@ -70,11 +72,15 @@ class Onboard {
   }
 
   /// What the robot knows of the others, held until the next call: positions and charges, each
-  /// one's least obstacle radius r (for the leader feedback; +inf if unknown; may be null), and
+  /// one's least obstacle radius r (for the leader feedback; +inf if unknown; may be null),
   /// whether it is active (frozen robots repel but are left out of the leader feedback's mean and
-  /// r_m, as in the stepper; null = all active). Entries with NaN/Inf are dropped
-  /// (kNonFiniteInput); more than MaxNeighbours: kCapacityExceeded.
-  Status set_neighbours(const Neighbour<S>* nb, const S* r_min, const bool* active, int n) {
+  /// r_m, as in the stepper; null = all active), and their ids (may be null; with ids and
+  /// set_id(), robots closer than min_distance are pushed apart by the coincident rule of
+  /// charges.hpp, as in the stepper). Kept as structure of arrays for charge_push_sum().
+  /// Entries with NaN/Inf are dropped (kNonFiniteInput); more than MaxNeighbours:
+  /// kCapacityExceeded.
+  Status set_neighbours(const Neighbour<S>* nb, const S* r_min, const bool* active, int n,
+                        const std::uint16_t* ids = nullptr) {
     Status st = kOk;
     int k = 0;
     for (int i = 0; i < n; ++i) {
@@ -86,37 +92,57 @@ class Onboard {
         st |= kNonFiniteInput;
         continue;
       }
-      nb_[static_cast<std::size_t>(k)] = nb[i];
-      r_[static_cast<std::size_t>(k)] = (r_min && !std::isnan(r_min[i]))
-                                            ? r_min[i]
-                                            : std::numeric_limits<S>::infinity();
-      active_[static_cast<std::size_t>(k)] = active ? active[i] : true;
+      const auto u = static_cast<std::size_t>(k);
+      nx_[u] = nb[i].p.x();
+      ny_[u] = nb[i].p.y();
+      nq_[u] = nb[i].q;
+      nid_[u] = ids ? ids[i] : std::uint16_t{0};
+      r_[u] = (r_min && !std::isnan(r_min[i])) ? r_min[i] : std::numeric_limits<S>::infinity();
+      active_[u] = active ? active[i] : true;
       ++k;
     }
     n_nb_ = k;
+    has_ids_ = ids != nullptr;
     return st;
   }
   int num_neighbours() const { return n_nb_; }
+  /// This robot's id, for the coincident rule (0: none given).
+  void set_id(int id) { id_ = id; }
 
   /// Advance n_sub physics sub-steps from mission time t0: at each, the controller's force from
-  /// the robot's fresh state and the held knowledge, then ZOH for the robot and its leader copy.
-  /// Returns the OR of the flags.
+  /// the robot's fresh state and the held knowledge (the charges' push by charge_push_sum()),
+  /// then ZOH for the robot and its leader copy. Returns the OR of the flags.
   Status advance(int n_sub, S t0) {
     Status all = kOk;
+    Charges<S, std::uint16_t> held;
+    held.x = nx_.data();
+    held.y = ny_.data();
+    held.q = nq_.data();
+    held.id = has_ids_ ? nid_.data() : nullptr;
+    held.n = n_nb_;
+    const ControllerParams<S>& cp = ctl_.params();
     for (int s = 0; s < n_sub; ++s) {
       const S t = t0 + static_cast<S>(s) * dt_;
       const Vec2<S> lp = has_leader_ ? leader_.p : Vec2<S>::Zero();
-      if (!frozen_) all |= ctl_.update(self_, t, lp, nb_.data(), n_nb_, obs_.data(), n_obs_);
+      if (!frozen_) {
+        Vec2<S> rep = Vec2<S>::Zero();
+        if (cp.mode == DesiredMode::kFormation) {
+          S m2;
+          rep = charge_push_sum(self_.p, cp.q, id_, held, -1, cp.formation.kr,
+                                cp.formation.min_distance, m2, all);
+        }
+        all |= ctl_.update_with_repulsion(self_, t, lp, rep, obs_.data(), n_obs_);
+      }
       if (has_leader_ && !lp_.fixed) {
         // The team as this robot knows it (itself fresh, the others held).
         TeamView<S> team;
-        if (!frozen_ && ctl_.params().mode == DesiredMode::kFormation)
+        if (!frozen_ && cp.mode == DesiredMode::kFormation)
           team.add(self_.p, ctl_.min_obstacle_radius());
         for (int i = 0; i < n_nb_; ++i) {
           const auto u = static_cast<std::size_t>(i);
-          if (active_[u]) team.add(nb_[u].p, r_[u]);
+          if (active_[u]) team.add(Vec2<S>(nx_[u], ny_[u]), r_[u]);
         }
-        zoh_.apply(leader_, leader_force(lp_, ctl_.params().avoidance, leader_, t, team, all));
+        zoh_.apply(leader_, leader_force(lp_, cp.avoidance, leader_, t, team, all));
       }
       if (!frozen_) zoh_.apply(self_, ctl_.force());
     }
@@ -149,10 +175,14 @@ class Onboard {
   S dt_{S(1e-3)};
   BodyState<S> self_{};
   BodyState<S> leader_{};
-  std::array<Neighbour<S>, kNeighbourSlots> nb_{};
+  // What it knows of the others (structure of arrays, n_nb_ of them).
+  std::array<S, kNeighbourSlots> nx_{}, ny_{}, nq_{};
   std::array<S, kNeighbourSlots> r_{};
+  std::array<std::uint16_t, kNeighbourSlots> nid_{};
   std::array<bool, kNeighbourSlots> active_{};
   int n_nb_{0};
+  int id_{0};
+  bool has_ids_{false};
   std::array<Obstacle<S>, kObstacleSlots> obs_{};
   int n_obs_{0};
 };

@@ -2,9 +2,10 @@
 // of one world, advanced together with the exact ZOH step of eq. (1) (see dynamics.hpp).
 //
 // Layout: structure of arrays (x, y, vx, vy, q, ks in separate contiguous buffers), so that the
-// all-pairs charge sum of eq. (6), the O(N^2) part, is one vectorizable loop per robot. The rest of
-// the law (circle pull, obstacles, blend, saturation) is the per-robot Controller, the same object
-// a robot process runs, fed with the summed push: one law, one code path.
+// all-pairs charge sum of eq. (6), the O(N^2) part, is charges.hpp's charge_push_all() (the
+// AVX-512 kernel where compiled in), the sum a robot's own loop (Onboard) calls for itself. The
+// rest of the law (circle pull, obstacles, blend, saturation) is the per-robot Controller, the
+// same object a robot process runs, fed with the summed push: one law, one code path.
 //
 // Memory: buffers grow only in add_robot()/add_obstacle()/reserve(); step() allocates nothing and
 // throws nothing.
@@ -16,19 +17,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "ringleader/charges.hpp"
 #include "ringleader/controller.hpp"
 #include "ringleader/leader.hpp"
-
-#if defined(__AVX512F__) && !defined(RINGLEADER_PORTABLE_PAIRS)
-#include "ringleader/detail/pairs_avx512.hpp"
-#define RINGLEADER_HAVE_AVX512_PAIRS 1
-#endif
-
-#if defined(_MSC_VER)
-#define RINGLEADER_RESTRICT __restrict
-#else
-#define RINGLEADER_RESTRICT __restrict__
-#endif
 
 namespace ringleader {
 
@@ -272,67 +263,25 @@ class Stepper {
     inside_steps_ = nonfinite_steps_ = saturated_steps_ = coincident_steps_ = 0;
   }
 
-  /// The all-pairs charge sum (6) for every robot into the repulsion buffers; also updates the
-  /// least pair distance. Public so benchmarks can time the O(N^2) kernel alone.
-  /// Double precision on an AVX-512 target uses detail::pairs_avx512 (each pair once, Newton's
-  /// third law); everything else the portable loop below (sum_repulsion_portable).
+  /// The all-pairs charge sum (6) for every robot into the repulsion buffers, with the
+  /// coincident-robot rule (charges.hpp); also updates the least pair distance. Public so
+  /// benchmarks can time the O(N^2) kernel alone. charge_push_all(): for double on an AVX-512
+  /// target the pairs kernel (each pair once), else the portable loop (sum_repulsion_portable).
   void sum_repulsion() {
-#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
-    if constexpr (std::is_same_v<S, double>) {
-      const int n = size();
-      const S md2 = params_.robot.formation.min_distance * params_.robot.formation.min_distance;
-      const S m2all = detail::pairs_avx512(x_.data(), y_.data(), q_.data(), n, md2, fx_.data(),
-                                           fy_.data());
-      const S kr = params_.robot.formation.kr;
-      for (int k = 0; k < n; ++k) {
-        const auto uk = static_cast<std::size_t>(k);
-        const S c = kr * q_[uk];
-        fx_[uk] *= c;
-        fy_[uk] *= c;
-      }
-      last_min_pair_d2_ = m2all;
-      if (m2all < md2) separate_coincident(md2);
-      return;
-    }
-#endif
-    sum_repulsion_portable();
+    Status st = kOk;
+    last_min_pair_d2_ = charge_push_all(charges(), params_.robot.formation.kr,
+                                        params_.robot.formation.min_distance, fx_.data(),
+                                        fy_.data(), st);
+    if (st & kCoincident) coincident_flag_ = true;
   }
 
-  /// The portable all-pairs loop (ordered pairs, one vectorizable inner loop per robot).
+  /// The portable all-pairs sum: charge_push_sum() (charges.hpp) for each robot.
   void sum_repulsion_portable() {
-    const int n = size();
-    const S* RINGLEADER_RESTRICT x = x_.data();
-    const S* RINGLEADER_RESTRICT y = y_.data();
-    const S* RINGLEADER_RESTRICT q = q_.data();
-    const S md2 = params_.robot.formation.min_distance * params_.robot.formation.min_distance;
-    const S kr = params_.robot.formation.kr;
-    const S inf = std::numeric_limits<S>::infinity();
-    S m2all = inf;
-    for (int k = 0; k < n; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      const S xk = x[k], yk = y[k];
-      S ax = S(0), ay = S(0), m2 = inf;
-#if defined(_OPENMP) || defined(RINGLEADER_OMP_SIMD)
-#pragma omp simd reduction(+ : ax, ay) reduction(min : m2)
-#endif
-      for (int i = 0; i < n; ++i) {
-        const S dx = xk - x[i];
-        const S dy = yk - y[i];
-        const S r2 = dx * dx + dy * dy;
-        const S r2s = r2 > md2 ? r2 : md2;  // softening; the self term has dx = dy = 0
-        const S w = q[i] / (r2s * std::sqrt(r2s));
-        ax += dx * w;
-        ay += dy * w;
-        const S r2o = i == k ? inf : r2;
-        m2 = r2o < m2 ? r2o : m2;
-      }
-      const S c = kr * q[k];
-      fx_[uk] = c * ax;
-      fy_[uk] = c * ay;
-      if (m2 < m2all) m2all = m2;
-    }
-    last_min_pair_d2_ = m2all;
-    if (m2all < md2) separate_coincident(md2);
+    Status st = kOk;
+    last_min_pair_d2_ = charge_push_all_portable(charges(), params_.robot.formation.kr,
+                                                 params_.robot.formation.min_distance,
+                                                 fx_.data(), fy_.data(), st);
+    if (st & kCoincident) coincident_flag_ = true;
   }
 
  private:
@@ -351,24 +300,15 @@ class Stepper {
     return c;
   }
 
-  /// Robots closer than min_distance: the softened push (6) is ~0 along a ~0 vector, so push
-  /// them apart along +-x, the one with the larger id toward +x, at the floored magnitude
-  /// kr q_k q_i / min_distance^2 (the law's own value there). The law is singular at r = 0; the
-  /// floor keeps it finite, and saturation (max_force) is what keeps it physical: without it two
-  /// coincident robots fly apart as far as an inverse-square push at min_distance sends them.
-  void separate_coincident(S md2) {
-    const int n = size();
-    const S mag_base = params_.robot.formation.kr / md2;
-    for (int k = 0; k < n; ++k)
-      for (int i = 0; i < n; ++i) {
-        if (i == k) continue;
-        const auto uk = static_cast<std::size_t>(k), ui = static_cast<std::size_t>(i);
-        const S dx = x_[uk] - x_[ui], dy = y_[uk] - y_[ui];
-        if (dx * dx + dy * dy >= md2) continue;
-        const S sgn = id_[uk] > id_[ui] ? S(1) : S(-1);
-        fx_[uk] += sgn * mag_base * q_[uk] * q_[ui];
-        coincident_flag_ = true;
-      }
+  /// The robots as a set of charges (structure of arrays, with their ids).
+  Charges<S> charges() const {
+    Charges<S> c;
+    c.x = x_.data();
+    c.y = y_.data();
+    c.q = q_.data();
+    c.id = id_.data();
+    c.n = size();
+    return c;
   }
 
   /// Least squared pair distance of the current state (O(N^2), for queries only).

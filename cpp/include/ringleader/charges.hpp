@@ -1,0 +1,169 @@
+// ringleader: the charges' push of eq. (6) of Rezaee & Abdollahi (2014), summed. The one place
+// the sum is written, for every runtime:
+//
+//   charge_push_sum()  one charge (a robot: its fresh position, its charge, its id) against a set
+//                      of charges (the others it knows, structure of arrays): Controller::update,
+//                      Onboard (a robot process, the robot node, the C API), and the centralized
+//                      stepper when its robots know each other one control period late;
+//   charge_push_all()  every charge of a set against all the others (the centralized stepper):
+//                      for double on an AVX-512F target the kernel of detail/pairs_avx512.hpp
+//                      (each unordered pair once, Newton's third law); otherwise
+//                      charge_push_sum() for each charge (charge_push_all_portable()).
+//
+// The law, eq. (6), with the softening floor min_distance = md (NOTES, "Degenerate input"):
+//   f_k = kr q_k sum_{i != k} q_i (p_k - p_i) / max(|p_k - p_i|, md)^3.
+// The coincident-robot rule (docs/design.md): closer than md, the softened push is ~0 along a ~0
+// vector, so each such pair also pushes along +-x, the robot with the larger id toward +x, at the
+// floored magnitude kr q_k q_i / md^2 (the law's own value there). It needs ids: a set given
+// without ids (ids == nullptr) gets the softened push alone. Either way kCoincident is reported.
+//
+// No heap, no exceptions; the inner loop is one vectorizable loop (omp simd where enabled).
+#pragma once
+
+#include <cmath>
+#include <limits>
+#include <type_traits>
+
+#include "ringleader/types.hpp"
+
+#if defined(__AVX512F__) && !defined(RINGLEADER_PORTABLE_PAIRS)
+#include "ringleader/detail/pairs_avx512.hpp"
+#define RINGLEADER_HAVE_AVX512_PAIRS 1
+#endif
+
+#if defined(_MSC_VER)
+#define RINGLEADER_RESTRICT __restrict
+#else
+#define RINGLEADER_RESTRICT __restrict__
+#endif
+
+namespace ringleader {
+
+/// A set of charges as structure of arrays: n positions (x[i], y[i]), charges q[i] >= 0 and
+/// robot ids id[i] (id may be null: no coincident rule then; Id: int in the stepper, uint16 as
+/// on the wire in a robot's own loop). Caller-owned buffers.
+template <class S, class Id = int>
+struct Charges {
+  const S* x = nullptr;
+  const S* y = nullptr;
+  const S* q = nullptr;
+  const Id* id = nullptr;
+  int n = 0;
+};
+
+namespace detail {
+
+/// sum_{i in [i0, i1)} q_i (px - x_i, py - y_i) / max(r2, md2)^{3/2} into (ax, ay), and the least
+/// unsoftened r2 into m2. The one loop of eq. (6).
+template <class S>
+inline void push_range(S px, S py, const S* RINGLEADER_RESTRICT x, const S* RINGLEADER_RESTRICT y,
+                       const S* RINGLEADER_RESTRICT q, int i0, int i1, S md2, S& ax_out,
+                       S& ay_out, S& m2_out) {
+  S ax = S(0), ay = S(0), m2 = m2_out;
+#if defined(_OPENMP) || defined(RINGLEADER_OMP_SIMD)
+#pragma omp simd reduction(+ : ax, ay) reduction(min : m2)
+#endif
+  for (int i = i0; i < i1; ++i) {
+    const S dx = px - x[i];
+    const S dy = py - y[i];
+    const S r2 = dx * dx + dy * dy;
+    const S r2s = r2 > md2 ? r2 : md2;  // the softening floor
+    const S w = q[i] / (r2s * std::sqrt(r2s));
+    ax += dx * w;
+    ay += dy * w;
+    m2 = r2 < m2 ? r2 : m2;
+  }
+  ax_out += ax;
+  ay_out += ay;
+  m2_out = m2;
+}
+
+/// The coincident rule's push along x on a charge (px, py, qk, id self_id) from the entries of c
+/// (other than skip) closer than md: sum of sgn kr qk q_i / md^2, sgn = +1 if self_id > id_i.
+template <class S, class Id>
+inline S coincident_push_x(S px, S py, S qk, int self_id, const Charges<S, Id>& c, int skip, S kr,
+                           S md2) {
+  S fx = S(0);
+  const S mag = kr * qk / md2;
+  for (int i = 0; i < c.n; ++i) {
+    if (i == skip) continue;
+    const S dx = px - c.x[i], dy = py - c.y[i];
+    if (dx * dx + dy * dy >= md2) continue;
+    fx += (self_id > static_cast<int>(c.id[i]) ? S(1) : S(-1)) * mag * c.q[i];
+  }
+  return fx;
+}
+
+}  // namespace detail
+
+/// The charges' push (6) on one charge qk at p (robot id self_id) from the charges of c other
+/// than c's entry `skip` (the robot itself, if it is in c; -1: none). min_d2 gets the least
+/// squared distance to those entries (+inf if none); kCoincident is set in st when it is below
+/// min_distance^2 (then the coincident rule applies, if c has ids). Entries must be finite
+/// (callers drop the others: Onboard::set_neighbours, Controller::update).
+template <class S, class Id>
+inline Vec2<S> charge_push_sum(const Vec2<S>& p, S qk, int self_id, const Charges<S, Id>& c,
+                               int skip, S kr, S min_distance, S& min_d2, Status& st) {
+  const S md2 = min_distance * min_distance;
+  const S px = p.x(), py = p.y();
+  S ax = S(0), ay = S(0), m2 = std::numeric_limits<S>::infinity();
+  const int cut = (skip >= 0 && skip < c.n) ? skip : c.n;
+  detail::push_range(px, py, c.x, c.y, c.q, 0, cut, md2, ax, ay, m2);
+  if (cut < c.n) detail::push_range(px, py, c.x, c.y, c.q, cut + 1, c.n, md2, ax, ay, m2);
+  const S k = kr * qk;
+  Vec2<S> f(k * ax, k * ay);
+  if (m2 < md2) {
+    st |= kCoincident;
+    if (c.id != nullptr) f.x() += detail::coincident_push_x(px, py, qk, self_id, c, skip, kr, md2);
+  }
+  min_d2 = m2;
+  return f;
+}
+
+/// Every charge of c against all the others, the portable way: charge_push_sum() for each,
+/// into fx[0..n), fy[0..n). Returns the least pair distance squared (+inf for n < 2).
+template <class S, class Id>
+inline S charge_push_all_portable(const Charges<S, Id>& c, S kr, S min_distance, S* fx, S* fy,
+                                  Status& st) {
+  S m2all = std::numeric_limits<S>::infinity();
+  for (int k = 0; k < c.n; ++k) {
+    S m2;
+    const int id = c.id != nullptr ? static_cast<int>(c.id[k]) : 0;
+    const Vec2<S> f =
+        charge_push_sum(Vec2<S>(c.x[k], c.y[k]), c.q[k], id, c, k, kr, min_distance, m2, st);
+    fx[k] = f.x();
+    fy[k] = f.y();
+    if (m2 < m2all) m2all = m2;
+  }
+  return m2all;
+}
+
+/// Every charge of c against all the others into fx[0..n), fy[0..n), as charge_push_sum() gives
+/// it for each (same law, same floor, same coincident rule; for double on an AVX-512F target,
+/// the pairs kernel: each pair once, relative difference ~1e-16). Returns the least pair
+/// distance squared (+inf for n < 2).
+template <class S, class Id>
+inline S charge_push_all(const Charges<S, Id>& c, S kr, S min_distance, S* fx, S* fy, Status& st) {
+#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
+  if constexpr (std::is_same_v<S, double>) {
+    const S md2 = min_distance * min_distance;
+    const S m2all = detail::pairs_avx512(c.x, c.y, c.q, c.n, md2, fx, fy);
+    for (int k = 0; k < c.n; ++k) {
+      const S s = kr * c.q[k];
+      fx[k] *= s;
+      fy[k] *= s;
+    }
+    if (m2all < md2) {
+      st |= kCoincident;
+      if (c.id != nullptr)
+        for (int k = 0; k < c.n; ++k)
+          fx[k] += detail::coincident_push_x(c.x[k], c.y[k], c.q[k], static_cast<int>(c.id[k]), c,
+                                             k, kr, md2);
+    }
+    return m2all;
+  }
+#endif
+  return charge_push_all_portable(c, kr, min_distance, fx, fy, st);
+}
+
+}  // namespace ringleader
