@@ -292,6 +292,25 @@ void bind_world(py::module_& m, const char* name) {
       .def("rotations", &PW::rotations)
       .def("stats", &PW::stats)
       .def("reset_stats", [](PW& w) { w.w_.reset_stats(); })
+      .def("set_held_knowledge", [](PW& w, int period_steps) {
+             if (w.w_.set_held_knowledge(period_steps) != kOk)
+               throw py::value_error("set_held_knowledge: period_steps must be >= 0 (0: fresh)");
+           }, py::arg("period_steps"),
+           "What each robot knows of the others: 0 = every state, every step; P >= 1 = the "
+           "others' states said at the previous control tick (every P steps), its own fresh, "
+           "each robot with its own leader copy (docs/design.md, \"Held knowledge\").")
+      .def_property_readonly("held_knowledge", [](const PW& w) { return w.w_.held_knowledge(); })
+      .def("leader_copies", [](const PW& w) {
+             py::array_t<double> a({w.w_.size(), 4});
+             auto m = a.mutable_unchecked<2>();
+             for (int i = 0; i < w.w_.size(); ++i) {
+               const auto& l = w.w_.leader_copy(i);
+               m(i, 0) = double(l.p.x()); m(i, 1) = double(l.p.y());
+               m(i, 2) = double(l.v.x()); m(i, 3) = double(l.v.y());
+             }
+             return a;
+           }, "(N, 4) float64: each robot's leader copy x, y, vx, vy (the leader itself, for each, "
+              "with fresh knowledge)")
       .def("sum_repulsion", [](PW& w, int repeat) {
              py::gil_scoped_release nogil;
              for (int i = 0; i < repeat; ++i) w.w_.sum_repulsion();

@@ -1,5 +1,5 @@
-// The control step allocates nothing (docs/design.md): Stepper::step(), Controller::update() and
-// Onboard-free paths, checked two ways: Eigen's runtime no-malloc guard, and a count of every
+// The control step allocates nothing (docs/design.md): Stepper::step() (fresh and held
+// knowledge), Controller::update() and Onboard-free paths, checked two ways: Eigen's runtime no-malloc guard, and a count of every
 // malloc-family call and global operator new (alloc_guard.hpp).
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <atomic>
@@ -75,6 +75,10 @@ void run() {
   CHECK(w.add_obstacle(Vec2<S>(S(25), S(25)), Vec2<S>(S(4), S(3))) == kOk);
   CHECK(w.add_obstacle(Vec2<S>(S(60), S(60)), Vec2<S>(S(2), S(2))) == kOk);
   CHECK(w.freeze_robot(4) == kOk);
+  // The same world with held knowledge (control period 3 steps; a leader copy per robot).
+  Stepper<S> h = w;
+  CHECK(h.set_held_knowledge(3) == kOk);
+  CHECK(h.remove_robot(2) == kOk);  // forgotten by the held states too (outside the loop)
 
   Controller<S> c;
   ControllerParams<S> cp;
@@ -95,6 +99,7 @@ void run() {
   Status all = kOk;
   for (int k = 0; k < 5000; ++k) {
     all |= w.step();
+    all |= h.step();
     s.p = Vec2<S>(S(5) + S(k) * S(0.001), S(8));
     s.v = Vec2<S>(S(1), S(0.5));
     all |= c.update(s, S(k) * S(0.01), Vec2<S>(S(4), S(5)), nb, 3, obs, 2);
@@ -107,7 +112,7 @@ void run() {
   // The run did go through the interesting branches.
   CHECK(w.coincident_steps() >= 1);
   CHECK((all & kSaturated) != 0);
-  CHECK(w.steps() == 5000);
+  CHECK(w.steps() == 5000 && h.steps() == 5000);
 }
 
 }  // namespace

@@ -373,8 +373,68 @@ void coincident_robots() {
   CHECK(w.coincident_steps() >= 1);
 }
 
+// Held knowledge (set_held_knowledge): what each robot knows, step by step, against charge_push
+// (6) of the states the others said at the previous control tick (period 2 steps: ticks at
+// steps 0, 2, 4, 6, 8), its own state fresh; a robot added, a robot removed.
+template <class S>
+void held_knowledge() {
+  const double tol = is_double<S>() ? 1e-12 : 1e-5;
+  Stepper<S> w;
+  CHECK(w.configure(fixed_centre_params<S>()) == kOk);
+  CHECK(w.set_dt(S(0.01)) == kOk);
+  CHECK(w.add_robot(1, Vec2<S>(S(4), S(0)), Vec2<S>::Zero(), S(kQ), S(kKs)) == kOk);
+  CHECK(w.add_robot(2, Vec2<S>(S(0), S(4)), Vec2<S>::Zero(), S(kQ), S(kKs)) == kOk);
+  CHECK(w.set_held_knowledge(-1) == kInvalidArgument);
+  CHECK(w.set_held_knowledge(2) == kOk && w.held_knowledge() == 2);
+  const S md = w.params().robot.formation.min_distance;
+  auto push = [&](const Vec2<S>& on, const Vec2<S>& from) {
+    Status st = kOk;
+    return Vec2<S>(charge_push(on, S(kQ), from, S(kQ), S(kKr), md, st));
+  };
+  auto near = [&](const Vec2<S>& got, const Vec2<S>& want) {
+    return want.norm() > S(0) && double((got - want).norm()) <= tol * double(want.norm());
+  };
+  const Vec2<S> zero = Vec2<S>::Zero();
+  Vec2<S> a[9], b[9], c[9];  // robots 1, 2, 3 at step s (before it)
+  for (int k = 0; k < 9; ++k) {
+    if (k == 3) CHECK(w.add_robot(3, Vec2<S>(S(-4), S(0)), Vec2<S>::Zero(), S(kQ), S(kKs)) == kOk);
+    if (k == 7) CHECK(w.remove_robot(2) == kOk);
+    a[k] = w.state(w.index_of(1)).p;
+    if (k < 7) b[k] = w.state(w.index_of(2)).p;
+    if (k >= 3) c[k] = w.state(w.index_of(3)).p;
+    w.step();
+    const Vec2<S> r1 = w.repulsion(w.index_of(1));
+    if (k <= 1) {  // the first period: nobody is known yet
+      CHECK(r1 == zero && w.repulsion(1) == zero);
+    } else if (k <= 5) {  // 1 and 2 know each other as said at the last tick but one
+      const int said = k <= 3 ? 0 : 2;
+      CHECK(near(r1, push(a[k], b[said])));
+      CHECK(near(w.repulsion(1), push(b[k], a[said])));
+      // Robot 3, added at step 3 (said from the tick of step 4), knows nobody until the tick
+      // after its first (step 6), as a node that starts then; nobody knows it before either.
+      if (k >= 3) CHECK(w.repulsion(2) == zero);
+    } else if (k == 6) {  // everybody as said at step 4
+      CHECK(near(r1, Vec2<S>(push(a[6], b[4]) + push(a[6], c[4]))));
+      CHECK(near(w.repulsion(2), Vec2<S>(push(c[6], a[4]) + push(c[6], b[4]))));
+    } else if (k == 7) {  // robot 2 removed before step 7: held until the next tick
+      CHECK(near(r1, Vec2<S>(push(a[7], b[4]) + push(a[7], c[4]))));
+      CHECK(near(w.repulsion(w.index_of(3)), Vec2<S>(push(c[7], a[4]) + push(c[7], b[4]))));
+    } else {  // step 8, a tick: what was said at step 6, robot 2 forgotten
+      CHECK(near(r1, push(a[8], c[6])));
+      CHECK(near(w.repulsion(w.index_of(3)), push(c[8], a[6])));
+    }
+  }
+  // The same world with fresh knowledge pushes with the current states.
+  Stepper<S> f = w;
+  CHECK(f.set_held_knowledge(0) == kOk && f.held_knowledge() == 0);
+  const Vec2<S> p0 = f.state(0).p, p1 = f.state(1).p;
+  f.step();
+  CHECK(near(f.repulsion(0), push(p0, p1)));
+}
+
 template <class S>
 void run() {
+  held_knowledge<S>();
   closed_form_polygons<S>();
   remove_and_freeze<S>();
   bookkeeping<S>();

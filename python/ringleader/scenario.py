@@ -234,6 +234,10 @@ class RunCfg:
     t_end: float
     dt: float
     sample: float
+    # what each robot knows of the others in the centralized stepper: "fresh" (every state, every
+    # step) or "held" (the others' states of the previous step, as the robot nodes over an ideal
+    # network with control period dt: docs/design.md, "Held knowledge")
+    knowledge: str = "fresh"
 
 
 @dataclass(frozen=True)
@@ -273,6 +277,7 @@ class Scenario:
             _check_control_period(v, self.network.control_period, run.dt,
                                   dt_key if dt is not None else "network.control_period")
         events = tuple(e for e in self.events if e.t <= run.t_end)
+        run = dataclasses.replace(run, knowledge=self.run.knowledge)
         return dataclasses.replace(self, run=run, events=events)
 
 
@@ -582,7 +587,7 @@ def parse_scenario(data: dict, file: str) -> Scenario:
 
     # [run] (early: event times are checked against t_end)
     d = v.table(data["run"], "run")
-    v.keys(d, "run", ("t_end",), ("dt", "sample"))
+    v.keys(d, "run", ("t_end",), ("dt", "sample", "knowledge"))
     run = _check_run(
         v,
         v.number(d["t_end"], "run.t_end"),
@@ -590,6 +595,11 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         v.number(d.get("sample", DEFAULT_SAMPLE), "run.sample"),
         "run.t_end", "run.dt", "run.sample",
     )
+    if "knowledge" in d:
+        knowledge = v.string(d["knowledge"], "run.knowledge")
+        if knowledge not in ("fresh", "held"):
+            raise v.err("run.knowledge", f"must be one of fresh, held, got {knowledge!r}")
+        run = dataclasses.replace(run, knowledge=knowledge)
 
     # [formation]
     formation: Optional[FormationCfg] = None

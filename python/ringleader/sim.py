@@ -74,6 +74,9 @@ def build_world(scn: Scenario, dt: float, *, single: bool = False):
     for r in scn.robots:
         force = [_code(r.force[0]), _code(r.force[1])] if r.force is not None else None
         world.add_robot(r.id, r.position, r.velocity, r.charge, r.ks, force)
+    # [run] knowledge = "held": the others' states of the previous step, as the robot nodes know
+    # them over an ideal network with control period dt (docs/design.md, "Held knowledge").
+    world.set_held_knowledge(1 if getattr(scn.run, "knowledge", "fresh") == "held" else 0)
     world.reset_stats()
     return world
 
@@ -112,7 +115,8 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
 
     With a ``[network]`` section, the network mode (:mod:`ringleader.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
-    centralized stepper: every robot knows every other exactly, at every step."""
+    centralized stepper: every robot knows every other exactly, at every step, or with
+    ``[run] knowledge = "held"`` as of the previous step (the network mode's ideal network)."""
     if t_end is not None or dt is not None:
         scn = scn.with_run(t_end=t_end, dt=dt)
     if getattr(scn, "network", None) is not None and not single:

@@ -3,9 +3,15 @@
 //
 // Layout: structure of arrays (x, y, vx, vy, q, ks in separate contiguous buffers), so that the
 // all-pairs charge sum of eq. (6), the O(N^2) part, is charges.hpp's charge_push_all() (the
-// AVX-512 kernel where compiled in), the sum a robot's own loop (Onboard) calls for itself. The
-// rest of the law (circle pull, obstacles, blend, saturation) is the per-robot Controller, the
-// same object a robot process runs, fed with the summed push: one law, one code path.
+// AVX-512 kernel where compiled in), or with held knowledge each robot's charge_push_sum(), the
+// function a robot's own loop (Onboard) calls. The rest of the law (circle pull, obstacles, blend,
+// saturation) is the per-robot Controller, the same object a robot process runs, fed with the
+// summed push: one law, one code path.
+//
+// Knowledge (set_held_knowledge, docs/design.md "Held knowledge"): fresh (every robot knows every
+// other's state at every step, the default) or held (the others' states said at the previous
+// control tick, each robot with its own leader copy: what the robot nodes do over an ideal
+// network, equal to them to rounding; ctest test_equivalence).
 //
 // Memory: buffers grow only in add_robot()/add_obstacle()/reserve(); step() allocates nothing and
 // throws nothing.
@@ -96,6 +102,11 @@ class Stepper {
     status_.reserve(u);
     ctl_.reserve(u);
     cp_.reserve(u);
+    lead_.reserve(u);
+    hskip_.reserve(u);
+    deaf_.reserve(u);
+    said_.reserve(u);
+    held_.reserve(u);
   }
 
   /// Add a robot at rest or moving. kInvalidArgument for a duplicate id, id < 1, non-finite
@@ -118,6 +129,13 @@ class Stepper {
     cp_.push_back(PerRobot{q, ks, mode, own});
     ctl_.emplace_back();
     ctl_.back().set_params(controller_params(cp_.back()));
+    // Held knowledge: the reported leader (the copies' mean) as its copy; it says its state at
+    // the next control tick and hears the others' from the one after (as a node started now).
+    lead_.push_back(leader_);
+    hskip_.push_back(-1);
+    deaf_.push_back(hold_ > 0 ? 2 : 0);
+    said_.grow(id_.size());
+    held_.grow(id_.size());
     return kOk;
   }
 
@@ -131,6 +149,14 @@ class Stepper {
     status_.erase(status_.begin() + off);
     ctl_.erase(ctl_.begin() + off);
     cp_.erase(cp_.begin() + off);
+    lead_.erase(lead_.begin() + off);
+    hskip_.erase(hskip_.begin() + off);
+    deaf_.erase(deaf_.begin() + off);
+    // Held knowledge: its token went, so the nodes forget it, but what they hold until their
+    // next tick stays (its held entry repels until the next control tick; it says nothing more).
+    said_.forget(id);
+    if (hold_ > 0) gone_.push_back(id);
+    match_held();
     return kOk;
   }
 
@@ -155,8 +181,43 @@ class Stepper {
     return kOk;
   }
 
-  void set_leader_state(const BodyState<S>& s) { leader_ = s; }
+  /// The leader's state (every robot's copy of it, with held knowledge).
+  void set_leader_state(const BodyState<S>& s) {
+    leader_ = s;
+    std::fill(lead_.begin(), lead_.end(), s);
+  }
+  /// The leader; with held knowledge, the mean of the active robots' copies (of all robots' if
+  /// none is active), as simulate's network mode reports it.
   const BodyState<S>& leader_state() const { return leader_; }
+
+  /// What each robot knows of the others (docs/design.md, "Held knowledge"). period_steps = 0
+  /// (the default): every robot knows every other's state at every step, exactly. period_steps
+  /// = P >= 1: as the robot nodes over an ideal network with control period P dt: at each
+  /// control tick (steps() a multiple of P) every robot says its state, and from then until the
+  /// next tick each robot's charge push (6) and its view of the team (IV-B) use the others'
+  /// states said at the tick before (its own fresh at every step); at the first tick after this
+  /// call a robot knows nobody; a robot added later says its state at the next tick and hears
+  /// the others from the one after; a removed one is forgotten at the next tick. Each
+  /// robot then follows its own copy of the leader, integrated with its own team view (with
+  /// kp > 0 near an obstacle the copies differ, as the nodes' do; there is no agreement between
+  /// them). Forgets what was held; kInvalidArgument for period_steps < 0.
+  Status set_held_knowledge(int period_steps) {
+    if (period_steps < 0) return kInvalidArgument;
+    hold_ = period_steps;
+    said_.clear();
+    held_.clear();
+    gone_.clear();
+    std::fill(hskip_.begin(), hskip_.end(), -1);
+    std::fill(deaf_.begin(), deaf_.end(), 0);
+    std::fill(lead_.begin(), lead_.end(), leader_);
+    return kOk;
+  }
+  /// The control period of held knowledge in steps (0: fresh knowledge).
+  int held_knowledge() const { return hold_; }
+  /// Robot i's copy of the leader (with held knowledge; otherwise the leader).
+  const BodyState<S>& leader_copy(int i) const {
+    return hold_ > 0 ? lead_[static_cast<std::size_t>(i)] : leader_;
+  }
 
   /// Advance the world by one step dt: every robot's force from the state at t, then every body
   /// integrated by ZOH. Never allocates or throws; returns the OR of all controllers' flags.
@@ -164,22 +225,38 @@ class Stepper {
     const int n = size();
     Status all = kOk;
     const S t = time();
-    sum_repulsion();
+    const bool copies = hold_ > 0 && params_.has_leader && !params_.leader.fixed;
+    if (hold_ > 0) {
+      if (steps_ % hold_ == 0) control_tick();
+      sum_repulsion_held();
+    } else {
+      sum_repulsion();
+    }
     // Robots' forces (state at t), and the team of the leader feedback (leader.hpp TeamView).
     TeamView<S> team;
-    const Vec2<S> lp = params_.has_leader ? leader_.p : Vec2<S>::Zero();
     for (int i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
       if (status_[u] != RobotStatus::kActive) continue;
       const BodyState<S> s{Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
       const Vec2<S> rep(fx_[u], fy_[u]);
+      const Vec2<S> lp =
+          !params_.has_leader ? Vec2<S>::Zero() : (hold_ > 0 ? lead_[u].p : leader_.p);
       all |= ctl_[u].update_with_repulsion(s, t, lp, rep, obstacles_.data(), num_obstacles());
       if (cp_[u].mode == DesiredMode::kFormation) team.add(s.p, ctl_[u].min_obstacle_radius());
     }
-    // Leader force (section IV-B), from the same instant.
+    // Leader force (section IV-B), from the same instant: one leader, or each robot's copy with
+    // its own view of the team (itself fresh, the others held).
     Vec2<S> fl = Vec2<S>::Zero();
-    if (params_.has_leader && !params_.leader.fixed)
+    if (params_.has_leader && !params_.leader.fixed && !copies)
       fl = leader_force(params_.leader, params_.robot.avoidance, leader_, t, team, all);
+    if (copies) {
+      for (int i = 0; i < n; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        const TeamView<S> own = held_team(i);
+        zoh_.apply(lead_[u], leader_force(params_.leader, params_.robot.avoidance, lead_[u], t,
+                                          own, all));
+      }
+    }
     if (coincident_flag_) all |= kCoincident;
     track(all);  // whole-run figures of the state at t (the current state is folded in on query)
     // Integrate.
@@ -193,7 +270,10 @@ class Stepper {
       vx_[u] = s.v.x();
       vy_[u] = s.v.y();
     }
-    if (params_.has_leader && !params_.leader.fixed) zoh_.apply(leader_, fl);
+    if (params_.has_leader && !params_.leader.fixed) {
+      if (copies) leader_ = mean_copy();
+      else zoh_.apply(leader_, fl);
+    }
     ++steps_;
     return all;
   }
@@ -311,6 +391,180 @@ class Stepper {
     return c;
   }
 
+  /// What the robots said at a control tick (held knowledge): structure of arrays in robot
+  /// order, with each one's least obstacle radius and whether it counts in the IV-B team; n
+  /// entries used, the arrays sized to the robots (resize(): outside the step), so a tick never
+  /// allocates.
+  struct Said {
+    std::vector<S> x, y, q, r;
+    std::vector<int> id;
+    std::vector<char> team;
+    std::size_t n = 0;
+    void grow(std::size_t m) {
+      if (m <= id.size()) return;
+      for (auto* v : {&x, &y, &q, &r}) v->resize(m);
+      id.resize(m);
+      team.resize(m);
+    }
+    void reserve(std::size_t m) {
+      for (auto* v : {&x, &y, &q, &r}) v->reserve(m);
+      id.reserve(m);
+      team.reserve(m);
+    }
+    void clear() { n = 0; }
+    std::size_t size() const { return n; }
+    /// Forget robot `who` (its entry removed, the later ones moved up).
+    void forget(int who) {
+      for (std::size_t j = 0; j < n; ++j)
+        if (id[j] == who) {
+          for (std::size_t i = j + 1; i < n; ++i) {
+            x[i - 1] = x[i];
+            y[i - 1] = y[i];
+            q[i - 1] = q[i];
+            r[i - 1] = r[i];
+            id[i - 1] = id[i];
+            team[i - 1] = team[i];
+          }
+          --n;
+          return;
+        }
+    }
+  };
+
+  /// A control tick of held knowledge: what was said at the last tick becomes what everybody
+  /// knows (held), and every robot says its current state. No allocation (capacities reserved
+  /// by add_robot()).
+  void control_tick() {
+    std::swap(said_, held_);
+    gone_.clear();
+    said_.n = id_.size();  // the arrays are sized to the robots (add_robot)
+    for (std::size_t u = 0; u < said_.n; ++u) {
+      const Vec2<S> p(x_[u], y_[u]);
+      S r = std::numeric_limits<S>::infinity();
+      for (const Obstacle<S>& o : obstacles_) {
+        const S rj = o.radius(p);
+        if (rj < r) r = rj;
+      }
+      said_.x[u] = p.x();
+      said_.y[u] = p.y();
+      said_.q[u] = q_[u];
+      said_.r[u] = r;
+      said_.id[u] = id_[u];
+      said_.team[u] =
+          status_[u] == RobotStatus::kActive && cp_[u].mode == DesiredMode::kFormation;
+    }
+    match_held();
+    for (auto& d : deaf_)
+      if (d > 0) --d;
+    aggregate_held();
+  }
+
+  /// The held team's aggregate (its sum, count and two least radii), for held_team().
+  void aggregate_held() {
+    hsum_.setZero();
+    hcount_ = 0;
+    hmin1_ = hmin2_ = std::numeric_limits<S>::infinity();
+    hmin1_at_ = -1;
+    for (std::size_t j = 0; j < held_.size(); ++j) {
+      if (!held_.team[j]) continue;
+      hsum_ += Vec2<S>(held_.x[j], held_.y[j]);
+      ++hcount_;
+      const S r = held_.r[j];
+      if (r < hmin1_) {
+        hmin2_ = hmin1_;
+        hmin1_ = r;
+        hmin1_at_ = static_cast<int>(j);
+      } else if (r < hmin2_) {
+        hmin2_ = r;
+      }
+    }
+  }
+
+  /// hskip_[k]: robot k's own entry among the held states (-1: none). The held ids are, in the
+  /// same order, a subsequence of the robots' ids and those removed since the last tick
+  /// (gone_): robots are appended or erased; so one merge pass finds them.
+  void match_held() {
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < id_.size(); ++k) {
+      while (j < held_.size() && held_.id[j] != id_[k] &&
+             std::find(gone_.begin(), gone_.end(), held_.id[j]) != gone_.end())
+        ++j;
+      if (j < held_.size() && held_.id[j] == id_[k]) hskip_[k] = static_cast<int>(j++);
+      else hskip_[k] = -1;
+    }
+  }
+
+  /// Held knowledge: each robot's charge push (6) from the others' held states, with its own
+  /// fresh position (charge_push_sum(), its own held entry left out), and the least pair distance
+  /// of the current state for the whole-run figures.
+  void sum_repulsion_held() {
+    Charges<S> h;
+    h.x = held_.x.data();
+    h.y = held_.y.data();
+    h.q = held_.q.data();
+    h.id = held_.id.data();
+    h.n = static_cast<int>(held_.size());
+    const S kr = params_.robot.formation.kr, md = params_.robot.formation.min_distance;
+    Status st = kOk;
+    for (int k = 0; k < size(); ++k) {
+      const auto u = static_cast<std::size_t>(k);
+      Vec2<S> f = Vec2<S>::Zero();
+      if (status_[u] == RobotStatus::kActive && cp_[u].mode == DesiredMode::kFormation &&
+          deaf_[u] == 0) {
+        S m2;
+        f = charge_push_sum(Vec2<S>(x_[u], y_[u]), q_[u], id_[u], h, hskip_[u], kr, md, m2, st);
+      }
+      fx_[u] = f.x();
+      fy_[u] = f.y();
+    }
+    if (st & kCoincident) coincident_flag_ = true;
+    last_min_pair_d2_ = current_min_pair_d2();
+  }
+
+  /// Robot k's view of the team with held knowledge: itself fresh (if active and in the
+  /// formation; r from its controller's last update), the others as held (those in the team).
+  TeamView<S> held_team(int k) const {
+    const auto u = static_cast<std::size_t>(k);
+    TeamView<S> t;
+    if (deaf_[u] == 0) {
+      t.sum = hsum_;
+      t.count = hcount_;
+      t.r_m = hmin1_;
+    }
+    const int own = deaf_[u] == 0 ? hskip_[u] : -1;
+    const auto o = static_cast<std::size_t>(own);
+    if (own >= 0 && held_.team[o]) {
+      t.sum -= Vec2<S>(held_.x[o], held_.y[o]);
+      --t.count;
+      if (own == hmin1_at_) t.r_m = hmin2_;
+    }
+    if (status_[u] == RobotStatus::kActive && cp_[u].mode == DesiredMode::kFormation) {
+      t.sum += Vec2<S>(x_[u], y_[u]);
+      ++t.count;
+      const S r = ctl_[u].min_obstacle_radius();
+      if (r < t.r_m) t.r_m = r;
+    }
+    return t;
+  }
+
+  /// The mean of the active robots' leader copies (of all robots' if none is active; the
+  /// leader itself without robots).
+  BodyState<S> mean_copy() const {
+    BodyState<S> m;
+    int c = 0;
+    for (int pass = 0; pass < 2 && c == 0; ++pass)
+      for (std::size_t k = 0; k < lead_.size(); ++k) {
+        if (pass == 0 && status_[k] != RobotStatus::kActive) continue;
+        m.p += lead_[k].p;
+        m.v += lead_[k].v;
+        ++c;
+      }
+    if (c == 0) return leader_;
+    m.p /= static_cast<S>(c);
+    m.v /= static_cast<S>(c);
+    return m;
+  }
+
   /// Least squared pair distance of the current state (O(N^2), for queries only).
   S current_min_pair_d2() const {
     S m = std::numeric_limits<S>::infinity();
@@ -352,6 +606,19 @@ class Stepper {
   std::vector<Ctl> ctl_;
   std::vector<Obstacle<S>> obstacles_;
   std::vector<S> min_clearance_;
+  // Held knowledge (set_held_knowledge()): its period in steps (0: fresh), what was said at the
+  // last tick and what is known (said at the one before), each robot's own held entry, each
+  // robot's leader copy, and the held team's aggregate.
+  int hold_{0};
+  Said said_, held_;
+  std::vector<int> hskip_;
+  std::vector<int> deaf_;  // control ticks until it hears the others (a robot added meanwhile)
+  std::vector<int> gone_;  // robots removed since the last tick (still in held_ until the next)
+  std::vector<BodyState<S>> lead_;
+  Vec2<S> hsum_{Vec2<S>::Zero()};
+  int hcount_{0};
+  S hmin1_{std::numeric_limits<S>::infinity()}, hmin2_{std::numeric_limits<S>::infinity()};
+  int hmin1_at_{-1};
   S min_pair_d2_{std::numeric_limits<S>::infinity()};
   S last_min_pair_d2_{std::numeric_limits<S>::infinity()};
   long long inside_steps_{0}, nonfinite_steps_{0}, saturated_steps_{0}, coincident_steps_{0};
