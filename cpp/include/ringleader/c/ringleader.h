@@ -189,7 +189,7 @@ rl_real rl_robot_min_obstacle_radius(const rl_robot* r);
  * leader copy (4 doubles) and its tick number; per instruction: 8 copies (the parameters' and
  * the loop's force programs, 2 components each). */
 #define RL_NODE_BYTES                                                                   \
-  (2896 + 64 * (RL_MAX_PROGRAM_CODE) + 244 * (RL_MAX_NEIGHBOURS) + 32 * (RL_MAX_OBSTACLES) + \
+  (2896 + 64 * (RL_MAX_PROGRAM_CODE) + 248 * (RL_MAX_NEIGHBOURS) + 32 * (RL_MAX_OBSTACLES) + \
    40 * (RL_NODE_HISTORY))
 
 /* Node status flags of rl_node_tick() (besides the control step's RL_* above). */
