@@ -54,11 +54,13 @@ struct Charges {
 namespace detail {
 
 /// sum_{i in [i0, i1)} q_i (px - x_i, py - y_i) / max(r2, md2)^{3/2} into (ax, ay), and the least
-/// unsoftened r2 into m2. The one loop of eq. (6).
+/// unsoftened r2 over i != self_at into m2. The one loop of eq. (6). An entry self_at at
+/// (px, py) itself adds exactly zero (dx = dy = 0, a finite weight: see charge_push_sum()).
 template <class S>
 inline void push_range(S px, S py, const S* RINGLEADER_RESTRICT x, const S* RINGLEADER_RESTRICT y,
-                       const S* RINGLEADER_RESTRICT q, int i0, int i1, S md2, S& ax_out,
-                       S& ay_out, S& m2_out) {
+                       const S* RINGLEADER_RESTRICT q, int i0, int i1, int self_at, S md2,
+                       S& ax_out, S& ay_out, S& m2_out) {
+  const S inf = std::numeric_limits<S>::infinity();
   S ax = S(0), ay = S(0), m2 = m2_out;
 #if defined(_OPENMP) || defined(RINGLEADER_OMP_SIMD)
 #pragma omp simd reduction(+ : ax, ay) reduction(min : m2)
@@ -71,7 +73,8 @@ inline void push_range(S px, S py, const S* RINGLEADER_RESTRICT x, const S* RING
     const S w = q[i] / (r2s * std::sqrt(r2s));
     ax += dx * w;
     ay += dy * w;
-    m2 = r2 < m2 ? r2 : m2;
+    const S r2o = i == self_at ? inf : r2;
+    m2 = r2o < m2 ? r2o : m2;
   }
   ax_out += ax;
   ay_out += ay;
@@ -107,9 +110,18 @@ inline Vec2<S> charge_push_sum(const Vec2<S>& p, S qk, int self_id, const Charge
   const S md2 = min_distance * min_distance;
   const S px = p.x(), py = p.y();
   S ax = S(0), ay = S(0), m2 = std::numeric_limits<S>::infinity();
-  const int cut = (skip >= 0 && skip < c.n) ? skip : c.n;
-  detail::push_range(px, py, c.x, c.y, c.q, 0, cut, md2, ax, ay, m2);
-  if (cut < c.n) detail::push_range(px, py, c.x, c.y, c.q, cut + 1, c.n, md2, ax, ay, m2);
+  const bool has_skip = skip >= 0 && skip < c.n;
+  if (has_skip && c.x[skip] == px && c.y[skip] == py &&
+      std::isfinite(c.q[skip] / (md2 * std::sqrt(md2)))) {
+    // Its own entry, where it is (the all-pairs case): one loop, its term exactly zero (0 times
+    // a finite weight).
+    detail::push_range(px, py, c.x, c.y, c.q, 0, c.n, skip, md2, ax, ay, m2);
+  } else if (has_skip) {  // elsewhere (a held copy of itself): the entries around it
+    detail::push_range(px, py, c.x, c.y, c.q, 0, skip, -1, md2, ax, ay, m2);
+    detail::push_range(px, py, c.x, c.y, c.q, skip + 1, c.n, -1, md2, ax, ay, m2);
+  } else {
+    detail::push_range(px, py, c.x, c.y, c.q, 0, c.n, -1, md2, ax, ay, m2);
+  }
   const S k = kr * qk;
   Vec2<S> f(k * ax, k * ay);
   if (m2 < md2) {
