@@ -568,13 +568,22 @@ class Stepper {
   /// Least squared pair distance of the current state (O(N^2), for queries only).
   S current_min_pair_d2() const {
     S m = std::numeric_limits<S>::infinity();
-    const auto n = id_.size();
-    for (std::size_t k = 0; k < n; ++k)
-      for (std::size_t i = k + 1; i < n; ++i) {
-        const S dx = x_[k] - x_[i], dy = y_[k] - y_[i];
+    const int n = size();
+    const S* RINGLEADER_RESTRICT x = x_.data();
+    const S* RINGLEADER_RESTRICT y = y_.data();
+    for (int k = 0; k < n; ++k) {
+      const S xk = x[k], yk = y[k];
+      S mk = m;
+#if defined(_OPENMP) || defined(RINGLEADER_OMP_SIMD)
+#pragma omp simd reduction(min : mk)
+#endif
+      for (int i = k + 1; i < n; ++i) {
+        const S dx = xk - x[i], dy = yk - y[i];
         const S r2 = dx * dx + dy * dy;
-        if (r2 < m) m = r2;
+        mk = r2 < mk ? r2 : mk;
       }
+      m = mk;
+    }
     return m;
   }
 
