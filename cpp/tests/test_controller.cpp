@@ -480,6 +480,17 @@ void each_bad_field_is_named() {
 
 template <class S>
 void run() {
+  {  // the constructor never keeps parameters set_params() would refuse
+    ControllerParams<S> bad;
+    bad.q = S(-10);
+    bad.avoidance.r_floor = S(0);
+    Controller<S> c(bad);
+    CHECK(!c.params_valid());
+    CHECK(c.params().q == ControllerParams<S>().q);
+    CHECK(c.set_params(ControllerParams<S>()) == kOk && c.params_valid());
+    Controller<S> good{ControllerParams<S>()};
+    CHECK(good.params_valid());
+  }
   each_bad_field_is_named<S>();
   alone_about_fixed_leader<S>();
   direction_latch<S>();

@@ -97,16 +97,25 @@ class Controller {
   static constexpr std::size_t kObstacleSlots = static_cast<std::size_t>(MaxObstacles);
 
   Controller() { reset(); }
-  explicit Controller(const ControllerParams<S>& p) : params_(p) { reset(); }
+  /// With p out of range (invalid_parameter()) the controller keeps the default parameters and
+  /// params_valid() is false: it never runs on parameters set_params() would refuse.
+  explicit Controller(const ControllerParams<S>& p) {
+    params_valid_ = set_params(p) == kOk;
+    reset();
+  }
 
   /// Replace the parameters; returns kInvalidArgument (and keeps the old ones) if out of range
   /// (invalid_parameter() says which).
   Status set_params(const ControllerParams<S>& p) {
     if (invalid_parameter(p) != nullptr) return kInvalidArgument;
     params_ = p;
+    params_valid_ = true;
     return kOk;
   }
   const ControllerParams<S>& params() const { return params_; }
+  /// False only if the constructor was given parameters out of range (and no set_params() has
+  /// succeeded since).
+  bool params_valid() const { return params_valid_; }
 
   /// Forget all latch state (as at power-on).
   void reset() {
@@ -246,6 +255,7 @@ class Controller {
 
  private:
   ControllerParams<S> params_{};
+  bool params_valid_{true};
   std::array<Rotation, kObstacleSlots> latch_{};
   bool inside_{false};
   bool has_snapshot_{false};
