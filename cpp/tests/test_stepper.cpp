@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "check.hpp"
+#include "ringleader/onboard.hpp"
 #include "ringleader/stepper.hpp"
 
 using namespace ringleader;
@@ -432,8 +433,47 @@ void held_knowledge() {
   CHECK(near(f.repulsion(0), push(p0, p1)));
 }
 
+// The coincident-robot rule is the same in a robot's own loop (Onboard) given its neighbours'
+// ids and its own, as in the stepper: robot 2 on top of robot 1 gets the stepper's force; without
+// ids, the softened push alone (no +-x push).
+template <class S>
+void onboard_coincident_rule_with_ids() {
+  Stepper<S> w;
+  WorldParams<S> p = fixed_centre_params<S>();
+  p.robot.formation.min_distance = S(0.1);
+  CHECK(w.configure(p) == kOk);
+  CHECK(w.set_dt(S(0.001)) == kOk);
+  const Vec2<S> at(S(1), S(0.5));
+  CHECK(w.add_robot(1, at, Vec2<S>::Zero(), S(kQ), S(kKs)) == kOk);
+  CHECK(w.add_robot(2, at, Vec2<S>::Zero(), S(kQ), S(kKs)) == kOk);
+  CHECK((w.step() & kCoincident) != 0);
+  ControllerParams<S> cp = p.robot;
+  cp.q = S(kQ);
+  cp.ks = S(kKs);
+  for (int with_ids = 0; with_ids < 2; ++with_ids) {
+    Onboard<S, 4, 4> o;
+    LeaderParams<S> lp = p.leader;
+    CHECK(o.configure(cp, p.model, lp, true, S(0.001)) == kOk);
+    o.set_state(BodyState<S>{at, Vec2<S>::Zero()});
+    o.set_leader(w.leader_state());
+    const Neighbour<S> nb{at, S(kQ)};
+    const std::uint16_t id1 = 1;
+    o.set_id(2);
+    CHECK(o.set_neighbours(&nb, nullptr, nullptr, 1, with_ids ? &id1 : nullptr) == kOk);
+    CHECK((o.advance(1, S(0)) & kCoincident) != 0);
+    const Vec2<S> f = o.controller().force(), want = w.force(w.index_of(2));
+    if (with_ids) {
+      CHECK_NEAR((f - want).norm(), 0, 1e-6 * double(want.norm()));
+      CHECK(want.x() > S(1000));  // kr q^2 / md^2 = 0.15 * 100 / 0.01 = 1500 toward +x
+    } else {
+      CHECK(std::fabs(double(f.x() - want.x())) > 1000.0);
+    }
+  }
+}
+
 template <class S>
 void run() {
+  onboard_coincident_rule_with_ids<S>();
   held_knowledge<S>();
   closed_form_polygons<S>();
   remove_and_freeze<S>();
