@@ -125,6 +125,7 @@ class Node {
     if (loop_.configure(p.controller, p.model, p.leader, p.has_leader, p.dt) != kOk)
       return kInvalidArgument;  // (Onboard::configure changes nothing then)
     p_ = p;
+    loop_.set_id(p.id);
     n_sub_ = static_cast<int>(std::llround(p.period / static_cast<double>(p.dt)));
     reset();
     return kOk;
@@ -254,10 +255,12 @@ class Node {
       nb_[u].q = static_cast<S>(m.q);
       r_[u] = static_cast<S>(m.r_min);
       active_[u] = m.status == wire::kActive && !outside(m.id);
+      ids_[u] = m.id;
       record_age(now - m.t);
       ++n;
     });
-    st |= loop_.set_neighbours(nb_.data(), r_.data(), active_.data(), n);
+    // (with the ids, coincident robots are pushed apart by id as in the stepper: charges.hpp)
+    st |= loop_.set_neighbours(nb_.data(), r_.data(), active_.data(), n, ids_.data());
     const BodyState<S>& self = loop_.state();
     const BodyState<S>& lead = loop_.leader();
     const double l4[4] = {double(lead.p.x()), double(lead.p.y()), double(lead.v.x()),
@@ -478,6 +481,7 @@ class Node {
   std::array<Neighbour<S>, static_cast<std::size_t>(MaxPeers)> nb_{};
   std::array<S, static_cast<std::size_t>(MaxPeers)> r_{};
   std::array<bool, static_cast<std::size_t>(MaxPeers)> active_{};
+  std::array<std::uint16_t, static_cast<std::size_t>(MaxPeers)> ids_{};
   std::array<std::array<double, static_cast<std::size_t>(MaxPeers) + 1>, 4> diff_{};
 };
 
