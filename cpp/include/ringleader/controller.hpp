@@ -25,6 +25,7 @@
 #include <limits>
 
 #include "ringleader/behaviour.hpp"
+#include "ringleader/charges.hpp"
 #include "ringleader/dynamics.hpp"
 #include "ringleader/ellipse.hpp"
 #include "ringleader/expression.hpp"
@@ -96,16 +97,25 @@ class Controller {
   static constexpr std::size_t kObstacleSlots = static_cast<std::size_t>(MaxObstacles);
 
   Controller() { reset(); }
-  explicit Controller(const ControllerParams<S>& p) : params_(p) { reset(); }
+  /// With p out of range (invalid_parameter()) the controller keeps the default parameters and
+  /// params_valid() is false: it never runs on parameters set_params() would refuse.
+  explicit Controller(const ControllerParams<S>& p) {
+    params_valid_ = set_params(p) == kOk;
+    reset();
+  }
 
   /// Replace the parameters; returns kInvalidArgument (and keeps the old ones) if out of range
   /// (invalid_parameter() says which).
   Status set_params(const ControllerParams<S>& p) {
     if (invalid_parameter(p) != nullptr) return kInvalidArgument;
     params_ = p;
+    params_valid_ = true;
     return kOk;
   }
   const ControllerParams<S>& params() const { return params_; }
+  /// False only if the constructor was given parameters out of range (and no set_params() has
+  /// succeeded since).
+  bool params_valid() const { return params_valid_; }
 
   /// Forget all latch state (as at power-on).
   void reset() {
@@ -118,20 +128,37 @@ class Controller {
   }
 
   /// One control step from what the robot knows of the others: n neighbours in `nb` (a buffer
-  /// the caller owns; NaN/Inf entries are skipped). Computes the charges' push (6) and calls
+  /// the caller owns; NaN/Inf entries are skipped with kNonFiniteInput). Computes the charges'
+  /// push (6) with charge_push_sum() (charges.hpp; no ids, so no coincident rule) over the
+  /// neighbours taken kChunk at a time into structure of arrays on the stack, and calls
   /// update_with_repulsion().
   Status update(const BodyState<S>& self, S t, const Vec2<S>& leader, const Neighbour<S>* nb, int n,
                 const Obstacle<S>* obs, int n_obs) {
     Status st = kOk;
     Vec2<S> rep = Vec2<S>::Zero();
     if (params_.mode == DesiredMode::kFormation) {
+      constexpr int kChunk = 16;
+      S x[kChunk], y[kChunk], q[kChunk];
+      Charges<S> c;
+      c.x = x;
+      c.y = y;
+      c.q = q;
       for (int i = 0; i < n; ++i) {
         if (!all_finite(nb[i].p) || !std::isfinite(nb[i].q)) {
           st |= kNonFiniteInput;
-          continue;
+        } else {
+          const auto u = static_cast<std::size_t>(c.n);
+          x[u] = nb[i].p.x();
+          y[u] = nb[i].p.y();
+          q[u] = nb[i].q;
+          ++c.n;
         }
-        rep += charge_push(self.p, params_.q, nb[i].p, nb[i].q, params_.formation.kr,
-                           params_.formation.min_distance, st);
+        if (c.n == kChunk || (i == n - 1 && c.n > 0)) {
+          S m2;
+          rep += charge_push_sum(self.p, params_.q, 0, c, -1, params_.formation.kr,
+                                 params_.formation.min_distance, m2, st);
+          c.n = 0;
+        }
       }
     }
     return st | update_with_repulsion(self, t, leader, rep, obs, n_obs);
@@ -228,6 +255,7 @@ class Controller {
 
  private:
   ControllerParams<S> params_{};
+  bool params_valid_{true};
   std::array<Rotation, kObstacleSlots> latch_{};
   bool inside_{false};
   bool has_snapshot_{false};
