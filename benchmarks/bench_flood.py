@@ -95,7 +95,7 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
     from ringleader.scenario import load_scenario
     from ringleader.transport import codec
 
-    scn = load_scenario(scenario(folder, 1e6))
+    scn = load_scenario(scenario(folder, ticks * PERIOD + 10.0))
     rng = random.Random(3)
     conds = ["none", "flood-ids", "fast"]
     rts = {c: RobotRuntime(scn, 1, position=_vertex(0), incarnation=1) for c in conds}
