@@ -94,3 +94,34 @@ def table(headers, rows) -> str:
     out = ["  ".join(c.rjust(w[i]) for i, c in enumerate(r)) for r in cells]
     out.insert(1, "  ".join("-" * x for x in w))
     return "\n".join(out)
+
+
+_FIXED_RING = """name = "{name}"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+max_force = 20.0
+[formation]
+radius = {radius}
+ks = 100.0
+kr = 10.0
+charge = 10.0
+[leader]
+position = [0.0, 0.0]
+fixed = true
+{robots}
+[network]
+control_period = {period}
+{network}[run]
+t_end = {t_end}
+"""
+
+
+def fixed_ring_scenario(name: str, radius: float, robots: str, t_end: float,
+                        period: float = 0.02, network: str = "") -> str:
+    """The scenario text the swarm benchmarks share: robots (their [[robots]] tables) about a
+    fixed leader at the origin, Scenario 1's gains, control period `period` (mission s);
+    `network`: more [network] lines."""
+    return _FIXED_RING.format(name=name, radius=radius, robots=robots, period=period,
+                              network=network, t_end=t_end)

@@ -41,7 +41,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import save, table, use_repo_python  # noqa: E402
+from _common import fixed_ring_scenario, save, table, use_repo_python  # noqa: E402
 
 use_repo_python()
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "python"))
@@ -51,27 +51,6 @@ N = 5
 IDS = [1, 2, 3, 4, 7]  # the mission's robots: 5 and 6 are unused ids within its range
 FAST_ID = 6  # the fast peer: an id of the mission's range (ids above it are refused outright)
 RADIUS = 3.0
-SCN = """name = "flood"
-[robot]
-mass = 1.0
-damping = 1.0
-kd = 9.0
-max_force = 20.0
-[formation]
-radius = {radius}
-ks = 100.0
-kr = 10.0
-charge = 10.0
-[leader]
-position = [0.0, 0.0]
-fixed = true
-{robots}
-[network]
-control_period = {period}
-silent_timeout = 1.0
-[run]
-t_end = {t_end}
-"""
 
 
 def _vertex(k: int) -> tuple[float, float]:
@@ -83,7 +62,8 @@ def scenario(folder: Path, t_end: float) -> Path:
     robots = "\n".join(f"[[robots]]\nid = {IDS[k]}\nposition = [{0.8 * _vertex(k)[0]:.6f}, "
                        f"{0.8 * _vertex(k)[1]:.6f}]" for k in range(N))
     p = folder / "flood.toml"
-    p.write_text(SCN.format(radius=RADIUS, robots=robots, period=PERIOD, t_end=t_end))
+    p.write_text(fixed_ring_scenario("flood", RADIUS, robots, t_end, PERIOD,
+                                     network="silent_timeout = 1.0\n"))
     return p
 
 

@@ -43,33 +43,13 @@ from pathlib import Path
 from typing import Optional
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import save, steal_s, table, use_repo_python  # noqa: E402
+from _common import fixed_ring_scenario, save, steal_s, table, use_repo_python  # noqa: E402
 
 use_repo_python()
 
 PERIOD = 0.02  # the scenario's control period (mission s)
 CLK = os.sysconf("SC_CLK_TCK")
 
-SCN = """name = "soak{n}"
-[robot]
-mass = 1.0
-damping = 1.0
-kd = 9.0
-max_force = 20.0
-[formation]
-radius = {radius}
-ks = 100.0
-kr = 10.0
-charge = 10.0
-[leader]
-position = [0.0, 0.0]
-fixed = true
-{robots}
-[network]
-control_period = {period}
-[run]
-t_end = {t_end}
-"""
 
 
 def scenario(n: int, t_end: float, folder: Path) -> Path:
@@ -78,7 +58,7 @@ def scenario(n: int, t_end: float, folder: Path) -> Path:
         f"[[robots]]\nposition = [{0.9 * radius * math.cos(2 * math.pi * k / n + 0.1):.6f}, "
         f"{0.9 * radius * math.sin(2 * math.pi * k / n + 0.1):.6f}]" for k in range(n))
     p = folder / f"soak{n}.toml"
-    p.write_text(SCN.format(n=n, radius=radius, robots=robots, t_end=t_end, period=PERIOD))
+    p.write_text(fixed_ring_scenario(f"soak{n}", radius, robots, t_end, PERIOD))
     return p
 
 

@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Optional
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import save, steal_s, use_repo_python  # noqa: E402
+from _common import fixed_ring_scenario, save, steal_s, use_repo_python  # noqa: E402
 
 use_repo_python()
 
@@ -103,26 +103,6 @@ def zenoh_rtt(n: int = 300) -> float:
     return statistics.median(rtts)
 
 
-SCN = """name = "scale{n}"
-[robot]
-mass = 1.0
-damping = 1.0
-kd = 9.0
-max_force = 20.0
-[formation]
-radius = {radius}
-ks = 100.0
-kr = 10.0
-charge = 10.0
-[leader]
-position = [0.0, 0.0]
-fixed = true
-{robots}
-[network]
-control_period = 0.02
-[run]
-t_end = {t_end}
-"""
 
 
 def stall_times(t_end: float, stall_ms: float, every: float) -> list[float]:
@@ -152,7 +132,7 @@ def scenario(n: int, t_end: float, folder: Path, stall_ms: float = 0.0,
         for t in stall_times(t_end, stall_ms, stall_every)
         for act, dt in (("stop", 0.0), ("resume", stall_ms / 1000.0)) for r in range(1, n + 1))
     p = folder / f"scale{n}.toml"
-    p.write_text(SCN.format(n=n, radius=radius, robots=robots, t_end=t_end) + events)
+    p.write_text(fixed_ring_scenario(f"scale{n}", radius, robots, t_end) + events)
     return p
 
 
