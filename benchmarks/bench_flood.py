@@ -9,7 +9,7 @@ in process (--in-process, a few seconds)
     tick) of a 5-robot scenario (ids 1, 2, 3, 4, 7), fed each tick the states of its 4 honest
     peers, and in the flood conditions also --flood-per-tick (default 40: 2000 per second at
     50 Hz) valid-looking states from distinct ids (cycling over 5000 ids from 1000, among the
-    robots) or --fast-factor x 1 (100) states of peer 6 (an unused id within the mission's); each condition has its own runtime, run in interleaved blocks.
+    robots) or --fast-factor x 1 (100) states of peer 6 (a mission id no robot uses until the end); each condition has its own runtime, run in interleaved blocks.
     Tick time = wall time of handing the tick's messages in (take_in: one call, as the agent
     does; offer per message for a runtime from before the node) and the tick itself, the
     payloads encoded beforehand. Median and p90 over the ticks, and the ratio to the baseline.
@@ -49,7 +49,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "pytho
 PERIOD = 0.02
 N = 5
 IDS = [1, 2, 3, 4, 7]  # the mission's robots: 5 and 6 are unused ids within its range
-FAST_ID = 6  # the fast peer: an id of the mission's range (ids above it are refused outright)
+FAST_ID = 6  # the fast peer: a mission id (robot 6 is added at t_end - 2, after the figures
+# are taken: until then its key is a mission robot's that no robot uses, so every robot
+# subscribes to it; a faulty robot 6, or anyone publishing on its key, at 100x the rate)
 RADIUS = 3.0
 
 
@@ -61,6 +63,8 @@ def _vertex(k: int) -> tuple[float, float]:
 def scenario(folder: Path, t_end: float) -> Path:
     robots = "\n".join(f"[[robots]]\nid = {IDS[k]}\nposition = [{0.8 * _vertex(k)[0]:.6f}, "
                        f"{0.8 * _vertex(k)[1]:.6f}]" for k in range(N))
+    robots += (f"\n[[events]]\nt = {t_end - 2.0}\naction = \"add\"\nrobot = {FAST_ID}\n"
+               f"position = [{RADIUS:.6f}, 0.0]\n")
     p = folder / "flood.toml"
     p.write_text(fixed_ring_scenario("flood", RADIUS, robots, t_end, PERIOD,
                                      network="silent_timeout = 1.0\n"))

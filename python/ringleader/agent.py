@@ -210,7 +210,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 def _run(args) -> int:
     from .metrics import LogHistogram
-    from .runtime import NetworkModel, RobotRuntime, network_of
+    from .runtime import NetworkModel, RobotRuntime, mission_ids, network_of
     from .scenario import load_scenario
     from .transport import codec
     from .transport.zenoh_link import LinkConfig, SwarmLink
@@ -260,7 +260,8 @@ def _run(args) -> int:
                      LinkConfig(listen=args.listen if args.mode != "client" else [],
                                 connect=args.connect, mode=args.mode,
                                 lease_ms=args.lease_ms), relayed=args.relayed,
-                     relays=args.relays if args.relays > 0 else 0)
+                     relays=args.relays if args.relays > 0 else 0,
+                     senders=mission_ids(scn))  # state/<id> for these only: docs/protocol.md
     lateness = LogHistogram(lo=1e-6, hi=3600.0, per_decade=100)  # wall s; fixed memory
     stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "bad_control": 0,
                    "batches": 0, "bad_batches": 0, "direct_ticks": 0, "relay_switches": 0,

@@ -36,7 +36,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
-from .codec import BATCH_HEADER, BATCH_MAX, CONTROL_MAX_BYTES, STATE_SIZE
+from .codec import BATCH_HEADER, BATCH_MAX, CONTROL_MAX_BYTES, STATE_SIZE, id_from_key
 
 __all__ = ["LinkConfig", "SwarmLink", "free_port", "make_config", "open_router",
            "limit_runtime_threads", "on_zenoh_thread"]
@@ -164,11 +164,16 @@ def _drain(sub, limit: int = 100_000) -> list:
 
 
 def _id_from_key(key: str) -> Optional[int]:
-    tail = key.rsplit("/", 1)[-1]
-    if not tail.isdigit() or len(tail) > 5:
-        return None
-    v = int(tail)
-    return v if 1 <= v <= 65535 else None
+    """The robot id a key names: codec.id_from_key (canonical decimal 1..65535, so ``state/007``
+    names nobody, and cannot pass for robot 7 in a table keyed by key strings)."""
+    return id_from_key(key)
+
+
+#: Per-sender ring of a robot's direct subscription (``SwarmLink(senders=...)``): an honest peer
+#: puts one state per control period and the robot drains every period, so 8 is room for a
+#: robot seven periods late; a peer publishing faster on its own key overwrites only its own
+#: ring (oldest first), and costs the drain at most this many samples a tick.
+SENDER_RING = 8
 
 
 class SwarmLink:
@@ -179,13 +184,28 @@ class SwarmLink:
     ``relayed``: take the robots' states from relay batches; with ``relays`` = K > 0 from one
     relay at a time (robot r starts with relay ((r - 1) mod K) + 1, ``next_relay`` moves on),
     with K = 0 from every relay. The direct subscription (one Zenoh message per peer) is declared
-    only while no relay is heard (``set_direct``, the fallback)."""
+    only while no relay is heard (``set_direct``, the fallback).
+
+    ``senders``: the robot ids whose states this process takes directly (a robot: its mission's
+    ids). The direct subscription is then one subscriber per id, on ``state/<id>`` with a ring of
+    ``SENDER_RING`` samples each, instead of one on ``state/*``: Zenoh routes no key of another
+    id to this session at all (a flood of distinct ids is not even sent to it), and a peer
+    publishing faster than the control rate on its own key overwrites only its own small ring
+    (docs/protocol.md "What a peer can make a robot do"). None: every id (the observer's)."""
 
     def __init__(self, swarm: str, robot_id: Optional[int], lc: LinkConfig, *,
                  ring: int = 4096, observe_control: bool = False, relayed: bool = False,
-                 relays: int = 0, orchestrator: bool = True) -> None:
+                 relays: int = 0, orchestrator: bool = True,
+                 senders: Optional[Iterable[int]] = None) -> None:
         import zenoh
 
+        self._senders: Optional[tuple[int, ...]] = None
+        if senders is not None:
+            ids = sorted({int(i) for i in senders})
+            bad = [i for i in ids if not 1 <= i <= 65535]
+            if bad:
+                raise ValueError(f"senders: robot ids are 1..65535, not {bad[0]}")
+            self._senders = tuple(i for i in ids if i != robot_id)
         self._zenoh = zenoh
         self.prefix = f"ringleader/{swarm}"
         self.robot_id = robot_id
@@ -199,8 +219,10 @@ class SwarmLink:
         self._waiting = False
         self.relays = max(0, int(relays))
         self.relay = ((robot_id or 1) - 1) % self.relays + 1 if self.relays else 0
-        self._state_sub = None if relayed else self.session.declare_subscriber(
-            f"{self.prefix}/state/*", zenoh.handlers.RingChannel(ring))
+        # (sender id or None for state/*, subscriber); None while undeclared
+        self._state_subs: Optional[list[tuple[Optional[int], object]]] = None
+        if not relayed:
+            self._declare_states()
         if relayed:
             self._declare_batches()
         self._presence: collections.deque = collections.deque(maxlen=4096)
@@ -277,19 +299,34 @@ class SwarmLink:
     def publish_state(self, payload: bytes) -> None:
         self._pub.put(payload)
 
+    def _declare_states(self) -> None:
+        ring = self._zenoh.handlers.RingChannel
+        declare = self.session.declare_subscriber
+        if self._senders is None:
+            self._state_subs = [(None, declare(f"{self.prefix}/state/*", ring(self._ring)))]
+        else:
+            self._state_subs = [(i, declare(f"{self.prefix}/state/{i}", ring(SENDER_RING)))
+                                for i in self._senders]
+
+    def _undeclare_states(self) -> None:
+        subs, self._state_subs = self._state_subs, None
+        for _, sub in subs or ():
+            try:
+                sub.undeclare()
+            except Exception:  # noqa: BLE001 - already gone with a closed session
+                pass
+
     def set_direct(self, on: bool) -> None:
-        """Declare (on) or undeclare (off) the direct subscription to every robot's state: the
+        """Declare (on) or undeclare (off) the direct subscription to the robots' states: the
         fallback of a relayed robot when no relay is heard."""
-        if on and self._state_sub is None:
-            self._state_sub = self.session.declare_subscriber(
-                f"{self.prefix}/state/*", self._zenoh.handlers.RingChannel(self._ring))
-        elif not on and self._state_sub is not None:
-            self._state_sub.undeclare()
-            self._state_sub = None
+        if on and self._state_subs is None:
+            self._declare_states()
+        elif not on and self._state_subs is not None:
+            self._undeclare_states()
 
     @property
     def direct(self) -> bool:
-        return self._state_sub is not None
+        return self._state_subs is not None
 
     def drain_batches(self) -> list[bytes]:
         """The payloads of every relay batch since the last call, as received (the robot's
@@ -307,7 +344,7 @@ class SwarmLink:
         again after at most a millisecond instead."""
         if timeout <= 0.0:
             return
-        if self._batch_sub is None or self._state_sub is not None:
+        if self._batch_sub is None or self._state_subs is not None:
             time.sleep(min(timeout, 0.001))
             return
         self._arrived.clear()
@@ -321,21 +358,27 @@ class SwarmLink:
     def drain_states(self) -> list[tuple[Optional[int], bytes]]:
         """(sender id from the key, payload) of every state sample since the last call.
         Own messages are not returned. The id is None for a key that names no robot."""
-        if self._state_sub is None:
+        subs = self._state_subs
+        if subs is None:
             return []
-        own = self.robot_id
-        ids = self._key_ids
-        out = []
-        for s in _drain(self._state_sub):
-            key = str(s.key_expr)
-            sid = ids.get(key, -1)
-            if sid == -1:  # a key not seen before (a rogue peer could send many: bound it)
-                sid = _id_from_key(key)
-                if len(ids) < 4096:
-                    ids[key] = sid
-            if sid is not None and sid == own:
+        out: list[tuple[Optional[int], bytes]] = []
+        for sid, sub in subs:
+            if sid is not None:  # one sender's ring: its key names it
+                for s in _drain(sub, SENDER_RING):
+                    out.append((sid, self._state_bytes(s)))
                 continue
-            out.append((sid, self._state_bytes(s)))
+            own = self.robot_id
+            ids = self._key_ids
+            for s in _drain(sub):
+                key = str(s.key_expr)
+                kid = ids.get(key, -1)
+                if kid == -1:  # a key not seen before (a rogue peer could send many: bound it)
+                    kid = _id_from_key(key)
+                    if len(ids) < 4096:
+                        ids[key] = kid
+                if kid is not None and kid == own:
+                    continue
+                out.append((kid, self._state_bytes(s)))
         return out
 
     def _state_bytes(self, s) -> bytes:
@@ -347,9 +390,8 @@ class SwarmLink:
 
     def drain_states_raw(self) -> list[tuple[str, bytes]]:
         """(key, payload) of every state sample since the last call (the observer's)."""
-        if self._state_sub is None:
-            return []
-        return [(str(s.key_expr), self._state_bytes(s)) for s in _drain(self._state_sub)]
+        return [(str(s.key_expr), self._state_bytes(s))
+                for _, sub in self._state_subs or () for s in _drain(sub)]
 
     # -- presence ----------------------------------------------------------------------------
     def drain_presence(self) -> list[tuple[int, bool]]:
@@ -400,7 +442,8 @@ class SwarmLink:
 
     def close(self) -> None:
         """Undeclare everything and close (zenoh-python issue 624: never leave it to exit)."""
-        for ent in (self._token, self._pub, self._state_sub, self._alive_sub, self._ctl_sub,
+        self._undeclare_states()
+        for ent in (self._token, self._pub, self._alive_sub, self._ctl_sub,
                     self._orch_sub, self._batch_sub, *self._ctl_pubs.values()):
             if ent is not None:
                 try:

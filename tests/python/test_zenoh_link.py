@@ -1,0 +1,92 @@
+"""What a robot's link takes in: with ``senders`` (what ``ringleader agent`` passes, its mission's
+ids) one small ring per sender instead of ``state/*``, so a flood of other ids never reaches it
+and a peer at many times the rate costs a drain at most ``SENDER_RING`` samples (issue 9).
+
+One Zenoh session without endpoints: it delivers its own publications to its own subscribers,
+so the test publishes on the link's own session."""
+
+from __future__ import annotations
+
+import time
+
+import zenoh  # noqa: F401 - a broken install fails here, never a skip
+
+from ringleader.transport.zenoh_link import SENDER_RING, LinkConfig, SwarmLink
+
+SWARM = "zl"
+
+
+def drain_until(link: SwarmLink, done, timeout: float = 10.0) -> list[list]:
+    """Drain every 20 ms (a control period) until ``done(all drained so far)``; the drains."""
+    drains: list[list] = []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        drains.append(link.drain_states())
+        if done([m for d in drains for m in d]):
+            return drains
+        time.sleep(0.02)
+    raise AssertionError(f"condition not met in {timeout} s; got {drains}")
+
+
+def test_a_robot_hears_its_mission_ids_and_no_other_key():
+    with SwarmLink(SWARM, 1, LinkConfig(), senders=[1, 2, 3, 7]) as link:
+        pubs = {k: link.session.declare_publisher(f"ringleader/{SWARM}/state/{k}")
+                for k in ("2", "9", "5000", "007", "02", "x")}
+        for k, pub in pubs.items():
+            pub.put(k.encode())
+        link.publish_state(b"own")
+        got = drain_until(link, lambda ms: (2, b"2") in ms)
+        flat = [m for d in got for m in d]
+        time.sleep(0.2)  # anything else already sent would have come by now
+        flat += link.drain_states()
+        assert flat == [(2, b"2")]  # not its own, not 9 / 5000, not a non-canonical "007" or "02"
+
+
+def test_a_peer_at_100x_fills_only_its_own_ring_and_the_newest_is_kept():
+    with SwarmLink(SWARM, 1, LinkConfig(), senders=[2, 3]) as link:
+        fast = link.session.declare_publisher(f"ringleader/{SWARM}/state/3")
+        honest = link.session.declare_publisher(f"ringleader/{SWARM}/state/2")
+        for i in range(500):
+            fast.put(b"%d" % i)
+        honest.put(b"h")
+        drains = drain_until(link, lambda ms: (3, b"499") in ms and (2, b"h") in ms)
+        for d in drains:
+            assert sum(1 for sid, _ in d if sid == 3) <= SENDER_RING
+        from_3 = [p for d in drains for sid, p in d if sid == 3]
+        assert len(from_3) <= SENDER_RING + 1  # put before the first drain: one ring's worth
+        assert from_3[-1] == b"499"  # the oldest are overwritten, not the newest
+        assert [m for d in drains for m in d if m[0] == 2] == [(2, b"h")]
+
+
+def test_an_observer_without_senders_hears_every_robot_key():
+    with SwarmLink(SWARM, None, LinkConfig(), orchestrator=False) as link:
+        pub = link.session.declare_publisher(f"ringleader/{SWARM}/state/5000")
+        pub.put(b"a")
+        deadline = time.monotonic() + 10.0
+        got: list = []
+        while not got and time.monotonic() < deadline:
+            got = link.drain_states_raw()
+            time.sleep(0.02)
+        assert got == [(f"ringleader/{SWARM}/state/5000", b"a")]
+
+
+def test_the_direct_fallback_of_a_relayed_robot_uses_the_same_per_id_rings():
+    with SwarmLink(SWARM, 1, LinkConfig(), relayed=True, senders=[2]) as link:
+        assert not link.direct
+        link.set_direct(True)
+        assert link.direct
+        link.session.declare_publisher(f"ringleader/{SWARM}/state/4").put(b"no")
+        link.session.declare_publisher(f"ringleader/{SWARM}/state/2").put(b"yes")
+        got = drain_until(link, lambda ms: (2, b"yes") in ms)
+        assert [m for d in got for m in d] == [(2, b"yes")]
+        link.set_direct(False)
+        assert not link.direct and link.drain_states() == []
+
+
+def test_sender_ids_out_of_range_are_refused():
+    try:
+        SwarmLink(SWARM, 1, LinkConfig(), senders=[2, 70000])
+    except ValueError as e:
+        assert "70000" in str(e)
+    else:
+        raise AssertionError("senders=[2, 70000] accepted")
