@@ -70,7 +70,7 @@ class Batcher:
         self._wake = threading.Condition(self._lock)
         self._swarms: dict = {}   # prefix -> _Burst
         self._keys: dict = {}     # key expression -> (prefix, robot id or None)
-        self.forwarded = self.dropped = self.batches = 0
+        self.forwarded = self.dropped = self.batches = self.superseded = 0
         self.last_heard = 0.0
         self._closed = False
         part = swarm if swarm else "*"
@@ -110,8 +110,13 @@ class Batcher:
             if not burst.recs:
                 burst.first = t
                 self._wake.notify()  # the timer thread: a deadline to watch
-            burst.recs.append((sid, b))
-            burst.senders.add(sid)
+            i = burst.senders.get(sid)
+            if i is None:
+                burst.senders[sid] = len(burst.recs)
+                burst.recs.append((sid, b))
+            else:  # a second state of one robot in one burst: the newer takes the older's
+                burst.recs[i] = (sid, b)  # place (robots hold the newest anyway), so a peer
+                self.superseded += 1      # at 100x the rate adds one record a batch, not 100
             if burst.complete(t):
                 self._send(burst, t)
 
@@ -123,7 +128,7 @@ class Batcher:
         for k in range(0, len(recs), self._max):  # before put() returns
             self.batches += 1
             burst.pub.put(self._encode(recs[k:k + self._max]))
-        burst.recs, burst.senders = [], set()
+        burst.recs, burst.senders = [], {}
 
     # -- the timer thread ----------------------------------------------------------------------
     def _deadlines(self) -> None:
@@ -174,7 +179,7 @@ class _Burst:
     def __init__(self, pub) -> None:
         self.pub = pub
         self.recs: list = []     # the burst so far: (robot id, payload)
-        self.senders: set = set()
+        self.senders: dict = {}  # robot id -> its record's index in recs
         self.known: dict = {}    # sender -> wall time of the last batch it was in
         self.first = 0.0         # wall time of the burst's first state
         self.pruned = 0.0
@@ -247,7 +252,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         except Exception:  # noqa: BLE001
             pass
     print(f"ringleader relay {args.id}: forwarded {batcher.forwarded} in {batcher.batches} "
-          f"batches, dropped {batcher.dropped}", flush=True)
+          f"batches, dropped {batcher.dropped}, superseded {batcher.superseded}", flush=True)
     return 0
 
 

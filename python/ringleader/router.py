@@ -55,7 +55,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if batcher is not None:
             batcher.close()
             print(f"ringleader router: relay {args.relay} forwarded {batcher.forwarded} in "
-                  f"{batcher.batches} batches, dropped {batcher.dropped}", flush=True)
+                  f"{batcher.batches} batches, dropped {batcher.dropped}, superseded "
+                  f"{batcher.superseded}", flush=True)
         session.close()
     return 0
 

@@ -90,3 +90,34 @@ def test_sender_ids_out_of_range_are_refused():
         assert "70000" in str(e)
     else:
         raise AssertionError("senders=[2, 70000] accepted")
+
+
+def test_a_relay_burst_holds_the_newest_state_of_a_peer_at_100x_once():
+    from ringleader.relay import Batcher
+    from ringleader.transport import codec
+
+    def state(rid: int, seq: int) -> bytes:
+        return codec.encode(rid, 1, seq, 0.0002 * seq, float(rid), 0.0, 0.0, 0.0, 10.0, 1e9,
+                            0.0, 0.0, 0.0, 0.0)
+
+    with SwarmLink(SWARM, None, LinkConfig(), orchestrator=False) as obs:
+        s = obs.session
+        got: list = []
+        sub = s.declare_subscriber(f"ringleader/{SWARM}/batch/1",
+                                   lambda smp: got.append(codec.decode_batch(
+                                       smp.payload.to_bytes())))
+        b = Batcher(s, 1, flush=0.5, swarm=SWARM)  # a long window: all 101 states in one burst
+        try:
+            for i in range(1, 101):
+                s.put(f"ringleader/{SWARM}/state/6", state(6, i))
+            s.put(f"ringleader/{SWARM}/state/2", state(2, 1))
+            deadline = time.monotonic() + 10.0
+            while not got and time.monotonic() < deadline:
+                time.sleep(0.02)
+            assert got, "no batch"
+            assert sorted(sid for sid, _ in got[0]) == [2, 6]
+            assert dict(got[0])[6] == state(6, 100)  # the newest, byte for byte
+            assert b.superseded == 99 and b.forwarded == 2
+        finally:
+            b.close()
+            sub.undeclare()
