@@ -9,7 +9,9 @@ in process (--in-process, a few seconds)
     tick) of a 5-robot scenario (ids 1, 2, 3, 4, 7), fed each tick the states of its 4 honest
     peers, and in the flood conditions also --flood-per-tick (default 40: 2000 per second at
     50 Hz) valid-looking states from distinct ids (cycling over 5000 ids from 1000, among the
-    robots) or --fast-factor x 1 (100) states of peer 6 (a mission id no robot uses until the end); each condition has its own runtime, run in interleaved blocks.
+    robots) or --fast-factor x 1 (100) states of peer 6 (a mission id no robot uses until the
+    end), or the newest 8 of them (fast-ring: what the link's ring for peer 6 hands the agent
+    each tick); each condition has its own runtime, run in interleaved blocks.
     Tick time = wall time of handing the tick's messages in (take_in: one call, as the agent
     does; offer per message for a runtime from before the node) and the tick itself, the
     payloads encoded beforehand. Median and p90 over the ticks, and the ratio to the baseline.
@@ -19,9 +21,10 @@ live (--live, about 2 minutes)
     tests/python/hostile.py in phases of --phase seconds: none, flood-ids (--flood-rate per wall
     second, default 2000, 5000 distinct ids), none, fast (peer 6 at --fast-factor x the control
     rate), none.
-    Tick time = CPU time of each robot process (utime + stime, /proc/PID/stat: its Zenoh thread
-    that receives the flood included) per control tick in the phase; ratio = a phase over the
-    mean of the attack-free phases around it.
+    Tick time, two figures per robot per control tick in the phase: the CPU time of the whole
+    process (utime + stime, /proc/PID/stat: the Zenoh thread that receives the flood included)
+    and of its control loop alone (its main thread, /proc/PID/task/PID/stat: drain, node,
+    publish); ratio = a phase over the mean of the attack-free phases around it.
 
     nice -n 10 python3 benchmarks/bench_flood.py [--in-process] [--live] [--phase 15]
     python3 benchmarks/bench_flood.py --quick     # in process, 300 ticks per condition (smoke)
@@ -81,7 +84,12 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
 
     scn = load_scenario(scenario(folder, ticks * PERIOD + 10.0))
     rng = random.Random(3)
-    conds = ["none", "flood-ids", "fast"]
+    from ringleader.transport.zenoh_link import SENDER_RING
+
+    # fast: the peer's states as a node fed message by message gets them (a firmware robot on
+    # its own transport, the worst case); fast-ring: what the agent hands its node, the newest
+    # SENDER_RING of peer 6's ring of the link
+    conds = ["none", "flood-ids", "fast", "fast-ring"]
     rts = {c: RobotRuntime(scn, 1, position=_vertex(0), incarnation=1) for c in conds}
     k_of = {c: 0 for c in conds}
     flood_k = [0]
@@ -102,8 +110,9 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
                 a, d = rng.random() * 2 * math.pi, RADIUS * (0.5 + rng.random())
                 out.append((rid, codec.encode(rid, 1, seq, t, d * math.cos(a), d * math.sin(a),
                                               0.0, 0.0, 10.0, math.inf, 0.0, 0.0, 0.0, 0.0)))
-        elif cond == "fast":
-            for i in range(fast_factor):
+        elif cond in ("fast", "fast-ring"):
+            first = 0 if cond == "fast" else max(0, fast_factor - SENDER_RING)
+            for i in range(first, fast_factor):
                 out.append((FAST_ID, codec.encode(FAST_ID, 1, k * fast_factor + i + 1,
                                             t - (fast_factor - 1 - i) * PERIOD / fast_factor,
                                             0.0, 3 * RADIUS, 0.0, 0.0, 0.0, math.inf, 0.0, 0.0,
@@ -146,9 +155,12 @@ def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_f
 
 # -- live ----------------------------------------------------------------------------------------
 
-def _cpu_s(pid: int):
+def _cpu_s(pid: int, main_thread: bool = False):
+    """CPU seconds (utime + stime) of a process, all its threads, or of its main thread alone
+    (the control loop: drain, node, publish; Zenoh's receive runs on its own thread)."""
     try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
+        stat = Path(f"/proc/{pid}/task/{pid}/stat" if main_thread
+                    else f"/proc/{pid}/stat").read_text()
         f = stat[stat.rindex(")") + 2:].split()
         return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
     except (OSError, ValueError, IndexError):
@@ -197,24 +209,33 @@ def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> d
         for ph in phases:
             atk.set_modes(["watch" if ph == "none" else ph])
             before = {p: _cpu_s(p) for p in pids}
+            before_main = {p: _cpu_s(p, True) for p in pids}
             t0 = atk.clock.now()
             sent0 = dict(atk.sent)
             atk.run(duration=phase)
             t1 = atk.clock.now()
             after = {p: _cpu_s(p) for p in pids}
-            per = {}
+            after_main = {p: _cpu_s(p, True) for p in pids}
+            per, per_main = {}, {}
+            ticks = (t1 - t0) / PERIOD
             for p, rid in pids.items():
                 if before[p] is not None and after[p] is not None:
-                    per[rid] = (after[p] - before[p]) / ((t1 - t0) / PERIOD) * 1000.0
+                    per[rid] = (after[p] - before[p]) / ticks * 1000.0
+                if before_main[p] is not None and after_main[p] is not None:
+                    per_main[rid] = (after_main[p] - before_main[p]) / ticks * 1000.0
             sent = {m: atk.sent[m] - sent0.get(m, 0) for m in atk.sent}
             rows.append({"phase": ph, "t0": t0, "t1": t1, "cpu_ms_per_tick": per,
                          "median_ms": statistics.median(per.values()) if per else None,
                          "max_ms": max(per.values()) if per else None,
+                         "loop_ms_per_tick": per_main,
+                         "loop_median_ms": statistics.median(per_main.values()) if per_main
+                         else None,
                          "sent_per_s": sum(sent.values()) / max(1e-9, (t1 - t0)),
                          "load1": os.getloadavg()[0]})
             print(f"  {ph:10s} t {t0:6.1f}-{t1:6.1f}  CPU/tick median {rows[-1]['median_ms']:.3f} "
-                  f"ms, max {rows[-1]['max_ms']:.3f} ms, attacker {rows[-1]['sent_per_s']:.0f} "
-                  "msg/s", flush=True)
+                  f"ms, max {rows[-1]['max_ms']:.3f} ms (control loop "
+                  f"{rows[-1]['loop_median_ms']:.3f} ms), attacker "
+                  f"{rows[-1]['sent_per_s']:.0f} msg/s", flush=True)
         # The figures are taken; the orchestrator writes its outputs after t_end (a minute at
         # most: one that cannot cope with the flood's ids is noted, not waited for).
         try:
@@ -236,18 +257,21 @@ def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> d
             except ProcessLookupError:
                 pass
     for i, r in enumerate(rows):
-        if r["phase"] != "none":
-            base = [rows[j]["median_ms"] for j in (i - 1, i + 1)
-                    if 0 <= j < len(rows) and rows[j]["phase"] == "none"]
-            r["ratio"] = r["median_ms"] / statistics.fmean(base) if base else None
+        if r["phase"] == "none":
+            continue
+        around = [rows[j] for j in (i - 1, i + 1)
+                  if 0 <= j < len(rows) and rows[j]["phase"] == "none"]
+        for per_key, med_key, out in (("cpu_ms_per_tick", "median_ms", ""),
+                                      ("loop_ms_per_tick", "loop_median_ms", "loop_")):
+            base = [a[med_key] for a in around if a[med_key]]
+            r[out + "ratio"] = r[med_key] / statistics.fmean(base) if base and r[med_key] \
+                else None
             worst = []
-            for rid, v in r["cpu_ms_per_tick"].items():
-                b = [rows[j]["cpu_ms_per_tick"].get(rid) for j in (i - 1, i + 1)
-                     if 0 <= j < len(rows) and rows[j]["phase"] == "none"]
-                b = [x for x in b if x]
+            for rid, v in r[per_key].items():
+                b = [x for x in (a[per_key].get(rid) for a in around) if x]
                 if b:
                     worst.append(v / statistics.fmean(b))
-            r["ratio_worst_robot"] = max(worst) if worst else None
+            r[out + "ratio_worst_robot"] = max(worst) if worst else None
     return {"phases": rows, "orchestrator_exit": orc.returncode,
             "orchestrator_stderr": se[-2000:] if se else ""}
 
@@ -286,13 +310,16 @@ def main() -> int:
             lv = live(Path(d), args.phase, args.flood_rate, args.fast_factor)
             res["live"] = {"phase_s": args.phase, "flood_rate": args.flood_rate,
                            "fast_factor": args.fast_factor, **lv}
-            print(table(["phase", "t (mission s)", "CPU ms/tick median", "max", "ratio",
-                         "worst robot ratio", "attacker msg/s"],
+            def ratio(r, k):
+                return f"{r[k]:.2f}" if r.get(k) else "-"
+
+            print(table(["phase", "t (mission s)", "process CPU ms/tick", "ratio", "worst robot",
+                         "control loop ms/tick", "ratio", "worst robot", "attacker msg/s"],
                         [[r["phase"], f"{r['t0']:.0f}-{r['t1']:.0f}", f"{r['median_ms']:.3f}",
-                          f"{r['max_ms']:.3f}",
-                          f"{r['ratio']:.2f}" if r.get("ratio") else "-",
-                          f"{r['ratio_worst_robot']:.2f}" if r.get("ratio_worst_robot") else "-",
-                          f"{r['sent_per_s']:.0f}"] for r in lv["phases"]]))
+                          ratio(r, "ratio"), ratio(r, "ratio_worst_robot"),
+                          f"{r['loop_median_ms']:.3f}", ratio(r, "loop_ratio"),
+                          ratio(r, "loop_ratio_worst_robot"), f"{r['sent_per_s']:.0f}"]
+                         for r in lv["phases"]]))
     res["load_after"] = os.getloadavg()
     name = "quick/flood" if args.quick else "flood"
     path = save(name + (f"_{args.tag}" if args.tag else ""), res)
