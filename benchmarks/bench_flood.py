@@ -5,7 +5,7 @@ times the rate may not double it), side by side in one run.
 Two measurements, each printed as a table and saved in benchmarks/results/flood[_TAG].json:
 
 in process (--in-process, a few seconds)
-    One robot's runtime (ringleader.runtime.RobotRuntime: what `ringleader agent` runs at each
+    One robot's runtime (ringleader.sim.runtime.RobotRuntime: what `ringleader agent` runs at each
     tick) of a 5-robot scenario (ids 1, 2, 3, 4, 7), fed each tick the states of its 4 honest
     peers, and in the flood conditions also --flood-per-tick (default 40: 2000 per second at
     50 Hz) valid-looking states from distinct ids (cycling over 5000 ids from 1000, among the
@@ -71,7 +71,7 @@ def scenario(folder: Path, t_end: float) -> Path:
 
 def in_process(folder: Path, ticks: int, block: int, flood_per_tick: int, fast_factor: int,
                flood_ids: int = 5000) -> dict:
-    from ringleader.runtime import RobotRuntime
+    from ringleader.sim.runtime import RobotRuntime
     from ringleader.scenario import load_scenario
     from ringleader.transport import codec
 
@@ -160,7 +160,7 @@ def _robot_pids(swarm: str) -> dict[int, int]:
                 cmd = Path(f"/proc/{d}/cmdline").read_bytes().split(b"\0")
             except OSError:
                 continue
-            if b"ringleader.agent" in cmd and swarm.encode() in cmd and b"--id" in cmd:
+            if b"ringleader.swarm.agent" in cmd and swarm.encode() in cmd and b"--id" in cmd:
                 pids[int(d)] = int(cmd[cmd.index(b"--id") + 1])
     return pids
 

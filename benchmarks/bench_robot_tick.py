@@ -53,7 +53,7 @@ t_end = 1000.0
 
 
 def make(n: int, per_record: bool):
-    from ringleader.runtime import RobotRuntime
+    from ringleader.sim.runtime import RobotRuntime
     from ringleader.scenario import load_scenario
 
     pts = [(3 * math.cos(2 * math.pi * i / n), 3 * math.sin(2 * math.pi * i / n)) for i in range(n)]

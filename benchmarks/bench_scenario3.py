@@ -2,7 +2,7 @@
 """Wall time of the paper's Scenario 3 (scenarios/paper/scenario3.toml) simulated to t = 120.
 
 Times ringleader.sim.simulate(load_scenario(path)) (build the world, step, record the samples
-into arrays) and, separately, writing the trajectory CSV with ringleader.output's writer;
+into arrays) and, separately, writing the trajectory CSV with ringleader.report.output's writer;
 median of 7 runs; speed-up over real time = t_end / wall.
 
     python3 benchmarks/bench_scenario3.py [--quick]
@@ -32,7 +32,7 @@ def main() -> int:
     from ringleader.sim import simulate
 
     try:
-        from ringleader.output import write_trajectory_csv
+        from ringleader.report.output import write_trajectory_csv
     except ImportError:
         write_trajectory_csv = None
 

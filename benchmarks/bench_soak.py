@@ -72,7 +72,7 @@ def robot_pids(swarm: str) -> dict[int, int]:
             cmd = (Path("/proc") / d / "cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
-        if b"ringleader.agent" in cmd and swarm.encode() in cmd and b"--id" in cmd:
+        if b"ringleader.swarm.agent" in cmd and swarm.encode() in cmd and b"--id" in cmd:
             try:
                 out[int(d)] = int(cmd[cmd.index(b"--id") + 1])
             except (ValueError, IndexError):

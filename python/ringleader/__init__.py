@@ -31,7 +31,7 @@ def __getattr__(name: str):  # PEP 562: lazy access to the compiled core and hea
 
         return getattr(_core, name)
     if name == "ScenarioError":
-        from .errors import ScenarioError
+        from .scenario import ScenarioError
 
         return ScenarioError
     if name == "load_scenario":

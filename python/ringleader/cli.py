@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .errors import OneLineParser, ScenarioError
+from .scenario.errors import OneLineParser, ScenarioError
 
 __all__ = ["main"]
 
@@ -60,7 +60,7 @@ def _demo(out: Optional[str], speed: float, local: bool) -> int:
     path = str(_default_scenario("demo"))
     if local:
         return _simulate(path, out or "out/demo-local", None, None, True)
-    from .swarm import run_swarm
+    from .swarm.orchestrator import run_swarm
 
     args = argparse.Namespace(scenario=path, out=out or "out/demo", speed=speed, router=None,
                               quiet=False, no_gif=False, swarm_name=None, port=None, loss=None,
@@ -95,9 +95,9 @@ def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
 
 def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
               plot: bool) -> int:
-    from .output import write_results
+    from .report.output import write_results
     from .scenario import load_scenario
-    from .sim import simulate
+    from .sim.central import simulate
 
     scn = load_scenario(path)
     if t_end is not None or dt is not None:
@@ -115,19 +115,19 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
 def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "relay":
-        from .relay import main as relay_main
+        from .swarm.relay import main as relay_main
 
         return relay_main(argv[1:])
     if argv and argv[0] in ("agent", "swarm", "router"):  # own parsers, own flags
         if argv[0] == "agent":
-            from .agent import main as agent_main
+            from .swarm.agent import main as agent_main
 
             return agent_main(argv[1:])
         if argv[0] == "swarm":
-            from .swarm import main as swarm_main
+            from .swarm.orchestrator import main as swarm_main
 
             return swarm_main(argv[1:])
-        from .router import main as router_main
+        from .swarm.router import main as router_main
 
         return router_main(argv[1:])
     p = _Parser(prog="ringleader", description="Decentralized formation control of mobile robots "

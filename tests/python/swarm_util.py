@@ -47,7 +47,7 @@ def scenario(tmp_path: Path, name: str, *, n: int = 5, events: str = "", network
     return p
 
 
-def agent_pids(swarm: str, module: bytes = b"ringleader.agent") -> list[int]:
+def agent_pids(swarm: str, module: bytes = b"ringleader.swarm.agent") -> list[int]:
     """PIDs of running `ringleader agent` (or other module's) processes of this swarm (/proc)."""
     out = []
     for d in os.listdir("/proc"):
@@ -91,7 +91,7 @@ def process_state(pid):
 
 
 def kill_swarm(swarm: str) -> None:
-    for pid in agent_pids(swarm) + agent_pids(swarm, b"ringleader.relay"):
+    for pid in agent_pids(swarm) + agent_pids(swarm, b"ringleader.swarm.relay"):
         try:
             os.kill(pid, signal.SIGKILL)
         except ProcessLookupError:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ringleader import _core
-from ringleader.expr import compile_expr
+from ringleader.scenario.expr import compile_expr
 
 
 def _world(**kw):

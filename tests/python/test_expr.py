@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from ringleader.errors import ExprError
-from ringleader.expr import (
+from ringleader.scenario.errors import ExprError
+from ringleader.scenario.expr import (
     ABS,
     ADD,
     CONST,

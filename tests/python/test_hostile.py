@@ -185,7 +185,7 @@ def _robot_stats(out: Path) -> dict:
 def _final_shape(out: Path):
     """The last sample's formation of the mission's robots only (trajectory.csv), and its
     side spread: a check of the robots that does not depend on what else the observer took in."""
-    from ringleader.metrics import formation_shape
+    from ringleader.report.metrics import formation_shape
 
     a = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
     last = a[a["t"] == a["t"].max()]

@@ -1,4 +1,4 @@
-"""Tests of ringleader.metrics and ringleader.plot on hand-built trajectories."""
+"""Tests of ringleader.report.metrics and ringleader.report.plot on hand-built trajectories."""
 
 from __future__ import annotations
 
@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from ringleader.metrics import (
+from ringleader.report.metrics import (
     Trajectory,
     closed_form_radius,
     compute_metrics,
     formation_error_series,
     time_to_formation,
 )
-from ringleader.plot import plot_run, plot_small
+from ringleader.report.plot import plot_run, plot_small
 
 PNG_SIG = b"\x89PNG\r\n\x1a\n"
 STATS0 = {"min_pair_distance": 1.0, "min_clearance": [], "inside_ellipse_steps": 0,

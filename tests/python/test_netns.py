@@ -85,7 +85,7 @@ def test_robots_in_two_namespaces_form_a_square_through_a_router(tmp_path, hosts
         for rid in (1, 2, 3, 4):
             k = 0 if rid <= 2 else 1  # robots 1, 2 on host a; 3, 4 on host b
             net = NETS[k]
-            cmd = ["ip", "netns", "exec", NS[k], sys.executable, "-m", "ringleader.agent",
+            cmd = ["ip", "netns", "exec", NS[k], sys.executable, "-m", "ringleader.swarm.agent",
                    "--scenario", str(p), "--id", str(rid), "--swarm", swarm,
                    "--listen", f"tcp/{net}.2:{free_port()}", "--connect", f"tcp/{net}.1:{port}",
                    "--t0", repr(t0), "--speed", "4", "--mode", "client",

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from ringleader.output import run_metrics
+from ringleader.report.output import run_metrics
 from ringleader.scenario import load_scenario
 from ringleader.sim import simulate
 from swarm_util import scenario
@@ -197,7 +197,7 @@ def test_restart_in_the_network_mode_has_no_ghost(tmp_path):
 
 def test_an_impair_of_every_link_after_one_of_some_links_merges_over_both(tmp_path):
     # (this raised TypeError in NetworkModel.apply_impair, ending simulate and swarm)
-    from ringleader.runtime import NetworkModel
+    from ringleader.sim.runtime import NetworkModel
 
     ev = ('[[events]]\nt = 0.2\naction = "impair"\nfrom = [1]\nlatency = "20ms"\n'
           '[[events]]\nt = 0.4\naction = "impair"\nloss = 0.1')

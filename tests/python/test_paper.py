@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from ringleader.metrics import closed_form_radius, formation_error_series, formation_shape
+from ringleader.report.metrics import closed_form_radius, formation_error_series, formation_shape
 
 
 def _final(res):

@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ringleader import _core
-from ringleader.errors import ScenarioError
+from ringleader.scenario.errors import ScenarioError
 from ringleader.scenario import Scenario, load_scenario, parse_scenario
 from ringleader.transport import codec
 from ringleader.transport.impair import ImpairmentConfig, ReceivePath
@@ -257,7 +257,7 @@ def _runtime():
     """One robot's runtime (robot 1 of the network base scenario below), shared by the examples:
     what an agent does with a control message that passed check_control."""
     if "rt" not in _RUNTIME:
-        from ringleader.runtime import RobotRuntime
+        from ringleader.sim.runtime import RobotRuntime
 
         scn = parse_scenario(copy.deepcopy(BASE), "base.toml")
         _RUNTIME["rt"] = RobotRuntime(scn, 1, position=(1.0, 1.0))
@@ -525,7 +525,7 @@ def _can_run(scn: Scenario) -> None:
     """The scenario's values fit what runs it: every float finite, ids fit the wire's u16, times
     fit the clocks, the core builds it and takes a finite first step, a robot runtime starts, and
     every control message ringleader swarm would send for its events passes check_control."""
-    from ringleader.runtime import NetworkModel, RobotRuntime
+    from ringleader.sim.runtime import NetworkModel, RobotRuntime
     from ringleader.sim import build_world
 
     assert all(math.isfinite(f) for f in _all_floats(scn)), scn

@@ -1,4 +1,4 @@
-"""The relays' batcher (ringleader.relay.Batcher), in one process: one Zenoh session with no
+"""The relays' batcher (ringleader.swarm.relay.Batcher), in one process: one Zenoh session with no
 endpoints publishes robots' states and takes the batches back (Zenoh delivers a session's own
 publications to its own subscribers)."""
 
@@ -11,7 +11,7 @@ import pytest
 
 zenoh = pytest.importorskip("zenoh")
 
-from ringleader.relay import Batcher  # noqa: E402
+from ringleader.swarm.relay import Batcher  # noqa: E402
 from ringleader.transport import codec  # noqa: E402
 from ringleader.transport.zenoh_link import LinkConfig, make_config  # noqa: E402
 

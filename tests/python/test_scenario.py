@@ -7,8 +7,8 @@ import pathlib
 
 import pytest
 
-from ringleader.errors import ScenarioError
-from ringleader.expr import CONST, Expr
+from ringleader.scenario.errors import ScenarioError
+from ringleader.scenario.expr import CONST, Expr
 from ringleader.scenario import (
     AvoidanceCfg,
     EventCfg,

@@ -26,7 +26,7 @@ def _csv(out):
 
 
 def test_a_standby_interpreter_leaves_on_end_of_file_and_refuses_a_bad_command_line():
-    cmd = [sys.executable, "-m", "ringleader.agent", "--standby"]
+    cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--standby"]
     r = subprocess.run(cmd, input="", capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stderr == ""
     r = subprocess.run(cmd, input="not json\n", capture_output=True, text=True, timeout=60)
@@ -312,7 +312,7 @@ def test_a_sigkilled_orchestrator_takes_every_process_it_started_with_it(tmp_pat
     with running_swarm(p, tmp_path / "o", swarm, "--relays", "1", speed=2.0) as orc:
         stopped = wait_for(lambda: agent_pid(swarm, 2) if process_state(agent_pid(swarm, 2)) == "T"
                            else None, 30, "robot 2 to be stopped")
-        procs = agent_pids(swarm) + agent_pids(swarm, b"ringleader.relay")
+        procs = agent_pids(swarm) + agent_pids(swarm, b"ringleader.swarm.relay")
         assert len(agent_pids(swarm, b"--standby")) == 1 and len(procs) == 5, procs
         orc.send_signal(signal.SIGKILL)
         orc.wait()
@@ -329,7 +329,7 @@ def test_a_robot_started_by_hand_keeps_going_when_whoever_started_it_is_gone(tmp
 
     p = scenario(tmp_path, "byhand", n=1, t_end=3.0)
     stats = tmp_path / "robot1.json"
-    agent = [sys.executable, "-m", "ringleader.agent", "--scenario", str(p), "--id", "1",
+    agent = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", str(p), "--id", "1",
              "--swarm", f"t{os.getpid()}-byhand", "--listen", f"tcp/127.0.0.1:{free_port()}",
              "--t0", repr(time.time() + 1.0), "--stats-out", str(stats)]
     sh = subprocess.run(["sh", "-c", " ".join(f"'{a}'" for a in agent) + " >/dev/null 2>&1 &"],
@@ -342,7 +342,7 @@ def test_a_robot_started_by_hand_keeps_going_when_whoever_started_it_is_gone(tmp
 
 
 def test_swarm_and_simulate_at_the_same_period_end_in_the_same_formation(tmp_path):
-    from ringleader.output import run_metrics
+    from ringleader.report.output import run_metrics
     from ringleader.scenario import load_scenario
     from ringleader.sim import simulate
 
@@ -488,7 +488,7 @@ def test_a_router_that_is_also_the_relay_carries_the_polygon(tmp_path):
     for s in stats:
         assert s["batches"] > 100 and s["direct_ticks"] == 0
         assert s["peers"]["accepted"] > 4 * 200
-    assert agent_pids(f"t{os.getpid()}-rrelay", b"ringleader.relay") == []  # no relay process
+    assert agent_pids(f"t{os.getpid()}-rrelay", b"ringleader.swarm.relay") == []  # no relay process
     assert "relay 1 forwarded" in rest and "dropped 0" in rest
 
 
@@ -513,7 +513,7 @@ def test_relayed_robots_form_the_polygon_and_survive_losing_a_relay(tmp_path):
     swarm = f"t{os.getpid()}-relays"
     out = tmp_path / "o"
     with running_swarm(p, out, swarm, "--relays", "2") as orc:
-        relay = agent_pids(swarm, b"ringleader.relay")
+        relay = agent_pids(swarm, b"ringleader.swarm.relay")
         assert len(relay) == 2
         os.kill(relay[0], signal.SIGKILL)
         _so, se = orc.communicate(timeout=120)
@@ -555,7 +555,7 @@ def _orchestrator(tmp_path, n=3, t_end=14.0, speed=1.0):
     import time
 
     from ringleader.scenario import load_scenario
-    from ringleader.swarm import Orchestrator
+    from ringleader.swarm.orchestrator import Orchestrator
 
     scn = load_scenario(scenario(tmp_path, "obs", n=n, t_end=t_end))
     orc = Orchestrator(scn, out=tmp_path / "o", speed=speed, cli_spec={}, seed=None, flags=[],
@@ -580,8 +580,8 @@ def test_the_observer_keeps_only_plausible_states_of_the_robots_it_launched(tmp_
     # Issue 9: a peer with an unused id and a leader copy of 1e300 made the orchestrator die
     # writing network.json (inf). Now every such message is refused and counted, and what the
     # orchestrator writes is strict JSON.
-    from ringleader.output import finite_json, write_json
-    from ringleader.swarm import build_trajectory, network_report
+    from ringleader.report.output import finite_json, write_json
+    from ringleader.swarm.orchestrator import build_trajectory, network_report
 
     orc = _orchestrator(tmp_path)
     k = lambda i: f"ringleader/obs/state/{i}"  # noqa: E731
@@ -623,8 +623,8 @@ def test_the_observer_log_gives_the_trajectory_that_every_message_gives(tmp_path
     # The observer keeps one message per robot and sample interval instead of all of them; the
     # oracle is netsim.build_trajectory fed every message, in arrival order (out-of-order
     # arrivals, equal stamps and a gap included).
-    from ringleader.netsim import build_trajectory as build
-    from ringleader.swarm import ObserverLog
+    from ringleader.sim.netsim import build_trajectory as build
+    from ringleader.swarm.orchestrator import ObserverLog
 
     orc = _orchestrator(tmp_path, t_end=6.0)
     net, scn = orc.net, orc.scn
@@ -669,8 +669,8 @@ def test_the_array_trajectory_builder_gives_netsims_numbers(seed):
     # changes (in and out of time order), with and without a leader.
     import types
 
-    from ringleader.metrics import trajectory_from_messages
-    from ringleader.netsim import build_trajectory as build
+    from ringleader.report.metrics import trajectory_from_messages
+    from ringleader.sim.netsim import build_trajectory as build
 
     rng = np.random.default_rng(seed)
     records = {}
@@ -706,7 +706,7 @@ def test_the_observer_memory_does_not_grow_with_the_length_of_the_run(tmp_path):
     # memory at the end of a long run as after a minute of it.
     import tracemalloc
 
-    from ringleader.swarm import ObserverLog
+    from ringleader.swarm.orchestrator import ObserverLog
 
     log = ObserverLog(0.02, 3600.0, tmp_path, window=2.0, flush_rows=256)
     row = lambda t: (t, 1.0, 2.0, 0.0, 0.0, 0.0, 1.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0)  # noqa: E731
@@ -730,7 +730,7 @@ def test_the_observer_memory_does_not_grow_with_the_length_of_the_run(tmp_path):
 
 
 def test_a_log_histogram_gives_percentiles_within_its_bin_width():
-    from ringleader.metrics import LogHistogram
+    from ringleader.report.metrics import LogHistogram
 
     rng = np.random.default_rng(1)
     x = rng.lognormal(-4.0, 1.5, 20000)  # latencies around 20 ms, seconds
@@ -752,10 +752,10 @@ def test_the_observer_holds_states_to_the_robots_bounds_which_hold_an_honest_run
     import dataclasses
 
     from conftest import PAPER
-    from ringleader.runtime import plausibility_bounds as robots_bounds
+    from ringleader.sim.runtime import plausibility_bounds as robots_bounds
     from ringleader.scenario import load_scenario
     from ringleader.sim import simulate
-    from ringleader.swarm import plausibility_bounds
+    from ringleader.swarm.orchestrator import plausibility_bounds
 
     scn = load_scenario(PAPER / "scenario1.toml")
     b, r = plausibility_bounds(scn), robots_bounds(scn)
@@ -767,7 +767,7 @@ def test_the_observer_holds_states_to_the_robots_bounds_which_hold_an_honest_run
     assert np.max(np.hypot(tr.vel[:, 0], tr.vel[:, 1])) <= b.vmax
     assert b.xmax < 1e5 and b.vmax < 1e5  # ... and a million units away is not
     # [network] workspace (a half-width) and max_speed override them
-    from ringleader.runtime import network_of
+    from ringleader.sim.runtime import network_of
 
     class Net:  # the scenario's [network] section with the two keys set
         def __init__(self, **keys):
@@ -783,7 +783,7 @@ def test_the_observer_holds_states_to_the_robots_bounds_which_hold_an_honest_run
 
 
 def test_output_files_are_replaced_whole_or_not_at_all(tmp_path):
-    from ringleader.output import atomic_path, write_json
+    from ringleader.report.output import atomic_path, write_json
 
     f = tmp_path / "network.json"
     assert write_json(f, {"a": [1.0, float("inf")], "b": float("nan")}) == 2

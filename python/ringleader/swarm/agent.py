@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .errors import OneLineParser, ScenarioError
+from ..scenario.errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "add_impairment_flags", "impairment_overrides"]
 
@@ -80,8 +80,8 @@ def add_impairment_flags(p: argparse.ArgumentParser) -> None:
 
 def impairment_overrides(args) -> tuple[dict, Optional[int]]:
     """The impairment flags as LinkSpecCfg field overrides (ValueError with the flag named)."""
-    from .scenario import BurstCfg
-    from .transport.impair import parse_duration, parse_probability
+    from ..scenario import BurstCfg
+    from ..transport.impair import parse_duration, parse_probability
 
     out: dict = {}
     for name, conv in (("loss", parse_probability), ("duplicate", parse_probability),
@@ -168,8 +168,9 @@ def _standby() -> Optional[list]:
     import numpy  # noqa: F401
     import zenoh  # noqa: F401
 
-    from . import _core, runtime, scenario  # noqa: F401
-    from .transport import codec, impair, knowledge, zenoh_link  # noqa: F401
+    from .. import _core, scenario  # noqa: F401
+    from ..sim import runtime  # noqa: F401
+    from ..transport import codec, impair, knowledge, zenoh_link  # noqa: F401
 
     line = sys.stdin.readline()
     if not line.strip():
@@ -209,11 +210,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 
 def _run(args) -> int:
-    from .metrics import LogHistogram
-    from .runtime import NetworkModel, RobotRuntime, network_of
-    from .scenario import load_scenario
-    from .transport import codec
-    from .transport.zenoh_link import LinkConfig, SwarmLink
+    from ..report.metrics import LogHistogram
+    from ..sim.runtime import NetworkModel, RobotRuntime, network_of
+    from ..scenario import load_scenario
+    from ..transport import codec
+    from ..transport.zenoh_link import LinkConfig, SwarmLink
 
     if not 0 <= args.nice <= 19:
         raise ValueError("--nice: must be 0..19")

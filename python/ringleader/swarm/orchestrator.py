@@ -40,7 +40,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .errors import OneLineParser, ScenarioError
+from ..scenario.errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "Orchestrator", "Bounds", "plausibility_bounds", "ObserverLog",
            "die_with_parent"]
@@ -131,7 +131,7 @@ def plausibility_bounds(scn) -> Bounds:
     radii + 10, and 10 x (the leader's peak speed + 1 + the terminal speed + the box's
     half-width); ``[network] workspace`` (the half-width) and ``max_speed`` override them), so
     that the record refuses what the robots refuse."""
-    from .runtime import plausibility_bounds as robots_bounds
+    from ..sim.runtime import plausibility_bounds as robots_bounds
 
     b = robots_bounds(scn)
     e = float(b["extent"])
@@ -318,7 +318,7 @@ class Orchestrator:
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
                  port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0,
                  robot_nice: int = 0, router_relay: bool = False) -> None:
-        from .runtime import NetworkModel, network_of
+        from ..sim.runtime import NetworkModel, network_of
 
         self.scn = scn
         self.out = out
@@ -358,7 +358,7 @@ class Orchestrator:
         self.unexpected: list[str] = []
         self.observer_rejects: dict[str, int] = {}
         # sender's send -> observer's drain, wall seconds (fixed memory)
-        from .metrics import LogHistogram
+        from ..report.metrics import LogHistogram
 
         self.latency = LogHistogram()
         self.t0: Optional[float] = None
@@ -372,7 +372,7 @@ class Orchestrator:
 
     # -- processes -----------------------------------------------------------------------------
     def _spawn(self, rid: int, *, position=None, joining=False) -> _Agent:
-        from .transport.zenoh_link import free_port, limit_runtime_threads
+        from ..transport.zenoh_link import free_port, limit_runtime_threads
 
         prev = self.agents.get(rid)
         inc = (prev.incarnation + 1) if prev else 1
@@ -387,7 +387,7 @@ class Orchestrator:
         stats = adir / f"robot{rid}-{inc}.json"
         connect = [self.router] if self.router else [self.observer_ep]
         others = [a.endpoint for a in self.agents.values() if a.proc.poll() is None][-2:]
-        cmd = [sys.executable, "-m", "ringleader.agent", "--scenario", self.scn.path,
+        cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.scn.path,
                "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
                "--speed", repr(self.speed), "--incarnation", str(inc),
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
@@ -425,7 +425,7 @@ class Orchestrator:
 
     def _fill_standby(self, pending_events: int) -> None:
         """Keep min(events still to come, STANDBY_POOL) warm interpreters."""
-        from .transport.zenoh_link import limit_runtime_threads
+        from ..transport.zenoh_link import limit_runtime_threads
 
         self.standby = [w for w in self.standby if w[0].poll() is None]
         while len(self.standby) < min(pending_events, STANDBY_POOL):
@@ -434,7 +434,7 @@ class Orchestrator:
             self.standby_made += 1
             log = adir / f"standby{self.standby_made}.log"
             with open(log, "wb") as fh:
-                proc = subprocess.Popen([sys.executable, "-m", "ringleader.agent", "--standby",
+                proc = subprocess.Popen([sys.executable, "-m", "ringleader.swarm.agent", "--standby",
                                          "--swarm", self.swarm],
                                         stdin=subprocess.PIPE, stdout=fh,
                                         stderr=subprocess.STDOUT, env=limit_runtime_threads(),
@@ -483,11 +483,11 @@ class Orchestrator:
             pass
 
     def _spawn_relay(self, k: int) -> None:
-        from .transport.zenoh_link import free_port, limit_runtime_threads
+        from ..transport.zenoh_link import free_port, limit_runtime_threads
 
         adir = self.out / "agents"
         adir.mkdir(parents=True, exist_ok=True)
-        cmd = [sys.executable, "-m", "ringleader.relay", "--swarm", self.swarm, "--id", str(k),
+        cmd = [sys.executable, "-m", "ringleader.swarm.relay", "--swarm", self.swarm, "--id", str(k),
                "--mode", self.agent_mode, "--connect", self.router or self.observer_ep]
         ep = ""
         if self.agent_mode != "client":
@@ -554,7 +554,7 @@ class Orchestrator:
     def _observe(self) -> None:
         """Take in every state message and presence change heard since the last call. Nothing a
         peer sends can raise here or grow what is kept beyond the robots launched."""
-        from .transport import codec
+        from ..transport import codec
 
         now_wall = time.time()
         t_now = self.mission_time()
@@ -612,7 +612,7 @@ class Orchestrator:
             self.presence_log.append((t_now, rid, alive))
 
     def _send(self, target: str, msg: dict, times: int = 2) -> None:
-        from .transport import codec
+        from ..transport import codec
 
         raw = codec.encode_control(msg)
         for _ in range(times):
@@ -661,7 +661,7 @@ class Orchestrator:
 
     # -- progress ------------------------------------------------------------------------------
     def _progress_line(self) -> str:
-        from .metrics import formation_shape
+        from ..report.metrics import formation_shape
 
         t = self.mission_time()
         pos, ids, st = [], [], []
@@ -687,7 +687,7 @@ class Orchestrator:
 
     # -- the run ---------------------------------------------------------------------------------
     def run(self) -> int:
-        from .transport.zenoh_link import LinkConfig, SwarmLink, free_port
+        from ..transport.zenoh_link import LinkConfig, SwarmLink, free_port
 
         self.out.mkdir(parents=True, exist_ok=True)
         port = self.port or free_port()
@@ -777,7 +777,7 @@ def build_trajectory(orc: Orchestrator):
     """Trajectory rows (and the leader copies' spread) from what the observer kept: the rule of
     netsim.build_trajectory, shared with simulate's network mode, computed in arrays
     (metrics.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
-    from .metrics import trajectory_from_messages
+    from ..report.metrics import trajectory_from_messages
 
     scn, net = orc.scn, orc.net
     return trajectory_from_messages(orc.log.records(), orc.presence_log,
@@ -851,7 +851,7 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
                     notice.append(tf - t_ev)
                     break
         if series is None:
-            from .metrics import formation_error_series
+            from ..report.metrics import formation_error_series
 
             series = formation_error_series(traj)
         reform = _reformed(series, e["t"], t_next, REFORM_TOL)
@@ -904,7 +904,7 @@ def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120, half: 
     from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
 
-    from .plot import robot_color
+    from ..report.plot import robot_color
 
     times = traj.times()
     if times.size == 0:
@@ -993,7 +993,7 @@ def _flags_from(args) -> list[str]:
 
 def run_swarm(args, *, summary: bool = True) -> int:
     from .agent import impairment_overrides
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
 
     try:
         scn = load_scenario(args.scenario)
@@ -1046,7 +1046,7 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
         signal.signal(signal.SIGTERM, old)
     for msg in orc.unexpected:
         print(f"ringleader swarm: {msg}", file=sys.stderr)
-    from .output import atomic_path, finite_json, write_json, write_results
+    from ..report.output import atomic_path, finite_json, write_json, write_results
 
     traj, spread = build_trajectory(orc)
     nulled: dict = {}
@@ -1075,7 +1075,7 @@ class _SwarmResult:
     """What output.write_results needs, from a swarm run."""
 
     def __init__(self, scn, traj, orc: Orchestrator) -> None:
-        from .netsim import sampled_stats
+        from ..sim.netsim import sampled_stats
 
         self.scenario = scn
         self.traj = traj

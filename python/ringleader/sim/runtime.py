@@ -22,13 +22,13 @@ from typing import Iterable, Optional
 
 import numpy as np
 
-from . import _core
-from .scenario import (DEFAULT_CONTROL_PERIOD, DEFAULT_SILENT_TIMEOUT, EventCfg, LinkSpecCfg,
+from .. import _core
+from ..scenario import (DEFAULT_CONTROL_PERIOD, DEFAULT_SILENT_TIMEOUT, EventCfg, LinkSpecCfg,
                        NetworkCfg, Scenario)
-from .transport import codec
-from .transport.impair import BurstSpec, ImpairmentConfig, LinkSpec, ReceivePath
-from .transport.impair import counter_names as rx_counters
-from .transport.knowledge import batch_arrivals_of, table_stats
+from ..transport import codec
+from ..transport.impair import BurstSpec, ImpairmentConfig, LinkSpec, ReceivePath
+from ..transport.impair import counter_names as rx_counters
+from ..transport.knowledge import batch_arrivals_of, table_stats
 
 __all__ = ["NetworkModel", "RobotRuntime", "network_of", "node_config", "plausibility_bounds",
            "DEFAULT_CONSENSUS"]

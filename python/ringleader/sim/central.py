@@ -2,7 +2,7 @@
 
 All control forces are computed by the C++ core (``ringleader._core.World``); this module only
 builds the world from a :class:`~ringleader.scenario.Scenario`, runs it from event to event, and
-collects the samples into a :class:`~ringleader.metrics.Trajectory`.
+collects the samples into a :class:`~ringleader.results.Trajectory`.
 
 Time is counted in integer steps of ``dt`` (t = k dt), so runs are reproducible to the bit.
 An event at time t acts at step round(t / dt), just after the sample of that instant (so the
@@ -12,32 +12,18 @@ row at the event time still shows the world before the event).
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
-from .metrics import Trajectory
-from .scenario import Scenario
+from ..scenario.errors import ScenarioError
+from ..results import SimResult, Trajectory
+from ..scenario import Scenario
 
 #: What the centralized stepper can do (it models no network and no processes).
 CENTRAL_ACTIONS = ("freeze", "kill", "add")
 
 __all__ = ["SimResult", "build_world", "simulate"]
-
-
-@dataclass
-class SimResult:
-    """What one run produced."""
-
-    scenario: Scenario
-    traj: Trajectory
-    stats: dict[str, Any]
-    dt: float
-    t_end: float
-    events: list[dict[str, Any]] = field(default_factory=list)
-    wall_s: float = 0.0
 
 
 def _code(e) -> list[tuple[int, float]]:
@@ -46,7 +32,7 @@ def _code(e) -> list[tuple[int, float]]:
 
 def build_world(scn: Scenario, dt: float, *, single: bool = False):
     """A core World (double, or float with single=True) holding the scenario's initial state."""
-    from . import _core
+    from .. import _core
 
     cls = _core.WorldF32 if single else _core.World
     av = scn.avoidance
@@ -113,7 +99,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
              single: bool = False) -> SimResult:
     """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt).
 
-    With a ``[network]`` section, the network mode (:mod:`ringleader.netsim`): control period,
+    With a ``[network]`` section, the network mode (:mod:`ringleader.sim.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
     centralized stepper: every robot knows every other exactly, at every step, or with
     ``[run] knowledge = "held"`` as of the previous step (the network mode's ideal network)."""

@@ -18,7 +18,7 @@ import signal
 import sys
 import threading
 from typing import Optional, Sequence
-from .errors import OneLineParser
+from ..scenario.errors import OneLineParser
 
 __all__ = ["main"]
 
@@ -32,7 +32,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--flush", default="8ms", help="with --relay: a burst's longest wait")
     args = p.parse_args(argv)
     from .relay import Batcher, check_options
-    from .transport.zenoh_link import open_router
+    from ..transport.zenoh_link import open_router
 
     try:
         flush = check_options(args.flush, args.relay, "--relay")

@@ -35,7 +35,7 @@ import sys
 import threading
 import time
 from typing import Callable, Optional, Sequence
-from .errors import OneLineParser
+from ..scenario.errors import OneLineParser
 
 __all__ = ["Batcher", "check_options", "main"]
 
@@ -56,8 +56,8 @@ class Batcher:
                  swarm: Optional[str] = None, clock: Callable[[], float] = time.time) -> None:
         import zenoh
 
-        from .transport.codec import BATCH_MAX, STATE_SIZE, encode_batch
-        from .transport.zenoh_link import _id_from_key, on_zenoh_thread
+        from ..transport.codec import BATCH_MAX, STATE_SIZE, encode_batch
+        from ..transport.zenoh_link import _id_from_key, on_zenoh_thread
 
         self._zenoh = zenoh
         self._session = session
@@ -192,7 +192,7 @@ class _Burst:
 def check_options(flush: str, relay_id: Optional[int], id_flag: str) -> float:
     """A batcher's command-line options (``ringleader relay``, ``ringleader router --relay``):
     the flush window in seconds; ValueError naming the flag that is wrong."""
-    from .transport.impair import parse_duration
+    from ..transport.impair import parse_duration
 
     try:
         window = parse_duration(flush)
@@ -204,7 +204,7 @@ def check_options(flush: str, relay_id: Optional[int], id_flag: str) -> float:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from .transport.zenoh_link import LinkConfig, make_config
+    from ..transport.zenoh_link import LinkConfig, make_config
 
     p = OneLineParser(prog="ringleader relay", description=__doc__.split("\n")[0])
     p.add_argument("--swarm", required=True)

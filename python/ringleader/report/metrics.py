@@ -8,10 +8,12 @@ as in the paper. Exact definitions: docs/metrics.md.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any, Sequence
 
 import numpy as np
+
+from ..results import ACTIVE, FROZEN, LEADER_ID, Trajectory
 
 __all__ = [
     "Trajectory",
@@ -28,112 +30,6 @@ __all__ = [
     "trajectory_from_messages",
 ]
 
-ACTIVE = 0
-FROZEN = 1
-LEADER_ID = 0
-
-
-# --------------------------------------------------------------------------------------------
-# Trajectory
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=False)
-class Trajectory:
-    """Sampled run, one row per present body per sample, rows sorted by (t, id).
-
-    id 0 is the virtual leader / fixed centre (absent when the scenario has none); ids >= 1 are
-    robots. status: 0 active, 1 frozen.
-    """
-
-    t: np.ndarray
-    ids: np.ndarray
-    pos: np.ndarray
-    vel: np.ndarray
-    status: np.ndarray
-    _starts: np.ndarray = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        t = np.ascontiguousarray(self.t, dtype=np.float64).reshape(-1)
-        ids = np.ascontiguousarray(self.ids, dtype=np.int64).reshape(-1)
-        pos = np.ascontiguousarray(self.pos, dtype=np.float64)
-        vel = np.ascontiguousarray(self.vel, dtype=np.float64)
-        status = np.ascontiguousarray(self.status, dtype=np.int8).reshape(-1)
-        r = t.shape[0]
-        if pos.shape != (r, 2) or vel.shape != (r, 2) or ids.shape != (r,) or status.shape != (r,):
-            raise ValueError(
-                f"Trajectory: inconsistent shapes t{t.shape} ids{ids.shape} pos{pos.shape} "
-                f"vel{vel.shape} status{status.shape}"
-            )
-        if r and not np.all(np.isfinite(t)):
-            raise ValueError("Trajectory: non-finite sample time")
-        if r > 1:
-            dt = np.diff(t)
-            same = dt == 0
-            if np.any(dt < 0) or np.any(np.diff(ids)[same] <= 0):
-                raise ValueError("Trajectory: rows must be sorted by (t, id) without duplicates")
-        if np.any(ids < 0):
-            raise ValueError("Trajectory: negative id")
-        if np.any((status != ACTIVE) & (status != FROZEN)):
-            raise ValueError("Trajectory: status must be 0 (active) or 1 (frozen)")
-        for a in (t, ids, pos, vel, status):
-            a.setflags(write=False)
-        starts = np.flatnonzero(np.r_[True, t[1:] != t[:-1]]) if r else np.zeros(0, np.int64)
-        starts = np.r_[starts, r].astype(np.int64)
-        starts.setflags(write=False)
-        for name, val in (("t", t), ("ids", ids), ("pos", pos), ("vel", vel), ("status", status),
-                          ("_starts", starts)):
-            object.__setattr__(self, name, val)
-
-    # -- access ---------------------------------------------------------------------------
-
-    def __len__(self) -> int:
-        return int(self.t.shape[0])
-
-    @property
-    def n_samples(self) -> int:
-        return int(self._starts.shape[0] - 1)
-
-    def times(self) -> np.ndarray:
-        """Unique sample times, increasing."""
-        return self.t[self._starts[:-1]]
-
-    def _sample_index(self, t: float) -> int:
-        times = self.times()
-        if times.size == 0:
-            raise KeyError("Trajectory is empty")
-        k = int(np.searchsorted(times, t))
-        best = None
-        for j in (k - 1, k):
-            if 0 <= j < times.size and (best is None or abs(times[j] - t) < abs(times[best] - t)):
-                best = j
-        assert best is not None
-        if abs(times[best] - t) > 1e-9 * max(1.0, abs(t)):
-            raise KeyError(f"no sample at t={t!r}")
-        return best
-
-    def _rows(self, k: int) -> slice:
-        return slice(int(self._starts[k]), int(self._starts[k + 1]))
-
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(ids, pos, vel, status) at sample time t (matched to within 1e-9 relative)."""
-        s = self._rows(self._sample_index(t))
-        return self.ids[s], self.pos[s], self.vel[s], self.status[s]
-
-    def samples(self) -> Iterator[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-        """Iterate (t, ids, pos, vel, status) over samples in time order."""
-        for k in range(self.n_samples):
-            s = self._rows(k)
-            yield float(self.t[s.start]), self.ids[s], self.pos[s], self.vel[s], self.status[s]
-
-    def body_ids(self) -> np.ndarray:
-        """All ids that ever appear, increasing."""
-        return np.unique(self.ids)
-
-    def path(self, body_id: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t, pos, status) of one body over the samples where it is present."""
-        m = self.ids == body_id
-        return self.t[m], self.pos[m], self.status[m]
 
 
 # --------------------------------------------------------------------------------------------

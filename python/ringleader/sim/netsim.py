@@ -1,4 +1,4 @@
-"""``simulate``'s network mode: every robot's :class:`~ringleader.runtime.RobotRuntime` in one
+"""``simulate``'s network mode: every robot's :class:`~ringleader.sim.runtime.RobotRuntime` in one
 process, ticking in lockstep at the control period, exchanging the same binary messages through
 the same seeded receive paths as ``ringleader swarm`` does over Zenoh. Deterministic: the same file
 gives the same bytes. Used when the scenario has a ``[network]`` section.
@@ -30,10 +30,11 @@ from typing import Optional
 
 import numpy as np
 
-from .metrics import Trajectory, trajectory_from_messages
+from ..report.metrics import trajectory_from_messages
+from ..results import SimResult, Trajectory
 from .runtime import NetworkModel, RobotRuntime, network_of
-from .scenario import Scenario
-from .transport import codec
+from ..scenario import Scenario
+from ..transport import codec
 
 __all__ = ["simulate_network", "build_trajectory", "sampled_stats"]
 
@@ -124,8 +125,6 @@ def sampled_stats(traj: Trajectory, scn: Scenario) -> dict:
 def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None):
     """Run the scenario's robots as network runtimes in one process; returns a SimResult whose
     ``network`` attribute holds per-robot statistics."""
-    from .sim import SimResult
-
     net = network_of(scn)
     period = net.control_period
     model = NetworkModel.from_scenario(scn, cli, seed)

@@ -19,7 +19,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from .metrics import compute_metrics, time_to_formation
-from .sim import SimResult
+from ..results import SimResult
 
 __all__ = ["CSV_HEADER", "write_trajectory_csv", "run_metrics", "write_results", "atomic_path",
            "finite_json", "write_json"]

@@ -1,7 +1,7 @@
 """Scenario files: TOML -> validated, frozen dataclasses.
 
 The schema is documented in ``docs/scenarios.md``. Every problem raises
-:class:`~ringleader.errors.ScenarioError` naming the file and the key (dotted path, 0-based array
+:class:`~ringleader.scenario.errors.ScenarioError` naming the file and the key (dotted path, 0-based array
 indices: ``robots[2].position``, ``leader.force[1]``, ``events[0].t``).
 """
 
