@@ -93,7 +93,7 @@ def test_sender_ids_out_of_range_are_refused():
 
 
 def test_a_relay_burst_holds_the_newest_state_of_a_peer_at_100x_once():
-    from ringleader.relay import Batcher
+    from ringleader.swarm.relay import Batcher
     from ringleader.transport import codec
 
     def state(rid: int, seq: int) -> bytes:

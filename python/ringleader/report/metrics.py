@@ -1,0 +1,478 @@
+"""Metrics of a simulated run: formation shape, distances, clearances, convergence time.
+
+Everything here is pure NumPy and reads only what the simulator recorded (a `Trajectory` plus the
+core's whole-run `run_stats`); it computes no control forces. All quantities are nondimensional,
+as in the paper. Exact definitions: docs/metrics.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..results import ACTIVE, FROZEN, LEADER_ID, Trajectory
+
+__all__ = [
+    "Trajectory",
+    "compute_metrics",
+    "formation_error_series",
+    "time_to_formation",
+    "closed_form_radius",
+    "formation_shape",
+    "parse_obstacles",
+    "ellipse_semi_axes",
+    "ACTIVE",
+    "FROZEN",
+    "LogHistogram",
+    "trajectory_from_messages",
+]
+
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _f(x: Any) -> float | None:
+    """Plain float, or None when undefined / non-finite (JSON has no NaN or Inf)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _flist(xs: Any) -> list[float | None]:
+    return [_f(x) for x in xs]
+
+
+def parse_obstacles(obstacles: Any) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """Normalise obstacles to [((cx, cy), (v1, v2)), ...].
+
+    Accepts pairs (center, half_size), or mappings with keys 'center' and 'half_size'.
+    """
+    out = []
+    for ob in obstacles or ():
+        if isinstance(ob, dict):
+            c, h = ob["center"], ob["half_size"]
+        else:
+            c, h = ob
+        cx, cy = (float(v) for v in c)
+        v1, v2 = (float(v) for v in h)
+        if not (v1 > 0 and v2 > 0):
+            raise ValueError(f"obstacle half sizes must be > 0, got {(v1, v2)}")
+        out.append(((cx, cy), (v1, v2)))
+    return out
+
+
+def ellipse_semi_axes(half_size: Sequence[float], level: float = 1.0) -> tuple[float, float]:
+    """Semi-axes of A^2 dx^2 + B^2 dy^2 = level with A^2 = 1/(2 v1^2), B^2 = 1/(2 v2^2).
+
+    level = 1 is the minimum-area ellipse (Lemma 2); level = 1 + r_a^2 the active-region boundary.
+    """
+    v1, v2 = float(half_size[0]), float(half_size[1])
+    s = math.sqrt(level * 2.0)
+    return s * v1, s * v2
+
+
+def _rect_distance(p: np.ndarray, center: Sequence[float], half: Sequence[float]) -> np.ndarray:
+    dx = np.maximum(np.abs(p[:, 0] - center[0]) - half[0], 0.0)
+    dy = np.maximum(np.abs(p[:, 1] - center[1]) - half[1], 0.0)
+    return np.hypot(dx, dy)
+
+
+def _spread(x: np.ndarray) -> float:
+    """(max - min) / mean of lengths (x >= 0); 0 for one value; nan when empty, mean <= 0 or a
+    value not finite. Computed on x / max(x), so that lengths near the float range's end do not
+    overflow the sum into inf (the same quotient otherwise)."""
+    if x.size == 0:
+        return math.nan
+    if x.size == 1:
+        return 0.0
+    hi = float(np.max(x))
+    if not (math.isfinite(hi) and hi > 0.0) or not np.all(np.isfinite(x)):
+        return math.nan
+    y = x / hi
+    m = float(np.mean(y))
+    if not (m > 0.0):
+        return math.nan
+    return float((1.0 - float(np.min(y))) / m)
+
+
+def _min_pair_distance(p: np.ndarray) -> float:
+    if p.shape[0] < 2:
+        return math.inf
+    d = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
+    iu = np.triu_indices(p.shape[0], 1)
+    return float(np.min(d[iu]))
+
+
+@dataclass(frozen=True)
+class Shape:
+    """Polygon of the active robots at one sample, in angular order about `centre`."""
+
+    centre: np.ndarray  # (2,)
+    ids: np.ndarray  # (N,) active robot ids in angular order
+    pos: np.ndarray  # (N, 2) same order
+    sides: np.ndarray  # (N,) for N >= 3, (1,) for N = 2, (0,) for N <= 1
+    radii: np.ndarray  # (N,)
+
+    @property
+    def side_spread(self) -> float:
+        return _spread(self.sides)
+
+    @property
+    def radius_spread(self) -> float:
+        return _spread(self.radii)
+
+    @property
+    def error(self) -> float:
+        """e = max(side_spread, radius_spread); side spread ignored when there are no sides."""
+        r = self.radius_spread
+        if self.sides.size == 0:
+            return r
+        s = self.side_spread
+        if math.isnan(s) or math.isnan(r):
+            return math.nan
+        return max(s, r)
+
+
+def formation_shape(ids: np.ndarray, pos: np.ndarray, status: np.ndarray,
+                    has_leader: bool | None = None) -> Shape:
+    """Shape of one sample's ACTIVE robots (ids >= 1, status 0).
+
+    Centre: the leader (id 0) if has_leader is True or None (used if present); otherwise the
+    centroid of the active robots. With has_leader True and no leader at this sample (no robot
+    could say where it is: all frozen, or a record without it) the centre is undefined (nan),
+    and so are the radii and the error. Order: increasing atan2 angle about the centre, mapped
+    to [-pi, pi), ties broken by id.
+    """
+    ids = np.asarray(ids)
+    pos = np.asarray(pos, dtype=np.float64)
+    status = np.asarray(status)
+    lead = np.flatnonzero(ids == LEADER_ID)
+    robots = (ids >= 1) & (status == ACTIVE)
+    rid, rpos = ids[robots], pos[robots]
+    use_leader = bool(lead.size) if has_leader is None else bool(has_leader)
+    if use_leader:
+        centre = pos[lead[0]].copy() if lead.size else np.full(2, np.nan)
+    elif rid.size:
+        centre = rpos.mean(axis=0)
+    else:
+        centre = np.full(2, np.nan)
+    d = rpos - centre
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    ang = np.where(ang >= math.pi, ang - 2.0 * math.pi, ang)
+    order = np.lexsort((rid, ang))
+    rid, rpos, d = rid[order], rpos[order], d[order]
+    radii = np.hypot(d[:, 0], d[:, 1])
+    n = rid.size
+    if n >= 3:
+        nxt = np.roll(rpos, -1, axis=0)
+        sides = np.hypot(nxt[:, 0] - rpos[:, 0], nxt[:, 1] - rpos[:, 1])
+    elif n == 2:
+        sides = np.array([float(np.hypot(*(rpos[1] - rpos[0])))])
+    else:
+        sides = np.zeros(0)
+    return Shape(centre=centre, ids=rid, pos=rpos, sides=sides, radii=radii)
+
+
+# --------------------------------------------------------------------------------------------
+# Time series
+# --------------------------------------------------------------------------------------------
+
+
+def formation_error_series(traj: Trajectory, has_leader: bool | None = None
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """(times, e) with e(t) = max(side_spread(t), radius_spread(t)) of the active robots.
+
+    e is nan at samples where it is undefined (no active robot, or all radii zero).
+    """
+    times = traj.times()
+    e = np.empty(times.shape[0])
+    for k, (_, ids, pos, _vel, st) in enumerate(traj.samples()):
+        e[k] = formation_shape(ids, pos, st, has_leader).error
+    return times, e
+
+
+def _settle_time(times: np.ndarray, e: np.ndarray, tol: float) -> float | None:
+    if times.size == 0:
+        return None
+    ok = e <= tol  # nan compares False
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    k = 0 if bad.size == 0 else int(bad[-1]) + 1
+    return float(times[k])
+
+
+def time_to_formation(traj: Trajectory, since: float = -math.inf, tol: float = 0.02,
+                      has_leader: bool | None = None) -> float | None:
+    """Earliest sample time t* >= since with e(t) <= tol at every sample from t* to the end.
+
+    None if e at the final sample exceeds tol (or is undefined) or no sample is >= since.
+    Use since = time of the last event (fault, obstacle exit, ...) to time a re-formation.
+    """
+    times, e = formation_error_series(traj, has_leader)
+    m = times >= since
+    return _settle_time(times[m], e[m], tol)
+
+
+# --------------------------------------------------------------------------------------------
+# Closed form
+# --------------------------------------------------------------------------------------------
+
+
+def closed_form_radius(n: int, alpha: float, ks: float, kr: float, q: float) -> float:
+    """Radius R > alpha of the regular n-gon at rest about a fixed centre.
+
+    Solves ks R (R^2 - alpha^2) = kr q^2 / (4 R^2) * sum_{j=1}^{n-1} 1/sin(pi j/n)
+    (NOTES.md, "A closed form"). n = 1 returns alpha.
+    """
+    n = int(n)
+    alpha, ks, kr, q = float(alpha), float(ks), float(kr), float(q)
+    if n < 1:
+        raise ValueError("n must be >= 1")
+    if not (alpha >= 0 and ks > 0 and kr >= 0):
+        raise ValueError("need alpha >= 0, ks > 0, kr >= 0")
+    if n == 1:
+        return alpha
+    s = math.fsum(1.0 / math.sin(math.pi * j / n) for j in range(1, n))
+    c = kr * q * q * s / 4.0  # ks R^3 (R^2 - alpha^2) = c
+    if c == 0.0:
+        return alpha
+    a2 = alpha * alpha
+
+    def g(r: float) -> float:
+        return ks * r ** 3 * (r * r - a2) - c
+
+    lo = alpha
+    hi = max(alpha, 1.0)
+    while g(hi) <= 0.0:
+        hi *= 2.0
+    for _ in range(200):  # bisection: g is increasing on (alpha, inf)
+        mid = 0.5 * (lo + hi)
+        if g(mid) > 0.0:
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= 1e-15 * hi:
+            break
+    r = 0.5 * (lo + hi)
+    for _ in range(3):  # Newton polish
+        dg = ks * (5.0 * r ** 4 - 3.0 * a2 * r * r)
+        if dg <= 0:
+            break
+        r_new = r - g(r) / dg
+        if not (lo <= r_new <= hi):
+            break
+        r = r_new
+    return float(r)
+
+
+# --------------------------------------------------------------------------------------------
+# compute_metrics
+# --------------------------------------------------------------------------------------------
+
+
+def compute_metrics(traj: Trajectory, run_stats: dict | None, *, radius_alpha: float | None,
+                    obstacles: Any, has_leader: bool, tol: float = 0.02) -> dict:
+    """Whole-run and final-sample metrics as a JSON-serialisable dict (null where undefined)."""
+    run_stats = dict(run_stats or {})
+    obs = parse_obstacles(obstacles)
+    times = traj.times()
+    out: dict[str, Any] = {"n_samples": int(times.size), "formation_tol": float(tol)}
+    if times.size == 0:
+        raise ValueError("compute_metrics: empty trajectory")
+    t_end = float(times[-1])
+    ids, pos, _vel, st = traj.at(t_end)
+    robots = ids >= 1
+    shape = formation_shape(ids, pos, st, has_leader)
+    n_active = int(shape.ids.size)
+
+    out["final_time"] = t_end
+    out["final_robot_ids"] = [int(i) for i in ids[robots]]
+    out["final_active_ids"] = [int(i) for i in shape.ids]
+    out["final_frozen_ids"] = [int(i) for i in ids[robots & (st == FROZEN)]]
+    out["final_sides"] = _flist(shape.sides)
+    out["final_radii"] = _flist(shape.radii)
+    out["final_side_mean"] = _f(np.mean(shape.sides)) if shape.sides.size else None
+    out["final_side_spread"] = _f(shape.side_spread) if shape.sides.size else None
+    out["final_radius_mean"] = _f(np.mean(shape.radii)) if n_active else None
+    out["final_radius_spread"] = _f(shape.radius_spread) if n_active else None
+    out["final_formation_error"] = _f(shape.error) if n_active else None
+
+    out["final_min_pair_distance"] = _f(_min_pair_distance(pos[robots]))
+    out["min_pair_distance"] = _f(run_stats.get("min_pair_distance"))
+    mc = run_stats.get("min_clearance")
+    out["min_clearance"] = None if mc is None else _flist(mc)
+    out["collided"] = bool(mc is not None and any(float(c) <= 0.0 for c in mc))
+    out["n_obstacles"] = len(obs)
+    # Cross-check from the samples only (coarser than run_stats, which sees every step).
+    rpos_all = traj.pos[traj.ids >= 1]
+    out["sampled_min_clearance"] = [
+        _f(np.min(_rect_distance(rpos_all, c, h))) if rpos_all.size else None for c, h in obs
+    ]
+
+    t_times, e = formation_error_series(traj, has_leader)
+    out["time_to_formation"] = _settle_time(t_times, e, tol)
+
+    lead = np.flatnonzero(ids == LEADER_ID)
+    out["leader_final_position"] = (
+        _flist(pos[lead[0]]) if has_leader and lead.size else None
+    )
+    rmean = out["final_radius_mean"]
+    out["expected_regular_side"] = (
+        _f(2.0 * rmean * math.sin(math.pi / n_active)) if n_active >= 2 and rmean is not None
+        else None
+    )
+    out["radius_alpha"] = _f(radius_alpha)
+    out["final_radius_excess"] = (
+        _f(rmean - float(radius_alpha)) if radius_alpha is not None and rmean is not None else None
+    )
+    out["inside_ellipse_steps"] = int(run_stats.get("inside_ellipse_steps", 0))
+    out["nonfinite_steps"] = int(run_stats.get("nonfinite_steps", 0))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# A trajectory from observed state messages
+# --------------------------------------------------------------------------------------------
+
+
+def trajectory_from_messages(records: dict, presence_log: Sequence, *, sample: float,
+                             t_end: float, silent_timeout: float, has_leader: bool
+                             ) -> tuple[Trajectory, list]:
+    """The Trajectory that ``netsim.build_trajectory`` builds from the state messages seen, the
+    same numbers (a test holds them equal), in arrays: memory of the order of the trajectory
+    itself instead of Python objects per row, and whole-column NumPy instead of a Python loop
+    per robot and sample.
+
+    ``records[id]``: rows (t_true, x, y, vx, vy, status, lx, ly, lvx, lvy, incarnation, seq,
+    wall); ``presence_log``: (t, id, alive) in time order. At each sample time t_k =
+    round(k * sample, 12), k = 0..floor(t_end / sample + 1e-9): each robot whose latest row
+    stamped at or before t_k + 1e-9 is at most ``silent_timeout`` old, whose token was up
+    (no change known before t_k counts as up) and which is not leaving (status 2); id 0 (if
+    ``has_leader`` and some such robot is active, status 0) = the mean of the active robots'
+    leader copies, each carried to t_k along its velocity. Status written: 1 frozen, else 0
+    (joining counts as active). Also returns [(t_k, spread)]: the largest distance of a copy
+    from that mean."""
+    n = int(math.floor(t_end / sample + 1e-9))
+    times = np.round(np.arange(n + 1) * sample, 12)
+    tq = times + 1e-9
+    rids = sorted(rid for rid, rows in records.items() if len(rows))
+    m = len(rids)
+    cols = m + 1  # column 0: the leader
+    present = np.zeros((n + 1, cols), dtype=bool)
+    pos = np.zeros((n + 1, cols, 2))
+    vel = np.zeros((n + 1, cols, 2))
+    status = np.zeros((n + 1, cols), dtype=np.int8)
+    lsum = np.zeros((n + 1, 4))  # the leads' sums, added in id order (as np.mean adds rows)
+    lcount = np.zeros(n + 1, dtype=np.int64)
+    events: dict = {}
+    for t, rid, alive in presence_log:
+        events.setdefault(rid, []).append((t, alive))
+
+    def latest(rid):
+        """Per sample: used (bool), status, the row used; and the active robots' lead."""
+        a = np.asarray(records[rid], dtype=np.float64)
+        a = a[np.argsort(a[:, 0], kind="stable")]
+        k = np.searchsorted(a[:, 0], tq, side="right") - 1
+        ok = k >= 0
+        r = a[np.where(ok, k, 0)]
+        ok &= ~(times - r[:, 0] > silent_timeout)
+        ev = events.get(rid)
+        if ev:  # the state of the last change before the first one after t (netsim's rule)
+            te = np.maximum.accumulate(np.array([e[0] for e in ev], dtype=np.float64))
+            up = np.array([bool(e[1]) for e in ev])
+            first_after = np.searchsorted(te, times, side="right")
+            ok &= np.where(first_after == 0, True, up[np.maximum(first_after - 1, 0)])
+        st = r[:, 5].astype(np.int64)
+        ok &= st != 2
+        act = ok & (st == 0)
+        lead = np.zeros((n + 1, 4))  # computed where used only (elsewhere it may be anything)
+        ra = r[act]
+        dt = times[act] - ra[:, 0]
+        lead[act] = np.column_stack([ra[:, 6] + ra[:, 8] * dt, ra[:, 7] + ra[:, 9] * dt,
+                                     ra[:, 8], ra[:, 9]])
+        return ok, act, r, lead
+
+    for j, rid in enumerate(rids, start=1):
+        ok, act, r, lead = latest(rid)
+        present[:, j] = ok
+        pos[:, j] = r[:, 1:3]
+        vel[:, j] = r[:, 3:5]
+        status[:, j] = r[:, 5].astype(np.int64) == 1
+        first = act & (lcount == 0)
+        more = act & (lcount > 0)
+        lsum[first] = lead[first]
+        lsum[more] += lead[more]
+        lcount += act
+    spread = []
+    if has_leader:
+        have = lcount > 0
+        c = np.zeros((n + 1, 4))
+        c[have] = lsum[have] / lcount[have, None]
+        far = np.full(n + 1, -np.inf)
+        for rid in rids:  # again, rather than hold every robot's leads at once
+            _ok, act, _r, lead = latest(rid)
+            dx, dy = lead[act, 0] - c[act, 0], lead[act, 1] - c[act, 1]
+            far[act] = np.maximum(far[act], np.sqrt(dx * dx + dy * dy))
+        present[:, 0] = have
+        pos[:, 0] = c[:, :2]
+        vel[:, 0] = c[:, 2:4]
+        spread = [(float(t), float(f)) for t, f in zip(times[have], far[have])]
+    ids = np.broadcast_to(np.array([0] + rids, dtype=np.int64), present.shape)
+    tt = np.broadcast_to(times[:, None], present.shape)
+    traj = Trajectory(t=tt[present], ids=ids[present], pos=pos[present], vel=vel[present],
+                      status=status[present])
+    return traj, spread
+
+
+# --------------------------------------------------------------------------------------------
+# Fixed-size statistics
+# --------------------------------------------------------------------------------------------
+
+
+_log10 = math.log10
+
+
+class LogHistogram:
+    """Percentiles of a stream of durations in fixed memory: bins of equal width in log10 from
+    ``lo`` to ``hi`` (``per_decade`` per decade, so a percentile is within half a bin, 0.6 %
+    at 200, of the exact one), values in [0, lo) in bin 0; a value that is not finite,
+    negative or above ``hi`` is counted in ``out_of_range`` and left out."""
+
+    def __init__(self, lo: float = 1e-6, hi: float = 1e3, per_decade: int = 200) -> None:
+        if not (0.0 < lo < hi and math.isfinite(hi)) or per_decade < 1:
+            raise ValueError("LogHistogram: need 0 < lo < hi (finite), per_decade >= 1")
+        self.lo, self.hi, self.per_decade = float(lo), float(hi), int(per_decade)
+        self._l0 = math.log10(self.lo)
+        self.bins = int(math.ceil((math.log10(self.hi) - self._l0) * self.per_decade)) + 1
+        self.counts = [0] * self.bins  # (a list: adding to a NumPy element costs ~1 us)
+        self.n = 0
+        self.out_of_range = 0
+
+    def add(self, x: float) -> None:
+        if not (0.0 <= x <= self.hi):  # NaN too
+            self.out_of_range += 1
+            return
+        if x < self.lo:
+            self.counts[0] += 1
+        else:
+            self.counts[min(self.bins - 1, 1 + int((_log10(x) - self._l0) * self.per_decade))] += 1
+        self.n += 1
+
+    def percentile(self, q: float) -> float | None:
+        """The q-th percentile (0..100) of what was added, None if nothing was: the geometric
+        centre of the bin holding it (bin 0: lo / 2)."""
+        if self.n == 0:
+            return None
+        rank = min(self.n - 1, max(0, int(math.ceil(q / 100.0 * self.n)) - 1))
+        k = int(np.searchsorted(np.cumsum(np.asarray(self.counts, dtype=np.int64)), rank + 1))
+        if k == 0:
+            return self.lo / 2.0
+        return float(10.0 ** (self._l0 + (k - 0.5) / self.per_decade))
