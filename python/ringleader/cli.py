@@ -1,19 +1,28 @@
 """The ``ringleader`` command line.
 
     ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot]
-    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [impairment flags]   (swarm.py)
-    ringleader agent ...                                                         (agent.py)
-    ringleader router [--listen EP]                                              (router.py)
+    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [impairment flags]   (swarm/orchestrator.py)
+    ringleader agent ...                                                         (swarm/agent.py)
+    ringleader router [--listen EP]                                              (swarm/router.py)
+    ringleader relay ...                                                         (swarm/relay.py)
     ringleader demo [--out DIR] [--speed X] [--local]
+    ringleader --version
 
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
-wrong; no traceback); 1 an unexpected internal error.
+wrong; no traceback); 1 an operating-system error (one line naming the path: a full disk, a
+folder it may not write) or an unexpected internal error; 130 / 143 interrupted by SIGINT /
+SIGTERM (``simulate`` and ``swarm`` still write what they recorded up to then, metrics.json
+saying ``"interrupted": true``).
+
+Start-up is kept short: this module imports argparse and the scenario errors only; NumPy, the
+core, matplotlib and Zenoh are imported by the command that needs them.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 from pathlib import Path
 from typing import Optional, Sequence
@@ -23,6 +32,8 @@ from .scenario.errors import OneLineParser, ScenarioError
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
+EXIT_OS_ERROR = 1
+COMMANDS = ("simulate", "swarm", "agent", "router", "relay", "demo")
 
 
 class _Parser(OneLineParser):
@@ -30,6 +41,42 @@ class _Parser(OneLineParser):
 
     def error(self, message: str) -> None:  # exit 2 with one line, as for bad scenario input
         self.exit(EXIT_BAD_INPUT, f"ringleader: {message}\n")
+
+
+class _Signals:
+    """SIGINT and SIGTERM while a run is on: the first is recorded (the run stops at its next
+    chance and writes what it has: ``stop()`` is true); a second one stops at once
+    (KeyboardInterrupt). ``exit_status``: 130 for SIGINT, 143 for SIGTERM, as a shell reports
+    a process killed by them. ``at_once``: every signal stops at once (a run that cannot be
+    asked to stop)."""
+
+    def __init__(self, at_once: bool = False) -> None:
+        self.signum: Optional[int] = None
+        self.at_once = at_once
+        self._old: dict = {}
+
+    def __enter__(self) -> "_Signals":
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+    def _handle(self, signum, _frame) -> None:
+        first = self.signum is None
+        if first:
+            self.signum = signum
+        if self.at_once or not first:
+            raise KeyboardInterrupt()
+
+    def stop(self) -> bool:
+        return self.signum is not None
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + int(self.signum if self.signum is not None else signal.SIGINT)
 
 
 def _number(flag: str):
@@ -69,7 +116,7 @@ def _demo(out: Optional[str], speed: float, local: bool) -> int:
     return run_swarm(args)
 
 
-def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
+def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
     sides = m.get("final_sides") or []
     lines = [
         f"{m['scenario']}: t = 0 .. {t_end:g} in {wall:.3f} s of compute "
@@ -86,34 +133,82 @@ def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
                      + ("  (COLLIDED)" if m.get("collided") else "  (never touched)"))
     if m.get("min_pair_distance") is not None:
         lines.append(f"  least distance between two robots: {m['min_pair_distance']:.3f}")
-    ttf = m.get("time_to_formation")
-    lines.append(f"  time to formation (error <= {m['formation_tol']:.0%}): "
-                 + (f"{ttf:.2f}" if ttf is not None else "not reached"))
-    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, plot.png")
+    lines.append(f"  wrote {out}/trajectory.csv, " + ("plot.png, " if plot else "")
+                 + "metrics.json")
+    lines.append(m["verdict"])
     return "\n".join(lines)
 
 
 def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
               plot: bool) -> int:
-    from .report.output import write_results
     from .scenario import load_scenario
-    from .sim.central import simulate
 
     scn = load_scenario(path)
     if t_end is not None or dt is not None:
         scn = scn.with_run(t_end=t_end, dt=dt)
-    res = simulate(scn)
+    from .report.output import OUTPUT_FILES, clear_outputs, write_results
+    from .sim.central import simulate
+
     out_dir = Path(out) if out else Path("out") / scn.name
-    m = write_results(res, out_dir, plot=plot)
-    print(_summary(m, out_dir, res.wall_s, res.t_end))
+    network = getattr(scn, "network", None) is not None
+    # simulate's network mode cannot be asked to stop (it keeps its messages to the end), so
+    # there a signal stops at once and nothing is written.
+    with _Signals(at_once=network) as sigs:
+        try:
+            clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
+            res = simulate(scn, stop=None if network else sigs.stop)
+            m = write_results(res, out_dir, plot=plot)
+        except KeyboardInterrupt:
+            print(f"ringleader: interrupted (signal {sigs.signum or signal.SIGINT}) before "
+                  f"{out_dir} was written"
+                  + ("; simulate's network mode keeps nothing until its end" if network else ""),
+                  file=sys.stderr)
+            return sigs.exit_status
+    print(_summary(m, out_dir, res.wall_s, res.t_end, plot))
     if res.stats.get("nonfinite_steps"):
         print(f"ringleader: warning: {res.stats['nonfinite_steps']} steps had a non-finite force "
               "program value or input (set to 0); see metrics.json", file=sys.stderr)
+    if res.interrupted:
+        print(f"ringleader: interrupted at t = {res.t_end:g} of {scn.run.t_end:g}; wrote what was "
+              "recorded up to then", file=sys.stderr)
+        return sigs.exit_status
     return 0
+
+
+def _version() -> str:
+    from . import __version__
+
+    return f"ringleader {__version__}"
+
+
+def _bare(p: argparse.ArgumentParser) -> int:
+    print(f"ringleader: a command is needed: {', '.join(COMMANDS)} (ringleader -h: what each "
+          "does; ringleader COMMAND -h: its options)", file=sys.stderr)
+    return EXIT_BAD_INPUT
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _main(argv)
+    except ScenarioError as e:
+        print(f"ringleader: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as e:  # an output file (OutputError names it) or another OS error: not input
+        print(f"ringleader: {_os_error(e)}", file=sys.stderr)
+        return EXIT_OS_ERROR
+
+
+def _os_error(e: OSError) -> str:
+    from .report.output import OutputError
+
+    if isinstance(e, OutputError):
+        return str(e)
+    where = e.filename if e.filename is not None else ""
+    return f"{where}: {e.strerror or e}" if where else str(e.strerror or e)
+
+
+def _main(argv: list) -> int:
     if argv and argv[0] == "relay":
         from .swarm.relay import main as relay_main
 
@@ -132,7 +227,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return router_main(argv[1:])
     p = _Parser(prog="ringleader", description="Decentralized formation control of mobile robots "
                 "(Rezaee & Abdollahi, IEEE TIE 2014).")
-    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    p.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = p.add_subparsers(dest="cmd", parser_class=_Parser, metavar="COMMAND")
     s = sub.add_parser("simulate", help="run a scenario file in one process (deterministic)")
     s.add_argument("scenario", help="scenario TOML file (docs/scenarios.md)")
     s.add_argument("--out", help="output folder (default out/<name>/)")
@@ -151,19 +247,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     d.add_argument("--local", action="store_true",
                    help="predict the same run in one process (simulate's network mode)")
     args = p.parse_args(argv)
-    try:
-        if args.cmd == "simulate":
-            return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot)
-        if args.cmd == "demo":
-            if not args.speed > 0:
-                raise ScenarioError("--speed", "", "must be > 0")
-            return _demo(args.out, args.speed, args.local)
-    except ScenarioError as e:
-        print(f"ringleader: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:
-        print(f"ringleader: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    if args.version:
+        print(_version())
+        return 0
+    if args.cmd is None:
+        return _bare(p)
+    if args.cmd == "simulate":
+        return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot)
+    if args.cmd == "demo":
+        if not args.speed > 0:
+            raise ScenarioError("--speed", "", "must be > 0")
+        return _demo(args.out, args.speed, args.local)
     return 1
 
 

@@ -122,7 +122,8 @@ class Trajectory:
 
 @dataclass
 class SimResult:
-    """What one run produced."""
+    """What one run produced. ``t_end``: the mission time the run reached (the scenario's t_end,
+    unless ``interrupted``: a run stopped early, by a signal, keeps what it recorded up to then)."""
 
     scenario: Scenario
     traj: Trajectory
@@ -131,3 +132,4 @@ class SimResult:
     t_end: float
     events: list[dict[str, Any]] = field(default_factory=list)
     wall_s: float = 0.0
+    interrupted: bool = False

@@ -230,8 +230,12 @@ def test_time_to_formation_requires_staying_formed():
     tr = make_traj([(0.0, good), (1.0, bad), (2.0, good), (3.0, good)])
     assert time_to_formation(tr, tol=0.02) == 2.0
     assert metrics(tr)["time_to_formation"] == 2.0
-    tr2 = make_traj([(0.0, good), (1.0, bad)])
-    assert metrics(tr2)["time_to_formation"] is None
+    # Broken at the end, beyond what any formation's steady shape is (docs/metrics.md, "Did it
+    # form?": a steady error above 20 % is no formation): not formed.
+    broken = {**bad, 1: (6.0, 0.0)}
+    tr2 = make_traj([(0.0, good), (1.0, broken)])
+    m2 = metrics(tr2)
+    assert m2["time_to_formation"] is None and m2["formed"] is False
 
 
 # ---------------------------------------------------------------------------- closed form

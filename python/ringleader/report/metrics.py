@@ -20,6 +20,8 @@ __all__ = [
     "compute_metrics",
     "formation_error_series",
     "time_to_formation",
+    "formation_verdict",
+    "FormationVerdict",
     "closed_form_radius",
     "formation_shape",
     "parse_obstacles",
@@ -189,13 +191,94 @@ def formation_error_series(traj: Trajectory, has_leader: bool | None = None
                            ) -> tuple[np.ndarray, np.ndarray]:
     """(times, e) with e(t) = max(side_spread(t), radius_spread(t)) of the active robots.
 
-    e is nan at samples where it is undefined (no active robot, or all radii zero).
+    e is nan at samples where it is undefined (no active robot, or all radii zero). The same
+    numbers as :func:`formation_shape` sample by sample (a test holds them equal), computed in
+    arrays: the samples are taken in blocks of consecutive samples with the same bodies and
+    statuses (between two events), each block at once.
     """
     times = traj.times()
-    e = np.empty(times.shape[0])
-    for k, (_, ids, pos, _vel, st) in enumerate(traj.samples()):
-        e[k] = formation_shape(ids, pos, st, has_leader).error
+    e = np.full(times.shape[0], np.nan)
+    starts = traj._starts
+    if times.size == 0:
+        return times, e
+    counts = np.diff(starts)
+    k = 0
+    n_s = times.shape[0]
+    while k < n_s:  # runs of samples with the same number of rows
+        c = int(counts[k])
+        j = k + 1
+        while j < n_s and counts[j] == c:
+            j += 1
+        r0, r1 = int(starts[k]), int(starts[j])
+        ids = traj.ids[r0:r1].reshape(j - k, c)
+        st = traj.status[r0:r1].reshape(j - k, c)
+        change = np.flatnonzero(np.any(ids[1:] != ids[:-1], axis=1)
+                                | np.any(st[1:] != st[:-1], axis=1)) + 1
+        bounds = np.r_[0, change, j - k]
+        pos = traj.pos[r0:r1].reshape(j - k, c, 2)
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            e[k + a:k + b] = _block_error(ids[a], st[a], pos[a:b], has_leader)
+        k = j
     return times, e
+
+
+def _spread_rows(x: np.ndarray) -> np.ndarray:
+    """:func:`_spread` of each row of x (S, n), the same operations row-wise."""
+    s = x.shape[0]
+    if x.shape[1] == 0:
+        return np.full(s, np.nan)
+    if x.shape[1] == 1:
+        return np.zeros(s)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        hi = np.max(x, axis=1)
+        ok = np.isfinite(hi) & (hi > 0.0) & np.all(np.isfinite(x), axis=1)
+        y = x / np.where(ok, hi, 1.0)[:, None]
+        m = np.mean(y, axis=1)
+        ok &= m > 0.0
+        out = (1.0 - np.min(y, axis=1)) / np.where(ok, m, 1.0)
+    return np.where(ok, out, np.nan)
+
+
+def _block_error(ids: np.ndarray, st: np.ndarray, pos: np.ndarray,
+                 has_leader: bool | None) -> np.ndarray:
+    """e of S samples with the same bodies ``ids`` (n,), statuses ``st`` (n,) and positions
+    ``pos`` (S, n, 2): formation_shape(...).error of each, in arrays."""
+    s = pos.shape[0]
+    lead = np.flatnonzero(ids == LEADER_ID)
+    robots = (ids >= 1) & (st == ACTIVE)
+    rid = ids[robots]
+    rpos = pos[:, robots, :]
+    use_leader = bool(lead.size) if has_leader is None else bool(has_leader)
+    if use_leader:
+        centre = pos[:, lead[0], :] if lead.size else np.full((s, 2), np.nan)
+    elif rid.size:
+        centre = rpos.mean(axis=1)
+    else:
+        centre = np.full((s, 2), np.nan)
+    n = rid.size
+    if n == 0:
+        return np.full(s, np.nan)
+    d = rpos - centre[:, None, :]
+    ang = np.arctan2(d[:, :, 1], d[:, :, 0])
+    ang = np.where(ang >= math.pi, ang - 2.0 * math.pi, ang)
+    # rid is increasing (rows are sorted by id): a stable sort by angle breaks ties by id, as
+    # formation_shape's lexsort((rid, ang)) does.
+    order = np.argsort(ang, axis=1, kind="stable")
+    rpos = np.take_along_axis(rpos, order[:, :, None], axis=1)
+    d = np.take_along_axis(d, order[:, :, None], axis=1)
+    radii = np.hypot(d[:, :, 0], d[:, :, 1])
+    r_spread = _spread_rows(radii)
+    if n == 1:
+        return r_spread
+    if n >= 3:
+        nxt = np.roll(rpos, -1, axis=1)
+        sides = np.hypot(nxt[:, :, 0] - rpos[:, :, 0], nxt[:, :, 1] - rpos[:, :, 1])
+    else:
+        diff = rpos[:, 1] - rpos[:, 0]
+        sides = np.hypot(diff[:, 0], diff[:, 1])[:, None]
+    s_spread = _spread_rows(sides)
+    out = np.maximum(s_spread, r_spread)
+    return np.where(np.isnan(s_spread) | np.isnan(r_spread), np.nan, out)
 
 
 def _settle_time(times: np.ndarray, e: np.ndarray, tol: float) -> float | None:
@@ -222,6 +305,61 @@ def time_to_formation(traj: Trajectory, since: float = -math.inf, tol: float = 0
 
 
 # --------------------------------------------------------------------------------------------
+# Did it form? (one criterion for every summary and metrics.json: docs/metrics.md)
+# --------------------------------------------------------------------------------------------
+
+#: The band's floor: a formation at rest (its error falls to ~0) must come within 2 %.
+FORMED_FLOOR = 0.02
+#: The band about the formation's own steady level: within 25 % of it.
+FORMED_MARGIN = 1.25
+#: A steady level above 20 % is no polygon: the team never formed.
+FORMED_MAX = 0.20
+#: The steady level is read over the interval's last 10 mission seconds (at most its last quarter).
+STEADY_WINDOW = 10.0
+
+
+@dataclass(frozen=True)
+class FormationVerdict:
+    """Whether, and when, the formation formed in an interval of samples (docs/metrics.md, "Did
+    it form?"). ``formed`` is None when it cannot be said (no sample in the interval)."""
+
+    formed: bool | None
+    at: float | None  # the earliest sample time from which e stays within the band
+    steady_error: float | None  # the largest e over the interval's steady window
+    band: float | None  # max(FORMED_FLOOR, FORMED_MARGIN * steady_error)
+
+    def as_json(self) -> dict:
+        return {"formed": self.formed, "at": _f(self.at), "steady_error": _f(self.steady_error),
+                "band": _f(self.band)}
+
+
+def formation_verdict(times: np.ndarray, e: np.ndarray, since: float = -math.inf,
+                      until: float = math.inf, floor: float = FORMED_FLOOR) -> FormationVerdict:
+    """Did it form in the samples ``since <= t < until`` (the whole run by default; for a fault,
+    from the event to the next one)? ``times``, ``e``: :func:`formation_error_series`.
+
+    The formation's *steady level* is the largest e over the interval's last STEADY_WINDOW
+    mission seconds (at most its last quarter); its *band* is max(floor, FORMED_MARGIN x the
+    steady level), so a formation at rest is held to ``floor`` and a moving one, which its motion
+    shears (docs/reproduction.md), to its own steady shape. It formed if the steady level is at
+    most FORMED_MAX, at the earliest sample from which e stays within the band to the interval's
+    end. An undefined e (no active robot) in the steady window: not formed."""
+    m = (times >= since) & (times < until)
+    t, x = times[m], e[m]
+    if t.size == 0:
+        return FormationVerdict(None, None, None, None)
+    w = min(STEADY_WINDOW, 0.25 * float(t[-1] - t[0]))
+    tail = x[t >= t[-1] - w]
+    if np.any(np.isnan(tail)):
+        return FormationVerdict(False, None, None, None)
+    steady = float(np.max(tail))
+    band = max(float(floor), FORMED_MARGIN * steady)
+    if not steady <= FORMED_MAX:
+        return FormationVerdict(False, None, steady, band)
+    return FormationVerdict(True, _settle_time(t, x, band), steady, band)
+
+
+# --------------------------------------------------------------------------------------------
 # Closed form
 # --------------------------------------------------------------------------------------------
 
@@ -230,7 +368,7 @@ def closed_form_radius(n: int, alpha: float, ks: float, kr: float, q: float) -> 
     """Radius R > alpha of the regular n-gon at rest about a fixed centre.
 
     Solves ks R (R^2 - alpha^2) = kr q^2 / (4 R^2) * sum_{j=1}^{n-1} 1/sin(pi j/n)
-    (NOTES.md, "A closed form"). n = 1 returns alpha.
+    (docs/paper-notes.md, "A closed form"). n = 1 returns alpha.
     """
     n = int(n)
     alpha, ks, kr, q = float(alpha), float(ks), float(kr), float(q)
@@ -279,12 +417,15 @@ def closed_form_radius(n: int, alpha: float, ks: float, kr: float, q: float) -> 
 
 
 def compute_metrics(traj: Trajectory, run_stats: dict | None, *, radius_alpha: float | None,
-                    obstacles: Any, has_leader: bool, tol: float = 0.02) -> dict:
-    """Whole-run and final-sample metrics as a JSON-serialisable dict (null where undefined)."""
+                    obstacles: Any, has_leader: bool, tol: float = FORMED_FLOOR,
+                    series: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+    """Whole-run and final-sample metrics as a JSON-serialisable dict (null where undefined).
+    ``tol``: the band's floor (:func:`formation_verdict`); ``series``: the formation error
+    series, if the caller has it already (:func:`formation_error_series` of ``traj``)."""
     run_stats = dict(run_stats or {})
     obs = parse_obstacles(obstacles)
     times = traj.times()
-    out: dict[str, Any] = {"n_samples": int(times.size), "formation_tol": float(tol)}
+    out: dict[str, Any] = {"n_samples": int(times.size), "formation_floor": float(tol)}
     if times.size == 0:
         raise ValueError("compute_metrics: empty trajectory")
     t_end = float(times[-1])
@@ -317,8 +458,12 @@ def compute_metrics(traj: Trajectory, run_stats: dict | None, *, radius_alpha: f
         _f(np.min(_rect_distance(rpos_all, c, h))) if rpos_all.size else None for c, h in obs
     ]
 
-    t_times, e = formation_error_series(traj, has_leader)
-    out["time_to_formation"] = _settle_time(t_times, e, tol)
+    t_times, e = series if series is not None else formation_error_series(traj, has_leader)
+    v = formation_verdict(t_times, e, floor=tol)
+    out["formed"] = v.formed
+    out["time_to_formation"] = v.at
+    out["steady_formation_error"] = _f(v.steady_error)
+    out["formation_band"] = _f(v.band)
 
     lead = np.flatnonzero(ids == LEADER_ID)
     out["leader_final_position"] = (

@@ -1,9 +1,12 @@
-"""Writing a run's results: trajectory.csv, metrics.json, plot.png (see docs/scenarios.md).
+"""Writing a run's results: trajectory.csv, metrics.json, plot.png (docs/metrics.md).
 
 Every file is written atomically (:func:`atomic_path`: a temporary file in the same folder,
 flushed to disk, then renamed over the target), so a reader, or a run killed half-way, never
 sees half a file; every JSON file is strict JSON (:func:`write_json`: a value that is not finite
-is written as null and counted, never as ``Infinity`` or ``NaN``).
+is written as null and counted, never as ``Infinity`` or ``NaN``). A run first removes what an
+earlier run wrote into the same folder (:func:`clear_outputs`), so a folder never holds the files
+of two runs. An operating-system error while writing (a full disk, a folder it may not write) is
+an :class:`OutputError` naming the file: the CLI reports it as such (exit 1), never as bad input.
 """
 
 from __future__ import annotations
@@ -12,19 +15,68 @@ import contextlib
 import json
 import math
 import os
+import shutil
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 
-from .metrics import compute_metrics, time_to_formation
+from .metrics import compute_metrics, formation_error_series, formation_verdict
 from ..results import SimResult
 
-__all__ = ["CSV_HEADER", "write_trajectory_csv", "run_metrics", "write_results", "atomic_path",
-           "finite_json", "write_json"]
+__all__ = ["CSV_HEADER", "OUTPUT_FILES", "OutputError", "atomic_path", "clear_outputs",
+           "finite_json", "run_metrics", "verdict_line", "write_json", "write_results",
+           "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
+#: What a run writes into its folder (``ringleader swarm`` adds network.json, swarm.gif and
+#: agents/); :func:`clear_outputs` removes these, and only these, before a run writes anew.
+OUTPUT_FILES = ("trajectory.csv", "metrics.json", "plot.png")
+_CSV_CHUNK = 65536  # rows formatted at once (bounded memory for a trajectory of any length)
+
+
+class OutputError(OSError):
+    """An operating-system error while writing an output file: ``path`` the file (or folder),
+    ``reason`` the system's words (``strerror``). Not bad input: the CLI exits 1 on it."""
+
+    def __init__(self, path: str | os.PathLike, err: OSError) -> None:
+        super().__init__(err.errno, err.strerror or str(err), os.fspath(path))
+        self.path = os.fspath(path)
+        self.reason = err.strerror or str(err)
+
+    def __str__(self) -> str:
+        return f"cannot write {self.path}: {self.reason}"
+
+
+@contextlib.contextmanager
+def _writing(path: str | os.PathLike) -> Iterator[None]:
+    """Turn an OSError (not already an OutputError) into an OutputError naming ``path``."""
+    try:
+        yield
+    except OutputError:
+        raise
+    except OSError as e:
+        raise OutputError(path, e) from e
+
+
+def clear_outputs(out_dir: str | os.PathLike, names: Sequence[str] = OUTPUT_FILES,
+                  folders: Sequence[str] = ()) -> None:
+    """Remove the files ``names`` (and the folders ``folders``, with what is in them) that an
+    earlier run left in ``out_dir``, so that the folder never mixes the files of two runs; any
+    other file in it is left alone. Creates ``out_dir`` if need be."""
+    out = Path(out_dir)
+    with _writing(out):
+        out.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        with _writing(out / name):
+            with contextlib.suppress(FileNotFoundError):
+                (out / name).unlink()
+    for name in folders:
+        d = out / name
+        if d.is_dir() and not d.is_symlink():
+            with _writing(d):
+                shutil.rmtree(d)
 
 
 @contextlib.contextmanager
@@ -34,17 +86,19 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     the file is flushed to disk (fsync) and renamed over ``path`` (os.replace: atomic on POSIX);
     otherwise it is removed and ``path`` is left as it was."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    with _writing(path):
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
     os.close(fd)
     tmp_path = Path(tmp)
     try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_path, 0o666 & ~umask)  # as open() would have made it (mkstemp: 0600)
-        yield tmp_path
-        with open(tmp_path, "rb+") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp_path, path)
+        with _writing(path):
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp_path, 0o666 & ~umask)  # as open() would have made it (mkstemp: 0600)
+            yield tmp_path
+            with open(tmp_path, "rb+") as f:
+                os.fsync(f.fileno())
+            os.replace(tmp_path, path)
     except BaseException:
         with contextlib.suppress(OSError):
             tmp_path.unlink()
@@ -88,7 +142,7 @@ def write_json(path: str | os.PathLike, obj: Any) -> int:
     atomically; values that are not finite are written as null. Returns how many were."""
     clean, count = finite_json(obj)
     text = json.dumps(clean, indent=2, sort_keys=True, allow_nan=False) + "\n"
-    with atomic_path(path) as tmp:
+    with atomic_path(path) as tmp, _writing(path):
         tmp.write_text(text, encoding="utf-8")
     return count
 
@@ -97,63 +151,147 @@ def write_trajectory_csv(res: SimResult, path: str | os.PathLike) -> None:
     """One row per present body per sample; id 0 = leader / fixed centre; status 0 active, 1 frozen.
 
     Times are written from the integer step count (t = k dt), so the last rows are exactly t_end.
-    Numbers use 10 significant digits; the same input gives the same bytes.
+    Numbers use 10 significant digits (``%.10g``, the bytes ``np.savetxt`` wrote before: a test
+    holds them equal); the same input gives the same bytes.
     """
-    tr = res.traj
-    cols = np.column_stack([tr.t, tr.ids, tr.pos, tr.vel, tr.status])
-    with atomic_path(path) as tmp, open(tmp, "w", encoding="ascii", newline="\n") as f:
+    with atomic_path(path) as tmp, _writing(path), \
+            open(tmp, "w", encoding="ascii", newline="\n") as f:
         f.write(CSV_HEADER + "\n")
-        np.savetxt(f, cols, fmt=["%.10g", "%d", "%.10g", "%.10g", "%.10g", "%.10g", "%d"],
-                   delimiter=",")
+        for chunk in _csv_chunks(res.traj):
+            f.write(chunk)
 
 
-def run_metrics(res: SimResult) -> dict[str, Any]:
-    """metrics.json contents: see docs/metrics.md."""
+def _csv_chunks(tr) -> Iterator[str]:
+    """trajectory.csv's rows as text, _CSV_CHUNK rows at a time: every float formatted with one
+    C-level ``%`` call each (map), the row assembled by one str.join of the interleaved columns
+    (the separators carried inside the formatted strings), a sample's time formatted once."""
+    n = len(tr)
+    times = tr.times()
+    counts = np.diff(tr._starts)
+    t_of_row = np.repeat(np.arange(times.size), counts)  # the sample of each row
+    t_str = list(map("%.10g".__mod__, times.tolist()))
+    small: dict[int, str] = {}
+    cg = ",%.10g".__mod__
+    for r0 in range(0, n, _CSV_CHUNK):
+        r1 = min(n, r0 + _CSV_CHUNK)
+        k = r1 - r0
+        parts: list = [None] * (7 * k)
+        parts[0::7] = [t_str[i] for i in t_of_row[r0:r1].tolist()]
+        ids = tr.ids[r0:r1].tolist()
+        for v in set(ids) - small.keys():
+            small[v] = f",{v}"
+        parts[1::7] = [small[v] for v in ids]
+        vals = list(map(cg, np.column_stack((tr.pos[r0:r1], tr.vel[r0:r1])).ravel().tolist()))
+        for j in range(4):
+            parts[2 + j::7] = vals[j::4]
+        parts[6::7] = [",1\n" if s else ",0\n" for s in tr.status[r0:r1].tolist()]
+        yield "".join(parts)
+
+
+def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = None
+                ) -> dict[str, Any]:
+    """metrics.json contents: see docs/metrics.md. ``series``: the formation error series of
+    ``res.traj`` if the caller has it (:func:`~ringleader.report.metrics.formation_error_series`).
+    """
     scn = res.scenario
+    has_leader = scn.leader is not None
+    if series is None:
+        series = formation_error_series(res.traj, has_leader)
     m = compute_metrics(
         res.traj,
         res.stats,
         radius_alpha=scn.formation.radius if scn.formation else None,
         obstacles=[(o.center, o.half_size) for o in scn.obstacles],
-        has_leader=scn.leader is not None,
+        has_leader=has_leader,
+        series=series,
     )
     last = res.events[-1]["t"] if res.events else None
-    m["time_to_formation_after_last_event"] = (
-        time_to_formation(res.traj, since=last, tol=m["formation_tol"]) if last is not None else None
-    )
+    after = formation_verdict(*series, since=last) if last is not None else None
+    m["formed_after_last_event"] = after.formed if after is not None else None
+    m["time_to_formation_after_last_event"] = after.at if after is not None else None
+    if scn.formation is None:  # nothing to form (Example 2: two robots and an obstacle)
+        for k in ("formed", "time_to_formation", "steady_formation_error", "formation_band",
+                  "formed_after_last_event", "time_to_formation_after_last_event"):
+            m[k] = None
     m["scenario"] = scn.name
     m["dt"] = res.dt
     m["t_end"] = res.t_end
+    m["interrupted"] = bool(getattr(res, "interrupted", False))
+    m["time_reached"] = res.t_end  # the mission time the run reached (t_end unless interrupted)
+    m["mission_t_end"] = scn.run.t_end
     m["events"] = res.events
     m["saturated_steps"] = int(res.stats.get("saturated_steps", 0))
     m["coincident_steps"] = int(res.stats.get("coincident_steps", 0))
+    m["warnings"] = []
+    if scn.formation is not None and m["formed"] is False:
+        m["warnings"].append("the formation never formed (docs/metrics.md, \"Did it form?\")")
+    m["verdict"] = verdict_line(m)
     return m
+
+
+def _pct(x: float) -> str:
+    return f"{100.0 * x:.3g} %"
+
+
+def verdict_line(m: dict[str, Any], extra: Sequence[str] = ()) -> str:
+    """The one-line verdict printed at the end of a run and kept as metrics.json's ``verdict``:
+    interrupted or not, whether and when the formation formed (docs/metrics.md, "Did it form?"),
+    whether a robot touched an obstacle; ``extra``: more clauses (``swarm``: did the machine
+    keep up)."""
+    parts = []
+    if m.get("interrupted"):
+        parts.append(f"INTERRUPTED at t = {m['time_reached']:g} of {m['mission_t_end']:g}")
+    if m.get("formed") is None and m.get("formation_band") is None \
+            and m.get("steady_formation_error") is None:
+        parts.append("no formation to form" if m.get("radius_alpha") is None
+                     else "the formation cannot be judged (no sample)")
+    elif m.get("formed"):
+        parts.append(f"formed at t = {m['time_to_formation']:g} (steady error "
+                     f"{_pct(m['steady_formation_error'])}, within {_pct(m['formation_band'])})")
+    else:
+        se = m.get("steady_formation_error")
+        parts.append("did NOT form " + (f"(steady error {_pct(se)}, above 20 %)" if se is not None
+                                        else "(no polygon at the end: no active robot)"))
+    if m.get("n_obstacles"):
+        parts.append("COLLIDED with an obstacle" if m.get("collided")
+                     else "never touched an obstacle")
+    parts += list(extra)
+    return "verdict: " + "; ".join(parts)
 
 
 def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = True,
                   nulled: dict | None = None) -> dict[str, Any]:
-    """Write trajectory.csv, metrics.json and (optionally) plot.png into out_dir; return metrics.
-    ``nulled``: if given, ``nulled["metrics.json"]`` = how many non-finite values were written
-    as null (compute_metrics writes null itself where a value is undefined: 0 is the rule)."""
+    """Write trajectory.csv, plot.png (unless ``plot`` is false) and metrics.json, in that order,
+    into out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a
+    folder holds the files of one run only); return the metrics. metrics.json comes last: when
+    it is there, the run's other files are complete. ``nulled``: if given,
+    ``nulled["metrics.json"]`` = how many non-finite values were written as null
+    (compute_metrics writes null itself where a value is undefined: 0 is the rule).
+    Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    clear_outputs(out)
+    scn = res.scenario
+    series = formation_error_series(res.traj, scn.leader is not None)
     write_trajectory_csv(res, out / "trajectory.csv")
-    m, n_null = finite_json(run_metrics(res))
-    write_json(out / "metrics.json", m)
-    if nulled is not None:
-        nulled["metrics.json"] = n_null
+    m, n_null = finite_json(run_metrics(res, series))
     if plot:
         from .plot import plot_run
 
-        scn = res.scenario
+        reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
         with atomic_path(out / "plot.png") as tmp:
             plot_run(
                 res.traj,
                 tmp,
-                title=f"{scn.name}: t = 0 .. {res.t_end:g}",
+                title=f"{scn.name}: t = 0 .. {res.t_end:g}{reached}",
                 obstacles=[(o.center, o.half_size) for o in scn.obstacles],
                 ra=scn.avoidance.ra if scn.avoidance else None,
                 events=[(e["t"], f"{e['action']} {e['robot']}") for e in res.events],
                 has_leader=scn.leader is not None,
+                error_series=series,
+                band=m.get("formation_band"),
+                formed_at=m.get("time_to_formation"),
             )
+    write_json(out / "metrics.json", m)
+    if nulled is not None:
+        nulled["metrics.json"] = n_null
     return m

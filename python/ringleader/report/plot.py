@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, Rectangle
+from matplotlib.ticker import FuncFormatter, NullLocator
 
 from .metrics import (
     FROZEN,
@@ -27,7 +28,12 @@ from .metrics import (
 
 __all__ = ["plot_run", "plot_small", "robot_color"]
 
-_MAX_PLOT_POINTS = 5000
+#: Points drawn of a path: a figure 880 pixels wide cannot show more (a path longer than this is
+#: thinned by a fixed stride, its last point kept).
+_MAX_PLOT_POINTS = 1500
+#: Points drawn of e(t): its samples taken in buckets, each bucket's least and greatest kept (in
+#: time order), so a spike shows however many samples there are.
+_MAX_ERROR_BUCKETS = 1000
 _E_FLOOR = 1e-6
 
 
@@ -46,6 +52,28 @@ def _thin(x: np.ndarray) -> np.ndarray:
     return x[np.unique(idx)]
 
 
+def _envelope(t: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(t, e) reduced to each bucket's least and greatest point, in time order, when longer than
+    2 * _MAX_ERROR_BUCKETS points (the curve's envelope: what a figure can show of it)."""
+    n = t.shape[0]
+    if n <= 2 * _MAX_ERROR_BUCKETS:
+        return t, e
+    size = int(math.ceil(n / _MAX_ERROR_BUCKETS))
+    pad = (-n) % size
+    ep = np.concatenate([e, np.full(pad, e[-1])]).reshape(-1, size)
+    base = np.arange(ep.shape[0]) * size
+    lo = base + np.argmin(ep, axis=1)
+    hi = base + np.argmax(ep, axis=1)
+    idx = np.unique(np.minimum(np.concatenate([lo, hi, [0, n - 1]]), n - 1))
+    return t[idx], e[idx]
+
+
+def _percent(v: float, _pos: Any = None) -> str:
+    """A tick label of e as a percentage, in plain text (no mathtext to lay out)."""
+    p = 100.0 * v
+    return f"{p:.0f} %" if p >= 1.0 else f"{p:.2g} %"
+
+
 def _events(events: Any) -> list[tuple[float, str]]:
     out = []
     for ev in events or ():
@@ -62,12 +90,17 @@ def _events(events: Any) -> list[tuple[float, str]]:
 def plot_run(traj: Trajectory, path_png: str | os.PathLike, *, title: str = "",
              obstacles: Any = (), ra: float | None = None, final_ids: Sequence[int] | None = None,
              events: Any = (), dpi: float = 110, figsize: tuple[float, float] = (8.0, 6.0),
-             show_error: bool = True, has_leader: bool | None = None) -> str:
+             show_error: bool = True, has_leader: bool | None = None,
+             error_series: tuple[np.ndarray, np.ndarray] | None = None,
+             band: float | None = None, formed_at: float | None = None) -> str:
     """Draw paths, final polygon, obstacles (rectangle, ellipse, active region) and e(t); save PNG.
 
     final_ids: robots whose final positions form the polygon (default: the active robots at the
     last sample). events: (t, label) pairs (or bare times) marked on the e(t) panel and, on the
-    map, by a small tick at each robot's position at that time. Returns the path written.
+    map, by a small tick at each robot's position at that time. error_series: e(t) if the caller
+    has it (formation_error_series(traj, has_leader)). band, formed_at: the formation's band and
+    the time it formed (docs/metrics.md, "Did it form?"), drawn on the e(t) panel (a dotted
+    line; a dot where it formed). Returns the path written.
     """
     obs = parse_obstacles(obstacles)
     evs = _events(events)
@@ -152,12 +185,22 @@ def plot_run(traj: Trajectory, path_png: str | os.PathLike, *, title: str = "",
 
     # Formation error e(t) = max(side spread, radius spread) on a log axis.
     if ax_e is not None:
-        te, e = formation_error_series(traj, has_leader)
+        te, e = error_series if error_series is not None else formation_error_series(traj,
+                                                                                     has_leader)
         ok = np.isfinite(e)
         if np.any(ok):
-            ax_e.semilogy(te[ok], np.maximum(e[ok], _E_FLOOR), "-", color="k", lw=1.0)
+            te_d, e_d = _envelope(te[ok], np.maximum(e[ok], _E_FLOOR))
+            ax_e.semilogy(te_d, e_d, "-", color="k", lw=1.0)
         else:
             ax_e.set_yscale("log")
+        ax_e.yaxis.set_minor_locator(NullLocator())  # (the decades are labelled: enough)
+        ax_e.yaxis.set_major_formatter(FuncFormatter(_percent))
+        if band is not None and band > 0:
+            ax_e.axhline(band, color="C2", lw=0.8, ls=":")
+            if formed_at is not None:
+                ax_e.plot([formed_at], [band], "o", color="C2", ms=4)
+                ax_e.annotate(f"formed (e within {band:.3g})", (formed_at, band),
+                              xytext=(4, 3), textcoords="offset points", fontsize=7, color="C2")
         for t_ev, label in evs:
             ax_e.axvline(t_ev, color="C3", lw=0.8, ls="--")
             if label:

@@ -12,7 +12,7 @@ row at the event time still shows the world before the event).
 from __future__ import annotations
 
 import time as _time
-from typing import Any
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -22,6 +22,9 @@ from ..scenario import Scenario
 
 #: What the centralized stepper can do (it models no network and no processes).
 CENTRAL_ACTIONS = ("freeze", "kill", "add")
+#: The core runs at most about this many robot-pair steps per call, so that ``stop`` is asked
+#: at least every few milliseconds of compute (a whole 120 s mission of 4 robots is one call).
+CHUNK_PAIR_STEPS = 4_000_000
 
 __all__ = ["SimResult", "build_world", "simulate"]
 
@@ -96,8 +99,13 @@ class _Collector:
 
 
 def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = None,
-             single: bool = False) -> SimResult:
+             single: bool = False, stop: Optional[Callable[[], bool]] = None) -> SimResult:
     """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt).
+
+    ``stop``: asked between chunks of the core's stepping, each ending on a sample; when it
+    returns True the run ends there and returns what it recorded (``interrupted`` True, t_end
+    the last sample's time): a signal handler sets it (``ringleader simulate``). Splitting the
+    stepping changes nothing of the numbers (the core samples by its absolute step count).
 
     With a ``[network]`` section, the network mode (:mod:`ringleader.sim.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
@@ -126,20 +134,28 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     applied: list[dict[str, Any]] = []
     formation = scn.formation
 
+    stopped = False
+
     def advance(to_step: int) -> None:
-        n = to_step - world.steps
-        if n <= 0:
-            return
-        s0 = world.steps
-        ids = world.ids()
-        samples = world.run(n, every)
-        first = (s0 // every + 1) * every
-        steps = np.arange(first, to_step + 1, every, dtype=np.int64)
-        col.add(steps * dt, ids, samples)
+        nonlocal stopped
+        while world.steps < to_step and not stopped:
+            s0 = world.steps
+            nb = max(1, len(world.ids()))
+            chunk = every * max(1, (CHUNK_PAIR_STEPS // (nb * nb)) // every)
+            end = min(to_step, (s0 // every) * every + chunk)  # ends on a sample (or to_step)
+            ids = world.ids()
+            samples = world.run(end - s0, every)
+            first = (s0 // every + 1) * every
+            steps = np.arange(first, end + 1, every, dtype=np.int64)
+            col.add(steps * dt, ids, samples)
+            if stop is not None and end < n_total and stop():
+                stopped = True
 
     for ev in scn.events:
         k = min(n_total, int(round(ev.t / dt)))
         advance(k)
+        if stopped:
+            break
         if ev.action == "freeze":
             world.freeze_robot(ev.robot)
         elif ev.action == "kill":
@@ -151,5 +167,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
         applied.append({"t": k * dt, "action": ev.action, "robot": ev.robot})
     advance(n_total)
     stats = world.stats()
-    return SimResult(scenario=scn, traj=col.trajectory(), stats=stats, dt=dt, t_end=n_total * dt,
-                     events=applied, wall_s=_time.perf_counter() - wall0)
+    traj = col.trajectory()
+    reached = float(traj.times()[-1]) if stopped else n_total * dt
+    return SimResult(scenario=scn, traj=traj, stats=stats, dt=dt, t_end=reached,
+                     events=applied, wall_s=_time.perf_counter() - wall0, interrupted=stopped)
