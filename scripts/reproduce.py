@@ -14,9 +14,9 @@ import pathlib
 
 import numpy as np
 
-from ringleader.metrics import closed_form_radius, formation_error_series, formation_shape
-from ringleader.output import run_metrics
-from ringleader.plot import plot_small
+from ringleader.report.metrics import closed_form_radius, formation_error_series, formation_shape
+from ringleader.report.output import run_metrics
+from ringleader.report.plot import plot_small
 from ringleader.scenario import load_scenario
 from ringleader.sim import simulate
 

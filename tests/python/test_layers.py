@@ -14,9 +14,8 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 PKG = ROOT / "python" / "ringleader"
 DESIGN = ROOT / "docs" / "design.md"
-# top-level modules of the `cli` layer: the command, the package, and the old paths of three
-# report/ modules that scripts/reproduce.py imports
-TOP_CLI = {"__init__", "cli", "__main__", "metrics", "output", "plot"}
+# top-level modules of the `cli` layer: the command and the package
+TOP_CLI = {"__init__", "cli", "__main__"}
 
 
 def allowed_table() -> dict[str, set[str]]:
