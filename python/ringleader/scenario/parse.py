@@ -18,6 +18,7 @@ from typing import Any, Optional, Union
 
 from .errors import ExprError, ScenarioError
 from .expr import Expr, compile_expr
+from .life import Lives
 
 __all__ = [
     "RobotModelCfg",
@@ -920,62 +921,18 @@ def parse_scenario(data: dict, file: str) -> Scenario:
     # every robot id that exists at some time (for skew, [[network.links]], impair from/to)
     ever = {r.id for r in robots} | {e.robot for _, e in raw_events if e.action == "add"}
 
-    # replay the events on the set of robots to check that each one makes sense then
-    state = {r.id: _Life() for r in robots}
+    # the events in time order on the robots' lives (scenario/life.py): each must make sense then
+    lives = Lives(r.id for r in robots)
     for n, (i, e) in enumerate(raw_events):
-        k = f"events[{i}].robot"
-        s = state.get(e.robot)
-        at = f"at t = {_fmt(e.t)}"
-        if e.action in NETWORK_ACTIONS:
-            if e.action == "partition":
-                for gi, grp in enumerate(e.groups):
-                    for j, r in enumerate(grp):
-                        life = state.get(r)
-                        if life is None or life.killed:
-                            raise v.err(f"events[{i}].groups[{gi}][{j}]",
-                                        f"robot {r} does not exist {at} ("
-                                        + ("it was killed" if life else "no such robot") + ")")
-            elif e.action == "impair":
-                d = raw_tables[i]
-                senders = _id_list(v, d["from"], f"events[{i}].from", ever) if "from" in d \
-                    else None
-                receivers = _id_list(v, d["to"], f"events[{i}].to", ever) if "to" in d \
-                    else None
-                raw_events[n] = (i, dataclasses.replace(e, senders=senders, receivers=receivers))
-            continue
-        if e.action == "add":
-            if s is not None:
-                raise v.err(k, f"cannot add robot {e.robot} {at}: the id is "
-                            + ("already in use" if not s.killed else "of a killed robot"))
-            state[e.robot] = _Life()
-            continue
-        if s is None:
-            raise v.err(k, f"cannot {e.action} robot {e.robot} {at}: no such robot")
-        if s.killed:
-            raise v.err(k, f"cannot {e.action} robot {e.robot} {at}: it was killed")
-        why = None
-        if e.action in ("freeze", "unfreeze", "stop") and s.stopped:
-            why = "it is stopped (resume it first)" if e.action != "stop" else "already stopped"
-        elif e.action == "freeze" and s.frozen:
-            why = "already frozen"
-        elif e.action == "unfreeze" and not s.frozen:
-            why = "it is not frozen"
-        elif e.action == "resume" and not s.stopped:
-            why = "it is not stopped (resume must follow a stop of that robot)"
-        if why:
-            raise v.err(k, f"cannot {e.action} robot {e.robot} {at}: {why}")
-        if e.action == "freeze":
-            s.frozen = True
-        elif e.action == "unfreeze":
-            s.frozen = False
-        elif e.action == "stop":
-            s.stopped = True
-        elif e.action == "resume":
-            s.stopped = False
-        elif e.action == "restart":  # a new process: running, following its law again
-            s.frozen = s.stopped = False
-        else:  # kill
-            s.killed = True
+        if e.action == "impair":
+            d = raw_tables[i]
+            senders = _id_list(v, d["from"], f"events[{i}].from", ever) if "from" in d else None
+            receivers = _id_list(v, d["to"], f"events[{i}].to", ever) if "to" in d else None
+            raw_events[n] = (i, dataclasses.replace(e, senders=senders, receivers=receivers))
+        why = lives.why_not(e)
+        if why is not None:
+            raise v.err(f"events[{i}].{why[0]}", why[1])
+        lives.apply(e)
     events = tuple(e for _, e in raw_events)
 
     # formation and leader: needed by any robot that follows the formation
@@ -1084,15 +1041,6 @@ def _parse_network(v: _V, d: dict, run: RunCfg, ever: set[int]) -> NetworkCfg:
     return NetworkCfg(control_period=period, silent_timeout=timeout, seed=seed,
                       leader_consensus=consensus, default=default, links=tuple(links),
                       skew=tuple(sorted(skew)), **plaus)
-
-
-class _Life:
-    """A robot's state while the events are replayed."""
-
-    __slots__ = ("killed", "frozen", "stopped")
-
-    def __init__(self) -> None:
-        self.killed = self.frozen = self.stopped = False
 
 
 # per action: (required, optional) keys besides t and action

@@ -18,12 +18,11 @@ import numpy as np
 
 from ..scenario.errors import ScenarioError
 from ..results import SimResult, Trajectory
-from ..scenario import Scenario
+from ..events import EventHandler, Timeline, dispatch
+from ..scenario import ACTIONS, Scenario
 
-#: What the centralized stepper can do (it models no network and no processes).
-CENTRAL_ACTIONS = ("freeze", "kill", "add")
 
-__all__ = ["SimResult", "build_world", "simulate"]
+__all__ = ["CENTRAL_ACTIONS", "SimResult", "build_world", "simulate"]
 
 
 def _code(e) -> list[tuple[int, float]]:
@@ -65,6 +64,29 @@ def build_world(scn: Scenario, dt: float, *, single: bool = False):
     world.set_held_knowledge(1 if getattr(scn.run, "knowledge", "fresh") == "held" else 0)
     world.reset_stats()
     return world
+
+
+class _CentralEvents(EventHandler):
+    """What the centralized stepper can do (it models no network and no processes)."""
+
+    def __init__(self, world, formation) -> None:
+        self.world = world
+        self.formation = formation
+
+    def on_freeze(self, ev, t: float) -> None:
+        self.world.freeze_robot(ev.robot)
+
+    def on_kill(self, ev, t: float) -> None:
+        self.world.remove_robot(ev.robot)
+
+    def on_add(self, ev, t: float) -> None:
+        f = self.formation
+        self.world.add_robot(ev.robot, ev.position, (0.0, 0.0), f.charge if f else 0.0,
+                             f.ks if f else 0.0, None)
+
+
+#: What the centralized stepper can do (it models no network and no processes).
+CENTRAL_ACTIONS = tuple(a for a in ACTIONS if _CentralEvents.handles(a))
 
 
 class _Collector:
@@ -114,7 +136,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     n_total = int(round(t_end / dt))
     every = max(1, int(round(scn.run.sample / dt)))
     for i, ev in enumerate(scn.events):
-        if ev.action not in CENTRAL_ACTIONS:
+        if not _CentralEvents.handles(ev.action):
             raise ScenarioError(scn.path, f"events[{i}].action",
                                 f"'{ev.action}' needs the network simulation (add a [network] "
                                 f"section): the centralized stepper supports "
@@ -137,17 +159,12 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
         steps = np.arange(first, to_step + 1, every, dtype=np.int64)
         col.add(steps * dt, ids, samples)
 
-    for ev in scn.events:
+    handler = _CentralEvents(world, formation)
+    timeline = Timeline.of(scn)
+    while (ev := timeline.pop()) is not None:
         k = min(n_total, int(round(ev.t / dt)))
         advance(k)
-        if ev.action == "freeze":
-            world.freeze_robot(ev.robot)
-        elif ev.action == "kill":
-            world.remove_robot(ev.robot)
-        elif ev.action == "add":
-            q = formation.charge if formation else 0.0
-            ks = formation.ks if formation else 0.0
-            world.add_robot(ev.robot, ev.position, (0.0, 0.0), q, ks, None)
+        dispatch(handler, ev, k * dt)
         applied.append({"t": k * dt, "action": ev.action, "robot": ev.robot})
     advance(n_total)
     stats = world.stats()

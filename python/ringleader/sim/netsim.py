@@ -30,6 +30,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..events import EventHandler, Timeline, dispatch
 from ..report.metrics import trajectory_from_messages
 from ..results import SimResult, Trajectory
 from .runtime import NetworkModel, RobotRuntime, network_of
@@ -161,45 +162,65 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         start(r.id, r.position, r.velocity, False)
         for j in range(shift[r.id]):  # a clock ahead: its mission began m ticks before ours
             robots[r.id].tick(j * period)
-    events = list(scn.events)
+
+    class NetEvents(EventHandler):  # an event at tick time t, on the robots of this run
+        def on_kill(self, ev, t):
+            if ev.robot in robots:
+                gone(ev.robot, t)
+
+        def on_freeze(self, ev, t):
+            if ev.robot in robots:
+                robots[ev.robot].control({"cmd": ev.action}, t)
+
+        on_unfreeze = on_freeze
+
+        def on_stop(self, ev, t):
+            if ev.robot in robots:
+                stopped.add(ev.robot)
+
+        def on_resume(self, ev, t):
+            if ev.robot in robots:
+                stopped.discard(ev.robot)
+                robots[ev.robot].stand_still()
+
+        def on_add(self, ev, t):
+            start(ev.robot, ev.position, (0.0, 0.0), True)
+            presence.append((t, ev.robot, True))
+
+        def on_restart(self, ev, t):
+            rt = robots.get(ev.robot)
+            if rt is None:
+                return
+            s = rt.state4
+            pos = ev.position if ev.position is not None else (float(s[0]), float(s[1]))
+            gone(ev.robot, t)
+            start(ev.robot, pos, (0.0, 0.0), True)
+            presence.append((t, ev.robot, True))
+
+        def on_partition(self, ev, t):
+            for o in robots.values():
+                o.control({"cmd": "partition", "groups": [list(g) for g in ev.groups],
+                           "oneway": bool(ev.oneway)}, t)
+
+        def on_heal(self, ev, t):
+            for o in robots.values():
+                o.control({"cmd": "heal"}, t)
+
+        def on_impair(self, ev, t):
+            model.apply_impair(ev)
+            for rid, o in robots.items():
+                o.control({"cmd": "impair", "spec": model.config_for(rid, ids).to_dict()}, t)
+
+    handler = NetEvents()
+    timeline = Timeline.of(scn)
     said: list = []
     heard_by: list = []
     unusable: dict[int, int] = {}  # robot -> its messages the codec refused
     for k in range(n_ticks + 1):
         t = k * period
-        while events and events[0].t <= t + 1e-9:
-            ev = events.pop(0)
+        while (ev := timeline.pop_due(t, 1e-9)) is not None:
             events_done.append({"t": t, "action": ev.action, "robot": ev.robot})
-            rt = robots.get(ev.robot)
-            if ev.action == "kill" and rt:
-                gone(ev.robot, t)
-            elif ev.action in ("freeze", "unfreeze") and rt:
-                rt.control({"cmd": ev.action}, t)
-            elif ev.action == "stop" and rt:
-                stopped.add(ev.robot)
-            elif ev.action == "resume" and rt:
-                stopped.discard(ev.robot)
-                rt.stand_still()
-            elif ev.action == "add":
-                start(ev.robot, ev.position, (0.0, 0.0), True)
-                presence.append((t, ev.robot, True))
-            elif ev.action == "restart" and rt:
-                s = rt.state4
-                pos = ev.position if ev.position is not None else (float(s[0]), float(s[1]))
-                gone(ev.robot, t)
-                start(ev.robot, pos, (0.0, 0.0), True)
-                presence.append((t, ev.robot, True))
-            elif ev.action == "partition":
-                for o in robots.values():
-                    o.control({"cmd": "partition", "groups": [list(g) for g in ev.groups],
-                               "oneway": bool(ev.oneway)}, t)
-            elif ev.action == "heal":
-                for o in robots.values():
-                    o.control({"cmd": "heal"}, t)
-            elif ev.action == "impair":
-                model.apply_impair(ev)
-                for rid, o in robots.items():
-                    o.control({"cmd": "impair", "spec": model.config_for(rid, ids).to_dict()}, t)
+            dispatch(handler, ev, t)
         # Last tick's messages, in flight until now (so an event of this tick, a kill, comes
         # first): to every robot that was there to hear them, one call each (the node skips its
         # own); an impaired receiver takes them through its receive path at their send time.

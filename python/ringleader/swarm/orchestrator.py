@@ -40,6 +40,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..events import EventHandler, Timeline, dispatch
 from ..scenario.errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "Orchestrator", "Bounds", "plausibility_bounds", "ObserverLog",
@@ -312,7 +313,7 @@ def _sanitize(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]", "-", name)[:40] or "swarm"
 
 
-class Orchestrator:
+class Orchestrator(EventHandler):
     def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
@@ -337,8 +338,8 @@ class Orchestrator:
         self.relay_procs: list = []
         self.swarm = swarm_name or f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
         self.port = port
-        self.ids = sorted({r.id for r in scn.robots} |
-                          {e.robot for e in scn.events if e.action == "add"})
+        self.timeline = Timeline.of(scn)  # the events to come (a live view may add to it)
+        self.ids = self.timeline.ids()
         self.agents: dict[int, _Agent] = {}
         self.dead_agents: list[_Agent] = []
         # The observer believes only robots it launched: id -> the incarnations it started.
@@ -420,8 +421,7 @@ class Orchestrator:
         return a
 
     def _events_to_come(self) -> int:
-        t = self.mission_time()
-        return sum(1 for e in self.scn.events if e.action in ("add", "restart") and e.t >= t)
+        return self.timeline.count("add", "restart", since=self.mission_time())
 
     def _fill_standby(self, pending_events: int) -> None:
         """Keep min(events still to come, STANDBY_POOL) warm interpreters."""
@@ -628,36 +628,52 @@ class Orchestrator:
 
     def _apply(self, ev) -> None:
         t = self.mission_time()
-        entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
+        self._entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
+        dispatch(self, ev, t)
+        self.event_log.append(self._entry)
+
+    # one method per action (ringleader.events.EventHandler), at mission time t
+    def on_kill(self, ev, t) -> None:
+        self._kill(ev.robot, "kill")
+
+    def on_freeze(self, ev, t) -> None:
+        self._send(str(ev.robot), {"cmd": ev.action})
+
+    on_unfreeze = on_freeze
+
+    def on_stop(self, ev, t) -> None:
         a = self.agents.get(ev.robot)
-        if ev.action == "kill":
-            self._kill(ev.robot, "kill")
-        elif ev.action in ("freeze", "unfreeze"):
-            self._send(str(ev.robot), {"cmd": ev.action})
-        elif ev.action == "stop" and a is not None:
+        if a is not None:
             self._signal(a, signal.SIGSTOP)
             a.stopped = True
-        elif ev.action == "resume" and a is not None:
+
+    def on_resume(self, ev, t) -> None:
+        a = self.agents.get(ev.robot)
+        if a is not None:
             self._signal(a, signal.SIGCONT)
             a.stopped = False
-        elif ev.action == "add":
-            self._spawn(ev.robot, position=ev.position, joining=True)
-        elif ev.action == "restart":
-            pos = ev.position if ev.position is not None else self._last_position(ev.robot)
-            self._kill(ev.robot, "restart")
-            self._spawn(ev.robot, position=pos, joining=True)
-            entry["position"] = list(pos)
-        elif ev.action == "partition":
-            self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
-                               "oneway": bool(ev.oneway)})
-        elif ev.action == "heal":
-            self._send("all", {"cmd": "heal"})
-        elif ev.action == "impair":
-            self.model.apply_impair(ev)
-            for rid in list(self.agents):
-                self._send(str(rid), {"cmd": "impair",
-                                      "spec": self.model.config_for(rid, self.ids).to_dict()})
-        self.event_log.append(entry)
+
+    def on_add(self, ev, t) -> None:
+        self._spawn(ev.robot, position=ev.position, joining=True)
+
+    def on_restart(self, ev, t) -> None:
+        pos = ev.position if ev.position is not None else self._last_position(ev.robot)
+        self._kill(ev.robot, "restart")
+        self._spawn(ev.robot, position=pos, joining=True)
+        self._entry["position"] = list(pos)
+
+    def on_partition(self, ev, t) -> None:
+        self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
+                           "oneway": bool(ev.oneway)})
+
+    def on_heal(self, ev, t) -> None:
+        self._send("all", {"cmd": "heal"})
+
+    def on_impair(self, ev, t) -> None:
+        self.model.apply_impair(ev)
+        for rid in list(self.agents):
+            self._send(str(rid), {"cmd": "impair",
+                                  "spec": self.model.config_for(rid, self.ids).to_dict()})
 
     # -- progress ------------------------------------------------------------------------------
     def _progress_line(self) -> str:
@@ -724,7 +740,6 @@ class Orchestrator:
             if self.progress:
                 print(f"[swarm] {len(want)} robot processes up (swarm '{self.swarm}'), "
                       f"speed x{self.speed:g}; writing to {self.out}", flush=True)
-            events = list(self.scn.events)
             t_end = self.scn.run.t_end
             last_progress = 0.0
             started: set = set()
@@ -734,12 +749,10 @@ class Orchestrator:
                     started = set(self.log.count)
                     if t > 0.05:
                         self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
-                while events and t >= events[0].t:
-                    ev = events.pop(0)
+                while (ev := self.timeline.pop_due(t)) is not None:
                     self._apply(ev)
                     if ev.action in ("add", "restart"):
-                        self._fill_standby(sum(1 for e in events
-                                               if e.action in ("add", "restart")))
+                        self._fill_standby(self.timeline.count("add", "restart"))
                 self._observe()
                 self._check_children()
                 if self.unexpected:
@@ -749,7 +762,8 @@ class Orchestrator:
                     print(self._progress_line(), flush=True)
                 if t >= t_end:
                     break
-                nxt = self._wall_of(events[0].t) if events else self._wall_of(t_end)
+                nxt_t = self.timeline.next_t()
+                nxt = self._wall_of(nxt_t if nxt_t is not None else t_end)
                 time.sleep(max(0.0, min(0.02, nxt - time.time())))
             # The agents leave by themselves at t_end; collect their last words.
             deadline = time.time() + 10.0
