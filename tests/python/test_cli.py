@@ -93,31 +93,54 @@ def test_demo_local_predicts_the_same_run_in_one_process(tmp_path):
     assert not m["collided"]
 
 
-# name -> (file text or None for GOOD with _file(name)'s change, the key the error names)
+# name -> (file text or None for GOOD with _file(name)'s change, the key the error names,
+#          "key: reason" as the one line says it: what is wrong and what is allowed)
 BAD = {
-    "malformed": ("name = 'x'\n[robot\n", "invalid TOML"),
-    "unknown_key": ("name='x'\nbogus=1\n", "bogus"),
-    "negative_mass": (None, "robot.mass"),
-    "nan": (None, "formation.radius"),
-    "t_end": (None, "run.t_end"),
-    "dup_id": (None, "robots[1].id"),
-    "event_unknown_robot": (None, "events[0].robot"),
+    "malformed": ("name = 'x'\n[robot\n", "invalid TOML",
+        "invalid TOML: Expected ']' at the end of a table declaration (at line 2"),
+    "unknown_key": ("name='x'\nbogus=1\n", "bogus",
+        'bogus: unknown key (allowed: avoidance, events,'),
+    "negative_mass": (None, "robot.mass",
+        'robot.mass: must be > 0, got -1'),
+    "nan": (None, "formation.radius",
+        'formation.radius: must be finite, got nan'),
+    "t_end": (None, "run.t_end",
+        'run.t_end: t_end must be > 0, got 0'),
+    "dup_id": (None, "robots[1].id",
+        'robots[1].id: duplicate robot id 3 (also robots[0])'),
+    "event_unknown_robot": (None, "events[0].robot",
+        'events[0].robot: cannot kill robot 9 at t = 0.5: no such robot'),
     # values that ended in a traceback (or a MemoryError) before they were bounded
-    "id_above_u16": (None, "robots[0].id"),
-    "add_id_above_u16": (None, "events[0].robot"),
-    "group_id_above_u16": (None, "events[0].groups[1][0]"),
-    "silent_timeout_1e308": (None, "network.silent_timeout"),
-    "skew_1e308": (None, "network.skew.1"),
-    "skew_id_above_u16": (None, "network.skew.70000"),
-    "latency_above_a_day": (None, "network.latency"),
-    "t_end_1e12": (None, "run.t_end"),
-    "samples_above_bound": (None, "run.sample"),
-    "dt_subnormal": (None, "run.dt"),
-    "half_size_tiny": (None, "obstacles[0].half_size"),
-    "mass_tiny": (None, "robot.mass"),
-    "seventeen_obstacles": (None, "obstacles[16]"),
-    "integer_of_5000_digits": ("name = 'x'\nn = " + "1" * 5000 + "\n", "invalid TOML"),
-    "long_dotted_key": ("a." * 100000 + "b = 1\n", "invalid TOML"),
+    "id_above_u16": (None, "robots[0].id",
+        'robots[0].id: must be <= 65535 (robot ids are 16-bit on the wire), got 70000'),
+    "add_id_above_u16": (None, "events[0].robot",
+        'events[0].robot: must be <= 65535'),
+    "group_id_above_u16": (None, "events[0].groups[1][0]",
+        'events[0].groups[1][0]: must be <= 65535'),
+    "silent_timeout_1e308": (None, "network.silent_timeout",
+        'network.silent_timeout: must be at most 1e+12 in magnitude, got 1e+308'),
+    "skew_1e308": (None, "network.skew.1",
+        'network.skew.1: must be at most 1e+12 in magnitude'),
+    "skew_id_above_u16": (None, "network.skew.70000",
+        'network.skew.70000: must be <= 65535'),
+    "latency_above_a_day": (None, "network.latency",
+        "network.latency: must be at most one day (86400 s), got '2e5s'"),
+    "t_end_1e12": (None, "run.t_end",
+        'run.t_end: t_end must be at most 1e+09 (mission seconds), got 1e+12'),
+    "samples_above_bound": (None, "run.sample",
+        'run.sample: t_end / sample = 1e+08 samples, at most 10000000'),
+    "dt_subnormal": (None, "run.dt",
+        'run.dt: t_end / dt = inf integration steps, at most 1e+12'),
+    "half_size_tiny": (None, "obstacles[0].half_size",
+        'obstacles[0].half_size: both components must be at least 1e-12'),
+    "mass_tiny": (None, "robot.mass",
+        'robot.mass: must be at least 1e-12, got 1e-308'),
+    "seventeen_obstacles": (None, "obstacles[16]",
+        "obstacles[16]: at most 16 obstacles (the core's capacity), got 17"),
+    "integer_of_5000_digits": ("name = 'x'\nn = " + "1" * 5000 + "\n", "invalid TOML",
+        'invalid TOML: Exceeds the limit (4300 digits)'),
+    "long_dotted_key": ("a." * 100000 + "b = 1\n", "invalid TOML",
+        'invalid TOML: a dotted key of more than 64 parts (at line 1)'),
 }
 
 GOOD = """name = "x"
@@ -208,7 +231,7 @@ def _one_line_naming(r, *names):
 
 
 def _bad_file(tmp_path, case):
-    text, _ = BAD[case]
+    text = BAD[case][0]
     path = tmp_path / f"{case}.toml"
     path.write_text(text if text is not None else _file(case))
     return path
@@ -218,7 +241,7 @@ def _bad_file(tmp_path, case):
 def test_bad_input_exits_2_with_one_line_naming_file_and_key(case, tmp_path):
     path = _bad_file(tmp_path, case)
     r = _run("simulate", str(path), "--out", str(tmp_path / "o"))
-    _one_line_naming(r, str(path), BAD[case][1])
+    _one_line_naming(r, str(path), BAD[case][1], BAD[case][2])
     assert not (tmp_path / "o").exists()  # nothing written on bad input
 
 
@@ -229,23 +252,26 @@ def test_the_good_file_the_bad_cases_start_from_runs(tmp_path):
     assert r.returncode == 0, r.stderr
 
 
-@pytest.mark.parametrize("case", ["id_above_u16", "silent_timeout_1e308", "skew_1e308",
-                                  "seventeen_obstacles", "malformed"])
+@pytest.mark.parametrize("case", sorted(BAD))
 def test_swarm_with_a_bad_scenario_exits_2_with_one_line_and_starts_nothing(case, tmp_path):
     path = _bad_file(tmp_path, case)
     r = _run("swarm", str(path), "--out", str(tmp_path / "o"), "--quiet", "--no-gif")
-    _one_line_naming(r, str(path), BAD[case][1])
+    _one_line_naming(r, str(path), BAD[case][1], BAD[case][2])
     assert not (tmp_path / "o").exists()
 
 
+# the flag, what is wrong and what is allowed
 @pytest.mark.parametrize("flags,names", [
-    (["--loss", "2"], ["--loss"]),
-    (["--latency=-5ms"], ["--latency"]),
-    (["--burst", "0.5"], ["--burst"]),
-    (["--speed", "0"], ["--speed"]),
-    (["--speed", "nan"], ["--speed"]),
-    (["--seed", "-1"], ["--seed"]),
-    (["--swarm-name", "a/b"], ["--swarm-name"]),
+    (["--loss", "2"], ["--loss: invalid probability '2': must be in [0, 1]"]),
+    (["--latency=-5ms"], ["--latency: a duration must be >= 0, got '-5ms'"]),
+    # a bare number is not taken as seconds (docs/scenarios.md, "Durations")
+    (["--latency", "50"], ["--latency: duration '50' has no unit (write \"50ms\" or \"50s\""]),
+    (["--jitter", "5 parsecs"], ["--jitter: not a duration: '5 parsecs'"]),
+    (["--burst", "0.5"], ["--burst: expected P_ENTER,P_EXIT[,LOSS_BAD] with P_ENTER, P_EXIT > 0"]),
+    (["--speed", "0"], ["--speed: must be 0.001..1000, got 0.0"]),
+    (["--speed", "nan"], ["--speed: must be 0.001..1000, got nan"]),
+    (["--seed", "-1"], ["--seed: must be 0 <= seed < 2^63"]),
+    (["--swarm-name", "a/b"], ["--swarm-name: letters, digits, _ and - only"]),
 ])
 def test_swarm_bad_flags_exit_2_with_one_line_naming_the_flag(flags, names, tmp_path):
     r = _run("swarm", str(PAPER / "example1.toml"), "--out", str(tmp_path / "o"), "--quiet",
@@ -259,19 +285,20 @@ def _agent(scenario, *flags):
                 "--start-timeout", "1", *flags)
 
 
-@pytest.mark.parametrize("case", ["id_above_u16", "silent_timeout_1e308", "malformed"])
+@pytest.mark.parametrize("case", sorted(BAD))
 def test_agent_with_a_bad_scenario_exits_2_with_one_line_naming_file_and_key(case, tmp_path):
     path = _bad_file(tmp_path, case)
     r = _agent(path, "--id", "1")
-    _one_line_naming(r, str(path), BAD[case][1])
+    _one_line_naming(r, str(path), BAD[case][1], BAD[case][2])
 
 
 @pytest.mark.parametrize("flags,names", [
-    (["--id", "99"], ["--id", "example1.toml"]),  # not a robot of the scenario
-    (["--id", "1", "--loss", "2"], ["--loss"]),
-    (["--id", "1", "--speed", "0"], ["--speed"]),
-    (["--id", "1", "--position", "1,nan"], ["--position"]),
-    (["--id", "1", "--nice", "30"], ["--nice"]),
+    (["--id", "99"], ["--id: robot 99 is not in", "example1.toml"]),  # not in the scenario
+    (["--id", "1", "--loss", "2"], ["--loss: invalid probability '2': must be in [0, 1]"]),
+    (["--id", "1", "--latency", "50"], ["--latency: duration '50' has no unit"]),
+    (["--id", "1", "--speed", "0"], ["--speed: must be 0.001..1000, got 0.0"]),
+    (["--id", "1", "--position", "1,nan"], ["--position: not finite: '1,nan'"]),
+    (["--id", "1", "--nice", "30"], ["--nice: must be 0..19"]),
 ])
 def test_agent_bad_flags_exit_2_with_one_line_naming_the_flag(flags, names):
     _one_line_naming(_agent(PAPER / "example1.toml", *flags), *names)
@@ -279,12 +306,23 @@ def test_agent_bad_flags_exit_2_with_one_line_naming_the_flag(flags, names):
 
 def test_bad_flags_and_missing_file_exit_2(tmp_path):
     _one_line_naming(_run("simulate", str(tmp_path / "nope.toml")), str(tmp_path / "nope.toml"),
-                     "cannot read")
+                     "cannot read file: No such file or directory")
     _one_line_naming(_run("simulate", str(PAPER / "scenario1.toml"), "--t-end", "nan"),
-                     "--t-end")
-    for flags in (["--t-end", "-1"], ["--t-end", "1e12"], ["--dt", "1e-15"]):
+                     "--t-end: must be finite, got 'nan'")
+    for flags, reason in ((["--t-end", "-1"], "--t-end: t_end must be > 0, got -1"),
+                          (["--t-end", "1e12"], "--t-end: t_end must be at most 1e+09"),
+                          (["--dt", "1e-15"], "--dt: t_end / dt = 5e+16 integration steps, at "
+                           "most 1e+12 (raise dt or lower t_end)")):
         r = _run("simulate", str(PAPER / "scenario1.toml"), *flags, "--out", str(tmp_path / "o"))
-        _one_line_naming(r, str(PAPER / "scenario1.toml"), flags[0])
+        _one_line_naming(r, str(PAPER / "scenario1.toml"), reason)
     assert not (tmp_path / "o").exists()
-    _one_line_naming(_run("frobnicate"), "frobnicate")
-    _one_line_naming(_run("demo", "--speed", "0"), "--speed")
+    _one_line_naming(_run("frobnicate"), "invalid choice: 'frobnicate' (choose from 'simulate'")
+    _one_line_naming(_run("demo", "--speed", "0"), "--speed: must be > 0")
+
+
+def test_a_duration_without_a_unit_in_a_file_is_refused_as_in_a_flag(tmp_path):
+    p = tmp_path / "bare.toml"
+    p.write_text(GOOD.format(mass="1.0", radius="3.0", t_end="1.0", id1="", id2="", events="",
+                             run="", network='[network]\nlatency = "50"', obstacles=""))
+    _one_line_naming(_run("simulate", str(p), "--out", str(tmp_path / "o")), str(p),
+                     "network.latency: duration '50' has no unit (write \"50ms\" or \"50s\"")

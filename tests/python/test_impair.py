@@ -45,18 +45,36 @@ def binomial_ok(k, n, p, z=5.0):
 
 @pytest.mark.parametrize("text,value", [
     ("50ms", 0.05), ("10 ms", 0.01), ("1s", 1.0), ("250us", 250e-6), ("250µs", 250e-6),
-    ("0.02", 0.02), ("  3 s ", 3.0), ("100ns", 1e-7), ("1e-3", 1e-3), ("2.5e1ms", 0.025),
-    (".5s", 0.5), ("0", 0.0), (0.25, 0.25), (2, 2.0),
+    ("0.02s", 0.02), ("  3 s ", 3.0), ("100ns", 1e-7), ("1e-3s", 1e-3), ("2.5e1ms", 0.025),
+    (".5s", 0.5), ("0s", 0.0), ("+2ms", 0.002), (0.25, 0.25), (2, 2.0), (0, 0.0),
 ])
 def test_parse_duration(text, value):
     assert parse_duration(text) == pytest.approx(value, rel=1e-12, abs=0)
 
 
-@pytest.mark.parametrize("bad", ["", "ms", "-5ms", "5 m", "5min", "1,5s", "nan", "inf", "5 ms s",
-                                 "1e999", True, None, [1], -1.0, math.nan, math.inf])
-def test_parse_duration_errors(bad):
-    with pytest.raises(ValueError, match="duration"):
+@pytest.mark.parametrize("bad,reason", [
+    ("", "not a duration: ''"), ("ms", "not a duration: 'ms'"),
+    ("-5ms", "a duration must be >= 0, got '-5ms'"), ("5 m", "not a duration: '5 m'"),
+    ("5min", "not a duration: '5min'"), ("1,5s", "not a duration"), ("nan", "not a duration"),
+    ("inf", "not a duration"), ("5 ms s", "not a duration"), ("1e999s", "'1e999s' is too large"),
+    (True, "got bool"), (None, "got NoneType"), ([1], "got list"),
+    (-1.0, "a duration must be >= 0, got -1.0"), (math.nan, "must be finite, got nan"),
+    (math.inf, "must be finite, got inf"),
+    # a string without a unit is refused everywhere (files, flags, control messages)
+    ("0.02", "duration '0.02' has no unit (write \"0.02ms\" or \"0.02s\""),
+    ("50", "duration '50' has no unit"), (" 1e-3 ", "duration ' 1e-3 ' has no unit"),
+])
+def test_parse_duration_errors(bad, reason):
+    with pytest.raises(ValueError) as e:
         parse_duration(bad)
+    assert reason in str(e.value)
+
+
+def test_a_signed_duration_takes_a_sign_and_still_needs_a_unit():
+    assert parse_duration("-20ms", signed=True) == pytest.approx(-0.02, rel=1e-15)
+    assert parse_duration(-0.5, signed=True) == -0.5
+    with pytest.raises(ValueError, match="has no unit"):
+        parse_duration("-20", signed=True)
 
 
 def test_parse_probability():

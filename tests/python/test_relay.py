@@ -8,12 +8,11 @@ import threading
 import time
 
 import pytest
+import zenoh  # a dependency: a broken install fails here instead of skipping
 
-zenoh = pytest.importorskip("zenoh")
-
-from ringleader.swarm.relay import Batcher  # noqa: E402
-from ringleader.transport import codec  # noqa: E402
-from ringleader.transport.zenoh_link import LinkConfig, make_config  # noqa: E402
+from ringleader.swarm.relay import Batcher
+from ringleader.transport import codec
+from ringleader.transport.zenoh_link import LinkConfig, make_config
 
 
 @pytest.fixture
@@ -45,11 +44,11 @@ class Batches:
 
 
 @contextlib.contextmanager
-def relay(session, swarm=None, flush=0.02, listen=()):
+def relay(session, swarm=None, flush=0.02, listen=(), clock=time.time):
     """A Batcher (relay 1, of `swarm` or of every swarm) and the batches of the swarms listened
     to, closed on the way out."""
     outs = {name: Batches(session, name) for name in (listen or (swarm,))}
-    b = Batcher(session, 1, flush=flush, swarm=swarm)
+    b = Batcher(session, 1, flush=flush, swarm=swarm, clock=clock)
     try:
         yield b, (outs if listen else outs[swarm])
     finally:
@@ -66,16 +65,28 @@ def put_tick(session, swarm: str, ids, seq: int) -> None:
         session.put(f"ringleader/{swarm}/state/{rid}", state(rid, seq))
 
 
+class StoppableClock:
+    """The batcher's clock: the wall clock until the test stops it at a value of its choice."""
+
+    def __init__(self) -> None:
+        self.stopped_at = None
+
+    def __call__(self) -> float:
+        return time.time() if self.stopped_at is None else self.stopped_at
+
+
 def test_a_burst_goes_out_as_one_batch_once_every_known_sender_is_in(session):
-    with relay(session, "a", flush=1.0) as (b, out):  # a long window, to tell the two apart
-        put_tick(session, "a", (1, 2, 3), 1)  # senders not known yet: the window's deadline
+    clock = StoppableClock()
+    with relay(session, "a", flush=1.0, clock=clock) as (b, out):
+        put_tick(session, "a", (1, 2, 3), 1)  # senders not known yet: it waits for its window
         first = out.wait(1)[0]
         assert sorted(sid for sid, _ in first) == [1, 2, 3]
         assert all(p == state(sid, 1) for sid, p in first)  # as sent, byte for byte
-        t = time.monotonic()
-        put_tick(session, "a", (1, 2, 3), 2)  # now known: out as soon as the third is in
-        second = out.wait(2, timeout=0.5)[1]  # well before the 1 s window would send it
-        assert time.monotonic() - t < 0.5
+        # Stop the clock (at the last arrival: the senders stay known): the next burst's window
+        # can then never run out, so it goes out only because its third state completes it.
+        clock.stopped_at = b.last_heard
+        put_tick(session, "a", (1, 2, 3), 2)
+        second = out.wait(2)[1]
         assert sorted(sid for sid, _ in second) == [1, 2, 3]
         assert b.forwarded == 6 and b.batches == 2 and b.dropped == 0
 

@@ -19,6 +19,7 @@ from typing import Any, Optional, Union
 from .errors import ExprError, ScenarioError
 from .expr import Expr, compile_expr
 from .life import Lives
+from .units import parse_duration
 
 __all__ = [
     "RobotModelCfg",
@@ -400,16 +401,13 @@ class _V:
         return f
 
     def duration(self, value: Any, key: str) -> float:
-        """A duration in mission seconds: a number of seconds, or a string with a unit
-        (``"250us"``, ``"20ms"``, ``"1.5s"``); must be >= 0."""
+        """A duration in mission seconds (scenario/units.py: a number of seconds, or a string
+        with a unit: ``"250us"``, ``"20ms"``, ``"1.5s"``); must be >= 0 and at most one day."""
         if isinstance(value, str):
-            m = _DURATION_RE.fullmatch(value)
-            if m is None:
-                raise self.err(key, f"not a duration: {value[:40]!r} (use e.g. \"20ms\", \"1s\" "
-                               "or a number of seconds)")
-            f = float(m.group(1)) * _DURATION_UNITS[m.group(2)]
-            if not math.isfinite(f):
-                raise self.err(key, f"duration {value[:40]!r} is too large")
+            try:
+                f = parse_duration(value)
+            except ValueError as e:
+                raise self.err(key, str(e)) from None
         elif isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.err(key, f"must be a duration (a string such as \"20ms\" or a number of "
                            f"seconds), got {_typename(value)}")
@@ -479,11 +477,6 @@ class _V:
             except ExprError as e:
                 raise self.err(k, f"bad expression {str(src)[:60]!r}: {e.message}") from None
         return (out[0], out[1])
-
-
-_DURATION_RE = re.compile(r"\s*([+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
-                          r"\s*(us|ms|s)\s*")
-_DURATION_UNITS = {"us": 1e-6, "ms": 1e-3, "s": 1.0}
 
 
 def _join(prefix: str, key: str) -> str:

@@ -41,11 +41,12 @@ import dataclasses
 import heapq
 import math
 import random
-import re
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
 import numpy as np
+
+from ..scenario.units import parse_duration
 
 __all__ = [
     "BurstSpec",
@@ -70,32 +71,7 @@ MAX_PENDING_PER_LINK = 1024  # messages of one link not yet handed out (20 s of 
 MAX_PENDING = 65536  # messages of all links not yet handed out
 
 # -- parsing ------------------------------------------------------------------------------------
-
-_DUR_RE = re.compile(
-    r"^\s*([0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE]([-+]?[0-9]+))?\s*(ns|us|µs|ms|s)?\s*$")
-_UNIT = {None: 1.0, "s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "ns": 1e-9}
-
-
-def parse_duration(s) -> float:
-    """Seconds from "50ms", "10 ms", "1s", "250us", "0.02" (plain number = seconds), or an int /
-    float (seconds). Negative, NaN, Inf or unparseable: ValueError naming the input."""
-    if isinstance(s, bool):
-        raise ValueError(f"duration must be a number or a string like '50ms', got {s!r}")
-    if isinstance(s, (int, float)):
-        v = float(s)
-    elif isinstance(s, str):
-        m = _DUR_RE.match(s)
-        if not m:
-            raise ValueError(f"invalid duration {s!r}: expected a non-negative number with an "
-                             "optional unit s, ms, us or ns (e.g. '50ms', '0.02')")
-        mant, exp, unit = m.groups()
-        v = float(mant + (f"e{exp}" if exp else "")) * _UNIT[unit]
-    else:
-        raise ValueError(f"duration must be a number or a string like '50ms', got {s!r}")
-    if not math.isfinite(v) or v < 0.0:
-        raise ValueError(f"invalid duration {s!r}: must be finite and >= 0")
-    return v
-
+# Durations: the one grammar of files, flags and control messages (scenario/units.py).
 
 def parse_probability(p) -> float:
     """A probability in [0, 1] from a number, "0.05" or "5%". ValueError otherwise."""
