@@ -621,9 +621,9 @@ def test_the_observer_keeps_only_plausible_states_of_the_robots_it_launched(tmp_
 
 def test_the_observer_log_gives_the_trajectory_that_every_message_gives(tmp_path):
     # The observer keeps one message per robot and sample interval instead of all of them; the
-    # oracle is netsim.build_trajectory fed every message, in arrival order (out-of-order
+    # oracle is report.trajectory.build_trajectory fed every message, in arrival order (out-of-order
     # arrivals, equal stamps and a gap included).
-    from ringleader.sim.netsim import build_trajectory as build
+    from ringleader.report.trajectory import build_trajectory as build
     from ringleader.swarm.orchestrator import ObserverLog
 
     orc = _orchestrator(tmp_path, t_end=6.0)
@@ -663,14 +663,14 @@ def test_the_observer_log_gives_the_trajectory_that_every_message_gives(tmp_path
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_the_array_trajectory_builder_gives_netsims_numbers(seed):
-    # The orchestrator builds its trajectory with metrics.trajectory_from_messages (arrays);
-    # the oracle is netsim.build_trajectory (a Python loop per sample and robot), on records
+    # The orchestrator builds its trajectory with report.trajectory.trajectory_from_messages (arrays);
+    # the oracle is build_trajectory (a Python loop per sample and robot), on records
     # with every status, silences longer than the timeout, stamps before the start and token
     # changes (in and out of time order), with and without a leader.
     import types
 
-    from ringleader.report.metrics import trajectory_from_messages
-    from ringleader.sim.netsim import build_trajectory as build
+    from ringleader.report.trajectory import trajectory_from_messages
+    from ringleader.report.trajectory import build_trajectory as build
 
     rng = np.random.default_rng(seed)
     records = {}

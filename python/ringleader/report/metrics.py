@@ -14,6 +14,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..results import ACTIVE, FROZEN, LEADER_ID, Trajectory
+from .trajectory import trajectory_from_messages  # noqa: F401 (its old place)
 
 __all__ = [
     "Trajectory",
@@ -340,100 +341,6 @@ def compute_metrics(traj: Trajectory, run_stats: dict | None, *, radius_alpha: f
 
 # --------------------------------------------------------------------------------------------
 # A trajectory from observed state messages
-# --------------------------------------------------------------------------------------------
-
-
-def trajectory_from_messages(records: dict, presence_log: Sequence, *, sample: float,
-                             t_end: float, silent_timeout: float, has_leader: bool
-                             ) -> tuple[Trajectory, list]:
-    """The Trajectory that ``netsim.build_trajectory`` builds from the state messages seen, the
-    same numbers (a test holds them equal), in arrays: memory of the order of the trajectory
-    itself instead of Python objects per row, and whole-column NumPy instead of a Python loop
-    per robot and sample.
-
-    ``records[id]``: rows (t_true, x, y, vx, vy, status, lx, ly, lvx, lvy, incarnation, seq,
-    wall); ``presence_log``: (t, id, alive) in time order. At each sample time t_k =
-    round(k * sample, 12), k = 0..floor(t_end / sample + 1e-9): each robot whose latest row
-    stamped at or before t_k + 1e-9 is at most ``silent_timeout`` old, whose token was up
-    (no change known before t_k counts as up) and which is not leaving (status 2); id 0 (if
-    ``has_leader`` and some such robot is active, status 0) = the mean of the active robots'
-    leader copies, each carried to t_k along its velocity. Status written: 1 frozen, else 0
-    (joining counts as active). Also returns [(t_k, spread)]: the largest distance of a copy
-    from that mean."""
-    n = int(math.floor(t_end / sample + 1e-9))
-    times = np.round(np.arange(n + 1) * sample, 12)
-    tq = times + 1e-9
-    rids = sorted(rid for rid, rows in records.items() if len(rows))
-    m = len(rids)
-    cols = m + 1  # column 0: the leader
-    present = np.zeros((n + 1, cols), dtype=bool)
-    pos = np.zeros((n + 1, cols, 2))
-    vel = np.zeros((n + 1, cols, 2))
-    status = np.zeros((n + 1, cols), dtype=np.int8)
-    lsum = np.zeros((n + 1, 4))  # the leads' sums, added in id order (as np.mean adds rows)
-    lcount = np.zeros(n + 1, dtype=np.int64)
-    events: dict = {}
-    for t, rid, alive in presence_log:
-        events.setdefault(rid, []).append((t, alive))
-
-    def latest(rid):
-        """Per sample: used (bool), status, the row used; and the active robots' lead."""
-        a = np.asarray(records[rid], dtype=np.float64)
-        a = a[np.argsort(a[:, 0], kind="stable")]
-        k = np.searchsorted(a[:, 0], tq, side="right") - 1
-        ok = k >= 0
-        r = a[np.where(ok, k, 0)]
-        ok &= ~(times - r[:, 0] > silent_timeout)
-        ev = events.get(rid)
-        if ev:  # the state of the last change before the first one after t (netsim's rule)
-            te = np.maximum.accumulate(np.array([e[0] for e in ev], dtype=np.float64))
-            up = np.array([bool(e[1]) for e in ev])
-            first_after = np.searchsorted(te, times, side="right")
-            ok &= np.where(first_after == 0, True, up[np.maximum(first_after - 1, 0)])
-        st = r[:, 5].astype(np.int64)
-        ok &= st != 2
-        act = ok & (st == 0)
-        lead = np.zeros((n + 1, 4))  # computed where used only (elsewhere it may be anything)
-        ra = r[act]
-        dt = times[act] - ra[:, 0]
-        lead[act] = np.column_stack([ra[:, 6] + ra[:, 8] * dt, ra[:, 7] + ra[:, 9] * dt,
-                                     ra[:, 8], ra[:, 9]])
-        return ok, act, r, lead
-
-    for j, rid in enumerate(rids, start=1):
-        ok, act, r, lead = latest(rid)
-        present[:, j] = ok
-        pos[:, j] = r[:, 1:3]
-        vel[:, j] = r[:, 3:5]
-        status[:, j] = r[:, 5].astype(np.int64) == 1
-        first = act & (lcount == 0)
-        more = act & (lcount > 0)
-        lsum[first] = lead[first]
-        lsum[more] += lead[more]
-        lcount += act
-    spread = []
-    if has_leader:
-        have = lcount > 0
-        c = np.zeros((n + 1, 4))
-        c[have] = lsum[have] / lcount[have, None]
-        far = np.full(n + 1, -np.inf)
-        for rid in rids:  # again, rather than hold every robot's leads at once
-            _ok, act, _r, lead = latest(rid)
-            dx, dy = lead[act, 0] - c[act, 0], lead[act, 1] - c[act, 1]
-            far[act] = np.maximum(far[act], np.sqrt(dx * dx + dy * dy))
-        present[:, 0] = have
-        pos[:, 0] = c[:, :2]
-        vel[:, 0] = c[:, 2:4]
-        spread = [(float(t), float(f)) for t, f in zip(times[have], far[have])]
-    ids = np.broadcast_to(np.array([0] + rids, dtype=np.int64), present.shape)
-    tt = np.broadcast_to(times[:, None], present.shape)
-    traj = Trajectory(t=tt[present], ids=ids[present], pos=pos[present], vel=vel[present],
-                      status=status[present])
-    return traj, spread
-
-
-# --------------------------------------------------------------------------------------------
-# Fixed-size statistics
 # --------------------------------------------------------------------------------------------
 
 

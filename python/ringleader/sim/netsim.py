@@ -19,108 +19,22 @@ token is gone at once (its peers forget it at the same tick); a stopped one is o
 silent timeout; a partition hides messages, not tokens, in this model.
 
 The trajectory is built, as the orchestrator builds it, from every message said
-(``metrics.trajectory_from_messages``).
+(``report.trajectory.trajectory_from_messages``).
 """
 
 from __future__ import annotations
 
-import math
 import time as _time
 from typing import Optional
 
-import numpy as np
-
 from ..events import EventHandler, Timeline, dispatch
-from ..report.metrics import trajectory_from_messages
-from ..results import SimResult, Trajectory
+from ..report.trajectory import sampled_stats, trajectory_from_messages
+from ..results import SimResult
 from .runtime import NetworkModel, RobotRuntime, network_of
 from ..scenario import Scenario
 from ..transport import codec
 
-__all__ = ["simulate_network", "build_trajectory", "sampled_stats"]
-
-
-def build_trajectory(scn: Scenario, net, records: dict, presence_log: list):
-    """The reference of ``metrics.trajectory_from_messages`` (which simulate and swarm use: the
-    same numbers in arrays; tests hold them equal), written as a loop. Rows from the messages
-    seen: at each sample time (every max(run.sample, control_period)),
-    every robot whose token was up and whose latest message is at most one silent_timeout old and
-    not 'leaving'; id 0 = the mean of the active robots' leader copies (each carried along its
-    velocity from its message's stamp to the sample time). records[id] = rows
-    (t_true, x, y, vx, vy, status, lx, ly, lvx, lvy, incarnation, seq, wall). Also returns the
-    leader copies' spread (greatest distance of a copy from their mean) per sample."""
-    ts = max(scn.run.sample, net.control_period)
-    n = int(math.floor(scn.run.t_end / ts + 1e-9))
-    times = np.round(np.arange(n + 1) * ts, 12)
-    alive_at: dict[int, list] = {}
-    for t, rid, alive in presence_log:
-        alive_at.setdefault(rid, []).append((t, alive))
-    per: dict[int, np.ndarray] = {}
-    for rid, rows in records.items():
-        if rows:
-            a = np.array(rows, dtype=np.float64)
-            per[rid] = a[np.argsort(a[:, 0], kind="stable")]
-    out_t, out_id, out_p, out_v, out_s = [], [], [], [], []
-    spread = []
-    has_leader = scn.leader is not None
-    for t in times:
-        rows, leads = [], []
-        for rid in sorted(per):
-            a = per[rid]
-            k = int(np.searchsorted(a[:, 0], t + 1e-9, side="right")) - 1
-            if k < 0 or t - a[k, 0] > net.silent_timeout or not _alive(alive_at, rid, t):
-                continue
-            r = a[k]
-            if int(r[5]) == 2:  # leaving
-                continue
-            rows.append((rid, r))
-            if int(r[5]) == 0:  # its leader copy, carried to t along its velocity
-                dt = t - r[0]
-                leads.append((r[6] + r[8] * dt, r[7] + r[9] * dt, r[8], r[9]))
-        if has_leader and leads:
-            L = np.array(leads)
-            c = L.mean(axis=0)
-            spread.append((float(t), float(np.max(np.linalg.norm(L[:, :2] - c[:2], axis=1)))))
-            out_t.append(t); out_id.append(0); out_p.append(c[:2]); out_v.append(c[2:4]); out_s.append(0)
-        for rid, r in rows:
-            out_t.append(t); out_id.append(rid); out_p.append(r[1:3]); out_v.append(r[3:5])
-            out_s.append(1 if int(r[5]) == 1 else 0)  # joining counts as active
-    traj = Trajectory(t=np.array(out_t, dtype=np.float64), ids=np.array(out_id, dtype=np.int64),
-                      pos=np.array(out_p, dtype=np.float64).reshape(-1, 2),
-                      vel=np.array(out_v, dtype=np.float64).reshape(-1, 2),
-                      status=np.array(out_s, dtype=np.int8))
-    return traj, spread
-
-
-def _alive(iv: dict, rid: int, t: float) -> bool:
-    ev = iv.get(rid)
-    if not ev or ev[0][0] > t:
-        return True  # no token change known before t: trust the messages
-    state = True
-    for te, alive in ev:
-        if te > t:
-            break
-        state = alive
-    return state
-
-
-def sampled_stats(traj: Trajectory, scn: Scenario) -> dict:
-    """min_pair_distance and min_clearance over the samples (the runtimes are measured at
-    sample resolution, not at every physics step)."""
-    best = math.inf
-    for _t, ids, pos, _v, _s in traj.samples():
-        p = pos[ids > 0]
-        if len(p) >= 2:
-            d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
-            d[np.diag_indices(len(p))] = math.inf
-            best = min(best, float(d.min()))
-    clear = []
-    p = traj.pos[traj.ids > 0]
-    for o in scn.obstacles:
-        d = np.maximum(np.abs(p - np.array(o.center)) - np.array(o.half_size), 0.0)
-        clear.append(float(np.min(np.hypot(d[:, 0], d[:, 1]))) if len(p) else math.inf)
-    return {"min_pair_distance": best, "min_clearance": clear, "inside_ellipse_steps": 0,
-            "nonfinite_steps": 0}
+__all__ = ["simulate_network"]
 
 
 def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None):

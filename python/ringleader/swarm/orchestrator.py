@@ -145,7 +145,7 @@ def plausibility_bounds(scn) -> Bounds:
 
 
 class _Rows(np.ndarray):
-    """Rows as an array whose truth is 'has rows' (netsim.build_trajectory tests ``if rows``)."""
+    """Rows as an array whose truth is 'has rows' (report.trajectory.build_trajectory tests ``if rows``)."""
 
     def __bool__(self) -> bool:
         return self.shape[0] > 0
@@ -161,7 +161,7 @@ class ObserverLog:
 
     trajectory.csv samples every ``ts`` = max(run.sample, control_period) and, at sample time
     t_k (``np.round(k * ts, 12)``), uses each robot's latest message stamped at or before
-    t_k + 1e-9 (netsim.build_trajectory). Of the messages stamped in (t_(k-1) + 1e-9, t_k + 1e-9]
+    t_k + 1e-9 (report.trajectory.build_trajectory). Of the messages stamped in (t_(k-1) + 1e-9, t_k + 1e-9]
     (bucket k), only the latest can ever be that one: the log keeps, per robot, the best message
     of its current bucket in memory and writes each finished bucket's to an unlinked temporary
     file (``folder``), read back by :meth:`records` at the end. The same trajectory results as
@@ -789,9 +789,9 @@ class Orchestrator(EventHandler):
 
 def build_trajectory(orc: Orchestrator):
     """Trajectory rows (and the leader copies' spread) from what the observer kept: the rule of
-    netsim.build_trajectory, shared with simulate's network mode, computed in arrays
-    (metrics.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
-    from ..report.metrics import trajectory_from_messages
+    report.trajectory.build_trajectory, shared with simulate's network mode, computed in arrays
+    (report.trajectory.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
+    from ..report.trajectory import trajectory_from_messages
 
     scn, net = orc.scn, orc.net
     return trajectory_from_messages(orc.log.records(), orc.presence_log,
@@ -1089,7 +1089,7 @@ class _SwarmResult:
     """What output.write_results needs, from a swarm run."""
 
     def __init__(self, scn, traj, orc: Orchestrator) -> None:
-        from ..sim.netsim import sampled_stats
+        from ..report.trajectory import sampled_stats
 
         self.scenario = scn
         self.traj = traj
