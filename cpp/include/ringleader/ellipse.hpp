@@ -1,8 +1,10 @@
 // ringleader: the minimum-area ellipse of a rectangle, Lemma 2 and eq. (11)-(15) of
-// Rezaee & Abdollahi (2014).
+// Rezaee & Abdollahi (2014), and the same obstacle for any ellipse given by its centre, axes and
+// turn (the minimum-area ellipse of a convex polygon, polygon.hpp).
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include "ringleader/types.hpp"
 
@@ -23,6 +25,14 @@ namespace ringleader {
 ///   exception to throw in the core, so the caller asks valid() (or uses set(), which returns
 ///   the answer). The geometry is then a real, consistent obstacle, never NaN.
 /// - `set(c, h)` with an invalid rectangle returns false and changes nothing, valid() included.
+///
+/// A general ellipse (`from_ellipse`, `set_ellipse`: the minimum-area ellipse of a convex polygon,
+/// polygon.hpp) is the same obstacle in the frame of its axes, turned by `angle` about its centre:
+/// with d' = R(angle)^T (p - c), the level is A^2 d'_x^2 + B^2 d'_y^2 and the field (16) is
+/// R(angle) ((B/A) d'_y, -(A/B) d'_x). Its half() are the half sizes of the rectangle, in that
+/// frame, whose Lemma 2 ellipse it is (1 / sqrt(2 A^2), 1 / sqrt(2 B^2)), and clearance() is the
+/// distance to the ellipse (a lower bound on the distance to anything inside it). An axis-aligned
+/// one (angle 0) takes the rectangle's unrotated code path.
 template <class S>
 class Obstacle {
  public:
@@ -56,6 +66,46 @@ class Obstacle {
     b2_ = b2;
     ab_ = ab;
     ba_ = ba;
+    cos_ = S(1);
+    sin_ = S(0);
+    rotated_ = false;
+    rectangle_ = true;
+    valid_ = true;
+    return true;
+  }
+
+  /// The ellipse A^2 d'_x^2 + B^2 d'_y^2 = 1 with d' = R(angle)^T (p - c) (see the class
+  /// comment). Invalid input (non-finite, A^2 or B^2 not > 0): the default obstacle, valid() false.
+  static Obstacle from_ellipse(const Vec2<S>& c, S a2, S b2, S angle) {
+    Obstacle o;
+    o.valid_ = o.set_ellipse(c, a2, b2, angle);
+    return o;
+  }
+
+  /// Rebuild as that ellipse. Returns false, and leaves *this unchanged, if it is not valid.
+  bool set_ellipse(const Vec2<S>& c, S a2, S b2, S angle) {
+    using std::cos;
+    using std::isfinite;
+    using std::sin;
+    using std::sqrt;
+    if (!isfinite(c.x()) || !isfinite(c.y()) || !(a2 > S(0)) || !(b2 > S(0)) || !isfinite(a2) ||
+        !isfinite(b2) || !isfinite(angle))
+      return false;
+    const S ab = sqrt(a2 / b2), ba = sqrt(b2 / a2);
+    const Vec2<S> h(S(1) / sqrt(S(2) * a2), S(1) / sqrt(S(2) * b2));
+    if (!(ab > S(0)) || !(ba > S(0)) || !isfinite(ab) || !isfinite(ba) || !(h.x() > S(0)) ||
+        !(h.y() > S(0)) || !isfinite(h.x()) || !isfinite(h.y()))
+      return false;
+    center_ = c;
+    half_ = h;
+    a2_ = a2;
+    b2_ = b2;
+    ab_ = ab;
+    ba_ = ba;
+    rotated_ = angle != S(0);
+    cos_ = rotated_ ? cos(angle) : S(1);
+    sin_ = rotated_ ? sin(angle) : S(0);
+    rectangle_ = false;
     valid_ = true;
     return true;
   }
@@ -70,9 +120,25 @@ class Obstacle {
   S b_over_a() const { return ba_; }                 ///< B/A, the field's axis ratio in (16)-(19)
   S a_over_b() const { return ab_; }                 ///< A/B, the field's axis ratio in (16)-(19)
 
+  bool rectangle() const { return rectangle_; }  ///< built from a rectangle (Lemma 2)
+  bool rotated() const { return rotated_; }      ///< axes turned (only a general ellipse)
+  S cos_angle() const { return cos_; }           ///< cos of the axes' turn (1: none)
+  S sin_angle() const { return sin_; }           ///< sin of the axes' turn (0: none)
+
+  /// d (relative to the centre) in the frame of the axes: R^T d (d itself when not rotated).
+  Vec2<S> to_frame(const Vec2<S>& d) const {
+    if (!rotated_) return d;
+    return Vec2<S>(cos_ * d.x() + sin_ * d.y(), -sin_ * d.x() + cos_ * d.y());
+  }
+  /// A vector of the axes' frame in the world: R d.
+  Vec2<S> from_frame(const Vec2<S>& d) const {
+    if (!rotated_) return d;
+    return Vec2<S>(cos_ * d.x() - sin_ * d.y(), sin_ * d.x() + cos_ * d.y());
+  }
+
   /// Level of the ellipse family through p: A^2 dx^2 + B^2 dy^2 (1 on the minimum ellipse).
   S level(const Vec2<S>& p) const {
-    const Vec2<S> d = p - center_;
+    const Vec2<S> d = to_frame(p - center_);
     return a2_ * d.x() * d.x() + b2_ * d.y() * d.y();
   }
 
@@ -83,10 +149,12 @@ class Obstacle {
     return l > S(0) ? sqrt(l) : S(0);
   }
 
-  /// Euclidean distance from p to the rectangle (0 inside or on it).
+  /// Euclidean distance from p to the rectangle (0 inside or on it); for a general ellipse, to
+  /// the ellipse.
   S clearance(const Vec2<S>& p) const {
     using std::abs;
     using std::sqrt;
+    if (!rectangle_) return ellipse_distance(p);
     const S dx = abs(p.x() - center_.x()) - half_.x();
     const S dy = abs(p.y() - center_.y()) - half_.y();
     const S ox = dx > S(0) ? dx : S(0);
@@ -95,10 +163,58 @@ class Obstacle {
   }
 
  private:
+  /// Distance from p to the ellipse (0 on or inside): Eberly's bisection ("Distance from a point
+  /// to an ellipse", 2013) in the axes' frame, a fixed bound of 200 halvings.
+  S ellipse_distance(const Vec2<S>& p) const {
+    using std::abs;
+    using std::sqrt;
+    if (!(level(p) > S(1))) return S(0);
+    const Vec2<S> d = to_frame(p - center_);
+    S e0 = S(1) / sqrt(a2_), e1 = S(1) / sqrt(b2_);
+    S y0 = abs(d.x()), y1 = abs(d.y());
+    if (e0 < e1) {
+      const S te = e0, ty = y0;
+      e0 = e1;
+      y0 = y1;
+      e1 = te;
+      y1 = ty;
+    }
+    if (y1 > S(0)) {
+      if (y0 > S(0)) {
+        const S z0 = y0 / e0, z1 = y1 / e1;
+        const S r0 = (e0 / e1) * (e0 / e1);
+        const S n0 = r0 * z0;
+        S s0 = z1 - S(1), s1 = sqrt(n0 * n0 + z1 * z1) - S(1), sm = S(0);
+        for (int i = 0; i < 200; ++i) {
+          sm = (s0 + s1) / S(2);
+          if (sm == s0 || sm == s1) break;
+          const S q0 = n0 / (sm + r0), q1 = z1 / (sm + S(1));
+          const S g = q0 * q0 + q1 * q1 - S(1);
+          if (g > S(0)) s0 = sm;
+          else if (g < S(0)) s1 = sm;
+          else break;
+        }
+        const S x0 = r0 * y0 / (sm + r0), x1 = y1 / (sm + S(1));
+        return sqrt((x0 - y0) * (x0 - y0) + (x1 - y1) * (x1 - y1));
+      }
+      return abs(y1 - e1);
+    }
+    const S numer = e0 * y0, denom = e0 * e0 - e1 * e1;
+    if (numer < denom) {
+      const S xd = numer / denom;
+      const S x0 = e0 * xd, x1 = e1 * sqrt(S(1) - xd * xd);
+      return sqrt((x0 - y0) * (x0 - y0) + x1 * x1);
+    }
+    return abs(y0 - e0);
+  }
+
   Vec2<S> center_{Vec2<S>::Zero()};
   Vec2<S> half_{Vec2<S>::Ones()};
   S a2_{S(0.5)}, b2_{S(0.5)};  // 1 / (2 * 1^2): consistent with half_
   S ab_{S(1)}, ba_{S(1)};
+  S cos_{S(1)}, sin_{S(0)};
+  bool rotated_{false};
+  bool rectangle_{true};
   bool valid_{true};
 };
 

@@ -41,13 +41,14 @@ inline Rotation choose_rotation(const Vec2<S>& p, const Vec2<S>& heading, const 
 /// The rotational field (17)-(19) at p, normalised as in (20).
 ///   clockwise:        ( (B/A)(y - yo), -(A/B)(x - xo) )   (Lemma 3, eq. 16)
 ///   counterclockwise: its negation.
-/// It is tangent to the ellipse A^2 dx^2 + B^2 dy^2 = const through p (Lemma 3). At the centre
+/// It is tangent to the ellipse A^2 dx^2 + B^2 dy^2 = const through p (Lemma 3). For an ellipse
+/// with turned axes (ellipse.hpp) the same in the axes' frame, turned back. At the centre
 /// (inside every ellipse) it is undefined; zero is returned.
 template <class S>
 inline Vec2<S> rotational_direction(const Obstacle<S>& o, const Vec2<S>& p, Rotation rot) {
   using std::sqrt;
-  const Vec2<S> d = p - o.center();
-  Vec2<S> f(o.b_over_a() * d.y(), -o.a_over_b() * d.x());
+  const Vec2<S> d = o.to_frame(p - o.center());  // (d itself unless the axes are turned)
+  Vec2<S> f = o.from_frame(Vec2<S>(o.b_over_a() * d.y(), -o.a_over_b() * d.x()));
   if (rot == Rotation::kCounterClockwise) f = -f;
   const S n2 = f.squaredNorm();
   if (!(n2 > S(0))) return Vec2<S>::Zero();
