@@ -42,6 +42,9 @@ enum StatusFlag : std::uint32_t {
   kPeerRejected = 1u << 9,         ///< a message since the last tick was rejected (see Verdict)
   kLeaderOutlier = 1u << 10,       ///< a peer's leader copy was too far from ours to average in
   kAwaitingLeader = 1u << 11,      ///< joining: no leader copy heard yet, the robot holds still
+  // Safety filter (safety.hpp), per step:
+  kSafetyActive = 1u << 12,        ///< the filter changed the command (a barrier was binding)
+  kSafetyInfeasible = 1u << 13,    ///< no command satisfied every barrier: the robot braked
 };
 
 using Status = std::uint32_t;
