@@ -70,6 +70,9 @@ struct NodeParams {
   PlausibilityBounds bounds{};
   std::array<std::uint16_t, static_cast<std::size_t>(kMaxOutside)> outside{};
   int n_outside = 0;
+  /// The body (point mass or unicycle) and the safety filter; the defaults (point, off) are the
+  /// paper's robot (onboard.hpp). A unicycle's state message carries its look-ahead point.
+  RobotParams<S> robot{};
 };
 
 /// The one validation of a node's parameters (the controller's, the body model's and the
@@ -78,6 +81,7 @@ template <class S>
 inline Status validate(const NodeParams<S>& p) {
   const PlausibilityBounds& b = p.bounds;
   const bool ok = invalid_parameter(p.controller) == nullptr &&
+      invalid_parameter(p.robot) == nullptr &&
       invalid_parameter(p.model) == nullptr && invalid_parameter(p.leader) == nullptr &&
       p.id >= 1 && p.id <= 65535 && p.max_id >= 1 && p.max_id <= 65535 && p.id <= p.max_id &&
       std::isfinite(static_cast<double>(p.dt)) && p.dt > S(0) && std::isfinite(p.period) &&
@@ -124,6 +128,7 @@ class Node {
     if (validate(p) != kOk) return kInvalidArgument;
     if (loop_.configure(p.controller, p.model, p.leader, p.has_leader, p.dt) != kOk)
       return kInvalidArgument;  // (Onboard::configure changes nothing then)
+    loop_.configure_robot(p.robot);  // (validated above)
     p_ = p;
     loop_.set_id(p.id);
     n_sub_ = static_cast<int>(std::llround(p.period / static_cast<double>(p.dt)));
@@ -150,6 +155,14 @@ class Node {
     joining_ = joining;
     reset();
   }
+  /// The same for a unicycle: at rest with its axle centre at `axle`, heading `theta` (rad)
+  /// (a point-mass node starts at `axle` at rest and ignores theta).
+  void start(const Vec2<S>& axle, S theta, const BodyState<S>& leader, bool joining) {
+    BodyState<S> self;
+    self.p = axle;
+    start_heading_ = theta;
+    start(self, leader, joining);
+  }
 
   /// Back to the last start(): peers, leader history, latches, statistics and sequence numbers
   /// forgotten (as at power-on; ruckig's reset()).
@@ -159,7 +172,8 @@ class Node {
     hist_.reset(history_depth());
     loop_.reset();
     loop_.set_frozen(false);
-    loop_.set_state(start_self_);
+    if (loop_.unicycle()) loop_.set_pose(start_self_.p, start_heading_);
+    else loop_.set_state(start_self_);
     loop_.set_leader(start_leader_);
     awaiting_ = joining_ && p_.has_leader && !p_.leader.fixed;
     join_deadline_ = -1.0;
@@ -206,22 +220,20 @@ class Node {
   /// Say 'leaving' from the next message on (peers forget us when they receive it).
   void leave() { status_ = wire::kLeaving; }
   /// After a hang (SIGSTOP): the robot did not move meanwhile.
-  void stand_still() {
-    BodyState<S> s = loop_.state();
-    s.v.setZero();
-    loop_.set_state(s);
-  }
+  void stand_still() { loop_.stand_still(); }
   /// A robot whose first tick comes at t > 0 (it heard the start late) brings its leader copy
   /// from the common start to t without moving itself (no team knowledge: no feedback).
   void catch_up_leader(double t) {
     if (!p_.has_leader || !(t > 0.0) || awaiting_ || !std::isfinite(t)) return;
     const BodyState<S> s = loop_.state();
+    const UnicycleState<S> u = loop_.unicycle_state();
     const bool was = loop_.frozen();
     loop_.set_frozen(true);
     const double steps = std::nearbyint(t / static_cast<double>(p_.dt));
     loop_.advance(static_cast<int>(steps < 1e8 ? steps : 1e8), S(0));
     loop_.set_frozen(was);
-    loop_.set_state(s);
+    if (loop_.unicycle()) loop_.set_unicycle(u);
+    else loop_.set_state(s);
   }
 
   // --- the tick -----------------------------------------------------------------------------
@@ -256,11 +268,18 @@ class Node {
       r_[u] = static_cast<S>(m.r_min);
       active_[u] = m.status == wire::kActive && !outside(m.id);
       ids_[u] = m.id;
-      record_age(now - m.t);
+      // The safety filter's view: carried to now along its velocity; it takes half of each
+      // pair barrier if it runs the same filter (active), else (frozen, joining) all of it.
+      const double age = now - m.t;
+      motion_[u].v = Vec2<S>(static_cast<S>(m.vx), static_cast<S>(m.vy));
+      motion_[u].p = Vec2<S>(static_cast<S>(m.x + m.vx * age), static_cast<S>(m.y + m.vy * age));
+      motion_[u].share = m.status == wire::kActive ? S(0.5) : S(1);
+      record_age(age);
       ++n;
     });
     // (with the ids, coincident robots are pushed apart by id as in the stepper: charges.hpp)
-    st |= loop_.set_neighbours(nb_.data(), r_.data(), active_.data(), n, ids_.data());
+    st |= loop_.set_neighbours(nb_.data(), r_.data(), active_.data(), n, ids_.data(),
+                               motion_.data());
     const BodyState<S>& self = loop_.state();
     const BodyState<S>& lead = loop_.leader();
     const double l4[4] = {double(lead.p.x()), double(lead.p.y()), double(lead.v.x()),
@@ -470,6 +489,7 @@ class Node {
   Table table_{};
   LeaderHistory<HistoryCap> hist_{};
   BodyState<S> start_self_{}, start_leader_{};
+  S start_heading_{0};
   bool joining_ = false;
   bool awaiting_ = false;
   bool rejected_ = false;
@@ -482,6 +502,7 @@ class Node {
   std::array<S, static_cast<std::size_t>(MaxPeers)> r_{};
   std::array<bool, static_cast<std::size_t>(MaxPeers)> active_{};
   std::array<std::uint16_t, static_cast<std::size_t>(MaxPeers)> ids_{};
+  std::array<SafetyPeer<S>, static_cast<std::size_t>(MaxPeers)> motion_{};
   std::array<std::array<double, static_cast<std::size_t>(MaxPeers) + 1>, 4> diff_{};
 };
 

@@ -4,6 +4,12 @@
 // feedback of section IV-B. What it knows of the others (positions, charges, their r_k and their
 // leader copies) is held constant between ticks (sample and hold): it is whatever last reached it.
 //
+// The body (RobotParams, off by default: the paper's point mass, unfiltered): the paper's
+// point mass of eq. (1) or a unicycle through its look-ahead point (unicycle.hpp), and the safety
+// filter (safety.hpp) on the command, with the peers' states carried forward along their
+// velocities between ticks (the filter only; the law uses them held). With the defaults the
+// sub-step is the unchanged ZOH of eq. (1) under the controller's force, bit for bit.
+//
 // No heap, no exceptions: capacities are template parameters.
 #pragma once
 
@@ -15,8 +21,35 @@
 #include "ringleader/charges.hpp"
 #include "ringleader/controller.hpp"
 #include "ringleader/leader.hpp"
+#include "ringleader/qp2.hpp"
+#include "ringleader/safety.hpp"
+#include "ringleader/unicycle.hpp"
 
 namespace ringleader {
+
+/// A robot's body and its safety filter (docs/design.md, "Unicycle robots and the safety
+/// filter"). Defaults: the paper's point mass, no filter.
+template <class S>
+struct RobotParams {
+  RobotModel model{RobotModel::kPoint};
+  UnicycleParams<S> unicycle{};  ///< used when model == kUnicycle
+  SafetyParams<S> safety{};      ///< off unless min_separation or obstacle_margin > 0
+};
+
+/// The one validation of RobotParams: nullptr when valid, else the first bad field's name
+/// ("model", "unicycle.lookahead", ..., "safety.min_separation", ...).
+template <class S>
+inline const char* invalid_parameter(const RobotParams<S>& r, const char** rule = nullptr) {
+  detail::Check c;
+  c(r.model == RobotModel::kPoint || r.model == RobotModel::kUnicycle, "model",
+    "must be point or unicycle");
+  detail::check_fields(c, r.unicycle, {"unicycle.lookahead", "unicycle.max_speed",
+                                       "unicycle.max_turn_rate", "unicycle.wheel_base",
+                                       "unicycle.max_wheel_speed"});
+  detail::check_fields(c, r.safety, {"safety.min_separation", "safety.obstacle_margin",
+                                     "safety.gain"});
+  return c.result(rule);
+}
 
 template <class S, int MaxNeighbours = RINGLEADER_DEFAULT_MAX_NEIGHBOURS,
           int MaxObstacles = RINGLEADER_DEFAULT_MAX_OBSTACLES>
@@ -46,13 +79,53 @@ class Onboard {
     return kOk;
   }
 
-  void set_state(const BodyState<S>& s) { self_ = s; }
+  /// The body and the safety filter (kInvalidArgument: nothing changed). A unicycle starts at
+  /// rest at the pose given by set_pose() (until then at the origin, heading 0).
+  Status configure_robot(const RobotParams<S>& rp) {
+    if (invalid_parameter(rp) != nullptr) return kInvalidArgument;
+    rp_ = rp;
+    if (rp_.model == RobotModel::kUnicycle) self_ = lookahead_body(uni_, rp_.unicycle.lookahead);
+    return kOk;
+  }
+  const RobotParams<S>& robot() const { return rp_; }
+  bool unicycle() const { return rp_.model == RobotModel::kUnicycle; }
+
+  /// The controlled point's state (the point mass; a unicycle's look-ahead point, U2-U3). For a
+  /// unicycle set_state() is refused (use set_pose()/set_unicycle()).
+  void set_state(const BodyState<S>& s) {
+    if (!unicycle()) self_ = s;
+  }
   const BodyState<S>& state() const { return self_; }
+  /// A unicycle at rest with its axle centre at (x, y) and heading theta (rad).
+  void set_pose(const Vec2<S>& axle, S theta) {
+    UnicycleState<S> u;
+    u.x = axle.x();
+    u.y = axle.y();
+    u.theta = wrap_angle(theta);
+    set_unicycle(u);
+  }
+  void set_unicycle(const UnicycleState<S>& u) {
+    uni_ = u;
+    if (unicycle()) self_ = lookahead_body(uni_, rp_.unicycle.lookahead);
+  }
+  /// The unicycle's axle centre, heading and held command (meaningful for a unicycle only).
+  const UnicycleState<S>& unicycle_state() const { return uni_; }
+  /// The command applied at the last sub-step: the force (point mass, after the filter).
+  const Vec2<S>& applied_force() const { return applied_; }
+  /// Stop where it is (velocity 0; a unicycle: v = omega = 0).
+  void stand_still() {
+    if (unicycle()) {
+      uni_.v = uni_.omega = S(0);
+      self_ = lookahead_body(uni_, rp_.unicycle.lookahead);
+    } else {
+      self_.v.setZero();
+    }
+  }
   void set_leader(const BodyState<S>& s) { leader_ = s; }
   const BodyState<S>& leader() const { return leader_; }
   void set_frozen(bool f) {
     frozen_ = f;
-    if (f) self_.v.setZero();
+    if (f) stand_still();
   }
   bool frozen() const { return frozen_; }
   const Ctl& controller() const { return ctl_; }
@@ -79,8 +152,11 @@ class Onboard {
   /// charges.hpp, as in the stepper). Kept as structure of arrays for charge_push_sum().
   /// Entries with NaN/Inf are dropped (kNonFiniteInput); more than MaxNeighbours:
   /// kCapacityExceeded.
+  /// `motion` (may be null: at rest, share 1/2) is what the safety filter needs of each: its
+  /// velocity, its position carried to the time of the next advance(), and its share.
   Status set_neighbours(const Neighbour<S>* nb, const S* r_min, const bool* active, int n,
-                        const std::uint16_t* ids = nullptr) {
+                        const std::uint16_t* ids = nullptr,
+                        const SafetyPeer<S>* motion = nullptr) {
     Status st = kOk;
     int k = 0;
     for (int i = 0; i < n; ++i) {
@@ -99,6 +175,12 @@ class Onboard {
       nid_[u] = ids ? ids[i] : std::uint16_t{0};
       r_[u] = (r_min && !std::isnan(r_min[i])) ? r_min[i] : std::numeric_limits<S>::infinity();
       active_[u] = active ? active[i] : true;
+      if (motion != nullptr && detail::finite2(motion[i].p) && detail::finite2(motion[i].v) &&
+          std::isfinite(motion[i].share)) {
+        motion_[u] = motion[i];
+      } else {
+        motion_[u] = SafetyPeer<S>{nb[i].p, Vec2<S>::Zero(), S(0.5)};
+      }
       ++k;
     }
     n_nb_ = k;
@@ -144,7 +226,13 @@ class Onboard {
         }
         zoh_.apply(leader_, leader_force(lp_, cp.avoidance, leader_, t, team, all));
       }
-      if (!frozen_) zoh_.apply(self_, ctl_.force());
+      if (!frozen_) {
+        if (!unicycle() && !rp_.safety.enabled()) {
+          zoh_.apply(self_, ctl_.force());  // the paper's robot: eq. (1), ZOH
+        } else {
+          all |= move(static_cast<S>(s) * dt_);
+        }
+      }
     }
     if (!all_finite(self_.p) || !all_finite(self_.v)) {  // cannot happen with finite forces
       self_.v.setZero();
@@ -165,7 +253,40 @@ class Onboard {
 
   S dt() const { return dt_; }
 
+  /// Rows of the safety filter's program: every neighbour, every obstacle, 8 limits.
+  static constexpr int kSafetyRows = MaxNeighbours + MaxObstacles + 8;
+
  private:
+  /// One sub-step of a unicycle, or of a filtered point mass; `ahead`: mission s since the
+  /// neighbours' states were set (they are carried forward by it in the filter).
+  Status move(S ahead) {
+    Status st = kOk;
+    Qp2<S, kSafetyRows> qp;  // on the stack: ~(kSafetyRows x 3) numbers
+    const Vec2<S>& f = ctl_.force();
+    if (!unicycle()) {
+      Vec2<S> fa;
+      st |= filter_point(rp_.safety, model_, zoh_, ctl_.params().max_force, self_,
+                         motion_.data(), n_nb_, obs_.data(), n_obs_, f, fa, qp, ahead);
+      applied_ = fa;
+      zoh_.apply(self_, fa);
+      return st;
+    }
+    const UnicycleParams<S>& up = rp_.unicycle;
+    Vec2<S> u = reference_command(uni_, up, zoh_, f, st);
+    if (rp_.safety.enabled()) {
+      Vec2<S> uf;
+      st |= filter_unicycle(rp_.safety, up, uni_.theta, self_.p, motion_.data(), n_nb_,
+                            obs_.data(), n_obs_, u, uf, qp, ahead);
+      u = uf;
+    }
+    applied_ = f;
+    uni_.v = u.x();
+    uni_.omega = u.y();
+    integrate_exact(uni_, dt_);
+    self_ = lookahead_body(uni_, up.lookahead);
+    return st;
+  }
+
   Ctl ctl_{};
   ZohStep<S> zoh_{};
   BodyModel<S> model_{};
@@ -185,6 +306,10 @@ class Onboard {
   bool has_ids_{false};
   std::array<Obstacle<S>, kObstacleSlots> obs_{};
   int n_obs_{0};
+  RobotParams<S> rp_{};
+  UnicycleState<S> uni_{};
+  std::array<SafetyPeer<S>, kNeighbourSlots> motion_{};
+  Vec2<S> applied_{Vec2<S>::Zero()};
 };
 
 }  // namespace ringleader

@@ -105,13 +105,16 @@ inline Vec2<S> inflated_gradient(const Obstacle<S>& o, const Vec2<S>& d, S margi
 }
 
 /// The filter of a point robot (S3)-(S5). rows: the program, owned by the caller (capacity at
-/// least n + n_obs + 8). Writes the command to apply into f_out; returns kOk, kSafetyActive or
-/// kSafetyInfeasible (with kNonFiniteInput if a peer or obstacle entry was not finite: skipped).
+/// least n + n_obs + 8). Each peer is taken at p + ahead v (its position carried forward along
+/// its velocity by `ahead` mission s: the held knowledge between ticks). Writes the command to
+/// apply into f_out; returns kOk, kSafetyActive or kSafetyInfeasible (with kNonFiniteInput if a
+/// peer entry was not finite: skipped; kCapacityExceeded if the rows did not fit).
 template <class S, int MaxRows>
 inline Status filter_point(const SafetyParams<S>& sp, const BodyModel<S>& model,
                            const ZohStep<S>& zoh, S max_force, const BodyState<S>& self,
                            const SafetyPeer<S>* peers, int n, const Obstacle<S>* obs, int n_obs,
-                           const Vec2<S>& f_nom, Vec2<S>& f_out, Qp2<S, MaxRows>& qp) {
+                           const Vec2<S>& f_nom, Vec2<S>& f_out, Qp2<S, MaxRows>& qp,
+                           S ahead = S(0)) {
   Status st = kOk;
   f_out = f_nom;
   if (!sp.enabled()) return st;
@@ -123,7 +126,7 @@ inline Status filter_point(const SafetyParams<S>& sp, const BodyModel<S>& model,
   if (sp.min_separation > S(0)) {
     const S d2 = sp.min_separation * sp.min_separation;
     for (int i = 0; i < n; ++i) {
-      const Vec2<S> dp = self.p - peers[i].p, dv = self.v - peers[i].v;
+      const Vec2<S> dp = self.p - (peers[i].p + ahead * peers[i].v), dv = self.v - peers[i].v;
       if (!detail::finite2(dp) || !detail::finite2(dv) || !std::isfinite(peers[i].share)) {
         st |= kNonFiniteInput;
         continue;
@@ -160,14 +163,14 @@ inline Status filter_point(const SafetyParams<S>& sp, const BodyModel<S>& model,
   return st | kSafetyInfeasible;
 }
 
-/// The filter of a unicycle through its look-ahead point (see the header comment). self: the
-/// look-ahead point's position and velocity; theta: the heading; u_nom = (v, omega) within the
-/// limits. Writes the command to apply into u_out; returns as filter_point().
+/// The filter of a unicycle through its look-ahead point (see the header comment). p: the
+/// look-ahead point; theta: the heading; u_nom = (v, omega) within the limits; peers as in
+/// filter_point(). Writes the command to apply into u_out; returns as filter_point().
 template <class S, int MaxRows>
 inline Status filter_unicycle(const SafetyParams<S>& sp, const UnicycleParams<S>& up, S theta,
                               const Vec2<S>& p, const SafetyPeer<S>* peers, int n,
                               const Obstacle<S>* obs, int n_obs, const Vec2<S>& u_nom,
-                              Vec2<S>& u_out, Qp2<S, MaxRows>& qp) {
+                              Vec2<S>& u_out, Qp2<S, MaxRows>& qp, S ahead = S(0)) {
   Status st = kOk;
   u_out = u_nom;
   if (!sp.enabled()) return st;
@@ -181,7 +184,7 @@ inline Status filter_unicycle(const SafetyParams<S>& sp, const UnicycleParams<S>
   if (sp.min_separation > S(0)) {
     const S d2 = sp.min_separation * sp.min_separation;
     for (int i = 0; i < n; ++i) {
-      const Vec2<S> dp = p - peers[i].p;
+      const Vec2<S> dp = p - (peers[i].p + ahead * peers[i].v);
       if (!detail::finite2(dp) || !std::isfinite(peers[i].share)) {
         st |= kNonFiniteInput;
         continue;

@@ -36,7 +36,7 @@
 /* Storage of one robot, in bytes: an upper bound on sizeof(the C++ object), checked by a
  * static_assert in the library (which also checks it is not loose by more than 256 bytes). */
 #define RL_ROBOT_BYTES \
-  (4 * (8 * (RL_MAX_PROGRAM_CODE) + 4) + 208 + 20 * (RL_MAX_NEIGHBOURS) + 36 * (RL_MAX_OBSTACLES))
+  (4 * (8 * (RL_MAX_PROGRAM_CODE) + 4) + 272 + 40 * (RL_MAX_NEIGHBOURS) + 48 * (RL_MAX_OBSTACLES))
 
 #ifdef __cplusplus
 extern "C" {
@@ -185,11 +185,12 @@ rl_real rl_robot_min_obstacle_radius(const rl_robot* r);
 /* Storage of one node, in bytes: an upper bound on sizeof(the C++ object) (the same on 32- and
  * 64-bit targets: it holds no pointer), checked by a static_assert in the library, which also
  * checks it is not loose by more than 512 bytes. Per neighbour: its peer-table slot (the last
- * message, decoded), the held knowledge and the agreement's workspace; per history tick: a
+ * message, decoded), the held knowledge (the safety filter's view of it included) and the
+ * agreement's workspace; per history tick: a
  * leader copy (4 doubles) and its tick number; per instruction: 8 copies (the parameters' and
  * the loop's force programs, 2 components each). */
 #define RL_NODE_BYTES                                                                   \
-  (2896 + 64 * (RL_MAX_PROGRAM_CODE) + 248 * (RL_MAX_NEIGHBOURS) + 32 * (RL_MAX_OBSTACLES) + \
+  (2976 + 64 * (RL_MAX_PROGRAM_CODE) + 288 * (RL_MAX_NEIGHBOURS) + 48 * (RL_MAX_OBSTACLES) + \
    40 * (RL_NODE_HISTORY))
 
 /* Node status flags of rl_node_tick() (besides the control step's RL_* above). */
