@@ -180,3 +180,7 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
     set_tests_properties(example_cpp_installed PROPERTIES FIXTURES_REQUIRED ringleader_staged)
   endif()
 endif()
+
+# --- benchmarks/bench_safety.cpp: the safety filter's cost (a speed script, not a test) -------
+add_executable(bench_safety ${PROJECT_SOURCE_DIR}/benchmarks/bench_safety.cpp)
+target_link_libraries(bench_safety PRIVATE ringleader::core)

@@ -98,10 +98,11 @@ class Qp2 {
       // The most violated row not active.
       int p = -1;
       S worst = S(0);
+      const S tol0 = S(64) * eps * (S(1) + std::sqrt(x.squaredNorm()));  // tolerance(i, x) - |b_i|
       for (int i = 0; i < m_; ++i) {
         if (i == act[0] || i == act[1]) continue;
         const S s = slack(i, x);
-        if (s < -tolerance(i, x) && s < worst) {
+        if (s < -(tol0 + S(64) * eps * std::abs(b_[static_cast<std::size_t>(i)])) && s < worst) {
           worst = s;
           p = i;
         }
