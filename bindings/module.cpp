@@ -459,6 +459,8 @@ PYBIND11_MODULE(_core, m) {
   flags["peer_rejected"] = static_cast<unsigned>(kPeerRejected);
   flags["leader_outlier"] = static_cast<unsigned>(kLeaderOutlier);
   flags["awaiting_leader"] = static_cast<unsigned>(kAwaitingLeader);
+  flags["safety_active"] = static_cast<unsigned>(kSafetyActive);
+  flags["safety_infeasible"] = static_cast<unsigned>(kSafetyInfeasible);
   m.attr("STATUS_FLAGS") = flags;
   bind_peers(m);
   bind_node(m);
