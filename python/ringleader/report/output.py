@@ -188,10 +188,13 @@ def _csv_chunks(tr) -> Iterator[str]:
         yield "".join(parts)
 
 
-def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = None
-                ) -> dict[str, Any]:
+def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = None, *,
+                extra: dict | None = None, warnings: Sequence[str] = (),
+                verdict_extra: Sequence[str] = ()) -> dict[str, Any]:
     """metrics.json contents: see docs/metrics.md. ``series``: the formation error series of
-    ``res.traj`` if the caller has it (:func:`~ringleader.report.metrics.formation_error_series`).
+    ``res.traj`` if the caller has it (:func:`~ringleader.report.metrics.formation_error_series`);
+    ``extra``: more keys (``swarm``: the network's, ``kept_up``); ``warnings``: more warnings;
+    ``verdict_extra``: more clauses of the verdict (:func:`verdict_line`).
     """
     scn = res.scenario
     has_leader = scn.leader is not None
@@ -222,10 +225,11 @@ def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = N
     m["events"] = res.events
     m["saturated_steps"] = int(res.stats.get("saturated_steps", 0))
     m["coincident_steps"] = int(res.stats.get("coincident_steps", 0))
-    m["warnings"] = []
+    m.update(extra or {})
+    m["warnings"] = list(warnings)
     if scn.formation is not None and m["formed"] is False:
         m["warnings"].append("the formation never formed (docs/metrics.md, \"Did it form?\")")
-    m["verdict"] = verdict_line(m)
+    m["verdict"] = verdict_line(m, verdict_extra)
     return m
 
 
@@ -260,20 +264,26 @@ def verdict_line(m: dict[str, Any], extra: Sequence[str] = ()) -> str:
 
 
 def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = True,
-                  nulled: dict | None = None) -> dict[str, Any]:
+                  nulled: dict | None = None,
+                  series: tuple[np.ndarray, np.ndarray] | None = None,
+                  extra: dict | None = None, warnings: Sequence[str] = (),
+                  verdict_extra: Sequence[str] = ()) -> dict[str, Any]:
     """Write trajectory.csv, plot.png (unless ``plot`` is false) and metrics.json, in that order,
     into out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a
     folder holds the files of one run only); return the metrics. metrics.json comes last: when
     it is there, the run's other files are complete. ``nulled``: if given,
     ``nulled["metrics.json"]`` = how many non-finite values were written as null
     (compute_metrics writes null itself where a value is undefined: 0 is the rule).
+    ``series``, ``extra``, ``warnings``, ``verdict_extra``: as :func:`run_metrics`.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
     clear_outputs(out)
     scn = res.scenario
-    series = formation_error_series(res.traj, scn.leader is not None)
+    if series is None:
+        series = formation_error_series(res.traj, scn.leader is not None)
     write_trajectory_csv(res, out / "trajectory.csv")
-    m, n_null = finite_json(run_metrics(res, series))
+    m, n_null = finite_json(run_metrics(res, series, extra=extra, warnings=warnings,
+                                        verdict_extra=verdict_extra))
     if plot:
         from .plot import plot_run
 

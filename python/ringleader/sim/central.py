@@ -21,9 +21,9 @@ from ..results import SimResult, Trajectory
 from ..events import EventHandler, Timeline, dispatch
 from ..scenario import ACTIONS, Scenario
 
-        if stopped:
-            break
-        dispatch(handler, ev, k * dt)
+#: The core runs at most about this many robot-pair steps per call, so that ``stop`` is asked
+#: at least every few milliseconds of compute (a whole 120 s mission of 4 robots is one call).
+CHUNK_PAIR_STEPS = 4_000_000
 
 __all__ = ["CENTRAL_ACTIONS", "SimResult", "build_world", "simulate"]
 
@@ -178,20 +178,9 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     while (ev := timeline.pop()) is not None:
         k = min(n_total, int(round(ev.t / dt)))
         advance(k)
-<<<<<<< HEAD
         if stopped:
             break
-        if ev.action == "freeze":
-            world.freeze_robot(ev.robot)
-        elif ev.action == "kill":
-            world.remove_robot(ev.robot)
-        elif ev.action == "add":
-            q = formation.charge if formation else 0.0
-            ks = formation.ks if formation else 0.0
-            world.add_robot(ev.robot, ev.position, (0.0, 0.0), q, ks, None)
-=======
         dispatch(handler, ev, k * dt)
->>>>>>> main
         applied.append({"t": k * dt, "action": ev.action, "robot": ev.robot})
     advance(n_total)
     stats = world.stats()

@@ -6,10 +6,13 @@ its own observer subscription (never from the robots' memory).
 
 Writes into DIR (default out/<name>-swarm/): trajectory.csv, metrics.json and plot.png as
 ``simulate`` does, plus network.json and swarm.gif; each agent's log and statistics under
-DIR/agents/. Exits 0 on success, 2 on bad input, 1 if a robot process died without being told
-(or the swarm could not start). On Ctrl-C, SIGTERM or any failure it stops and reaps every process
-it started; every process it starts is also killed by the kernel when the orchestrator dies
-(PR_SET_PDEATHSIG), a SIGKILLed orchestrator included, stopped robots included.
+DIR/agents/ (what an earlier run left in DIR goes first). Exits 0 on success, 2 on bad input, 1
+if a robot process died without being told (or the swarm could not start, or a file could not be
+written), 130 / 143 on SIGINT / SIGTERM. On Ctrl-C, SIGTERM or any failure it stops and reaps
+every process it started; on a signal it then writes what it heard up to then (metrics.json
+``"interrupted": true``, ``time_reached``). Every process it starts is also killed by the kernel
+when the orchestrator dies (PR_SET_PDEATHSIG), a SIGKILLed orchestrator included, stopped robots
+included.
 
 What the observer hears is untrusted (docs/swarm.md, "What the observer keeps"): a state message
 is kept only if it decodes, comes from a robot id and incarnation this orchestrator launched,
@@ -44,7 +47,7 @@ from ..events import EventHandler, Timeline, dispatch
 from ..scenario.errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "Orchestrator", "Bounds", "plausibility_bounds", "ObserverLog",
-           "die_with_parent"]
+           "die_with_parent", "keep_up_verdict"]
 
 EXIT_BAD_INPUT = 2
 SPAWN_BATCH = 6  # robot processes starting at once
@@ -370,6 +373,8 @@ class Orchestrator(EventHandler):
         self.standby: list = []
         self.standby_made = 0
         self.standby_used = 0
+        self.stop_signal: Optional[int] = None  # set by a SIGINT / SIGTERM handler
+        self.time_reached: Optional[float] = None  # mission time when it stopped early
 
     # -- processes -----------------------------------------------------------------------------
     def _spawn(self, rid: int, *, position=None, joining=False) -> _Agent:
@@ -703,6 +708,9 @@ class Orchestrator(EventHandler):
 
     # -- the run ---------------------------------------------------------------------------------
     def run(self) -> int:
+        """Start the robots, run the mission, stop every process. A signal handler setting
+        ``stop_signal`` ends the mission early: ``time_reached`` says where (None: before the
+        start)."""
         from ..transport.zenoh_link import LinkConfig, SwarmLink, free_port
 
         self.out.mkdir(parents=True, exist_ok=True)
@@ -722,6 +730,8 @@ class Orchestrator(EventHandler):
             pending = [r.id for r in self.scn.robots]
             deadline = time.time() + 30.0 + 0.5 * len(want)
             while seen != want:
+                if self.stop_signal is not None:  # SIGINT / SIGTERM before the start
+                    raise _Stop()
                 while pending and len(set(self.agents) - seen) < SPAWN_BATCH:
                     self._spawn(pending.pop(0))
                 for rid, alive in self.link.drain_presence():
@@ -762,6 +772,9 @@ class Orchestrator(EventHandler):
                     print(self._progress_line(), flush=True)
                 if t >= t_end:
                     break
+                if self.stop_signal is not None:  # SIGINT / SIGTERM: stop, keep what was heard
+                    self.time_reached = t
+                    raise _Stop()
                 nxt_t = self.timeline.next_t()
                 nxt = self._wall_of(nxt_t if nxt_t is not None else t_end)
                 time.sleep(max(0.0, min(0.02, nxt - time.time())))
@@ -769,7 +782,7 @@ class Orchestrator(EventHandler):
             deadline = time.time() + 10.0
             while any(a.proc.poll() is None for a in self.agents.values()):
                 self._observe()
-                if time.time() > deadline:
+                if time.time() > deadline or self.stop_signal is not None:
                     break
                 time.sleep(0.02)
             self._observe()
@@ -787,7 +800,7 @@ class Orchestrator(EventHandler):
 
 # -- results ----------------------------------------------------------------------------------
 
-def build_trajectory(orc: Orchestrator):
+def build_trajectory(orc: Orchestrator, t_end: Optional[float] = None):
     """Trajectory rows (and the leader copies' spread) from what the observer kept: the rule of
     report.trajectory.build_trajectory, shared with simulate's network mode, computed in arrays
     (report.trajectory.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
@@ -796,7 +809,8 @@ def build_trajectory(orc: Orchestrator):
     scn, net = orc.scn, orc.net
     return trajectory_from_messages(orc.log.records(), orc.presence_log,
                                     sample=max(scn.run.sample, net.control_period),
-                                    t_end=scn.run.t_end, silent_timeout=net.silent_timeout,
+                                    t_end=scn.run.t_end if t_end is None else t_end,
+                                    silent_timeout=net.silent_timeout,
                                     has_leader=scn.leader is not None)
 
 
@@ -807,23 +821,16 @@ def _pct(xs, q):
     return float(np.percentile(xs, q)) if xs else None
 
 
-REFORM_TOL = 0.12  # formation error of a re-formed moving polygon (docs/reproduction.md)
+#: The machine kept up if at most this share of the robots' ticks ran more than a control period
+#: late (pooled over every robot): otherwise the run is not the mission the scenario describes.
+LATE_TICKS_MAX = 0.01
 
 
-def _reformed(series, since: float, until: float, tol: float):
-    """The first sample time in [since, until) after which the formation error stays <= tol
-    until `until` (the next event), or None. ``series``: (times, errors) of the whole run
-    (metrics.formation_error_series, computed once for all the events)."""
-    t, e = series
-    m = (t >= since) & (t < until)
-    t, e = t[m], e[m]
-    if t.size == 0 or not (e[-1] <= tol):
-        return None
-    bad = np.flatnonzero(~(e <= tol))
-    return float(t[bad[-1] + 1]) if bad.size else float(t[0])
+def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
+    """network.json's contents. ``series``: the formation error series of ``traj``
+    (formation_error_series), if the caller has it."""
+    from ..report.metrics import formation_verdict
 
-
-def network_report(orc: Orchestrator, traj, spread) -> dict:
     stats = []
     for f in sorted((orc.out / "agents").glob("robot*.json")):
         try:
@@ -867,14 +874,21 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
         if series is None:
             from ..report.metrics import formation_error_series
 
-            series = formation_error_series(traj)
-        reform = _reformed(series, e["t"], t_next, REFORM_TOL)
+            series = formation_error_series(traj, orc.scn.leader is not None)
+        v = formation_verdict(*series, since=e["t"], until=t_next)  # docs/metrics.md
         faults.append({**e, "noticed_after_s": {"min": min(notice) if notice else None,
                                                   "max": max(notice) if notice else None,
                                                   "robots": len(notice)},
-                       "reformed_after_s": (reform - e["t"]) if reform is not None else None})
+                       "reformed": v.formed, "reformed_steady_error": v.steady_error,
+                       "reformed_after_s": (v.at - e["t"]) if v.at is not None else None})
     sp = [s for _, s in spread]
+    ticks = sum(int(s.get("ticks") or 0) for s in stats)
+    late = sum(int(s.get("late_ticks") or 0) for s in stats)
     return {
+        "ticks": ticks,
+        "late_ticks": late,
+        "late_tick_share": (late / ticks) if ticks else None,
+        "kept_up": (late <= LATE_TICKS_MAX * ticks) if ticks else None,
         "swarm": orc.swarm,
         "speed": orc.speed,
         "control_period_s": orc.net.control_period,
@@ -1026,6 +1040,10 @@ def run_swarm(args, *, summary: bool = True) -> int:
             raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
         cli, seed = impairment_overrides(args)
         out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
+        from ..report.output import clear_outputs
+
+        # The folder never mixes two runs' files: what an earlier run wrote goes first.
+        clear_outputs(out, SWARM_FILES, folders=("agents",))
         orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
                            flags=_flags_from(args), router=args.router, progress=not args.quiet,
                            gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
@@ -1043,52 +1061,118 @@ def run_swarm(args, *, summary: bool = True) -> int:
         orc.log.close()
 
 
+SWARM_FILES = ("trajectory.csv", "metrics.json", "plot.png", "network.json", "swarm.gif")
+
+
 def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
-
-    def on_signal(signum, frame):
-        raise KeyboardInterrupt()
-
-    old = signal.signal(signal.SIGTERM, on_signal)
-    wall0 = time.time()
-    try:
-        rc = orc.run()
-    except KeyboardInterrupt:
-        orc.reap_all()
-        print("ringleader swarm: interrupted; every robot process was stopped", file=sys.stderr)
-        return 130
-    finally:
-        signal.signal(signal.SIGTERM, old)
-    for msg in orc.unexpected:
-        print(f"ringleader swarm: {msg}", file=sys.stderr)
+    """Run the mission and write its files. SIGINT or SIGTERM stops the mission: every process
+    is reaped and what the observer heard up to then is written (metrics.json ``interrupted``,
+    ``time_reached``), exit 130 / 143; a second signal while writing stops at once (the files
+    written so far are whole: each is written atomically)."""
+    from ..report.metrics import formation_error_series
     from ..report.output import atomic_path, finite_json, write_json, write_results
 
-    traj, spread = build_trajectory(orc)
-    nulled: dict = {}
-    if traj.n_samples == 0:  # network.json still says what was heard and refused
-        net, nulled["network.json"] = finite_json(network_report(orc, traj, spread))
-        net["nonfinite_nulled"] = nulled
+    def on_signal(signum, frame):
+        if orc.stop_signal is None:
+            orc.stop_signal = signum
+            return
+        raise KeyboardInterrupt()
+
+    old = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    wall0 = time.time()
+    try:
+        try:
+            rc = orc.run()
+        except KeyboardInterrupt:  # a second signal before the processes were reaped
+            orc.reap_all()
+            print("ringleader swarm: interrupted; every robot process was stopped, nothing "
+                  "written", file=sys.stderr)
+            return 128 + int(orc.stop_signal or signal.SIGINT)
+        interrupted = orc.stop_signal is not None
+        status = 128 + int(orc.stop_signal) if interrupted else rc
+        if interrupted:
+            print("ringleader swarm: interrupted at mission time "
+                  + (f"{max(0.0, orc.time_reached):.2f}" if orc.time_reached is not None
+                     else "- (before the start)")
+                  + "; every robot process was stopped; writing what was recorded",
+                  file=sys.stderr)
+        for msg in orc.unexpected:
+            print(f"ringleader swarm: {msg}", file=sys.stderr)
+        reached = None
+        if interrupted:
+            reached = max(0.0, orc.time_reached) if orc.time_reached is not None else -1.0
+        traj, spread = (build_trajectory(orc, t_end=reached) if reached is None or reached >= 0
+                        else (None, []))
+        nulled: dict = {}
+        if traj is None or traj.n_samples == 0:  # network.json still says what was heard
+            empty = traj if traj is not None else _empty_trajectory()
+            net, nulled["network.json"] = finite_json(network_report(orc, empty, spread))
+            net["nonfinite_nulled"] = nulled
+            write_json(out / "network.json", net)
+            write_json(out / "metrics.json", {
+                "scenario": scn.name, "interrupted": interrupted, "n_samples": 0,
+                "time_reached": reached if reached is not None and reached >= 0 else None,
+                "mission_t_end": scn.run.t_end,
+                "verdict": "verdict: " + ("INTERRUPTED before anything was recorded"
+                                          if interrupted else "no usable state message")})
+            print("ringleader swarm: no usable state message was observed (network.json: "
+                  f"observer_rejected {net['observer_rejected']})", file=sys.stderr)
+            return status if interrupted else 1
+        series = formation_error_series(traj, scn.leader is not None)
+        net, nulled["network.json"] = finite_json(network_report(orc, traj, spread, series))
+        net["nonfinite_nulled"] = nulled  # values written as null because they were not finite
+        res = _SwarmResult(scn, traj, orc, interrupted)
+        warnings, clauses = keep_up_verdict(net, orc.speed)
+        extra = {"network": {k: net[k] for k in ("delivery_ratio", "state_age_s",
+                                                  "leader_copy_spread", "late_tick_share")},
+                 "kept_up": net.get("kept_up")}
+        m = write_results(res, out, plot=True, nulled=nulled, series=series, extra=extra,
+                          warnings=warnings, verdict_extra=clauses)
         write_json(out / "network.json", net)
-        print("ringleader swarm: no usable state message was observed (network.json: "
-              f"observer_rejected {net['observer_rejected']})", file=sys.stderr)
-        return 1
-    res = _SwarmResult(scn, traj, orc)
-    m = write_results(res, out, plot=True, nulled=nulled)
-    net, nulled["network.json"] = finite_json(network_report(orc, traj, spread))
-    net["nonfinite_nulled"] = nulled  # values written as null because they were not finite
-    m["network"] = {k: net[k] for k in ("delivery_ratio", "state_age_s", "leader_copy_spread")}
-    write_json(out / "network.json", net)
-    if orc.gif:
-        with atomic_path(out / "swarm.gif") as tmp:
-            write_gif(traj, scn, tmp)
-    if summary:
-        print(_summary(scn, m, net, out, time.time() - wall0, orc))
-    return rc
+        if orc.gif:
+            with atomic_path(out / "swarm.gif") as tmp:
+                write_gif(traj, scn, tmp)
+        if summary:
+            print(_summary(scn, m, net, out, time.time() - wall0, orc))
+        for w in m["warnings"]:
+            print(f"ringleader swarm: warning: {w}", file=sys.stderr)
+        return status
+    except KeyboardInterrupt:  # a second signal while writing: stop now
+        print("ringleader swarm: interrupted again while writing; the files written are whole, "
+              "the others are missing", file=sys.stderr)
+        return 128 + int(orc.stop_signal or signal.SIGINT)
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
+def keep_up_verdict(net: dict, speed: float) -> tuple[list, list]:
+    """(warnings, verdict clauses) on whether the machine kept up, from network.json's
+    ``kept_up`` and ``late_tick_share`` (:func:`network_report`; LATE_TICKS_MAX)."""
+    kept_up = net.get("kept_up")
+    if kept_up is False:
+        share = net["late_tick_share"]
+        return ([f"the machine could not keep up: {100 * share:.3g} % of the robots' ticks ran "
+                 f"more than a control period late (at --speed {speed:g}; at most "
+                 f"{100 * LATE_TICKS_MAX:g} % is keeping up): the run is not the mission the "
+                 "scenario describes"], ["the machine could NOT keep up"])
+    if kept_up:
+        return [], ["the machine kept up"]
+    return [], []
+
+
+def _empty_trajectory():
+    from ..results import Trajectory
+
+    z = np.zeros(0)
+    return Trajectory(t=z, ids=np.zeros(0, np.int64), pos=np.zeros((0, 2)),
+                      vel=np.zeros((0, 2)), status=np.zeros(0, np.int8))
 
 
 class _SwarmResult:
     """What output.write_results needs, from a swarm run."""
 
-    def __init__(self, scn, traj, orc: Orchestrator) -> None:
+    def __init__(self, scn, traj, orc: Orchestrator, interrupted: bool = False) -> None:
         from ..report.trajectory import sampled_stats
 
         self.scenario = scn
@@ -1099,13 +1183,15 @@ class _SwarmResult:
                        for e in orc.event_log]
         self.stats = sampled_stats(traj, scn)
         self.wall_s = 0.0
+        self.interrupted = interrupted
 
 
 def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
     sides = m.get("final_sides") or []
     lines = [
         f"{scn.name}: {orc.spawned} robot processes over Zenoh, mission t = 0 .. "
-        f"{scn.run.t_end:g} at x{orc.speed:g} in {wall:.1f} s wall",
+        f"{m['time_reached']:g}" + (f" (of {scn.run.t_end:g}: interrupted)" if m["interrupted"]
+                                     else "") + f" at x{orc.speed:g} in {wall:.1f} s wall",
         f"  robots at the end: {m['final_robot_ids']} (active {m['final_active_ids']})",
         "  final sides: " + ", ".join(f"{s:.3f}" for s in sides)
         + (f"  (spread {m['final_side_spread']:.1%})" if m.get("final_side_spread") is not None else ""),
@@ -1129,11 +1215,15 @@ def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
         noticed = ("" if f["action"] in ("add", "freeze") else "noticed after "
                    + (f"{na['max']:.3f} s, " if na["max"] is not None else "-, "))
         lines.append(f"  {f['action']} robot {f['robot']} at t = {f['t']:g}: {noticed}re-formed "
-                     "after " + (f"{ra:.1f} s" if ra is not None else "- (not within the window)"))
+                     "after " + (f"{ra:.1f} s" if ra is not None else
+                                 "- (not before the next event or the end)"))
+    if net.get("late_tick_share") is not None:
+        lines.append(f"  ticks more than a control period late: {net['late_tick_share']:.2%}")
     if orc.unexpected:
         lines.append(f"  UNEXPECTED: {len(orc.unexpected)} robot process(es) died")
-    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, network.json, plot.png"
+    lines.append(f"  wrote {out}/trajectory.csv, plot.png, metrics.json, network.json"
                  + (", swarm.gif" if orc.gif else ""))
+    lines.append(m["verdict"])
     return "\n".join(lines)
 
 

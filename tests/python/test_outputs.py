@@ -1,0 +1,427 @@
+"""What a run leaves behind: files written whole, the same bytes as before, a folder of one run,
+OS errors as such, what a signal leaves; and the one answer to "did it form?" (docs/metrics.md).
+Real ``ringleader`` subprocesses where a user would see the behaviour."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import PAPER
+
+PAPER_NAMES = ["example1", "example2", "example2_traditional", "scenario1", "scenario2",
+               "scenario3"]
+
+
+def _cli(*args):
+    return [sys.executable, "-m", "ringleader.cli", *args]
+
+
+def _run(*args, cwd=None, preexec_fn=None):
+    return subprocess.run(_cli(*args), capture_output=True, text=True, cwd=cwd, timeout=300,
+                          preexec_fn=preexec_fn)
+
+
+def _wait_for(cond, deadline_s, what):
+    """Poll ``cond`` until it is true; fail naming ``what`` after ``deadline_s`` (a deadline on a
+    condition, not a timing assertion)."""
+    end = time.monotonic() + deadline_s
+    while not cond():
+        if time.monotonic() > end:
+            pytest.fail(f"timed out waiting for {what}")
+        time.sleep(0.05)
+
+
+def _one_line(r, status, *names):
+    assert r.returncode == status, (r.returncode, r.stderr[-2000:])
+    assert "Traceback" not in r.stderr, r.stderr[-2000:]
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1, r.stderr[-2000:]
+    for name in names:
+        assert name in lines[0], (name, lines[0])
+    return lines[0]
+
+
+# ------------------------------------------------------------------ trajectory.csv: same bytes
+
+
+def _savetxt_bytes(tr) -> str:
+    """trajectory.csv as the writer before this one wrote it (np.savetxt, %.10g)."""
+    cols = np.column_stack([tr.t, tr.ids, tr.pos, tr.vel, tr.status])
+    f = io.StringIO()
+    f.write("t,id,x,y,vx,vy,status\n")
+    np.savetxt(f, cols, fmt=["%.10g", "%d", "%.10g", "%.10g", "%.10g", "%.10g", "%d"],
+               delimiter=",")
+    return f.getvalue()
+
+
+@pytest.mark.parametrize("name", ["scenario2", "example2"])
+def test_the_csv_writer_writes_the_bytes_np_savetxt_wrote(name, paper_runs, tmp_path):
+    from ringleader.report.output import write_trajectory_csv
+
+    res = paper_runs(name)
+    write_trajectory_csv(res, tmp_path / "t.csv")
+    assert (tmp_path / "t.csv").read_text() == _savetxt_bytes(res.traj)
+
+
+def test_the_csv_writer_formats_awkward_values_as_np_savetxt(tmp_path, monkeypatch):
+    from ringleader.report import output
+    from ringleader.results import SimResult, Trajectory
+
+    rng = np.random.default_rng(5)
+    n = 3000
+    special = np.array([0.0, -0.0, 1e-5, 1e-4, 9.9999999995e-5, 1e10, 9999999999.5, 1e16,
+                        -1e-300, 5e-324, 1.7976931348623157e308, 0.5, 1.25, 123456789012.0,
+                        2.0 / 3.0, -7.0])
+    vals = np.concatenate([special, rng.standard_normal(n) * 10.0 ** rng.integers(-12, 12, n)])
+    rows = vals.size
+    k = rows // 4
+    t = np.repeat(np.arange(rows // k + 1) * 0.1, k)[:rows]
+    ids = np.tile(np.arange(1, k + 1), rows // k + 1)[:rows]
+    tr = Trajectory(t=t, ids=ids, pos=np.column_stack([vals, vals[::-1]]),
+                    vel=np.column_stack([-vals, vals * 0.5]),
+                    status=(ids % 2).astype(np.int8))
+    monkeypatch.setattr(output, "_CSV_CHUNK", 777)  # several chunks, one cut mid-sample
+    res = SimResult(scenario=None, traj=tr, stats={}, dt=0.1, t_end=float(t[-1]))
+    output.write_trajectory_csv(res, tmp_path / "t.csv")
+    assert (tmp_path / "t.csv").read_text() == _savetxt_bytes(tr)
+
+
+# ------------------------------------------------------------------ formation error in arrays
+
+
+def _reference_series(traj, has_leader):
+    from ringleader.report.metrics import formation_shape
+
+    return np.array([formation_shape(ids, pos, st, has_leader).error
+                     for _t, ids, pos, _v, st in traj.samples()])
+
+
+@pytest.mark.parametrize("name", ["scenario2", "example2", "scenario3"])
+def test_the_error_series_in_arrays_is_formation_shape_sample_by_sample(name, paper_runs):
+    from ringleader.report.metrics import formation_error_series
+
+    res = paper_runs(name)
+    has_leader = res.scenario.leader is not None
+    for hl in (has_leader, None):
+        times, e = formation_error_series(res.traj, hl)
+        np.testing.assert_array_equal(times, res.traj.times())
+        np.testing.assert_array_equal(e, _reference_series(res.traj, hl))
+
+
+def test_the_error_series_follows_bodies_coming_going_and_freezing():
+    from ringleader.report.metrics import formation_error_series
+    from ringleader.results import Trajectory
+
+    rng = np.random.default_rng(11)
+    t, ids, st = [], [], []
+    plan = [[0, 1, 2, 3, 4]] * 5 + [[0, 1, 2, 3]] * 4 + [[1, 2, 3, 5]] * 3 + [[0, 2]] * 2 \
+        + [[0]] * 2 + [[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10]] * 3 + [[3]] * 2
+    for k, bodies in enumerate(plan):
+        for b in bodies:
+            t.append(0.5 * k)
+            ids.append(b)
+            st.append(1 if (b == 3 and 6 <= k < 12) else 0)
+    n = len(t)
+    pos = rng.standard_normal((n, 2)) * 3.0
+    pos[5] = pos[6]  # two robots at the same angle about the leader: the tie broken by id
+    tr = Trajectory(t=np.array(t), ids=np.array(ids), pos=pos, vel=np.zeros((n, 2)),
+                    status=np.array(st, np.int8))
+    for hl in (True, False, None):
+        _times, e = formation_error_series(tr, hl)
+        np.testing.assert_array_equal(e, _reference_series(tr, hl))
+
+
+# ------------------------------------------------------------------ did it form?
+
+
+def test_a_moving_formation_forms_relative_to_its_own_steady_shape(paper_runs):
+    # Scenario 1's moving square is sheared by ~8.6 % for good (docs/reproduction.md): a fixed
+    # 2 % threshold said "not reached"; against its own steady level it formed, early.
+    from ringleader.report.output import run_metrics
+
+    m = run_metrics(paper_runs("scenario1"))
+    assert m["formed"] is True
+    assert 0.07 < m["steady_formation_error"] < 0.10
+    assert m["formation_band"] == pytest.approx(1.25 * m["steady_formation_error"])
+    assert 0.0 < m["time_to_formation"] < 15.0
+    assert m["verdict"].startswith("verdict: formed at t = ")
+    assert m["warnings"] == []
+
+
+def test_a_formation_at_rest_is_held_to_two_percent(paper_runs):
+    # Example 1 (fixed centre) settles to ~1e-4: its band is the 2 % floor, the rule of before.
+    from ringleader.report.metrics import formation_error_series, time_to_formation
+    from ringleader.report.output import run_metrics
+
+    res = paper_runs("example1")
+    m = run_metrics(res)
+    assert m["formed"] is True and m["formation_band"] == 0.02
+    assert m["time_to_formation"] == time_to_formation(res.traj, tol=0.02, has_leader=True)
+    t, e = formation_error_series(res.traj, True)
+    assert np.all(e[t >= m["time_to_formation"]] <= 0.02)
+    assert e[t < m["time_to_formation"]][-1] > 0.02
+
+
+def test_a_run_cut_before_its_formation_settles_did_not_form(tmp_path):
+    # Example 1 to t = 20 is still converging (error ~28-48 %): not formed, said in the
+    # verdict, in metrics.json and as a warning.
+    out = tmp_path / "o"
+    r = _run("simulate", str(PAPER / "example1.toml"), "--t-end", "20", "--out", str(out),
+             "--no-plot")
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["formed"] is False and m["time_to_formation"] is None
+    assert m["steady_formation_error"] > 0.2
+    assert any("never formed" in w for w in m["warnings"])
+    last = r.stdout.strip().splitlines()[-1]
+    assert last == m["verdict"] and last.startswith("verdict: did NOT form")
+
+
+def test_a_scenario_without_a_formation_has_nothing_to_form(paper_runs):
+    from ringleader.report.output import run_metrics
+
+    m = run_metrics(paper_runs("example2"))
+    assert m["formed"] is None and m["time_to_formation"] is None
+    assert "no formation to form" in m["verdict"] and "never touched an obstacle" in m["verdict"]
+
+
+def test_a_fault_is_judged_by_the_same_rule_from_the_event_to_the_next(paper_runs):
+    # Scenario 2: robot 4 freezes at t = 10; the triangle's own steady level is its band.
+    from ringleader.report.metrics import formation_error_series, formation_verdict
+    from ringleader.report.output import run_metrics
+
+    res = paper_runs("scenario2")
+    m = run_metrics(res)
+    t, e = formation_error_series(res.traj, True)
+    v = formation_verdict(t, e, since=10.0)
+    assert v.formed and m["formed_after_last_event"] is True
+    assert m["time_to_formation_after_last_event"] == v.at == m["time_to_formation"]
+    assert 10.0 < v.at < 40.0
+    before = formation_verdict(t, e, until=10.0)  # the square before the fault
+    assert before.formed and before.at < 10.0 and before.steady_error < v.steady_error
+
+
+def test_the_verdict_is_the_last_line_of_every_simulate(tmp_path):
+    for name in ("scenario3", "example2"):
+        out = tmp_path / name
+        r = _run("simulate", str(PAPER / f"{name}.toml"), "--out", str(out))
+        assert r.returncode == 0, r.stderr
+        m = json.loads((out / "metrics.json").read_text())
+        assert r.stdout.strip().splitlines()[-1] == m["verdict"]
+        assert f"wrote {out}/trajectory.csv, plot.png, metrics.json" in r.stdout
+
+
+def test_no_plot_does_not_say_it_wrote_a_plot(tmp_path):
+    r = _run("simulate", str(PAPER / "example2.toml"), "--out", str(tmp_path / "o"), "--no-plot")
+    assert r.returncode == 0, r.stderr
+    assert "plot.png" not in r.stdout
+    assert not (tmp_path / "o" / "plot.png").exists()
+
+
+# ------------------------------------------------------------------ one run per folder
+
+
+def test_a_reused_folder_holds_the_files_of_the_last_run_only(tmp_path):
+    out = tmp_path / "o"
+    r = _run("simulate", str(PAPER / "example2.toml"), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    (out / "notes.txt").write_text("mine\n")
+    r = _run("simulate", str(PAPER / "scenario1.toml"), "--out", str(out), "--no-plot",
+             "--t-end", "1")
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "notes.txt",
+                                                      "trajectory.csv"]
+    assert json.loads((out / "metrics.json").read_text())["scenario"] == "scenario1"
+    assert (out / "notes.txt").read_text() == "mine\n"  # not ours: left alone
+
+
+# ------------------------------------------------------------------ OS errors are not bad input
+
+
+def _file_size_limit(nbytes):
+    def preexec():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # write() then fails with EFBIG
+        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, nbytes))
+    return preexec
+
+
+def test_a_full_disk_is_an_os_error_naming_the_file_and_leaves_no_half_file(tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "metrics.json").write_text('{"scenario": "an earlier run"}\n')
+    r = _run("simulate", str(PAPER / "scenario3.toml"), "--out", str(out), "--no-plot",
+             preexec_fn=_file_size_limit(200_000))  # trajectory.csv is ~4 MB
+    line = _one_line(r, 1, str(out / "trajectory.csv"), "File too large")
+    assert "bad input" not in line
+    assert [p.name for p in out.iterdir()] == []  # no half file, no stale metrics.json
+
+
+def test_an_output_folder_that_cannot_be_made_is_an_os_error(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    r = _run("simulate", str(PAPER / "example2.toml"), "--out", str(blocker / "o"))
+    _one_line(r, 1, str(blocker / "o"), "Not a directory")
+
+
+# ------------------------------------------------------------------ signals
+
+
+def _long_scenario(tmp_path, n=120, t_end=2000.0):
+    """Many robots for a long time (a run of minutes), sampled seldom (a small trajectory)."""
+    robots = "".join(f"[[robots]]\nposition = [{3 * math.cos(k):.6f}, {3 * math.sin(k):.6f}]\n"
+                     for k in range(n))
+    text = f"""name = "long"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+[formation]
+radius = 3.0
+ks = 1.0
+kr = 0.15
+charge = 10.0
+[leader]
+position = [0.0, 0.0]
+fixed = true
+{robots}
+[run]
+t_end = {t_end}
+dt = 0.001
+sample = 1.0
+"""
+    p = tmp_path / "long.toml"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_during_simulate_writes_what_was_recorded(sig, status, tmp_path):
+    scn = _long_scenario(tmp_path)
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "plot.png").write_bytes(b"an earlier run's plot")
+    proc = subprocess.Popen(_cli("simulate", str(scn), "--out", str(out), "--no-plot"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        # The earlier run's files go just before the stepping starts (the handler is set).
+        _wait_for(lambda: not (out / "plot.png").exists(), 60, "simulate to start stepping")
+        proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, stderr
+    assert "Traceback" not in stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["interrupted"] is True and m["mission_t_end"] == 2000.0
+    assert 0.0 <= m["time_reached"] < 2000.0 and m["t_end"] == m["time_reached"]
+    assert m["verdict"].startswith("verdict: INTERRUPTED at t = ")
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert float(rows[-1].split(",")[0]) == m["time_reached"]
+    assert stdout.strip().splitlines()[-1] == m["verdict"]
+    assert not (out / "plot.png").exists()
+
+
+def test_sigint_during_swarm_writes_what_was_heard_and_leaves_no_process(tmp_path):
+    from swarm_util import agent_pids, scenario
+
+    scn = scenario(tmp_path, "sigint", n=3, t_end=60.0)
+    out = tmp_path / "o"
+    name = f"outputs-sigint-{os.getpid()}"
+    proc = subprocess.Popen(_cli("swarm", str(scn), "--out", str(out), "--no-gif",
+                                 "--speed", "2", "--swarm-name", name),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    lines: list = []
+    try:
+        def reached():  # a progress line past mission time 4
+            line = proc.stdout.readline()
+            lines.append(line)
+            parts = line.split()
+            return (len(parts) > 3 and parts[0] == "[swarm]" and parts[1] == "t"
+                    and float(parts[3]) > 4.0) or proc.poll() is not None
+        _wait_for(reached, 120, "the swarm's mission to pass t = 4")
+        assert proc.poll() is None, "".join(lines) + proc.stderr.read()
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["interrupted"] is True and 4.0 < m["time_reached"] < 60.0
+    assert m["verdict"].startswith("verdict: INTERRUPTED")
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert 4.0 < float(rows[-1].split(",")[0]) <= m["time_reached"]
+    assert (out / "network.json").exists() and (out / "plot.png").exists()
+    _wait_for(lambda: not agent_pids(name), 10, "every robot process of the swarm to be gone")
+
+
+def test_the_machine_not_keeping_up_is_a_warning_and_in_the_verdict(tmp_path):
+    from ringleader.swarm.orchestrator import LATE_TICKS_MAX, keep_up_verdict, network_report
+    from swarm_util import scenario
+
+    from ringleader.scenario import load_scenario
+    from ringleader.swarm.orchestrator import Orchestrator
+
+    scn = load_scenario(scenario(tmp_path, "late", n=2, t_end=10.0))
+    orc = Orchestrator(scn, out=tmp_path / "o", speed=20.0, cli_spec={}, seed=None, flags=[],
+                       swarm_name="late")
+    agents = tmp_path / "o" / "agents"
+    agents.mkdir(parents=True)
+    from ringleader.report.trajectory import trajectory_from_messages
+
+    traj, spread = trajectory_from_messages({}, [], sample=0.1, t_end=1.0, silent_timeout=1.0,
+                                            has_leader=True)
+    for late in (0, 40):
+        for rid in (1, 2):
+            (agents / f"robot{rid}-1.json").write_text(json.dumps(
+                {"id": rid, "incarnation": 1, "ticks": 1000, "late_ticks": late}))
+        net = network_report(orc, traj, spread)
+        assert net["ticks"] == 2000 and net["late_ticks"] == 2 * late
+        assert net["kept_up"] is (2 * late <= LATE_TICKS_MAX * 2000)
+        warnings, clauses = keep_up_verdict(net, orc.speed)
+        if late:
+            assert clauses == ["the machine could NOT keep up"]
+            assert "4 %" in warnings[0] and "--speed 20" in warnings[0]
+        else:
+            assert warnings == [] and clauses == ["the machine kept up"]
+    orc.log.close()
+
+
+def test_every_file_is_written_through_a_temporary_name(tmp_path, monkeypatch, paper_runs):
+    # A run that dies half-way leaves each file whole or absent: every output goes through
+    # atomic_path (a temporary name, fsync, rename), which a failing write leaves untouched.
+    from ringleader.report import output
+
+    res = paper_runs("example2")
+    seen = []
+    real = output.atomic_path
+
+    def spy(path):
+        seen.append(os.path.basename(path))
+        return real(path)
+
+    monkeypatch.setattr(output, "atomic_path", spy)
+    output.write_results(res, tmp_path, plot=True)
+    assert sorted(seen) == ["metrics.json", "plot.png", "trajectory.csv"]
+    (tmp_path / "metrics.json").write_text("old\n")
+
+    def boom(*_a, **_k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(output.os, "fsync", boom)
+    with pytest.raises(output.OutputError) as ei:
+        output.write_json(tmp_path / "metrics.json", {"a": 1})
+    assert str(ei.value) == f"cannot write {tmp_path / 'metrics.json'}: No space left on device"
+    assert (tmp_path / "metrics.json").read_text() == "old\n"
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
