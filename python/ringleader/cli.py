@@ -27,8 +27,6 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .scenario.errors import OneLineParser, ScenarioError
-
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
@@ -36,8 +34,9 @@ EXIT_OS_ERROR = 1
 COMMANDS = ("simulate", "swarm", "agent", "router", "relay", "demo")
 
 
-class _Parser(OneLineParser):
-    """(the subcommands' parsers say "ringleader: ...", as they always have)"""
+class _Parser(argparse.ArgumentParser):
+    """scenario.errors.OneLineParser's rule (one line, exit 2), without importing the scenario
+    package at start-up; the subcommands' parsers say "ringleader: ...", as they always have."""
 
     def error(self, message: str) -> None:  # exit 2 with one line, as for bad scenario input
         self.exit(EXIT_BAD_INPUT, f"ringleader: {message}\n")
@@ -191,12 +190,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return _main(argv)
-    except ScenarioError as e:
-        print(f"ringleader: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:  # an output file (OutputError names it) or another OS error: not input
-        print(f"ringleader: {_os_error(e)}", file=sys.stderr)
-        return EXIT_OS_ERROR
+    except Exception as e:  # (the error types imported only when one is raised)
+        from .scenario.errors import ScenarioError
+
+        if isinstance(e, ScenarioError):
+            print(f"ringleader: {e}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if isinstance(e, OSError):  # an output file (OutputError names it), another OS error
+            print(f"ringleader: {_os_error(e)}", file=sys.stderr)
+            return EXIT_OS_ERROR
+        raise
 
 
 def _os_error(e: OSError) -> str:
@@ -256,6 +259,8 @@ def _main(argv: list) -> int:
         return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot)
     if args.cmd == "demo":
         if not args.speed > 0:
+            from .scenario.errors import ScenarioError
+
             raise ScenarioError("--speed", "", "must be > 0")
         return _demo(args.out, args.speed, args.local)
     return 1

@@ -326,3 +326,51 @@ def test_a_duration_without_a_unit_in_a_file_is_refused_as_in_a_flag(tmp_path):
                              run="", network='[network]\nlatency = "50"', obstacles=""))
     _one_line_naming(_run("simulate", str(p), "--out", str(tmp_path / "o")), str(p),
                      "network.latency: duration '50' has no unit (write \"50ms\" or \"50s\"")
+
+
+# ------------------------------------------------------------------ what a new user meets
+
+
+def test_version_prints_the_installed_version():
+    from importlib.metadata import version
+
+    r = _run("--version")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == f"ringleader {version('ringleader')}\n"
+
+
+def test_bare_ringleader_names_the_commands_in_one_line():
+    r = _run()
+    line = _one_line_naming(r, "simulate", "swarm", "demo", "ringleader -h")
+    assert "required" not in line and "cmd" not in line.split()
+
+
+@pytest.mark.parametrize("cmd", ["simulate", "swarm", "agent", "router", "relay", "demo", None])
+def test_help_is_plain_text(cmd):
+    r = _run(*([cmd] if cmd else []), "--help")
+    assert r.returncode == 0, r.stderr
+    assert "usage: ringleader" in r.stdout
+    assert "`" not in r.stdout  # no reStructuredText quoting leaks into --help
+
+
+def test_start_up_loads_no_heavy_module_before_a_command_needs_it():
+    # `ringleader --version` and the parsing of every command line load neither NumPy, the
+    # core, matplotlib nor Zenoh (start-up: docs/performance.md, "End to end").
+    code = ("import sys\nfrom ringleader import cli\n"
+            "cli._main(['--version'])\n"
+            "for argv in (['simulate', '-h'], ['demo', '-h'], ['-h']):\n"
+            "    try:\n        cli._main(argv)\n    except SystemExit:\n        pass\n"
+            "print(sorted(m for m in ('numpy', 'matplotlib', 'zenoh', 'ringleader._core', "
+            "'ringleader.scenario') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[0] == "ringleader 0.1.0"
+    assert r.stdout.splitlines()[-1] == "[]"
+    # simulate --no-plot never loads matplotlib or Zenoh
+    code = ("import sys, tempfile\nfrom ringleader import cli\n"
+            f"cli.main(['simulate', {str(PAPER / 'example2.toml')!r}, '--t-end', '1', "
+            "'--no-plot', '--out', tempfile.mkdtemp()])\n"
+            "print(sorted(m for m in ('matplotlib', 'zenoh') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[]"

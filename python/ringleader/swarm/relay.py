@@ -211,7 +211,8 @@ def check_options(flush: str, relay_id: Optional[int], id_flag: str) -> float:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from ..transport.zenoh_link import LinkConfig, make_config
 
-    p = OneLineParser(prog="ringleader relay", description=__doc__.split("\n")[0])
+    p = OneLineParser(prog="ringleader relay",  # (the docstring's first line, without rst quotes)
+                      description=__doc__.split("\n")[0].replace("``", ""))
     p.add_argument("--swarm", required=True)
     p.add_argument("--id", type=int, required=True, help="relay number (its batch key)")
     p.add_argument("--listen", action="append", default=[])

@@ -24,7 +24,8 @@ __all__ = ["main"]
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    p = OneLineParser(prog="ringleader router", description=__doc__.split("\n")[0])
+    p = OneLineParser(prog="ringleader router",  # (the docstring's first line, without rst quotes)
+                      description=__doc__.split("\n")[0].replace("``", ""))
     p.add_argument("--listen", action="append", default=[],
                    help="endpoint to listen on (repeatable); default tcp/0.0.0.0:7447")
     p.add_argument("--lease-ms", type=int, default=1000)
