@@ -6,7 +6,7 @@
 //   r    = sqrt(A^2 dx^2 + B^2 dy^2 - 1),  A^2 = 1 / (2 v1^2),  B^2 = 1 / (2 v2^2)      Lemma 2
 //   first step inside the active region (r <= r_a): f = f_VS + |f_VS| f_rn / r^2 (1/r - 1/r_a)
 //   with f_rn the unit rotational field (16)-(20), clockwise when cross(c_o - p, v) >= 0,
-//   then |f| <= max_force (NOTES item 7).
+//   then |f| <= max_force (paper-notes item 7).
 // The inputs below are the snippet's: if you change the numbers there, change them here.
 #include <cmath>
 #include <cstdio>

@@ -113,7 +113,8 @@ void direction_latch() {
   s.p = Vec2<S>(S(-3.5), S(0));
   c.update(s, S(0), L, nullptr, 0, &o, 1);
   CHECK(c.rotation(0) == Rotation::kClockwise);
-  // At rest, the desired force decides (NOTES 4): f_des = (1, 0) straight at the centre: a tie,
+  // At rest, the desired force decides (paper-notes 4): f_des = (1, 0) straight at the centre:
+  // a tie,
   // clockwise.
   Controller<S> c2(p);
   BodyState<S> rest;
@@ -129,7 +130,8 @@ void direction_latch() {
   CHECK(c3.rotation(1) == Rotation::kNone && c3.rotation(-1) == Rotation::kNone);
 }
 
-// Formation mode: snapshot on entry (NOTES 6), held while inside, (23) after exit, fresh on re-entry.
+// Formation mode: snapshot on entry (paper-notes 6), held while inside, (23) after exit, fresh on
+// re-entry.
 template <class S>
 void snapshot_and_blend() {
   const S rtol = is_double<S>() ? S(1e-12) : S(1e-5);

@@ -1,4 +1,5 @@
-// Behaviour of formation.hpp: circle pull (5), charge push (6), saturation (NOTES 7), Lemma 1.
+// Behaviour of formation.hpp: circle pull (5), charge push (6), saturation (paper-notes 7),
+// Lemma 1.
 #include <cmath>
 #include <limits>
 #include <type_traits>

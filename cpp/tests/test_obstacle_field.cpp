@@ -1,5 +1,6 @@
 // Behaviour of obstacle_field.hpp: Lemma 3 (rotational field tangent to the ellipses), the
-// direction rule (NOTES 1-4), the traditional field (NOTES 8) and the avoidance force (21).
+// direction rule (paper-notes 1-4), the traditional field (paper-notes 8) and the avoidance
+// force (21).
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -172,7 +173,7 @@ void avoidance_force_21() {
   CHECK((st & kInsideEllipse) != 0);
 }
 
-// NOTES 8: the traditional field cancels a head-on desired force (a local minimum); the
+// paper-notes 8: the traditional field cancels a head-on desired force (a local minimum); the
 // rotational one never does.
 template <class S>
 void local_minimum() {

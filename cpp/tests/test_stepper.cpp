@@ -1,5 +1,5 @@
-// Behaviour of stepper.hpp: the centralized N-robot world. The closed form of NOTES.md ("A closed
-// form to test against"), robot removal/freezing, bookkeeping, coincident robots.
+// Behaviour of stepper.hpp: the centralized N-robot world. The closed form of
+// docs/paper-notes.md ("A closed form"), robot removal/freezing, bookkeeping, coincident robots.
 #include <algorithm>
 #include <chrono>
 #include <cmath>

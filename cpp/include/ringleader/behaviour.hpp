@@ -1,4 +1,5 @@
-// ringleader: the behavioural blend, eq. (22)-(23) of Rezaee & Abdollahi (2014), NOTES item 6,
+// ringleader: the behavioural blend, eq. (22)-(23) of Rezaee & Abdollahi (2014),
+// docs/paper-notes.md item 6,
 // and the parameters of obstacle avoidance, eq. (21)-(23), shared by every robot's controller and
 // the leader feedback of section IV-B (the paper's one r_a and one tau).
 #pragma once
@@ -14,7 +15,7 @@ namespace ringleader {
 /// Obstacle avoidance, eq. (21)-(23): the active-region radius r_a (a robot with r_k <= r_a is
 /// inside obstacle k's region; the leader feedback of IV-B acts when r_m <= r_a), the blend
 /// constant tau of eq. (23) (also the smoothing constant of IV-B's 1 - e^{-tau r_m}), the floor on
-/// r_k at or inside the minimum ellipse (NOTES item 5), and the field (eq. 16-20, or the
+/// r_k at or inside the minimum ellipse (paper-notes item 5), and the field (eq. 16-20, or the
 /// traditional radial one of Fig. 4). Nondimensional.
 template <class S>
 struct AvoidanceParams {

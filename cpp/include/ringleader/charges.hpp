@@ -10,7 +10,8 @@
 //                      (each unordered pair once, Newton's third law); otherwise
 //                      charge_push_sum() for each charge (charge_push_all_portable()).
 //
-// The law, eq. (6), with the softening floor min_distance = md (NOTES, "Degenerate input"):
+// The law, eq. (6), with the softening floor min_distance = md (docs/design.md, "Degenerate
+// input"):
 //   f_k = kr q_k sum_{i != k} q_i (p_k - p_i) / max(|p_k - p_i|, md)^3.
 // The coincident-robot rule (docs/design.md): closer than md, the softened push is ~0 along a ~0
 // vector, so each such pair also pushes along +-x, the robot with the larger id toward +x, at the

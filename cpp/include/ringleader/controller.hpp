@@ -9,13 +9,13 @@
 //   away from obstacles:            f = f_VS                                               (9)
 //   inside an active region:        f = f_snap + sum_j g(|f_snap|) f_rn,j / r_j^2 (1/r_j - 1/r_a) (22)
 //   after leaving:                  f = f_snap e^{-tau r} + f_VS (1 - e^{-tau r})          (23)
-//   |f| <= max_force                                                          (NOTES item 7)
+//   |f| <= max_force                                                          (paper-notes item 7)
 // A robot with its own desired force (Example 2) uses (21) with f_des in place of f_snap, live.
 //
 // Several obstacles (beyond the paper): each obstacle j has its own active region r_j <= r_a and
-// its own direction latch, chosen when the robot enters that region (NOTES items 1-4) and dropped
-// when it leaves. The formation force is frozen once, when the robot enters the union of the
-// active regions from outside all of them; while inside any, the field terms of all the active
+// its own direction latch, chosen when the robot enters that region (paper-notes items 1-4) and
+// dropped when it leaves. The formation force is frozen once, when the robot enters the union of
+// the active regions from outside all of them; while inside any, the field terms of all the active
 // obstacles add up on top of the one snapshot; after leaving all of them, (23) blends back with
 // r = min_j r_j. A robot passing two obstacles in a row thus takes a fresh snapshot at each.
 #pragma once
@@ -43,10 +43,10 @@ enum class DesiredMode : std::int8_t { kFormation = 0, kOwnForce = 1 };
 template <class S>
 struct ControllerParams {
   FormationParams<S> formation{};  ///< alpha, kr, min_distance (eq. 5, 6)
-  AvoidanceParams<S> avoidance{};  ///< ra, tau, r_floor, field (eq. 21-23; NOTES item 5)
+  AvoidanceParams<S> avoidance{};  ///< ra, tau, r_floor, field (eq. 21-23; paper-notes item 5)
   S ks{100};                       ///< this robot's circle gain (eq. 5), >= 0
   S q{10};                         ///< this robot's charge (eq. 6), >= 0
-  S max_force{0};                  ///< |f| limit, finite; <= 0: none (NOTES item 7)
+  S max_force{0};                  ///< |f| limit, finite; <= 0: none (paper-notes item 7)
   DesiredMode mode{DesiredMode::kFormation};
   ForceProgram<S> own_force{};     ///< used when mode == kOwnForce
 };
@@ -201,7 +201,8 @@ class Controller {
         if (r[ju] <= params_.avoidance.ra) {
           any = true;
           if (latch_[ju] == Rotation::kNone) {
-            // Chosen once, on entry (NOTES item 3); a robot at rest uses its desired force (4).
+            // Chosen once, on entry (paper-notes item 3); a robot at rest uses its desired force
+            // (4).
             const Vec2<S> heading = self.v.squaredNorm() > S(0) ? self.v : f_des;
             latch_[ju] = choose_rotation(self.p, heading, obs[j].center());
           }
@@ -210,7 +211,7 @@ class Controller {
         }
       }
       const bool formation = params_.mode == DesiredMode::kFormation;
-      if (any && !inside_ && formation) {  // fresh entry: fresh snapshot (NOTES item 6)
+      if (any && !inside_ && formation) {  // fresh entry: fresh snapshot (paper-notes item 6)
         snapshot_ = f_des;
         has_snapshot_ = true;
       }

@@ -10,7 +10,8 @@
 //   x(h) = x + v (1 - e^{-a h}) / a + f (h - (1 - e^{-a h}) / a) / (B + kd)
 //
 // It is exact for the damping, unconditionally stable, and has no sub-stages (so the direction
-// latch of NOTES item 3 cannot be bypassed). The only error is holding f over h (first order in h);
+// latch of docs/paper-notes.md item 3 cannot be bypassed). The only error is holding f over h
+// (first order in h);
 // docs/reproduction.md shows the outcome converged by halving h.
 #pragma once
 

@@ -64,7 +64,7 @@ inline Vec2<S> charge_push(const Vec2<S>& pk, S qk, const Vec2<S>& pi, S qi, S k
   return charge_push_sum(pk, qk, 0, c, -1, kr, min_distance, m2, st);
 }
 
-/// Saturation |f| <= max_force (NOTES item 7), scaling the vector. max_force <= 0 means none.
+/// Saturation |f| <= max_force (paper-notes item 7), scaling the vector. max_force <= 0 means none.
 template <class S>
 inline Vec2<S> saturate(const Vec2<S>& f, S max_force, Status& st) {
   using std::sqrt;

@@ -1,5 +1,5 @@
 // ringleader: the virtual leader, eq. (10) and the feedback of section IV-B of
-// Rezaee & Abdollahi (2014), NOTES item 9.
+// Rezaee & Abdollahi (2014), paper-notes item 9.
 #pragma once
 
 #include <cmath>

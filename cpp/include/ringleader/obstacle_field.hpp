@@ -1,5 +1,5 @@
 // ringleader: the rotational field around an obstacle and the avoidance force, eq. (16)-(21) and
-// Lemma 3 of Rezaee & Abdollahi (2014), with the fixes of NOTES.md items 1-5 and 8.
+// Lemma 3 of Rezaee & Abdollahi (2014), with the fixes of docs/paper-notes.md items 1-5 and 8.
 #pragma once
 
 #include <cmath>
@@ -13,10 +13,10 @@ namespace ringleader {
 enum class Rotation : std::int8_t { kNone = 0, kClockwise = 1, kCounterClockwise = -1 };
 
 /// Which field an obstacle exerts: the paper's rotational one, or the "traditional" radial one
-/// drawn dashed in Fig. 4 (NOTES item 8), kept for comparison.
+/// drawn dashed in Fig. 4 (paper-notes item 8), kept for comparison.
 enum class FieldKind : std::int8_t { kRotational = 0, kTraditional = 1 };
 
-/// The direction rule of section IV-A with NOTES items 1, 2 and 4.
+/// The direction rule of section IV-A with paper-notes items 1, 2 and 4.
 ///
 /// psi = atan2(heading) is the robot's heading and chi = atan2(c - p) the bearing to the obstacle's
 /// centre; clockwise when mod(psi - chi, 2 pi) <= pi, else counterclockwise. Since
@@ -55,7 +55,8 @@ inline Vec2<S> rotational_direction(const Obstacle<S>& o, const Vec2<S>& p, Rota
   return f / sqrt(n2);
 }
 
-/// The traditional field (NOTES item 8): radially away from the obstacle's centre, unit length.
+/// The traditional field (paper-notes item 8): radially away from the obstacle's centre, unit
+/// length.
 template <class S>
 inline Vec2<S> traditional_direction(const Obstacle<S>& o, const Vec2<S>& p) {
   using std::sqrt;
@@ -66,7 +67,7 @@ inline Vec2<S> traditional_direction(const Obstacle<S>& o, const Vec2<S>& p) {
 }
 
 /// Magnitude factor of the field term in (21)-(22): (1 / r^2) (1 / r - 1 / r_a) for r <= r_a.
-/// r is floored at r_floor > 0 (NOTES item 5): at or inside the minimum ellipse the law has
+/// r is floored at r_floor > 0 (paper-notes item 5): at or inside the minimum ellipse the law has
 /// failed; the term stays finite and kInsideEllipse is reported.
 template <class S>
 inline S field_gain(S r, S ra, S r_floor, Status& st) {

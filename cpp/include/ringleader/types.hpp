@@ -29,10 +29,10 @@ using Vec2 = Eigen::Matrix<S, 2, 1>;
 /// The step never throws; it reports here instead and always returns a finite force.
 enum StatusFlag : std::uint32_t {
   kOk = 0,
-  kInsideEllipse = 1u << 0,        ///< r_k^2 <= r_floor^2: on/inside the minimum-area ellipse (NOTES 5)
+  kInsideEllipse = 1u << 0,        ///< r_k <= r_floor: on or in the least-area ellipse (paper-notes 5)
   kNonFiniteInput = 1u << 1,       ///< a NaN/Inf input was ignored (own state, neighbour, leader)
   kExpressionNonFinite = 1u << 2,  ///< a force program gave NaN/Inf; that component was set to 0
-  kSaturated = 1u << 3,            ///< |f| was scaled down to max_force (NOTES 7)
+  kSaturated = 1u << 3,            ///< |f| was scaled down to max_force (paper-notes 7)
   kAtCentre = 1u << 4,             ///< robot exactly at the circle's centre (Lemma 1 excludes it)
   kCoincident = 1u << 5,           ///< a neighbour closer than min_distance: softened push
   kCapacityExceeded = 1u << 6,     ///< more neighbours/obstacles than the capacity: extra ignored

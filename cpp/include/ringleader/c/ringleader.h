@@ -72,7 +72,7 @@ typedef struct rl_program {
 
 /* Everything rl_robot_init() needs. rl_params_default() fills in the C++ defaults. */
 typedef struct rl_params {
-  /* formation and controller (eq. 5, 6, 21-23; NOTES items 5, 7) */
+  /* formation and controller (eq. 5, 6, 21-23; paper-notes items 5, 7) */
   rl_real alpha;        /* formation circle radius */
   rl_real kr;           /* repulsion gain */
   rl_real min_distance; /* softening distance of the charges' push */
