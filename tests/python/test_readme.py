@@ -1,0 +1,101 @@
+"""Every code block of README.md runs, as written.
+
+The shell blocks run with bash in a fresh folder laid out as the clone's root is for a user (its
+``scenarios/`` and a ``.venv`` that is the environment running these tests), so what they write
+(``out/``, ``results/``) lands there and not in the clone. The Python block runs in a folder
+that is not the clone. Two blocks are not run from here, each for a reason this file checks:
+
+- the ``./run.sh demo`` / ``./run.sh test`` block: ``./run.sh test`` is the command that runs this
+  file (running it from here would run the suite inside itself); ``./run.sh demo`` is its set-up
+  followed by ``ringleader demo``, which ``test_cli.py`` runs. Here: run.sh takes exactly those
+  two commands.
+- the C++ block: ctest ``readme_snippet`` extracts the README's first ``cpp`` block, compiles it
+  with warnings as errors and checks its output (cpp/tests/CMakeLists.txt). Here: it is the only
+  ``cpp`` block, so none escapes that test.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT
+
+README = ROOT / "README.md"
+_BLOCK = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
+
+
+def blocks() -> list[tuple[str, str]]:
+    return [(m.group(1), m.group(2)) for m in _BLOCK.finditer(README.read_text())]
+
+
+def _name(block: tuple[str, str]) -> str:
+    lang, text = block
+    first = text.strip().splitlines()[0] if text.strip() else ""
+    return f"{lang}:{re.sub(r'[^A-Za-z0-9]+', '-', first)[:48]}"
+
+
+SHELL = [b for b in blocks() if b[0] == "sh" and "./run.sh" not in b[1]]
+
+
+def test_every_block_is_run_here_or_by_a_named_test():
+    langs = [lang for lang, _ in blocks()]
+    assert set(langs) <= {"sh", "python", "cpp"}, langs  # a new kind of block needs a runner
+    assert langs.count("cpp") == 1  # ctest readme_snippet runs the first one only
+    run_sh = [b for b in blocks() if b[0] == "sh" and "./run.sh" in b[1]]
+    assert len(run_sh) == 1 and len(SHELL) + len(run_sh) == langs.count("sh")
+    cmake = (ROOT / "cpp" / "tests" / "CMakeLists.txt").read_text()
+    assert "README.md" in cmake and "add_test(NAME readme_snippet" in cmake
+
+
+def test_the_run_sh_block_names_the_two_commands_run_sh_has():
+    (_, text), = [b for b in blocks() if b[0] == "sh" and "./run.sh" in b[1]]
+    commands = re.findall(r"^\./run\.sh (\w+)", text, re.M)
+    assert commands == ["demo", "test"]
+    script = (ROOT / "run.sh").read_text()
+    for c in commands:
+        assert re.search(rf"^\s*{c}\)", script, re.M), c  # a case of run.sh's dispatch
+    assert subprocess.run(["bash", "-n", str(ROOT / "run.sh")]).returncode == 0
+
+
+@pytest.fixture
+def user_root(tmp_path):
+    """A folder laid out as the clone's root: scenarios/ and .venv (this test's environment)."""
+    (tmp_path / "scenarios").symlink_to(ROOT / "scenarios")
+    (tmp_path / ".venv").symlink_to(Path(sys.prefix))
+    assert (tmp_path / ".venv" / "bin" / "ringleader").exists(), "the package is not installed"
+    return tmp_path
+
+
+@pytest.mark.parametrize("block", SHELL, ids=_name)
+def test_shell_block_runs_as_written(block, user_root):
+    _, text = block
+    r = subprocess.run(["bash", "-e", "-o", "pipefail", "-c", text], cwd=user_root,
+                       capture_output=True, text=True, timeout=900,
+                       env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    assert r.returncode == 0, f"{text}\nstdout:\n{r.stdout[-3000:]}\nstderr:\n{r.stderr[-3000:]}"
+    runs = len(re.findall(r"ringleader (?:simulate|swarm) ", text))
+    verdicts = [line for line in r.stdout.splitlines() if line.startswith("verdict: ")]
+    assert len(verdicts) == runs, r.stdout[-3000:]  # each run ends with its verdict
+    for v in verdicts:
+        assert "INTERRUPTED" not in v, v
+        # Formed, unless the swarm says the machine could not keep up (64 robot processes on a
+        # machine busy with other work): then the run was not the mission, and it says so.
+        assert "did NOT form" not in v or "could NOT keep up" in v, v
+    for out in re.findall(r"# -> (\S+)/", text):  # the folders the comments promise
+        assert (user_root / out / "metrics.json").exists(), out
+    if "--out results/" in text:
+        assert (user_root / "results" / "metrics.json").exists()
+
+
+def test_python_block_runs_as_written_outside_the_clone(tmp_path):
+    (_, text), = [b for b in blocks() if b[0] == "python"]
+    r = subprocess.run([sys.executable, "-c", text], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("[0 1 2 3 4]")  # the centre and the four robots at the end
