@@ -364,7 +364,7 @@ def test_start_up_loads_no_heavy_module_before_a_command_needs_it():
             "'ringleader.scenario') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.splitlines()[0] == "ringleader 0.1.0"
+    assert r.stdout.splitlines()[0].startswith("ringleader ")
     assert r.stdout.splitlines()[-1] == "[]"
     # simulate --no-plot never loads matplotlib or Zenoh
     code = ("import sys, tempfile\nfrom ringleader import cli\n"

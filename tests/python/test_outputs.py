@@ -425,3 +425,13 @@ def test_every_file_is_written_through_a_temporary_name(tmp_path, monkeypatch, p
     assert str(ei.value) == f"cannot write {tmp_path / 'metrics.json'}: No space left on device"
     assert (tmp_path / "metrics.json").read_text() == "old\n"
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_swarm_reports_an_output_folder_it_cannot_make_as_an_os_error(tmp_path):
+    from swarm_util import scenario
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    scn = scenario(tmp_path, "oserr", n=2, t_end=5.0)
+    r = _run("swarm", str(scn), "--out", str(blocker / "o"), "--quiet", "--no-gif")
+    _one_line(r, 1, str(blocker / "o"), "Not a directory")

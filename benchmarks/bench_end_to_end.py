@@ -1,0 +1,206 @@
+#!/usr/bin/env python3
+"""End to end: the files, metrics and plot of a mission against the simulation alone, and the
+CLI's start-up (docs/performance.md, "End to end").
+
+In one process (the modules imported), interleaved, median of R rounds, Scenario 3 to t = 120:
+  simulate()                       build the world, step, record (the simulation alone)
+  simulate() + write_results()     ... + trajectory.csv, plot.png, metrics.json (what
+                                   `ringleader simulate` does after its start-up)
+  simulate() + write_results(plot=False)
+and the parts of write_results, each beside what it replaced: the CSV writer against
+np.savetxt (the writer before, the same bytes), the formation error series against
+formation_shape sample by sample (the loop before; metrics.json, the summary and the plot each
+ran it: three times).
+
+In fresh interpreters, interleaved, median of R: `python -c pass`, `ringleader --version`, the
+imports `simulate` needs before its first step (without and with matplotlib), and the whole
+`ringleader simulate SCENARIO --out DIR` command.
+
+    python3 benchmarks/bench_end_to_end.py [--quick] [--scenario FILE] [--rounds R]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _common import REPO, median, save, steal_s, table, use_repo_python  # noqa: E402
+
+use_repo_python()
+
+IMPORTS_SIMULATE = ("import ringleader.cli, ringleader.scenario, ringleader.sim.central, "
+                    "ringleader.report.output, ringleader._core")
+IMPORTS_PLOT = IMPORTS_SIMULATE + ", ringleader.report.plot"
+
+
+def _savetxt(res, path) -> None:
+    """trajectory.csv as the writer before this one wrote it (np.savetxt)."""
+    import numpy as np
+
+    tr = res.traj
+    cols = np.column_stack([tr.t, tr.ids, tr.pos, tr.vel, tr.status])
+    with open(path, "w", encoding="ascii", newline="\n") as f:
+        f.write("t,id,x,y,vx,vy,status\n")
+        np.savetxt(f, cols, fmt=["%.10g", "%d", "%.10g", "%.10g", "%.10g", "%.10g", "%d"],
+                   delimiter=",")
+
+
+def _loop_series(traj, has_leader):
+    """The formation error series as it was computed before: formation_shape per sample."""
+    import numpy as np
+
+    from ringleader.report.metrics import formation_shape
+
+    return np.array([formation_shape(i, p, s, has_leader).error
+                     for _t, i, p, _v, s in traj.samples()])
+
+
+def _wall(cmd, cwd=None) -> float:
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed: {r.stderr[-2000:]}")
+    return dt
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="3 rounds, t_end 20 (CI smoke)")
+    ap.add_argument("--scenario", default=str(REPO / "scenarios" / "paper" / "scenario3.toml"))
+    ap.add_argument("--rounds", type=int, default=None)
+    args = ap.parse_args()
+    rounds = args.rounds or (3 if args.quick else 9)
+
+    from ringleader.report import metrics as metrics_mod
+    from ringleader.report.output import run_metrics, write_results, write_trajectory_csv
+    from ringleader.report.plot import plot_run  # noqa: F401 (imported: start-up, not timed)
+    from ringleader.scenario import load_scenario
+    from ringleader.sim.central import simulate
+
+    scn = load_scenario(args.scenario)
+    if args.quick:
+        scn = scn.with_run(t_end=20.0)
+    t_end = scn.run.t_end
+    has_leader = scn.leader is not None
+    steal0 = steal_s()
+    load0 = os.getloadavg()
+    names = ["sim", "sim+files", "sim+files-no-plot", "csv", "savetxt", "series", "loop_series",
+             "metrics", "plot"]
+    walls: dict = {k: [] for k in names}
+    with tempfile.TemporaryDirectory() as tmp:
+        res = simulate(scn)  # warm-up (caches, fonts)
+        write_results(res, os.path.join(tmp, "warm"))
+        for r in range(rounds):
+            order = names[r % len(names):] + names[:r % len(names)]  # rotated
+            for k in order:
+                out = os.path.join(tmp, f"{k}{r}")
+                t0 = time.perf_counter()
+                if k == "sim":
+                    simulate(scn)
+                elif k == "sim+files":
+                    write_results(simulate(scn), out)
+                elif k == "sim+files-no-plot":
+                    write_results(simulate(scn), out, plot=False)
+                elif k == "csv":
+                    write_trajectory_csv(res, out + ".csv")
+                elif k == "savetxt":
+                    _savetxt(res, out + ".csv")
+                elif k == "series":
+                    metrics_mod.formation_error_series(res.traj, has_leader)
+                elif k == "loop_series":
+                    _loop_series(res.traj, has_leader)
+                elif k == "metrics":
+                    run_metrics(res)
+                elif k == "plot":
+                    series = metrics_mod.formation_error_series(res.traj, has_leader)
+                    t0 = time.perf_counter()  # (the series apart: timed above)
+                    plot_run(res.traj, out + ".png", obstacles=[(o.center, o.half_size)
+                                                                for o in scn.obstacles],
+                             ra=scn.avoidance.ra if scn.avoidance else None,
+                             has_leader=has_leader, error_series=series)
+                walls[k].append(time.perf_counter() - t0)
+        with open(os.path.join(tmp, "csv0.csv")) as a, open(os.path.join(tmp, "savetxt0.csv")) as b:
+            same = a.read() == b.read()
+    med = {k: median(v) for k, v in walls.items()}
+
+    # Start-up, in fresh interpreters.
+    py = sys.executable
+    cli = [py, "-m", "ringleader.cli"]
+    cmds = {
+        "python -c pass": [py, "-c", "pass"],
+        "ringleader --version": cli + ["--version"],
+        "imports of simulate": [py, "-c", IMPORTS_SIMULATE],
+        "imports of simulate + plot": [py, "-c", IMPORTS_PLOT],
+        "ringleader simulate (whole command)": None,
+    }
+    starts: dict = {k: [] for k in cmds}
+    with tempfile.TemporaryDirectory() as tmp:
+        scen = args.scenario
+        if args.quick:
+            scen = os.path.join(tmp, "quick.toml")
+            with open(args.scenario) as f, open(scen, "w") as g:
+                g.write(f.read().replace("t_end = 120.0", "t_end = 20.0"))
+        cmds["ringleader simulate (whole command)"] = cli + ["simulate", scen, "--out",
+                                                              os.path.join(tmp, "o")]
+        keys = list(cmds)
+        _wall(cmds["ringleader --version"])  # warm the page cache
+        for r in range(rounds):
+            for k in keys[r % len(keys):] + keys[:r % len(keys)]:
+                starts[k].append(_wall(cmds[k], cwd=tmp))
+    smed = {k: median(v) for k, v in starts.items()}
+    steal1 = steal_s()
+    load1 = os.getloadavg()
+
+    rows = [
+        ["simulate() alone", f"{med['sim']:.4f}", f"{t_end / med['sim']:.0f}x", "1.00"],
+        ["simulate() + files, metrics, plot", f"{med['sim+files']:.4f}",
+         f"{t_end / med['sim+files']:.0f}x", f"{med['sim+files'] / med['sim']:.2f}"],
+        ["simulate() + files, metrics (no plot)", f"{med['sim+files-no-plot']:.4f}",
+         f"{t_end / med['sim+files-no-plot']:.0f}x",
+         f"{med['sim+files-no-plot'] / med['sim']:.2f}"],
+    ]
+    parts = [
+        ["trajectory.csv (this writer)", f"{med['csv']:.4f}",
+         f"np.savetxt {med['savetxt']:.4f}", f"{med['savetxt'] / med['csv']:.2f}x"],
+        ["formation error series (arrays)", f"{med['series']:.4f}",
+         f"per-sample loop {med['loop_series']:.4f} (x3 before)",
+         f"{3 * med['loop_series'] / med['series']:.0f}x"],
+        ["run_metrics (metrics.json's dict)", f"{med['metrics']:.4f}", "", ""],
+        ["plot_run (plot.png)", f"{med['plot']:.4f}", "", ""],
+    ]
+    srows = [[k, f"{v:.3f}"] for k, v in smed.items()]
+    whole = smed["ringleader simulate (whole command)"]
+    beyond = whole - smed["imports of simulate + plot"]
+    print(f"{os.path.relpath(args.scenario, REPO)}: t = 0 .. {t_end:g}, {len(res.traj)} rows; "
+          f"median of {rounds} rounds; load average {load0[0]:.1f} -> {load1[0]:.1f}")
+    print(table(["in one process", "wall s", "x real time", "/ simulate()"], rows))
+    print()
+    print(table(["part", "wall s", "before", "gain"], parts))
+    print(f"trajectory.csv byte for byte np.savetxt's: {same}")
+    print()
+    print(table(["fresh interpreter", "wall s"], srows))
+    print(f"the whole command less its imports (simulate + plot): {beyond:.3f} s "
+          f"({t_end / beyond:.0f}x real time)" if beyond > 0 else "")
+    out = {"scenario": args.scenario, "t_end": t_end, "rows": len(res.traj), "rounds": rounds,
+           "in_process_median_s": med, "in_process_all_s": walls,
+           "speedup_over_real_time": {"simulate": t_end / med["sim"],
+                                      "end_to_end": t_end / med["sim+files"],
+                                      "end_to_end_no_plot": t_end / med["sim+files-no-plot"]},
+           "csv_same_bytes_as_savetxt": same,
+           "start_up_median_s": smed, "start_up_all_s": starts,
+           "whole_command_less_imports_s": beyond,
+           "load_average_before_after": [load0, load1],
+           "cpu_stolen_s": (steal1 - steal0) if steal0 is not None and steal1 is not None
+           else None}
+    print("saved", save("quick/end_to_end" if args.quick else "end_to_end", out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
