@@ -6,6 +6,8 @@ In one process (the modules imported), interleaved, median of R rounds, Scenario
   simulate()                       build the world, step, record (the simulation alone)
   simulate() + write_results()     ... + trajectory.csv, plot.png, metrics.json (what
                                    `ringleader simulate` does after its start-up)
+  simulate() + write_results(parallel=True)   the plot drawn in a forked child meanwhile
+                                              (what `ringleader simulate` runs)
   simulate() + write_results(plot=False)
 and the parts of write_results, each beside what it replaced: the CSV writer against
 np.savetxt (the writer before, the same bytes), the formation error series against
@@ -90,7 +92,7 @@ def main() -> int:
     has_leader = scn.leader is not None
     steal0 = steal_s()
     load0 = os.getloadavg()
-    names = ["sim", "sim+files", "sim+files-no-plot", "csv", "savetxt", "series", "loop_series",
+    names = ["sim", "sim+files", "sim+files-parallel", "sim+files-no-plot", "csv", "savetxt", "series", "loop_series",
              "metrics", "plot"]
     walls: dict = {k: [] for k in names}
     with tempfile.TemporaryDirectory() as tmp:
@@ -105,6 +107,8 @@ def main() -> int:
                     simulate(scn)
                 elif k == "sim+files":
                     write_results(simulate(scn), out)
+                elif k == "sim+files-parallel":
+                    write_results(simulate(scn), out, parallel=True)
                 elif k == "sim+files-no-plot":
                     write_results(simulate(scn), out, plot=False)
                 elif k == "csv":
@@ -161,6 +165,9 @@ def main() -> int:
         ["simulate() alone", f"{med['sim']:.4f}", f"{t_end / med['sim']:.0f}x", "1.00"],
         ["simulate() + files, metrics, plot", f"{med['sim+files']:.4f}",
          f"{t_end / med['sim+files']:.0f}x", f"{med['sim+files'] / med['sim']:.2f}"],
+        ["... the plot drawn in a child (ringleader simulate)", f"{med['sim+files-parallel']:.4f}",
+         f"{t_end / med['sim+files-parallel']:.0f}x",
+         f"{med['sim+files-parallel'] / med['sim']:.2f}"],
         ["simulate() + files, metrics (no plot)", f"{med['sim+files-no-plot']:.4f}",
          f"{t_end / med['sim+files-no-plot']:.0f}x",
          f"{med['sim+files-no-plot'] / med['sim']:.2f}"],
@@ -191,6 +198,8 @@ def main() -> int:
            "in_process_median_s": med, "in_process_all_s": walls,
            "speedup_over_real_time": {"simulate": t_end / med["sim"],
                                       "end_to_end": t_end / med["sim+files"],
+                                      "end_to_end_plot_in_a_child":
+                                          t_end / med["sim+files-parallel"],
                                       "end_to_end_no_plot": t_end / med["sim+files-no-plot"]},
            "csv_same_bytes_as_savetxt": same,
            "start_up_median_s": smed, "start_up_all_s": starts,

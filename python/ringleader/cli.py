@@ -156,7 +156,7 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
         try:
             clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
             res = simulate(scn, stop=None if network else sigs.stop)
-            m = write_results(res, out_dir, plot=plot)
+            m = write_results(res, out_dir, plot=plot, parallel=True)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted (signal {sigs.signum or signal.SIGINT}) before "
                   f"{out_dir} was written"

@@ -435,3 +435,25 @@ def test_swarm_reports_an_output_folder_it_cannot_make_as_an_os_error(tmp_path):
     scn = scenario(tmp_path, "oserr", n=2, t_end=5.0)
     r = _run("swarm", str(scn), "--out", str(blocker / "o"), "--quiet", "--no-gif")
     _one_line(r, 1, str(blocker / "o"), "Not a directory")
+
+
+def test_the_plot_drawn_in_a_child_is_the_same_and_its_errors_reach_the_parent(
+        tmp_path, paper_runs, monkeypatch):
+    from ringleader.report import output
+
+    res = paper_runs("scenario2")
+    output.write_results(res, tmp_path / "seq")
+    output.write_results(res, tmp_path / "par", parallel=True)
+    for f in ("plot.png", "trajectory.csv", "metrics.json"):
+        assert (tmp_path / "seq" / f).read_bytes() == (tmp_path / "par" / f).read_bytes(), f
+    # a failure in the child (here: plot_run meets a full disk) is the parent's error
+    import ringleader.report.plot as plot
+
+    def fail(*_a, **_k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(plot, "plot_run", fail)
+    with pytest.raises(output.OutputError) as ei:
+        output.write_results(res, tmp_path / "fail", parallel=True)
+    assert str(ei.value) == f"cannot write {tmp_path / 'fail' / 'plot.png'}: No space left on device"
+    assert not (tmp_path / "fail" / "metrics.json").exists()  # metrics.json only when all is whole

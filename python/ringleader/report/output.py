@@ -267,12 +267,14 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                   nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
                   extra: dict | None = None, warnings: Sequence[str] = (),
-                  verdict_extra: Sequence[str] = ()) -> dict[str, Any]:
-    """Write trajectory.csv, plot.png (unless ``plot`` is false) and metrics.json, in that order,
-    into out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a
-    folder holds the files of one run only); return the metrics. metrics.json comes last: when
-    it is there, the run's other files are complete. ``nulled``: if given,
-    ``nulled["metrics.json"]`` = how many non-finite values were written as null
+                  verdict_extra: Sequence[str] = (), parallel: bool = False) -> dict[str, Any]:
+    """Write trajectory.csv, plot.png (unless ``plot`` is false) and then metrics.json into
+    out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a folder
+    holds the files of one run only); return the metrics. metrics.json comes last: when it is
+    there, the run's other files are complete. ``parallel``: draw plot.png in a child process
+    (forked; it imports matplotlib and draws while this one writes trajectory.csv: the two
+    cores a machine has, and the same bytes); the CLI's ``simulate`` asks for it. ``nulled``: if
+    given, ``nulled["metrics.json"]`` = how many non-finite values were written as null
     (compute_metrics writes null itself where a value is undefined: 0 is the rule).
     ``series``, ``extra``, ``warnings``, ``verdict_extra``: as :func:`run_metrics`.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
@@ -281,27 +283,102 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     scn = res.scenario
     if series is None:
         series = formation_error_series(res.traj, scn.leader is not None)
-    write_trajectory_csv(res, out / "trajectory.csv")
     m, n_null = finite_json(run_metrics(res, series, extra=extra, warnings=warnings,
                                         verdict_extra=verdict_extra))
+    job = None
     if plot:
-        from .plot import plot_run
-
         reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
-        with atomic_path(out / "plot.png") as tmp:
-            plot_run(
-                res.traj,
-                tmp,
-                title=f"{scn.name}: t = 0 .. {res.t_end:g}{reached}",
-                obstacles=[(o.center, o.half_size) for o in scn.obstacles],
-                ra=scn.avoidance.ra if scn.avoidance else None,
-                events=[(e["t"], f"{e['action']} {e['robot']}") for e in res.events],
-                has_leader=scn.leader is not None,
-                error_series=series,
-                band=m.get("formation_band"),
-                formed_at=m.get("time_to_formation"),
-            )
+        kw = dict(title=f"{scn.name}: t = 0 .. {res.t_end:g}{reached}",
+                  obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+                  ra=scn.avoidance.ra if scn.avoidance else None,
+                  events=[(e["t"], f"{e['action']} {e['robot']}") for e in res.events],
+                  has_leader=scn.leader is not None, error_series=series,
+                  band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
+        if parallel and hasattr(os, "fork"):
+            job = _PlotChild(out / "plot.png", res.traj, kw)
+        else:
+            _write_plot(out / "plot.png", res.traj, kw)
+    try:
+        write_trajectory_csv(res, out / "trajectory.csv")
+    except BaseException:  # the CSV failed, or a second signal came: the plot stops too
+        if job is not None:
+            job.finish(kill=True)
+        raise
+    if job is not None:
+        job.finish()
     write_json(out / "metrics.json", m)
     if nulled is not None:
         nulled["metrics.json"] = n_null
     return m
+
+
+def _write_plot(path: Path, traj, kw: dict) -> None:
+    from .plot import plot_run
+
+    with atomic_path(path) as tmp:
+        plot_run(traj, tmp, **kw)
+
+
+class _PlotChild:
+    """plot.png drawn by a forked child. The child ignores SIGINT (a Ctrl-C reaches the whole
+    process group: the parent decides), dies with the parent (PR_SET_PDEATHSIG on Linux), and
+    reports an error to the parent through a pipe; :meth:`finish` waits for it (or, when the
+    parent is leaving on an exception, kills it) and raises what it raised."""
+
+    def __init__(self, path: Path, traj, kw: dict) -> None:
+        import signal
+
+        self.path = path
+        parent = os.getpid()
+        r, w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: never returns
+            code = 0
+            try:
+                os.close(r)
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                _die_with(parent)
+                _write_plot(path, traj, kw)
+            except BaseException as e:  # noqa: BLE001 - everything goes to the parent
+                code = 1
+                err = {"errno": getattr(e, "errno", None),
+                       "strerror": getattr(e, "reason", None) or getattr(e, "strerror", None),
+                       "text": f"{type(e).__name__}: {e}"}
+                with contextlib.suppress(Exception):
+                    os.write(w, json.dumps(err).encode())
+            finally:
+                os._exit(code)
+        os.close(w)
+        self.pid, self._r = pid, r
+
+    def finish(self, kill: bool = False) -> None:
+        leaving = kill
+        try:
+            if leaving:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(self.pid, 9)
+            _, status = os.waitpid(self.pid, 0)
+            msg = b""
+            while chunk := os.read(self._r, 65536):
+                msg += chunk
+        finally:
+            os.close(self._r)
+        if leaving or status == 0:
+            return
+        err = json.loads(msg) if msg else {"text": f"the plot's process ended with {status}"}
+        if err.get("strerror"):
+            raise OutputError(self.path, OSError(err.get("errno") or 0, err["strerror"]))
+        raise RuntimeError(f"{self.path}: {err['text']}")
+
+
+def _die_with(parent: int) -> None:
+    """In a forked child: SIGKILL when the parent dies (Linux), or now if it already has."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, 9, 0, 0, 0)  # PR_SET_PDEATHSIG, SIGKILL
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:
+        os._exit(1)
