@@ -457,3 +457,22 @@ def test_the_plot_drawn_in_a_child_is_the_same_and_its_errors_reach_the_parent(
         output.write_results(res, tmp_path / "fail", parallel=True)
     assert str(ei.value) == f"cannot write {tmp_path / 'fail' / 'plot.png'}: No space left on device"
     assert not (tmp_path / "fail" / "metrics.json").exists()  # metrics.json only when all is whole
+
+
+@pytest.mark.parametrize("name", ["scenario2", "scenario3"])
+def test_stepping_in_chunks_changes_no_number(name, monkeypatch):
+    # simulate asks `stop` between chunks of the core's stepping; the chunks must not change a
+    # bit of the run (the core samples by its absolute step count).
+    import ringleader.sim.central as central
+    from ringleader.scenario import load_scenario
+
+    scn = load_scenario(PAPER / f"{name}.toml")
+    monkeypatch.setattr(central, "CHUNK_PAIR_STEPS", 10 ** 15)  # one call per event interval
+    whole = central.simulate(scn)
+    monkeypatch.setattr(central, "CHUNK_PAIR_STEPS", 16 * 37)  # chunks of 37 steps
+    asked = []
+    chunked = central.simulate(scn, stop=lambda: asked.append(1) and False)
+    assert len(asked) > 1000 and not chunked.interrupted
+    for k in ("t", "ids", "pos", "vel", "status"):
+        np.testing.assert_array_equal(getattr(whole.traj, k), getattr(chunked.traj, k))
+    assert whole.stats == chunked.stats and whole.t_end == chunked.t_end
