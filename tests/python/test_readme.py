@@ -99,3 +99,15 @@ def test_python_block_runs_as_written_outside_the_clone(tmp_path):
                        text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("[0 1 2 3 4]")  # the centre and the four robots at the end
+
+
+def test_the_scenarios_table_of_the_docs_says_how_long_each_paper_case_runs():
+    # docs/scenarios.md once said Example 1 runs to 30 while its file runs to 150.
+    from ringleader.scenario import load_scenario
+
+    text = (ROOT / "docs" / "scenarios.md").read_text()
+    said = dict(re.findall(r"^\| `(\w+)\.toml` \|.*?t_end (\d+(?:\.\d+)?)", text, re.M))
+    assert len(said) >= 4, said  # example1, example2, scenario1 and scenario3 name theirs
+    for name, t_end in said.items():
+        assert load_scenario(ROOT / "scenarios" / "paper" / f"{name}.toml").run.t_end == \
+            float(t_end), name
