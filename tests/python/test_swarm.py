@@ -447,7 +447,7 @@ def test_sigterm_stops_and_reaps_every_robot_process(tmp_path):
     with running_swarm(p, tmp_path / "o", swarm, speed=1.0) as orc:
         orc.send_signal(signal.SIGTERM)
         _so, se = orc.communicate(timeout=30)
-        assert orc.returncode == 130 and "stopped" in se
+        assert orc.returncode == 143 and "stopped" in se  # 128 + SIGTERM, as a shell says
         assert agent_pids(swarm) == []  # nothing left, at once (no wait for the mission's end)
 
 
