@@ -199,7 +199,7 @@ def plot_run(traj: Trajectory, path_png: str | os.PathLike, *, title: str = "",
             ax_e.axhline(band, color="C2", lw=0.8, ls=":")
             if formed_at is not None:
                 ax_e.plot([formed_at], [band], "o", color="C2", ms=4)
-                ax_e.annotate(f"formed (e within {band:.3g})", (formed_at, band),
+                ax_e.annotate(f"formed (e within {100 * band:.3g} %)", (formed_at, band),
                               xytext=(4, 3), textcoords="offset points", fontsize=7, color="C2")
         for t_ev, label in evs:
             ax_e.axvline(t_ev, color="C3", lw=0.8, ls="--")
