@@ -6,7 +6,7 @@
 // team-mates are simulated: they sit at three corners of the square of radius R about the leader
 // and move with it; the leader moves in a straight line at constant velocity. The robot finds the
 // fourth corner: its distance to the leader converges to R, the radius of the paper's closed form
-// (NOTES "A closed form"; python/ringleader/metrics.py closed_form_radius), where the circle's
+// (docs/paper-notes.md "A closed form"; python/ringleader/report/metrics.py closed_form_radius), where the circle's
 // pull (5) balances the charges' push (6):
 //   ks R (R^2 - alpha^2) = kr q^2 / (4 R^2) * sum_{j=1}^{n-1} 1 / sin(pi j / n),  n = 4
 // R is larger than alpha (here by 13 %): the charges push the square out.

@@ -54,7 +54,7 @@ def test_example2_rotational_field_takes_both_robots_past(paper_runs):
     for p in pos:
         assert _past(p, (20.0, 20.0), (3.0, 2.0))
     assert min(res.stats["min_clearance"]) > 0.0  # never touched the rectangle
-    # the head-on robot (the star of Fig. 4) went clockwise (NOTES item 2): it passes on the
+    # the head-on robot (the star of Fig. 4) went clockwise (docs/paper-notes.md item 2): it passes on the
     # side where x > y ... and keeps moving
     assert np.all(np.linalg.norm(vel, axis=1) > 0.5)
 
