@@ -89,8 +89,31 @@ def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
     ttf = m.get("time_to_formation")
     lines.append(f"  time to formation (error <= {m['formation_tol']:.0%}): "
                  + (f"{ttf:.2f}" if ttf is not None else "not reached"))
-    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, plot.png")
+    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, plot.png, run.mcap")
     return "\n".join(lines)
+
+
+def _write_mcap(res, out_dir: Path) -> None:
+    """run.mcap beside trajectory.csv (report/mcap.py; docs/live.md)."""
+    from .report.mcap import write_mcap
+
+    scn = res.scenario
+    net = getattr(res, "network", None)  # the network mode's robots' statistics
+    summary = None
+    if net is not None:
+        offered = delivered = 0
+        for r in net.get("robots", []):
+            for link in r.get("receive_path", {}).values():
+                offered += int(link.get("offered", 0))
+                delivered += int(link.get("delivered", 0))
+        spread = [s for _, s in net.get("leader_copy_spread", [])]
+        summary = {"offered": offered, "delivered": delivered,
+                   "delivery_ratio": delivered / offered if offered else None,
+                   "leader_copy_spread": {"max": max(spread) if spread else None}}
+    write_mcap(out_dir / "run.mcap", res.traj, scenario_name=scn.name,
+               obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+               ra=scn.avoidance.ra if scn.avoidance else None, events=res.events,
+               network=summary, has_leader=scn.leader is not None)
 
 
 def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
@@ -105,6 +128,7 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
     res = simulate(scn)
     out_dir = Path(out) if out else Path("out") / scn.name
     m = write_results(res, out_dir, plot=plot)
+    _write_mcap(res, out_dir)
     print(_summary(m, out_dir, res.wall_s, res.t_end))
     if res.stats.get("nonfinite_steps"):
         print(f"ringleader: warning: {res.stats['nonfinite_steps']} steps had a non-finite force "

@@ -1063,6 +1063,12 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
     net["nonfinite_nulled"] = nulled  # values written as null because they were not finite
     m["network"] = {k: net[k] for k in ("delivery_ratio", "state_age_s", "leader_copy_spread")}
     write_json(out / "network.json", net)
+    from ..report.mcap import write_mcap
+
+    write_mcap(out / "run.mcap", traj, scenario_name=scn.name,
+               obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+               ra=scn.avoidance.ra if scn.avoidance else None, events=orc.event_log,
+               network=net, has_leader=scn.leader is not None)
     if orc.gif:
         with atomic_path(out / "swarm.gif") as tmp:
             write_gif(traj, scn, tmp)
@@ -1118,7 +1124,7 @@ def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
                      "after " + (f"{ra:.1f} s" if ra is not None else "- (not within the window)"))
     if orc.unexpected:
         lines.append(f"  UNEXPECTED: {len(orc.unexpected)} robot process(es) died")
-    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, network.json, plot.png"
+    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, network.json, plot.png, run.mcap"
                  + (", swarm.gif" if orc.gif else ""))
     return "\n".join(lines)
 

@@ -1,0 +1,325 @@
+"""``run.mcap``: a run as an MCAP file that Foxglove opens as it is (docs/live.md, "MCAP").
+
+Written by every ``ringleader simulate`` and ``ringleader swarm`` run beside trajectory.csv, from
+the same trajectory (the same samples, so the two agree row for row), with JSON messages under
+Foxglove's schema names (``foxglove.PosesInFrame``, ``foxglove.SceneUpdate``, ``foxglove.Log``,
+...) and two schemas of our own for the numbers Foxglove has no schema for. Channels (topics):
+
+==========================  ===========================  ======================================
+topic                       schema                       messages
+==========================  ===========================  ======================================
+``/robots``                 foxglove.PosesInFrame        one per sample with a robot (ids >= 1,
+                                                         in increasing id order, heading = v)
+``/robots/scene``           foxglove.SceneUpdate         one per sample with a robot: a sphere
+                                                         and its id per robot (blue active, grey
+                                                         frozen), deletions of robots gone
+``/leader``                 foxglove.PoseInFrame         one per sample with id 0 (the virtual
+                                                         leader, or the fixed centre)
+``/obstacles``              foxglove.SceneUpdate         one, at t = 0: each obstacle's
+                                                         rectangle, minimum ellipse (Lemma 2)
+                                                         and active region (r_a)
+``/events``                 foxglove.Log                 one per event applied (faults, steering
+                                                         from the page: ``source`` in the text)
+``/formation_error``        ringleader.FormationError    one per sample: e(t) (nondimensional;
+                                                         null where undefined)
+``/network``                ringleader.NetworkStats      one at the end, if the run had a network
+                                                         (network.json's summary figures)
+==========================  ===========================  ======================================
+
+Time: mission time in nanoseconds from the mission's start (log and publish time alike), so that
+a ``simulate`` run and a ``swarm`` run of one scenario line up; positions in the scenario's
+(nondimensional) units, z = 0, frame ``world``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from typing import Any, Iterable, Optional
+
+import numpy as np
+
+from ..results import FROZEN, LEADER_ID, Trajectory
+
+__all__ = ["TOPICS", "SCHEMAS", "write_mcap", "mission_ns"]
+
+FRAME = "world"
+ROBOT_DIAMETER = 0.4  # drawn size of a robot in Foxglove's 3D panel (scenario units)
+
+# JSON schemas: the fields we write, under Foxglove's names (its panels go by the schema name and
+# read the fields; the schemas are descriptions, written here for what we fill in).
+_TIME = {"type": "object", "properties": {"sec": {"type": "integer", "minimum": 0},
+                                          "nsec": {"type": "integer", "minimum": 0}}}
+_VEC3 = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
+_QUAT = {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}}
+_POSE = {"type": "object", "properties": {"position": _VEC3, "orientation": _QUAT}}
+_COLOR = {"type": "object", "properties": {k: {"type": "number"} for k in "rgba"}}
+_ARR = {"type": "array", "items": {"type": "object"}}
+_ENTITY = {"type": "object", "properties": {
+    "timestamp": _TIME, "frame_id": {"type": "string"}, "id": {"type": "string"},
+    "lifetime": _TIME, "frame_locked": {"type": "boolean"},
+    "metadata": {"type": "array", "items": {"type": "object", "properties": {
+        "key": {"type": "string"}, "value": {"type": "string"}}}},
+    "arrows": _ARR, "cubes": _ARR, "spheres": _ARR, "cylinders": _ARR, "lines": _ARR,
+    "triangles": _ARR, "texts": _ARR, "models": _ARR}}
+
+SCHEMAS: dict[str, dict] = {
+    "foxglove.PosesInFrame": {"type": "object", "properties": {
+        "timestamp": _TIME, "frame_id": {"type": "string"},
+        "poses": {"type": "array", "items": _POSE}}},
+    "foxglove.PoseInFrame": {"type": "object", "properties": {
+        "timestamp": _TIME, "frame_id": {"type": "string"}, "pose": _POSE}},
+    "foxglove.SceneUpdate": {"type": "object", "properties": {
+        "deletions": {"type": "array", "items": {"type": "object", "properties": {
+            "timestamp": _TIME, "type": {"type": "integer"}, "id": {"type": "string"}}}},
+        "entities": {"type": "array", "items": _ENTITY}}},
+    "foxglove.Log": {"type": "object", "properties": {
+        "timestamp": _TIME, "level": {"type": "integer", "minimum": 0, "maximum": 5},
+        "message": {"type": "string"}, "name": {"type": "string"},
+        "file": {"type": "string"}, "line": {"type": "integer"}}},
+    "ringleader.FormationError": {"type": "object", "properties": {
+        "t": {"type": "number", "description": "mission time, s"},
+        "error": {"type": ["number", "null"],
+                  "description": "max(side spread, radius spread) of the active robots, "
+                  "nondimensional (docs/metrics.md)"},
+        "robots": {"type": "integer"}}},
+    "ringleader.NetworkStats": {"type": "object", "properties": {
+        "delivery_ratio": {"type": ["number", "null"]},
+        "offered": {"type": ["integer", "null"]}, "delivered": {"type": ["integer", "null"]},
+        "state_age_s": {"type": "object"}, "leader_copy_spread": {"type": "object"},
+        "observer_latency_wall_s": {"type": "object"}, "rejected": {"type": "object"}}},
+}
+
+TOPICS: dict[str, str] = {  # topic -> schema name
+    "/robots": "foxglove.PosesInFrame",
+    "/robots/scene": "foxglove.SceneUpdate",
+    "/leader": "foxglove.PoseInFrame",
+    "/obstacles": "foxglove.SceneUpdate",
+    "/events": "foxglove.Log",
+    "/formation_error": "ringleader.FormationError",
+    "/network": "ringleader.NetworkStats",
+}
+
+_NETWORK_KEYS = ("delivery_ratio", "offered", "delivered", "state_age_s", "leader_copy_spread",
+                 "observer_latency_wall_s", "rejected")
+
+
+def mission_ns(t: float) -> int:
+    """Mission time (s, >= 0) as the file's nanoseconds."""
+    return max(0, int(round(float(t) * 1e9)))
+
+
+def _stamp(ns: int) -> dict:
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def _pose(x: float, y: float, yaw: float = 0.0) -> dict:
+    return {"position": {"x": x, "y": y, "z": 0.0},
+            "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2.0),
+                            "w": math.cos(yaw / 2.0)}}
+
+
+def _yaw(vx: float, vy: float) -> float:
+    return math.atan2(vy, vx) if vx * vx + vy * vy > 1e-18 else 0.0
+
+
+def _num(v: Any) -> Any:
+    """A finite float, or None (strict JSON)."""
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _entity(eid: str, ns: int, **prims) -> dict:
+    e = {"timestamp": _stamp(ns), "frame_id": FRAME, "id": eid,
+         "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": False, "metadata": [],
+         "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "lines": [],
+         "triangles": [], "texts": [], "models": []}
+    e.update(prims)
+    return e
+
+
+def _ellipse_points(cx: float, cy: float, a: float, b: float, n: int = 48) -> list:
+    return [{"x": cx + a * math.cos(2 * math.pi * k / n),
+             "y": cy + b * math.sin(2 * math.pi * k / n), "z": 0.0} for k in range(n)]
+
+
+def _obstacles_update(obstacles, ra: Optional[float]) -> dict:
+    from .metrics import ellipse_semi_axes
+
+    ents = []
+    grey = {"r": 0.55, "g": 0.55, "b": 0.55, "a": 1.0}
+    dark = {"r": 0.2, "g": 0.2, "b": 0.2, "a": 1.0}
+    for k, (c, h) in enumerate(obstacles):
+        cx, cy, v1, v2 = float(c[0]), float(c[1]), float(h[0]), float(h[1])
+        a, b = ellipse_semi_axes((v1, v2), 1.0)
+        lines = [{"type": 1, "pose": _pose(0.0, 0.0), "thickness": 2.0, "scale_invariant": True,
+                  "points": _ellipse_points(cx, cy, a, b), "color": dark, "colors": [],
+                  "indices": []}]
+        meta = [{"key": "ellipse_semi_axes", "value": f"{a:g}, {b:g}"}]
+        if ra is not None and ra > 0:
+            a2, b2 = ellipse_semi_axes((v1, v2), 1.0 + float(ra) ** 2)
+            lines.append({"type": 1, "pose": _pose(0.0, 0.0), "thickness": 1.0,
+                          "scale_invariant": True, "points": _ellipse_points(cx, cy, a2, b2),
+                          "color": {"r": 0.2, "g": 0.2, "b": 0.2, "a": 0.5}, "colors": [],
+                          "indices": []})
+            meta.append({"key": "active_region_semi_axes", "value": f"{a2:g}, {b2:g}"})
+        ents.append(_entity(f"obstacle-{k}", 0, metadata=meta, lines=lines, cubes=[{
+            "pose": _pose(cx, cy), "size": {"x": 2 * v1, "y": 2 * v2, "z": 0.2}, "color": grey}]))
+    return {"deletions": [], "entities": ents}
+
+
+_GREY = {"r": 0.5, "g": 0.5, "b": 0.5, "a": 1.0}
+_COLORS: dict[int, dict] = {}
+
+
+def _color(rid: int, frozen: bool) -> dict:
+    """plot.png's colour of the robot (grey when frozen)."""
+    if frozen:
+        return _GREY
+    c = _COLORS.get(rid)
+    if c is None:
+        from matplotlib.colors import to_rgb
+
+        from .plot import robot_color
+
+        r, g, b = to_rgb(robot_color(int(rid)))
+        c = _COLORS[rid] = {"r": float(r), "g": float(g), "b": float(b), "a": 1.0}
+    return c
+
+
+# The per-robot messages, formatted directly (the bulk of the file: ~5x faster than building
+# dicts for json.dumps; a test decodes them with json.loads). Positions are finite: the
+# trajectory holds only what the observer or the stepper accepted.
+_POSE_FMT = ('{"position":{"x":%r,"y":%r,"z":0.0},'
+             '"orientation":{"x":0.0,"y":0.0,"z":%r,"w":%r}}')
+_ROBOT_FMT = ('{"timestamp":%(ts)s,"frame_id":"world","id":"robot-%(id)d",'
+              '"lifetime":{"sec":0,"nsec":0},"frame_locked":false,'
+              '"metadata":[{"key":"status","value":"%(status)s"}],"arrows":[],"cubes":[],'
+              '"spheres":[{"pose":%(pose)s,"size":{"x":%(d)r,"y":%(d)r,"z":%(d)r},'
+              '"color":%(color)s}],"cylinders":[],"lines":[],"triangles":[],'
+              '"texts":[{"pose":%(tpose)s,"billboard":true,"font_size":14.0,'
+              '"scale_invariant":true,"color":%(color)s,"text":"%(id)d"}],"models":[]}')
+
+
+_COLOR_JSON: dict = {}
+
+
+def _color_json(rid: int, frozen: bool) -> str:
+    c = _COLOR_JSON.get((rid, frozen))
+    if c is None:
+        c = _COLOR_JSON[(rid, frozen)] = json.dumps(_color(rid, frozen), separators=(",", ":"))
+    return c
+
+
+def _event_text(e: dict) -> str:
+    parts = [str(e.get("action", "?"))]
+    if e.get("robot"):
+        parts.append(f"robot {e['robot']}")
+    if e.get("position") is not None:
+        p = e["position"]
+        parts.append(f"at ({float(p[0]):g}, {float(p[1]):g})")
+    if e.get("groups"):
+        parts.append("groups " + " | ".join(",".join(str(i) for i in g) for g in e["groups"]))
+    if e.get("source"):
+        parts.append(f"(source {e['source']})")
+    return " ".join(parts)
+
+
+def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
+               obstacles: Iterable = (), ra: Optional[float] = None,
+               events: Iterable[dict] = (), network: Optional[dict] = None,
+               has_leader: Optional[bool] = None) -> dict[str, int]:
+    """Write ``traj`` (and the obstacles, events and network figures) to ``path`` as MCAP
+    (atomically: a reader never sees half a file). ``obstacles``: (centre, half size) pairs;
+    ``events``: dicts with ``t``, ``action``, ``robot`` (and ``position``, ``groups``, ``source``);
+    ``network``: network.json's contents or None. Returns the messages written per topic."""
+    from mcap.writer import CompressionType, Writer
+
+    from .metrics import formation_error_series
+    from .output import atomic_path
+
+    obstacles = [(tuple(c), tuple(h)) for c, h in obstacles]
+    counts = {t: 0 for t in TOPICS}
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD)
+        w.start(profile="", library="ringleader")
+        sid = {name: w.register_schema(name=name, encoding="jsonschema",
+                                       data=json.dumps(s).encode())
+               for name, s in SCHEMAS.items()}
+        cid = {topic: w.register_channel(topic=topic, message_encoding="json",
+                                         schema_id=sid[name],
+                                         metadata={"scenario": scenario_name})
+               for topic, name in TOPICS.items()}
+
+        def put_raw(topic: str, ns: int, text: str) -> None:
+            w.add_message(cid[topic], log_time=ns, publish_time=ns, data=text.encode(),
+                          sequence=counts[topic])
+            counts[topic] += 1
+
+        def put(topic: str, ns: int, msg: dict) -> None:
+            put_raw(topic, ns, json.dumps(msg, separators=(",", ":"), allow_nan=False))
+
+        put("/obstacles", 0, _obstacles_update(obstacles, ra))
+        # events interleaved in time order with the samples (MCAP readers sort anyway; in order
+        # is cheaper for them)
+        evs = sorted((dict(e) for e in events), key=lambda e: float(e.get("t", 0.0)))
+        ei = 0
+        times, err = formation_error_series(traj, has_leader)
+        shown: set = set()
+        for k, (t, ids, pos, vel, st) in enumerate(traj.samples()):
+            ns = mission_ns(t)
+            while ei < len(evs) and float(evs[ei].get("t", 0.0)) <= t:
+                e = evs[ei]
+                ens = mission_ns(float(e.get("t", 0.0)))
+                put("/events", ens, {"timestamp": _stamp(ens), "level": 3 if e.get("action") in
+                                     ("kill", "stop", "restart", "partition") else 2,
+                                     "message": _event_text(e), "name": "ringleader",
+                                     "file": "", "line": 0})
+                ei += 1
+            robots = ids >= 1
+            if robots.any():
+                st_json = json.dumps(_stamp(ns))
+                poses, ents, now = [], [], set()
+                for rid, p, v, s in zip(ids[robots].tolist(), pos[robots].tolist(),
+                                        vel[robots].tolist(), st[robots].tolist()):
+                    x, y = p
+                    yaw = _yaw(v[0], v[1])
+                    pose = _POSE_FMT % (x, y, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+                    poses.append(pose)
+                    now.add(rid)
+                    frozen = s == FROZEN
+                    ents.append(_ROBOT_FMT % {
+                        "ts": st_json, "id": rid, "status": "frozen" if frozen else "active",
+                        "pose": pose, "d": ROBOT_DIAMETER, "color": _color_json(rid, frozen),
+                        "tpose": _POSE_FMT % (x, y + ROBOT_DIAMETER, 0.0, 1.0)})
+                gone = sorted(shown - now)
+                shown = now
+                put_raw("/robots", ns, '{"timestamp":%s,"frame_id":"%s","poses":[%s]}'
+                        % (st_json, FRAME, ",".join(poses)))
+                dels = ",".join('{"timestamp":%s,"type":0,"id":"robot-%d"}' % (st_json, r)
+                                for r in gone)
+                put_raw("/robots/scene", ns, '{"deletions":[%s],"entities":[%s]}'
+                        % (dels, ",".join(ents)))
+            lead = np.flatnonzero(ids == LEADER_ID)
+            if lead.size:
+                j = int(lead[0])
+                put("/leader", ns, {"timestamp": _stamp(ns), "frame_id": FRAME,
+                                    "pose": _pose(float(pos[j, 0]), float(pos[j, 1]),
+                                                  _yaw(float(vel[j, 0]), float(vel[j, 1])))})
+            put("/formation_error", ns, {"t": float(t), "error": _num(err[k]),
+                                         "robots": int(robots.sum())})
+        t_last = float(times[-1]) if times.size else 0.0
+        for e in evs[ei:]:
+            ens = mission_ns(float(e.get("t", 0.0)))
+            put("/events", ens, {"timestamp": _stamp(ens), "level": 2, "message": _event_text(e),
+                                 "name": "ringleader", "file": "", "line": 0})
+        if network is not None:
+            from .output import finite_json
+
+            summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
+            put("/network", mission_ns(t_last), summary)
+        w.finish()
+    return counts
