@@ -4,7 +4,8 @@
     ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [impairment flags]   (swarm.py)
     ringleader agent ...                                                         (agent.py)
     ringleader router [--listen EP]                                              (router.py)
-    ringleader demo [--out DIR] [--speed X] [--local]
+    ringleader demo [--out DIR] [--speed X] [--local] [--live [HOST:]PORT]
+    ringleader view OUT_DIR [--listen [HOST:]PORT]                               (live/)
 
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
 wrong; no traceback); 1 an unexpected internal error.
@@ -54,7 +55,7 @@ def _default_scenario(name: str) -> Path:
     return root / f"{name}.toml" if (root / f"{name}.toml").exists() else root / "paper" / f"{name}.toml"
 
 
-def _demo(out: Optional[str], speed: float, local: bool) -> int:
+def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = None) -> int:
     """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
     file predicted in one process."""
     path = str(_default_scenario("demo"))
@@ -65,8 +66,30 @@ def _demo(out: Optional[str], speed: float, local: bool) -> int:
     args = argparse.Namespace(scenario=path, out=out or "out/demo", speed=speed, router=None,
                               quiet=False, no_gif=False, swarm_name=None, port=None, loss=None,
                               latency=None, jitter=None, duplicate=None, reorder=None, burst=None,
-                              seed=None)
+                              seed=None, live=live)
     return run_swarm(args)
+
+
+def _view(out_dir: str, listen: str) -> int:
+    """Replay a finished run in the live page until Ctrl-C (live/replay.py)."""
+    import time
+
+    from .live.replay import ReplayError, serve
+
+    try:
+        server = serve(out_dir, listen)
+    except ReplayError as e:
+        print(f"ringleader: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"ringleader view: {out_dir} at {server.url} (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
+    return 0
 
 
 def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
@@ -174,6 +197,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    help="mission time / wall time (default 2: about a minute)")
     d.add_argument("--local", action="store_true",
                    help="predict the same run in one process (simulate's network mode)")
+    d.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve a page that shows the run as it goes and steers it (HOST default "
+                   "127.0.0.1; docs/live.md)")
+    v = sub.add_parser("view", help="replay a finished run (simulate or swarm) in the live page")
+    v.add_argument("out_dir", help="the run's output folder (trajectory.csv, run.mcap, ...)")
+    v.add_argument("--listen", metavar="[HOST:]PORT", default="127.0.0.1:8765",
+                   help="where to serve the page (default 127.0.0.1:8765)")
     args = p.parse_args(argv)
     try:
         if args.cmd == "simulate":
@@ -181,7 +211,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.cmd == "demo":
             if not args.speed > 0:
                 raise ScenarioError("--speed", "", "must be > 0")
-            return _demo(args.out, args.speed, args.local)
+            if args.live and args.local:
+                raise ScenarioError("--live", "", "shows a swarm; not with --local")
+            return _demo(args.out, args.speed, args.local, args.live)
+        if args.cmd == "view":
+            return _view(args.out_dir, args.listen)
     except ScenarioError as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -52,6 +52,7 @@ STALE_WALL_S = 2.0  # a state this much older than its robot's latest is dropped
 PRESENCE_MAX = 100_000  # liveliness changes kept (a flapping token may not grow the log)
 ROBOT_NICE = 0  # robots yield to the shared processes (observer, relays, router) by this much; measured no gain at 64 (docs/performance.md)
 STANDBY_POOL = 4  # warm interpreters kept ready for the add and restart events still to come
+LIVE_PERIOD_S = 0.05  # wall seconds between two frames for the live page (--live): 20 Hz
 
 
 class _Stop(Exception):
@@ -369,6 +370,14 @@ class Orchestrator:
         self.standby: list = []
         self.standby_made = 0
         self.standby_used = 0
+        # --live (ringleader.live.attach sets these): the page's server, its frames, the check
+        # of what it asks for; what it asked that was refused, scripted events skipped after
+        self.live = None
+        self.live_feed = None
+        self.live_checker = None
+        self.live_refused: list[dict] = []
+        self.events_skipped: list[dict] = []
+        self._live_next = 0.0
 
     # -- processes -----------------------------------------------------------------------------
     def _spawn(self, rid: int, *, position=None, joining=False) -> _Agent:
@@ -626,9 +635,11 @@ class Orchestrator:
         spec = next((r for r in self.scn.robots if r.id == rid), None)
         return spec.position if spec else (0.0, 0.0)
 
-    def _apply(self, ev) -> None:
+    def _apply(self, ev, source: Optional[str] = None) -> None:
         t = self.mission_time()
         entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
+        if source is not None:
+            entry["source"] = source
         a = self.agents.get(ev.robot)
         if ev.action == "kill":
             self._kill(ev.robot, "kill")
@@ -648,6 +659,8 @@ class Orchestrator:
             self._spawn(ev.robot, position=pos, joining=True)
             entry["position"] = list(pos)
         elif ev.action == "partition":
+            entry["groups"] = [list(g) for g in ev.groups]
+            entry["oneway"] = bool(ev.oneway)
             self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
                                "oneway": bool(ev.oneway)})
         elif ev.action == "heal":
@@ -658,6 +671,56 @@ class Orchestrator:
                 self._send(str(rid), {"cmd": "impair",
                                       "spec": self.model.config_for(rid, self.ids).to_dict()})
         self.event_log.append(entry)
+
+    # -- the live page (--live: ringleader.live) -----------------------------------------------
+    def _scripted_ok(self, ev) -> bool:
+        """A scripted event may be applied (always, unless steering from the page made it
+        senseless: then it is skipped, with the scenario checker's message)."""
+        if self.live_checker is None:
+            return True
+        why = self.live_checker.scripted(ev)
+        if why is None:
+            return True
+        self.events_skipped.append({"t": ev.t, "action": ev.action, "robot": ev.robot,
+                                    "message": why})
+        return False
+
+    def _live_step(self) -> None:
+        """Apply what the pages asked for (each as an event, like a scripted one) and hand the
+        server a frame of what the observer holds, at most every LIVE_PERIOD_S."""
+        for req, answer in self.live.take_requests():
+            answer(*self._live_action(req))
+        now = time.time()
+        if now >= self._live_next:
+            self._live_next = now + LIVE_PERIOD_S
+            self.live.publish(self.live_feed.frame())
+
+    def _live_action(self, req) -> tuple[bool, str]:
+        from ..live.steer import Refused, request_table
+
+        t = self.mission_time()
+        try:
+            if not 0.0 <= t < self.scn.run.t_end:
+                raise Refused("the mission is not running")
+            table = request_table(req, round(t, 3), sorted(self.agents))
+            if table["action"] == "add" and table["robot"] not in self.ids:
+                raise Refused(f"cannot add robot {table['robot']}: the robots listen for the "
+                              "ids of the scenario's robots and add events only (free: "
+                              + (", ".join(str(r) for r in self.ids if r not in self.launched)
+                                 or "none") + ")")
+            ev, table = self.live_checker.check(table)
+        except Refused as e:
+            self.live_refused.append({"t": t if t > -math.inf else None,
+                                      "action": str(req.get("action"))[:20],
+                                      "robot": req.get("robot") if isinstance(
+                                          req.get("robot"), int) else None,
+                                      "message": str(e)})
+            return False, str(e)
+        self.live_checker.applied_event(table, live=True)
+        self._apply(ev, source="live")
+        if ev.action in ("add", "restart"):
+            self._fill_standby(self._events_to_come())
+        return True, f"{ev.action} applied at t = {t:.2f}"
 
     # -- progress ------------------------------------------------------------------------------
     def _progress_line(self) -> str:
@@ -710,6 +773,8 @@ class Orchestrator:
                     self._spawn(pending.pop(0))
                 for rid, alive in self.link.drain_presence():
                     (seen.add if alive else seen.discard)(rid)
+                if self.live is not None:
+                    self._live_step()
                 self._check_children()
                 if self.unexpected:
                     raise _Stop()
@@ -736,11 +801,14 @@ class Orchestrator:
                         self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
                 while events and t >= events[0].t:
                     ev = events.pop(0)
-                    self._apply(ev)
+                    if self._scripted_ok(ev):
+                        self._apply(ev)
                     if ev.action in ("add", "restart"):
                         self._fill_standby(sum(1 for e in events
                                                if e.action in ("add", "restart")))
                 self._observe()
+                if self.live is not None:
+                    self._live_step()
                 self._check_children()
                 if self.unexpected:
                     raise _Stop()
@@ -890,6 +958,8 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
                                "final": sp[-1] if sp else None},
         "faults": faults,
         "events": orc.event_log,
+        "live_refused": orc.live_refused,
+        "events_skipped": orc.events_skipped,
         "agents": [{"id": s["id"], "incarnation": s["incarnation"], "sent": s.get("sent"),
                     "ticks": s.get("ticks"), "hangs": s.get("hangs"),
                     "age_p99": s.get("age_p99")} for s in stats],
@@ -971,6 +1041,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--swarm-name", help="key-expression prefix ringleader/NAME (default: unique)")
     p.add_argument("--port", type=int, help="the orchestrator's Zenoh listen port on 127.0.0.1 "
                    "(default: a free one); other processes may connect to it")
+    p.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve a page that shows the run as it goes and steers it (HOST "
+                   "default 127.0.0.1; docs/live.md)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
     add_impairment_flags(p)
@@ -1023,9 +1096,21 @@ def run_swarm(args, *, summary: bool = True) -> int:
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    live = None
     try:
+        if getattr(args, "live", None):
+            from ..live import attach
+
+            try:
+                live = attach(orc, args.live)
+            except (ValueError, OSError) as e:
+                print(f"ringleader: {e}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            print(f"[swarm] live page: {live.url}", flush=True)
         return _run_and_write(orc, scn, out, summary)
     finally:
+        if live is not None:
+            live.stop()
         orc.log.close()
 
 

@@ -1,0 +1,137 @@
+"""What the page shows of a running swarm, taken from the orchestrator's observer only
+(docs/live.md, "What the page shows"): a frame is built in the orchestrator's own loop from what
+its observer already keeps (each robot's latest accepted message, the processes it started, the
+events it applied), so the page reads no robot and sends nothing on the swarm's keys.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from ..transport.codec import STATUS_FROZEN, STATUS_JOINING, STATUS_LEAVING
+
+__all__ = ["LiveFeed", "STATUSES", "scene_info"]
+
+STATUSES = ("active", "frozen", "hung", "joining", "leaving", "gone")
+WINDOW_S = 1.0  # wall seconds over which the observer's reception and the speed are measured
+
+
+def scene_info(scn, ids, *, mode: str, speed: float, control_period: float) -> dict[str, Any]:
+    """The page's fixed facts of a run: name, duration, obstacles (rectangle, minimum ellipse,
+    active region; scenario units), robot ids and start positions."""
+    from ..report.metrics import ellipse_semi_axes
+
+    ra = scn.avoidance.ra if scn.avoidance else None
+    obstacles = []
+    for o in scn.obstacles:
+        a, b = ellipse_semi_axes(o.half_size, 1.0)
+        d = {"center": list(o.center), "half_size": list(o.half_size), "ellipse": [a, b]}
+        if ra is not None and ra > 0:
+            d["active"] = list(ellipse_semi_axes(o.half_size, 1.0 + float(ra) ** 2))
+        obstacles.append(d)
+    return {"type": "hello", "mode": mode, "name": scn.name, "t_end": scn.run.t_end,
+            "speed_set": speed, "control_period": control_period, "ids": sorted(ids),
+            "starts": {str(r.id): list(r.position) for r in scn.robots},
+            "obstacles": obstacles, "has_leader": scn.leader is not None,
+            "fixed_leader": bool(scn.leader is not None and getattr(scn.leader, "fixed", False))}
+
+
+def _finite(v: float):
+    return v if math.isfinite(v) else None
+
+
+class LiveFeed:
+    """Builds the page's frames from an :class:`~ringleader.swarm.orchestrator.Orchestrator`
+    (read only: ``log.last``, ``log.count``, ``agents``, ``dead_agents``, ``launched``,
+    ``event_log``, ``model.default``, ``mission_time()``)."""
+
+    def __init__(self, orc) -> None:
+        self.orc = orc
+        self._counts: deque = deque()  # (wall, mission t, {rid: messages observed})
+        self._groups = None
+        self._oneway = False
+        self._events_seen = 0
+
+    def _partition(self) -> None:
+        ev = self.orc.event_log
+        for e in ev[self._events_seen:]:
+            if e["action"] == "partition":
+                self._groups = e.get("groups")
+                self._oneway = bool(e.get("oneway", False))
+            elif e["action"] == "heal":
+                self._groups, self._oneway = None, False
+        self._events_seen = len(ev)
+
+    def frame(self) -> dict[str, Any]:
+        from ..report.metrics import formation_shape
+
+        orc = self.orc
+        now = time.time()
+        t = orc.mission_time()
+        timeout = orc.net.silent_timeout
+        last = orc.log.last
+        counts = dict(orc.log.count)
+        self._counts.append((now, t, counts))
+        while len(self._counts) > 2 and now - self._counts[1][0] >= WINDOW_S:
+            self._counts.popleft()
+        w0, t0, c0 = self._counts[0]
+        dwall = now - w0
+        per_s = orc.speed / orc.net.control_period  # messages a robot says per wall second
+        robots, heard = [], {}
+        ids, pos, st, lead = [], [], [], []
+        for rid in sorted(orc.launched):
+            a = orc.agents.get(rid)
+            row = last.get(rid)
+            if a is None:
+                status = "gone"
+            elif a.stopped:
+                status = "hung"
+            elif row is None:
+                status = "joining"
+            elif t - row[0] > timeout:
+                status = "hung"  # silent for longer than the robots wait before forgetting it
+            else:
+                s = int(row[5])
+                status = ("frozen" if s == STATUS_FROZEN else "leaving" if s == STATUS_LEAVING
+                          else "joining" if s == STATUS_JOINING else "active")
+            if row is None:
+                continue
+            robots.append([rid, row[1], row[2], row[6], row[7], status, int(row[10])])
+            if dwall > 0.2:
+                heard[rid] = round(min(1.5, (counts.get(rid, 0) - c0.get(rid, 0))
+                                       / (per_s * dwall)), 3)
+            if status in ("active", "frozen"):
+                ids.append(rid)
+                pos.append((row[1], row[2]))
+                st.append(0 if status == "active" else 1)
+                if status == "active":
+                    lead.append((row[6], row[7]))
+        leader = None
+        err = None
+        if lead:
+            c = np.mean(np.array(lead), axis=0)
+            leader = [float(c[0]), float(c[1])]
+            if len(ids) >= 2:
+                sh = formation_shape(np.array([0] + ids), np.vstack([c, np.array(pos)]),
+                                     np.array([0] + st, dtype=np.int8), True)
+                err = _finite(float(sh.error))
+        alive = [r for r in heard if orc.agents.get(r) is not None]
+        delivery = (round(sum(min(1.0, heard[r]) for r in alive) / len(alive), 4)
+                    if alive else None)
+        self._partition()
+        d = orc.model.default
+        evs = orc.event_log
+        return {"type": "frame", "t": _finite(t) if t > -math.inf else None, "wall": now,
+                "speed": round((t - t0) / dwall, 3) if dwall > 0.2 and t0 > -math.inf else None,
+                "speed_set": orc.speed, "robots": robots, "leader": leader, "error": err,
+                "delivery": delivery, "heard": {str(k): v for k, v in heard.items()},
+                "net": {"groups": self._groups, "oneway": self._oneway,
+                        "loss": float(d.loss or 0.0), "latency": float(d.latency or 0.0)},
+                "events": evs[-200:], "n_events": len(evs),
+                "refused": getattr(orc, "live_refused", [])[-20:],
+                "add_ids": [r for r in orc.ids if r not in orc.launched]}
