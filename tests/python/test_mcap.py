@@ -10,11 +10,11 @@ import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
+import mcap.reader as mcap_reader
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-mcap_reader = pytest.importorskip("mcap.reader")
 
 
 def read_mcap(path: Path):

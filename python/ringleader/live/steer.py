@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import tomllib
 from typing import Any, Optional
 
@@ -122,7 +123,11 @@ class LiveChecker:
         try:
             scn = parse_scenario(doc, self._path)
         except ScenarioError as e:
-            raise Refused(e.message) from None
+            # the checker's message; with the key it names when that is not just the robot
+            # ("loss: must be a probability in [0, 1], got 1.5")
+            key = re.sub(r"^events\[\d+\]\.?", "", e.key)
+            raise Refused(e.message if key in ("", "robot") else f"{key}: {e.message}") \
+                from None
         except (ValueError, TypeError, OverflowError) as e:  # (the parser's own bound checks)
             raise Refused(str(e)[:200]) from None
         return scn.events[-1], table

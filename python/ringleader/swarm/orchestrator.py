@@ -1083,6 +1083,10 @@ def run_swarm(args, *, summary: bool = True) -> int:
             raise ValueError("--router-relay: needs --router and --relays K >= 1")
         if getattr(args, "agent_mode", "peer") == "client" and not args.router:
             raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
+        if getattr(args, "live", None):
+            from ..live.server import parse_listen
+
+            parse_listen(args.live)
         cli, seed = impairment_overrides(args)
         out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
         orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,

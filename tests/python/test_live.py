@@ -1,0 +1,253 @@
+"""The live page (ringleader.live; docs/live.md): steering checked by the scenario checker, a
+real swarm watched and steered from headless Chromium (the page's contract: data-robot,
+data-status, data-action, #mission-time), the replay of a finished run, and their bad input.
+
+The browser tests need Debian's `chromium` and `chromium-driver` and `selenium` from PyPI
+(run.sh installs them for the tests)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swarm_util import agent_pid, running_swarm, scenario, wait_for
+from test_mcap import check_against_trajectory, read_csv
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
+
+
+def browser():
+    """Headless Chromium through its own driver (nothing downloaded: Selenium Manager is not
+    asked when the driver's path is given)."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    assert os.path.exists(CHROMIUM) and os.path.exists(CHROMEDRIVER), \
+        "the browser tests need Debian's chromium and chromium-driver (run.sh installs them)"
+    o = webdriver.ChromeOptions()
+    o.binary_location = CHROMIUM
+    for a in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu",
+              "--window-size=1280,800"):
+        o.add_argument(a)
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=o)
+
+
+def robots_on_page(d) -> dict[int, dict]:
+    """{id: {status, x, y}} of every robot the page draws (the contract's attributes)."""
+    rows = d.execute_script(
+        "return [...document.querySelectorAll('#robots [data-robot]')].map(e => "
+        "[e.dataset.robot, e.dataset.status, e.dataset.x, e.dataset.y, "
+        "e.getAttribute('visibility')])")
+    return {int(r): {"status": s, "x": float(x), "y": float(y)}
+            for r, s, x, y, vis in rows if vis != "hidden" and x is not None}
+
+
+def mission_time(d) -> float | None:
+    from selenium.webdriver.common.by import By
+
+    text = d.find_element(By.ID, "mission-time").text
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def free_port() -> int:
+    from ringleader.transport.zenoh_link import free_port as fp
+
+    return fp()
+
+
+# -- steering is checked as a scenario file is ---------------------------------------------------
+
+EVENTS_KILL_THEN = """
+[[events]]
+t = 1.0
+action = "kill"
+robot = 3
+[[events]]
+t = 2.0
+action = "{action}"
+robot = 3
+"""
+
+
+@pytest.mark.parametrize("action", ["freeze", "stop", "restart", "kill"])
+def test_an_action_that_makes_no_sense_is_refused_with_the_scenario_checkers_message(tmp_path,
+                                                                                   action):
+    from ringleader.live.steer import LiveChecker, Refused, request_table
+    from ringleader.scenario import load_scenario
+    from ringleader.scenario.errors import ScenarioError
+
+    bad = scenario(tmp_path, "bad", events=EVENTS_KILL_THEN.format(action=action))
+    with pytest.raises(ScenarioError) as file_error:
+        load_scenario(bad)
+    ok = load_scenario(scenario(tmp_path, "ok", t_end=10.0))
+    checker = LiveChecker(ok)
+    ev, table = checker.check(request_table({"action": "kill", "robot": 3}, 1.0,
+                                            [1, 2, 3, 4, 5]))
+    assert (ev.action, ev.robot, ev.t) == ("kill", 3, 1.0)
+    checker.applied_event(table, live=True)
+    with pytest.raises(Refused) as live_error:
+        checker.check(request_table({"action": action, "robot": 3}, 2.0, [1, 2, 4, 5]))
+    assert str(live_error.value) == file_error.value.message
+    assert "it was killed" in str(live_error.value)
+
+
+def test_a_partition_from_the_page_is_the_selected_robots_against_the_rest(tmp_path):
+    from ringleader.live.steer import LiveChecker, Refused, request_table
+    from ringleader.scenario import load_scenario
+
+    checker = LiveChecker(load_scenario(scenario(tmp_path, "p", t_end=10.0)))
+    ev, _ = checker.check(request_table({"action": "partition", "robots": [4, 5]}, 3.0,
+                                        [1, 2, 3, 4, 5]))
+    assert ev.groups == ((4, 5), (1, 2, 3))
+    ev, _ = checker.check(request_table({"action": "impair", "loss": 0.25, "latency": 0.05},
+                                        3.0, [1, 2, 3, 4, 5]))
+    assert (ev.spec.loss, ev.spec.latency) == (0.25, 0.05)
+    for bad, why in (({"action": "impair", "loss": 1.5}, "loss"),
+                     ({"action": "partition", "robots": [1, 2, 3, 4, 5]}, "at least 2 groups"),
+                     ({"action": "warp", "robot": 1}, "action: must be one of"),
+                     ({"action": "kill", "robot": "1; rm"}, "robot: must be a robot id"),
+                     ({"action": "kill", "robot": 9}, "no such robot"),
+                     ({"action": "add", "robot": 9, "position": [float("nan"), 0]},
+                      "finite")):
+        with pytest.raises(Refused, match=why):
+            checker.check(request_table(bad, 3.0, [1, 2, 3, 4, 5]))
+
+
+def test_a_scripted_event_that_live_steering_made_senseless_is_skipped_with_the_message(
+        tmp_path):
+    from ringleader.live.steer import LiveChecker, request_table
+    from ringleader.scenario import load_scenario
+
+    scn = load_scenario(scenario(tmp_path, "s", t_end=10.0, events="""
+[[events]]
+t = 5.0
+action = "freeze"
+robot = 2
+"""))
+    checker = LiveChecker(scn)
+    _ev, table = checker.check(request_table({"action": "kill", "robot": 2}, 1.0,
+                                             [1, 2, 3, 4, 5]))
+    checker.applied_event(table, live=True)
+    assert checker.scripted(scn.events[0]) == "cannot freeze robot 2 at t = 5: it was killed"
+
+
+# -- a real swarm, watched and steered from a browser ------------------------------------------
+
+def test_the_live_page_shows_every_robot_kills_one_and_the_run_records_it(tmp_path):
+    path = scenario(tmp_path, "live", n=5, t_end=40.0)
+    out = tmp_path / "out"
+    swarm = f"t{os.getpid()}-live"
+    port = free_port()
+    d = browser()
+    try:
+        with running_swarm(path, out, swarm, "--live", f"127.0.0.1:{port}", speed=1.0) as orc:
+            d.get(f"http://127.0.0.1:{port}/")
+            wait_for(lambda: set(robots_on_page(d)) == {1, 2, 3, 4, 5}, 30, "five robots drawn")
+            wait_for(lambda: all(r["status"] == "active" for r in robots_on_page(d).values()),
+                     30, "five active robots")
+            t0 = mission_time(d)
+            wait_for(lambda: (mission_time(d) or 0) > t0 + 0.5, 10, "the mission time to run")
+            pid = agent_pid(swarm, 3)
+            assert pid is not None
+            d.find_element("css selector", 'button[data-action="kill"][data-robot="3"]').click()
+            wait_for(lambda: agent_pid(swarm, 3) is None, 20, "robot 3's process to be gone")
+            wait_for(lambda: robots_on_page(d).get(3, {}).get("status") == "gone", 10,
+                     "the page to show robot 3 gone")
+            # an action that makes no sense now is refused with the checker's message
+            d.find_element("css selector", 'button[data-action="freeze"][data-robot="3"]').click()
+            msg = wait_for(lambda: d.find_element("id", "message").text.startswith("refused")
+                           and d.find_element("id", "message").text, 10, "the refusal")
+            assert "cannot freeze robot 3 at t = " in msg and msg.endswith("it was killed")
+            assert {r: v["status"] for r, v in robots_on_page(d).items() if r != 3} == {
+                1: "active", 2: "active", 4: "active", 5: "active"}
+            shot = os.environ.get("RINGLEADER_SCREENSHOT")
+            if shot:  # (the README's picture: RINGLEADER_SCREENSHOT=docs/live.png)
+                time.sleep(3.0)
+                d.save_screenshot(shot)
+            assert orc.wait(timeout=120) == 0
+    finally:
+        d.quit()
+    net = json.loads((out / "network.json").read_text())
+    kills = [e for e in net["events"] if e["action"] == "kill"]
+    assert len(kills) == 1 and kills[0]["robot"] == 3 and kills[0]["source"] == "live"
+    assert [(r["action"], r["robot"]) for r in net["live_refused"]] == [("freeze", 3)]
+    assert net["unexpected_deaths"] == []
+    # robot 3 leaves the record at the kill; run.mcap agrees with trajectory.csv and has it
+    rows = read_csv(out / "trajectory.csv")
+    assert rows[rows[:, 1] == 3][-1, 0] < kills[0]["applied_at"] + 1.5
+    msgs = check_against_trajectory(out)
+    assert [m["message"] for _, m in msgs["/events"]] == ["kill robot 3 (source live)"]
+
+
+# -- the replay ------------------------------------------------------------------------------
+
+def test_the_replay_moved_to_a_time_shows_the_positions_of_trajectory_csv(tmp_path):
+    out = tmp_path / "demo"
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "simulate",
+                        str(ROOT / "scenarios" / "demo.toml"), "--out", str(out), "--no-plot"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    port = free_port()
+    view = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "view", str(out),
+                             "--listen", f"127.0.0.1:{port}"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    d = browser()
+    try:
+        line = view.stdout.readline()
+        assert f"http://127.0.0.1:{port}/" in line, line + view.stderr.read()
+        d.get(f"http://127.0.0.1:{port}/")
+        wait_for(lambda: mission_time(d) == 0.0, 20, "the first frame")
+        rows = read_csv(out / "trajectory.csv")
+        marks = d.execute_script("return [...document.querySelectorAll('.event-mark')]"
+                                 ".map(e => e.dataset.event)")
+        assert marks == ["kill", "add"]
+        for t in (12.34, 70.0, 90.0):
+            d.execute_script("const s = document.getElementById('timeline');"
+                             f"s.value = '{t}'; s.dispatchEvent(new Event('change'));")
+            wait_for(lambda: mission_time(d) == pytest.approx(t, abs=0.006), 10,
+                     f"the replay at {t}")
+            tk = rows[rows[:, 0] <= t + 1e-9][-1, 0]
+            want = {int(r[1]): (r[2], r[3]) for r in rows[rows[:, 0] == tk] if r[1] >= 1}
+            got = robots_on_page(d)
+            live = {i: v for i, v in got.items() if v["status"] != "gone"}
+            assert set(live) == set(want)
+            for i, (x, y) in want.items():
+                assert (live[i]["x"], live[i]["y"]) == pytest.approx((x, y), abs=1e-6)
+            if t > 62.0:  # robot 6 was killed at 62: drawn gone where it was last
+                assert got[6]["status"] == "gone"
+        # play runs the time on
+        d.find_element("css selector", '[data-action="play"]').click()
+        wait_for(lambda: (mission_time(d) or 0) > 91.0, 20, "the replay to play")
+    finally:
+        d.quit()
+        view.terminate()
+        view.communicate(timeout=10)
+
+
+def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
+    cases = [
+        (["view", str(tmp_path / "nothing")], "not a folder"),
+        (["view", str(tmp_path)], "trajectory.csv"),
+        (["swarm", str(scenario(tmp_path, "x")), "--live", "localhost:http"], "--live: not"),
+        (["swarm", str(scenario(tmp_path, "y")), "--live", "70000"], "--live: port"),
+        (["demo", "--local", "--live", "8000"], "--live"),
+    ]
+    for argv, want in cases:
+        r = subprocess.run([sys.executable, "-m", "ringleader.cli", *argv],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2, (argv, r.stderr)
+        assert want in r.stderr and r.stderr.count("\n") == 1, (argv, r.stderr)
+        assert "Traceback" not in r.stderr
