@@ -169,6 +169,7 @@ function fitView(f) {
 
 function onFrame(f) {
   lastFrame = f;
+  window.ringleaderFrames = (window.ringleaderFrames || 0) + 1;  // (read by bench_live.py)
   if (!hello) return;
   $("#mission-time").textContent = f.t === null ? "-" : f.t.toFixed(2);
   $("#speed").textContent = f.speed === null || f.speed === undefined ? "-" : "x" + fmt(f.speed, 2);
