@@ -82,66 +82,76 @@ robot = 3
 """
 
 
+def _steer(tmp_path, name, events=""):
+    from ringleader.events import Timeline
+    from ringleader.live.steer import LiveChecker, steer
+    from ringleader.scenario import load_scenario
+
+    scn = load_scenario(scenario(tmp_path, name, t_end=10.0, events=events))
+    checker, timeline = LiveChecker(scn), Timeline.of(scn)
+
+    def ask(req, t, alive=(1, 2, 3, 4, 5)):
+        ev = steer(checker, timeline, req, t, alive=list(alive), ids=timeline.ids(),
+                   launched=set(alive))
+        while timeline.pop_due(t) is not None:  # (applied, as the orchestrator's loop does)
+            pass
+        return ev
+
+    return ask
+
+
 @pytest.mark.parametrize("action", ["freeze", "stop", "restart", "kill"])
 def test_an_action_that_makes_no_sense_is_refused_with_the_scenario_checkers_message(tmp_path,
                                                                                    action):
-    from ringleader.live.steer import LiveChecker, Refused, request_table
+    from ringleader.live.steer import Refused
     from ringleader.scenario import load_scenario
     from ringleader.scenario.errors import ScenarioError
 
     bad = scenario(tmp_path, "bad", events=EVENTS_KILL_THEN.format(action=action))
     with pytest.raises(ScenarioError) as file_error:
         load_scenario(bad)
-    ok = load_scenario(scenario(tmp_path, "ok", t_end=10.0))
-    checker = LiveChecker(ok)
-    ev, table = checker.check(request_table({"action": "kill", "robot": 3}, 1.0,
-                                            [1, 2, 3, 4, 5]))
+    ask = _steer(tmp_path, "ok")
+    ev = ask({"action": "kill", "robot": 3}, 1.0)
     assert (ev.action, ev.robot, ev.t) == ("kill", 3, 1.0)
-    checker.applied_event(table, live=True)
     with pytest.raises(Refused) as live_error:
-        checker.check(request_table({"action": action, "robot": 3}, 2.0, [1, 2, 4, 5]))
+        ask({"action": action, "robot": 3}, 2.0, alive=[1, 2, 4, 5])
     assert str(live_error.value) == file_error.value.message
     assert "it was killed" in str(live_error.value)
 
 
 def test_a_partition_from_the_page_is_the_selected_robots_against_the_rest(tmp_path):
-    from ringleader.live.steer import LiveChecker, Refused, request_table
-    from ringleader.scenario import load_scenario
+    from ringleader.live.steer import Refused
 
-    checker = LiveChecker(load_scenario(scenario(tmp_path, "p", t_end=10.0)))
-    ev, _ = checker.check(request_table({"action": "partition", "robots": [4, 5]}, 3.0,
-                                        [1, 2, 3, 4, 5]))
-    assert ev.groups == ((4, 5), (1, 2, 3))
-    ev, _ = checker.check(request_table({"action": "impair", "loss": 0.25, "latency": 0.05},
-                                        3.0, [1, 2, 3, 4, 5]))
+    ask = _steer(tmp_path, "p")
+    assert ask({"action": "partition", "robots": [4, 5]}, 3.0).groups == ((4, 5), (1, 2, 3))
+    ev = ask({"action": "impair", "loss": 0.25, "latency": 0.05}, 3.0)
     assert (ev.spec.loss, ev.spec.latency) == (0.25, 0.05)
-    for bad, why in (({"action": "impair", "loss": 1.5}, "loss"),
+    for bad, why in (({"action": "impair", "loss": 1.5}, "loss: must be a probability"),
                      ({"action": "partition", "robots": [1, 2, 3, 4, 5]}, "at least 2 groups"),
                      ({"action": "warp", "robot": 1}, "action: must be one of"),
                      ({"action": "kill", "robot": "1; rm"}, "robot: must be a robot id"),
                      ({"action": "kill", "robot": 9}, "no such robot"),
-                     ({"action": "add", "robot": 9, "position": [float("nan"), 0]},
+                     ({"action": "add", "robot": 9, "position": [0, 0]},
+                      "listen for the ids of the scenario's robots and add events only"),
+                     ({"action": "add", "robot": 1, "position": [float("nan"), 0]},
                       "finite")):
         with pytest.raises(Refused, match=why):
-            checker.check(request_table(bad, 3.0, [1, 2, 3, 4, 5]))
+            ask(bad, 3.5)
 
 
-def test_a_scripted_event_that_live_steering_made_senseless_is_skipped_with_the_message(
-        tmp_path):
-    from ringleader.live.steer import LiveChecker, request_table
-    from ringleader.scenario import load_scenario
+def test_an_action_that_would_make_a_scripted_event_impossible_is_refused(tmp_path):
+    from ringleader.live.steer import Refused
 
-    scn = load_scenario(scenario(tmp_path, "s", t_end=10.0, events="""
+    ask = _steer(tmp_path, "s", events="""
 [[events]]
 t = 5.0
 action = "freeze"
 robot = 2
-"""))
-    checker = LiveChecker(scn)
-    _ev, table = checker.check(request_table({"action": "kill", "robot": 2}, 1.0,
-                                             [1, 2, 3, 4, 5]))
-    checker.applied_event(table, live=True)
-    assert checker.scripted(scn.events[0]) == "cannot freeze robot 2 at t = 5: it was killed"
+""")
+    with pytest.raises(Refused, match="would make a later event impossible: cannot freeze "
+                       "robot 2 at t = 5: it was killed"):
+        ask({"action": "kill", "robot": 2}, 1.0)
+    assert ask({"action": "kill", "robot": 3}, 1.0).robot == 3
 
 
 # -- a real swarm, watched and steered from a browser ------------------------------------------

@@ -1,12 +1,14 @@
 """Steering from the page: an action the user asks for becomes an event of the scenario's own
 kind, checked by the scenario checker itself (docs/live.md, "Steering").
 
-The check is the one a scenario file gets: the scenario's document with the events applied so
-far and the asked-for one appended is validated again by :func:`parse_scenario`, so that "freeze
+The check is the one a scenario file gets: the scenario's document with the events done so far
+and the asked-for one appended is validated again by :func:`parse_scenario`, so that "freeze
 robot 3" after a kill of robot 3 is refused with the very message the file would have got
 ("cannot freeze robot 3 at t = 12.5: it was killed"), and the event it yields is the
-:class:`EventCfg` a scripted one would be (an ``impair`` with its spec merged, a ``partition``
-with its groups) for the orchestrator to apply as it applies a scripted one.
+:class:`EventCfg` a scripted one would be (an ``impair`` with its spec, a ``partition`` with its
+groups). It is then added to the orchestrator's timeline (``events.Timeline.add``: refused if it
+would make a scripted event still to come impossible, a kill of a robot the file freezes later),
+and the orchestrator applies it from there exactly as a scripted one.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from typing import Any, Optional
 from ..scenario.errors import ScenarioError
 from ..scenario.parse import ACTIONS, NO_BURST, ROBOT_ACTIONS, parse_scenario
 
-__all__ = ["LiveChecker", "Refused", "request_table"]
+__all__ = ["LiveChecker", "Refused", "request_table", "steer"]
 
 MAX_REQUEST_IDS = 1024  # robot ids in one partition request (the scenario's own bound)
 
@@ -102,49 +104,55 @@ def request_table(req: dict, t: float, alive: list[int]) -> dict:
 
 
 class LiveChecker:
-    """The events applied so far (scripted and live, in the order applied) and the check of the
-    next one. ``dirty``: a live event was applied, so that a scripted event still to come may no
-    longer make sense and must be checked too before it is applied."""
+    """Makes a page's request an event: its values and what it does to the robots checked as a
+    scenario file's events are (the document with the events done so far and this one appended,
+    validated again by :func:`parse_scenario`), giving the :class:`EventCfg` a scripted event
+    would be."""
 
     def __init__(self, scn) -> None:
         with open(scn.path, "rb") as f:
             self._doc = tomllib.load(f)
         self._path = scn.path
-        self.applied: list[dict] = []
-        self.dirty = False
 
-    def check(self, table: dict):
-        """The EventCfg of ``table`` if it makes sense after the events applied so far, else
-        :class:`Refused` with the scenario checker's message."""
-        t_last = max((e["t"] for e in self.applied), default=0.0)
+    def check(self, table: dict, done=()):
+        """(the EventCfg of ``table``, the table) if it makes sense after the events ``done``
+        (EventCfg, in the order applied), else :class:`Refused` with the checker's message."""
+        applied = [_event_table(e) for e in done]
+        t_last = max((e["t"] for e in applied), default=0.0)
         table = dict(table, t=max(float(table["t"]), t_last))
         doc = copy.copy(self._doc)
-        doc["events"] = [*self.applied, table]
+        doc["events"] = [*applied, table]
         try:
             scn = parse_scenario(doc, self._path)
         except ScenarioError as e:
-            # the checker's message; with the key it names when that is not just the robot
-            # ("loss: must be a probability in [0, 1], got 1.5")
-            key = re.sub(r"^events\[\d+\]\.?", "", e.key)
-            raise Refused(e.message if key in ("", "robot") else f"{key}: {e.message}") \
-                from None
+            raise Refused(_message(e)) from None
         except (ValueError, TypeError, OverflowError) as e:  # (the parser's own bound checks)
             raise Refused(str(e)[:200]) from None
         return scn.events[-1], table
 
-    def applied_event(self, table: dict, *, live: bool) -> None:
-        self.applied.append(table)
-        self.dirty = self.dirty or live
 
-    def scripted(self, ev) -> Optional[str]:
-        """Before a scripted event is applied: None if it may be (and it is recorded), else the
-        checker's message (after live steering made it senseless: a freeze of a robot killed
-        from the page)."""
-        table = _event_table(ev)
-        if self.dirty:
-            try:
-                self.check(table)
-            except Refused as e:
-                return str(e)
-        self.applied_event(table, live=False)
-        return None
+def _message(e: ScenarioError) -> str:
+    """The checker's message; with the key it names when that is not just the robot
+    ("loss: must be a probability in [0, 1], got 1.5")."""
+    key = re.sub(r"^events?(\[\d+\])?\.?", "", e.key)
+    return e.message if key in ("", "robot") else f"{key}: {e.message}"
+
+
+def steer(checker: LiveChecker, timeline, req: dict, t: float, *, alive: list[int],
+          ids: list[int], launched: set) -> "object":
+    """A page's request at mission time ``t`` made an event and added to ``timeline``
+    (events.Timeline: the orchestrator applies it from there as a scripted one); returns it.
+    Refused (the scenario checker's message) if it makes no sense after what is done, or if it
+    would make an event still to come impossible (Timeline.add); an ``add`` only for an id the
+    robots listen for (the scenario's robots and add events: docs/live.md)."""
+    table = request_table(req, round(t, 3), alive)
+    if table["action"] == "add" and table["robot"] not in ids:
+        free = ", ".join(str(r) for r in ids if r not in launched) or "none"
+        raise Refused(f"cannot add robot {table['robot']}: the robots listen for the ids of the "
+                      f"scenario's robots and add events only (free: {free})")
+    ev, _table = checker.check(table, list(timeline.done))
+    try:
+        timeline.add(ev, now=ev.t)
+    except ScenarioError as e:
+        raise Refused(_message(e)) from None
+    return ev

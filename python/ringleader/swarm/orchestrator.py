@@ -40,6 +40,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..events import EventHandler, Timeline, dispatch
 from ..scenario.errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "Orchestrator", "Bounds", "plausibility_bounds", "ObserverLog",
@@ -145,7 +146,7 @@ def plausibility_bounds(scn) -> Bounds:
 
 
 class _Rows(np.ndarray):
-    """Rows as an array whose truth is 'has rows' (netsim.build_trajectory tests ``if rows``)."""
+    """Rows as an array whose truth is 'has rows' (report.trajectory.build_trajectory tests ``if rows``)."""
 
     def __bool__(self) -> bool:
         return self.shape[0] > 0
@@ -161,7 +162,7 @@ class ObserverLog:
 
     trajectory.csv samples every ``ts`` = max(run.sample, control_period) and, at sample time
     t_k (``np.round(k * ts, 12)``), uses each robot's latest message stamped at or before
-    t_k + 1e-9 (netsim.build_trajectory). Of the messages stamped in (t_(k-1) + 1e-9, t_k + 1e-9]
+    t_k + 1e-9 (report.trajectory.build_trajectory). Of the messages stamped in (t_(k-1) + 1e-9, t_k + 1e-9]
     (bucket k), only the latest can ever be that one: the log keeps, per robot, the best message
     of its current bucket in memory and writes each finished bucket's to an unlinked temporary
     file (``folder``), read back by :meth:`records` at the end. The same trajectory results as
@@ -313,7 +314,7 @@ def _sanitize(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]", "-", name)[:40] or "swarm"
 
 
-class Orchestrator:
+class Orchestrator(EventHandler):
     def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
@@ -338,8 +339,8 @@ class Orchestrator:
         self.relay_procs: list = []
         self.swarm = swarm_name or f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
         self.port = port
-        self.ids = sorted({r.id for r in scn.robots} |
-                          {e.robot for e in scn.events if e.action == "add"})
+        self.timeline = Timeline.of(scn)  # the events to come (a live view may add to it)
+        self.ids = self.timeline.ids()
         self.agents: dict[int, _Agent] = {}
         self.dead_agents: list[_Agent] = []
         # The observer believes only robots it launched: id -> the incarnations it started.
@@ -371,12 +372,12 @@ class Orchestrator:
         self.standby_made = 0
         self.standby_used = 0
         # --live (ringleader.live.attach sets these): the page's server, its frames, the check
-        # of what it asks for; what it asked that was refused, scripted events skipped after
+        # of what it asks for; what it asked that was refused
         self.live = None
         self.live_feed = None
         self.live_checker = None
         self.live_refused: list[dict] = []
-        self.events_skipped: list[dict] = []
+        self._live_events: dict = {}  # id -> event added from the page, until it is applied
         self._live_next = 0.0
 
     # -- processes -----------------------------------------------------------------------------
@@ -429,8 +430,7 @@ class Orchestrator:
         return a
 
     def _events_to_come(self) -> int:
-        t = self.mission_time()
-        return sum(1 for e in self.scn.events if e.action in ("add", "restart") and e.t >= t)
+        return self.timeline.count("add", "restart", since=self.mission_time())
 
     def _fill_standby(self, pending_events: int) -> None:
         """Keep min(events still to come, STANDBY_POOL) warm interpreters."""
@@ -635,59 +635,64 @@ class Orchestrator:
         spec = next((r for r in self.scn.robots if r.id == rid), None)
         return spec.position if spec else (0.0, 0.0)
 
-    def _apply(self, ev, source: Optional[str] = None) -> None:
+    def _apply(self, ev) -> None:
         t = self.mission_time()
-        entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
-        if source is not None:
-            entry["source"] = source
+        self._entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
+        if self._live_events.pop(id(ev), None) is not None:
+            self._entry["source"] = "live"  # asked for on the live page
+        dispatch(self, ev, t)
+        self.event_log.append(self._entry)
+
+    # one method per action (ringleader.events.EventHandler), at mission time t
+    def on_kill(self, ev, t) -> None:
+        self._kill(ev.robot, "kill")
+
+    def on_freeze(self, ev, t) -> None:
+        self._send(str(ev.robot), {"cmd": ev.action})
+
+    on_unfreeze = on_freeze
+
+    def on_stop(self, ev, t) -> None:
         a = self.agents.get(ev.robot)
-        if ev.action == "kill":
-            self._kill(ev.robot, "kill")
-        elif ev.action in ("freeze", "unfreeze"):
-            self._send(str(ev.robot), {"cmd": ev.action})
-        elif ev.action == "stop" and a is not None:
+        if a is not None:
             self._signal(a, signal.SIGSTOP)
             a.stopped = True
-        elif ev.action == "resume" and a is not None:
+
+    def on_resume(self, ev, t) -> None:
+        a = self.agents.get(ev.robot)
+        if a is not None:
             self._signal(a, signal.SIGCONT)
             a.stopped = False
-        elif ev.action == "add":
-            self._spawn(ev.robot, position=ev.position, joining=True)
-        elif ev.action == "restart":
-            pos = ev.position if ev.position is not None else self._last_position(ev.robot)
-            self._kill(ev.robot, "restart")
-            self._spawn(ev.robot, position=pos, joining=True)
-            entry["position"] = list(pos)
-        elif ev.action == "partition":
-            entry["groups"] = [list(g) for g in ev.groups]
-            entry["oneway"] = bool(ev.oneway)
-            self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
-                               "oneway": bool(ev.oneway)})
-        elif ev.action == "heal":
-            self._send("all", {"cmd": "heal"})
-        elif ev.action == "impair":
-            self.model.apply_impair(ev)
-            for rid in list(self.agents):
-                self._send(str(rid), {"cmd": "impair",
-                                      "spec": self.model.config_for(rid, self.ids).to_dict()})
-        self.event_log.append(entry)
+
+    def on_add(self, ev, t) -> None:
+        self._spawn(ev.robot, position=ev.position, joining=True)
+
+    def on_restart(self, ev, t) -> None:
+        pos = ev.position if ev.position is not None else self._last_position(ev.robot)
+        self._kill(ev.robot, "restart")
+        self._spawn(ev.robot, position=pos, joining=True)
+        self._entry["position"] = list(pos)
+
+    def on_partition(self, ev, t) -> None:
+        self._entry["groups"] = [list(g) for g in ev.groups]
+        self._entry["oneway"] = bool(ev.oneway)
+        self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
+                           "oneway": bool(ev.oneway)})
+
+    def on_heal(self, ev, t) -> None:
+        self._send("all", {"cmd": "heal"})
+
+    def on_impair(self, ev, t) -> None:
+        self.model.apply_impair(ev)
+        for rid in list(self.agents):
+            self._send(str(rid), {"cmd": "impair",
+                                  "spec": self.model.config_for(rid, self.ids).to_dict()})
 
     # -- the live page (--live: ringleader.live) -----------------------------------------------
-    def _scripted_ok(self, ev) -> bool:
-        """A scripted event may be applied (always, unless steering from the page made it
-        senseless: then it is skipped, with the scenario checker's message)."""
-        if self.live_checker is None:
-            return True
-        why = self.live_checker.scripted(ev)
-        if why is None:
-            return True
-        self.events_skipped.append({"t": ev.t, "action": ev.action, "robot": ev.robot,
-                                    "message": why})
-        return False
-
     def _live_step(self) -> None:
-        """Apply what the pages asked for (each as an event, like a scripted one) and hand the
-        server a frame of what the observer holds, at most every LIVE_PERIOD_S."""
+        """Take what the pages asked for (each made an event and added to the timeline, which
+        the loop applies as it applies a scripted one) and hand the server a frame of what the
+        observer holds, at most every LIVE_PERIOD_S."""
         for req, answer in self.live.take_requests():
             answer(*self._live_action(req))
         now = time.time()
@@ -696,19 +701,14 @@ class Orchestrator:
             self.live.publish(self.live_feed.frame())
 
     def _live_action(self, req) -> tuple[bool, str]:
-        from ..live.steer import Refused, request_table
+        from ..live.steer import Refused, steer
 
         t = self.mission_time()
         try:
             if not 0.0 <= t < self.scn.run.t_end:
                 raise Refused("the mission is not running")
-            table = request_table(req, round(t, 3), sorted(self.agents))
-            if table["action"] == "add" and table["robot"] not in self.ids:
-                raise Refused(f"cannot add robot {table['robot']}: the robots listen for the "
-                              "ids of the scenario's robots and add events only (free: "
-                              + (", ".join(str(r) for r in self.ids if r not in self.launched)
-                                 or "none") + ")")
-            ev, table = self.live_checker.check(table)
+            ev = steer(self.live_checker, self.timeline, req, t, alive=sorted(self.agents),
+                       ids=self.ids, launched=set(self.launched))
         except Refused as e:
             self.live_refused.append({"t": t if t > -math.inf else None,
                                       "action": str(req.get("action"))[:20],
@@ -716,11 +716,8 @@ class Orchestrator:
                                           req.get("robot"), int) else None,
                                       "message": str(e)})
             return False, str(e)
-        self.live_checker.applied_event(table, live=True)
-        self._apply(ev, source="live")
-        if ev.action in ("add", "restart"):
-            self._fill_standby(self._events_to_come())
-        return True, f"{ev.action} applied at t = {t:.2f}"
+        self._live_events[id(ev)] = ev
+        return True, f"{ev.action} at t = {ev.t:.2f}"
 
     # -- progress ------------------------------------------------------------------------------
     def _progress_line(self) -> str:
@@ -789,7 +786,6 @@ class Orchestrator:
             if self.progress:
                 print(f"[swarm] {len(want)} robot processes up (swarm '{self.swarm}'), "
                       f"speed x{self.speed:g}; writing to {self.out}", flush=True)
-            events = list(self.scn.events)
             t_end = self.scn.run.t_end
             last_progress = 0.0
             started: set = set()
@@ -799,13 +795,10 @@ class Orchestrator:
                     started = set(self.log.count)
                     if t > 0.05:
                         self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
-                while events and t >= events[0].t:
-                    ev = events.pop(0)
-                    if self._scripted_ok(ev):
-                        self._apply(ev)
+                while (ev := self.timeline.pop_due(t)) is not None:
+                    self._apply(ev)
                     if ev.action in ("add", "restart"):
-                        self._fill_standby(sum(1 for e in events
-                                               if e.action in ("add", "restart")))
+                        self._fill_standby(self.timeline.count("add", "restart"))
                 self._observe()
                 if self.live is not None:
                     self._live_step()
@@ -817,7 +810,8 @@ class Orchestrator:
                     print(self._progress_line(), flush=True)
                 if t >= t_end:
                     break
-                nxt = self._wall_of(events[0].t) if events else self._wall_of(t_end)
+                nxt_t = self.timeline.next_t()
+                nxt = self._wall_of(nxt_t if nxt_t is not None else t_end)
                 time.sleep(max(0.0, min(0.02, nxt - time.time())))
             # The agents leave by themselves at t_end; collect their last words.
             deadline = time.time() + 10.0
@@ -843,9 +837,9 @@ class Orchestrator:
 
 def build_trajectory(orc: Orchestrator):
     """Trajectory rows (and the leader copies' spread) from what the observer kept: the rule of
-    netsim.build_trajectory, shared with simulate's network mode, computed in arrays
-    (metrics.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
-    from ..report.metrics import trajectory_from_messages
+    report.trajectory.build_trajectory, shared with simulate's network mode, computed in arrays
+    (report.trajectory.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
+    from ..report.trajectory import trajectory_from_messages
 
     scn, net = orc.scn, orc.net
     return trajectory_from_messages(orc.log.records(), orc.presence_log,
@@ -959,7 +953,6 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
         "faults": faults,
         "events": orc.event_log,
         "live_refused": orc.live_refused,
-        "events_skipped": orc.events_skipped,
         "agents": [{"id": s["id"], "incarnation": s["incarnation"], "sent": s.get("sent"),
                     "ticks": s.get("ticks"), "hangs": s.get("hangs"),
                     "age_p99": s.get("age_p99")} for s in stats],
@@ -1170,7 +1163,7 @@ class _SwarmResult:
     """What output.write_results needs, from a swarm run."""
 
     def __init__(self, scn, traj, orc: Orchestrator) -> None:
-        from ..sim.netsim import sampled_stats
+        from ..report.trajectory import sampled_stats
 
         self.scenario = scn
         self.traj = traj
