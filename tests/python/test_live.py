@@ -261,3 +261,50 @@ def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
         assert r.returncode == 2, (argv, r.stderr)
         assert want in r.stderr and r.stderr.count("\n") == 1, (argv, r.stderr)
         assert "Traceback" not in r.stderr
+
+
+def test_what_a_page_sends_cannot_crash_the_server_and_only_its_own_files_are_served():
+    import asyncio
+    import urllib.error
+    import urllib.request
+
+    from websockets.asyncio.client import connect
+
+    from ringleader.live.server import MAX_MESSAGE, LiveServer
+
+    server = LiveServer("127.0.0.1", 0, {"type": "hello", "mode": "live"})
+    url = server.start()
+    try:
+        with urllib.request.urlopen(url, timeout=10) as r:
+            page = r.read().decode()
+        assert 'id="mission-time"' in page and "app.js" in page
+        for path in ("../pyproject.toml", "..%2f__init__.py", "server.py", "nothing.js"):
+            with pytest.raises(urllib.error.HTTPError) as e:
+                urllib.request.urlopen(url + path, timeout=10)
+            e.value.close()
+            assert e.value.code == 404
+
+        async def hostile():
+            async with connect(url.replace("http", "ws") + "ws") as ws:
+                assert json.loads(await ws.recv()) == {"type": "hello", "mode": "live"}
+                for junk in ("not json", "[1, 2]", "null", '{"type": "action"}',
+                             json.dumps({"type": "action", "action": "kill", "robot": 1e309})):
+                    await ws.send(junk)
+                try:
+                    await ws.send("x" * (MAX_MESSAGE + 1))  # too big: this connection ends
+                    await asyncio.wait_for(ws.recv(), 5)
+                except Exception:
+                    pass
+            async with connect(url.replace("http", "ws") + "ws") as ws:  # still serving
+                assert json.loads(await ws.recv())["type"] == "hello"
+                server.publish({"type": "frame", "t": float("nan"), "robots": []})
+                frame = json.loads(await asyncio.wait_for(ws.recv(), 5))
+                assert frame == {"type": "frame", "t": None, "robots": []}
+
+        asyncio.run(hostile())
+        # only the action that is JSON (without NaN or Infinity) was queued for the
+        # orchestrator (which refuses it: no action named); the rest were dropped
+        reqs = server.take_requests()
+        assert [r for r, _answer in reqs] == [{"type": "action"}]
+    finally:
+        server.stop()

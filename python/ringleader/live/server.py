@@ -54,6 +54,10 @@ def _clean(o: Any) -> Any:
     return o
 
 
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a number")
+
+
 def dumps(o: Any) -> str:
     try:
         return json.dumps(o, separators=(",", ":"), allow_nan=False)
@@ -166,8 +170,8 @@ class LiveServer:
 
     async def _on_message(self, ws, raw) -> None:
         try:
-            req = json.loads(raw)
-        except (ValueError, TypeError):
+            req = json.loads(raw, parse_constant=_no_constant)  # (NaN, Infinity: dropped)
+        except (ValueError, TypeError, RecursionError):
             return
         if not isinstance(req, dict):
             return
