@@ -10,6 +10,8 @@ const $ = (s) => document.querySelector(s);
 const SVGNS = "http://www.w3.org/2000/svg";
 const TRAIL = 120;            // points of a live trail (6 s at 20 Hz)
 const SERIES_MAX = 4000;      // points kept per chart
+const PANELS_MS = 200;       // the charts and the link matrix are redrawn at most this often
+let lastPanels = 0;
 const STEER = ["kill", "freeze", "unfreeze", "stop", "resume", "restart"];
 
 let hello = null;
@@ -132,7 +134,7 @@ function robotOf(id) {
   const tbody = $("#robot-table tbody");
   const after = [...tbody.children].find((tr) => Number(tr.dataset.robot) > id);
   tbody.insertBefore(row, after || null);
-  r = { g, circle, text, trail, copy, pts: [], row, status: "" };
+  r = { g, circle, text, trail, copy, pts: [], row, status: "", rad: 0 };
   robots.set(id, r);
   return r;
 }
@@ -186,10 +188,12 @@ function onFrame(f) {
     r.g.setAttribute("data-x", x);
     r.g.setAttribute("data-y", y);
     r.g.setAttribute("transform", `translate(${x} ${-y})`);
-    r.circle.setAttribute("r", rad);
-    r.text.setAttribute("y", -1.4 * rad);
-    r.text.setAttribute("font-size", 1.6 * rad);
-    r.text.style.fontSize = `${1.6 * rad}px`;
+    if (Math.abs(r.rad - rad) > 0.02 * rad) {  // (a size change restyles: only when it shows)
+      r.rad = rad;
+      r.circle.setAttribute("r", rad);
+      r.text.setAttribute("y", -1.4 * rad);
+      r.text.style.fontSize = `${1.6 * rad}px`;
+    }
     if (r.status !== st) { r.row.querySelector(".status").textContent = st; r.status = st; }
     if (hello.mode === "live") {
       const last = r.pts[r.pts.length - 1];
@@ -233,9 +237,13 @@ function onFrame(f) {
     if (!replay.dragging) $("#timeline").value = String(f.t);
     replay.t = f.t;
   }
-  drawChart($("#chart-error"), series.error, f.t, null);
-  drawChart($("#chart-delivery"), series.delivery, f.t, 1);
-  drawLinks(f);
+  const now = performance.now();
+  if (now - lastPanels >= PANELS_MS || hello.mode === "replay") {  // the charts and the matrix
+    lastPanels = now;                                                // at 5 Hz: they move slowly
+    drawChart($("#chart-error"), series.error, f.t, null);
+    drawChart($("#chart-delivery"), series.delivery, f.t, 1);
+    drawLinks(f);
+  }
 }
 
 function push(arr, p) {
