@@ -183,6 +183,22 @@ def test_the_live_page_shows_every_robot_kills_one_and_the_run_records_it(tmp_pa
             assert "cannot freeze robot 3 at t = " in msg and msg.endswith("it was killed")
             assert {r: v["status"] for r, v in robots_on_page(d).items() if r != 3} == {
                 1: "active", 2: "active", 4: "active", 5: "active"}
+            # add a robot where the user clicks: an id reserved for the page (6: the
+            # scenario has 1..5), placed at the middle of the map (about the centre)
+            from selenium.webdriver.common.action_chains import ActionChains
+            from selenium.webdriver.support.ui import Select
+
+            assert d.execute_script("return [...document.querySelectorAll('#add-id option')]"
+                                    ".map(o => o.value)") == ["6", "7", "8", "9"]
+            Select(d.find_element("id", "add-id")).select_by_value("6")
+            d.find_element("css selector", '[data-action="add"]').click()
+            ActionChains(d).move_to_element(d.find_element("id", "map")).click().perform()
+            wait_for(lambda: robots_on_page(d).get(6, {}).get("status") in ("joining",
+                                                                            "active"), 60,
+                     "robot 6 on the page")
+            wait_for(lambda: agent_pid(swarm, 6) is not None, 10, "robot 6's process")
+            wait_for(lambda: robots_on_page(d).get(6, {}).get("status") == "active", 30,
+                     "robot 6 active (it agreed on the leader with the others)")
             shot = os.environ.get("RINGLEADER_SCREENSHOT")
             if shot:  # (the README's picture: RINGLEADER_SCREENSHOT=docs/live.png)
                 time.sleep(3.0)
@@ -193,13 +209,19 @@ def test_the_live_page_shows_every_robot_kills_one_and_the_run_records_it(tmp_pa
     net = json.loads((out / "network.json").read_text())
     kills = [e for e in net["events"] if e["action"] == "kill"]
     assert len(kills) == 1 and kills[0]["robot"] == 3 and kills[0]["source"] == "live"
+    (add,) = [e for e in net["events"] if e["action"] == "add"]
+    assert add["robot"] == 6 and add["source"] == "live"
+    # the others heard the robot added from the page (they listen for the reserved ids)
+    r1 = json.loads((out / "agents" / "robot1-1.json").read_text())
+    assert r1["peers"]["peers"]["6"]["accepted"] > 100
     assert [(r["action"], r["robot"]) for r in net["live_refused"]] == [("freeze", 3)]
     assert net["unexpected_deaths"] == []
     # robot 3 leaves the record at the kill; run.mcap agrees with trajectory.csv and has it
     rows = read_csv(out / "trajectory.csv")
     assert rows[rows[:, 1] == 3][-1, 0] < kills[0]["applied_at"] + 1.5
     msgs = check_against_trajectory(out)
-    assert [m["message"] for _, m in msgs["/events"]] == ["kill robot 3 (source live)"]
+    assert [m["message"] for _, m in msgs["/events"]][0] == "kill robot 3 (source live)"
+    assert [m["message"] for _, m in msgs["/events"]][1].startswith("add robot 6 at (")
 
 
 # -- the replay ------------------------------------------------------------------------------

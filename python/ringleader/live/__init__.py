@@ -9,7 +9,44 @@ replay a finished run in the same page (``ringleader view OUT_DIR``). docs/live.
 
 from __future__ import annotations
 
-__all__ = ["attach"]
+__all__ = ["attach", "SPARE_IDS"]
+
+SPARE_IDS = 4  # ids reserved for robots added from the page
+
+
+def _reserve_ids(orc, n: int = SPARE_IDS) -> list[int]:
+    """Reserve ``n`` ids for robots the page may add: a robot subscribes to the states of its
+    mission's ids only (docs/protocol.md), so the robots get a copy of the scenario
+    (OUT_DIR/live-scenario.toml) that adds those ids at t = run.t_end (an add no one applies:
+    the orchestrator runs its own copy's events), at the first robot's start (so that the
+    plausibility box is the same). Returns the ids ([] if the file's events cannot be
+    extended that way, e.g. written as an inline array: the page then adds only the ids of the
+    file's own add events)."""
+    from pathlib import Path
+
+    from ..scenario import load_scenario
+    from ..scenario.errors import ScenarioError
+
+    scn = orc.scn
+    if not scn.robots:
+        return []
+    first = max(orc.ids) + 1
+    spare = [i for i in range(first, first + n) if i <= 0xFFFF]
+    x, y = scn.robots[0].position
+    text = Path(scn.path).read_text(encoding="utf-8")
+    extra = "".join(f"\n[[events]]  # an id reserved for the live page (ringleader --live)\n"
+                    f"t = {float(scn.run.t_end)!r}\naction = \"add\"\nrobot = {i}\n"
+                    f"position = [{float(x)!r}, {float(y)!r}]\n" for i in spare)
+    path = Path(orc.out) / "live-scenario.toml"
+    path.write_text(text + "\n" + extra, encoding="utf-8")
+    try:
+        load_scenario(path)
+    except (ScenarioError, OSError, ValueError):
+        path.unlink()
+        return []
+    orc.agent_scenario = str(path)
+    orc.ids = sorted(set(orc.ids) | set(spare))
+    return spare
 
 
 def attach(orc, listen: str):
@@ -22,6 +59,7 @@ def attach(orc, listen: str):
     from .steer import LiveChecker
 
     host, port = parse_listen(listen)
+    _reserve_ids(orc)
     hello = scene_info(orc.scn, orc.ids, mode="live", speed=orc.speed,
                        control_period=orc.net.control_period)
     server = LiveServer(host, port, hello)

@@ -377,6 +377,7 @@ class Orchestrator(EventHandler):
         self.live_feed = None
         self.live_checker = None
         self.live_refused: list[dict] = []
+        self.agent_scenario = scn.path  # the robots' file (--live: with spare ids, docs/live.md)
         self._live_events: dict = {}  # id -> event added from the page, until it is applied
         self._live_next = 0.0
 
@@ -397,7 +398,7 @@ class Orchestrator(EventHandler):
         stats = adir / f"robot{rid}-{inc}.json"
         connect = [self.router] if self.router else [self.observer_ep]
         others = [a.endpoint for a in self.agents.values() if a.proc.poll() is None][-2:]
-        cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.scn.path,
+        cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.agent_scenario,
                "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
                "--speed", repr(self.speed), "--incarnation", str(inc),
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
@@ -666,6 +667,7 @@ class Orchestrator(EventHandler):
 
     def on_add(self, ev, t) -> None:
         self._spawn(ev.robot, position=ev.position, joining=True)
+        self._entry["position"] = list(ev.position)
 
     def on_restart(self, ev, t) -> None:
         pos = ev.position if ev.position is not None else self._last_position(ev.robot)
