@@ -1,11 +1,13 @@
 """The ``ringleader`` command line.
 
     ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot]
-    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [impairment flags]   (swarm/orchestrator.py)
+    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [--live [HOST:]PORT] [impairment flags]
+                                                                                 (swarm/orchestrator.py)
     ringleader agent ...                                                         (swarm/agent.py)
     ringleader router [--listen EP]                                              (swarm/router.py)
     ringleader relay ...                                                         (swarm/relay.py)
-    ringleader demo [--out DIR] [--speed X] [--local]
+    ringleader demo [--out DIR] [--speed X] [--local] [--live [HOST:]PORT]
+    ringleader view OUT_DIR [--listen [HOST:]PORT]                               (live/)
     ringleader --version
 
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
@@ -100,7 +102,7 @@ def _default_scenario(name: str) -> Path:
     return root / f"{name}.toml" if (root / f"{name}.toml").exists() else root / "paper" / f"{name}.toml"
 
 
-def _demo(out: Optional[str], speed: float, local: bool) -> int:
+def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = None) -> int:
     """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
     file predicted in one process."""
     path = str(_default_scenario("demo"))
@@ -111,8 +113,30 @@ def _demo(out: Optional[str], speed: float, local: bool) -> int:
     args = argparse.Namespace(scenario=path, out=out or "out/demo", speed=speed, router=None,
                               quiet=False, no_gif=False, swarm_name=None, port=None, loss=None,
                               latency=None, jitter=None, duplicate=None, reorder=None, burst=None,
-                              seed=None)
+                              seed=None, live=live)
     return run_swarm(args)
+
+
+def _view(out_dir: str, listen: str) -> int:
+    """Replay a finished run in the live page until Ctrl-C (live/replay.py)."""
+    import time
+
+    from .live.replay import ReplayError, serve
+
+    try:
+        server = serve(out_dir, listen)
+    except ReplayError as e:
+        print(f"ringleader: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"ringleader view: {out_dir} at {server.url} (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
+    return 0
 
 
 def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
@@ -133,9 +157,32 @@ def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
     if m.get("min_pair_distance") is not None:
         lines.append(f"  least distance between two robots: {m['min_pair_distance']:.3f}")
     lines.append(f"  wrote {out}/trajectory.csv, " + ("plot.png, " if plot else "")
-                 + "metrics.json")
+                 + "metrics.json, run.mcap")
     lines.append(m["verdict"])
     return "\n".join(lines)
+
+
+def _write_mcap(res, out_dir: Path) -> None:
+    """run.mcap beside trajectory.csv (report/mcap.py; docs/live.md)."""
+    from .report.mcap import write_mcap
+
+    scn = res.scenario
+    net = getattr(res, "network", None)  # the network mode's robots' statistics
+    summary = None
+    if net is not None:
+        offered = delivered = 0
+        for r in net.get("robots", []):
+            for link in r.get("receive_path", {}).values():
+                offered += int(link.get("offered", 0))
+                delivered += int(link.get("delivered", 0))
+        spread = [s for _, s in net.get("leader_copy_spread", [])]
+        summary = {"offered": offered, "delivered": delivered,
+                   "delivery_ratio": delivered / offered if offered else None,
+                   "leader_copy_spread": {"max": max(spread) if spread else None}}
+    write_mcap(out_dir / "run.mcap", res.traj, scenario_name=scn.name,
+               obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+               ra=scn.avoidance.ra if scn.avoidance else None, events=res.events,
+               network=summary, has_leader=scn.leader is not None)
 
 
 def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
@@ -154,8 +201,9 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
     # there a signal stops at once and nothing is written.
     with _Signals(at_once=network) as sigs:
         try:
-            clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
+            clear_outputs(out_dir, OUTPUT_FILES + ("run.mcap",))  # never two runs' files
             res = simulate(scn, stop=None if network else sigs.stop)
+            _write_mcap(res, out_dir)  # before metrics.json: written last, it says all is whole
             m = write_results(res, out_dir, plot=plot, parallel=True)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted (signal {sigs.signum or signal.SIGINT}) before "
@@ -249,6 +297,13 @@ def _main(argv: list) -> int:
                    help="mission time / wall time (default 2: about a minute)")
     d.add_argument("--local", action="store_true",
                    help="predict the same run in one process (simulate's network mode)")
+    d.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve a page that shows the run as it goes and steers it (HOST default "
+                   "127.0.0.1; docs/live.md)")
+    v = sub.add_parser("view", help="replay a finished run (simulate or swarm) in the live page")
+    v.add_argument("out_dir", help="the run's output folder (trajectory.csv, run.mcap, ...)")
+    v.add_argument("--listen", metavar="[HOST:]PORT", default="127.0.0.1:8765",
+                   help="where to serve the page (default 127.0.0.1:8765)")
     args = p.parse_args(argv)
     if args.version:
         print(_version())
@@ -262,7 +317,13 @@ def _main(argv: list) -> int:
             from .scenario.errors import ScenarioError
 
             raise ScenarioError("--speed", "", "must be > 0")
-        return _demo(args.out, args.speed, args.local)
+        if args.live and args.local:
+            from .scenario.errors import ScenarioError
+
+            raise ScenarioError("--live", "", "shows a swarm; not with --local")
+        return _demo(args.out, args.speed, args.local, args.live)
+    if args.cmd == "view":
+        return _view(args.out_dir, args.listen)
     return 1
 
 

@@ -56,6 +56,7 @@ STALE_WALL_S = 2.0  # a state this much older than its robot's latest is dropped
 PRESENCE_MAX = 100_000  # liveliness changes kept (a flapping token may not grow the log)
 ROBOT_NICE = 0  # robots yield to the shared processes (observer, relays, router) by this much; measured no gain at 64 (docs/performance.md)
 STANDBY_POOL = 4  # warm interpreters kept ready for the add and restart events still to come
+LIVE_PERIOD_S = 0.05  # wall seconds between two frames for the live page (--live): 20 Hz
 
 
 class _Stop(Exception):
@@ -375,6 +376,15 @@ class Orchestrator(EventHandler):
         self.standby_used = 0
         self.stop_signal: Optional[int] = None  # set by a SIGINT / SIGTERM handler
         self.time_reached: Optional[float] = None  # mission time when it stopped early
+        # --live (ringleader.live.attach sets these): the page's server, its frames, the check
+        # of what it asks for; what it asked that was refused
+        self.live = None
+        self.live_feed = None
+        self.live_checker = None
+        self.live_refused: list[dict] = []
+        self.agent_scenario = scn.path  # the robots' file (--live: with spare ids, docs/live.md)
+        self._live_events: dict = {}  # id -> event added from the page, until it is applied
+        self._live_next = 0.0
 
     # -- processes -----------------------------------------------------------------------------
     def _spawn(self, rid: int, *, position=None, joining=False) -> _Agent:
@@ -393,7 +403,7 @@ class Orchestrator(EventHandler):
         stats = adir / f"robot{rid}-{inc}.json"
         connect = [self.router] if self.router else [self.observer_ep]
         others = [a.endpoint for a in self.agents.values() if a.proc.poll() is None][-2:]
-        cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.scn.path,
+        cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.agent_scenario,
                "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
                "--speed", repr(self.speed), "--incarnation", str(inc),
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
@@ -634,6 +644,8 @@ class Orchestrator(EventHandler):
     def _apply(self, ev) -> None:
         t = self.mission_time()
         self._entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
+        if self._live_events.pop(id(ev), None) is not None:
+            self._entry["source"] = "live"  # asked for on the live page
         dispatch(self, ev, t)
         self.event_log.append(self._entry)
 
@@ -660,6 +672,7 @@ class Orchestrator(EventHandler):
 
     def on_add(self, ev, t) -> None:
         self._spawn(ev.robot, position=ev.position, joining=True)
+        self._entry["position"] = list(ev.position)
 
     def on_restart(self, ev, t) -> None:
         pos = ev.position if ev.position is not None else self._last_position(ev.robot)
@@ -668,6 +681,8 @@ class Orchestrator(EventHandler):
         self._entry["position"] = list(pos)
 
     def on_partition(self, ev, t) -> None:
+        self._entry["groups"] = [list(g) for g in ev.groups]
+        self._entry["oneway"] = bool(ev.oneway)
         self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
                            "oneway": bool(ev.oneway)})
 
@@ -679,6 +694,37 @@ class Orchestrator(EventHandler):
         for rid in list(self.agents):
             self._send(str(rid), {"cmd": "impair",
                                   "spec": self.model.config_for(rid, self.ids).to_dict()})
+
+    # -- the live page (--live: ringleader.live) -----------------------------------------------
+    def _live_step(self) -> None:
+        """Take what the pages asked for (each made an event and added to the timeline, which
+        the loop applies as it applies a scripted one) and hand the server a frame of what the
+        observer holds, at most every LIVE_PERIOD_S."""
+        for req, answer in self.live.take_requests():
+            answer(*self._live_action(req))
+        now = time.time()
+        if now >= self._live_next:
+            self._live_next = now + LIVE_PERIOD_S
+            self.live.publish(self.live_feed.frame())
+
+    def _live_action(self, req) -> tuple[bool, str]:
+        from ..live.steer import Refused, steer
+
+        t = self.mission_time()
+        try:
+            if not 0.0 <= t < self.scn.run.t_end:
+                raise Refused("the mission is not running")
+            ev = steer(self.live_checker, self.timeline, req, t, alive=sorted(self.agents),
+                       ids=self.ids, launched=set(self.launched))
+        except Refused as e:
+            self.live_refused.append({"t": t if t > -math.inf else None,
+                                      "action": str(req.get("action"))[:20],
+                                      "robot": req.get("robot") if isinstance(
+                                          req.get("robot"), int) else None,
+                                      "message": str(e)})
+            return False, str(e)
+        self._live_events[id(ev)] = ev
+        return True, f"{ev.action} at t = {ev.t:.2f}"
 
     # -- progress ------------------------------------------------------------------------------
     def _progress_line(self) -> str:
@@ -736,6 +782,8 @@ class Orchestrator(EventHandler):
                     self._spawn(pending.pop(0))
                 for rid, alive in self.link.drain_presence():
                     (seen.add if alive else seen.discard)(rid)
+                if self.live is not None:
+                    self._live_step()
                 self._check_children()
                 if self.unexpected:
                     raise _Stop()
@@ -764,6 +812,8 @@ class Orchestrator(EventHandler):
                     if ev.action in ("add", "restart"):
                         self._fill_standby(self.timeline.count("add", "restart"))
                 self._observe()
+                if self.live is not None:
+                    self._live_step()
                 self._check_children()
                 if self.unexpected:
                     raise _Stop()
@@ -918,6 +968,7 @@ def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
                                "final": sp[-1] if sp else None},
         "faults": faults,
         "events": orc.event_log,
+        "live_refused": orc.live_refused,
         "agents": [{"id": s["id"], "incarnation": s["incarnation"], "sent": s.get("sent"),
                     "ticks": s.get("ticks"), "hangs": s.get("hangs"),
                     "age_p99": s.get("age_p99")} for s in stats],
@@ -999,6 +1050,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--swarm-name", help="key-expression prefix ringleader/NAME (default: unique)")
     p.add_argument("--port", type=int, help="the orchestrator's Zenoh listen port on 127.0.0.1 "
                    "(default: a free one); other processes may connect to it")
+    p.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve a page that shows the run as it goes and steers it (HOST "
+                   "default 127.0.0.1; docs/live.md)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
     add_impairment_flags(p)
@@ -1038,6 +1092,10 @@ def run_swarm(args, *, summary: bool = True) -> int:
             raise ValueError("--router-relay: needs --router and --relays K >= 1")
         if getattr(args, "agent_mode", "peer") == "client" and not args.router:
             raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
+        if getattr(args, "live", None):
+            from ..live.server import parse_listen
+
+            parse_listen(args.live)
         cli, seed = impairment_overrides(args)
         out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
         from ..report.output import clear_outputs
@@ -1055,13 +1113,26 @@ def run_swarm(args, *, summary: bool = True) -> int:
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    live = None
     try:
+        if getattr(args, "live", None):
+            from ..live import attach
+
+            try:
+                live = attach(orc, args.live)
+            except (ValueError, OSError) as e:
+                print(f"ringleader: {e}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            print(f"[swarm] live page: {live.url}", flush=True)
         return _run_and_write(orc, scn, out, summary)
     finally:
+        if live is not None:
+            live.stop()
         orc.log.close()
 
 
-SWARM_FILES = ("trajectory.csv", "metrics.json", "plot.png", "network.json", "swarm.gif")
+SWARM_FILES = ("trajectory.csv", "metrics.json", "plot.png", "network.json", "swarm.gif",
+               "run.mcap", "live-scenario.toml")
 
 
 def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
@@ -1129,6 +1200,12 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
         m = write_results(res, out, plot=True, nulled=nulled, series=series, extra=extra,
                           warnings=warnings, verdict_extra=clauses)
         write_json(out / "network.json", net)
+        from ..report.mcap import write_mcap
+
+        write_mcap(out / "run.mcap", traj, scenario_name=scn.name,
+                   obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+                   ra=scn.avoidance.ra if scn.avoidance else None, events=orc.event_log,
+                   network=net, has_leader=scn.leader is not None)
         if orc.gif:
             with atomic_path(out / "swarm.gif") as tmp:
                 write_gif(traj, scn, tmp)
@@ -1221,7 +1298,7 @@ def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
         lines.append(f"  ticks more than a control period late: {net['late_tick_share']:.2%}")
     if orc.unexpected:
         lines.append(f"  UNEXPECTED: {len(orc.unexpected)} robot process(es) died")
-    lines.append(f"  wrote {out}/trajectory.csv, plot.png, metrics.json, network.json"
+    lines.append(f"  wrote {out}/trajectory.csv, plot.png, metrics.json, network.json, run.mcap"
                  + (", swarm.gif" if orc.gif else ""))
     lines.append(m["verdict"])
     return "\n".join(lines)

@@ -1,0 +1,332 @@
+"""The live page (ringleader.live; docs/live.md): steering checked by the scenario checker, a
+real swarm watched and steered from headless Chromium (the page's contract: data-robot,
+data-status, data-action, #mission-time), the replay of a finished run, and their bad input.
+
+The browser tests need Debian's `chromium` and `chromium-driver` and `selenium` from PyPI
+(run.sh installs them for the tests)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swarm_util import agent_pid, running_swarm, scenario, wait_for
+from test_mcap import check_against_trajectory, read_csv
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
+
+
+def browser():
+    """Headless Chromium through its own driver (nothing downloaded: Selenium Manager is not
+    asked when the driver's path is given)."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    assert os.path.exists(CHROMIUM) and os.path.exists(CHROMEDRIVER), \
+        "the browser tests need Debian's chromium and chromium-driver (run.sh installs them)"
+    o = webdriver.ChromeOptions()
+    o.binary_location = CHROMIUM
+    for a in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu",
+              "--window-size=1280,800"):
+        o.add_argument(a)
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=o)
+
+
+def robots_on_page(d) -> dict[int, dict]:
+    """{id: {status, x, y}} of every robot the page draws (the contract's attributes)."""
+    rows = d.execute_script(
+        "return [...document.querySelectorAll('#robots [data-robot]')].map(e => "
+        "[e.dataset.robot, e.dataset.status, e.dataset.x, e.dataset.y, "
+        "e.getAttribute('visibility')])")
+    return {int(r): {"status": s, "x": float(x), "y": float(y)}
+            for r, s, x, y, vis in rows if vis != "hidden" and x is not None}
+
+
+def mission_time(d) -> float | None:
+    from selenium.webdriver.common.by import By
+
+    text = d.find_element(By.ID, "mission-time").text
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def free_port() -> int:
+    from ringleader.transport.zenoh_link import free_port as fp
+
+    return fp()
+
+
+# -- steering is checked as a scenario file is ---------------------------------------------------
+
+EVENTS_KILL_THEN = """
+[[events]]
+t = 1.0
+action = "kill"
+robot = 3
+[[events]]
+t = 2.0
+action = "{action}"
+robot = 3
+"""
+
+
+def _steer(tmp_path, name, events=""):
+    from ringleader.events import Timeline
+    from ringleader.live.steer import LiveChecker, steer
+    from ringleader.scenario import load_scenario
+
+    scn = load_scenario(scenario(tmp_path, name, t_end=10.0, events=events))
+    checker, timeline = LiveChecker(scn), Timeline.of(scn)
+
+    def ask(req, t, alive=(1, 2, 3, 4, 5)):
+        ev = steer(checker, timeline, req, t, alive=list(alive), ids=timeline.ids(),
+                   launched=set(alive))
+        while timeline.pop_due(t) is not None:  # (applied, as the orchestrator's loop does)
+            pass
+        return ev
+
+    return ask
+
+
+@pytest.mark.parametrize("action", ["freeze", "stop", "restart", "kill"])
+def test_an_action_that_makes_no_sense_is_refused_with_the_scenario_checkers_message(tmp_path,
+                                                                                   action):
+    from ringleader.live.steer import Refused
+    from ringleader.scenario import load_scenario
+    from ringleader.scenario.errors import ScenarioError
+
+    bad = scenario(tmp_path, "bad", events=EVENTS_KILL_THEN.format(action=action))
+    with pytest.raises(ScenarioError) as file_error:
+        load_scenario(bad)
+    ask = _steer(tmp_path, "ok")
+    ev = ask({"action": "kill", "robot": 3}, 1.0)
+    assert (ev.action, ev.robot, ev.t) == ("kill", 3, 1.0)
+    with pytest.raises(Refused) as live_error:
+        ask({"action": action, "robot": 3}, 2.0, alive=[1, 2, 4, 5])
+    assert str(live_error.value) == file_error.value.message
+    assert "it was killed" in str(live_error.value)
+
+
+def test_a_partition_from_the_page_is_the_selected_robots_against_the_rest(tmp_path):
+    from ringleader.live.steer import Refused
+
+    ask = _steer(tmp_path, "p")
+    assert ask({"action": "partition", "robots": [4, 5]}, 3.0).groups == ((4, 5), (1, 2, 3))
+    ev = ask({"action": "impair", "loss": 0.25, "latency": 0.05}, 3.0)
+    assert (ev.spec.loss, ev.spec.latency) == (0.25, 0.05)
+    for bad, why in (({"action": "impair", "loss": 1.5}, "loss: must be a probability"),
+                     ({"action": "partition", "robots": [1, 2, 3, 4, 5]}, "at least 2 groups"),
+                     ({"action": "warp", "robot": 1}, "action: must be one of"),
+                     ({"action": "kill", "robot": "1; rm"}, "robot: must be a robot id"),
+                     ({"action": "kill", "robot": 9}, "no such robot"),
+                     ({"action": "add", "robot": 9, "position": [0, 0]},
+                      "listen for the ids of the scenario's robots and add events only"),
+                     ({"action": "add", "robot": 1, "position": [float("nan"), 0]},
+                      "finite")):
+        with pytest.raises(Refused, match=why):
+            ask(bad, 3.5)
+
+
+def test_an_action_that_would_make_a_scripted_event_impossible_is_refused(tmp_path):
+    from ringleader.live.steer import Refused
+
+    ask = _steer(tmp_path, "s", events="""
+[[events]]
+t = 5.0
+action = "freeze"
+robot = 2
+""")
+    with pytest.raises(Refused, match="would make a later event impossible: cannot freeze "
+                       "robot 2 at t = 5: it was killed"):
+        ask({"action": "kill", "robot": 2}, 1.0)
+    assert ask({"action": "kill", "robot": 3}, 1.0).robot == 3
+
+
+# -- a real swarm, watched and steered from a browser ------------------------------------------
+
+def test_the_live_page_shows_every_robot_kills_one_and_the_run_records_it(tmp_path):
+    path = scenario(tmp_path, "live", n=5, t_end=40.0)
+    out = tmp_path / "out"
+    swarm = f"t{os.getpid()}-live"
+    port = free_port()
+    d = browser()
+    try:
+        with running_swarm(path, out, swarm, "--live", f"127.0.0.1:{port}", speed=1.0) as orc:
+            d.get(f"http://127.0.0.1:{port}/")
+            wait_for(lambda: set(robots_on_page(d)) == {1, 2, 3, 4, 5}, 30, "five robots drawn")
+            wait_for(lambda: all(r["status"] == "active" for r in robots_on_page(d).values()),
+                     30, "five active robots")
+            t0 = mission_time(d)
+            wait_for(lambda: (mission_time(d) or 0) > t0 + 0.5, 10, "the mission time to run")
+            pid = agent_pid(swarm, 3)
+            assert pid is not None
+            d.find_element("css selector", 'button[data-action="kill"][data-robot="3"]').click()
+            wait_for(lambda: agent_pid(swarm, 3) is None, 20, "robot 3's process to be gone")
+            wait_for(lambda: robots_on_page(d).get(3, {}).get("status") == "gone", 10,
+                     "the page to show robot 3 gone")
+            # an action that makes no sense now is refused with the checker's message
+            d.find_element("css selector", 'button[data-action="freeze"][data-robot="3"]').click()
+            msg = wait_for(lambda: d.find_element("id", "message").text.startswith("refused")
+                           and d.find_element("id", "message").text, 10, "the refusal")
+            assert "cannot freeze robot 3 at t = " in msg and msg.endswith("it was killed")
+            assert {r: v["status"] for r, v in robots_on_page(d).items() if r != 3} == {
+                1: "active", 2: "active", 4: "active", 5: "active"}
+            # add a robot where the user clicks: an id reserved for the page (6: the
+            # scenario has 1..5), placed at the middle of the map (about the centre)
+            from selenium.webdriver.common.action_chains import ActionChains
+            from selenium.webdriver.support.ui import Select
+
+            assert d.execute_script("return [...document.querySelectorAll('#add-id option')]"
+                                    ".map(o => o.value)") == ["6", "7", "8", "9"]
+            Select(d.find_element("id", "add-id")).select_by_value("6")
+            d.find_element("css selector", '[data-action="add"]').click()
+            ActionChains(d).move_to_element(d.find_element("id", "map")).click().perform()
+            wait_for(lambda: robots_on_page(d).get(6, {}).get("status") in ("joining",
+                                                                            "active"), 60,
+                     "robot 6 on the page")
+            wait_for(lambda: agent_pid(swarm, 6) is not None, 10, "robot 6's process")
+            wait_for(lambda: robots_on_page(d).get(6, {}).get("status") == "active", 30,
+                     "robot 6 active (it agreed on the leader with the others)")
+            shot = os.environ.get("RINGLEADER_SCREENSHOT")
+            if shot:  # (the README's picture: RINGLEADER_SCREENSHOT=docs/live.png)
+                time.sleep(3.0)
+                d.save_screenshot(shot)
+            assert orc.wait(timeout=120) == 0
+    finally:
+        d.quit()
+    net = json.loads((out / "network.json").read_text())
+    kills = [e for e in net["events"] if e["action"] == "kill"]
+    assert len(kills) == 1 and kills[0]["robot"] == 3 and kills[0]["source"] == "live"
+    (add,) = [e for e in net["events"] if e["action"] == "add"]
+    assert add["robot"] == 6 and add["source"] == "live"
+    # the others heard the robot added from the page (they listen for the reserved ids)
+    r1 = json.loads((out / "agents" / "robot1-1.json").read_text())
+    assert r1["peers"]["peers"]["6"]["accepted"] > 100
+    assert [(r["action"], r["robot"]) for r in net["live_refused"]] == [("freeze", 3)]
+    assert net["unexpected_deaths"] == []
+    # robot 3 leaves the record at the kill; run.mcap agrees with trajectory.csv and has it
+    rows = read_csv(out / "trajectory.csv")
+    assert rows[rows[:, 1] == 3][-1, 0] < kills[0]["applied_at"] + 1.5
+    msgs = check_against_trajectory(out)
+    assert [m["message"] for _, m in msgs["/events"]][0] == "kill robot 3 (source live)"
+    assert [m["message"] for _, m in msgs["/events"]][1].startswith("add robot 6 at (")
+
+
+# -- the replay ------------------------------------------------------------------------------
+
+def test_the_replay_moved_to_a_time_shows_the_positions_of_trajectory_csv(tmp_path):
+    out = tmp_path / "demo"
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "simulate",
+                        str(ROOT / "scenarios" / "demo.toml"), "--out", str(out), "--no-plot"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    port = free_port()
+    view = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "view", str(out),
+                             "--listen", f"127.0.0.1:{port}"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    d = browser()
+    try:
+        line = view.stdout.readline()
+        assert f"http://127.0.0.1:{port}/" in line, line + view.stderr.read()
+        d.get(f"http://127.0.0.1:{port}/")
+        wait_for(lambda: mission_time(d) == 0.0, 20, "the first frame")
+        rows = read_csv(out / "trajectory.csv")
+        marks = d.execute_script("return [...document.querySelectorAll('.event-mark')]"
+                                 ".map(e => e.dataset.event)")
+        assert marks == ["kill", "add"]
+        for t in (12.34, 70.0, 90.0):
+            d.execute_script("const s = document.getElementById('timeline');"
+                             f"s.value = '{t}'; s.dispatchEvent(new Event('change'));")
+            wait_for(lambda: mission_time(d) == pytest.approx(t, abs=0.006), 10,
+                     f"the replay at {t}")
+            tk = rows[rows[:, 0] <= t + 1e-9][-1, 0]
+            want = {int(r[1]): (r[2], r[3]) for r in rows[rows[:, 0] == tk] if r[1] >= 1}
+            got = robots_on_page(d)
+            live = {i: v for i, v in got.items() if v["status"] != "gone"}
+            assert set(live) == set(want)
+            for i, (x, y) in want.items():
+                assert (live[i]["x"], live[i]["y"]) == pytest.approx((x, y), abs=1e-6)
+            if t > 62.0:  # robot 6 was killed at 62: drawn gone where it was last
+                assert got[6]["status"] == "gone"
+        # play runs the time on
+        d.find_element("css selector", '[data-action="play"]').click()
+        wait_for(lambda: (mission_time(d) or 0) > 91.0, 20, "the replay to play")
+    finally:
+        d.quit()
+        view.terminate()
+        view.communicate(timeout=10)
+
+
+def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
+    cases = [
+        (["view", str(tmp_path / "nothing")], "not a folder"),
+        (["view", str(tmp_path)], "trajectory.csv"),
+        (["swarm", str(scenario(tmp_path, "x")), "--live", "localhost:http"], "--live: not"),
+        (["swarm", str(scenario(tmp_path, "y")), "--live", "70000"], "--live: port"),
+        (["demo", "--local", "--live", "8000"], "--live"),
+    ]
+    for argv, want in cases:
+        r = subprocess.run([sys.executable, "-m", "ringleader.cli", *argv],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2, (argv, r.stderr)
+        assert want in r.stderr and r.stderr.count("\n") == 1, (argv, r.stderr)
+        assert "Traceback" not in r.stderr
+
+
+def test_what_a_page_sends_cannot_crash_the_server_and_only_its_own_files_are_served():
+    import asyncio
+    import urllib.error
+    import urllib.request
+
+    from websockets.asyncio.client import connect
+
+    from ringleader.live.server import MAX_MESSAGE, LiveServer
+
+    server = LiveServer("127.0.0.1", 0, {"type": "hello", "mode": "live"})
+    url = server.start()
+    try:
+        with urllib.request.urlopen(url, timeout=10) as r:
+            page = r.read().decode()
+        assert 'id="mission-time"' in page and "app.js" in page
+        for path in ("../pyproject.toml", "..%2f__init__.py", "server.py", "nothing.js"):
+            with pytest.raises(urllib.error.HTTPError) as e:
+                urllib.request.urlopen(url + path, timeout=10)
+            e.value.close()
+            assert e.value.code == 404
+
+        async def hostile():
+            async with connect(url.replace("http", "ws") + "ws") as ws:
+                assert json.loads(await ws.recv()) == {"type": "hello", "mode": "live"}
+                for junk in ("not json", "[1, 2]", "null", '{"type": "action"}',
+                             json.dumps({"type": "action", "action": "kill", "robot": 1e309})):
+                    await ws.send(junk)
+                try:
+                    await ws.send("x" * (MAX_MESSAGE + 1))  # too big: this connection ends
+                    await asyncio.wait_for(ws.recv(), 5)
+                except Exception:
+                    pass
+            async with connect(url.replace("http", "ws") + "ws") as ws:  # still serving
+                assert json.loads(await ws.recv())["type"] == "hello"
+                server.publish({"type": "frame", "t": float("nan"), "robots": []})
+                frame = json.loads(await asyncio.wait_for(ws.recv(), 5))
+                assert frame == {"type": "frame", "t": None, "robots": []}
+
+        asyncio.run(hostile())
+        # only the action that is JSON (without NaN or Infinity) was queued for the
+        # orchestrator (which refuses it: no action named); the rest were dropped
+        reqs = server.take_requests()
+        assert [r for r, _answer in reqs] == [{"type": "action"}]
+    finally:
+        server.stop()
