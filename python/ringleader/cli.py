@@ -162,11 +162,8 @@ def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
     return "\n".join(lines)
 
 
-def _write_mcap(res, out_dir: Path) -> None:
-    """run.mcap beside trajectory.csv (report/mcap.py; docs/live.md)."""
-    from .report.mcap import write_mcap
-
-    scn = res.scenario
+def _mcap_network(res) -> Optional[dict]:
+    """The network figures run.mcap carries for simulate's network mode (None otherwise)."""
     net = getattr(res, "network", None)  # the network mode's robots' statistics
     summary = None
     if net is not None:
@@ -179,10 +176,7 @@ def _write_mcap(res, out_dir: Path) -> None:
         summary = {"offered": offered, "delivered": delivered,
                    "delivery_ratio": delivered / offered if offered else None,
                    "leader_copy_spread": {"max": max(spread) if spread else None}}
-    write_mcap(out_dir / "run.mcap", res.traj, scenario_name=scn.name,
-               obstacles=[(o.center, o.half_size) for o in scn.obstacles],
-               ra=scn.avoidance.ra if scn.avoidance else None, events=res.events,
-               network=summary, has_leader=scn.leader is not None)
+    return summary
 
 
 def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
@@ -201,10 +195,9 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
     # there a signal stops at once and nothing is written.
     with _Signals(at_once=network) as sigs:
         try:
-            clear_outputs(out_dir, OUTPUT_FILES + ("run.mcap",))  # never two runs' files
+            clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
             res = simulate(scn, stop=None if network else sigs.stop)
-            _write_mcap(res, out_dir)  # before metrics.json: written last, it says all is whole
-            m = write_results(res, out_dir, plot=plot, parallel=True)
+            m = write_results(res, out_dir, plot=plot, parallel=True, network=_mcap_network(res))
         except KeyboardInterrupt:
             print(f"ringleader: interrupted (signal {sigs.signum or signal.SIGINT}) before "
                   f"{out_dir} was written"

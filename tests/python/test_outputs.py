@@ -240,7 +240,7 @@ def test_a_reused_folder_holds_the_files_of_the_last_run_only(tmp_path):
     r = _run("simulate", str(PAPER / "scenario1.toml"), "--out", str(out), "--no-plot",
              "--t-end", "1")
     assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "notes.txt",
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "notes.txt", "run.mcap",
                                                       "trajectory.csv"]
     assert json.loads((out / "metrics.json").read_text())["scenario"] == "scenario1"
     assert (out / "notes.txt").read_text() == "mine\n"  # not ours: left alone
@@ -413,7 +413,7 @@ def test_every_file_is_written_through_a_temporary_name(tmp_path, monkeypatch, p
 
     monkeypatch.setattr(output, "atomic_path", spy)
     output.write_results(res, tmp_path, plot=True)
-    assert sorted(seen) == ["metrics.json", "plot.png", "trajectory.csv"]
+    assert sorted(seen) == ["metrics.json", "plot.png", "run.mcap", "trajectory.csv"]
     (tmp_path / "metrics.json").write_text("old\n")
 
     def boom(*_a, **_k):

@@ -32,7 +32,7 @@ __all__ = ["CSV_HEADER", "OUTPUT_FILES", "OutputError", "atomic_path", "clear_ou
 CSV_HEADER = "t,id,x,y,vx,vy,status"
 #: What a run writes into its folder (``ringleader swarm`` adds network.json, swarm.gif and
 #: agents/); :func:`clear_outputs` removes these, and only these, before a run writes anew.
-OUTPUT_FILES = ("trajectory.csv", "metrics.json", "plot.png")
+OUTPUT_FILES = ("trajectory.csv", "metrics.json", "plot.png", "run.mcap")
 _CSV_CHUNK = 65536  # rows formatted at once (bounded memory for a trajectory of any length)
 
 
@@ -267,8 +267,12 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                   nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
                   extra: dict | None = None, warnings: Sequence[str] = (),
-                  verdict_extra: Sequence[str] = (), parallel: bool = False) -> dict[str, Any]:
-    """Write trajectory.csv, plot.png (unless ``plot`` is false) and then metrics.json into
+                  verdict_extra: Sequence[str] = (), parallel: bool = False,
+                  mcap: bool = True, network: dict | None = None,
+                  mcap_events: Sequence[dict] | None = None) -> dict[str, Any]:
+    """Write trajectory.csv, plot.png (unless ``plot`` is false), run.mcap (unless ``mcap`` is
+    false: report/mcap.py, with ``network``'s figures and ``mcap_events``, default the run's
+    events) and then metrics.json into
     out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a folder
     holds the files of one run only); return the metrics. metrics.json comes last: when it is
     there, the run's other files are complete. ``parallel``: draw plot.png in a child process
@@ -306,6 +310,14 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
         raise
     if job is not None:
         job.finish()
+    if mcap:
+        from .mcap import write_mcap
+
+        write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
+                   obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+                   ra=scn.avoidance.ra if scn.avoidance else None,
+                   events=res.events if mcap_events is None else mcap_events,
+                   network=network, has_leader=scn.leader is not None)
     write_json(out / "metrics.json", m)
     if nulled is not None:
         nulled["metrics.json"] = n_null

@@ -1198,14 +1198,9 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
                                                   "leader_copy_spread", "late_tick_share")},
                  "kept_up": net.get("kept_up")}
         m = write_results(res, out, plot=True, nulled=nulled, series=series, extra=extra,
-                          warnings=warnings, verdict_extra=clauses)
+                          warnings=warnings, verdict_extra=clauses, network=net,
+                          mcap_events=orc.event_log)
         write_json(out / "network.json", net)
-        from ..report.mcap import write_mcap
-
-        write_mcap(out / "run.mcap", traj, scenario_name=scn.name,
-                   obstacles=[(o.center, o.half_size) for o in scn.obstacles],
-                   ra=scn.avoidance.ra if scn.avoidance else None, events=orc.event_log,
-                   network=net, has_leader=scn.leader is not None)
         if orc.gif:
             with atomic_path(out / "swarm.gif") as tmp:
                 write_gif(traj, scn, tmp)
