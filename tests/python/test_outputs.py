@@ -411,7 +411,10 @@ def test_every_file_is_written_through_a_temporary_name(tmp_path, monkeypatch, p
         seen.append(os.path.basename(path))
         return real(path)
 
-    monkeypatch.setattr(output, "atomic_path", spy)
+    from ringleader.report import files, mcap
+
+    for module in (output, files, mcap):  # each writer's own name for it
+        monkeypatch.setattr(module, "atomic_path", spy)
     output.write_results(res, tmp_path, plot=True)
     assert sorted(seen) == ["metrics.json", "plot.png", "run.mcap", "trajectory.csv"]
     (tmp_path / "metrics.json").write_text("old\n")

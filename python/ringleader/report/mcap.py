@@ -41,6 +41,7 @@ from typing import Any, Iterable, Optional
 import numpy as np
 
 from ..results import FROZEN, LEADER_ID, Trajectory
+from .files import atomic_path, finite_json
 
 __all__ = ["TOPICS", "SCHEMAS", "write_mcap", "mission_ns"]
 
@@ -242,7 +243,6 @@ def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
     from mcap.writer import CompressionType, Writer
 
     from .metrics import formation_error_series
-    from .output import atomic_path
 
     obstacles = [(tuple(c), tuple(h)) for c, h in obstacles]
     counts = {t: 0 for t in TOPICS}
@@ -320,8 +320,6 @@ def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
             put("/events", ens, {"timestamp": _stamp(ens), "level": 2, "message": _event_text(e),
                                  "name": "ringleader", "file": "", "line": 0})
         if network is not None:
-            from .output import finite_json
-
             summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
             put("/network", mission_ns(t_last), summary)
         w.finish()
