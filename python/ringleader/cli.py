@@ -3,8 +3,9 @@
     ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot]
     ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [impairment flags]   (swarm.py)
     ringleader agent ...                                                         (agent.py)
-    ringleader router [--listen EP]                                              (router.py)
-    ringleader demo [--out DIR] [--speed X] [--local]
+    ringleader router [--listen EP] [--secure DIR]                               (router.py)
+    ringleader keys DIR --robots 1-64 [--relays K] [--routers K] [--hosts H,...]  (keys.py)
+    ringleader demo [--out DIR] [--speed X] [--local] [--secure DIR]
 
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
 wrong; no traceback); 1 an unexpected internal error.
@@ -54,7 +55,8 @@ def _default_scenario(name: str) -> Path:
     return root / f"{name}.toml" if (root / f"{name}.toml").exists() else root / "paper" / f"{name}.toml"
 
 
-def _demo(out: Optional[str], speed: float, local: bool) -> int:
+def _demo(out: Optional[str], speed: float, local: bool, secure: Optional[str] = None,
+          zenoh_config: Optional[str] = None) -> int:
     """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
     file predicted in one process."""
     path = str(_default_scenario("demo"))
@@ -62,10 +64,24 @@ def _demo(out: Optional[str], speed: float, local: bool) -> int:
         return _simulate(path, out or "out/demo-local", None, None, True)
     from .swarm.orchestrator import run_swarm
 
+    if secure:  # the demo's certificates made in DIR if it holds none (docs/security.md)
+        from .scenario import load_scenario
+        from .swarm.keys import ensure
+
+        scn = load_scenario(path)
+        try:
+            made = ensure(secure, {r.id for r in scn.robots}
+                          | {e.robot for e in scn.events if e.action == "add"})
+        except ValueError as e:
+            print(f"ringleader demo: --secure {secure}: {e}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if made:
+            print(f"ringleader demo: made a certificate authority and the demo's certificates "
+                  f"in {secure}", flush=True)
     args = argparse.Namespace(scenario=path, out=out or "out/demo", speed=speed, router=None,
                               quiet=False, no_gif=False, swarm_name=None, port=None, loss=None,
                               latency=None, jitter=None, duplicate=None, reorder=None, burst=None,
-                              seed=None)
+                              seed=None, secure=secure, zenoh_config=zenoh_config)
     return run_swarm(args)
 
 
@@ -114,6 +130,10 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "keys":
+        from .swarm.keys import main as keys_main
+
+        return keys_main(argv[1:])
     if argv and argv[0] == "relay":
         from .swarm.relay import main as relay_main
 
@@ -143,6 +163,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sub.add_parser("agent", help="one robot process (started by swarm; ringleader agent -h)")
     sub.add_parser("router", help="a Zenoh router for robots on several machines")
     sub.add_parser("relay", help="forwards robots' states in batches (swarm --relays K)")
+    sub.add_parser("keys", help="a certificate authority and certificates for --secure "
+                   "(ringleader keys -h)")
     d = sub.add_parser("demo", help="the main job: six robot processes over Zenoh form a "
                        "hexagon, pass an obstacle, lose a robot and gain one")
     d.add_argument("--out", help="output folder (default out/demo/)")
@@ -150,6 +172,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    help="mission time / wall time (default 2: about a minute)")
     d.add_argument("--local", action="store_true",
                    help="predict the same run in one process (simulate's network mode)")
+    from .swarm.keys import add_security_flags
+
+    add_security_flags(d)  # --secure DIR: made with the demo's certificates if it holds none
     args = p.parse_args(argv)
     try:
         if args.cmd == "simulate":
@@ -157,7 +182,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.cmd == "demo":
             if not args.speed > 0:
                 raise ScenarioError("--speed", "", "must be > 0")
-            return _demo(args.out, args.speed, args.local)
+            return _demo(args.out, args.speed, args.local, args.secure, args.zenoh_config)
     except ScenarioError as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -157,6 +157,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="add this to the process's niceness first (0..19; the orchestrator uses "
                    "it so that shared processes are not starved while the robots tick)")
     add_impairment_flags(p)
+    from .keys import add_security_flags
+
+    add_security_flags(p)  # --secure DIR (this robot's certificate: DIR/robot-K.pem), --zenoh-config
     return p
 
 
@@ -257,10 +260,15 @@ def _run(args) -> int:
     signal.signal(signal.SIGINT, on_term)
     period = rt.period
     t_end = scn.run.t_end
+    from ..transport.security import robot_name
+    from .keys import security_of
+
     link = SwarmLink(args.swarm, args.id,
                      LinkConfig(listen=args.listen if args.mode != "client" else [],
                                 connect=args.connect, mode=args.mode,
-                                lease_ms=args.lease_ms), relayed=args.relayed,
+                                lease_ms=args.lease_ms,
+                                security=security_of(args, robot_name(args.id)),
+                                user_config=args.zenoh_config), relayed=args.relayed,
                      relays=args.relays if args.relays > 0 else 0,
                      senders=mission_ids(scn))  # state/<id> for these only: docs/protocol.md
     lateness = LogHistogram(lo=1e-6, hi=3600.0, per_decade=100)  # wall s; fixed memory

@@ -317,14 +317,24 @@ class Orchestrator:
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
                  port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0,
-                 robot_nice: int = 0, router_relay: bool = False) -> None:
+                 robot_nice: int = 0, router_relay: bool = False, secure=None,
+                 zenoh_config: Optional[str] = None) -> None:
         from ..sim.runtime import NetworkModel, network_of
 
         self.scn = scn
         self.out = out
         self.speed = speed
         self.flags = flags
-        self.router = router
+        # --router, repeatable: every process connects to all of them (redundant routers)
+        self.routers = [router] if isinstance(router, str) else list(router or [])
+        self.router = self.routers[0] if self.routers else None
+        # --secure: the orchestrator's Security (transport/security.py); every process it starts
+        # gets --secure DIR and takes its own certificate there; every endpoint is tls/
+        self.secure = secure
+        self.scheme = "tls" if secure is not None else "tcp"
+        self.zenoh_config = zenoh_config
+        self._net_flags = ((["--secure", secure.folder] if secure is not None else [])
+                           + (["--zenoh-config", zenoh_config] if zenoh_config else []))
         self.progress = progress
         self.gif = gif
         self.lease_ms = lease_ms
@@ -380,18 +390,18 @@ class Orchestrator:
             if a.rid == rid:
                 inc = max(inc, a.incarnation + 1)
         port = free_port()
-        ep = f"tcp/127.0.0.1:{port}"
+        ep = f"{self.scheme}/127.0.0.1:{port}"
         adir = self.out / "agents"
         adir.mkdir(parents=True, exist_ok=True)
         log = adir / f"robot{rid}-{inc}.log"
         stats = adir / f"robot{rid}-{inc}.json"
-        connect = [self.router] if self.router else [self.observer_ep]
+        connect = list(self.routers) if self.routers else [self.observer_ep]
         others = [a.endpoint for a in self.agents.values() if a.proc.poll() is None][-2:]
         cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.scn.path,
                "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
                "--speed", repr(self.speed), "--incarnation", str(inc),
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
-               "--mode", self.agent_mode, *self.flags]
+               "--mode", self.agent_mode, *self.flags, *self._net_flags]
         if self.relays:
             cmd += ["--relayed", "--relays", str(self.relays)]
         if self.robot_nice:
@@ -488,10 +498,12 @@ class Orchestrator:
         adir = self.out / "agents"
         adir.mkdir(parents=True, exist_ok=True)
         cmd = [sys.executable, "-m", "ringleader.swarm.relay", "--swarm", self.swarm, "--id", str(k),
-               "--mode", self.agent_mode, "--connect", self.router or self.observer_ep]
+               "--mode", self.agent_mode, *self._net_flags]
+        for c in self.routers or [self.observer_ep]:
+            cmd += ["--connect", c]
         ep = ""
         if self.agent_mode != "client":
-            ep = f"tcp/127.0.0.1:{free_port()}"
+            ep = f"{self.scheme}/127.0.0.1:{free_port()}"
             cmd += ["--listen", ep]
         log = adir / f"relay{k}.log"
         with open(log, "wb") as fh:
@@ -691,11 +703,11 @@ class Orchestrator:
 
         self.out.mkdir(parents=True, exist_ok=True)
         port = self.port or free_port()
-        self.observer_ep = f"tcp/127.0.0.1:{port}"
+        self.observer_ep = f"{self.scheme}/127.0.0.1:{port}"
         self.link = SwarmLink(self.swarm, None,
-                              LinkConfig(listen=[self.observer_ep],
-                                         connect=[self.router] if self.router else [],
-                                         lease_ms=self.lease_ms))
+                              LinkConfig(listen=[self.observer_ep], connect=list(self.routers),
+                                         lease_ms=self.lease_ms, security=self.secure,
+                                         user_config=self.zenoh_config))
         try:
             for k in range(2 if self.router_relay else 1, self.relays + 1):
                 self._spawn_relay(k)
@@ -950,7 +962,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("scenario")
     p.add_argument("--out", help="output folder (default out/<name>-swarm/)")
     p.add_argument("--speed", type=float, default=1.0, help="mission time / wall time")
-    p.add_argument("--router", help="connect everything through this Zenoh router endpoint")
+    p.add_argument("--router", action="append", default=None,
+                   help="connect everything through this Zenoh router endpoint (repeatable: "
+                   "every process connects to all of them)")
     p.add_argument("--relays", type=int, default=0,
                    help="start this many relays (ringleader relay) and have the robots take "
                    "each other's states from their batches: far fewer messages than the mesh")
@@ -974,6 +988,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
     add_impairment_flags(p)
+    from .keys import add_security_flags
+
+    add_security_flags(p)
     args = p.parse_args(argv)
     return run_swarm(args)
 
@@ -1011,6 +1028,9 @@ def run_swarm(args, *, summary: bool = True) -> int:
         if getattr(args, "agent_mode", "peer") == "client" and not args.router:
             raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
         cli, seed = impairment_overrides(args)
+        from .keys import check_swarm_security
+
+        secure = check_swarm_security(args, scn)  # (None without --secure)
         out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
         orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
                            flags=_flags_from(args), router=args.router, progress=not args.quiet,
@@ -1019,7 +1039,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
                            agent_mode=getattr(args, "agent_mode", "peer"),
                            relays=getattr(args, "relays", 0) or 0,
                            robot_nice=getattr(args, "robot_nice", ROBOT_NICE),
-                           router_relay=getattr(args, "router_relay", False))
+                           router_relay=getattr(args, "router_relay", False), secure=secure,
+                           zenoh_config=getattr(args, "zenoh_config", None))
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -221,9 +221,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    help="longest wait (wall time) after a burst's first state before its batch "
                    "goes out (default 8ms)")
     p.add_argument("--idle-exit", type=float, default=10.0)
+    from .keys import add_security_flags, security_of
+
+    add_security_flags(p)  # --secure DIR (its certificate: DIR/relay-R.pem), --zenoh-config
     args = p.parse_args(argv)
     try:
         flush = check_options(args.flush, args.id, "--id")
+        from ..transport.security import relay_name
+
+        security = security_of(args, relay_name(args.id))
+        lc = LinkConfig(listen=args.listen if args.mode != "client" else [], connect=args.connect,
+                        mode=args.mode, security=security, user_config=args.zenoh_config)
+        conf = make_config(lc)
     except ValueError as e:
         print(f"ringleader relay: {e}", file=sys.stderr)
         return 2
@@ -232,9 +241,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         signal.signal(sig, lambda *_: done.set())
     import zenoh
 
-    session = zenoh.open(make_config(LinkConfig(
-        listen=args.listen if args.mode != "client" else [], connect=args.connect,
-        mode=args.mode)))
+    session = zenoh.open(conf)
     batcher = Batcher(session, args.id, flush=flush, swarm=args.swarm)
     gc.collect()
     gc.freeze()  # the long-lived set-up out of the collector's way (as agent.py does)

@@ -1,6 +1,7 @@
 """``ringleader router``: a Zenoh router for robots on several machines.
 
-    ringleader router [--listen tcp/0.0.0.0:7447] [--lease-ms 1000] [--relay R [--flush 8ms]]
+    ringleader router [--listen tcp/127.0.0.1:7447] [--connect EP ...] [--lease-ms 1000]
+                      [--relay R [--flush 8ms]] [--secure DIR [--id K]] [--zenoh-config FILE]
 
 Robots (``ringleader agent --connect tcp/ROUTER_HOST:7447``, or ``ringleader swarm --router ...``)
 meet through it; any standard Zenoh router (zenohd) with the same endpoint works as well. Runs
@@ -10,6 +11,13 @@ until SIGINT or SIGTERM.
 every swarm that goes through it: each state reaches the batcher without a network hop, and the
 batches leave from where the robots are connected (``ringleader swarm --router EP --relays K
 --router-relay``: the router is relay 1, the swarm starts relays 2..K).
+
+It listens on 127.0.0.1 unless told otherwise, and warns (one line on stderr) when told to
+listen on an address other machines can reach without ``--secure``: then anyone who reaches the
+port can publish as any robot and command them all (docs/security.md). ``--secure DIR``: mutual
+TLS and access control with the certificate ``DIR/router-K.pem`` (``--id K``, default 1); the
+default endpoint is then ``tls/127.0.0.1:7447``. ``--connect``: other routers (redundant routers
+meet each other; robots connect to all of them).
 """
 
 from __future__ import annotations
@@ -26,25 +34,47 @@ __all__ = ["main"]
 def main(argv: Optional[Sequence[str]] = None) -> int:
     p = OneLineParser(prog="ringleader router", description=__doc__.split("\n")[0])
     p.add_argument("--listen", action="append", default=[],
-                   help="endpoint to listen on (repeatable); default tcp/0.0.0.0:7447")
+                   help="endpoint to listen on (repeatable); default tcp/127.0.0.1:7447 "
+                   "(tls/127.0.0.1:7447 with --secure)")
+    p.add_argument("--connect", action="append", default=[],
+                   help="another router to connect to (repeatable)")
+    p.add_argument("--id", type=int, default=1,
+                   help="with --secure: this router's number (its certificate router-K.pem)")
     p.add_argument("--lease-ms", type=int, default=1000)
     p.add_argument("--relay", type=int, help="also be relay R (batches on ringleader/*/batch/R)")
     p.add_argument("--flush", default="8ms", help="with --relay: a burst's longest wait")
+    from .keys import add_security_flags, security_of
+
+    add_security_flags(p)
     args = p.parse_args(argv)
     from .relay import Batcher, check_options
-    from ..transport.zenoh_link import open_router
+    from ..transport.security import router_name
+    from ..transport.zenoh_link import is_loopback, open_router
 
     try:
         flush = check_options(args.flush, args.relay, "--relay")
+        if not 1 <= args.id <= 65535:
+            raise ValueError("--id: must be 1..65535")
+        security = security_of(args, router_name(args.id))
     except ValueError as e:
         print(f"ringleader router: {e}", file=sys.stderr)
         return 2
 
-    listen = args.listen or ["tcp/0.0.0.0:7447"]
+    listen = args.listen or [f"{'tls' if security else 'tcp'}/127.0.0.1:7447"]
+    exposed = [ep for ep in listen if not is_loopback(ep)]
+    if exposed and security is None:
+        print(f"ringleader router: warning: listening on {', '.join(exposed)} without --secure: "
+              "anyone who reaches it can publish as any robot (docs/security.md)",
+              file=sys.stderr, flush=True)
     done = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: done.set())
-    session = open_router(listen, lease_ms=args.lease_ms)
+    try:
+        session = open_router(listen, lease_ms=args.lease_ms, connect=args.connect,
+                              security=security, user_config=args.zenoh_config)
+    except ValueError as e:
+        print(f"ringleader router: {e}", file=sys.stderr)
+        return 2
     batcher = Batcher(session, args.relay, flush=flush) if args.relay is not None else None
     print(f"ringleader router: listening on {', '.join(listen)}"
           + (f"; relay {args.relay}" if batcher else ""), flush=True)

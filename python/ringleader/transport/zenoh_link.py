@@ -29,17 +29,21 @@ from __future__ import annotations
 
 import collections
 import json
+import math
 import os
+import re
 import socket
 import threading
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Iterable, Optional
 
 from .codec import BATCH_HEADER, BATCH_MAX, CONTROL_MAX_BYTES, STATE_SIZE, id_from_key
+from .security import Security, secure_endpoint
 
 __all__ = ["LinkConfig", "SwarmLink", "free_port", "make_config", "open_router",
-           "limit_runtime_threads", "on_zenoh_thread"]
+           "limit_runtime_threads", "on_zenoh_thread", "read_zenoh_config", "is_loopback"]
 
 
 _TAKEN: set = set()
@@ -115,11 +119,24 @@ class LinkConfig:
     multicast: bool = False
     gossip: bool = True
     extra: dict = field(default_factory=dict)         # any other Zenoh key -> JSON value
+    security: Optional[Security] = None               # --secure: mutual TLS and the ACL
+    user_config: Optional[str] = None                 # --zenoh-config FILE (JSON5), merged last
 
 
 def make_config(lc: LinkConfig):
+    """The Zenoh configuration of one process, merged in this order (a later one wins, key by
+    key; docs/security.md): (1) ringleader's defaults (below: mode, scouting, endpoints, lease,
+    retry, message size, shared memory), (2) the role's own settings (``lc.extra``: a router's
+    queues), (3) ``--secure``'s TLS and access control (``lc.security``), (4) the user's
+    ``--zenoh-config`` file (``lc.user_config``), whose every leaf is inserted as written (an
+    object is merged into ours, an array replaces ours). ValueError naming the file and the key
+    for a setting Zenoh refuses, or a non-TLS endpoint with ``--secure``."""
     import zenoh
 
+    if lc.security is not None:
+        for flag, eps in (("listen", lc.listen), ("connect", lc.connect)):
+            for ep in eps:
+                secure_endpoint(ep, f"--{flag}")
     c = zenoh.Config()
     c.insert_json5("mode", json.dumps(lc.mode))
     c.insert_json5("scouting/multicast/enabled", json.dumps(lc.multicast))
@@ -139,7 +156,55 @@ def make_config(lc: LinkConfig):
     c.insert_json5("transport/shared_memory/enabled", "false")
     for k, v in lc.extra.items():
         c.insert_json5(k, json.dumps(v))
+    if lc.security is not None:
+        for k, v in lc.security.check().settings().items():
+            c.insert_json5(k, json.dumps(v))
+    if lc.user_config is not None:
+        for k, v in read_zenoh_config(lc.user_config).items():
+            try:
+                c.insert_json5(k, json.dumps(v))
+            except Exception as e:  # noqa: BLE001 - zenoh.ZError: the key or value refused
+                raise ValueError(f"{lc.user_config}: {k}: {_zenoh_reason(e)}") from None
     return c
+
+
+def _zenoh_reason(e: Exception) -> str:
+    """The first line of what Zenoh said, without its source location."""
+    msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+    return re.sub(r"\s+at /\S+$", "", msg)[:300]
+
+
+def read_zenoh_config(path: str) -> dict:
+    """A ``--zenoh-config`` file (JSON5, as Zenoh's own files) as {key path: value}: every leaf
+    of its objects under its slash-joined path (``transport/link/tx/lease``); arrays and empty
+    objects are leaves. ValueError naming the file for one that cannot be read or parsed."""
+    import json5
+
+    try:
+        text = Path(path).read_text()
+    except OSError as e:
+        raise ValueError(f"{path}: {e.strerror or e}") from None
+    try:
+        doc = json5.loads(text)
+    except ValueError as e:
+        raise ValueError(f"{path}: not JSON5 ({e})") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: expected a JSON5 object of Zenoh settings")
+    out: dict = {}
+
+    def walk(prefix: str, v) -> None:
+        if isinstance(v, dict) and v:
+            for k, sub in v.items():
+                if not isinstance(k, str) or not k or "/" in k:
+                    raise ValueError(f"{path}: {prefix}{k!r}: not a Zenoh setting name")
+                walk(f"{prefix}{k}/", sub)
+        else:
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"{path}: {prefix[:-1]}: not a finite number")
+            out[prefix[:-1]] = v
+
+    walk("", doc)
+    return out
 
 
 def on_zenoh_thread(fn):
@@ -475,9 +540,31 @@ ROUTER_EXTRA = {
 }
 
 
-def open_router(listen: Iterable[str], lease_ms: int = 1000):
-    """A Zenoh session in router mode (``ringleader router``): robots on other hosts connect to it."""
+def open_router(listen: Iterable[str], lease_ms: int = 1000, *,
+                connect: Iterable[str] = (), security: Optional[Security] = None,
+                user_config: Optional[str] = None):
+    """A Zenoh session in router mode (``ringleader router``): robots on other hosts connect to
+    it; ``connect``: other routers (redundant routers meet each other)."""
     import zenoh
 
-    return zenoh.open(make_config(LinkConfig(listen=list(listen), mode="router", lease_ms=lease_ms,
-                                             extra=dict(ROUTER_EXTRA))))
+    return zenoh.open(make_config(LinkConfig(listen=list(listen), connect=list(connect),
+                                             mode="router", lease_ms=lease_ms,
+                                             extra=dict(ROUTER_EXTRA), security=security,
+                                             user_config=user_config)))
+
+
+def is_loopback(endpoint: str) -> bool:
+    """Whether a ``proto/HOST:PORT`` endpoint listens on a loopback address only (127.0.0.0/8,
+    ::1, localhost); 0.0.0.0, [::] and any other address are reachable from elsewhere."""
+    import ipaddress
+
+    rest = endpoint.split("/", 1)[1] if "/" in endpoint else endpoint
+    rest = rest.split("#", 1)[0].split("?", 1)[0]
+    host = rest.rsplit(":", 1)[0] if ":" in rest else rest
+    host = host.strip("[]")
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
