@@ -28,7 +28,12 @@ import threading
 from typing import Optional, Sequence
 from ..scenario.errors import OneLineParser
 
-__all__ = ["main"]
+__all__ = ["default_listen", "main"]
+
+
+def default_listen(secure: bool) -> list[str]:
+    """Where a router listens unless told: loopback only (docs/security.md)."""
+    return [f"{'tls' if secure else 'tcp'}/127.0.0.1:7447"]
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -60,7 +65,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"ringleader router: {e}", file=sys.stderr)
         return 2
 
-    listen = args.listen or [f"{'tls' if security else 'tcp'}/127.0.0.1:7447"]
+    listen = args.listen or default_listen(security is not None)
     exposed = [ep for ep in listen if not is_loopback(ep)]
     if exposed and security is None:
         print(f"ringleader router: warning: listening on {', '.join(exposed)} without --secure: "
