@@ -1,5 +1,6 @@
 """Robots on two "hosts" (Linux network namespaces joined to this one by veth pairs) meeting
-through a Zenoh router: the multi-machine setup of docs/swarm.md, on one machine.
+through two Zenoh routers, with --secure (mutual TLS and access control): the multi-machine
+setup of docs/swarm.md and docs/security.md, on one machine.
 
 Needs root and `ip netns`; skipped with the reason where namespaces cannot be made. Addresses are
 10.250.{1,2}.0/24, inside namespaces this test creates and deletes itself."""
@@ -64,50 +65,72 @@ def hosts():
 
 
 @pytest.mark.skipif(bool(REASON), reason=REASON or "namespaces available")
-def test_robots_in_two_namespaces_form_a_square_through_a_router(tmp_path, hosts):
+def test_secure_robots_in_two_namespaces_form_a_square_through_two_routers(tmp_path, hosts):
+    """--secure everywhere (mutual TLS, the access control of the certificates' names): two
+    routers (router-2 connected to router-1), robots 1 and 2 on host a with router 1 first,
+    robots 3 and 4 on host b with router 2 first, so what crosses the hosts crosses both
+    routers."""
+    from ringleader.swarm.keys import issue
     from ringleader.transport import codec
+    from ringleader.transport.security import Security
     from ringleader.transport.zenoh_link import LinkConfig, SwarmLink, free_port
 
-    port = free_port()
+    keys = tmp_path / "keys"
+    issue(keys, robots=[1, 2, 3, 4], routers=2,
+          hosts=["127.0.0.1"] + [f"{net}.{h}" for net in NETS for h in (1, 2)])
+    ports = [free_port(), free_port()]
     swarm = f"netns{TAG}"
     p = scenario(tmp_path, "netns", n=4, t_end=12.0)
     procs = []
-    listen = [f"tcp/127.0.0.1:{port}"] + [f"tcp/{net}.1:{port}" for net in NETS]
-    router = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "router",
-                               *sum((["--listen", e] for e in listen), [])],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    procs.append(router)
+    routers = []
+    for k, port in enumerate(ports, start=1):
+        listen = [f"tls/127.0.0.1:{port}"] + [f"tls/{net}.1:{port}" for net in NETS]
+        cmd = [sys.executable, "-m", "ringleader.cli", "router", "--secure", str(keys),
+               "--id", str(k), *sum((["--listen", e] for e in listen), [])]
+        if k == 2:
+            cmd += ["--connect", f"tls/127.0.0.1:{ports[0]}"]
+        routers.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                        text=True))
+    procs += routers
     obs = None
     try:
-        assert "listening" in router.stdout.readline()
-        obs = SwarmLink(swarm, None, LinkConfig(connect=[f"tcp/127.0.0.1:{port}"]))
-        t0 = time.time() + 4.0
+        for r in routers:
+            line = r.stdout.readline()
+            assert "listening" in line and "warning" not in line, line
+        obs = SwarmLink(swarm, None, LinkConfig(connect=[f"tls/127.0.0.1:{pt}" for pt in ports],
+                                                security=Security(str(keys), "orchestrator")),
+                        orchestrator=False)
+        t0 = time.time() + 5.0
         for rid in (1, 2, 3, 4):
             k = 0 if rid <= 2 else 1  # robots 1, 2 on host a; 3, 4 on host b
             net = NETS[k]
+            order = ports if k == 0 else ports[::-1]
             cmd = ["ip", "netns", "exec", NS[k], sys.executable, "-m", "ringleader.swarm.agent",
                    "--scenario", str(p), "--id", str(rid), "--swarm", swarm,
-                   "--listen", f"tcp/{net}.2:{free_port()}", "--connect", f"tcp/{net}.1:{port}",
-                   "--t0", repr(t0), "--speed", "4", "--mode", "client",
+                   "--secure", str(keys), "--t0", repr(t0), "--speed", "4", "--mode", "client",
                    "--stats-out", str(tmp_path / f"r{rid}.json")]
+            for pt in order:
+                cmd += ["--connect", f"tls/{net}.1:{pt}"]
             with open(tmp_path / f"r{rid}.log", "wb") as log:
                 procs.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=log))
         last: dict = {}
         deadline = t0 + 12.0 / 4 + 20.0
-        while time.time() < deadline and any(pr.poll() is None for pr in procs[1:]):
+        while time.time() < deadline and any(pr.poll() is None for pr in procs[2:]):
             for key, payload in obs.drain_states_raw():
                 st = codec.decode(payload, codec.id_from_key(key))
                 if not isinstance(st, codec.Reject) and st.status != codec.STATUS_LEAVING:
                     last[st.id] = st
             time.sleep(0.02)
-        assert all(pr.poll() == 0 for pr in procs[1:]), [pr.poll() for pr in procs[1:]]
+        logs = {rid: (tmp_path / f"r{rid}.log").read_text() for rid in (1, 2, 3, 4)}
+        assert all(pr.poll() == 0 for pr in procs[2:]), ([pr.poll() for pr in procs[2:]], logs)
     finally:
         for pr in procs:
             if pr.poll() is None:
                 pr.kill()
             pr.wait()
-        if router.stdout:
-            router.stdout.close()
+        for r in routers:
+            if r.stdout:
+                r.stdout.close()
         if obs is not None:
             obs.close()
     assert sorted(last) == [1, 2, 3, 4]
