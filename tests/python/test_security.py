@@ -451,3 +451,29 @@ def test_the_secure_demo_runs(tmp_path):
     assert m["final_robot_ids"] == [1, 2, 3, 4, 5, 7]  # lost robot 6, gained robot 7
     assert m["final_side_spread"] < 0.15
     assert stat.S_IMODE(os.stat(d / "robot-7.key").st_mode) == 0o600
+
+
+def test_two_routers_one_killed_mid_mission_the_polygon_holds_and_delivery_is_back_within_1s(
+        tmp_path, keys):
+    """--routers 2 --router-relay: router k is relay k; robots in client mode connect to both
+    (their own first). Router 1 (and relay 1 in it) is SIGKILLed at t = 5 and started again at
+    t = 9: its robots move to router 2 and relay 2, and no state a robot used was ever older
+    than 1 s (50 control periods), at mission speed 1."""
+    p = scenario(tmp_path, "failover", n=5, t_end=13.0)
+    out = tmp_path / "o"
+    r = run_swarm(p, out, "--secure", str(keys), "--routers", "2", "--agent-mode", "client",
+                  "--relays", "2", "--router-relay", "--router-kill", "5:1",
+                  "--router-restart", "9:1", speed=1.0)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m, n = results(out)
+    assert m["final_robot_ids"] == IDS and m["final_side_spread"] < 0.02, m["final_sides"]
+    assert [e["action"] for e in n["events"]] == ["router-kill", "router-restart"]
+    moved = 0
+    for s in agent_stats(out):
+        worst = max(int(k) for k in s["age_periods"])
+        assert worst <= 50, (s["id"], s["age_periods"])  # delivery back within 1 s
+        assert s["batches"] > 400, (s["id"], s["batches"])  # from relay batches throughout
+        moved += s["relay_switches"]
+    assert moved >= 2, "no robot had to leave router 1 (nothing was tested)"
+    logs = sorted(p.name for p in (out / "agents").glob("router*.log"))
+    assert len(logs) == 3, logs  # router 1, router 2, router 1 again

@@ -271,7 +271,7 @@ def check_swarm_security(args, scn):
     holds a certificate for every robot of the scenario and every relay the swarm starts, and
     that every --router is a tls/ endpoint (ValueError naming the file or flag). None without
     --secure."""
-    from ..transport.security import Security, relay_name, robot_name, secure_endpoint
+    from ..transport.security import Security, relay_name, robot_name, router_name, secure_endpoint
 
     sec = security_of(args, ORCHESTRATOR)
     if sec is None:
@@ -280,8 +280,12 @@ def check_swarm_security(args, scn):
     for rid in sorted(ids):
         Security(sec.folder, robot_name(rid)).check()
     relays = getattr(args, "relays", 0) or 0
-    for k in range(2 if getattr(args, "router_relay", False) else 1, relays + 1):
+    spawn = getattr(args, "routers", 0) or 0
+    carried = (min(spawn, relays) if spawn else 1) if getattr(args, "router_relay", False) else 0
+    for k in range(carried + 1, relays + 1):  # the relay processes the swarm starts
         Security(sec.folder, relay_name(k)).check()
+    for k in range(1, spawn + 1):  # --routers K: the routers it starts
+        Security(sec.folder, router_name(k)).check()
     for r in getattr(args, "router", None) or []:
         secure_endpoint(r, "--router")
     return sec

@@ -318,7 +318,8 @@ class Orchestrator:
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
                  port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0,
                  robot_nice: int = 0, router_relay: bool = False, secure=None,
-                 zenoh_config: Optional[str] = None) -> None:
+                 zenoh_config: Optional[str] = None, spawn_routers: int = 0,
+                 router_events: Sequence = ()) -> None:
         from ..sim.runtime import NetworkModel, network_of
 
         self.scn = scn
@@ -335,6 +336,23 @@ class Orchestrator:
         self.zenoh_config = zenoh_config
         self._net_flags = ((["--secure", secure.folder] if secure is not None else [])
                            + (["--zenoh-config", zenoh_config] if zenoh_config else []))
+        # --routers K: routers this orchestrator starts (router k carries relay k with
+        # --router-relay), taken down and back by --router-kill / --router-restart (routers.py)
+        self.router_set = None
+        self.router_events = list(router_events)
+        self._first_relay = 2 if router_relay else 1
+        if spawn_routers:
+            from ..transport.zenoh_link import limit_runtime_threads
+            from .routers import RouterSet
+
+            carry = min(spawn_routers, relays) if router_relay else 0
+            self.router_set = RouterSet(spawn_routers, out / "agents", scheme=self.scheme,
+                                        net_flags=self._net_flags, relays=carry,
+                                        lease_ms=lease_ms, preexec=die_with_parent(),
+                                        env=limit_runtime_threads())
+            self.routers = list(self.router_set.endpoints)
+            self.router = self.routers[0]
+            self._first_relay = carry + 1
         self.progress = progress
         self.gif = gif
         self.lease_ms = lease_ms
@@ -395,7 +413,8 @@ class Orchestrator:
         adir.mkdir(parents=True, exist_ok=True)
         log = adir / f"robot{rid}-{inc}.log"
         stats = adir / f"robot{rid}-{inc}.json"
-        connect = list(self.routers) if self.routers else [self.observer_ep]
+        connect = ((self.router_set.order_for(rid) if self.router_set else list(self.routers))
+                   if self.routers else [self.observer_ep])
         others = [a.endpoint for a in self.agents.values() if a.proc.poll() is None][-2:]
         cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.scn.path,
                "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
@@ -524,6 +543,10 @@ class Orchestrator:
         live += [_Agent(0, 0, proc, "", log, log) for proc, log in self.standby
                  if proc.poll() is None]
         self.standby = []
+        if self.router_set is not None:  # (after the robots: reaped below, last)
+            live_routers = self.router_set
+        else:
+            live_routers = None
         for a in live:
             a.told_to_die = True
             self._signal(a, signal.SIGCONT)
@@ -538,6 +561,8 @@ class Orchestrator:
                     a.proc.wait(timeout=5)
                 except subprocess.TimeoutExpired:
                     pass
+        if live_routers is not None:
+            live_routers.reap()
 
     def _check_children(self) -> None:
         for rid, a in list(self.agents.items()):
@@ -704,12 +729,14 @@ class Orchestrator:
         self.out.mkdir(parents=True, exist_ok=True)
         port = self.port or free_port()
         self.observer_ep = f"{self.scheme}/127.0.0.1:{port}"
+        if self.router_set is not None:
+            self.router_set.start_all()
         self.link = SwarmLink(self.swarm, None,
                               LinkConfig(listen=[self.observer_ep], connect=list(self.routers),
                                          lease_ms=self.lease_ms, security=self.secure,
                                          user_config=self.zenoh_config))
         try:
-            for k in range(2 if self.router_relay else 1, self.relays + 1):
+            for k in range(self._first_relay, self.relays + 1):
                 self._spawn_relay(k)
             # Start the robots a batch at a time (a few Python interpreters starting at once
             # already fill two cores; a herd of 64 would starve everyone, links included).
@@ -746,6 +773,11 @@ class Orchestrator:
                     started = set(self.log.count)
                     if t > 0.05:
                         self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
+                while self.router_events and t >= self.router_events[0].t:
+                    rev = self.router_events.pop(0)  # --router-kill / --router-restart
+                    self.router_set.apply(rev)
+                    self.event_log.append({"t": rev.t, "applied_at": self.mission_time(),
+                                           "action": rev.action, "robot": rev.router})
                 while events and t >= events[0].t:
                     ev = events.pop(0)
                     self._apply(ev)
@@ -968,6 +1000,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--relays", type=int, default=0,
                    help="start this many relays (ringleader relay) and have the robots take "
                    "each other's states from their batches: far fewer messages than the mesh")
+    p.add_argument("--routers", type=int, default=0,
+                   help="start K routers on 127.0.0.1 (each connected to the others; with "
+                   "--router-relay router k is relay k) and connect everything through them")
+    p.add_argument("--router-kill", action="append", default=[], metavar="T:K",
+                   help="SIGKILL router K (of --routers) at mission time T (repeatable)")
+    p.add_argument("--router-restart", action="append", default=[], metavar="T:K",
+                   help="start router K again (the same port) at mission time T (repeatable)")
     p.add_argument("--router-relay", action="store_true",
                    help="the --router is relay 1 itself (ringleader router --relay 1): start "
                    "relays 2..K only")
@@ -1023,10 +1062,20 @@ def run_swarm(args, *, summary: bool = True) -> int:
             raise ValueError("--swarm-name: letters, digits, _ and - only (1-64)")
         if not 0 <= getattr(args, "robot_nice", ROBOT_NICE) <= 19:
             raise ValueError("--robot-nice: must be 0..19")
-        if getattr(args, "router_relay", False) and not (args.router and args.relays):
+        spawn = getattr(args, "routers", 0) or 0
+        if spawn and args.router:
+            raise ValueError("--routers: starts its own routers; not with --router")
+        if not 0 <= spawn <= 16:
+            raise ValueError("--routers: 0..16")
+        from .routers import parse_router_events
+
+        router_events = parse_router_events(getattr(args, "router_kill", []),
+                                            getattr(args, "router_restart", []), spawn)
+        if getattr(args, "router_relay", False) and not ((args.router or spawn) and args.relays):
             raise ValueError("--router-relay: needs --router and --relays K >= 1")
-        if getattr(args, "agent_mode", "peer") == "client" and not args.router:
-            raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
+        if getattr(args, "agent_mode", "peer") == "client" and not (args.router or spawn):
+            raise ValueError("--agent-mode client: needs --router or --routers (clients talk to "
+                             "a router only)")
         cli, seed = impairment_overrides(args)
         from .keys import check_swarm_security
 
@@ -1040,7 +1089,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
                            relays=getattr(args, "relays", 0) or 0,
                            robot_nice=getattr(args, "robot_nice", ROBOT_NICE),
                            router_relay=getattr(args, "router_relay", False), secure=secure,
-                           zenoh_config=getattr(args, "zenoh_config", None))
+                           zenoh_config=getattr(args, "zenoh_config", None),
+                           spawn_routers=spawn, router_events=router_events)
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,0 +1,122 @@
+"""Routers the orchestrator starts itself (``ringleader swarm --routers K``), and the
+``--router-kill T:K`` / ``--router-restart T:K`` events that take one down and bring it back
+mid-mission (docs/swarm.md "Redundant routers").
+
+Router k is ``ringleader router --id k`` on ``127.0.0.1`` (``tls/`` with ``--secure``, its
+certificate ``router-k``), connected to routers 1..k-1, and carries relay k when asked
+(``--router-relay``). A restarted router listens on the same port again, so the robots' retries
+find it. Each is started with the kernel's parent-death signal, as every process of the swarm.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+__all__ = ["RouterEvent", "RouterSet", "parse_router_events"]
+
+
+@dataclass(frozen=True)
+class RouterEvent:
+    t: float        # mission seconds
+    action: str     # "router-kill" or "router-restart"
+    router: int     # 1..K
+
+
+def parse_router_events(kills: Sequence[str], restarts: Sequence[str],
+                        routers: int) -> list[RouterEvent]:
+    """``T:K`` strings of ``--router-kill`` / ``--router-restart`` as events sorted by time;
+    ValueError naming the flag."""
+    out = []
+    for flag, action, items in (("--router-kill", "router-kill", kills),
+                                ("--router-restart", "router-restart", restarts)):
+        for s in items or ():
+            m = re.fullmatch(r"\s*([0-9]+(?:\.[0-9]*)?)\s*:\s*([0-9]+)\s*", s)
+            if not m:
+                raise ValueError(f"{flag}: expected T:K (mission seconds : router number), "
+                                 f"got {s!r}")
+            t, k = float(m.group(1)), int(m.group(2))
+            if not 1 <= k <= routers:
+                raise ValueError(f"{flag}: router {k} is not one of the {routers} of --routers")
+            out.append(RouterEvent(t, action, k))
+    if out and routers < 1:
+        raise ValueError("--router-kill, --router-restart: need --routers K")
+    return sorted(out, key=lambda e: (e.t, e.action != "router-kill"))
+
+
+class RouterSet:
+    """K router processes on 127.0.0.1 (free ports chosen once)."""
+
+    def __init__(self, count: int, folder: Path, *, scheme: str, net_flags: list[str],
+                 relays: int, lease_ms: int, preexec: Optional[Callable] = None,
+                 env: Optional[dict] = None) -> None:
+        from ..transport.zenoh_link import free_port
+
+        self.count = int(count)
+        self.folder = folder
+        self.net_flags = list(net_flags)
+        self.relays = int(relays)  # routers 1..relays carry relay k
+        self.lease_ms = int(lease_ms)
+        self.preexec = preexec
+        self.env = env
+        self.endpoints = [f"{scheme}/127.0.0.1:{free_port()}" for _ in range(self.count)]
+        self.procs: dict[int, subprocess.Popen] = {}
+        self.starts = 0
+
+    def start(self, k: int) -> None:
+        cmd = [sys.executable, "-m", "ringleader.swarm.router", "--id", str(k),
+               "--listen", self.endpoints[k - 1], "--lease-ms", str(self.lease_ms),
+               *self.net_flags]
+        for j in range(1, self.count + 1):
+            if j != k:  # each router connects to the others (retrying those not up yet)
+                cmd += ["--connect", self.endpoints[j - 1]]
+        if k <= self.relays:
+            cmd += ["--relay", str(k)]
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.starts += 1
+        with open(self.folder / f"router{k}-{self.starts}.log", "wb") as fh:
+            self.procs[k] = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
+                                             stderr=subprocess.STDOUT, env=self.env,
+                                             preexec_fn=self.preexec)
+
+    def start_all(self) -> None:
+        for k in range(1, self.count + 1):
+            self.start(k)
+
+    def kill(self, k: int) -> None:
+        p = self.procs.get(k)
+        if p is not None and p.poll() is None:
+            p.send_signal(signal.SIGKILL)
+            p.wait(timeout=10)
+
+    def apply(self, ev: RouterEvent) -> None:
+        if ev.action == "router-kill":
+            self.kill(ev.router)
+        else:
+            self.kill(ev.router)
+            self.start(ev.router)
+
+    def order_for(self, rid: int) -> list[str]:
+        """The endpoints robot rid connects to, its own first (robot r: router ((r - 1) mod K)
+        + 1, where its relay is), so the robots spread over the routers."""
+        i = (rid - 1) % self.count
+        return self.endpoints[i:] + self.endpoints[:i]
+
+    def died(self) -> list[int]:
+        return [k for k, p in self.procs.items() if p.poll() not in (None, 0)]
+
+    def reap(self, grace: float = 3.0) -> None:
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=5)
