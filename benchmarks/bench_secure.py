@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""The cost of --secure (mutual TLS and access control) and of a second router, side by side.
+
+For each N (default 16 and 64) runs `ringleader swarm` (speed 1, no impairment) on the scale
+benchmark's generated scenario (bench_swarm_scale.py: N robots on a ring, period 0.02 s, a
+mission of --seconds) in the topology that carries 64 robots here: robots as Zenoh clients of
+routers that are also the relays (`--routers K --agent-mode client --relays K --router-relay`,
+the routers started by the orchestrator, so their CPU is counted), in these conditions, in one
+run, the order rotated with --repeat:
+
+  plain-1     one router, no --secure
+  secure-1    one router, --secure (certificates made by ringleader keys in a temporary folder)
+  plain-2     two routers (robot r's own first), no --secure
+  secure-2    two routers, --secure
+
+Prints one JSON object a run (n, condition, delivery_ratio, age_p50_s, age_p99_s,
+tick_lateness_p99_s, cpu_cores, cpu_per_robot_pct, the machine's load average before it) and the
+ratios secure/plain per N, and saves them in benchmarks/results/secure.json.
+
+    python3 benchmarks/bench_secure.py [--n 16 --n 64] [--seconds 8] [--repeat 1]
+        [--conditions plain-1,secure-1,plain-2,secure-2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _common import save, use_repo_python  # noqa: E402
+from bench_swarm_scale import PERIOD, _pooled_pct, scenario  # noqa: E402
+
+use_repo_python()
+
+CONDITIONS = ("plain-1", "secure-1", "plain-2", "secure-2")
+
+
+def run(n: int, seconds: float, cond: str, folder: Path, keys: Path) -> dict:
+    secure, routers = cond.split("-")[0] == "secure", int(cond.split("-")[1])
+    folder.mkdir(parents=True, exist_ok=True)
+    path = scenario(n, seconds, folder)
+    out = folder / f"out{n}-{cond}"
+    cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out", str(out),
+           "--speed", "1", "--quiet", "--no-gif", "--routers", str(routers), "--agent-mode",
+           "client", "--relays", str(routers), "--router-relay"]
+    if secure:
+        cmd += ["--secure", str(keys)]
+    load = os.getloadavg()[0]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.time()
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    wall = time.time() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if r.returncode != 0:
+        return {"n": n, "condition": cond, "error": r.stderr.strip().splitlines()[-3:]}
+    stats = [json.loads(f.read_text()) for f in sorted((out / "agents").glob("robot*.json"))]
+    delivered = sum(s["peers"]["accepted"] for s in stats)
+    should = sum(s["sent"] - 2 for s in stats) * (n - 1)  # (as bench_swarm_scale counts it)
+    pooled: dict = {}
+    for s in stats:
+        for k, v in s.get("age_periods", {}).items():
+            pooled[int(k)] = pooled.get(int(k), 0) + v
+    late = [s["tick_lateness_p99_s"] for s in stats if s["tick_lateness_p99_s"] is not None]
+    return {"n": n, "condition": cond, "secure": secure, "routers": routers,
+            "delivery_ratio": delivered / should if should else None,
+            "age_p50_s": _pooled_pct(pooled, 0.50, PERIOD),
+            "age_p99_s": _pooled_pct(pooled, 0.99, PERIOD),
+            "tick_lateness_p99_s": max(late) if late else None,
+            "cpu_cores": cpu / wall, "cpu_per_robot_pct": 100.0 * cpu / wall / n,
+            "wall_s": wall, "mission_s": seconds, "load_before": load}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, action="append")
+    ap.add_argument("--seconds", type=float, default=8.0)
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--conditions", default=",".join(CONDITIONS))
+    args = ap.parse_args()
+    conds = [c for c in args.conditions.split(",") if c]
+    for c in conds:
+        if c not in CONDITIONS:
+            ap.error(f"--conditions: {c!r} is not one of {', '.join(CONDITIONS)}")
+    ns = args.n or [16, 64]
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        keys = Path(d) / "keys"
+        from ringleader.swarm.keys import issue
+
+        issue(keys, robots=range(1, max(ns) + 1), routers=2)
+        for rep in range(args.repeat):
+            for n in ns:
+                order = conds[rep % len(conds):] + conds[:rep % len(conds)]
+                for c in order:
+                    row = run(n, args.seconds, c, Path(d) / f"rep{rep}", keys)
+                    row["repeat"] = rep
+                    print(json.dumps(row), flush=True)
+                    rows.append(row)
+    ratios = {}
+    for n in ns:
+        for k in (1, 2):
+            p = [r for r in rows if r["n"] == n and r.get("condition") == f"plain-{k}"
+                 and "error" not in r]
+            s = [r for r in rows if r["n"] == n and r.get("condition") == f"secure-{k}"
+                 and "error" not in r]
+            if p and s:
+                mean = lambda xs, f: sum(x[f] for x in xs) / len(xs)  # noqa: E731
+                ratios[f"n{n}-routers{k}"] = {
+                    f: mean(s, f) / mean(p, f) for f in ("cpu_cores", "age_p99_s",
+                                                         "delivery_ratio") if mean(p, f)}
+    print(json.dumps({"secure_over_plain": ratios}), flush=True)
+    save("secure", {"command": " ".join(sys.argv), "rows": rows, "secure_over_plain": ratios})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
