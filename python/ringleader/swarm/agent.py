@@ -3,6 +3,7 @@
     ringleader agent --scenario FILE --id K --swarm NAME --listen tcp/127.0.0.1:PORT
                      [--connect EP ...] [--t0 EPOCH] [--speed X] [--incarnation N]
                      [--position X,Y] [--joining] [--stats-out FILE] [impairment flags]
+                     [--secure DIR] [--zenoh-config FILE]
     ringleader agent --standby      (a warm interpreter: reads the arguments above, as one JSON
                                      list, from stdin; the orchestrator's add and restart)
 

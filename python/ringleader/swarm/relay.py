@@ -1,7 +1,7 @@
 """``ringleader relay``: forwards the robots' state messages in batches.
 
     ringleader relay --swarm NAME --id R [--listen EP] [--connect EP ...] [--mode peer|client]
-                     [--flush 8ms] [--idle-exit 10]
+                     [--flush 8ms] [--idle-exit 10] [--secure DIR] [--zenoh-config FILE]
 
 A mesh of N robots moves N (N - 1) Zenoh messages per tick, and on a small machine the cost per
 message (and per thread wake-up), not the bandwidth, is the limit (docs/performance.md). A relay
