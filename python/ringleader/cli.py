@@ -70,8 +70,9 @@ def _demo(out: Optional[str], speed: float, local: bool, secure: Optional[str] =
 
         scn = load_scenario(path)
         try:
-            made = ensure(secure, {r.id for r in scn.robots}
-                          | {e.robot for e in scn.events if e.action == "add"})
+            from .sim.runtime import mission_ids
+
+            made = ensure(secure, mission_ids(scn))
         except ValueError as e:
             print(f"ringleader demo: --secure {secure}: {e}", file=sys.stderr)
             return EXIT_BAD_INPUT

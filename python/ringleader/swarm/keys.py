@@ -276,8 +276,9 @@ def check_swarm_security(args, scn):
     sec = security_of(args, ORCHESTRATOR)
     if sec is None:
         return None
-    ids = {r.id for r in scn.robots} | {e.robot for e in scn.events if e.action == "add"}
-    for rid in sorted(ids):
+    from ..sim.runtime import mission_ids
+
+    for rid in mission_ids(scn):
         Security(sec.folder, robot_name(rid)).check()
     relays = getattr(args, "relays", 0) or 0
     spawn = getattr(args, "routers", 0) or 0
