@@ -37,7 +37,8 @@ def default_listen(secure: bool) -> list[str]:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    p = OneLineParser(prog="ringleader router", description=__doc__.split("\n")[0])
+    p = OneLineParser(prog="ringleader router",  # (the docstring's first line, without rst quotes)
+                      description=__doc__.split("\n")[0].replace("``", ""))
     p.add_argument("--listen", action="append", default=[],
                    help="endpoint to listen on (repeatable); default tcp/127.0.0.1:7447 "
                    "(tls/127.0.0.1:7447 with --secure)")
