@@ -314,9 +314,11 @@ def _main(argv: list) -> int:
     d.add_argument("--live", metavar="[HOST:]PORT",
                    help="serve a page that shows the run as it goes and steers it (HOST default "
                    "127.0.0.1; docs/live.md)")
-    from .swarm.keys import add_security_flags
-
-    add_security_flags(d)  # --secure DIR: made with the demo's certificates if it holds none
+    d.add_argument("--secure", metavar="DIR",  # (swarm/keys.py's flags, without its imports)
+                   help="mutual TLS and access control (docs/security.md); DIR is made with the "
+                   "demo's certificates if it holds none")
+    d.add_argument("--zenoh-config", metavar="FILE",
+                   help="a Zenoh configuration file (JSON5) merged over ringleader's settings")
     v = sub.add_parser("view", help="replay a finished run (simulate or swarm) in the live page")
     v.add_argument("out_dir", help="the run's output folder (trajectory.csv, run.mcap, ...)")
     v.add_argument("--listen", metavar="[HOST:]PORT", default="127.0.0.1:8765",
