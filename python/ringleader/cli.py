@@ -6,6 +6,7 @@
     ringleader agent ...                                                         (swarm/agent.py)
     ringleader router [--listen EP]                                              (swarm/router.py)
     ringleader relay ...                                                         (swarm/relay.py)
+    ringleader keys DIR --robots 1-64 [--relays K] [--routers K] [--hosts H,...] (swarm/keys.py)
     ringleader demo [--out DIR] [--speed X] [--local] [--live [HOST:]PORT]
     ringleader view OUT_DIR [--listen [HOST:]PORT]                               (live/)
     ringleader --version
@@ -33,7 +34,7 @@ __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
 EXIT_OS_ERROR = 1
-COMMANDS = ("simulate", "swarm", "agent", "router", "relay", "demo")
+COMMANDS = ("simulate", "swarm", "agent", "router", "relay", "keys", "demo")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -102,7 +103,8 @@ def _default_scenario(name: str) -> Path:
     return root / f"{name}.toml" if (root / f"{name}.toml").exists() else root / "paper" / f"{name}.toml"
 
 
-def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = None) -> int:
+def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = None,
+          secure: Optional[str] = None, zenoh_config: Optional[str] = None) -> int:
     """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
     file predicted in one process."""
     path = str(_default_scenario("demo"))
@@ -110,10 +112,23 @@ def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = N
         return _simulate(path, out or "out/demo-local", None, None, True)
     from .swarm.orchestrator import run_swarm
 
+    if secure:  # the demo's certificates made in DIR if it holds none (docs/security.md)
+        from .scenario import load_scenario
+        from .sim.runtime import mission_ids
+        from .swarm.keys import ensure
+
+        try:
+            made = ensure(secure, mission_ids(load_scenario(path)))
+        except ValueError as e:
+            print(f"ringleader demo: --secure {secure}: {e}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if made:
+            print(f"ringleader demo: made a certificate authority and the demo's certificates "
+                  f"in {secure}", flush=True)
     args = argparse.Namespace(scenario=path, out=out or "out/demo", speed=speed, router=None,
                               quiet=False, no_gif=False, swarm_name=None, port=None, loss=None,
                               latency=None, jitter=None, duplicate=None, reorder=None, burst=None,
-                              seed=None, live=live)
+                              seed=None, live=live, secure=secure, zenoh_config=zenoh_config)
     return run_swarm(args)
 
 
@@ -253,6 +268,10 @@ def _os_error(e: OSError) -> str:
 
 
 def _main(argv: list) -> int:
+    if argv and argv[0] == "keys":
+        from .swarm.keys import main as keys_main
+
+        return keys_main(argv[1:])
     if argv and argv[0] == "relay":
         from .swarm.relay import main as relay_main
 
@@ -283,6 +302,8 @@ def _main(argv: list) -> int:
     sub.add_parser("agent", help="one robot process (started by swarm; ringleader agent -h)")
     sub.add_parser("router", help="a Zenoh router for robots on several machines")
     sub.add_parser("relay", help="forwards robots' states in batches (swarm --relays K)")
+    sub.add_parser("keys", help="a certificate authority and certificates for --secure "
+                   "(ringleader keys -h)")
     d = sub.add_parser("demo", help="the main job: six robot processes over Zenoh form a "
                        "hexagon, pass an obstacle, lose a robot and gain one")
     d.add_argument("--out", help="output folder (default out/demo/)")
@@ -293,6 +314,11 @@ def _main(argv: list) -> int:
     d.add_argument("--live", metavar="[HOST:]PORT",
                    help="serve a page that shows the run as it goes and steers it (HOST default "
                    "127.0.0.1; docs/live.md)")
+    d.add_argument("--secure", metavar="DIR",  # (swarm/keys.py's flags, without its imports)
+                   help="mutual TLS and access control (docs/security.md); DIR is made with the "
+                   "demo's certificates if it holds none")
+    d.add_argument("--zenoh-config", metavar="FILE",
+                   help="a Zenoh configuration file (JSON5) merged over ringleader's settings")
     v = sub.add_parser("view", help="replay a finished run (simulate or swarm) in the live page")
     v.add_argument("out_dir", help="the run's output folder (trajectory.csv, run.mcap, ...)")
     v.add_argument("--listen", metavar="[HOST:]PORT", default="127.0.0.1:8765",
@@ -314,7 +340,7 @@ def _main(argv: list) -> int:
             from .scenario.errors import ScenarioError
 
             raise ScenarioError("--live", "", "shows a swarm; not with --local")
-        return _demo(args.out, args.speed, args.local, args.live)
+        return _demo(args.out, args.speed, args.local, args.live, args.secure, args.zenoh_config)
     if args.cmd == "view":
         return _view(args.out_dir, args.listen)
     return 1

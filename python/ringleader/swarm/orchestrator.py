@@ -322,14 +322,42 @@ class Orchestrator(EventHandler):
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
                  port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0,
-                 robot_nice: int = 0, router_relay: bool = False) -> None:
+                 robot_nice: int = 0, router_relay: bool = False, secure=None,
+                 zenoh_config: Optional[str] = None, spawn_routers: int = 0,
+                 router_events: Sequence = ()) -> None:
         from ..sim.runtime import NetworkModel, network_of
 
         self.scn = scn
         self.out = out
         self.speed = speed
         self.flags = flags
-        self.router = router
+        # --router, repeatable: every process connects to all of them (redundant routers)
+        self.routers = [router] if isinstance(router, str) else list(router or [])
+        self.router = self.routers[0] if self.routers else None
+        # --secure: the orchestrator's Security (transport/security.py); every process it starts
+        # gets --secure DIR and takes its own certificate there; every endpoint is tls/
+        self.secure = secure
+        self.scheme = "tls" if secure is not None else "tcp"
+        self.zenoh_config = zenoh_config
+        self._net_flags = ((["--secure", secure.folder] if secure is not None else [])
+                           + (["--zenoh-config", zenoh_config] if zenoh_config else []))
+        # --routers K: routers this orchestrator starts (router k carries relay k with
+        # --router-relay), taken down and back by --router-kill / --router-restart (routers.py)
+        self.router_set = None
+        self.router_events = list(router_events)
+        self._first_relay = 2 if router_relay else 1
+        if spawn_routers:
+            from ..transport.zenoh_link import limit_runtime_threads
+            from .routers import RouterSet
+
+            carry = min(spawn_routers, relays) if router_relay else 0
+            self.router_set = RouterSet(spawn_routers, out / "agents", scheme=self.scheme,
+                                        net_flags=self._net_flags, relays=carry,
+                                        lease_ms=lease_ms, preexec=die_with_parent(),
+                                        env=limit_runtime_threads())
+            self.routers = list(self.router_set.endpoints)
+            self.router = self.routers[0]
+            self._first_relay = carry + 1
         self.progress = progress
         self.gif = gif
         self.lease_ms = lease_ms
@@ -396,18 +424,19 @@ class Orchestrator(EventHandler):
             if a.rid == rid:
                 inc = max(inc, a.incarnation + 1)
         port = free_port()
-        ep = f"tcp/127.0.0.1:{port}"
+        ep = f"{self.scheme}/127.0.0.1:{port}"
         adir = self.out / "agents"
         adir.mkdir(parents=True, exist_ok=True)
         log = adir / f"robot{rid}-{inc}.log"
         stats = adir / f"robot{rid}-{inc}.json"
-        connect = [self.router] if self.router else [self.observer_ep]
+        connect = ((self.router_set.order_for(rid) if self.router_set else list(self.routers))
+                   if self.routers else [self.observer_ep])
         others = [a.endpoint for a in self.agents.values() if a.proc.poll() is None][-2:]
         cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.agent_scenario,
                "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
                "--speed", repr(self.speed), "--incarnation", str(inc),
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
-               "--mode", self.agent_mode, *self.flags]
+               "--mode", self.agent_mode, *self.flags, *self._net_flags]
         if self.relays:
             cmd += ["--relayed", "--relays", str(self.relays)]
         if self.robot_nice:
@@ -503,10 +532,12 @@ class Orchestrator(EventHandler):
         adir = self.out / "agents"
         adir.mkdir(parents=True, exist_ok=True)
         cmd = [sys.executable, "-m", "ringleader.swarm.relay", "--swarm", self.swarm, "--id", str(k),
-               "--mode", self.agent_mode, "--connect", self.router or self.observer_ep]
+               "--mode", self.agent_mode, *self._net_flags]
+        for c in self.routers or [self.observer_ep]:
+            cmd += ["--connect", c]
         ep = ""
         if self.agent_mode != "client":
-            ep = f"tcp/127.0.0.1:{free_port()}"
+            ep = f"{self.scheme}/127.0.0.1:{free_port()}"
             cmd += ["--listen", ep]
         log = adir / f"relay{k}.log"
         with open(log, "wb") as fh:
@@ -527,6 +558,10 @@ class Orchestrator(EventHandler):
         live += [_Agent(0, 0, proc, "", log, log) for proc, log in self.standby
                  if proc.poll() is None]
         self.standby = []
+        if self.router_set is not None:  # (after the robots: reaped below, last)
+            live_routers = self.router_set
+        else:
+            live_routers = None
         for a in live:
             a.told_to_die = True
             self._signal(a, signal.SIGCONT)
@@ -541,6 +576,8 @@ class Orchestrator(EventHandler):
                     a.proc.wait(timeout=5)
                 except subprocess.TimeoutExpired:
                     pass
+        if live_routers is not None:
+            live_routers.reap()
 
     def _check_children(self) -> None:
         for rid, a in list(self.agents.items()):
@@ -761,13 +798,15 @@ class Orchestrator(EventHandler):
 
         self.out.mkdir(parents=True, exist_ok=True)
         port = self.port or free_port()
-        self.observer_ep = f"tcp/127.0.0.1:{port}"
+        self.observer_ep = f"{self.scheme}/127.0.0.1:{port}"
+        if self.router_set is not None:
+            self.router_set.start_all()
         self.link = SwarmLink(self.swarm, None,
-                              LinkConfig(listen=[self.observer_ep],
-                                         connect=[self.router] if self.router else [],
-                                         lease_ms=self.lease_ms))
+                              LinkConfig(listen=[self.observer_ep], connect=list(self.routers),
+                                         lease_ms=self.lease_ms, security=self.secure,
+                                         user_config=self.zenoh_config))
         try:
-            for k in range(2 if self.router_relay else 1, self.relays + 1):
+            for k in range(self._first_relay, self.relays + 1):
                 self._spawn_relay(k)
             # Start the robots a batch at a time (a few Python interpreters starting at once
             # already fill two cores; a herd of 64 would starve everyone, links included).
@@ -807,6 +846,11 @@ class Orchestrator(EventHandler):
                     started = set(self.log.count)
                     if t > 0.05:
                         self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
+                while self.router_events and t >= self.router_events[0].t:
+                    rev = self.router_events.pop(0)  # --router-kill / --router-restart
+                    self.router_set.apply(rev)
+                    self.event_log.append({"t": rev.t, "applied_at": self.mission_time(),
+                                           "action": rev.action, "robot": rev.router})
                 while (ev := self.timeline.pop_due(t)) is not None:
                     self._apply(ev)
                     if ev.action in ("add", "restart"):
@@ -1029,10 +1073,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("scenario")
     p.add_argument("--out", help="output folder (default out/<name>-swarm/)")
     p.add_argument("--speed", type=float, default=1.0, help="mission time / wall time")
-    p.add_argument("--router", help="connect everything through this Zenoh router endpoint")
+    p.add_argument("--router", action="append", default=None,
+                   help="connect everything through this Zenoh router endpoint (repeatable: "
+                   "every process connects to all of them)")
     p.add_argument("--relays", type=int, default=0,
                    help="start this many relays (ringleader relay) and have the robots take "
                    "each other's states from their batches: far fewer messages than the mesh")
+    p.add_argument("--routers", type=int, default=0,
+                   help="start K routers on 127.0.0.1 (each connected to the others; with "
+                   "--router-relay router k is relay k) and connect everything through them")
+    p.add_argument("--router-kill", action="append", default=[], metavar="T:K",
+                   help="SIGKILL router K (of --routers) at mission time T (repeatable)")
+    p.add_argument("--router-restart", action="append", default=[], metavar="T:K",
+                   help="start router K again (the same port) at mission time T (repeatable)")
     p.add_argument("--router-relay", action="store_true",
                    help="the --router is relay 1 itself (ringleader router --relay 1): start "
                    "relays 2..K only")
@@ -1056,6 +1109,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
     add_impairment_flags(p)
+    from .keys import add_security_flags
+
+    add_security_flags(p)
     args = p.parse_args(argv)
     return run_swarm(args)
 
@@ -1088,15 +1144,28 @@ def run_swarm(args, *, summary: bool = True) -> int:
             raise ValueError("--swarm-name: letters, digits, _ and - only (1-64)")
         if not 0 <= getattr(args, "robot_nice", ROBOT_NICE) <= 19:
             raise ValueError("--robot-nice: must be 0..19")
-        if getattr(args, "router_relay", False) and not (args.router and args.relays):
+        spawn = getattr(args, "routers", 0) or 0
+        if spawn and args.router:
+            raise ValueError("--routers: starts its own routers; not with --router")
+        if not 0 <= spawn <= 16:
+            raise ValueError("--routers: 0..16")
+        from .routers import parse_router_events
+
+        router_events = parse_router_events(getattr(args, "router_kill", []),
+                                            getattr(args, "router_restart", []), spawn)
+        if getattr(args, "router_relay", False) and not ((args.router or spawn) and args.relays):
             raise ValueError("--router-relay: needs --router and --relays K >= 1")
-        if getattr(args, "agent_mode", "peer") == "client" and not args.router:
-            raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
+        if getattr(args, "agent_mode", "peer") == "client" and not (args.router or spawn):
+            raise ValueError("--agent-mode client: needs --router or --routers (clients talk to "
+                             "a router only)")
         if getattr(args, "live", None):
             from ..live.server import parse_listen
 
             parse_listen(args.live)
         cli, seed = impairment_overrides(args)
+        from .keys import check_swarm_security
+
+        secure = check_swarm_security(args, scn)  # (None without --secure)
         out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
         from ..report.output import clear_outputs
 
@@ -1109,7 +1178,9 @@ def run_swarm(args, *, summary: bool = True) -> int:
                            agent_mode=getattr(args, "agent_mode", "peer"),
                            relays=getattr(args, "relays", 0) or 0,
                            robot_nice=getattr(args, "robot_nice", ROBOT_NICE),
-                           router_relay=getattr(args, "router_relay", False))
+                           router_relay=getattr(args, "router_relay", False), secure=secure,
+                           zenoh_config=getattr(args, "zenoh_config", None),
+                           spawn_routers=spawn, router_events=router_events)
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
