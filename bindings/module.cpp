@@ -34,7 +34,7 @@ class PyWorld {
   PyWorld(double mass, double damping, double kd, double alpha, double kr, double max_force,
           double ra, double tau, double kp, double r_floor, double min_distance,
           const std::string& field, bool has_leader, bool leader_fixed, py::object leader_force,
-          double dt) {
+          double dt, py::object robot) {
     WorldParams<S> p;
     p.model = {static_cast<S>(mass), static_cast<S>(damping), static_cast<S>(kd)};
     p.robot.formation.alpha = static_cast<S>(alpha);
@@ -52,17 +52,43 @@ class PyWorld {
     check_params("World", p);
     if (w_.configure(p) != kOk) throw py::value_error("World: the parameters were refused");
     if (w_.set_dt(static_cast<S>(dt)) != kOk) throw py::value_error("World: dt must be > 0");
+    if (w_.configure_robot(robot_params_as<S>(robot_params(robot, "World"))) != kOk)
+      throw py::value_error("World: robot parameters refused");
+    cols_ = w_.unicycle() ? 8 : 5;
   }
 
-  void add_robot(int id, py::handle pos, py::handle vel, double charge, double ks, py::object force) {
+  void add_robot(int id, py::handle pos, py::handle vel, double charge, double ks, py::object force,
+                 double heading) {
     const bool own = !force.is_none();
     const ForceProgram<S> prog = force_program<S>(force, "force");
-    const Status st = w_.add_robot(id, vec2<S>(pos, "position"), vec2<S>(vel, "velocity"),
-                                   static_cast<S>(charge), static_cast<S>(ks),
-                                   own ? DesiredMode::kOwnForce : DesiredMode::kFormation, prog);
+    const Vec2<S> v = vec2<S>(vel, "velocity");
+    if (w_.unicycle() && !(v.x() == S(0) && v.y() == S(0)))
+      throw py::value_error("add_robot: a unicycle starts at rest (velocity must be [0, 0])");
+    if (!std::isfinite(heading)) throw py::value_error("add_robot: heading must be finite");
+    const Status st = w_.add_robot(id, vec2<S>(pos, "position"), v, static_cast<S>(charge),
+                                   static_cast<S>(ks),
+                                   own ? DesiredMode::kOwnForce : DesiredMode::kFormation, prog,
+                                   static_cast<S>(heading));
     if (st != kOk)
       throw py::value_error("add_robot: id " + std::to_string(id) +
                             " is a duplicate or < 1, or charge/ks is negative");
+  }
+  void add_polygon(py::handle vertices) {
+    if (w_.num_obstacles() >= kMaxObs)
+      throw py::value_error("add_polygon: at most " + std::to_string(kMaxObs) + " obstacles");
+    const ConvexPolygon<S> p = convex_polygon<S>(vertices, "add_polygon");
+    std::vector<Vec2<S>> v;
+    for (int i = 0; i < p.size(); ++i) v.push_back(p.vertex(i));
+    const PolygonCheck c = w_.add_polygon(v.data(), p.size());
+    if (c != PolygonCheck::kOk)
+      throw py::value_error(std::string("add_polygon: ") + polygon_check_name(c));
+  }
+  void add_ellipse(py::handle c, double a2, double b2, double angle) {
+    const Obstacle<S> o = Obstacle<S>::from_ellipse(vec2<S>(c, "center"), static_cast<S>(a2),
+                                                    static_cast<S>(b2), static_cast<S>(angle));
+    if (!o.valid()) throw py::value_error("add_ellipse: a2 and b2 must be > 0 and finite, angle finite");
+    if (w_.add_obstacle(o) != kOk)
+      throw py::value_error("add_ellipse: at most " + std::to_string(kMaxObs) + " obstacles");
   }
   void remove_robot(int id) {
     if (w_.remove_robot(id) != kOk) throw py::key_error("no robot with id " + std::to_string(id));
@@ -90,25 +116,38 @@ class PyWorld {
     return a;
   }
 
+  /// One sample: per body cols_ numbers: x, y, vx, vy, status, and for a unicycle world theta,
+  /// v, omega, with x, y its axle centre and (vx, vy) = v (cos theta, sin theta) (the leader:
+  /// theta = v = omega = 0).
   void write_sample(double* row) const {
+    const int c = cols_;
     int k = 0;
     if (w_.params().has_leader) {
       const auto& l = w_.leader_state();
-      double* r = row + 5 * k++;
+      double* r = row + c * k++;
       r[0] = double(l.p.x()); r[1] = double(l.p.y()); r[2] = double(l.v.x()); r[3] = double(l.v.y());
       r[4] = 0.0;
+      for (int j = 5; j < c; ++j) r[j] = 0.0;
     }
     for (int i = 0; i < w_.size(); ++i) {
-      const auto s = w_.state(i);
-      double* r = row + 5 * k++;
-      r[0] = double(s.p.x()); r[1] = double(s.p.y()); r[2] = double(s.v.x()); r[3] = double(s.v.y());
+      double* r = row + c * k++;
+      if (c == 8) {
+        const auto& u = w_.unicycle_state(i);
+        const double th = double(u.theta), v = w_.status(i) == RobotStatus::kActive ? double(u.v) : 0.0;
+        r[0] = double(u.x); r[1] = double(u.y); r[2] = v * std::cos(th); r[3] = v * std::sin(th);
+        r[5] = th; r[6] = v; r[7] = w_.status(i) == RobotStatus::kActive ? double(u.omega) : 0.0;
+      } else {
+        const auto s = w_.state(i);
+        r[0] = double(s.p.x()); r[1] = double(s.p.y()); r[2] = double(s.v.x()); r[3] = double(s.v.y());
+      }
       r[4] = double(static_cast<int>(w_.status(i)));
     }
   }
 
-  /// (n_bodies, 5): x, y, vx, vy, status of the leader (if any) then the robots, now.
+  /// (n_bodies, columns): x, y, vx, vy, status (+ theta, v, omega in a unicycle world) of the
+  /// leader (if any) then the robots, now.
   py::array_t<double> snapshot() const {
-    py::array_t<double> a({n_bodies(), 5});
+    py::array_t<double> a({n_bodies(), cols_});
     write_sample(a.mutable_data());
     return a;
   }
@@ -124,15 +163,16 @@ class PyWorld {
     py::array_t<double> buf;
     if (out.is_none()) {
       buf = py::array_t<double>({static_cast<py::ssize_t>(n_samples), static_cast<py::ssize_t>(nb),
-                                 static_cast<py::ssize_t>(5)});
+                                 static_cast<py::ssize_t>(cols_)});
     } else {
       if (!py::isinstance<py::array_t<double>>(out))
         throw py::type_error("run: out must be a float64 numpy array");
       buf = py::reinterpret_borrow<py::array_t<double>>(out);
-      if (buf.ndim() != 3 || buf.shape(0) != n_samples || buf.shape(1) != nb || buf.shape(2) != 5 ||
+      if (buf.ndim() != 3 || buf.shape(0) != n_samples || buf.shape(1) != nb || buf.shape(2) != cols_ ||
           !(buf.flags() & py::array::c_style) || !buf.writeable())
         throw py::value_error("run: out must be a writeable C-contiguous float64 array of shape (" +
-                              std::to_string(n_samples) + ", " + std::to_string(nb) + ", 5)");
+                              std::to_string(n_samples) + ", " + std::to_string(nb) + ", " +
+                              std::to_string(cols_) + ")");
     }
     double* d = buf.mutable_data();
     {
@@ -140,7 +180,7 @@ class PyWorld {
       long long k = 0;
       for (long long i = 0; i < n_steps; ++i) {
         w_.step();
-        if (w_.steps() % sample_every == 0) write_sample(d + 5 * nb * k++);
+        if (w_.steps() % sample_every == 0) write_sample(d + cols_ * nb * k++);
       }
     }
     return buf;
@@ -183,6 +223,8 @@ class PyWorld {
     d["nonfinite_steps"] = w_.nonfinite_steps();
     d["saturated_steps"] = w_.saturated_steps();
     d["coincident_steps"] = w_.coincident_steps();
+    d["safety_active_steps"] = w_.safety_active_steps();
+    d["safety_infeasible_steps"] = w_.safety_infeasible_steps();
     return d;
   }
 
@@ -197,6 +239,7 @@ class PyWorld {
   }
 
   W w_;
+  int cols_ = 5;
 };
 
 template <class S>
@@ -204,17 +247,26 @@ void bind_world(py::module_& m, const char* name) {
   using PW = PyWorld<S>;
   py::class_<PW>(m, name, "The centralized N-robot stepper (structure of arrays, all pairs).")
       .def(py::init<double, double, double, double, double, double, double, double, double, double,
-                    double, const std::string&, bool, bool, py::object, double>(),
+                    double, const std::string&, bool, bool, py::object, double, py::object>(),
            py::kw_only(), py::arg("mass") = 1.0, py::arg("damping") = 1.0, py::arg("kd") = 9.0,
            py::arg("alpha") = 3.0, py::arg("kr") = 10.0, py::arg("max_force") = 0.0,
            py::arg("ra") = 1.0, py::arg("tau") = 4.0, py::arg("kp") = 0.0,
            py::arg("r_floor") = 1e-2, py::arg("min_distance") = 1e-3,
            py::arg("field") = "rotational", py::arg("has_leader") = true,
            py::arg("leader_fixed") = false, py::arg("leader_force") = py::none(),
-           py::arg("dt") = 1e-3)
+           py::arg("dt") = 1e-3, py::arg("robot") = py::none())
       .def("add_robot", &PW::add_robot, py::arg("id"), py::arg("position"),
            py::arg("velocity") = std::vector<double>{0.0, 0.0}, py::arg("charge") = 10.0,
-           py::arg("ks") = 100.0, py::arg("force") = py::none())
+           py::arg("ks") = 100.0, py::arg("force") = py::none(), py::arg("heading") = 0.0,
+           "A robot; in a unicycle world `position` is its axle centre, `heading` its heading "
+           "(rad), and it starts at rest.")
+      .def("add_polygon", &PW::add_polygon, py::arg("vertices"),
+           "A convex polygon obstacle ([[x, y], ...], either orientation): its minimum-area "
+           "ellipse in the field, its own distance in stats()['min_clearance'].")
+      .def("add_ellipse", &PW::add_ellipse, py::arg("center"), py::arg("a2"), py::arg("b2"),
+           py::arg("angle") = 0.0)
+      .def_property_readonly("columns", [](const PW& w) { return w.cols_; },
+                             "numbers per body in a sample: 5, or 8 in a unicycle world")
       .def("remove_robot", &PW::remove_robot, py::arg("id"))
       .def("freeze_robot", &PW::freeze_robot, py::arg("id"))
       .def("add_obstacle", &PW::add_obstacle, py::arg("center"), py::arg("half_size"))
@@ -445,6 +497,34 @@ PYBIND11_MODULE(_core, m) {
           return std::make_pair(o.a2(), o.b2());
         }, py::arg("center"), py::arg("half_size"),
         "Lemma 2: (A^2, B^2) = (1/(2 v1^2), 1/(2 v2^2)).");
+
+  m.def("polygon_ellipse", [](py::handle vertices) {
+          const ConvexPolygon<double> p = convex_polygon<double>(vertices, "polygon");
+          const EllipseFit f = p.min_area_ellipse();
+          const Obstacle<double> o = ConvexPolygon<double>::obstacle_of(f);
+          py::dict d;
+          d["center"] = py::make_tuple(f.c.x(), f.c.y());
+          d["E"] = py::make_tuple(py::make_tuple(f.E(0, 0), f.E(0, 1)), py::make_tuple(f.E(1, 0), f.E(1, 1)));
+          d["a2"] = o.a2();
+          d["b2"] = o.b2();
+          d["angle"] = std::atan2(o.sin_angle(), o.cos_angle());
+          d["area"] = f.area();
+          d["iterations"] = f.iterations;
+          d["converged"] = f.converged;
+          return d;
+        }, py::arg("vertices"),
+        "The minimum-area ellipse (p - c)^T E (p - c) <= 1 of a convex polygon (polygon.hpp): "
+        "center, E, the field's a2, b2 and angle (rad), area, iterations, converged. A polygon "
+        "that is not convex, or degenerate: ValueError naming why.");
+  m.def("polygon_clearance", [](py::handle vertices, py::handle p) {
+          const ConvexPolygon<double> poly = convex_polygon<double>(vertices, "polygon");
+          return poly.clearance(vec2<double>(p, "point"));
+        }, py::arg("vertices"), py::arg("point"), "Distance from a point to a convex polygon (0 inside).");
+  m.def("obstacle_level", [](py::handle shape, py::handle p) {
+          const Obstacle<double> o = obstacle_shape<double>(shape, "obstacle");
+          return o.level(vec2<double>(p, "point"));
+        }, py::arg("obstacle"), py::arg("point"),
+        "A^2 dx'^2 + B^2 dy'^2 at a point of an obstacle dict (<= 1: on or inside its ellipse).");
 
   py::dict flags;
   flags["inside_ellipse"] = static_cast<unsigned>(kInsideEllipse);

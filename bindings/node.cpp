@@ -34,7 +34,7 @@ class PyNode {
          double r_floor, double min_distance, const std::string& field, py::object force,
          bool has_leader, bool leader_fixed, py::object leader_force, double dt, double period,
          double silent_timeout, double consensus, int max_id, int max_peers,
-         const py::dict& bounds, const std::vector<int>& outside)
+         const py::dict& bounds, const std::vector<int>& outside, py::object robot)
       : n_(std::make_unique<N>()), self_(id) {
     NodeParams<double> p;
     p.id = id;
@@ -68,6 +68,7 @@ class PyNode {
       p.outside[i] = static_cast<std::uint16_t>(outside[i]);
     }
     p.n_outside = static_cast<int>(outside.size());
+    p.robot = robot_params(robot, "Node");
     check_params("Node", p.controller);
     check_params("Node", p.model);
     check_params("Node", p.leader);
@@ -77,15 +78,24 @@ class PyNode {
                             "bounds > 0, and the controller's and body's parameters)");
   }
 
-  void set_obstacles(py::array_t<double, py::array::c_style | py::array::forcecast> a) {
-    const std::vector<Obstacle<double>> obs = obstacles_from(a);
+  void set_obstacles(py::handle a) {
+    const std::vector<Obstacle<double>> obs = obstacles_any(a);
     n_->set_obstacles(obs.data(), static_cast<int>(obs.size()));
   }
 
-  void start(py::handle pos, py::handle vel, py::handle lpos, py::handle lvel, bool joining) {
-    n_->start({vec2<double>(pos, "position"), vec2<double>(vel, "velocity")},
-              {vec2<double>(lpos, "leader position"), vec2<double>(lvel, "leader velocity")},
-              joining);
+  void start(py::handle pos, py::handle vel, py::handle lpos, py::handle lvel, bool joining,
+             double heading) {
+    const BodyState<double> lead{vec2<double>(lpos, "leader position"),
+                                 vec2<double>(lvel, "leader velocity")};
+    if (n_->loop().unicycle()) {
+      const Vec2<double> v = vec2<double>(vel, "velocity");
+      if (!(v.x() == 0.0 && v.y() == 0.0))
+        throw py::value_error("start: a unicycle starts at rest (velocity must be [0, 0])");
+      if (!std::isfinite(heading)) throw py::value_error("start: heading must be finite");
+      n_->start(vec2<double>(pos, "position"), heading, lead, joining);
+    } else {
+      n_->start({vec2<double>(pos, "position"), vec2<double>(vel, "velocity")}, lead, joining);
+    }
   }
 
   int receive(py::buffer payload, int key_id, double now) {
@@ -181,7 +191,7 @@ void bind_node(py::module_& m) {
       .def(py::init<int, std::uint32_t, double, double, double, double, double, double, double,
                     double, double, double, double, double, double, const std::string&,
                     py::object, bool, bool, py::object, double, double, double, double, int,
-                    int, const py::dict&, const std::vector<int>&>(),
+                    int, const py::dict&, const std::vector<int>&, py::object>(),
            py::kw_only(), py::arg("id"), py::arg("incarnation") = 1, py::arg("mass") = 1.0,
            py::arg("damping") = 1.0, py::arg("kd") = 9.0, py::arg("alpha") = 3.0,
            py::arg("kr") = 10.0, py::arg("ks") = 100.0, py::arg("charge") = 10.0,
@@ -192,10 +202,15 @@ void bind_node(py::module_& m) {
            py::arg("leader_force") = py::none(), py::arg("dt") = 1e-3, py::arg("period") = 0.02,
            py::arg("silent_timeout") = 1.0, py::arg("consensus") = 0.1,
            py::arg("max_id") = 65535, py::arg("max_peers") = 0, py::arg("bounds") = py::dict(),
-           py::arg("outside") = std::vector<int>{})
-      .def("set_obstacles", &PyNode::set_obstacles, py::arg("obstacles"))
+           py::arg("outside") = std::vector<int>{}, py::arg("robot") = py::none())
+      .def("set_obstacles", &PyNode::set_obstacles, py::arg("obstacles"),
+           "A float64 (m, 4) array [cx, cy, v1, v2] of rectangles, or a list of dicts: "
+           "{center, half_size}, {polygon: [[x, y], ...]} (convex), {center, a2, b2, angle}.")
       .def("start", &PyNode::start, py::arg("position"), py::arg("velocity"),
-           py::arg("leader_position"), py::arg("leader_velocity"), py::arg("joining") = false)
+           py::arg("leader_position"), py::arg("leader_velocity"), py::arg("joining") = false,
+           py::arg("heading") = 0.0,
+           "Where it starts; a unicycle (robot model) at rest with its axle centre at "
+           "`position` and heading `heading` (rad).")
       .def("reset", [](PyNode& n) { n.n_->reset(); })
       .def("receive", &PyNode::receive, py::arg("payload"), py::arg("key_id"), py::arg("now"),
            "One state message that arrived on robot key_id's key (-1: no key check, 0: a key "
@@ -228,6 +243,11 @@ void bind_node(py::module_& m) {
       .def("stats", &PyNode::stats)
       .def_property_readonly("state4", [](const PyNode& n) { return PyNode::four(n.n_->state()); })
       .def_property_readonly("leader4", [](const PyNode& n) { return PyNode::four(n.n_->leader()); })
+      .def_property_readonly("unicycle", [](const PyNode& n) { return n.n_->loop().unicycle(); })
+      .def_property_readonly("pose", [](const PyNode& n) {
+             const auto& u = n.n_->loop().unicycle_state();
+             return py::make_tuple(u.x, u.y, u.theta, u.v, u.omega);
+           }, "a unicycle's (axle x, axle y, heading, v, omega) (all 0 for a point mass)")
       .def_property_readonly("force", [](const PyNode& n) {
              return py::make_tuple(n.n_->force().x(), n.n_->force().y());
            })

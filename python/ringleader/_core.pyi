@@ -11,6 +11,15 @@ ForceProgram = Sequence[Program]       # two programs: x and y components
 STATUS_FLAGS: dict[str, int]
 PAIRS_KERNEL: str  # "avx512-symmetric" or "portable"
 
+#: The body and the safety filter (RobotParams, onboard.hpp), the `robot` keyword of World and
+#: Node: model ("point" | "unicycle"), lookahead, max_speed, max_turn_rate, wheel_base,
+#: max_wheel_speed, min_separation, obstacle_margin, safety_gain. None: the paper's point mass,
+#: unfiltered. An unknown key or a refused value: ValueError naming it.
+RobotDict = dict[str, Any]
+#: An obstacle: {"center", "half_size"} (rectangle, Lemma 2), {"polygon": [[x, y], ...]}
+#: (convex, either orientation: its minimum-area ellipse), {"center", "a2", "b2", "angle"}.
+ObstacleDict = dict[str, Any]
+
 class World:
     """The centralized N-robot stepper (double). Bodies: the leader (id 0, if any) then robots."""
 
@@ -19,20 +28,29 @@ class World:
                  tau: float = 4.0, kp: float = 0.0, r_floor: float = 1e-2,
                  min_distance: float = 1e-3, field: str = "rotational", has_leader: bool = True,
                  leader_fixed: bool = False, leader_force: Optional[ForceProgram] = None,
-                 dt: float = 1e-3) -> None: ...
+                 dt: float = 1e-3, robot: Optional[RobotDict] = None) -> None: ...
     def add_robot(self, id: int, position: Sequence[float], velocity: Sequence[float] = ...,
                   charge: float = 10.0, ks: float = 100.0,
-                  force: Optional[ForceProgram] = None) -> None: ...
+                  force: Optional[ForceProgram] = None, heading: float = 0.0) -> None:
+        """In a unicycle world: position = axle centre, heading in rad, velocity must be 0."""
     def remove_robot(self, id: int) -> None: ...
     def freeze_robot(self, id: int) -> None: ...
     def add_obstacle(self, center: Sequence[float], half_size: Sequence[float]) -> None: ...
+    def add_polygon(self, vertices: Sequence[Sequence[float]]) -> None:
+        """A convex polygon (ValueError naming why not); its own distance in min_clearance."""
+    def add_ellipse(self, center: Sequence[float], a2: float, b2: float,
+                    angle: float = 0.0) -> None: ...
+    @property
+    def columns(self) -> int:
+        """Numbers per body in a sample: 5, or 8 in a unicycle world (+ theta, v, omega)."""
     def set_leader(self, position: Sequence[float], velocity: Sequence[float] = ...) -> None: ...
     def ids(self) -> npt.NDArray[np.int64]: ...
     def snapshot(self) -> npt.NDArray[np.float64]:
-        """(n_bodies, 5): x, y, vx, vy, status (0 active, 1 frozen)."""
+        """(n_bodies, columns): x, y, vx, vy, status (0 active, 1 frozen); a unicycle world
+        adds theta, v, omega, with x, y the axle centre and vx, vy = v (cos, sin)(theta)."""
     def run(self, n_steps: int, sample_every: int,
             out: Optional[npt.NDArray[np.float64]] = None) -> npt.NDArray[np.float64]:
-        """(n_samples, n_bodies, 5), a sample after every sample_every-th global step."""
+        """(n_samples, n_bodies, columns), a sample after every sample_every-th global step."""
     def step(self, n: int = 1) -> int: ...
     def positions(self) -> npt.NDArray[np.float64]: ...
     def forces(self) -> npt.NDArray[np.float64]: ...
@@ -90,11 +108,19 @@ class Node:
                  leader_fixed: bool = False, leader_force: Optional[ForceProgram] = None,
                  dt: float = 1e-3, period: float = 0.02, silent_timeout: float = 1.0,
                  consensus: float = 0.1, max_id: int = 65535, max_peers: int = 0,
-                 bounds: dict[str, float] = ..., outside: Sequence[int] = ()) -> None: ...
-    def set_obstacles(self, obstacles: npt.ArrayLike) -> None: ...
+                 bounds: dict[str, float] = ..., outside: Sequence[int] = (),
+                 robot: Optional[RobotDict] = None) -> None: ...
+    def set_obstacles(self, obstacles: npt.ArrayLike | Sequence[ObstacleDict]) -> None:
+        """A (m, 4) array [cx, cy, v1, v2] of rectangles, or a list of ObstacleDict."""
     def start(self, position: Sequence[float], velocity: Sequence[float],
               leader_position: Sequence[float], leader_velocity: Sequence[float],
-              joining: bool = False) -> None: ...
+              joining: bool = False, heading: float = 0.0) -> None:
+        """A unicycle: at rest (velocity 0) with its axle centre at position, heading in rad."""
+    @property
+    def unicycle(self) -> bool: ...
+    @property
+    def pose(self) -> tuple[float, float, float, float, float]:
+        """A unicycle's (axle x, axle y, heading, v, omega); zeros for a point mass."""
     def reset(self) -> None: ...
     def receive(self, payload: bytes, key_id: int, now: float) -> int:
         """The verdict code (0 accepted; VERDICTS names them)."""
@@ -218,3 +244,10 @@ def leader_disagreement(table: PeerTable, now: float, period: float, history: Le
     """(n, dx, dy, dvx, dvy): the active fresh peers' leader copies minus ours at their tick."""
 
 def ellipse_of_rectangle(center: Sequence[float], half_size: Sequence[float]) -> tuple[float, float]: ...
+
+def polygon_ellipse(vertices: Sequence[Sequence[float]]) -> dict[str, Any]:
+    """Minimum-area ellipse of a convex polygon: center, E (2x2), a2, b2, angle (rad), area,
+    iterations, converged. Not convex or degenerate: ValueError naming why."""
+def polygon_clearance(vertices: Sequence[Sequence[float]], point: Sequence[float]) -> float: ...
+def obstacle_level(obstacle: ObstacleDict, point: Sequence[float]) -> float:
+    """The obstacle's ellipse level at a point (<= 1: on or inside its ellipse)."""

@@ -13,6 +13,13 @@
 // control tick, each robot with its own leader copy: what the robot nodes do over an ideal
 // network, equal to them to rounding; ctest test_equivalence).
 //
+// The body (configure_robot(), RobotParams of onboard.hpp; default the paper's point mass, no
+// filter): a unicycle through its look-ahead point (unicycle.hpp) and the safety filter
+// (safety.hpp), as each robot node runs them (docs/design.md, "Unicycle robots and the safety
+// filter"). The structure of arrays then holds each robot's controlled point (its look-ahead
+// point) and unicycle_state() its axle centre, heading and command. With the defaults the step
+// is the unchanged ZOH of eq. (1), bit for bit.
+//
 // Memory: buffers grow only in add_robot()/add_obstacle()/reserve(); step() allocates nothing and
 // throws nothing.
 #pragma once
@@ -26,6 +33,8 @@
 #include "ringleader/charges.hpp"
 #include "ringleader/controller.hpp"
 #include "ringleader/leader.hpp"
+#include "ringleader/onboard.hpp"
+#include "ringleader/polygon.hpp"
 
 namespace ringleader {
 
@@ -71,6 +80,11 @@ template <class S, int MaxObstacles = RINGLEADER_DEFAULT_MAX_OBSTACLES>
 class Stepper {
  public:
   using Ctl = Controller<S, MaxObstacles>;
+  using Polygon = ConvexPolygon<S>;
+  /// The safety filter of a robot takes its kSafetyPeers nearest others (the barrier rows of
+  /// farther ones hold with a wide margin: at d = 0.5 and 64 robots nearer, the 65th is far).
+  static constexpr int kSafetyPeers = 64;
+  static constexpr int kSafetyRows = kSafetyPeers + MaxObstacles + 8;
 
   /// Set the world parameters; kInvalidArgument if out of range (invalid_parameter() says
   /// which; nothing changed then).
@@ -94,6 +108,17 @@ class Stepper {
   }
   S dt() const { return dt_; }
 
+  /// The robots' body and safety filter (RobotParams, onboard.hpp): before any robot is added
+  /// (kInvalidArgument then, or for invalid parameters: nothing changed).
+  Status configure_robot(const RobotParams<S>& rp) {
+    if (size() > 0 || invalid_parameter(rp) != nullptr) return kInvalidArgument;
+    rp_ = rp;
+    plain_ = rp_.model == RobotModel::kPoint && !rp_.safety.enabled();
+    return kOk;
+  }
+  const RobotParams<S>& robot() const { return rp_; }
+  bool unicycle() const { return rp_.model == RobotModel::kUnicycle; }
+
   /// Pre-size all buffers for n robots (add_robot() then allocates nothing up to n).
   void reserve(int n) {
     const auto u = static_cast<std::size_t>(n);
@@ -107,21 +132,36 @@ class Stepper {
     deaf_.reserve(u);
     said_.reserve(u);
     held_.reserve(u);
+    uni_.reserve(u);
+    cmd_.reserve(u);
+    peers_.reserve(u);
   }
 
   /// Add a robot at rest or moving. kInvalidArgument for a duplicate id, id < 1, non-finite
-  /// state, q < 0 or ks < 0.
+  /// state, q < 0 or ks < 0. A unicycle (configure_robot()) starts at rest with its axle centre
+  /// at p and heading `heading` (rad); v must be zero then (a unicycle cannot move sideways).
   Status add_robot(int id, const Vec2<S>& p, const Vec2<S>& v, S q, S ks,
                    DesiredMode mode = DesiredMode::kFormation,
-                   const ForceProgram<S>& own = ForceProgram<S>{}) {
+                   const ForceProgram<S>& own = ForceProgram<S>{}, S heading = S(0)) {
     if (id < 1 || index_of(id) >= 0 || !all_finite(p) || !all_finite(v) || !(q >= S(0)) ||
-        !(ks >= S(0)) || !std::isfinite(q) || !std::isfinite(ks))
+        !(ks >= S(0)) || !std::isfinite(q) || !std::isfinite(ks) || !std::isfinite(heading) ||
+        (unicycle() && !(v.x() == S(0) && v.y() == S(0))))
       return kInvalidArgument;
+    UnicycleState<S> us;
+    BodyState<S> b{p, v};
+    if (unicycle()) {
+      us.x = p.x();
+      us.y = p.y();
+      us.theta = wrap_angle(heading);
+      b = lookahead_body(us, rp_.unicycle.lookahead);
+    }
+    uni_.push_back(us);
+    cmd_.push_back(Vec2<S>::Zero());
     id_.push_back(id);
-    x_.push_back(p.x());
-    y_.push_back(p.y());
-    vx_.push_back(v.x());
-    vy_.push_back(v.y());
+    x_.push_back(b.p.x());
+    y_.push_back(b.p.y());
+    vx_.push_back(b.v.x());
+    vy_.push_back(b.v.y());
     q_.push_back(q);
     fx_.push_back(S(0));
     fy_.push_back(S(0));
@@ -136,6 +176,7 @@ class Stepper {
     deaf_.push_back(hold_ > 0 ? 2 : 0);
     said_.grow(id_.size());
     held_.grow(id_.size());
+    if (peers_.size() < id_.size()) peers_.resize(id_.size());
     return kOk;
   }
 
@@ -152,6 +193,8 @@ class Stepper {
     lead_.erase(lead_.begin() + off);
     hskip_.erase(hskip_.begin() + off);
     deaf_.erase(deaf_.begin() + off);
+    uni_.erase(uni_.begin() + off);
+    cmd_.erase(cmd_.begin() + off);
     // Held knowledge: its token went, so the nodes forget it, but what they hold until their
     // next tick stays (its held entry repels until the next control tick; it says nothing more).
     said_.forget(id);
@@ -168,17 +211,40 @@ class Stepper {
     status_[u] = RobotStatus::kFrozen;
     vx_[u] = vy_[u] = S(0);
     fx_[u] = fy_[u] = S(0);
+    uni_[u].v = uni_[u].omega = S(0);
     return kOk;
   }
 
+  /// A rectangle (Lemma 2's ellipse). kInvalidArgument: full, or not a rectangle.
   Status add_obstacle(const Vec2<S>& center, const Vec2<S>& half) {
     Obstacle<S> o;
-    if (obstacles_.size() >= static_cast<std::size_t>(MaxObstacles) || !all_finite(center) ||
-        !o.set(center, half))
+    if (!all_finite(center) || !o.set(center, half)) return kInvalidArgument;
+    return add_obstacle(o);
+  }
+  /// Any obstacle of the field (a rectangle, or an ellipse: Obstacle::from_ellipse); its
+  /// clearance is Obstacle::clearance(). kInvalidArgument: full, or !o.valid().
+  Status add_obstacle(const Obstacle<S>& o) {
+    if (obstacles_.size() >= static_cast<std::size_t>(MaxObstacles) || !o.valid())
       return kInvalidArgument;
     obstacles_.push_back(o);
+    polygons_.emplace_back();
     min_clearance_.push_back(std::numeric_limits<S>::infinity());
     return kOk;
+  }
+  /// A convex polygon (polygon.hpp): its minimum-area ellipse in the field, its own distance in
+  /// min_clearance(). Returns the check that refused it (nothing added), or kOk; kTooMany
+  /// also when the obstacles are full.
+  PolygonCheck add_polygon(const Vec2<S>* v, int n) {
+    if (obstacles_.size() >= static_cast<std::size_t>(MaxObstacles)) return PolygonCheck::kTooMany;
+    Polygon poly;
+    const PolygonCheck c = poly.set(v, n);
+    if (c != PolygonCheck::kOk) return c;
+    const Obstacle<S> o = poly.obstacle();
+    if (!o.valid()) return PolygonCheck::kDegenerate;
+    obstacles_.push_back(o);
+    polygons_.push_back(poly);
+    min_clearance_.push_back(std::numeric_limits<S>::infinity());
+    return PolygonCheck::kOk;
   }
 
   /// The leader's state (every robot's copy of it, with held knowledge).
@@ -260,15 +326,19 @@ class Stepper {
     if (coincident_flag_) all |= kCoincident;
     track(all);  // whole-run figures of the state at t (the current state is folded in on query)
     // Integrate.
-    for (int i = 0; i < n; ++i) {
-      const auto u = static_cast<std::size_t>(i);
-      if (status_[u] != RobotStatus::kActive) continue;
-      BodyState<S> s{Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
-      zoh_.apply(s, ctl_[u].force());
-      x_[u] = s.p.x();
-      y_[u] = s.p.y();
-      vx_[u] = s.v.x();
-      vy_[u] = s.v.y();
+    if (plain_) {
+      for (int i = 0; i < n; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        if (status_[u] != RobotStatus::kActive) continue;
+        BodyState<S> s{Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
+        zoh_.apply(s, ctl_[u].force());
+        x_[u] = s.p.x();
+        y_[u] = s.p.y();
+        vx_[u] = s.v.x();
+        vy_[u] = s.v.y();
+      }
+    } else {
+      all |= move_all();
     }
     if (params_.has_leader && !params_.leader.fixed) {
       if (copies) leader_ = mean_copy();
@@ -302,6 +372,19 @@ class Stepper {
     return status_[u] == RobotStatus::kActive ? ctl_[u].force() : Vec2<S>::Zero();
   }
   const Ctl& controller(int i) const { return ctl_[static_cast<std::size_t>(i)]; }
+  /// A unicycle's axle centre, heading and the command (v, omega) it applied at the last step
+  /// (configure_robot(): unicycle; otherwise all zero). state(i) is its look-ahead point.
+  const UnicycleState<S>& unicycle_state(int i) const { return uni_[static_cast<std::size_t>(i)]; }
+  /// The command robot i applied at the last step: the force after the safety filter (point
+  /// mass), (v, omega) (unicycle); the controller's force() on the paper's plain path.
+  Vec2<S> applied(int i) const {
+    const auto u = static_cast<std::size_t>(i);
+    if (status_[u] != RobotStatus::kActive) return Vec2<S>::Zero();
+    return plain_ ? ctl_[u].force() : cmd_[u];
+  }
+  /// Whether obstacle j was given as a polygon (add_polygon()).
+  bool is_polygon(int j) const { return polygons_[static_cast<std::size_t>(j)].size() > 0; }
+  const Polygon& polygon(int j) const { return polygons_[static_cast<std::size_t>(j)]; }
   int num_obstacles() const { return static_cast<int>(obstacles_.size()); }
   const Obstacle<S>& obstacle(int j) const { return obstacles_[static_cast<std::size_t>(j)]; }
 
@@ -320,14 +403,14 @@ class Stepper {
     const S cur = current_min_pair_d2();
     return sqrt(cur < min_pair_d2_ ? cur : min_pair_d2_);
   }
-  /// Least distance from a robot to obstacle j's rectangle over every state since reset_stats(),
-  /// the current one included.
+  /// Least distance from a robot (its controlled point) to obstacle j (its rectangle, its
+  /// polygon, or its ellipse) over every state since reset_stats(), the current one included.
   S min_clearance(int j) const {
     const auto uj = static_cast<std::size_t>(j);
     S m = min_clearance_[uj];
     for (int i = 0; i < size(); ++i) {
       const auto u = static_cast<std::size_t>(i);
-      const S c = obstacles_[uj].clearance(Vec2<S>(x_[u], y_[u]));
+      const S c = clearance_of(uj, Vec2<S>(x_[u], y_[u]));
       if (c < m) m = c;
     }
     return m;
@@ -336,11 +419,15 @@ class Stepper {
   long long nonfinite_steps() const { return nonfinite_steps_; }
   long long saturated_steps() const { return saturated_steps_; }
   long long coincident_steps() const { return coincident_steps_; }
+  /// Steps at which some robot's safety filter changed its command / found no admissible one.
+  long long safety_active_steps() const { return safety_active_steps_; }
+  long long safety_infeasible_steps() const { return safety_infeasible_steps_; }
   /// Start the whole-run figures afresh from the current state.
   void reset_stats() {
     min_pair_d2_ = std::numeric_limits<S>::infinity();
     std::fill(min_clearance_.begin(), min_clearance_.end(), std::numeric_limits<S>::infinity());
     inside_steps_ = nonfinite_steps_ = saturated_steps_ = coincident_steps_ = 0;
+    safety_active_steps_ = safety_infeasible_steps_ = 0;
   }
 
   /// The all-pairs charge sum (6) for every robot into the repulsion buffers, with the
@@ -396,20 +483,23 @@ class Stepper {
   /// entries used, the arrays sized to the robots (resize(): outside the step), so a tick never
   /// allocates.
   struct Said {
-    std::vector<S> x, y, q, r;
+    std::vector<S> x, y, q, r, vx, vy;  // (vx, vy, active: for the safety filter)
     std::vector<int> id;
-    std::vector<char> team;
+    std::vector<char> team, active;
     std::size_t n = 0;
+    long long step = 0;  // the step at which it was said
     void grow(std::size_t m) {
       if (m <= id.size()) return;
-      for (auto* v : {&x, &y, &q, &r}) v->resize(m);
+      for (auto* v : {&x, &y, &q, &r, &vx, &vy}) v->resize(m);
       id.resize(m);
       team.resize(m);
+      active.resize(m);
     }
     void reserve(std::size_t m) {
-      for (auto* v : {&x, &y, &q, &r}) v->reserve(m);
+      for (auto* v : {&x, &y, &q, &r, &vx, &vy}) v->reserve(m);
       id.reserve(m);
       team.reserve(m);
+      active.reserve(m);
     }
     void clear() { n = 0; }
     std::size_t size() const { return n; }
@@ -422,8 +512,11 @@ class Stepper {
             y[i - 1] = y[i];
             q[i - 1] = q[i];
             r[i - 1] = r[i];
+            vx[i - 1] = vx[i];
+            vy[i - 1] = vy[i];
             id[i - 1] = id[i];
             team[i - 1] = team[i];
+            active[i - 1] = active[i];
           }
           --n;
           return;
@@ -438,6 +531,7 @@ class Stepper {
     std::swap(said_, held_);
     gone_.clear();
     said_.n = id_.size();  // the arrays are sized to the robots (add_robot)
+    said_.step = steps_;
     for (std::size_t u = 0; u < said_.n; ++u) {
       const Vec2<S> p(x_[u], y_[u]);
       S r = std::numeric_limits<S>::infinity();
@@ -450,6 +544,9 @@ class Stepper {
       said_.q[u] = q_[u];
       said_.r[u] = r;
       said_.id[u] = id_[u];
+      said_.vx[u] = vx_[u];
+      said_.vy[u] = vy_[u];
+      said_.active[u] = status_[u] == RobotStatus::kActive;
       said_.team[u] =
           status_[u] == RobotStatus::kActive && cp_[u].mode == DesiredMode::kFormation;
     }
@@ -587,13 +684,111 @@ class Stepper {
     return m;
   }
 
+  S clearance_of(std::size_t j, const Vec2<S>& p) const {
+    return polygons_[j].size() > 0 ? polygons_[j].clearance(p) : obstacles_[j].clearance(p);
+  }
+
+  /// What robot i's safety filter knows of the others, into peers_[0..m): with fresh knowledge
+  /// their states now, with held knowledge the states said at the last tick but one, carried
+  /// forward along their velocity to now (as a robot node carries its peers' messages); share
+  /// 1/2 for an active robot (it filters too), 1 for a frozen one. More than kSafetyPeers: the
+  /// kSafetyPeers nearest (nth_element: no allocation). Returns m.
+  int gather_peers(int i) {
+    const auto u = static_cast<std::size_t>(i);
+    const Vec2<S> me(x_[u], y_[u]);
+    int m = 0;
+    if (hold_ == 0) {
+      for (int j = 0; j < size(); ++j) {
+        if (j == i) continue;
+        const auto w = static_cast<std::size_t>(j);
+        SafetyPeer<S>& p = peers_[static_cast<std::size_t>(m++)];
+        p.p = Vec2<S>(x_[w], y_[w]);
+        p.v = Vec2<S>(vx_[w], vy_[w]);
+        p.share = status_[w] == RobotStatus::kActive ? S(0.5) : S(1);
+      }
+    } else if (deaf_[u] == 0) {
+      const S age = static_cast<S>(steps_ - held_.step) * dt_;
+      for (std::size_t j = 0; j < held_.size(); ++j) {
+        if (static_cast<int>(j) == hskip_[u]) continue;
+        SafetyPeer<S>& p = peers_[static_cast<std::size_t>(m++)];
+        p.v = Vec2<S>(held_.vx[j], held_.vy[j]);
+        p.p = Vec2<S>(held_.x[j], held_.y[j]) + age * p.v;
+        p.share = held_.active[j] ? S(0.5) : S(1);
+      }
+    }
+    if (m > kSafetyPeers) {
+      const auto far = [&me](const SafetyPeer<S>& a, const SafetyPeer<S>& b) {
+        return (a.p - me).squaredNorm() < (b.p - me).squaredNorm();
+      };
+      std::nth_element(peers_.begin(), peers_.begin() + (kSafetyPeers - 1),
+                       peers_.begin() + m, far);
+      m = kSafetyPeers;
+    }
+    return m;
+  }
+
+  /// The step of every robot off the paper's plain path (a unicycle, or the safety filter): each
+  /// active robot's command from the states at t (the controller's force, the unicycle's
+  /// reference model, the filter; as Onboard::move), then all integrated (ZOH of eq. (1), or the
+  /// unicycle's exact arc U5).
+  Status move_all() {
+    Status all = kOk;
+    const int n = size();
+    const bool filter = rp_.safety.enabled();
+    Qp2<S, kSafetyRows> qp;
+    for (int i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      if (status_[u] != RobotStatus::kActive) continue;
+      const BodyState<S> self{Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
+      const Vec2<S>& f = ctl_[u].force();
+      const int m = filter ? gather_peers(i) : 0;
+      Status st = kOk;
+      if (!unicycle()) {
+        Vec2<S> fa;
+        st |= filter_point(rp_.safety, params_.model, zoh_, ctl_[u].params().max_force, self,
+                           peers_.data(), m, obstacles_.data(), num_obstacles(), f, fa, qp);
+        cmd_[u] = fa;
+      } else {
+        Vec2<S> c = reference_command(uni_[u], rp_.unicycle, zoh_, f, st);
+        if (filter) {
+          Vec2<S> cf;
+          st |= filter_unicycle(rp_.safety, rp_.unicycle, uni_[u].theta, self.p, peers_.data(),
+                                m, obstacles_.data(), num_obstacles(), c, cf, qp);
+          c = cf;
+        }
+        cmd_[u] = c;
+      }
+      all |= st;
+    }
+    for (int i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      if (status_[u] != RobotStatus::kActive) continue;
+      BodyState<S> s{Vec2<S>(x_[u], y_[u]), Vec2<S>(vx_[u], vy_[u])};
+      if (!unicycle()) {
+        zoh_.apply(s, cmd_[u]);
+      } else {
+        uni_[u].v = cmd_[u].x();
+        uni_[u].omega = cmd_[u].y();
+        integrate_exact(uni_[u], dt_);
+        s = lookahead_body(uni_[u], rp_.unicycle.lookahead);
+      }
+      x_[u] = s.p.x();
+      y_[u] = s.p.y();
+      vx_[u] = s.v.x();
+      vy_[u] = s.v.y();
+    }
+    if (all & kSafetyActive) ++safety_active_steps_;
+    if (all & kSafetyInfeasible) ++safety_infeasible_steps_;
+    return all;
+  }
+
   void track(Status st) {
     if (last_min_pair_d2_ < min_pair_d2_) min_pair_d2_ = last_min_pair_d2_;
     const int n = size();
     for (std::size_t j = 0; j < obstacles_.size(); ++j)
       for (int i = 0; i < n; ++i) {
         const auto u = static_cast<std::size_t>(i);
-        const S c = obstacles_[j].clearance(Vec2<S>(x_[u], y_[u]));
+        const S c = clearance_of(j, Vec2<S>(x_[u], y_[u]));
         if (c < min_clearance_[j]) min_clearance_[j] = c;
       }
     if (st & kInsideEllipse) ++inside_steps_;
@@ -614,7 +809,15 @@ class Stepper {
   std::vector<PerRobot> cp_;
   std::vector<Ctl> ctl_;
   std::vector<Obstacle<S>> obstacles_;
+  std::vector<Polygon> polygons_;  // per obstacle: its polygon (size() 0: not one)
   std::vector<S> min_clearance_;
+  // The body and the safety filter (configure_robot()).
+  RobotParams<S> rp_{};
+  bool plain_{true};  // the paper's point mass, unfiltered: the step's original path
+  std::vector<UnicycleState<S>> uni_;
+  std::vector<Vec2<S>> cmd_;
+  std::vector<SafetyPeer<S>> peers_;
+  long long safety_active_steps_{0}, safety_infeasible_steps_{0};
   // Held knowledge (set_held_knowledge()): its period in steps (0: fresh), what was said at the
   // last tick and what is known (said at the one before), each robot's own held entry, each
   // robot's leader copy, and the held team's aggregate.
