@@ -8,7 +8,7 @@ files and numbers.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Iterator
+from typing import TYPE_CHECKING, Any, Iterator, Optional
 
 import numpy as np
 
@@ -27,7 +27,9 @@ class Trajectory:
     """Sampled run, one row per present body per sample, rows sorted by (t, id).
 
     id 0 is the virtual leader / fixed centre (absent when the scenario has none); ids >= 1 are
-    robots. status: 0 active, 1 frozen.
+    robots. status: 0 active, 1 frozen. pose (unicycle runs only, else None): per row theta
+    (rad), v, omega; pos is then the axle centre and vel = v (cos theta, sin theta) (the leader's
+    row: zeros).
     """
 
     t: np.ndarray
@@ -35,6 +37,7 @@ class Trajectory:
     pos: np.ndarray
     vel: np.ndarray
     status: np.ndarray
+    pose: Optional[np.ndarray] = None
     _starts: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -60,6 +63,14 @@ class Trajectory:
             raise ValueError("Trajectory: negative id")
         if np.any((status != ACTIVE) & (status != FROZEN)):
             raise ValueError("Trajectory: status must be 0 (active) or 1 (frozen)")
+        pose = None
+        if self.pose is not None:
+            pose = np.ascontiguousarray(self.pose, dtype=np.float64)
+            if pose.shape != (r, 3):
+                raise ValueError(f"Trajectory: pose must be ({r}, 3) [theta, v, omega], got "
+                                 f"{pose.shape}")
+            pose.setflags(write=False)
+            object.__setattr__(self, "pose", pose)
         for a in (t, ids, pos, vel, status):
             a.setflags(write=False)
         starts = np.flatnonzero(np.r_[True, t[1:] != t[:-1]]) if r else np.zeros(0, np.int64)

@@ -25,6 +25,8 @@ __all__ = ["CSV_HEADER", "write_trajectory_csv", "run_metrics", "write_results",
            "finite_json", "write_json"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
+#: unicycle runs (Trajectory.pose): x, y the axle centre, then the heading (rad), v and omega
+CSV_HEADER_UNICYCLE = CSV_HEADER + ",theta,v,omega"
 
 
 @contextlib.contextmanager
@@ -100,11 +102,14 @@ def write_trajectory_csv(res: SimResult, path: str | os.PathLike) -> None:
     Numbers use 10 significant digits; the same input gives the same bytes.
     """
     tr = res.traj
-    cols = np.column_stack([tr.t, tr.ids, tr.pos, tr.vel, tr.status])
+    pose = getattr(tr, "pose", None)
+    cols = np.column_stack([tr.t, tr.ids, tr.pos, tr.vel, tr.status]
+                           + ([pose] if pose is not None else []))
+    fmt = ["%.10g", "%d", "%.10g", "%.10g", "%.10g", "%.10g", "%d"] + \
+        (["%.10g"] * 3 if pose is not None else [])
     with atomic_path(path) as tmp, open(tmp, "w", encoding="ascii", newline="\n") as f:
-        f.write(CSV_HEADER + "\n")
-        np.savetxt(f, cols, fmt=["%.10g", "%d", "%.10g", "%.10g", "%.10g", "%.10g", "%d"],
-                   delimiter=",")
+        f.write((CSV_HEADER if pose is None else CSV_HEADER_UNICYCLE) + "\n")
+        np.savetxt(f, cols, fmt=fmt, delimiter=",")
 
 
 def run_metrics(res: SimResult) -> dict[str, Any]:

@@ -23,6 +23,9 @@ from .units import parse_duration
 
 __all__ = [
     "RobotModelCfg",
+    "SafetyCfg",
+    "ROBOT_MODELS",
+    "MAX_POLYGON_VERTICES",
     "FormationCfg",
     "LeaderCfg",
     "AvoidanceCfg",
@@ -68,6 +71,9 @@ __all__ = [
 Vec2 = tuple[float, float]
 
 FIELDS = ("rotational", "traditional")
+ROBOT_MODELS = ("point", "unicycle")
+_UNICYCLE_KEYS = ("lookahead", "max_speed", "max_turn_rate", "wheel_base", "max_wheel_speed")
+MAX_POLYGON_VERTICES = 16  # the core's ConvexPolygon capacity (polygon.hpp)
 # actions on one robot (key `robot`), then actions on the network (no `robot`; EventCfg.robot = 0)
 ROBOT_ACTIONS = ("freeze", "kill", "add", "stop", "resume", "restart", "unfreeze")
 NETWORK_ACTIONS = ("partition", "heal", "impair")
@@ -107,12 +113,39 @@ _INT64 = 2 ** 63
 
 @dataclass(frozen=True)
 class RobotModelCfg:
-    """Eq. (1): M x'' + B x' = f - kd x'. Shared by the robots and the virtual leader."""
+    """Eq. (1): M x'' + B x' = f - kd x'. Shared by the robots and the virtual leader.
+
+    ``model = "unicycle"``: each robot is a differential-drive robot driven through its
+    look-ahead point, ``lookahead`` ahead of its axle (docs/design.md, "Unicycle robots and the
+    safety filter"); its limits (None = unbounded; wheel_base None = no wheel-speed limit)."""
 
     mass: float
     damping: float
     kd: float
     max_force: Optional[float]  # None = no saturation
+    model: str = "point"
+    lookahead: Optional[float] = None  # unicycle only (required then)
+    max_speed: Optional[float] = None
+    max_turn_rate: Optional[float] = None
+    wheel_base: Optional[float] = None  # with max_wheel_speed
+    max_wheel_speed: Optional[float] = None
+
+    @property
+    def unicycle(self) -> bool:
+        return self.model == "unicycle"
+
+
+@dataclass(frozen=True)
+class SafetyCfg:
+    """``[safety]``: the control-barrier-function filter (off when both distances are 0)."""
+
+    min_separation: float = 0.0  # between robots' controlled points
+    obstacle_margin: float = 0.0  # outside each obstacle's ellipse
+    gain: Optional[float] = None  # gamma (1 / mission s); None = the core's default (4)
+
+    @property
+    def enabled(self) -> bool:
+        return self.min_separation > 0.0 or self.obstacle_margin > 0.0
 
 
 @dataclass(frozen=True)
@@ -147,10 +180,21 @@ class AvoidanceCfg:
 
 @dataclass(frozen=True)
 class ObstacleCfg:
-    """A rectangle with vertices (xo +- v1, yo +- v2)."""
+    """A rectangle with vertices (xo +- v1, yo +- v2), or a convex polygon (``polygon``, its
+    vertices as given; then ``center`` and ``half_size`` are its bounding box, for what only
+    needs a box, and ``ellipse`` = (cx, cy, a2, b2, angle) its minimum-area ellipse, the one the
+    law uses: polygon.hpp)."""
 
     center: Vec2
     half_size: Vec2
+    polygon: Optional[tuple[Vec2, ...]] = None
+    ellipse: Optional[tuple[float, float, float, float, float]] = None
+
+    def core_shape(self) -> dict:
+        """The obstacle as ``_core`` takes it (Node.set_obstacles' dicts)."""
+        if self.polygon is not None:
+            return {"polygon": [list(v) for v in self.polygon]}
+        return {"center": list(self.center), "half_size": list(self.half_size)}
 
 
 @dataclass(frozen=True)
@@ -161,6 +205,7 @@ class RobotSpec:
     charge: float
     ks: float
     force: Optional[tuple[Expr, Expr]]  # None = follows the formation
+    heading: float = 0.0  # rad; a unicycle's heading at t = 0
 
 
 @dataclass(frozen=True)
@@ -295,6 +340,26 @@ class Scenario:
     events: tuple[EventCfg, ...]
     run: RunCfg
     network: Optional[NetworkCfg] = None  # None: the centralized stepper
+    safety: SafetyCfg = SafetyCfg()  # [safety]; off by default
+
+    def core_robot(self) -> Optional[dict]:
+        """The ``robot`` keyword of ``_core.World`` / ``_core.Node`` (RobotParams): None for
+        the paper's point mass without the safety filter."""
+        r, sf = self.robot, self.safety
+        if not r.unicycle and not sf.enabled:
+            return None
+        out: dict[str, Any] = {"model": r.model}
+        if r.unicycle:
+            out["lookahead"] = r.lookahead
+            for k in ("max_speed", "max_turn_rate", "wheel_base", "max_wheel_speed"):
+                if getattr(r, k) is not None:
+                    out[k] = getattr(r, k)
+        if sf.enabled:
+            out["min_separation"] = sf.min_separation
+            out["obstacle_margin"] = sf.obstacle_margin
+            if sf.gain is not None:
+                out["safety_gain"] = sf.gain
+        return out
 
     def with_run(self, t_end: Optional[float] = None, dt: Optional[float] = None) -> "Scenario":
         """A re-validated copy with ``run.t_end`` and/or ``run.dt`` replaced (CLI overrides).
@@ -645,11 +710,43 @@ def _id_list(v: _V, value: Any, key: str, known: set[int]) -> tuple[int, ...]:
 
 def _inside_ellipse(p: Vec2, ob: ObstacleCfg) -> bool:
     """True if p is inside or on the minimum-area ellipse of the rectangle (Lemma 2,
-    A^2 = 1/(2 v1^2), B^2 = 1/(2 v2^2)), where r_k of eq. (14) is not real."""
+    A^2 = 1/(2 v1^2), B^2 = 1/(2 v2^2)) or of the polygon, where r_k of eq. (14) is not real."""
+    if ob.ellipse is not None:
+        cx, cy, a2, b2, angle = ob.ellipse
+        c, s = math.cos(angle), math.sin(angle)
+        dx, dy = p[0] - cx, p[1] - cy
+        u, w = c * dx + s * dy, -s * dx + c * dy
+        return a2 * u * u + b2 * w * w <= 1.0
     dx = p[0] - ob.center[0]
     dy = p[1] - ob.center[1]
     v1, v2 = ob.half_size
     return dx * dx / (2.0 * v1 * v1) + dy * dy / (2.0 * v2 * v2) <= 1.0
+
+
+def _polygon(v: _V, value: Any, key: str) -> ObstacleCfg:
+    """``[[obstacles]] polygon``: 3..MAX_POLYGON_VERTICES vertices [x, y] of a convex polygon in
+    order (either orientation); refused by the core's check (polygon.hpp) with its reason."""
+    if not isinstance(value, list):
+        raise v.err(key, f"must be an array of vertices [[x, y], ...], got {_typename(value)}")
+    if not 3 <= len(value) <= MAX_POLYGON_VERTICES:
+        raise v.err(key, f"must have 3 to {MAX_POLYGON_VERTICES} vertices (the core's "
+                    f"capacity), got {len(value)}")
+    verts = tuple(v.vec2(x, f"{key}[{j}]") for j, x in enumerate(value))
+    from .. import _core  # (the core's own check and ellipse: one rule, polygon.hpp)
+
+    try:
+        fit = _core.polygon_ellipse([list(x) for x in verts])
+    except ValueError as e:
+        why = str(e).split(": not a valid convex polygon: ", 1)[-1]
+        raise v.err(key, f"must be a convex polygon with its vertices in order around it "
+                    f"(either orientation), no vertex repeated and no three consecutive ones "
+                    f"collinear: {why}") from None
+    xs, ys = [x for x, _ in verts], [y for _, y in verts]
+    center = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
+    half = ((max(xs) - min(xs)) / 2, (max(ys) - min(ys)) / 2)
+    cx, cy = fit["center"]
+    return ObstacleCfg(center=center, half_size=half, polygon=verts,
+                       ellipse=(cx, cy, fit["a2"], fit["b2"], fit["angle"]))
 
 
 # --------------------------------------------------------------------------------------------
@@ -697,7 +794,7 @@ _LONG_KEY_RE = re.compile(r"(?m)(?:^|[\[{,])[ \t]*(?:" + _KEY_PART + r"[ \t]*\.[
 
 
 _TOP_REQUIRED = ("name", "robot", "robots", "run")
-_TOP_OPTIONAL = ("formation", "leader", "avoidance", "obstacles", "events", "network")
+_TOP_OPTIONAL = ("formation", "leader", "avoidance", "obstacles", "events", "network", "safety")
 
 
 def parse_scenario(data: dict, file: str) -> Scenario:
@@ -715,13 +812,50 @@ def parse_scenario(data: dict, file: str) -> Scenario:
 
     # [robot]
     d = v.table(data["robot"], "robot")
-    v.keys(d, "robot", ("mass", "damping", "kd"), ("max_force",))
+    v.keys(d, "robot", ("mass", "damping", "kd"), ("max_force", "model") + _UNICYCLE_KEYS)
+    model = v.string(d.get("model", "point"), "robot.model")
+    if model not in ROBOT_MODELS:
+        raise v.err("robot.model", f"must be one of {', '.join(ROBOT_MODELS)}, got {_short(model)}")
+    uni: dict[str, Any] = {}
+    if model != "unicycle":
+        for k in _UNICYCLE_KEYS:
+            if k in d:
+                raise v.err(f"robot.{k}", 'only allowed with robot.model = "unicycle"')
+    else:
+        if "lookahead" not in d:
+            raise v.err("robot.lookahead", 'missing required key (required with robot.model = '
+                        '"unicycle": the distance of the controlled point ahead of the axle)')
+        uni["lookahead"] = v.at_least(d["lookahead"], "robot.lookahead", MIN_DIVISOR)
+        for k in ("max_speed", "max_turn_rate"):
+            if k in d:
+                uni[k] = v.positive(d[k], f"robot.{k}")
+        if ("wheel_base" in d) != ("max_wheel_speed" in d):
+            given, other = ("wheel_base", "max_wheel_speed") if "wheel_base" in d else \
+                ("max_wheel_speed", "wheel_base")
+            raise v.err(f"robot.{other}", f"missing required key (robot.{given} and "
+                        f"robot.{other} go together: the wheel-speed limit)")
+        if "wheel_base" in d:
+            uni["wheel_base"] = v.positive(d["wheel_base"], "robot.wheel_base")
+            uni["max_wheel_speed"] = v.positive(d["max_wheel_speed"], "robot.max_wheel_speed")
     robot = RobotModelCfg(
         mass=v.at_least(d["mass"], "robot.mass", MIN_DIVISOR),
         damping=v.nonneg(d["damping"], "robot.damping"),
         kd=v.nonneg(d["kd"], "robot.kd"),
         max_force=v.positive(d["max_force"], "robot.max_force") if "max_force" in d else None,
+        model=model,
+        **uni,
     )
+
+    # [safety]
+    safety = SafetyCfg()
+    if "safety" in data:
+        d = v.table(data["safety"], "safety")
+        v.keys(d, "safety", (), ("min_separation", "obstacle_margin", "gain"))
+        safety = SafetyCfg(
+            min_separation=v.nonneg(d.get("min_separation", 0.0), "safety.min_separation"),
+            obstacle_margin=v.nonneg(d.get("obstacle_margin", 0.0), "safety.obstacle_margin"),
+            gain=v.positive(d["gain"], "safety.gain") if "gain" in d else None,
+        )
 
     # [run] (early: event times are checked against t_end)
     d = v.table(data["run"], "run")
@@ -794,7 +928,14 @@ def parse_scenario(data: dict, file: str) -> Scenario:
                     f"core's capacity), got {len(raw_obstacles)}")
     for i, d in enumerate(raw_obstacles):
         p = f"obstacles[{i}]"
-        v.keys(d, p, ("center", "half_size"), ())
+        if "polygon" in d:
+            for k in d:
+                if k != "polygon":
+                    raise v.err(f"{p}.{k}", "not allowed with polygon (an obstacle is either "
+                                "a rectangle, center and half_size, or a polygon)")
+            obstacles.append(_polygon(v, d["polygon"], f"{p}.polygon"))
+            continue
+        v.keys(d, p, ("center", "half_size"), ("polygon",))
         center = v.vec2(d["center"], f"{p}.center")
         half = v.vec2(d["half_size"], f"{p}.half_size")
         if not (half[0] > 0.0 and half[1] > 0.0):
@@ -818,7 +959,7 @@ def parse_scenario(data: dict, file: str) -> Scenario:
     seen_at: dict[Vec2, int] = {}
     for i, d in enumerate(robot_list):
         p = f"robots[{i}]"
-        v.keys(d, p, ("position",), ("id", "velocity", "charge", "ks", "force"))
+        v.keys(d, p, ("position",), ("id", "velocity", "charge", "ks", "force", "heading"))
         rid = v.robot_id(d["id"] if "id" in d else i + 1, f"{p}.id")
         if rid in seen:
             raise v.err(f"{p}.id", f"duplicate robot id {rid} (also robots[{seen[rid]}])")
@@ -837,7 +978,11 @@ def parse_scenario(data: dict, file: str) -> Scenario:
             charge=v.nonneg(d["charge"], f"{p}.charge") if "charge" in d else default_charge,
             ks=v.nonneg(d["ks"], f"{p}.ks") if "ks" in d else default_ks,
             force=v.force(d["force"], f"{p}.force") if "force" in d else None,
+            heading=_heading(v, d, p, robot),
         ))
+        if robot.unicycle and robots[-1].velocity != (0.0, 0.0):
+            raise v.err(f"{p}.velocity", 'must be [0, 0] (or absent) with robot.model = '
+                        '"unicycle": a unicycle starts at rest (it cannot move sideways)')
 
     # [[events]]
     raw_events: list[tuple[int, EventCfg]] = []
@@ -955,7 +1100,18 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         events=events,
         run=run,
         network=network,
+        safety=safety,
     )
+
+
+def _heading(v: _V, d: dict, p: str, robot: RobotModelCfg) -> float:
+    """``[[robots]] heading`` (rad, any finite number; only for a unicycle)."""
+    if "heading" not in d:
+        return 0.0
+    if not robot.unicycle:
+        raise v.err(f"{p}.heading", 'only allowed with robot.model = "unicycle" (a point '
+                    'mass has no heading)')
+    return v.number(d["heading"], f"{p}.heading")
 
 
 _PLAUSIBILITY_KEYS = ("workspace", "max_speed", "stamp_tolerance", "leader_tolerance",

@@ -51,14 +51,18 @@ def build_world(scn: Scenario, dt: float, *, single: bool = False):
         leader_fixed=bool(lead.fixed) if lead else False,
         leader_force=[_code(lead.force[0]), _code(lead.force[1])] if lead else None,
         dt=dt,
+        robot=scn.core_robot(),
     )
     if lead is not None:
         world.set_leader(lead.position, lead.velocity)
     for ob in scn.obstacles:
-        world.add_obstacle(ob.center, ob.half_size)
+        if ob.polygon is not None:
+            world.add_polygon([list(v) for v in ob.polygon])
+        else:
+            world.add_obstacle(ob.center, ob.half_size)
     for r in scn.robots:
         force = [_code(r.force[0]), _code(r.force[1])] if r.force is not None else None
-        world.add_robot(r.id, r.position, r.velocity, r.charge, r.ks, force)
+        world.add_robot(r.id, r.position, r.velocity, r.charge, r.ks, force, r.heading)
     # [run] knowledge = "held": the others' states of the previous step, as the robot nodes know
     # them over an ideal network with control period dt (docs/design.md, "Held knowledge").
     world.set_held_knowledge(1 if getattr(scn.run, "knowledge", "fresh") == "held" else 0)
@@ -82,7 +86,7 @@ class _CentralEvents(EventHandler):
     def on_add(self, ev, t: float) -> None:
         f = self.formation
         self.world.add_robot(ev.robot, ev.position, (0.0, 0.0), f.charge if f else 0.0,
-                             f.ks if f else 0.0, None)
+                             f.ks if f else 0.0, None, 0.0)
 
 
 #: What the centralized stepper can do (it models no network and no processes).
@@ -92,10 +96,11 @@ CENTRAL_ACTIONS = tuple(a for a in ACTIONS if _CentralEvents.handles(a))
 class _Collector:
     """Accumulates (times, ids, samples) chunks and builds one sorted Trajectory."""
 
-    def __init__(self) -> None:
+    def __init__(self, columns: int = 5) -> None:
         self.t: list[np.ndarray] = []
         self.ids: list[np.ndarray] = []
         self.data: list[np.ndarray] = []
+        self.columns = columns  # 5, or 8 with a unicycle's theta, v, omega
 
     def add(self, times: np.ndarray, ids: np.ndarray, samples: np.ndarray) -> None:
         if times.size == 0:
@@ -104,16 +109,17 @@ class _Collector:
         nb = ids.size
         self.t.append(np.repeat(times, nb))
         self.ids.append(np.tile(ids[order], times.size))
-        self.data.append(samples[:, order, :].reshape(-1, 5))
+        self.data.append(samples[:, order, :].reshape(-1, self.columns))
 
     def trajectory(self) -> Trajectory:
-        d = np.concatenate(self.data) if self.data else np.zeros((0, 5))
+        d = np.concatenate(self.data) if self.data else np.zeros((0, self.columns))
         return Trajectory(
             t=np.concatenate(self.t) if self.t else np.zeros(0),
             ids=np.concatenate(self.ids) if self.ids else np.zeros(0, np.int64),
             pos=d[:, 0:2],
             vel=d[:, 2:4],
             status=d[:, 4].astype(np.int8),
+            pose=d[:, 5:8] if self.columns == 8 else None,
         )
 
 
@@ -143,7 +149,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
                                 f"{', '.join(CENTRAL_ACTIONS)} only")
     wall0 = _time.perf_counter()
     world = build_world(scn, dt, single=single)
-    col = _Collector()
+    col = _Collector(world.columns)
     col.add(np.array([0.0]), world.ids(), world.snapshot()[None, :, :])
     applied: list[dict[str, Any]] = []
     formation = scn.formation

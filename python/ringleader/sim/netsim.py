@@ -24,8 +24,13 @@ The trajectory is built, as the orchestrator builds it, from every message said
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+import math
 import time as _time
 from typing import Optional
+
+import numpy as np
 
 from ..events import EventHandler, Timeline, dispatch
 from ..report.trajectory import sampled_stats, trajectory_from_messages
@@ -50,14 +55,21 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     robots: dict[int, RobotRuntime] = {}
     stopped: set = set()
     records: dict[int, list] = {}
+    # unicycles: the trajectory shows the axle centre (records), the whole-run figures are of
+    # the controlled (look-ahead) points (ctl_records, as the centralized stepper measures them),
+    # and poses[id] the (t, theta, v, omega) of each row
+    unicycle = scn.robot.unicycle
+    ctl_records: dict[int, list] = {}
+    poses: dict[int, list] = {}
     presence: list = []
     events_done: list = []
     finished: list = []
 
-    def start(rid, pos, vel, joining):
+    def start(rid, pos, vel, joining, heading=None):
         inc[rid] = inc.get(rid, 0) + 1
         robots[rid] = RobotRuntime(scn, rid, position=pos, velocity=vel, incarnation=inc[rid],
-                                   impairments=model.config_for(rid, ids), joining=joining)
+                                   impairments=model.config_for(rid, ids), joining=joining,
+                                   heading=heading)
 
     def gone(rid, t):
         rt = robots.pop(rid)
@@ -98,17 +110,17 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                 robots[ev.robot].stand_still()
 
         def on_add(self, ev, t):
-            start(ev.robot, ev.position, (0.0, 0.0), True)
+            start(ev.robot, ev.position, (0.0, 0.0), True, 0.0)
             presence.append((t, ev.robot, True))
 
         def on_restart(self, ev, t):
             rt = robots.get(ev.robot)
             if rt is None:
                 return
-            s = rt.state4
+            s = rt.pose if rt.unicycle else rt.state4  # (a unicycle restarts at its axle)
             pos = ev.position if ev.position is not None else (float(s[0]), float(s[1]))
             gone(ev.robot, t)
-            start(ev.robot, pos, (0.0, 0.0), True)
+            start(ev.robot, pos, (0.0, 0.0), True, float(s[2]) if rt.unicycle else 0.0)
             presence.append((t, ev.robot, True))
 
         def on_partition(self, ev, t):
@@ -146,6 +158,7 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
             if rid in stopped or own(rid, t) < -1e-9:  # stopped, or its clock not at 0 yet
                 continue
             rt = robots[rid]
+            pose = rt.pose if unicycle else None  # (the state the message says: before the advance)
             payload = rt.tick(own(rid, t), advance=k < n_ticks)
             said.append((rid, payload))
             # the observer's row: what this message says (state at t, before the advance); a
@@ -153,22 +166,63 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
             row = _row(t, payload)
             if row is None:
                 unusable[rid] = unusable.get(rid, 0) + 1
-            else:
+            elif pose is None:
                 records.setdefault(rid, []).append(row)
+            else:
+                ctl_records.setdefault(rid, []).append(row)
+                x, y, th, v, om = pose
+                records.setdefault(rid, []).append(
+                    (row[0], x, y, v * math.cos(th), v * math.sin(th)) + row[5:])
+                poses.setdefault(rid, []).append((row[0], th, v, om))
         heard_by = list(robots.values())
     for rid in list(robots):
         finished.append(robots[rid].stats(n_ticks * period))
-    traj, spread = trajectory_from_messages(records, presence,
-                                            sample=max(scn.run.sample, net.control_period),
-                                            t_end=scn.run.t_end,
-                                            silent_timeout=net.silent_timeout,
-                                            has_leader=scn.leader is not None)
-    res = SimResult(scenario=scn, traj=traj, stats=sampled_stats(traj, scn), dt=scn.run.dt,
+    build = functools.partial(trajectory_from_messages, sample=max(scn.run.sample,
+                                                                   net.control_period),
+                              t_end=scn.run.t_end, silent_timeout=net.silent_timeout,
+                              has_leader=scn.leader is not None)
+    traj, spread = build(records, presence)
+    if unicycle:
+        stats = sampled_stats(build(ctl_records, presence)[0], scn)
+        traj = dataclasses.replace(traj, pose=_pose_rows(traj, poses))
+    else:
+        stats = sampled_stats(traj, scn)
+    _polygon_clearance(stats, traj if not unicycle else build(ctl_records, presence)[0], scn)
+    res = SimResult(scenario=scn, traj=traj, stats=stats, dt=scn.run.dt,
                     t_end=n_ticks * period, events=events_done,
                     wall_s=_time.perf_counter() - wall0)
     res.network = {"robots": finished, "leader_copy_spread": spread,
                    "unusable_messages": {str(k): v for k, v in sorted(unusable.items())}}
     return res
+
+
+def _pose_rows(traj, poses: dict) -> np.ndarray:
+    """(rows, 3) theta, v, omega of each trajectory row: the pose of the robot's row it shows
+    (its latest at or before the sample time, as trajectory_from_messages picks); the leader's
+    zeros."""
+    out = np.zeros((len(traj), 3))
+    for rid, rows in poses.items():
+        a = np.asarray(rows, dtype=np.float64)
+        m = np.flatnonzero(traj.ids == rid)
+        if not m.size:
+            continue
+        k = np.searchsorted(a[:, 0], traj.t[m] + 1e-9, side="right") - 1
+        ok = k >= 0
+        out[m[ok]] = a[k[ok], 1:4]
+    return out
+
+
+def _polygon_clearance(stats: dict, traj, scn: Scenario) -> None:
+    """min_clearance of a polygon obstacle: the distance to the polygon (sampled_stats measures
+    a rectangle, here the polygon's bounding box)."""
+    from .. import _core
+
+    p = traj.pos[traj.ids > 0]
+    for j, o in enumerate(scn.obstacles):
+        if o.polygon is None or not len(p):
+            continue
+        verts = [list(v) for v in o.polygon]
+        stats["min_clearance"][j] = min(_core.polygon_clearance(verts, q) for q in p)
 
 
 def _row(t: float, payload: bytes) -> Optional[tuple]:

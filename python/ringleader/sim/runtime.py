@@ -123,6 +123,11 @@ def _code(e) -> list:
     return [(int(op), float(arg)) for op, arg in e.code]
 
 
+def spec_of(scn: Scenario, robot_id: int):
+    """The [[robots]] entry of robot_id (None for a robot an event adds)."""
+    return next((r for r in scn.robots if r.id == robot_id), None)
+
+
 def mission_ids(scn: Scenario) -> list[int]:
     """Every robot id of the mission: the robots and those added by events."""
     return sorted({r.id for r in scn.robots} | {e.robot for e in scn.events if e.action == "add"})
@@ -234,7 +239,8 @@ def node_config(scn: Scenario, robot_id: int, incarnation: int = 1,
         consensus=net.leader_consensus, max_id=max(ids + [int(robot_id)]),
         max_peers=int(getattr(net, "max_peers", None) or 0),
         bounds=_widen(plausibility_bounds(scn), stamp_slack),
-        outside=[r.id for r in scn.robots if r.force is not None])
+        outside=[r.id for r in scn.robots if r.force is not None],
+        robot=scn.core_robot())
 
 
 def _widen(bounds: dict, stamp_slack: float) -> dict:
@@ -248,7 +254,8 @@ class RobotRuntime:
 
     def __init__(self, scn: Scenario, robot_id: int, *, position, velocity=(0.0, 0.0),
                  incarnation: int = 1, impairments: Optional[ImpairmentConfig] = None,
-                 leader_state=None, joining: bool = False, stamp_slack: float = 0.0) -> None:
+                 leader_state=None, joining: bool = False, stamp_slack: float = 0.0,
+                 heading: Optional[float] = None) -> None:
         net = network_of(scn)
         self.scn = scn
         self.id = int(robot_id)
@@ -260,9 +267,9 @@ class RobotRuntime:
         self.node = _core.Node(**node_config(scn, self.id, self.incarnation, stamp_slack))
         self.n_sub = self.node.sub_steps
         if scn.obstacles:
-            self.node.set_obstacles(np.array(
-                [[o.center[0], o.center[1], o.half_size[0], o.half_size[1]] for o in scn.obstacles],
-                dtype=np.float64))
+            self.node.set_obstacles([o.core_shape() for o in scn.obstacles])
+        if heading is None:  # a unicycle's heading at t = 0 ([[robots]] heading), else 0
+            heading = 0.0 if spec_of(scn, self.id) is None else spec_of(scn, self.id).heading
         lead = scn.leader
         if leader_state is not None:
             ls = leader_state
@@ -271,7 +278,7 @@ class RobotRuntime:
         else:
             ls = ((0.0, 0.0), (0.0, 0.0))
         self.node.start(tuple(position), tuple(velocity), tuple(ls[0]), tuple(ls[1]),
-                        bool(joining))
+                        bool(joining), float(heading))
         self.rx = ReceivePath(self.id, impairments, senders=mission_ids(scn))
         self.flags = 0
 
@@ -382,8 +389,18 @@ class RobotRuntime:
 
     @property
     def state4(self) -> tuple:
-        """(x, y, vx, vy) of the robot now."""
+        """(x, y, vx, vy) of the robot's controlled point now (a unicycle: its look-ahead
+        point)."""
         return self.node.state4
+
+    @property
+    def unicycle(self) -> bool:
+        return bool(self.node.unicycle)
+
+    @property
+    def pose(self) -> tuple:
+        """A unicycle's (axle x, axle y, heading, v, omega) now."""
+        return self.node.pose
 
     def stats(self, now: float) -> dict:
         """JSON-able statistics (fixed size: histograms and the last forgettings, not logs)."""
