@@ -1,6 +1,7 @@
 """Scenario files: the six paper scenarios load as the paper says; every bad input is a
 ScenarioError naming the right file and key."""
 
+import dataclasses
 import json
 import math
 import pathlib
@@ -807,7 +808,13 @@ def test_existing_constructors_still_work():
     assert ev.groups is None and ev.oneway is False and ev.spec is None
     assert ev.senders is None and ev.receivers is None
     assert "network" in Scenario.__dataclass_fields__
-    assert list(Scenario.__dataclass_fields__)[-1] == "network"
+    # fields added after `network` (safety) have defaults: a positional constructor of the
+    # fields up to `network` still works
+    names = list(Scenario.__dataclass_fields__)
+    after = names[names.index("network") + 1:]
+    assert after == ["safety"]
+    assert all(Scenario.__dataclass_fields__[n].default is not dataclasses.MISSING
+               for n in after)
 
 
 def test_link_spec_merge():
@@ -1443,3 +1450,128 @@ def test_a_partition_at_the_bound_makes_a_control_message_robots_take(tmp_path):
     e = load(tmp_path, d).events[0]
     msg = {"cmd": "partition", "groups": [list(g) for g in e.groups], "oneway": e.oneway}
     assert len(e.groups) == MAX_GROUPS and codec.check_control(msg) is None
+
+
+# --- robots as teams have them: [robot] model, [[robots]] heading, [safety], polygons ---------
+
+UNI = {"model": "unicycle", "lookahead": 0.2}
+HEXAGON = [[27.0, 25.0], [26.0, 26.7], [24.0, 26.7], [23.0, 25.0], [24.0, 23.3], [26.0, 23.3]]
+
+
+def uni_base():
+    d = base()
+    d["robot"].update(UNI)
+    return d
+
+
+def test_robot_model_defaults_to_the_papers_point_mass(tmp_path):
+    s = load(tmp_path, base())
+    assert s.robot.model == "point" and not s.robot.unicycle
+    assert not s.safety.enabled and s.core_robot() is None
+    assert all(r.heading == 0.0 for r in s.robots)
+    assert all(o.polygon is None and o.ellipse is None for o in s.obstacles)
+
+
+def test_unicycle_safety_and_polygon_values(tmp_path):
+    d = uni_base()
+    d["robot"].update(max_speed=2.0, max_turn_rate=3.0, wheel_base=0.3, max_wheel_speed=2.5)
+    d["robots"][0]["heading"] = 1.5
+    d["safety"] = {"min_separation": 0.5, "obstacle_margin": 0.25, "gain": 3}
+    d["obstacles"].append({"polygon": HEXAGON[::-1]})  # clockwise: either orientation
+    s = load(tmp_path, d)
+    assert s.robot.unicycle and s.robot.lookahead == 0.2 and s.robot.wheel_base == 0.3
+    assert s.robots[0].heading == 1.5 and s.robots[1].heading == 0.0
+    assert s.core_robot() == {"model": "unicycle", "lookahead": 0.2, "max_speed": 2.0,
+                              "max_turn_rate": 3.0, "wheel_base": 0.3, "max_wheel_speed": 2.5,
+                              "min_separation": 0.5, "obstacle_margin": 0.25,
+                              "safety_gain": 3.0}
+    hexa = s.obstacles[1]
+    assert hexa.polygon == tuple(tuple(v) for v in HEXAGON[::-1])
+    # its bounding box, for what only needs a box
+    assert hexa.center == pytest.approx((25.0, 25.0)) and hexa.half_size == pytest.approx((2.0, 1.7))
+    cx, cy, a2, b2, _angle = hexa.ellipse
+    assert (cx, cy) == pytest.approx((25.0, 25.0), abs=1e-9)
+    # every vertex inside (or on) the ellipse the law uses, one of them on it
+    c, sn = math.cos(_angle), math.sin(_angle)
+    levels = [a2 * (c * (x - cx) + sn * (y - cy)) ** 2 + b2 * (-sn * (x - cx) + c * (y - cy)) ** 2
+              for x, y in HEXAGON]
+    assert max(levels) == pytest.approx(1.0, abs=1e-9) and min(levels) <= 1.0 + 1e-9
+
+
+def test_a_robot_inside_a_polygons_ellipse_is_refused(tmp_path):
+    # the hexagon's least ellipse reaches beyond the hexagon: (25, 26.75) is outside the
+    # hexagon (its top edge is y = 26.7) but inside the ellipse
+    d = base()
+    d["obstacles"] = [{"polygon": HEXAGON}]
+    d["robots"][0]["position"] = [25.0, 26.75]
+    with pytest.raises(ScenarioError) as info:
+        load(tmp_path, d)
+    assert info.value.key == "robots[0].position"
+    assert "ellipse of obstacles[0]" in info.value.message
+
+
+ROBOT_BAD = [
+    ("model-unknown", SET(("robot", "model"), "tank"), "robot.model", "point, unicycle"),
+    ("model-not-string", SET(("robot", "model"), 1), "robot.model", "string"),
+    ("lookahead-missing", DEL(("robot", "lookahead")), "robot.lookahead", "required"),
+    ("lookahead-zero", SET(("robot", "lookahead"), 0.0), "robot.lookahead", "> 0"),
+    ("max-speed-negative", SET(("robot", "max_speed"), -1.0), "robot.max_speed", "> 0"),
+    ("turn-rate-zero", SET(("robot", "max_turn_rate"), 0), "robot.max_turn_rate", "> 0"),
+    ("wheel-base-alone", SET(("robot", "wheel_base"), 0.3), "robot.max_wheel_speed", "together"),
+    ("wheel-speed-alone", SET(("robot", "max_wheel_speed"), 1.0), "robot.wheel_base", "together"),
+    ("unicycle-key-on-point", DO(SET(("robot", "model"), "point")), "robot.lookahead",
+     "unicycle"),
+    ("heading-not-number", SET(("robots", 1, "heading"), "north"), "robots[1].heading", "number"),
+    ("heading-nan", SET(("robots", 1, "heading"), float("nan")), "robots[1].heading", "finite"),
+    ("heading-on-point", DO(SET(("robot", "model"), "point"), DEL(("robot", "lookahead")),
+                            SET(("robots", 0, "heading"), 1.0)), "robots[0].heading", "unicycle"),
+    ("unicycle-velocity", SET(("robots", 2, "velocity"), [1.0, 0.0]), "robots[2].velocity",
+     "at rest"),
+    ("safety-unknown", SET(("safety",), {"min_separation": 0.5, "margin": 1}), "safety.margin",
+     "allowed"),
+    ("safety-negative", SET(("safety",), {"min_separation": -0.5}), "safety.min_separation",
+     ">= 0"),
+    ("safety-margin-string", SET(("safety",), {"obstacle_margin": "1"}), "safety.obstacle_margin",
+     "number"),
+    ("safety-gain-zero", SET(("safety",), {"gain": 0}), "safety.gain", "> 0"),
+    ("polygon-not-array", SET(("obstacles", 0), {"polygon": 3}), "obstacles[0].polygon",
+     "array of vertices"),
+    ("polygon-two", SET(("obstacles", 0), {"polygon": [[0, 0], [1, 0]]}), "obstacles[0].polygon",
+     "3 to 16"),
+    ("polygon-seventeen", SET(("obstacles", 0), {"polygon": [[30 + math.cos(k / 17 * 6.283),
+                                                              30 + math.sin(k / 17 * 6.283)]
+                                                             for k in range(17)]}),
+     "obstacles[0].polygon", "3 to 16"),
+    ("polygon-vertex-bad", SET(("obstacles", 0), {"polygon": [[0, 0], [1, 0], [1]]}),
+     "obstacles[0].polygon[2]", "2 numbers"),
+    ("polygon-not-convex", SET(("obstacles", 0), {"polygon": [[20, 20], [30, 20], [25, 22],
+                                                              [30, 30], [20, 30]]}),
+     "obstacles[0].polygon", "not convex"),
+    ("polygon-star", SET(("obstacles", 0), {"polygon": [[30 + math.cos(k * 4 * math.pi / 5),
+                                                         30 + math.sin(k * 4 * math.pi / 5)]
+                                                        for k in range(5)]}),
+     "obstacles[0].polygon", "not convex"),
+    ("polygon-collinear", SET(("obstacles", 0), {"polygon": [[20, 20], [25, 20], [30, 20],
+                                                             [30, 30]]}),
+     "obstacles[0].polygon", "collinear"),
+    ("polygon-repeated", SET(("obstacles", 0), {"polygon": [[20, 20], [30, 20], [30, 20],
+                                                            [30, 30]]}),
+     "obstacles[0].polygon", "repeated"),
+    ("polygon-with-center", SET(("obstacles", 0, "polygon"), HEXAGON), "obstacles[0].center",
+     "not allowed with polygon"),
+]
+
+
+@pytest.mark.parametrize("mutate,key,says", [b[1:] for b in ROBOT_BAD],
+                         ids=[b[0] for b in ROBOT_BAD])
+def test_bad_robot_safety_polygon_names_file_key_and_reason(tmp_path, mutate, key, says):
+    d = uni_base()
+    mutate(d)
+    path = write(tmp_path, d)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    e = info.value
+    assert e.file == str(path)
+    assert e.key == key, e.message
+    assert says in e.message, e.message
+    assert str(e) == f"{path}: {key}: {e.message}" and "\n" not in str(e)
