@@ -150,9 +150,9 @@ class PyNode {
   }
 
   py::tuple tick(double now, bool advance, double wall) {
-    unsigned char out[wire::kStateSize];
+    unsigned char out[wire::kMaxStateSize];
     const Status st = n_->tick(now, advance, wall, out);
-    return py::make_tuple(py::bytes(reinterpret_cast<const char*>(out), sizeof out),
+    return py::make_tuple(py::bytes(reinterpret_cast<const char*>(out), n_->message_size()),
                           static_cast<unsigned>(st));
   }
 

@@ -1,4 +1,4 @@
-"""State message v1 and control messages (ringleader.transport.codec)."""
+"""State messages v1 and v2, relay batches and control messages (ringleader.transport.codec)."""
 
 import json
 import math
@@ -80,7 +80,7 @@ def test_truncated_and_oversized():
 @pytest.mark.parametrize("offset,fmt,value", [
     (0, "2s", b"LR"),        # magic
     (2, "B", 0),             # version 0
-    (2, "B", 2),             # unknown newer version
+    (2, "B", 3),             # unknown newer version
     (3, "B", 4),             # status (0..3 are defined)
     (3, "B", 255),
     (4, "H", 0),             # id 0
@@ -418,3 +418,68 @@ def test_commands_without_fields_pass_with_extra_keys_and_odd_commands_do_not_ra
         why = codec.check_control(msg)
         assert why.startswith("unknown command") and len(why) < 100
     assert codec.check_control([1, 2]) is not None
+
+
+# --- state message v2 (a unicycle's heading and look-ahead distance) ---------------------------
+
+
+def valid2(**over):
+    f = dict(dict(FIELDS, theta=-2.5, lookahead=0.2), **over)
+    return encode(**f)
+
+
+def test_v2_layout_is_v1_then_theta_and_lookahead():
+    b = valid2()
+    assert len(b) == codec.STATE_SIZE_V2 == 128
+    assert b[2] == 2
+    assert b[3:112] == valid()[3:112]  # every v1 field where v1 has it
+    assert struct.unpack_from("<dd", b, 112) == (-2.5, 0.2)
+    m = decode(b, 7)
+    assert type(m) is State and m.version == 2 and (m.theta, m.lookahead) == (-2.5, 0.2)
+    assert decode(valid(), 7).theta == 0.0 and decode(valid(), 7).lookahead == 0.0
+
+
+def test_v2_checks():
+    b = valid2()
+    assert decode(b[:127], 7) is Reject.TRUNCATED
+    assert decode(b[:112], 7) is Reject.TRUNCATED  # a v2 header on v1's size
+    assert decode(b + b"\0", 7) is Reject.OVERSIZED
+    assert decode(patch(b, 2, "B", 1), 7) is Reject.OVERSIZED  # 128 bytes saying v1
+    assert decode(b, 8) is Reject.SPOOFED
+    for off in (112, 120):
+        for bad in (math.nan, math.inf, -math.inf):
+            assert decode(patch(b, off, "d", bad), 7) is Reject.NONFINITE
+    assert decode(valid2(lookahead=0.0), 7) is Reject.MALFORMED
+    assert decode(valid2(lookahead=-0.1), 7) is Reject.MALFORMED
+    assert decode(valid2(q=-1.0), 7) is Reject.MALFORMED
+    assert decode(patch(b, 24, "d", math.nan), 7) is Reject.NONFINITE  # a v1 field
+
+
+def test_core_and_codec_agree_on_v2():
+    from ringleader import _core
+    t = _core.PeerTable(1, 1.0)
+    for payload in (valid2(), valid2(lookahead=0.0), valid2()[:127], patch(valid2(), 112, "d",
+                                                                            math.nan)):
+        got = _core.VERDICTS[t.offer(payload, 7, 20.0)]
+        m = decode(payload, 7)
+        assert got == ("accepted" if type(m) is State else m.value)
+
+
+def test_batches_v1_for_v1_records_v2_with_per_record_sizes_otherwise():
+    one, two = valid(), valid2(id=8)
+    b1 = codec.encode_batch([(7, one), (7, one)])
+    assert b1[2] == 1 and len(b1) == 6 + 2 * 114  # the v1 format, unchanged
+    assert codec.decode_batch(b1) == [(7, one), (7, one)]
+    b2 = codec.encode_batch([(7, one), (8, two)])
+    assert b2[2] == 2 and len(b2) == 6 + (4 + 112) + (4 + 128)
+    assert codec.decode_batch(b2) == [(7, one), (8, two)]
+    assert codec.decode_batch(b2[:-1]) is None
+    assert codec.decode_batch(b2 + b"\0") is None
+    bad = bytearray(b2)
+    struct.pack_into("<H", bad, 6 + 2, 120)  # a record size that is no message's
+    assert codec.decode_batch(bytes(bad)) is None
+    from ringleader import _core
+    t = _core.PeerTable(1, 1.0)
+    assert t.ingest([b2], 20.0) == (1, 0)
+    assert t.state(7) is not None and t.state(8) is not None
+    assert t.ingest([b2[:-1]], 20.0) == (1, 1)

@@ -240,8 +240,10 @@ class Node {
 
   /// One control tick at mission time `now` (own clock): forget the silent, agree on the leader
   /// (or adopt one when joining), set the held knowledge, write our state message at `now` into
-  /// out[0..112) (wall: our wall clock, for latency statistics only), then, if `advance`,
-  /// integrate to now + period. Returns the tick's status flags (also OR-ed into stats().flags).
+  /// out[0..message_size()) (wall: our wall clock, for latency statistics only), then, if
+  /// `advance`, integrate to now + period. Returns the tick's status flags (also OR-ed into
+  /// stats().flags). A point mass says state message v1 (112 bytes), a unicycle v2 (128: its
+  /// heading and look-ahead distance too; x, y, vx, vy its look-ahead point's).
   Status tick(double now, bool advance, double wall, unsigned char* out) {
     Status st = rejected_ ? static_cast<Status>(kPeerRejected) : static_cast<Status>(kOk);
     rejected_ = false;
@@ -305,6 +307,12 @@ class Node {
     m.lvy = l4[3];
     m.wall = std::isfinite(wall) ? wall : 0.0;
     if (!std::isfinite(m.t)) m.t = 0.0;
+    if (loop_.unicycle()) {
+      m.version = wire::kVersion2;
+      const double th = double(loop_.unicycle_state().theta);
+      m.theta = std::isfinite(th) ? th : 0.0;
+      m.lookahead = double(p_.robot.unicycle.lookahead);
+    }
     wire::encode(m, out);
     if (awaiting_) st |= kAwaitingLeader;
     if (advance && !awaiting_) st |= loop_.advance(n_sub_, static_cast<S>(now));
@@ -330,6 +338,10 @@ class Node {
   std::uint8_t status() const { return status_; }
   bool awaiting_leader() const { return awaiting_; }
   int sub_steps() const { return n_sub_; }
+  /// Bytes of the state message tick() writes: 112 (v1), or 128 (v2) for a unicycle.
+  std::size_t message_size() const {
+    return loop_.unicycle() ? wire::kStateSizeV2 : wire::kStateSize;
+  }
 
   /// Percentile q (0..1) of the recorded ages, in whole periods (kAgeMin..kAgeMax); 0 if none.
   int age_percentile(double q) const {

@@ -189,9 +189,11 @@ class PeerTable {
       return -1;
     }
     ++batches_;
+    wire::BatchReader reader(p);
     for (int i = 0; i < count_; ++i) {
       int sender = 0;
-      const unsigned char* rec = wire::batch_record(p, i, sender);
+      std::size_t size = 0;
+      const unsigned char* rec = reader.next(sender, size);
       if (sender == self_id_) continue;
       int k = find(static_cast<std::uint16_t>(sender));
       Peer* peer = k >= 0 ? &slots_[index_[static_cast<std::size_t>(k)]] : nullptr;
@@ -207,7 +209,7 @@ class PeerTable {
         peer = insert(static_cast<std::uint16_t>(sender));  // for the per-link counter
       if (peer != nullptr) ++peer->batch_arrived;
       else ++batch_arrived_other_;
-      offer(rec, wire::kStateSize, sender, now, check);
+      offer(rec, size, sender, now, check);
     }
     return count_;
   }

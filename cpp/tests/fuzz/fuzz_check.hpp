@@ -93,7 +93,10 @@ inline bool plausible(const ringleader::wire::StateMsg& m) {
   for (double v : f)
     if (!std::isfinite(v)) return false;
   return !std::isnan(m.r_min) && m.r_min >= 0.0 && m.q >= 0.0 && m.id != 0 &&
-         m.status <= ringleader::wire::kJoining;
+         m.status <= ringleader::wire::kJoining && std::isfinite(m.theta) &&
+         std::isfinite(m.lookahead) && (m.version == ringleader::wire::kVersion ||
+                                        (m.version == ringleader::wire::kVersion2 &&
+                                         m.lookahead > 0.0));
 }
 
 }  // namespace rl_fuzz

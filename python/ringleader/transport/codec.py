@@ -17,6 +17,14 @@ State message v1: little-endian, exactly 112 bytes, ``struct`` format ``<2sBBHHI
      72   8  lx, 80 ly, 88 lvx, 96 lvy  f64  sender's copy of the virtual leader
     104   8  wall         f64   sender's time.time() at send (latency statistics only)
 
+State message v2 (a unicycle: x, y, vx, vy are its look-ahead point's), 128 bytes, ``struct``
+format ``<2sBBHHIIdddddddddddddd``: v1's fields with version 2, then
+
+    112   8  theta        f64   heading (rad), finite
+    120   8  lookahead    f64   distance of (x, y) ahead of the axle, > 0
+
+A receiver accepts both; a point mass says v1 (unchanged bytes), a unicycle v2.
+
 ``decode`` returns a :class:`State` (a namedtuple: cheap to build, attribute access) or a
 :class:`Reject` member; it never raises. Test with ``type(m) is State`` (fastest) or
 ``isinstance(m, Reject)``.
@@ -41,6 +49,10 @@ __all__ = [
     "MAGIC",
     "VERSION",
     "STATE_SIZE",
+    "STATE_SIZE_V2",
+    "STATE_SIZES",
+    "STATE_V2_STRUCT",
+    "VERSION_2",
     "STATE_STRUCT",
     "STATUS_ACTIVE",
     "STATUS_FROZEN",
@@ -65,6 +77,7 @@ __all__ = [
 
 MAGIC = b"RL"
 VERSION = 1
+VERSION_2 = 2
 STATUS_ACTIVE = 0
 STATUS_FROZEN = 1
 STATUS_LEAVING = 2
@@ -75,6 +88,10 @@ MAX_U32 = 0xFFFFFFFF
 STATE_STRUCT = struct.Struct("<2sBBHHIIdddddddddddd")
 STATE_SIZE = STATE_STRUCT.size
 assert STATE_SIZE == 112
+STATE_V2_STRUCT = struct.Struct("<2sBBHHIIdddddddddddddd")
+STATE_SIZE_V2 = STATE_V2_STRUCT.size
+assert STATE_SIZE_V2 == 128
+STATE_SIZES = (STATE_SIZE, STATE_SIZE_V2)  # what a relay forwards
 
 CONTROL_MAX_BYTES = 64 * 1024
 CONTROL_COMMANDS = frozenset({"start", "freeze", "unfreeze", "impair", "partition", "heal", "leave"})
@@ -83,18 +100,22 @@ CONTROL_COMMANDS = frozenset({"start", "freeze", "unfreeze", "impair", "partitio
 # here), so building it is one tuple copy of the unpacked record, no per-field work.
 State = namedtuple(
     "State",
-    "magic version status id flags incarnation seq t x y vx vy q r_min lx ly lvx lvy wall",
+    "magic version status id flags incarnation seq t x y vx vy q r_min lx ly lvx lvy wall "
+    "theta lookahead",
+    defaults=(0.0, 0.0),
 )
-State.__doc__ = "A decoded, validated state message (version 1). See the module docstring."
+State.__doc__ = ("A decoded, validated state message (version 1, or 2 with theta and lookahead; "
+                 "0.0 both in v1). See the module docstring.")
 
 
 class Reject(enum.Enum):
     """Why a message was not used. decode() returns the first five codec reasons; PeerTable
     (knowledge.py) adds REPLAYED and SELF. The value is the counter name in statistics."""
 
-    TRUNCATED = "truncated"  # shorter than 112 bytes
-    OVERSIZED = "oversized"  # longer than 112 bytes
+    TRUNCATED = "truncated"  # shorter than its version's size (112; v2: 128)
+    OVERSIZED = "oversized"  # longer than its version's size
     MALFORMED = "malformed"  # bad magic/version/status/flags, id 0, negative q or r_min, not bytes
+    #                          (v2: lookahead <= 0)
     NONFINITE = "nonfinite"  # NaN/Inf in a float field (r_min: +inf allowed)
     SPOOFED = "spoofed"      # id in the payload differs from the id named by the key
     REPLAYED = "replayed"    # old incarnation, or same incarnation and seq <= last accepted
@@ -103,6 +124,9 @@ class Reject(enum.Enum):
 
 _unpack = STATE_STRUCT.unpack
 _pack = STATE_STRUCT.pack
+_unpack2 = STATE_V2_STRUCT.unpack
+_pack2 = STATE_V2_STRUCT.pack
+_V1_TAIL = (0.0, 0.0)
 _tuple_new = tuple.__new__
 _isfinite = math.isfinite
 _INF = math.inf
@@ -114,11 +138,15 @@ _SPOOFED = Reject.SPOOFED
 
 
 def encode(id, incarnation, seq, t, x, y, vx, vy, q, r_min, lx, ly, lvx, lvy,
-           status=STATUS_ACTIVE, wall=0.0) -> bytes:
-    """Pack one state message (112 bytes). Raises struct.error for out-of-range integers; the
-    sender is trusted not to send non-finite floats (a receiver rejects them anyway)."""
-    return _pack(MAGIC, VERSION, status, id, 0, incarnation, seq, t, x, y, vx, vy, q, r_min,
-                 lx, ly, lvx, lvy, wall)
+           status=STATUS_ACTIVE, wall=0.0, theta=None, lookahead=None) -> bytes:
+    """Pack one state message: v1 (112 bytes), or v2 (128) when ``theta`` and ``lookahead``
+    are given (a unicycle). Raises struct.error for out-of-range integers; the sender is trusted
+    not to send non-finite floats (a receiver rejects them anyway)."""
+    if theta is None:
+        return _pack(MAGIC, VERSION, status, id, 0, incarnation, seq, t, x, y, vx, vy, q, r_min,
+                     lx, ly, lvx, lvy, wall)
+    return _pack2(MAGIC, VERSION_2, status, id, 0, incarnation, seq, t, x, y, vx, vy, q, r_min,
+                  lx, ly, lvx, lvy, wall, theta, lookahead)
 
 
 def _nonfinite(v) -> bool:
@@ -135,17 +163,24 @@ def decode(payload, key_id: Optional[int] = None) -> Union[State, Reject]:
     """Validate and decode a state message. ``key_id``: the robot id named by the key expression
     the message arrived on (None skips the spoof check). Never raises.
 
-    Checks in order: size (TRUNCATED / OVERSIZED), header (MALFORMED: magic, version, status,
-    flags, id 0), SPOOFED, NONFINITE, value ranges (MALFORMED: q < 0, r_min < 0)."""
+    Checks in order: size (TRUNCATED / OVERSIZED: 128 bytes if the version byte is 2, else
+    112), header (MALFORMED: magic, version 1 or 2, status, flags, id 0), SPOOFED, NONFINITE,
+    value ranges (MALFORMED: q < 0, r_min < 0; v2: lookahead <= 0)."""
     try:
         n = len(payload)
-        if n != 112:
+        if n != 112:  # (the size its version byte calls for: 128 for v2, else 112)
+            if n >= 3 and payload[2] == 2:
+                if n == 128:
+                    return _decode_v2(payload, key_id)
+                return _TRUNCATED if n < 128 else _OVERSIZED
             return _TRUNCATED if n < 112 else _OVERSIZED
         v = _unpack(payload)
-    except (TypeError, struct.error, ValueError):
+    except (TypeError, struct.error, ValueError, IndexError):
         return _MALFORMED
     mg, ver, status, i, flags, inc, seq, t, x, y, vx, vy, q, r, lx, ly, lvx, lvy, w = v
     if mg != b"RL" or ver != 1 or status > 3 or flags or not i:
+        if ver == 2:
+            return _TRUNCATED  # (version 2 on 112 bytes: a v2 message cut short)
         return _MALFORMED
     if key_id is not None and i != key_id:
         return _SPOOFED
@@ -156,6 +191,25 @@ def decode(payload, key_id: Optional[int] = None) -> Union[State, Reject]:
         if _nonfinite(v):
             return _NONFINITE
     if q < 0.0 or r < 0.0:
+        return _MALFORMED
+    return _tuple_new(State, v + _V1_TAIL)
+
+
+def _decode_v2(payload, key_id: Optional[int]) -> Union[State, Reject]:
+    """decode() of a 128-byte payload whose version byte is 2 (the same checks, then theta
+    and lookahead)."""
+    try:
+        v = _unpack2(payload)
+    except (TypeError, struct.error, ValueError):
+        return _MALFORMED
+    mg, ver, status, i, flags, inc, seq, t, x, y, vx, vy, q, r, lx, ly, lvx, lvy, w, th, la = v
+    if mg != b"RL" or ver != 2 or status > 3 or flags or not i:
+        return _MALFORMED
+    if key_id is not None and i != key_id:
+        return _SPOOFED
+    if _nonfinite(v) or not (_isfinite(th) and _isfinite(la)):
+        return _NONFINITE
+    if q < 0.0 or r < 0.0 or not la > 0.0:
         return _MALFORMED
     return _tuple_new(State, v)
 
@@ -447,6 +501,9 @@ def check_control(msg: dict, now_wall: Optional[float] = None) -> Optional[str]:
 # receives one Zenoh message per relay flush instead of one per peer (docs/protocol.md, "Relays").
 # Format v1: b"RB", version u8 = 1, reserved u8 = 0, count u16, then count records of
 # (sender id u16 named by the key the relay received it on, 112-byte state message as sent).
+# Format v2 (when some record is not 112 bytes: a state message v2): version u8 = 2, records of
+# (sender id u16, size u16 = 112 or 128, the message). A batch of 112-byte records is v1, so
+# the paper's missions send the bytes they always did.
 # The relay validates nothing but the sizes; every robot decodes and checks each record itself.
 
 BATCH_HEADER = struct.Struct("<2sBBH")
@@ -455,11 +512,13 @@ _REC = 2 + STATE_SIZE
 
 
 def encode_batch(records) -> bytes:
-    """records: iterable of (sender id, 112-byte payload); at most BATCH_MAX."""
+    """records: iterable of (sender id, payload of 112 or 128 bytes); at most BATCH_MAX.
+    Batch v1 when every payload is 112 bytes, else v2 (each record with its size)."""
     recs = list(records)[:BATCH_MAX]
-    parts = [BATCH_HEADER.pack(b"RB", 1, 0, len(recs))]
+    v2 = any(len(p) != STATE_SIZE for _, p in recs)
+    parts = [BATCH_HEADER.pack(b"RB", 2 if v2 else 1, 0, len(recs))]
     for sid, payload in recs:
-        parts.append(struct.pack("<H", sid))
+        parts.append(struct.pack("<HH", sid, len(payload)) if v2 else struct.pack("<H", sid))
         parts.append(payload)
     return b"".join(parts)
 
@@ -472,8 +531,10 @@ def decode_batch(payload) -> Optional[list]:
         if n < BATCH_HEADER.size:
             return None
         mg, ver, res, count = BATCH_HEADER.unpack_from(payload, 0)
-        if mg != b"RB" or ver != 1 or res != 0 or count > BATCH_MAX:
+        if mg != b"RB" or ver not in (1, 2) or res != 0 or count > BATCH_MAX:
             return None
+        if ver == 2:
+            return _decode_batch_v2(bytes(payload), count)
         if n != BATCH_HEADER.size + count * _REC:
             return None
         b = bytes(payload)
@@ -485,3 +546,20 @@ def decode_batch(payload) -> Optional[list]:
         return out
     except (TypeError, struct.error, ValueError):
         return None
+
+
+def _decode_batch_v2(b: bytes, count: int) -> Optional[list]:
+    """The records of a batch v2 (sender u16, size u16 in STATE_SIZES, message), or None if a
+    size is wrong or the records do not end exactly at the end."""
+    out = []
+    off = BATCH_HEADER.size
+    n = len(b)
+    for _ in range(count):
+        if n - off < 4:
+            return None
+        sid, size = b[off] | (b[off + 1] << 8), b[off + 2] | (b[off + 3] << 8)
+        if size not in STATE_SIZES or n - off - 4 < size:
+            return None
+        out.append((sid, b[off + 4:off + 4 + size]))
+        off += 4 + size
+    return out if off == n else None
