@@ -208,3 +208,13 @@ def test_a_unicycle_cannot_start_moving_sideways():
         parse_scenario(d, "x.toml")
     with pytest.raises(ValueError, match="at rest"):
         _core.World(robot=UNI).add_robot(1, (0, 0), (1.0, 0.0))
+
+
+@pytest.mark.parametrize("name", ["scenario3_safety", "scenario3_unicycle", "hexagon"])
+def test_the_example_files_load_and_run(name):
+    from ringleader.scenario import load_scenario
+
+    s = load_scenario(PAPER.parent / "robots" / f"{name}.toml")
+    assert s.safety.min_separation == 0.5
+    res = simulate(s, t_end=2.0)
+    assert res.traj.n_samples == 201 and (res.traj.pose is not None) == s.robot.unicycle
