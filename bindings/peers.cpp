@@ -98,10 +98,10 @@ Forgotten forgotten_of(const std::string& why) {
 
 py::tuple state_tuple(const wire::StateMsg& s) {
   // The order of codec.State: magic version status id flags incarnation seq t x y vx vy q r_min
-  // lx ly lvx lvy wall theta lookahead (the last two 0 for v1).
+  // lx ly lvx lvy wall (v1's fields, for v2 too).
   return py::make_tuple(py::bytes("RL"), static_cast<int>(s.version), s.status, s.id, 0,
                         s.incarnation, s.seq, s.t, s.x, s.y, s.vx, s.vy, s.q, s.r_min, s.lx,
-                        s.ly, s.lvx, s.lvy, s.wall, s.theta, s.lookahead);
+                        s.ly, s.lvx, s.lvy, s.wall);
 }
 
 class PyPeerTable {

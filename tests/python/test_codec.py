@@ -435,8 +435,12 @@ def test_v2_layout_is_v1_then_theta_and_lookahead():
     assert b[3:112] == valid()[3:112]  # every v1 field where v1 has it
     assert struct.unpack_from("<dd", b, 112) == (-2.5, 0.2)
     m = decode(b, 7)
-    assert type(m) is State and m.version == 2 and (m.theta, m.lookahead) == (-2.5, 0.2)
-    assert decode(valid(), 7).theta == 0.0 and decode(valid(), 7).lookahead == 0.0
+    # v2 decodes to the same State as v1 (its v1 fields: every reader of v1 reads v2), with
+    # version 2; the heading is heading_of()'s
+    assert type(m) is State and m.version == 2 and m[3:] == decode(valid(), 7)[3:]
+    assert codec.heading_of(b, 7) == (-2.5, 0.2)
+    assert codec.heading_of(valid(), 7) is None  # v1 has none
+    assert codec.heading_of(b, 8) is None  # refused (spoofed): nothing of it is used
 
 
 def test_v2_checks():

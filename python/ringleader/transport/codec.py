@@ -49,6 +49,7 @@ __all__ = [
     "MAGIC",
     "VERSION",
     "STATE_SIZE",
+    "heading_of",
     "STATE_SIZE_V2",
     "STATE_SIZES",
     "STATE_V2_STRUCT",
@@ -100,12 +101,10 @@ CONTROL_COMMANDS = frozenset({"start", "freeze", "unfreeze", "impair", "partitio
 # here), so building it is one tuple copy of the unpacked record, no per-field work.
 State = namedtuple(
     "State",
-    "magic version status id flags incarnation seq t x y vx vy q r_min lx ly lvx lvy wall "
-    "theta lookahead",
-    defaults=(0.0, 0.0),
+    "magic version status id flags incarnation seq t x y vx vy q r_min lx ly lvx lvy wall",
 )
-State.__doc__ = ("A decoded, validated state message (version 1, or 2 with theta and lookahead; "
-                 "0.0 both in v1). See the module docstring.")
+State.__doc__ = ("A decoded, validated state message: v1's fields, for v2 too (version 2; its "
+                 "heading: heading_of()). See the module docstring.")
 
 
 class Reject(enum.Enum):
@@ -126,7 +125,6 @@ _unpack = STATE_STRUCT.unpack
 _pack = STATE_STRUCT.pack
 _unpack2 = STATE_V2_STRUCT.unpack
 _pack2 = STATE_V2_STRUCT.pack
-_V1_TAIL = (0.0, 0.0)
 _tuple_new = tuple.__new__
 _isfinite = math.isfinite
 _INF = math.inf
@@ -192,7 +190,7 @@ def decode(payload, key_id: Optional[int] = None) -> Union[State, Reject]:
             return _NONFINITE
     if q < 0.0 or r < 0.0:
         return _MALFORMED
-    return _tuple_new(State, v + _V1_TAIL)
+    return _tuple_new(State, v)
 
 
 def _decode_v2(payload, key_id: Optional[int]) -> Union[State, Reject]:
@@ -211,7 +209,22 @@ def _decode_v2(payload, key_id: Optional[int]) -> Union[State, Reject]:
         return _NONFINITE
     if q < 0.0 or r < 0.0 or not la > 0.0:
         return _MALFORMED
-    return _tuple_new(State, v)
+    return _tuple_new(State, v[:19])
+
+
+def heading_of(payload, key_id: Optional[int] = None) -> Optional[tuple[float, float]]:
+    """(theta, lookahead) of a state message v2 that decode() accepts (a unicycle: its axle
+    centre is (x, y) - lookahead (cos theta, sin theta)); None for v1 or anything refused.
+    Never raises. (decode() gives v2's v1 fields as the same State, so every reader of v1 reads
+    v2.)"""
+    if type(decode(payload, key_id)) is not State:
+        return None
+    try:
+        if len(payload) != STATE_SIZE_V2:
+            return None
+        return struct.unpack_from("<dd", payload, 112)
+    except (TypeError, struct.error, ValueError):
+        return None
 
 
 def default_incarnation() -> int:
