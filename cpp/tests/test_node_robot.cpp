@@ -39,14 +39,14 @@ NodeParams<S> params(int id, double fx, double fy) {
 // points at the ticks, and the OR of their flags.
 template <class S>
 double run_pair(TestNode<S>& a, TestNode<S>& b, int ticks, Status& all) {
-  unsigned char ma[wire::kStateSize], mb[wire::kStateSize];
+  unsigned char ma[wire::kMaxStateSize], mb[wire::kMaxStateSize];
   double least = 1e300;
   for (int k = 0; k < ticks; ++k) {
     const double now = k * kPeriod;
     all |= a.tick(now, true, 0.0, ma);
     all |= b.tick(now, true, 0.0, mb);
-    CHECK(b.receive(ma, sizeof ma, 1, now + 1e-4) == wire::Verdict::kAccepted);
-    CHECK(a.receive(mb, sizeof mb, 2, now + 1e-4) == wire::Verdict::kAccepted);
+    CHECK(b.receive(ma, a.message_size(), 1, now + 1e-4) == wire::Verdict::kAccepted);
+    CHECK(a.receive(mb, b.message_size(), 2, now + 1e-4) == wire::Verdict::kAccepted);
     least = std::fmin(least, double((a.state().p - b.state().p).norm()));
   }
   return least;
@@ -95,7 +95,7 @@ void unicycle_node_moves_within_its_limits() {
   CHECK_NEAR(n.state().p.x(), 1, 1e-5);
   CHECK_NEAR(n.state().p.y(), 2.2, 1e-5);
   CHECK(n.state().v == Vec2<S>::Zero());
-  unsigned char out[wire::kStateSize];
+  unsigned char out[wire::kMaxStateSize];
   Status all = kOk;
   double x_prev = 1;
   for (int k = 0; k < 400; ++k) {
@@ -110,6 +110,21 @@ void unicycle_node_moves_within_its_limits() {
     wire::StateMsg m;
     CHECK(wire::decode(out, sizeof out, 1, m) == wire::Verdict::kAccepted);
     x_prev = double(u.x);
+  }
+  // Its message is v2: the look-ahead point, and the heading and look-ahead distance from which
+  // an observer recovers the axle centre (docs/protocol.md, "State message v2").
+  {
+    CHECK(n.message_size() == wire::kStateSizeV2);
+    n.tick(400 * kPeriod, false, 0.0, out);  // (no advance: the message says the state now)
+    wire::StateMsg m;
+    CHECK(wire::decode(out, wire::kStateSizeV2, 1, m) == wire::Verdict::kAccepted);
+    CHECK(m.version == wire::kVersion2 && out[2] == 2);
+    const UnicycleState<S> now = n.loop().unicycle_state();
+    CHECK_NEAR(m.theta, double(now.theta), 1e-12);
+    CHECK_NEAR(m.lookahead, 0.2, 1e-6);
+    CHECK_NEAR(m.x - m.lookahead * std::cos(m.theta), double(now.x), 1e-5);
+    CHECK_NEAR(m.y - m.lookahead * std::sin(m.theta), double(now.y), 1e-5);
+    CHECK(wire::decode(out, wire::kStateSize, 1, m) == wire::Verdict::kTruncated);
   }
   // It turned to +x and drove there at its top speed.
   const UnicycleState<S> u = n.loop().unicycle_state();

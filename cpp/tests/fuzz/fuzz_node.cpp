@@ -114,7 +114,7 @@ void run(Script& s, int id, std::uint8_t flags) {
   double now = 0.0;
   std::uint32_t last_seq = 0;
   unsigned char buf[wire::kBatchHeader + 8 * wire::kBatchRecord + 256];
-  unsigned char out[wire::kStateSize];
+  unsigned char out[wire::kMaxStateSize];
   for (int step = 0; step < 2048 && !s.done(); ++step) {
     switch (s.u8() % 10) {
       case 0: {

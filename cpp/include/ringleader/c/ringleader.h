@@ -179,7 +179,7 @@ rl_real rl_robot_min_obstacle_radius(const rl_robot* r);
 #ifndef RL_NODE_HISTORY
 #define RL_NODE_HISTORY 64 /* ticks of its own leader copy a node keeps for the agreement */
 #endif
-#define RL_STATE_BYTES 112 /* one state message v1 */
+#define RL_STATE_BYTES 112 /* one state message v1 (a C API robot is a point mass: it says v1) */
 #define RL_MAX_OUTSIDE 32  /* ids a node may list as outside the formation (own-force robots) */
 
 /* Storage of one node, in bytes: an upper bound on sizeof(the C++ object) (the same on 32- and
@@ -190,7 +190,7 @@ rl_real rl_robot_min_obstacle_radius(const rl_robot* r);
  * leader copy (4 doubles) and its tick number; per instruction: 8 copies (the parameters' and
  * the loop's force programs, 2 components each). */
 #define RL_NODE_BYTES                                                                   \
-  (2976 + 64 * (RL_MAX_PROGRAM_CODE) + 288 * (RL_MAX_NEIGHBOURS) + 48 * (RL_MAX_OBSTACLES) + \
+  (2976 + 64 * (RL_MAX_PROGRAM_CODE) + 312 * (RL_MAX_NEIGHBOURS) + 48 * (RL_MAX_OBSTACLES) + \
    40 * (RL_NODE_HISTORY))
 
 /* Node status flags of rl_node_tick() (besides the control step's RL_* above). */
