@@ -34,7 +34,8 @@ class PyNode {
          double r_floor, double min_distance, const std::string& field, py::object force,
          bool has_leader, bool leader_fixed, py::object leader_force, double dt, double period,
          double silent_timeout, double consensus, int max_id, int max_peers,
-         const py::dict& bounds, const std::vector<int>& outside, py::object robot)
+         const py::dict& bounds, const std::vector<int>& outside, py::object robot,
+         int state_version)
       : n_(std::make_unique<N>()), self_(id) {
     NodeParams<double> p;
     p.id = id;
@@ -69,6 +70,9 @@ class PyNode {
     }
     p.n_outside = static_cast<int>(outside.size());
     p.robot = robot_params(robot, "Node");
+    if (state_version != 0 && state_version != 1)
+      throw py::value_error("Node: state_version must be 0 (by the body) or 1 (v1 always)");
+    p.state_version = state_version;
     check_params("Node", p.controller);
     check_params("Node", p.model);
     check_params("Node", p.leader);
@@ -191,7 +195,7 @@ void bind_node(py::module_& m) {
       .def(py::init<int, std::uint32_t, double, double, double, double, double, double, double,
                     double, double, double, double, double, double, const std::string&,
                     py::object, bool, bool, py::object, double, double, double, double, int,
-                    int, const py::dict&, const std::vector<int>&, py::object>(),
+                    int, const py::dict&, const std::vector<int>&, py::object, int>(),
            py::kw_only(), py::arg("id"), py::arg("incarnation") = 1, py::arg("mass") = 1.0,
            py::arg("damping") = 1.0, py::arg("kd") = 9.0, py::arg("alpha") = 3.0,
            py::arg("kr") = 10.0, py::arg("ks") = 100.0, py::arg("charge") = 10.0,
@@ -202,7 +206,8 @@ void bind_node(py::module_& m) {
            py::arg("leader_force") = py::none(), py::arg("dt") = 1e-3, py::arg("period") = 0.02,
            py::arg("silent_timeout") = 1.0, py::arg("consensus") = 0.1,
            py::arg("max_id") = 65535, py::arg("max_peers") = 0, py::arg("bounds") = py::dict(),
-           py::arg("outside") = std::vector<int>{}, py::arg("robot") = py::none())
+           py::arg("outside") = std::vector<int>{}, py::arg("robot") = py::none(),
+           py::arg("state_version") = 0)
       .def("set_obstacles", &PyNode::set_obstacles, py::arg("obstacles"),
            "A float64 (m, 4) array [cx, cy, v1, v2] of rectangles, or a list of dicts: "
            "{center, half_size}, {polygon: [[x, y], ...]} (convex), {center, a2, b2, angle}.")
@@ -256,6 +261,7 @@ void bind_node(py::module_& m) {
       .def_property_readonly("seq", [](const PyNode& n) { return n.n_->seq(); })
       .def_property_readonly("awaiting_leader", [](const PyNode& n) { return n.n_->awaiting_leader(); })
       .def_property_readonly("sub_steps", [](const PyNode& n) { return n.n_->sub_steps(); })
+      .def_property_readonly("message_size", [](const PyNode& n) { return n.n_->message_size(); })
       .def_property_readonly("live", [](const PyNode& n) { return n.n_->table().live_count(); });
   m.attr("NODE_MAX_OUTSIDE") = kMaxOutside;
 }

@@ -109,7 +109,11 @@ class Node:
                  dt: float = 1e-3, period: float = 0.02, silent_timeout: float = 1.0,
                  consensus: float = 0.1, max_id: int = 65535, max_peers: int = 0,
                  bounds: dict[str, float] = ..., outside: Sequence[int] = (),
-                 robot: Optional[RobotDict] = None) -> None: ...
+                 robot: Optional[RobotDict] = None, state_version: int = 0) -> None:
+        """state_version 0: the message its body calls for (a unicycle v2 with its heading,
+        a point mass v1); 1: v1 always (docs/protocol.md)."""
+    @property
+    def message_size(self) -> int: ...
     def set_obstacles(self, obstacles: npt.ArrayLike | Sequence[ObstacleDict]) -> None:
         """A (m, 4) array [cx, cy, v1, v2] of rectangles, or a list of ObstacleDict."""
     def start(self, position: Sequence[float], velocity: Sequence[float],

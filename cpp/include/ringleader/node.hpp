@@ -73,6 +73,10 @@ struct NodeParams {
   /// The body (point mass or unicycle) and the safety filter; the defaults (point, off) are the
   /// paper's robot (onboard.hpp). A unicycle's state message carries its look-ahead point.
   RobotParams<S> robot{};
+  /// The state message it says (docs/protocol.md): 0 = by its body (a unicycle v2 with its
+  /// heading, a point mass v1), 1 = v1 always (the peers need only v1's fields; for a transport
+  /// that carries 112-byte messages only).
+  int state_version = 0;
 };
 
 /// The one validation of a node's parameters (the controller's, the body model's and the
@@ -92,6 +96,7 @@ inline Status validate(const NodeParams<S>& p) {
       b.leader_tolerance > 0.0 && !std::isnan(b.extent + b.max_speed + b.max_charge +
                                               b.stamp_tolerance + b.leader_tolerance) &&
       p.n_outside >= 0 && p.n_outside <= kMaxOutside && p.max_peers >= 0 &&
+      (p.state_version == 0 || p.state_version == 1) &&
       std::llround(p.period / static_cast<double>(p.dt)) >= 1 &&
       std::llround(p.period / static_cast<double>(p.dt)) <= 1000000;
   return ok ? kOk : kInvalidArgument;
@@ -307,7 +312,7 @@ class Node {
     m.lvy = l4[3];
     m.wall = std::isfinite(wall) ? wall : 0.0;
     if (!std::isfinite(m.t)) m.t = 0.0;
-    if (loop_.unicycle()) {
+    if (says_v2()) {
       m.version = wire::kVersion2;
       const double th = double(loop_.unicycle_state().theta);
       m.theta = std::isfinite(th) ? th : 0.0;
@@ -339,9 +344,7 @@ class Node {
   bool awaiting_leader() const { return awaiting_; }
   int sub_steps() const { return n_sub_; }
   /// Bytes of the state message tick() writes: 112 (v1), or 128 (v2) for a unicycle.
-  std::size_t message_size() const {
-    return loop_.unicycle() ? wire::kStateSizeV2 : wire::kStateSize;
-  }
+  std::size_t message_size() const { return says_v2() ? wire::kStateSizeV2 : wire::kStateSize; }
 
   /// Percentile q (0..1) of the recorded ages, in whole periods (kAgeMin..kAgeMax); 0 if none.
   int age_percentile(double q) const {
@@ -356,6 +359,7 @@ class Node {
   }
 
  private:
+  bool says_v2() const { return loop_.unicycle() && p_.state_version == 0; }
   int history_depth() const {
     const double d = std::nearbyint(2.0 * p_.silent_timeout / p_.period);
     return d < 2.0 ? 2 : (d > HistoryCap ? HistoryCap : static_cast<int>(d));

@@ -211,7 +211,7 @@ def plausibility_bounds(scn: Scenario) -> dict:
 
 
 def node_config(scn: Scenario, robot_id: int, incarnation: int = 1,
-                stamp_slack: float = 0.0) -> dict:
+                stamp_slack: float = 0.0, state_version: int = 0) -> dict:
     """The keyword arguments of ``_core.Node`` for robot ``robot_id`` of the scenario.
     stamp_slack (mission seconds) widens the stamp tolerance: a robot process may run behind its
     schedule by up to its hang threshold before it skips ahead (agent.py), and then sees its
@@ -240,7 +240,7 @@ def node_config(scn: Scenario, robot_id: int, incarnation: int = 1,
         max_peers=int(getattr(net, "max_peers", None) or 0),
         bounds=_widen(plausibility_bounds(scn), stamp_slack),
         outside=[r.id for r in scn.robots if r.force is not None],
-        robot=scn.core_robot())
+        robot=scn.core_robot(), state_version=int(state_version))
 
 
 def _widen(bounds: dict, stamp_slack: float) -> dict:
@@ -255,7 +255,7 @@ class RobotRuntime:
     def __init__(self, scn: Scenario, robot_id: int, *, position, velocity=(0.0, 0.0),
                  incarnation: int = 1, impairments: Optional[ImpairmentConfig] = None,
                  leader_state=None, joining: bool = False, stamp_slack: float = 0.0,
-                 heading: Optional[float] = None) -> None:
+                 heading: Optional[float] = None, state_version: int = 0) -> None:
         net = network_of(scn)
         self.scn = scn
         self.id = int(robot_id)
@@ -264,7 +264,8 @@ class RobotRuntime:
         self.dt = scn.run.dt
         self.silent_timeout = net.silent_timeout
         self.has_leader = scn.leader is not None
-        self.node = _core.Node(**node_config(scn, self.id, self.incarnation, stamp_slack))
+        self.node = _core.Node(**node_config(scn, self.id, self.incarnation, stamp_slack,
+                                             state_version))
         self.n_sub = self.node.sub_steps
         if scn.obstacles:
             self.node.set_obstacles([o.core_shape() for o in scn.obstacles])

@@ -247,7 +247,8 @@ def _run(args) -> int:
     incarnation = args.incarnation if args.incarnation is not None else codec.default_incarnation()
     rt = RobotRuntime(scn, args.id, position=pos, velocity=vel, incarnation=incarnation,
                       impairments=model.config_for(args.id, sorted(ids)), joining=args.joining,
-                      stamp_slack=HANG_WALL_S * args.speed)
+                      stamp_slack=HANG_WALL_S * args.speed,
+                      state_version=_state_version(args.relayed))
 
     def on_term(signum, frame):
         raise _Leave()
@@ -423,5 +424,17 @@ def _run(args) -> int:
     return 0
 
 
+def _state_version(relayed: bool) -> int:
+    """The state message this robot says over Zenoh (the node's state_version): by its body (a
+    unicycle v2, 128 bytes) when the link carries 128-byte states, else v1, whose fields are all
+    its peers need (docs/protocol.md, "State message v2"). Relayed: v1, as long as the relay
+    (swarm/relay.py) forwards 112-byte states only."""
+    from ..transport import codec, zenoh_link
+
+    cap = getattr(zenoh_link, "STATE_MAX_BYTES", codec.STATE_SIZE)
+    return 0 if cap >= codec.STATE_SIZE_V2 and not relayed else 1
+
+
 if __name__ == "__main__":
     sys.exit(main())
+
