@@ -125,6 +125,19 @@ void unicycle_node_moves_within_its_limits() {
     CHECK_NEAR(m.x - m.lookahead * std::cos(m.theta), double(now.x), 1e-5);
     CHECK_NEAR(m.y - m.lookahead * std::sin(m.theta), double(now.y), 1e-5);
     CHECK(wire::decode(out, wire::kStateSize, 1, m) == wire::Verdict::kTruncated);
+    // state_version 1: the same robot says v1 (its peers' fields, for a 112-byte transport)
+    NodeParams<S> p1 = n.params();
+    p1.state_version = 1;
+    TestNode<S> one;
+    CHECK(one.configure(p1) == kOk);
+    one.start(Vec2<S>(S(1), S(2)), S(1.5707963), lead, false);
+    CHECK(one.message_size() == wire::kStateSize);
+    unsigned char o1[wire::kMaxStateSize];
+    one.tick(0.0, false, 0.0, o1);
+    CHECK(wire::decode(o1, wire::kStateSize, 1, m) == wire::Verdict::kAccepted && m.version == 1);
+    CHECK_NEAR(m.y, 2.2, 1e-5);  // still the look-ahead point
+    p1.state_version = 2;
+    CHECK(one.configure(p1) == kInvalidArgument);
   }
   // It turned to +x and drove there at its top speed.
   const UnicycleState<S> u = n.loop().unicycle_state();
