@@ -196,6 +196,33 @@ def main() -> None:
     fig.tight_layout()
     fig.savefig(img / "robots_unicycle_hexagon.png", dpi=110)
     plt.close(fig)
+    # The demo (scenarios/demo.toml: six robots, 10 % loss, 20 ms latency, a kill and an add)
+    # with the filter, point masses and unicycles, over seeds 1..10 of the network mode: does the
+    # team rebuild (final side spread), how close do two robots come (not promised under loss)?
+    demo = load_scenario(ROOT / "scenarios" / "demo.toml")
+    variants = {
+        "point masses + min_separation 0.5": dataclasses.replace(
+            demo, safety=dataclasses.replace(demo.safety, min_separation=0.5)),
+        "unicycles + min_separation 0.5 + obstacle_margin 0.3": dataclasses.replace(
+            demo, robot=dataclasses.replace(demo.robot, model="unicycle", lookahead=0.2,
+                                            max_speed=4.0, max_turn_rate=6.0),
+            safety=dataclasses.replace(demo.safety, min_separation=0.5, obstacle_margin=0.3)),
+    }
+    out["demo_seeds"] = {}
+    print("\n| demo variant (network mode, seeds 1..10) | final side spread per seed | least "
+          "pair distance, min .. max |")
+    print("|---|---|---|")
+    for label, scn in variants.items():
+        runs = []
+        for seed in range(1, 11):
+            sc = dataclasses.replace(scn, network=dataclasses.replace(scn.network, seed=seed))
+            m = run_metrics(simulate(sc))
+            runs.append({"seed": seed, "final_side_spread": m["final_side_spread"],
+                         "min_pair_distance": m["min_pair_distance"]})
+        out["demo_seeds"][label] = runs
+        print(f"| {label} | " + ", ".join(f"{r['final_side_spread']:.3f}" for r in runs)
+              + f" | {min(r['min_pair_distance'] for r in runs):.3f} .. "
+              f"{max(r['min_pair_distance'] for r in runs):.3f} |")
     pathlib.Path(a.json).write_text(json.dumps(out, indent=2, sort_keys=True) + "\n")
 
 
