@@ -285,6 +285,11 @@ static_assert(sizeof(NodeImpl) <= sizeof(rl_node), "RL_NODE_BYTES too small for 
 static_assert(sizeof(rl_node) - sizeof(NodeImpl) <= 512, "RL_NODE_BYTES needlessly loose");
 static_assert(alignof(NodeImpl) <= alignof(rl_node), "rl_node under-aligned");
 static_assert(RL_STATE_BYTES == ringleader::wire::kStateSize, "RL_STATE_BYTES: state message v1");
+static_assert(RL_SAFETY_ACTIVE == ringleader::kSafetyActive &&
+                  RL_SAFETY_INFEASIBLE == ringleader::kSafetyInfeasible,
+              "C safety flags must equal ringleader::StatusFlag");
+static_assert(RL_STATE_MAX_BYTES == ringleader::wire::kStateSizeV2,
+              "RL_STATE_MAX_BYTES: state message v2");
 static_assert(RL_MAX_OUTSIDE == ringleader::kMaxOutside, "RL_MAX_OUTSIDE must equal kMaxOutside");
 static_assert(RL_PEER_REJECTED == ringleader::kPeerRejected &&
                   RL_LEADER_OUTLIER == ringleader::kLeaderOutlier &&
@@ -357,6 +362,17 @@ void rl_node_params_default(rl_node_params* p) {
   p->bounds.stamp_tolerance = np.bounds.stamp_tolerance;
   p->bounds.leader_tolerance = np.bounds.leader_tolerance;
   p->n_outside = np.n_outside;
+  const ringleader::RobotParams<S> rp{};
+  p->body.model = RL_MODEL_POINT;
+  p->body.lookahead = rp.unicycle.lookahead;
+  p->body.max_speed = rp.unicycle.max_speed;
+  p->body.max_turn_rate = rp.unicycle.max_turn_rate;
+  p->body.wheel_base = rp.unicycle.wheel_base;
+  p->body.max_wheel_speed = rp.unicycle.max_wheel_speed;
+  p->body.min_separation = rp.safety.min_separation;
+  p->body.obstacle_margin = rp.safety.obstacle_margin;
+  p->body.safety_gain = rp.safety.gain;
+  p->body.say_heading = 0;
 }
 
 rl_status rl_node_init(rl_node* n, const rl_node_params* p) {
@@ -385,6 +401,19 @@ rl_status rl_node_init(rl_node* n, const rl_node_params* p) {
   if (p->n_outside < 0 || p->n_outside > RL_MAX_OUTSIDE) return RL_INVALID_ARGUMENT;
   for (int32_t i = 0; i < p->n_outside; ++i)
     np.outside[static_cast<std::size_t>(i)] = p->outside[i];
+  const rl_body& b = p->body;
+  if (b.model != RL_MODEL_POINT && b.model != RL_MODEL_UNICYCLE) return RL_INVALID_ARGUMENT;
+  np.robot.model = b.model == RL_MODEL_UNICYCLE ? ringleader::RobotModel::kUnicycle
+                                                : ringleader::RobotModel::kPoint;
+  np.robot.unicycle.lookahead = b.lookahead;
+  np.robot.unicycle.max_speed = b.max_speed;
+  np.robot.unicycle.max_turn_rate = b.max_turn_rate;
+  np.robot.unicycle.wheel_base = b.wheel_base;
+  np.robot.unicycle.max_wheel_speed = b.max_wheel_speed;
+  np.robot.safety.min_separation = b.min_separation;
+  np.robot.safety.obstacle_margin = b.obstacle_margin;
+  np.robot.safety.gain = b.safety_gain;
+  np.state_version = b.say_heading != 0 ? 0 : 1;  // (the core's validate() checks the rest)
   const rl_status st = im->node.configure(np);
   if (st != RL_OK) return st;
   im->magic = kNodeMagic;
@@ -408,6 +437,32 @@ void rl_node_start(rl_node* n, const rl_real self_p[2], const rl_real self_v[2],
                    const rl_real leader_p[2], const rl_real leader_v[2], int32_t joining) {
   NodeImpl* im = node_impl(n);
   if (im != nullptr) im->node.start(body(self_p, self_v), body(leader_p, leader_v), joining != 0);
+}
+
+void rl_node_start_pose(rl_node* n, const rl_real axle[2], rl_real theta, const rl_real leader_p[2],
+                        const rl_real leader_v[2], int32_t joining) {
+  NodeImpl* im = node_impl(n);
+  if (im == nullptr) return;
+  const ringleader::Vec2<S> a = axle != nullptr ? vec(axle) : ringleader::Vec2<S>::Zero();
+  im->node.start(a, std::isfinite(theta) ? theta : S(0), body(leader_p, leader_v), joining != 0);
+}
+
+size_t rl_node_message_size(const rl_node* n) {
+  const NodeImpl* im = node_impl(n);
+  return im != nullptr ? im->node.message_size() : 0;
+}
+
+void rl_node_pose(const rl_node* n, rl_real pose[5]) {
+  if (pose == nullptr) return;
+  const NodeImpl* im = node_impl(n);
+  const ringleader::UnicycleState<S> u =
+      (im != nullptr && im->node.loop().unicycle()) ? im->node.loop().unicycle_state()
+                                                    : ringleader::UnicycleState<S>{};
+  pose[0] = u.x;
+  pose[1] = u.y;
+  pose[2] = u.theta;
+  pose[3] = u.v;
+  pose[4] = u.omega;
 }
 
 void rl_node_reset(rl_node* n) {

@@ -395,6 +395,91 @@ static void frozen_leaving_joining_reset(void) {
   CHECK(get_u32(mb, 12) == 1); /* seq starts again */
 }
 
+/* Two unicycle nodes driven head-on by their own forces (each pulled toward the other's start),
+ * with the safety filter (min_separation 1): the C API carries the body, the filter keeps their
+ * look-ahead points apart (a measured margin: the peer's state a tick old), each robot moves along
+ * its heading within its speed limit, and with say_heading its message is v2 with the heading
+ * from which the axle centre follows. */
+static rl_node g_uni[2];
+static unsigned char g_ubus[2][RL_STATE_MAX_BYTES];
+static const int32_t g_const_op[1] = {0}; /* CONST */
+static const rl_real g_push_right[1] = {10.0f}, g_push_left[1] = {-10.0f}, g_zero[1] = {0.0f};
+
+static void unicycles_keep_apart_and_say_their_heading(void) {
+  rl_node_params p;
+  int i, k;
+  double least = 1e30;
+  rl_status all = RL_OK;
+  const rl_real lead[2] = {0.0f, 0.0f};
+  for (i = 0; i < 2; ++i) {
+    node_params(&p, i + 1);
+    p.robot.mode = RL_MODE_OWN_FORCE;
+    p.robot.q = 0.0f;
+    p.robot.own_fx.ops = g_const_op;
+    p.robot.own_fx.args = i == 0 ? g_push_right : g_push_left;
+    p.robot.own_fx.size = 1;
+    p.robot.own_fy.ops = g_const_op;
+    p.robot.own_fy.args = g_zero;
+    p.robot.own_fy.size = 1;
+    p.robot.dt = 0.001f;
+    p.body.model = RL_MODEL_UNICYCLE;
+    p.body.lookahead = 0.2f;
+    p.body.max_speed = 1.0f;
+    p.body.min_separation = 1.0f;
+    p.body.say_heading = i == 0; /* robot 1 says v2, robot 2 v1 */
+    CHECK(rl_node_init(&g_uni[i], &p) == RL_OK);
+  }
+  {
+    const rl_real a[2] = {-3.0f, 0.0f}, b[2] = {3.0f, 0.05f};
+    rl_node_start_pose(&g_uni[0], a, 0.0f, lead, lead, 0);
+    rl_node_start_pose(&g_uni[1], b, 3.14159265f, lead, lead, 0);
+  }
+  CHECK(rl_node_message_size(&g_uni[0]) == RL_STATE_MAX_BYTES);
+  CHECK(rl_node_message_size(&g_uni[1]) == RL_STATE_BYTES);
+  for (k = 0; k < 400; ++k) {
+    const double now = (double)k * PERIOD;
+    rl_real pa[2], pb[2], va[2], vb[2], pose[5];
+    for (i = 0; i < 2; ++i) all |= rl_node_tick(&g_uni[i], now, 1, 0.0, g_ubus[i]);
+    CHECK(rl_node_receive(&g_uni[1], g_ubus[0], rl_node_message_size(&g_uni[0]), 1, now) ==
+          RL_VERDICT_ACCEPTED);
+    CHECK(rl_node_receive(&g_uni[0], g_ubus[1], rl_node_message_size(&g_uni[1]), 2, now) ==
+          RL_VERDICT_ACCEPTED);
+    rl_node_state(&g_uni[0], pa, va);
+    rl_node_state(&g_uni[1], pb, vb);
+    {
+      const double dx = pa[0] - pb[0], dy = pa[1] - pb[1], d = sqrt(dx * dx + dy * dy);
+      if (d < least) least = d;
+    }
+    rl_node_pose(&g_uni[0], pose);
+    /* the axle centre moves along its heading, within its speed limit; the look-ahead point is
+     * l ahead of it */
+    CHECK(fabsf(pose[3]) <= 1.0f * (1.0f + 1e-5f));
+    CHECK(fabsf(pa[0] - (pose[0] + 0.2f * cosf(pose[2]))) <= 1e-4f);
+    CHECK(fabsf(pa[1] - (pose[1] + 0.2f * sinf(pose[2]))) <= 1e-4f);
+    if (k == 200) {
+      /* robot 1's message: v2, its heading at the offset the protocol gives */
+      CHECK(g_ubus[0][2] == 2 && g_ubus[1][2] == 1);
+      CHECK(get_f64(g_ubus[0], 120) > 0.19 && get_f64(g_ubus[0], 120) < 0.21);
+    }
+  }
+  printf("C API unicycles head-on: least look-ahead distance %.4f (min_separation 1)\n", least);
+  CHECK(least >= 1.0 * (1.0 - 2e-2));
+  CHECK((all & RL_SAFETY_ACTIVE) != 0);
+  {
+    rl_real pa[2], va[2];
+    rl_node_state(&g_uni[0], pa, va);
+    CHECK(pa[0] > -2.5f); /* it moved toward the other and stopped short of it */
+  }
+  /* a model out of range is refused */
+  node_params(&p, 1);
+  p.body.model = 7;
+  CHECK(rl_node_init(&g_uni[0], &p) == RL_INVALID_ARGUMENT);
+  node_params(&p, 1);
+  p.body.model = RL_MODEL_UNICYCLE;
+  p.body.lookahead = 0.0f;
+  CHECK(rl_node_init(&g_uni[0], &p) == RL_INVALID_ARGUMENT);
+}
+
 int main(void) {
   rl_params p;
   rl_real f[2];
@@ -512,6 +597,7 @@ int main(void) {
   bad_messages_get_their_verdicts();
   capacity_batches_and_presence();
   frozen_leaving_joining_reset();
+  unicycles_keep_apart_and_say_their_heading();
 
   printf("%d checks, %d failures\n", g_checks, g_failures);
   return g_failures == 0 ? 0 : 1;

@@ -56,6 +56,8 @@ typedef uint32_t rl_status;
 #define RL_CAPACITY_EXCEEDED (1u << 6)      /* more neighbours/obstacles than the capacity */
 #define RL_NON_FINITE_OUTPUT (1u << 7)      /* the force was not finite; zero instead */
 #define RL_INVALID_ARGUMENT (1u << 8)       /* out of range / not initialised; nothing changed */
+#define RL_SAFETY_ACTIVE (1u << 12)         /* the safety filter changed the command */
+#define RL_SAFETY_INFEASIBLE (1u << 13)     /* no command satisfied every barrier: it braked */
 
 #define RL_FIELD_ROTATIONAL 0  /* the paper's rotational field (eq. 16-21) */
 #define RL_FIELD_TRADITIONAL 1 /* radial field (Fig. 4, dashed) */
@@ -179,7 +181,8 @@ rl_real rl_robot_min_obstacle_radius(const rl_robot* r);
 #ifndef RL_NODE_HISTORY
 #define RL_NODE_HISTORY 64 /* ticks of its own leader copy a node keeps for the agreement */
 #endif
-#define RL_STATE_BYTES 112 /* one state message v1 (a C API robot is a point mass: it says v1) */
+#define RL_STATE_BYTES 112     /* one state message v1 */
+#define RL_STATE_MAX_BYTES 128 /* one state message v2 (a unicycle that says its heading) */
 #define RL_MAX_OUTSIDE 32  /* ids a node may list as outside the formation (own-force robots) */
 
 /* Storage of one node, in bytes: an upper bound on sizeof(the C++ object) (the same on 32- and
@@ -232,6 +235,27 @@ typedef struct rl_bounds {
   double leader_tolerance; /* a leader copy farther than this from ours is not averaged in */
 } rl_bounds;
 
+/* The body and the safety filter of a node (docs/design.md, "Unicycle robots and the safety
+ * filter"; RobotParams in onboard.hpp). The defaults (rl_node_params_default): the paper's point
+ * mass, no filter. A unicycle's controlled point (rl_node_state, the messages' x, y, vx, vy) is
+ * its look-ahead point; rl_node_pose gives its axle centre, heading and command. */
+#define RL_MODEL_POINT 0
+#define RL_MODEL_UNICYCLE 1
+typedef struct rl_body {
+  int32_t model;          /* RL_MODEL_POINT or RL_MODEL_UNICYCLE */
+  rl_real lookahead;      /* l > 0: the controlled point ahead of the axle (unicycle) */
+  rl_real max_speed;      /* |v| bound, > 0 (1e30: none) */
+  rl_real max_turn_rate;  /* |omega| bound (rad per mission s), > 0 (1e30: none) */
+  rl_real wheel_base;     /* >= 0 (0: no wheel-speed limit) */
+  rl_real max_wheel_speed; /* |v +- omega wheel_base / 2| bound, > 0 */
+  rl_real min_separation; /* safety filter: least distance to a neighbour, >= 0 (0: none) */
+  rl_real obstacle_margin; /* safety filter: least distance outside an obstacle's ellipse, >= 0 */
+  rl_real safety_gain;    /* gamma > 0 (per mission s) */
+  int32_t say_heading;    /* != 0: a unicycle says state message v2 (RL_STATE_MAX_BYTES, with its
+                             heading); the caller's tick buffer must then hold RL_STATE_MAX_BYTES.
+                             0: v1 (RL_STATE_BYTES), whose fields are all its peers need. */
+} rl_body;
+
 /* Everything rl_node_init() needs. rl_node_params_default() fills in the C++ defaults (and
  * rl_params_default()'s for robot). */
 typedef struct rl_node_params {
@@ -246,6 +270,7 @@ typedef struct rl_node_params {
   rl_bounds bounds;
   uint16_t outside[RL_MAX_OUTSIDE]; /* peers outside the formation (their own desired force) */
   int32_t n_outside;
+  rl_body body; /* the paper's point mass, unfiltered, by default */
 } rl_node_params;
 
 /* Statistics of a node (fixed size). */
@@ -285,6 +310,10 @@ rl_status rl_node_set_obstacles(rl_node* n, const rl_obstacle* obs, int32_t coun
  * or keeps its own after silent_timeout with none). Forgets peers and statistics. */
 void rl_node_start(rl_node* n, const rl_real self_p[2], const rl_real self_v[2],
                    const rl_real leader_p[2], const rl_real leader_v[2], int32_t joining);
+/* The same for a unicycle (body.model RL_MODEL_UNICYCLE): at rest with its axle centre at
+ * axle[0..1] and heading theta (rad). (A point mass starts at axle at rest.) */
+void rl_node_start_pose(rl_node* n, const rl_real axle[2], rl_real theta, const rl_real leader_p[2],
+                        const rl_real leader_v[2], int32_t joining);
 /* Back to the last rl_node_start() (as at power-on). */
 void rl_node_reset(rl_node* n);
 
@@ -301,11 +330,18 @@ void rl_node_begin_batches(rl_node* n);
 void rl_node_presence(rl_node* n, int32_t id, int32_t alive, double now);
 
 /* One control tick at mission time `now`: forget the silent, agree on the leader, write our
- * state message stamped `now` into out[0..RL_STATE_BYTES) (wall: our wall clock, statistics only),
+ * state message stamped `now` into out[0..rl_node_message_size()) (RL_STATE_BYTES; a unicycle
+ * with body.say_heading: RL_STATE_MAX_BYTES) (wall: our wall clock, statistics only),
  * then, if advance != 0, the control force and dynamics to now + period. Returns the tick's
  * status (RL_* flags; RL_INVALID_ARGUMENT and nothing written if not initialised or out is
  * NULL). */
 rl_status rl_node_tick(rl_node* n, double now, int32_t advance, double wall, unsigned char* out);
+
+/* Bytes of the state message rl_node_tick() writes (0 if not initialised). */
+size_t rl_node_message_size(const rl_node* n);
+/* A unicycle's axle centre x, y, heading theta (rad), command v and omega (zeros for a point
+ * mass or an uninitialised node). */
+void rl_node_pose(const rl_node* n, rl_real pose[5]);
 
 /* The force of the last control step (finite), its own state, its leader copy. */
 void rl_node_force(const rl_node* n, rl_real f[2]);
