@@ -20,8 +20,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
-import numpy as np
-
 from .. import _core
 from ..scenario import (DEFAULT_CONTROL_PERIOD, DEFAULT_SILENT_TIMEOUT, EventCfg, LinkSpecCfg,
                        NetworkCfg, Scenario)
