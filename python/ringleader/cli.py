@@ -1,35 +1,83 @@
 """The ``ringleader`` command line.
 
     ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot]
-    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [impairment flags]   (swarm.py)
-    ringleader agent ...                                                         (agent.py)
-    ringleader router [--listen EP]                                              (router.py)
-    ringleader demo [--out DIR] [--speed X] [--local]
+    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [--live [HOST:]PORT] [impairment flags]
+                                                                                 (swarm/orchestrator.py)
+    ringleader agent ...                                                         (swarm/agent.py)
+    ringleader router [--listen EP]                                              (swarm/router.py)
+    ringleader relay ...                                                         (swarm/relay.py)
+    ringleader demo [--out DIR] [--speed X] [--local] [--live [HOST:]PORT]
+    ringleader view OUT_DIR [--listen [HOST:]PORT]                               (live/)
+    ringleader --version
 
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
-wrong; no traceback); 1 an unexpected internal error.
+wrong; no traceback); 1 an operating-system error (one line naming the path: a full disk, a
+folder it may not write) or an unexpected internal error; 130 / 143 interrupted by SIGINT /
+SIGTERM (``simulate`` and ``swarm`` still write what they recorded up to then, metrics.json
+saying ``"interrupted": true``).
+
+Start-up is kept short: this module imports argparse and the scenario errors only; NumPy, the
+core, matplotlib and Zenoh are imported by the command that needs them.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .scenario.errors import OneLineParser, ScenarioError
-
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
+EXIT_OS_ERROR = 1
+COMMANDS = ("simulate", "swarm", "agent", "router", "relay", "demo")
 
 
-class _Parser(OneLineParser):
-    """(the subcommands' parsers say "ringleader: ...", as they always have)"""
+class _Parser(argparse.ArgumentParser):
+    """scenario.errors.OneLineParser's rule (one line, exit 2), without importing the scenario
+    package at start-up; the subcommands' parsers say "ringleader: ...", as they always have."""
 
     def error(self, message: str) -> None:  # exit 2 with one line, as for bad scenario input
         self.exit(EXIT_BAD_INPUT, f"ringleader: {message}\n")
+
+
+class _Signals:
+    """SIGINT and SIGTERM while a run is on: the first is recorded (the run stops at its next
+    chance and writes what it has: ``stop()`` is true); a second one stops at once
+    (KeyboardInterrupt). ``exit_status``: 130 for SIGINT, 143 for SIGTERM, as a shell reports
+    a process killed by them. ``at_once``: every signal stops at once (a run that cannot be
+    asked to stop)."""
+
+    def __init__(self, at_once: bool = False) -> None:
+        self.signum: Optional[int] = None
+        self.at_once = at_once
+        self._old: dict = {}
+
+    def __enter__(self) -> "_Signals":
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+    def _handle(self, signum, _frame) -> None:
+        first = self.signum is None
+        if first:
+            self.signum = signum
+        if self.at_once or not first:
+            raise KeyboardInterrupt()
+
+    def stop(self) -> bool:
+        return self.signum is not None
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + int(self.signum if self.signum is not None else signal.SIGINT)
 
 
 def _number(flag: str):
@@ -54,7 +102,7 @@ def _default_scenario(name: str) -> Path:
     return root / f"{name}.toml" if (root / f"{name}.toml").exists() else root / "paper" / f"{name}.toml"
 
 
-def _demo(out: Optional[str], speed: float, local: bool) -> int:
+def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = None) -> int:
     """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
     file predicted in one process."""
     path = str(_default_scenario("demo"))
@@ -65,11 +113,33 @@ def _demo(out: Optional[str], speed: float, local: bool) -> int:
     args = argparse.Namespace(scenario=path, out=out or "out/demo", speed=speed, router=None,
                               quiet=False, no_gif=False, swarm_name=None, port=None, loss=None,
                               latency=None, jitter=None, duplicate=None, reorder=None, burst=None,
-                              seed=None)
+                              seed=None, live=live)
     return run_swarm(args)
 
 
-def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
+def _view(out_dir: str, listen: str) -> int:
+    """Replay a finished run in the live page until Ctrl-C (live/replay.py)."""
+    import time
+
+    from .live.replay import ReplayError, serve
+
+    try:
+        server = serve(out_dir, listen)
+    except ReplayError as e:
+        print(f"ringleader: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"ringleader view: {out_dir} at {server.url} (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
+    return 0
+
+
+def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
     sides = m.get("final_sides") or []
     lines = [
         f"{m['scenario']}: t = 0 .. {t_end:g} in {wall:.3f} s of compute "
@@ -86,34 +156,103 @@ def _summary(m: dict, out: Path, wall: float, t_end: float) -> str:
                      + ("  (COLLIDED)" if m.get("collided") else "  (never touched)"))
     if m.get("min_pair_distance") is not None:
         lines.append(f"  least distance between two robots: {m['min_pair_distance']:.3f}")
-    ttf = m.get("time_to_formation")
-    lines.append(f"  time to formation (error <= {m['formation_tol']:.0%}): "
-                 + (f"{ttf:.2f}" if ttf is not None else "not reached"))
-    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, plot.png")
+    lines.append(f"  wrote {out}/trajectory.csv, " + ("plot.png, " if plot else "")
+                 + "metrics.json, run.mcap")
+    lines.append(m["verdict"])
     return "\n".join(lines)
+
+
+def _mcap_network(res) -> Optional[dict]:
+    """The network figures run.mcap carries for simulate's network mode (None otherwise)."""
+    net = getattr(res, "network", None)  # the network mode's robots' statistics
+    summary = None
+    if net is not None:
+        offered = delivered = 0
+        for r in net.get("robots", []):
+            for link in r.get("receive_path", {}).values():
+                offered += int(link.get("offered", 0))
+                delivered += int(link.get("delivered", 0))
+        spread = [s for _, s in net.get("leader_copy_spread", [])]
+        summary = {"offered": offered, "delivered": delivered,
+                   "delivery_ratio": delivered / offered if offered else None,
+                   "leader_copy_spread": {"max": max(spread) if spread else None}}
+    return summary
 
 
 def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
               plot: bool) -> int:
-    from .report.output import write_results
     from .scenario import load_scenario
-    from .sim.central import simulate
 
     scn = load_scenario(path)
     if t_end is not None or dt is not None:
         scn = scn.with_run(t_end=t_end, dt=dt)
-    res = simulate(scn)
+    from .report.output import OUTPUT_FILES, clear_outputs, write_results
+    from .sim.central import simulate
+
     out_dir = Path(out) if out else Path("out") / scn.name
-    m = write_results(res, out_dir, plot=plot)
-    print(_summary(m, out_dir, res.wall_s, res.t_end))
+    network = getattr(scn, "network", None) is not None
+    # simulate's network mode cannot be asked to stop (it keeps its messages to the end), so
+    # there a signal stops at once and nothing is written.
+    with _Signals(at_once=network) as sigs:
+        try:
+            clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
+            res = simulate(scn, stop=None if network else sigs.stop)
+            m = write_results(res, out_dir, plot=plot, parallel=True, network=_mcap_network(res))
+        except KeyboardInterrupt:
+            print(f"ringleader: interrupted (signal {sigs.signum or signal.SIGINT}) before "
+                  f"{out_dir} was written"
+                  + ("; simulate's network mode keeps nothing until its end" if network else ""),
+                  file=sys.stderr)
+            return sigs.exit_status
+    print(_summary(m, out_dir, res.wall_s, res.t_end, plot))
     if res.stats.get("nonfinite_steps"):
         print(f"ringleader: warning: {res.stats['nonfinite_steps']} steps had a non-finite force "
               "program value or input (set to 0); see metrics.json", file=sys.stderr)
+    if res.interrupted:
+        print(f"ringleader: interrupted at t = {res.t_end:g} of {scn.run.t_end:g}; wrote what was "
+              "recorded up to then", file=sys.stderr)
+        return sigs.exit_status
     return 0
+
+
+def _version() -> str:
+    from . import __version__
+
+    return f"ringleader {__version__}"
+
+
+def _bare(p: argparse.ArgumentParser) -> int:
+    print(f"ringleader: a command is needed: {', '.join(COMMANDS)} (ringleader -h: what each "
+          "does; ringleader COMMAND -h: its options)", file=sys.stderr)
+    return EXIT_BAD_INPUT
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _main(argv)
+    except Exception as e:  # (the error types imported only when one is raised)
+        from .scenario.errors import ScenarioError
+
+        if isinstance(e, ScenarioError):
+            print(f"ringleader: {e}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if isinstance(e, OSError):  # an output file (OutputError names it), another OS error
+            print(f"ringleader: {_os_error(e)}", file=sys.stderr)
+            return EXIT_OS_ERROR
+        raise
+
+
+def _os_error(e: OSError) -> str:
+    from .report.output import OutputError
+
+    if isinstance(e, OutputError):
+        return str(e)
+    where = e.filename if e.filename is not None else ""
+    return f"{where}: {e.strerror or e}" if where else str(e.strerror or e)
+
+
+def _main(argv: list) -> int:
     if argv and argv[0] == "relay":
         from .swarm.relay import main as relay_main
 
@@ -132,7 +271,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return router_main(argv[1:])
     p = _Parser(prog="ringleader", description="Decentralized formation control of mobile robots "
                 "(Rezaee & Abdollahi, IEEE TIE 2014).")
-    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    p.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = p.add_subparsers(dest="cmd", parser_class=_Parser, metavar="COMMAND")
     s = sub.add_parser("simulate", help="run a scenario file in one process (deterministic)")
     s.add_argument("scenario", help="scenario TOML file (docs/scenarios.md)")
     s.add_argument("--out", help="output folder (default out/<name>/)")
@@ -150,20 +290,33 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    help="mission time / wall time (default 2: about a minute)")
     d.add_argument("--local", action="store_true",
                    help="predict the same run in one process (simulate's network mode)")
+    d.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve a page that shows the run as it goes and steers it (HOST default "
+                   "127.0.0.1; docs/live.md)")
+    v = sub.add_parser("view", help="replay a finished run (simulate or swarm) in the live page")
+    v.add_argument("out_dir", help="the run's output folder (trajectory.csv, run.mcap, ...)")
+    v.add_argument("--listen", metavar="[HOST:]PORT", default="127.0.0.1:8765",
+                   help="where to serve the page (default 127.0.0.1:8765)")
     args = p.parse_args(argv)
-    try:
-        if args.cmd == "simulate":
-            return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot)
-        if args.cmd == "demo":
-            if not args.speed > 0:
-                raise ScenarioError("--speed", "", "must be > 0")
-            return _demo(args.out, args.speed, args.local)
-    except ScenarioError as e:
-        print(f"ringleader: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:
-        print(f"ringleader: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    if args.version:
+        print(_version())
+        return 0
+    if args.cmd is None:
+        return _bare(p)
+    if args.cmd == "simulate":
+        return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot)
+    if args.cmd == "demo":
+        if not args.speed > 0:
+            from .scenario.errors import ScenarioError
+
+            raise ScenarioError("--speed", "", "must be > 0")
+        if args.live and args.local:
+            from .scenario.errors import ScenarioError
+
+            raise ScenarioError("--live", "", "shows a swarm; not with --local")
+        return _demo(args.out, args.speed, args.local, args.live)
+    if args.cmd == "view":
+        return _view(args.out_dir, args.listen)
     return 1
 
 
