@@ -73,6 +73,10 @@ struct NodeParams {
   /// The body (point mass or unicycle) and the safety filter; the defaults (point, off) are the
   /// paper's robot (onboard.hpp). A unicycle's state message carries its look-ahead point.
   RobotParams<S> robot{};
+  /// The state message it says (docs/protocol.md): 0 = by its body (a unicycle v2 with its
+  /// heading, a point mass v1), 1 = v1 always (the peers need only v1's fields; for a transport
+  /// that carries 112-byte messages only).
+  int state_version = 0;
 };
 
 /// The one validation of a node's parameters (the controller's, the body model's and the
@@ -92,6 +96,7 @@ inline Status validate(const NodeParams<S>& p) {
       b.leader_tolerance > 0.0 && !std::isnan(b.extent + b.max_speed + b.max_charge +
                                               b.stamp_tolerance + b.leader_tolerance) &&
       p.n_outside >= 0 && p.n_outside <= kMaxOutside && p.max_peers >= 0 &&
+      (p.state_version == 0 || p.state_version == 1) &&
       std::llround(p.period / static_cast<double>(p.dt)) >= 1 &&
       std::llround(p.period / static_cast<double>(p.dt)) <= 1000000;
   return ok ? kOk : kInvalidArgument;
@@ -240,8 +245,10 @@ class Node {
 
   /// One control tick at mission time `now` (own clock): forget the silent, agree on the leader
   /// (or adopt one when joining), set the held knowledge, write our state message at `now` into
-  /// out[0..112) (wall: our wall clock, for latency statistics only), then, if `advance`,
-  /// integrate to now + period. Returns the tick's status flags (also OR-ed into stats().flags).
+  /// out[0..message_size()) (wall: our wall clock, for latency statistics only), then, if
+  /// `advance`, integrate to now + period. Returns the tick's status flags (also OR-ed into
+  /// stats().flags). A point mass says state message v1 (112 bytes), a unicycle v2 (128: its
+  /// heading and look-ahead distance too; x, y, vx, vy its look-ahead point's).
   Status tick(double now, bool advance, double wall, unsigned char* out) {
     Status st = rejected_ ? static_cast<Status>(kPeerRejected) : static_cast<Status>(kOk);
     rejected_ = false;
@@ -305,6 +312,12 @@ class Node {
     m.lvy = l4[3];
     m.wall = std::isfinite(wall) ? wall : 0.0;
     if (!std::isfinite(m.t)) m.t = 0.0;
+    if (says_v2()) {
+      m.version = wire::kVersion2;
+      const double th = double(loop_.unicycle_state().theta);
+      m.theta = std::isfinite(th) ? th : 0.0;
+      m.lookahead = double(p_.robot.unicycle.lookahead);
+    }
     wire::encode(m, out);
     if (awaiting_) st |= kAwaitingLeader;
     if (advance && !awaiting_) st |= loop_.advance(n_sub_, static_cast<S>(now));
@@ -330,6 +343,8 @@ class Node {
   std::uint8_t status() const { return status_; }
   bool awaiting_leader() const { return awaiting_; }
   int sub_steps() const { return n_sub_; }
+  /// Bytes of the state message tick() writes: 112 (v1), or 128 (v2) for a unicycle.
+  std::size_t message_size() const { return says_v2() ? wire::kStateSizeV2 : wire::kStateSize; }
 
   /// Percentile q (0..1) of the recorded ages, in whole periods (kAgeMin..kAgeMax); 0 if none.
   int age_percentile(double q) const {
@@ -344,6 +359,7 @@ class Node {
   }
 
  private:
+  bool says_v2() const { return loop_.unicycle() && p_.state_version == 0; }
   int history_depth() const {
     const double d = std::nearbyint(2.0 * p_.silent_timeout / p_.period);
     return d < 2.0 ? 2 : (d > HistoryCap ? HistoryCap : static_cast<int>(d));

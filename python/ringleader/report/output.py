@@ -29,6 +29,8 @@ __all__ = ["CSV_HEADER", "OUTPUT_FILES", "OutputError", "atomic_path", "clear_ou
            "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
+#: unicycle runs (Trajectory.pose): x, y the axle centre, then the heading (rad), v and omega
+CSV_HEADER_UNICYCLE = CSV_HEADER + ",theta,v,omega"
 #: What a run writes into its folder (``ringleader swarm`` adds network.json, swarm.gif and
 #: agents/); :func:`clear_outputs` removes these, and only these, before a run writes anew.
 OUTPUT_FILES = ("trajectory.csv", "metrics.json", "plot.png", "run.mcap")
@@ -61,9 +63,10 @@ def write_trajectory_csv(res: SimResult, path: str | os.PathLike) -> None:
     Numbers use 10 significant digits (``%.10g``, the bytes ``np.savetxt`` wrote before: a test
     holds them equal); the same input gives the same bytes.
     """
+    pose = getattr(res.traj, "pose", None)
     with atomic_path(path) as tmp, _writing(path), \
             open(tmp, "w", encoding="ascii", newline="\n") as f:
-        f.write(CSV_HEADER + "\n")
+        f.write((CSV_HEADER if pose is None else CSV_HEADER_UNICYCLE) + "\n")
         for chunk in _csv_chunks(res.traj):
             f.write(chunk)
 
@@ -73,6 +76,8 @@ def _csv_chunks(tr) -> Iterator[str]:
     C-level ``%`` call each (map), the row assembled by one str.join of the interleaved columns
     (the separators carried inside the formatted strings), a sample's time formatted once."""
     n = len(tr)
+    pose = getattr(tr, "pose", None)  # unicycle runs: theta, v, omega after status
+    w = 7 if pose is None else 10  # parts per row
     times = tr.times()
     counts = np.diff(tr._starts)
     t_of_row = np.repeat(np.arange(times.size), counts)  # the sample of each row
@@ -82,16 +87,23 @@ def _csv_chunks(tr) -> Iterator[str]:
     for r0 in range(0, n, _CSV_CHUNK):
         r1 = min(n, r0 + _CSV_CHUNK)
         k = r1 - r0
-        parts: list = [None] * (7 * k)
-        parts[0::7] = [t_str[i] for i in t_of_row[r0:r1].tolist()]
+        parts: list = [None] * (w * k)
+        parts[0::w] = [t_str[i] for i in t_of_row[r0:r1].tolist()]
         ids = tr.ids[r0:r1].tolist()
         for v in set(ids) - small.keys():
             small[v] = f",{v}"
-        parts[1::7] = [small[v] for v in ids]
+        parts[1::w] = [small[v] for v in ids]
         vals = list(map(cg, np.column_stack((tr.pos[r0:r1], tr.vel[r0:r1])).ravel().tolist()))
         for j in range(4):
-            parts[2 + j::7] = vals[j::4]
-        parts[6::7] = [",1\n" if s else ",0\n" for s in tr.status[r0:r1].tolist()]
+            parts[2 + j::w] = vals[j::4]
+        if pose is None:
+            parts[6::7] = [",1\n" if s else ",0\n" for s in tr.status[r0:r1].tolist()]
+        else:
+            parts[6::10] = [",1" if s else ",0" for s in tr.status[r0:r1].tolist()]
+            pv = list(map(cg, pose[r0:r1].ravel().tolist()))
+            parts[7::10] = pv[0::3]
+            parts[8::10] = pv[1::3]
+            parts[9::10] = [x + "\n" for x in pv[2::3]]
         yield "".join(parts)
 
 
