@@ -41,8 +41,44 @@ set(RINGLEADER_NODE_HISTORY 64 CACHE STRING "C API: ticks of leader history one 
 set(RINGLEADER_SANITIZE "" CACHE STRING "Sanitizers for the host tests, e.g. address,undefined")
 
 # The core: header-only, depends on Eigen 3.4 and nothing else of ours.
+# Which Eigen (docs/install.md): a parent project's Eigen3::Eigen target; else one the user names
+# (-DEigen3_DIR=..., Eigen3_ROOT, CMAKE_PREFIX_PATH); else the one pip installs from PyPI
+# (cmeel-eigen, in pyproject's build-system.requires: <site-packages>/cmeel.prefix, found through
+# scikit-build-core's CMAKE_PREFIX_PATH or by asking the Python that runs the build); else the
+# system's (/usr, e.g. Debian's libeigen3-dev). The cmeel prefix is a HINT, so it comes after the
+# user's paths and before the system's.
 if(NOT TARGET Eigen3::Eigen)
-  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  set(RINGLEADER_EIGEN_HINTS "")
+  foreach(dir IN LISTS CMAKE_PREFIX_PATH)  # scikit-build-core lists the build env's site-packages
+    if(IS_DIRECTORY "${dir}/cmeel.prefix")
+      list(APPEND RINGLEADER_EIGEN_HINTS "${dir}/cmeel.prefix")
+    endif()
+  endforeach()
+  if(NOT Eigen3_DIR AND NOT RINGLEADER_EIGEN_HINTS)
+    # A plain `cmake` in a venv: ask its Python (skbuild's, or python3 on PATH) where cmeel is.
+    if(Python_EXECUTABLE)
+      set(RINGLEADER_EIGEN_PYTHON "${Python_EXECUTABLE}")
+    else()
+      find_program(RINGLEADER_EIGEN_PYTHON NAMES python3 python)
+    endif()
+    if(RINGLEADER_EIGEN_PYTHON)
+      execute_process(COMMAND "${RINGLEADER_EIGEN_PYTHON}" -m cmeel cmake  # cmeel's own CLI
+                      OUTPUT_VARIABLE RINGLEADER_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE
+                      ERROR_QUIET RESULT_VARIABLE RINGLEADER_CMEEL_RC)
+      if(RINGLEADER_CMEEL_RC EQUAL 0 AND RINGLEADER_CMEEL_PREFIX)
+        string(REPLACE ":" ";" RINGLEADER_CMEEL_PREFIX "${RINGLEADER_CMEEL_PREFIX}")
+        list(APPEND RINGLEADER_EIGEN_HINTS ${RINGLEADER_CMEEL_PREFIX})
+      endif()
+    endif()
+  endif()
+  find_package(Eigen3 3.4 NO_MODULE HINTS ${RINGLEADER_EIGEN_HINTS})
+  if(NOT Eigen3_FOUND)
+    message(FATAL_ERROR "ringleader needs Eigen 3.4 (header-only). Either "
+                        "`pip install cmeel-eigen` into the Python that runs CMake (pip install . "
+                        "does it for you), or pass -DEigen3_DIR=<dir with Eigen3Config.cmake>, or "
+                        "install your system's (Debian: apt-get install libeigen3-dev).")
+  endif()
+  message(STATUS "ringleader: Eigen ${Eigen3_VERSION} from ${Eigen3_DIR}")
 endif()
 add_library(ringleader_core INTERFACE)
 add_library(ringleader::core ALIAS ringleader_core)

@@ -26,10 +26,9 @@ foreach(src ${RINGLEADER_TEST_SOURCES})
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
 
-# The same kernel test compiled for this machine's CPU, so that the AVX-512 kernel (if the CPU
-# has it) is checked against the test's scalar reference too; the generic build above checks the
-# portable loop against it. When -march=native targets AVX-512F, the test is told to expect the
-# kernel (--expect-avx512) and fails if it is not compiled in.
+# The same kernel test compiled for this machine's CPU (-march=native), so that a native build
+# (RINGLEADER_NATIVE=ON) is checked too: when -march=native targets AVX-512F, it must run the
+# AVX-512 kernel (--expect avx512).
 include(CheckCXXCompilerFlag)
 include(CheckCXXSourceCompiles)
 check_cxx_compiler_flag(-march=native RINGLEADER_HAS_MARCH_NATIVE)
@@ -42,9 +41,68 @@ if(RINGLEADER_HAS_MARCH_NATIVE)
   target_link_libraries(test_pairs_native_cpu PRIVATE ringleader::core ringleader_fast)
   target_compile_options(test_pairs_native_cpu PRIVATE -march=native -Wall -Wextra -Wpedantic -Werror)
   if(RINGLEADER_MARCH_NATIVE_AVX512F)
-    add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu --expect-avx512)
+    add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu --expect avx512)
   else()
     add_test(NAME test_pairs_native_cpu COMMAND test_pairs_native_cpu)
+  endif()
+endif()
+
+# --- The portable build's run-time dispatch (charges.hpp, docs/install.md) ------------------
+# test_pairs_native above is built for the compiler's default target (baseline x86-64 here) and
+# chooses the kernel at run time. Here it is told which kernel it must have picked: on this CPU
+# (AVX-512F or not, from /proc/cpuinfo, not from the code under test), and under Debian's
+# qemu-user emulating a CPU without AVX-512 (Haswell-v4: AVX2 + FMA; Nehalem-v2: SSE4.2), where
+# an AVX-512 instruction outside the dispatch would die with SIGILL.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND NOT CMAKE_CROSSCOMPILING
+   AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  if(EXISTS /proc/cpuinfo)
+    file(STRINGS /proc/cpuinfo RL_CPU_FLAGS REGEX "^flags" LIMIT_COUNT 1)
+    if(RL_CPU_FLAGS MATCHES " avx512f( |$)")
+      set(RL_CPU_KERNEL avx512)
+    else()
+      set(RL_CPU_KERNEL portable)
+    endif()
+    add_test(NAME test_pairs_dispatch_cpu COMMAND test_pairs_native --expect ${RL_CPU_KERNEL})
+  endif()
+  find_program(RL_QEMU_X86_64 qemu-x86_64)
+  if(RL_QEMU_X86_64 AND NOT RINGLEADER_SANITIZE)  # (the sanitizers' runtimes and qemu-user: no)
+    foreach(cpu Haswell-v4 Nehalem-v2)
+      string(TOLOWER "${cpu}" cpu_name)
+      string(REGEX REPLACE "-v[0-9]+$" "" cpu_name "${cpu_name}")
+      add_test(NAME test_pairs_dispatch_qemu_${cpu_name}
+               COMMAND ${RL_QEMU_X86_64} -cpu ${cpu} $<TARGET_FILE:test_pairs_native>
+                       --expect portable)
+    endforeach()
+  else()
+    message(STATUS "ringleader: no qemu-x86_64 (Debian: qemu-user): the dispatch is not tested on "
+                   "a CPU without AVX-512")
+  endif()
+endif()
+
+# The portable path on aarch64: the kernel test cross-compiled with Debian's g++-aarch64-linux-gnu
+# (no x86 header may be included there) and run under qemu-aarch64 (qemu-user), where it must
+# pick the portable loop and agree with the reference (cpp/tests/aarch64/).
+if(NOT CMAKE_CROSSCOMPILING)
+  find_program(RL_AARCH64_CXX aarch64-linux-gnu-g++)
+  find_program(RL_QEMU_AARCH64 qemu-aarch64)
+  if(RL_AARCH64_CXX AND RL_QEMU_AARCH64)
+    get_target_property(RL_EIGEN_INCLUDE Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+    set(RL_AARCH64_ARGS --build-generator ${CMAKE_GENERATOR})
+    if(CMAKE_MAKE_PROGRAM)
+      list(APPEND RL_AARCH64_ARGS --build-makeprogram ${CMAKE_MAKE_PROGRAM})
+    endif()
+    add_test(NAME test_pairs_aarch64
+             COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${CMAKE_CURRENT_SOURCE_DIR}/aarch64
+                     ${CMAKE_CURRENT_BINARY_DIR}/aarch64 ${RL_AARCH64_ARGS}
+                     --build-project ringleader_aarch64
+                     --build-options -DCMAKE_BUILD_TYPE=Release
+                                     -DCMAKE_CXX_COMPILER=${RL_AARCH64_CXX}
+                                     -DRL_QEMU=${RL_QEMU_AARCH64}
+                                     -DRL_INCLUDE=${PROJECT_SOURCE_DIR}/cpp/include
+                                     -DRL_EIGEN_INCLUDE=${RL_EIGEN_INCLUDE})
+  else()
+    message(STATUS "ringleader: no aarch64-linux-gnu-g++ or qemu-aarch64 (Debian: "
+                   "g++-aarch64-linux-gnu, qemu-user): the aarch64 build is not tested")
   endif()
 endif()
 
@@ -134,6 +192,11 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
   if(CMAKE_MAKE_PROGRAM)
     list(APPEND RL_CONSUMER_ARGS --build-makeprogram ${CMAKE_MAKE_PROGRAM})
   endif()
+  # The consumers take the Eigen this build found (the venv's cmeel-eigen, or a given one), so
+  # that no system Eigen is needed: its CMake package dir, and for the parent that provides
+  # Eigen3::Eigen itself, its include directory.
+  get_target_property(RL_CONSUMER_EIGEN_INCLUDE Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  set(RL_CONSUMER_EIGEN -DEigen3_DIR=${Eigen3_DIR})
   set(RL_CONSUMERS ${CMAKE_CURRENT_SOURCE_DIR}/consumers)
   set(RL_CONSUMERS_BIN ${CMAKE_CURRENT_BINARY_DIR}/consumers)
   # add_subdirectory(), with the parent providing Eigen3::Eigen itself.
@@ -143,6 +206,7 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
                    --build-project consumer_add_subdirectory
                    --build-options -DCMAKE_BUILD_TYPE=Release
                                    -DRINGLEADER_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                                   -DPARENT_EIGEN_DIR=${RL_CONSUMER_EIGEN_INCLUDE}
                    --test-command consumer_app)
   # examples/cpp (one robot's loop) from the source tree: its add_subdirectory fallback.
   set(RL_EXAMPLE_CPP ${PROJECT_SOURCE_DIR}/examples/cpp)
@@ -150,7 +214,7 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
            COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_EXAMPLE_CPP}
                    ${RL_CONSUMERS_BIN}/example_cpp_source_tree ${RL_CONSUMER_ARGS}
                    --build-project ringleader_example_cpp
-                   --build-options -DCMAKE_BUILD_TYPE=Release
+                   --build-options -DCMAKE_BUILD_TYPE=Release ${RL_CONSUMER_EIGEN}
                                    -DCMAKE_DISABLE_FIND_PACKAGE_ringleader=ON
                                    -DRINGLEADER_SOURCE_DIR=${PROJECT_SOURCE_DIR}
                    --test-command one_robot)
@@ -164,7 +228,7 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
              COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_CONSUMERS}/find_package
                      ${RL_CONSUMERS_BIN}/find_package ${RL_CONSUMER_ARGS}
                      --build-project consumer_find_package
-                     --build-options -DCMAKE_BUILD_TYPE=Release
+                     --build-options -DCMAKE_BUILD_TYPE=Release ${RL_CONSUMER_EIGEN}
                                      -DCMAKE_PREFIX_PATH=${RL_CONSUMERS_BIN}/stage
                      --test-command consumer_app)
     set_tests_properties(consumer_find_package PROPERTIES FIXTURES_REQUIRED ringleader_staged)
@@ -173,7 +237,7 @@ if(RINGLEADER_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
              COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${RL_EXAMPLE_CPP}
                      ${RL_CONSUMERS_BIN}/example_cpp_installed ${RL_CONSUMER_ARGS}
                      --build-project ringleader_example_cpp
-                     --build-options -DCMAKE_BUILD_TYPE=Release
+                     --build-options -DCMAKE_BUILD_TYPE=Release ${RL_CONSUMER_EIGEN}
                                      -DCMAKE_PREFIX_PATH=${RL_CONSUMERS_BIN}/stage
                                      -DRINGLEADER_SOURCE_DIR=
                      --test-command one_robot)

@@ -6,11 +6,13 @@
 //
 // Kernels compared with the reference:
 //   - the portable loop (Stepper::sum_repulsion_portable), always, double and float;
-//   - the dispatched sum (Stepper::sum_repulsion, what step() uses): the AVX-512 kernel for double
-//     when this build targets AVX-512F (RINGLEADER_HAVE_AVX512_PAIRS), the portable loop otherwise.
-// The program prints which kernels it compared and fails if it compared none. With the argument
-// --expect-avx512 (given by CMake to the -march=native build on a CPU with AVX-512F) it also fails
-// if the AVX-512 kernel is not compiled in, so that path cannot silently drop out of the test.
+//   - the dispatched sum (Stepper::sum_repulsion, what step() uses): for double the kernel that
+//     the run-time dispatch of charges.hpp picks on this CPU (pairs_kernel(): the AVX-512 kernel
+//     where the CPU has AVX-512F and it is compiled in, the portable loop otherwise).
+// The program prints which kernels it compared and fails if it compared none. With
+// --expect avx512 or --expect portable (given by CMake: this CPU's /proc/cpuinfo, or the CPU
+// model qemu-x86_64 emulates) it fails unless the dispatch picked that kernel, so neither path can
+// silently drop out of the test. --expect-avx512 is the same as --expect avx512.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -145,11 +147,7 @@ void run(const char* name, double tol) {
       w.sum_repulsion();
       compare(w, fx, fy, mag, min_r2, dispatched);
     }
-#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
-  const bool avx = std::is_same_v<S, double>;
-#else
-  const bool avx = false;
-#endif
+  const bool avx = std::is_same_v<S, double> && std::strcmp(pairs_kernel(), "avx512-symmetric") == 0;
   const char* what = avx ? "AVX-512 kernel" : "portable loop";
   CHECK(portable.cases > 0 && dispatched.cases > 0);
   CHECK(portable.force <= tol && portable.min_r2 <= tol);
@@ -166,32 +164,43 @@ void run(const char* name, double tol) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool expect_avx512 = false;
+  const char* expect = nullptr;  // "avx512" or "portable"
   for (int a = 1; a < argc; ++a) {
     if (std::strcmp(argv[a], "--expect-avx512") == 0) {
-      expect_avx512 = true;
+      expect = "avx512";
+    } else if (std::strcmp(argv[a], "--expect") == 0 && a + 1 < argc &&
+               (std::strcmp(argv[a + 1], "avx512") == 0 ||
+                std::strcmp(argv[a + 1], "portable") == 0)) {
+      expect = argv[++a];
     } else {
-      std::printf("unknown argument %s (the one argument is --expect-avx512)\n", argv[a]);
+      std::printf("bad argument %s (expected: --expect avx512, --expect portable, "
+                  "--expect-avx512)\n", argv[a]);
       return 2;
     }
   }
+#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
+  const bool compiled_in = true;
+#else
+  const bool compiled_in = false;
+#endif
+  const bool have_avx512 = std::strcmp(pairs_kernel(), "avx512-symmetric") == 0;
+  std::printf("AVX-512 kernel %s; the run-time dispatch picks: %s\n",
+              compiled_in ? "compiled in" : "not compiled in", pairs_kernel());
   // Tolerances, relative to the sum of a robot's term magnitudes. Measured (GCC 12, this
   // machine): double 1.3e-15 (portable), 1.5e-15 (AVX-512); float 2.2e-7 (CMake build), 6.1e-7
   // (-march=native without -DNDEBUG: other contractions). A kernel off by one part in 1e3, or the
   // AVX-512 kernel with one Newton step instead of two (6.6e-9), fails.
   run<double>("double", 1e-12);
   run<float>("float", 5e-6);
-#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
-  const bool have_avx512 = true;
-#else
-  const bool have_avx512 = false;
-#endif
   std::printf("kernels compared with the reference: portable loop (double, float)%s\n",
-              have_avx512 ? ", AVX-512 kernel (double)" : "; AVX-512 kernel not compiled in");
+              have_avx512 ? ", AVX-512 kernel (double)" : "; AVX-512 kernel not run here");
   CHECK(kernels_compared >= (have_avx512 ? 3 : 2));
-  if (expect_avx512 && !have_avx512)
-    std::printf("--expect-avx512: this build targets AVX-512F, yet the AVX-512 kernel is not "
-                "compiled in (RINGLEADER_HAVE_AVX512_PAIRS undefined)\n");
-  CHECK(!expect_avx512 || have_avx512);
+  if (expect != nullptr) {
+    const bool want_avx512 = std::strcmp(expect, "avx512") == 0;
+    if (want_avx512 != have_avx512)
+      std::printf("--expect %s: the run-time dispatch picked %s instead\n", expect,
+                  pairs_kernel());
+    CHECK(want_avx512 == have_avx512);
+  }
   TEST_MAIN_END();
 }

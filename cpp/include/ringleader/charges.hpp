@@ -6,9 +6,17 @@
 //                      Onboard (a robot process, the robot node, the C API), and the centralized
 //                      stepper when its robots know each other one control period late;
 //   charge_push_all()  every charge of a set against all the others (the centralized stepper):
-//                      for double on an AVX-512F target the kernel of detail/pairs_avx512.hpp
+//                      for double on a CPU with AVX-512F the kernel of detail/pairs_avx512.hpp
 //                      (each unordered pair once, Newton's third law); otherwise
 //                      charge_push_sum() for each charge (charge_push_all_portable()).
+//
+// Portable by default (docs/install.md): on x86-64 with GCC or Clang the AVX-512 kernel is
+// compiled with a target attribute into every build, and charge_push_all() asks the CPU once
+// (__builtin_cpu_supports, cached) whether to run it, so a baseline x86-64 build runs on any
+// x86-64 CPU and at the kernel's speed where AVX-512F is there. A build that targets AVX-512F
+// itself (-march=native there, RINGLEADER_NATIVE=ON) skips the question. Other architectures
+// (aarch64, the Cortex-M firmware), MSVC, and builds with RINGLEADER_PORTABLE_PAIRS defined get
+// the portable loop alone, with no x86 header included.
 //
 // The law, eq. (6), with the softening floor min_distance = md (NOTES, "Degenerate input"):
 //   f_k = kr q_k sum_{i != k} q_i (p_k - p_i) / max(|p_k - p_i|, md)^3.
@@ -26,8 +34,10 @@
 
 #include "ringleader/types.hpp"
 
-#if defined(__AVX512F__) && !defined(RINGLEADER_PORTABLE_PAIRS)
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__)) && \
+    !defined(RINGLEADER_PORTABLE_PAIRS)
 #include "ringleader/detail/pairs_avx512.hpp"
+/// The AVX-512 kernel is compiled in (it runs where detail::cpu_has_avx512f()).
 #define RINGLEADER_HAVE_AVX512_PAIRS 1
 #endif
 
@@ -97,7 +107,32 @@ inline S coincident_push_x(S px, S py, S qk, int self_id, const Charges<S, Id>& 
   return fx;
 }
 
+#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
+/// Whether this CPU runs AVX-512F code: asked once (cpuid through __builtin_cpu_supports, which
+/// also checks that the OS saves the zmm registers), then cached; no heap.
+inline bool cpu_has_avx512f() {
+#if defined(__AVX512F__)
+  return true;  // the build targets AVX-512F: every CPU it runs on has it
+#else
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") != 0;
+  }();
+  return has;
+#endif
+}
+#endif
+
 }  // namespace detail
+
+/// The all-pairs kernel charge_push_all() runs for double in this build on this CPU:
+/// "avx512-symmetric" (detail/pairs_avx512.hpp) or "portable" (charge_push_all_portable()).
+inline const char* pairs_kernel() {
+#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
+  if (detail::cpu_has_avx512f()) return "avx512-symmetric";
+#endif
+  return "portable";
+}
 
 /// The charges' push (6) on one charge qk at p (robot id self_id) from the charges of c other
 /// than c's entry `skip` (the robot itself, if it is in c; -1: none). min_d2 gets the least
@@ -151,28 +186,30 @@ inline S charge_push_all_portable(const Charges<S, Id>& c, S kr, S min_distance,
 }
 
 /// Every charge of c against all the others into fx[0..n), fy[0..n), as charge_push_sum() gives
-/// it for each (same law, same floor, same coincident rule; for double on an AVX-512F target,
-/// the pairs kernel: each pair once, relative difference ~1e-16). Returns the least pair
-/// distance squared (+inf for n < 2).
+/// it for each (same law, same floor, same coincident rule; for double on a CPU with AVX-512F,
+/// the pairs kernel: each pair once, relative difference ~1e-16; pairs_kernel() says which).
+/// Returns the least pair distance squared (+inf for n < 2).
 template <class S, class Id>
 inline S charge_push_all(const Charges<S, Id>& c, S kr, S min_distance, S* fx, S* fy, Status& st) {
 #if defined(RINGLEADER_HAVE_AVX512_PAIRS)
   if constexpr (std::is_same_v<S, double>) {
-    const S md2 = min_distance * min_distance;
-    const S m2all = detail::pairs_avx512(c.x, c.y, c.q, c.n, md2, fx, fy);
-    for (int k = 0; k < c.n; ++k) {
-      const S s = kr * c.q[k];
-      fx[k] *= s;
-      fy[k] *= s;
+    if (detail::cpu_has_avx512f()) {
+      const S md2 = min_distance * min_distance;
+      const S m2all = detail::pairs_avx512(c.x, c.y, c.q, c.n, md2, fx, fy);
+      for (int k = 0; k < c.n; ++k) {
+        const S s = kr * c.q[k];
+        fx[k] *= s;
+        fy[k] *= s;
+      }
+      if (m2all < md2) {
+        st |= kCoincident;
+        if (c.id != nullptr)
+          for (int k = 0; k < c.n; ++k)
+            fx[k] += detail::coincident_push_x(c.x[k], c.y[k], c.q[k],
+                                               static_cast<int>(c.id[k]), c, k, kr, md2);
+      }
+      return m2all;
     }
-    if (m2all < md2) {
-      st |= kCoincident;
-      if (c.id != nullptr)
-        for (int k = 0; k < c.n; ++k)
-          fx[k] += detail::coincident_push_x(c.x[k], c.y[k], c.q[k], static_cast<int>(c.id[k]), c,
-                                             k, kr, md2);
-    }
-    return m2all;
   }
 #endif
   return charge_push_all_portable(c, kr, min_distance, fx, fy, st);

@@ -3,9 +3,12 @@
 // Each unordered pair is evaluated once (Newton's third law) and its push added to both robots:
 //   s_k += q_i u_ki (p_k - p_i),   s_i -= q_k u_ki (p_k - p_i),   u = 1 / max(r^2, md^2)^{3/2},
 // so that the push on robot j is kr q_j s_j. 1/sqrt is rsqrt14 refined by two Newton steps
-// (relative error ~1e-16, below double rounding of the rest). Included by stepper.hpp only when
-// the compiler targets AVX-512F (e.g. -march=native on such a CPU); the portable loop there is
-// the reference it is tested against (ctest test_pairs_native).
+// (relative error ~1e-16, below double rounding of the rest). Included by charges.hpp on x86-64
+// (GCC, Clang) unless RINGLEADER_PORTABLE_PAIRS is defined. The functions that use AVX-512 carry
+// the target attribute avx512f, so the rest of a build stays baseline x86-64 (the default,
+// portable build) and charge_push_all() calls them only where the CPU has AVX-512F (run-time
+// check, detail::cpu_has_avx512f()); the portable loop there is the reference it is tested
+// against (ctest test_pairs_native, test_pairs_dispatch_*).
 #pragma once
 
 #if defined(__GNUC__) && !defined(__clang__)
@@ -18,6 +21,9 @@
 
 #include <cmath>
 #include <limits>
+
+// On the functions that use AVX-512F instructions (and only on them).
+#define RINGLEADER_TARGET_AVX512F __attribute__((target("avx512f")))
 
 namespace ringleader {
 namespace detail {
@@ -37,7 +43,7 @@ inline void pair_scalar(const double* x, const double* y, const double* q, int k
 }
 
 /// 1 / max(r2, md2)^{3/2} for 8 lanes: rsqrt14 and two Newton steps.
-inline __m512d inv_r3(__m512d r2, __m512d vmd2) {
+RINGLEADER_TARGET_AVX512F inline __m512d inv_r3(__m512d r2, __m512d vmd2) {
   const __m512d half = _mm512_set1_pd(0.5);
   const __m512d three_halves = _mm512_set1_pd(1.5);
   const __m512d r2s = _mm512_max_pd(r2, vmd2);
@@ -51,8 +57,10 @@ inline __m512d inv_r3(__m512d r2, __m512d vmd2) {
 /// sx, sy (n entries) are overwritten with s_j; returns the least unsoftened r^2 over the pairs
 /// (+inf with fewer than two robots). Rows are taken six at a time (register blocking: each
 /// load of robot i's data serves six robots k); the fifteen pairs inside a block are scalar.
-inline double pairs_avx512(const double* x, const double* y, const double* q, int n, double md2,
-                           double* sx, double* sy) {
+/// Only for a CPU with AVX-512F (SIGILL elsewhere): call it through charge_push_all().
+RINGLEADER_TARGET_AVX512F inline double pairs_avx512(const double* x, const double* y,
+                                                     const double* q, int n, double md2,
+                                                     double* sx, double* sy) {
   constexpr int B = 6;
   const double inf = std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) sx[i] = sy[i] = 0.0;
