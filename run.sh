@@ -5,9 +5,18 @@
 #   ./run.sh test   set up, then run every test: the C++ core's ctest (host, embedded, firmware and
 #                   fuzz presets) and the Python pytest suite
 #
-# Set-up (idempotent): Eigen 3.4 from Debian's libeigen3-dev (apt-get, as root or through sudo),
-# a virtual environment in .venv with the package installed from this checkout (pip install .),
-# and the test tools. Everything comes from Debian's packages or PyPI by name.
+# What each installs (README.md, "What the two commands install"; docs/install.md):
+#   demo  PyPI only, into .venv: the package (`pip install ".[test]"`, which compiles the module
+#         against Eigen from PyPI's cmeel-eigen), NumPy, Matplotlib, eclipse-zenoh, pytest,
+#         hypothesis. No root needed, no Debian package.
+#   test  the same, plus from PyPI cmake, ninja, build, auditwheel and the build requirements
+#         (scikit-build-core, pybind11, cmeel-eigen: the wheel test builds without isolation), and
+#         from Debian (apt-get, as root or through sudo) only what pip cannot give: the firmware
+#         preset's Arm toolchain and qemu-system-arm, qemu-user and g++-aarch64-linux-gnu (the
+#         portable build's tests), clang and its libFuzzer runtime (the fuzz preset).
+# The package is reinstalled only when what it is built from changed (a hash of those files,
+# kept in the venv: .venv/.ringleader-package-stamp). Everything comes from Debian's packages or
+# PyPI by name.
 set -euo pipefail
 cd "$(dirname "$0")"
 ROOT=$(pwd)
@@ -16,7 +25,10 @@ PY=${PYTHON:-python3}
 
 log() { printf '[run.sh] %s\n' "$*" >&2; }
 
+# need_apt [--no-install-recommends] PKG...: apt-get install what of PKG is missing.
 need_apt() {
+  local opts=()
+  if [ "${1:-}" = --no-install-recommends ]; then opts+=("$1"); shift; fi
   local missing=()
   for pkg in "$@"; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
@@ -29,18 +41,54 @@ need_apt() {
     SUDO=sudo
   fi
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${opts[@]}" "${missing[@]}" >/dev/null
+}
+
+# The hash of an install: its pip arguments, the Python version and, with --sources, what
+# `pip install .` builds the package from (the build files, the C++ headers and bindings, the
+# Python package, the bundled scenarios, README.md: the package's long description).
+install_hash() {
+  local sources=0
+  if [ "$1" = --sources ]; then sources=1; shift; fi
+  {
+    printf '%s\n' "$*"
+    "$VENV/bin/python" -c 'import sys; print(sys.version)'
+    if [ $sources -eq 1 ]; then
+      find pyproject.toml CMakeLists.txt README.md cmake cpp/include cpp/src bindings python \
+        scenarios -type f ! -path '*/__pycache__/*' ! -name '*.pyc' -print0 |
+        LC_ALL=C sort -z | xargs -0 sha256sum
+    fi
+  } | sha256sum | cut -d' ' -f1
+}
+
+# pip_once NAME [--sources] ARGS...: pip install ARGS, unless the stamp NAME in the venv holds
+# the hash of this install (install_hash): then it is in place and nothing is done. The stamp is
+# written after a successful install only.
+pip_once() {
+  local stamp="$VENV/.ringleader-$1-stamp"
+  shift
+  local want
+  want=$(install_hash "$@")
+  [ "${1:-}" = --sources ] && shift
+  if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+    log "up to date in $VENV, not reinstalled: $*"
+    return 0
+  fi
+  rm -f "$stamp"
+  log "pip install $* (into $VENV)"
+  "$VENV/bin/python" -m pip install -q "$@"
+  printf '%s\n' "$want" >"$stamp"
 }
 
 setup() {
-  need_apt libeigen3-dev
   if [ ! -x "$VENV/bin/python" ]; then
     log "creating $VENV"
     "$PY" -m venv "$VENV"
+    "$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
   fi
-  "$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
-  log "building and installing ringleader (C++ core + bindings) into $VENV"
-  "$VENV/bin/python" -m pip install -q ".[test]"
+  # The package: its C++ module compiled against Eigen from PyPI (cmeel-eigen), ~40 s idle.
+  [ -x "$VENV/bin/ringleader" ] || rm -f "$VENV/.ringleader-package-stamp"
+  pip_once package --sources ".[test]"
 }
 
 cmd=${1:-}
@@ -52,45 +100,39 @@ case "$cmd" in
     ;;
   test)
     setup
-    "$VENV/bin/python" -m pip install -q cmake ninja
+    # Test tools, and the build requirements for the wheel test's --no-build-isolation build.
+    pip_once tools cmake ninja build auditwheel "scikit-build-core>=0.10" "pybind11>=2.12" \
+      "cmeel-eigen>=3.4,<3.5"
     # The firmware preset's cross toolchain and emulator (docs/firmware.md); without recommends
-    # (qemu-system-arm's would bring a GUI).
-    fw_missing=()
-    for pkg in gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi qemu-system-arm; do
-      dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || fw_missing+=("$pkg")
-    done
-    if [ ${#fw_missing[@]} -gt 0 ]; then
-      log "installing Debian packages: ${fw_missing[*]}"
-      FW_SUDO=""
-      if [ "$(id -u)" -ne 0 ]; then
-        command -v sudo >/dev/null || { log "need root (or sudo) to apt-get install ${fw_missing[*]}"; exit 1; }
-        FW_SUDO=sudo
-      fi
-      $FW_SUDO apt-get update -qq
-      DEBIAN_FRONTEND=noninteractive $FW_SUDO apt-get install -y -qq --no-install-recommends \
-        "${fw_missing[@]}" >/dev/null
-    fi
+    # (qemu-system-arm's would bring a GUI). qemu-user and the aarch64 cross compiler: the
+    # portable build's tests (a CPU without AVX-512 under qemu-x86_64, the portable path built
+    # for aarch64 and run under qemu-aarch64; docs/install.md).
+    need_apt --no-install-recommends gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib \
+      libnewlib-arm-none-eabi qemu-system-arm qemu-user g++-aarch64-linux-gnu
     # The fuzz preset's clang and its libFuzzer runtime (docs/fuzzing.md). clang only recommends
     # the runtime (libclang-rt-<major>-dev), so an install without recommends lacks it.
     need_apt clang
     FUZZ_RT="$(clang --print-runtime-dir)/libclang_rt.fuzzer-$(uname -m).a"
     [ -f "$FUZZ_RT" ] || need_apt "libclang-rt-$(clang -dumpversion | cut -d. -f1)-dev"
     [ -f "$FUZZ_RT" ] || { log "no libFuzzer runtime at $FUZZ_RT after installing it"; exit 1; }
+    # Eigen for every CMake build below: the venv's (PyPI's cmeel-eigen), no system Eigen.
+    EIGEN=(-DEigen3_DIR="$("$VENV/bin/python" -m cmeel cmake 2>/dev/null)/share/eigen3/cmake")
     NINJA=(-G Ninja -DCMAKE_MAKE_PROGRAM="$VENV/bin/ninja")
+    export PATH="$VENV/bin:$PATH"
     log "C++ core: configure, build, ctest"
-    "$VENV/bin/cmake" -S . -B build/ctest "${NINJA[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
+    "$VENV/bin/cmake" -S . -B build/ctest "${NINJA[@]}" "${EIGEN[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
     "$VENV/bin/cmake" --build build/ctest
     "$VENV/bin/ctest" --test-dir build/ctest --output-on-failure
     log "embedded profile on the host (sanitizers): cmake --preset embedded, build, ctest"
-    "$VENV/bin/cmake" --preset embedded "${NINJA[@]}" >/dev/null
+    "$VENV/bin/cmake" --preset embedded "${NINJA[@]}" "${EIGEN[@]}" >/dev/null
     "$VENV/bin/cmake" --build --preset embedded
     "$VENV/bin/ctest" --preset embedded
     log "firmware (Cortex-M4F cross build, run under QEMU, size check): cmake --preset firmware"
-    "$VENV/bin/cmake" --preset firmware "${NINJA[@]}" >/dev/null
+    "$VENV/bin/cmake" --preset firmware "${NINJA[@]}" "${EIGEN[@]}" >/dev/null
     "$VENV/bin/cmake" --build --preset firmware
     "$VENV/bin/ctest" --preset firmware
     log "fuzzing the receive path (libFuzzer, ASan + UBSan, 20 s a target): cmake --preset fuzz"
-    "$VENV/bin/cmake" --preset fuzz "${NINJA[@]}" >/dev/null
+    "$VENV/bin/cmake" --preset fuzz "${NINJA[@]}" "${EIGEN[@]}" >/dev/null
     "$VENV/bin/cmake" --build --preset fuzz
     "$VENV/bin/ctest" --preset fuzz
     log "Python: pytest"
