@@ -55,7 +55,7 @@ def qemu() -> str:
 
 
 def _run(cmd: list[str], cwd: pathlib.Path) -> subprocess.CompletedProcess:
-    return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=600)
+    return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=600, check=False)
 
 
 def _check(p: subprocess.CompletedProcess, what: str) -> None:
