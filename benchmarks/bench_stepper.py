@@ -13,7 +13,8 @@ FP64 peak (benchmarks/peak_flops.py, run in the same process). Also the O(N^2) k
 World.sum_repulsion(repeat), for N = 1000 and 5000.
 
 Flops per ORDERED pair (the law's N (N - 1) interactions per step), counted from the kernel the
-module was built with (ringleader._core.PAIRS_KERNEL):
+module runs (ringleader._core.PAIRS_KERNEL; the portable build chooses it at run time from the
+CPU, charges.hpp):
   "avx512-symmetric" (cpp/include/ringleader/detail/pairs_avx512.hpp; each unordered pair once):
     dx, dy 2 sub; r2 1 mul + 1 FMA (3); rsqrt14 1; 0.5 r2 1 mul; two Newton steps
     2 x (mul + FNMA + mul) (8); y^3 2 mul; q_i u and q_k u 2 mul; four FMA/FNMA accumulations (8)
