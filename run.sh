@@ -116,7 +116,10 @@ case "$cmd" in
     [ -f "$FUZZ_RT" ] || need_apt "libclang-rt-$(clang -dumpversion | cut -d. -f1)-dev"
     [ -f "$FUZZ_RT" ] || { log "no libFuzzer runtime at $FUZZ_RT after installing it"; exit 1; }
     # Eigen for every CMake build below: the venv's (PyPI's cmeel-eigen), no system Eigen.
-    EIGEN=(-DEigen3_DIR="$("$VENV/bin/python" -m cmeel cmake 2>/dev/null)/share/eigen3/cmake")
+    EIGEN_DIR="$("$VENV/bin/python" -m cmeel cmake 2>/dev/null || true)/share/eigen3/cmake"
+    [ -f "$EIGEN_DIR/Eigen3Config.cmake" ] ||
+      { log "no Eigen3Config.cmake from the venv's cmeel-eigen (looked in $EIGEN_DIR)"; exit 1; }
+    EIGEN=(-DEigen3_DIR="$EIGEN_DIR")
     NINJA=(-G Ninja -DCMAKE_MAKE_PROGRAM="$VENV/bin/ninja")
     export PATH="$VENV/bin:$PATH"
     log "C++ core: configure, build, ctest"
