@@ -9,11 +9,12 @@
 #   demo  PyPI only, into .venv: the package (`pip install ".[test]"`, which compiles the module
 #         against Eigen from PyPI's cmeel-eigen), NumPy, Matplotlib, eclipse-zenoh, pytest,
 #         hypothesis. No root needed, no Debian package.
-#   test  the same, plus from PyPI cmake, ninja, build, auditwheel and the build requirements
-#         (scikit-build-core, pybind11, cmeel-eigen: the wheel test builds without isolation), and
-#         from Debian (apt-get, as root or through sudo) only what pip cannot give: the firmware
-#         preset's Arm toolchain and qemu-system-arm, qemu-user and g++-aarch64-linux-gnu (the
-#         portable build's tests), clang and its libFuzzer runtime (the fuzz preset).
+#   test  the same, plus from PyPI cmake, ninja, build, auditwheel, selenium and the build
+#         requirements (scikit-build-core, pybind11, cmeel-eigen: the wheel test builds without
+#         isolation), and from Debian (apt-get, as root or through sudo) only what pip cannot
+#         give: the firmware preset's Arm toolchain and qemu-system-arm, qemu-user and
+#         g++-aarch64-linux-gnu (the portable build's tests), chromium and chromium-driver (the
+#         live page's browser tests), clang and its libFuzzer runtime (the fuzz preset).
 # The package is reinstalled only when what it is built from changed (a hash of those files,
 # kept in the venv: .venv/.ringleader-package-stamp). Everything comes from Debian's packages or
 # PyPI by name.
@@ -101,14 +102,18 @@ case "$cmd" in
   test)
     setup
     # Test tools, and the build requirements for the wheel test's --no-build-isolation build.
-    pip_once tools cmake ninja build auditwheel "scikit-build-core>=0.10" "pybind11>=2.12" \
-      "cmeel-eigen>=3.4,<3.5"
+    pip_once tools cmake ninja build auditwheel selenium "scikit-build-core>=0.10" \
+      "pybind11>=2.12" "cmeel-eigen>=3.4,<3.5"
     # The firmware preset's cross toolchain and emulator (docs/firmware.md); without recommends
     # (qemu-system-arm's would bring a GUI). qemu-user and the aarch64 cross compiler: the
     # portable build's tests (a CPU without AVX-512 under qemu-x86_64, the portable path built
     # for aarch64 and run under qemu-aarch64; docs/install.md).
     need_apt --no-install-recommends gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib \
       libnewlib-arm-none-eabi qemu-system-arm qemu-user g++-aarch64-linux-gnu
+    # The live page's browser tests (tests/python/test_live.py): headless Chromium and its
+    # WebDriver (selenium comes from PyPI with the tools above; it is given the driver's path, so
+    # it downloads nothing).
+    need_apt --no-install-recommends chromium chromium-driver
     # The fuzz preset's clang and its libFuzzer runtime (docs/fuzzing.md). clang only recommends
     # the runtime (libclang-rt-<major>-dev), so an install without recommends lacks it.
     need_apt clang

@@ -1,4 +1,4 @@
-"""Tests of ringleader.metrics and ringleader.plot on hand-built trajectories."""
+"""Tests of ringleader.report.metrics and ringleader.report.plot on hand-built trajectories."""
 
 from __future__ import annotations
 
@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from ringleader.metrics import (
+from ringleader.report.metrics import (
     Trajectory,
     closed_form_radius,
     compute_metrics,
     formation_error_series,
     time_to_formation,
 )
-from ringleader.plot import plot_run, plot_small
+from ringleader.report.plot import plot_run, plot_small
 
 PNG_SIG = b"\x89PNG\r\n\x1a\n"
 STATS0 = {"min_pair_distance": 1.0, "min_clearance": [], "inside_ellipse_steps": 0,
@@ -230,8 +230,12 @@ def test_time_to_formation_requires_staying_formed():
     tr = make_traj([(0.0, good), (1.0, bad), (2.0, good), (3.0, good)])
     assert time_to_formation(tr, tol=0.02) == 2.0
     assert metrics(tr)["time_to_formation"] == 2.0
-    tr2 = make_traj([(0.0, good), (1.0, bad)])
-    assert metrics(tr2)["time_to_formation"] is None
+    # Broken at the end, beyond what any formation's steady shape is (docs/metrics.md, "Did it
+    # form?": a steady error above 20 % is no formation): not formed.
+    broken = {**bad, 1: (6.0, 0.0)}
+    tr2 = make_traj([(0.0, good), (1.0, broken)])
+    m2 = metrics(tr2)
+    assert m2["time_to_formation"] is None and m2["formed"] is False
 
 
 # ---------------------------------------------------------------------------- closed form

@@ -1,5 +1,5 @@
 // ringleader: the rotational field around an obstacle and the avoidance force, eq. (16)-(21) and
-// Lemma 3 of Rezaee & Abdollahi (2014), with the fixes of NOTES.md items 1-5 and 8.
+// Lemma 3 of Rezaee & Abdollahi (2014), with the fixes of docs/paper-notes.md items 1-5 and 8.
 #pragma once
 
 #include <cmath>
@@ -13,10 +13,10 @@ namespace ringleader {
 enum class Rotation : std::int8_t { kNone = 0, kClockwise = 1, kCounterClockwise = -1 };
 
 /// Which field an obstacle exerts: the paper's rotational one, or the "traditional" radial one
-/// drawn dashed in Fig. 4 (NOTES item 8), kept for comparison.
+/// drawn dashed in Fig. 4 (paper-notes item 8), kept for comparison.
 enum class FieldKind : std::int8_t { kRotational = 0, kTraditional = 1 };
 
-/// The direction rule of section IV-A with NOTES items 1, 2 and 4.
+/// The direction rule of section IV-A with paper-notes items 1, 2 and 4.
 ///
 /// psi = atan2(heading) is the robot's heading and chi = atan2(c - p) the bearing to the obstacle's
 /// centre; clockwise when mod(psi - chi, 2 pi) <= pi, else counterclockwise. Since
@@ -41,20 +41,22 @@ inline Rotation choose_rotation(const Vec2<S>& p, const Vec2<S>& heading, const 
 /// The rotational field (17)-(19) at p, normalised as in (20).
 ///   clockwise:        ( (B/A)(y - yo), -(A/B)(x - xo) )   (Lemma 3, eq. 16)
 ///   counterclockwise: its negation.
-/// It is tangent to the ellipse A^2 dx^2 + B^2 dy^2 = const through p (Lemma 3). At the centre
+/// It is tangent to the ellipse A^2 dx^2 + B^2 dy^2 = const through p (Lemma 3). For an ellipse
+/// with turned axes (ellipse.hpp) the same in the axes' frame, turned back. At the centre
 /// (inside every ellipse) it is undefined; zero is returned.
 template <class S>
 inline Vec2<S> rotational_direction(const Obstacle<S>& o, const Vec2<S>& p, Rotation rot) {
   using std::sqrt;
-  const Vec2<S> d = p - o.center();
-  Vec2<S> f(o.b_over_a() * d.y(), -o.a_over_b() * d.x());
+  const Vec2<S> d = o.to_frame(p - o.center());  // (d itself unless the axes are turned)
+  Vec2<S> f = o.from_frame(Vec2<S>(o.b_over_a() * d.y(), -o.a_over_b() * d.x()));
   if (rot == Rotation::kCounterClockwise) f = -f;
   const S n2 = f.squaredNorm();
   if (!(n2 > S(0))) return Vec2<S>::Zero();
   return f / sqrt(n2);
 }
 
-/// The traditional field (NOTES item 8): radially away from the obstacle's centre, unit length.
+/// The traditional field (paper-notes item 8): radially away from the obstacle's centre, unit
+/// length.
 template <class S>
 inline Vec2<S> traditional_direction(const Obstacle<S>& o, const Vec2<S>& p) {
   using std::sqrt;
@@ -65,7 +67,7 @@ inline Vec2<S> traditional_direction(const Obstacle<S>& o, const Vec2<S>& p) {
 }
 
 /// Magnitude factor of the field term in (21)-(22): (1 / r^2) (1 / r - 1 / r_a) for r <= r_a.
-/// r is floored at r_floor > 0 (NOTES item 5): at or inside the minimum ellipse the law has
+/// r is floored at r_floor > 0 (paper-notes item 5): at or inside the minimum ellipse the law has
 /// failed; the term stays finite and kInsideEllipse is reported.
 template <class S>
 inline S field_gain(S r, S ra, S r_floor, Status& st) {

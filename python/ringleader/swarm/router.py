@@ -18,13 +18,14 @@ import signal
 import sys
 import threading
 from typing import Optional, Sequence
-from .errors import OneLineParser
+from ..scenario.errors import OneLineParser
 
 __all__ = ["main"]
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    p = OneLineParser(prog="ringleader router", description=__doc__.split("\n")[0])
+    p = OneLineParser(prog="ringleader router",  # (the docstring's first line, without rst quotes)
+                      description=__doc__.split("\n")[0].replace("``", ""))
     p.add_argument("--listen", action="append", default=[],
                    help="endpoint to listen on (repeatable); default tcp/0.0.0.0:7447")
     p.add_argument("--lease-ms", type=int, default=1000)
@@ -32,7 +33,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--flush", default="8ms", help="with --relay: a burst's longest wait")
     args = p.parse_args(argv)
     from .relay import Batcher, check_options
-    from .transport.zenoh_link import open_router
+    from ..transport.zenoh_link import open_router
 
     try:
         flush = check_options(args.flush, args.relay, "--relay")
@@ -55,7 +56,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if batcher is not None:
             batcher.close()
             print(f"ringleader router: relay {args.relay} forwarded {batcher.forwarded} in "
-                  f"{batcher.batches} batches, dropped {batcher.dropped}", flush=True)
+                  f"{batcher.batches} batches, dropped {batcher.dropped}, superseded "
+                  f"{batcher.superseded}", flush=True)
         session.close()
     return 0
 

@@ -6,10 +6,13 @@ its own observer subscription (never from the robots' memory).
 
 Writes into DIR (default out/<name>-swarm/): trajectory.csv, metrics.json and plot.png as
 ``simulate`` does, plus network.json and swarm.gif; each agent's log and statistics under
-DIR/agents/. Exits 0 on success, 2 on bad input, 1 if a robot process died without being told
-(or the swarm could not start). On Ctrl-C, SIGTERM or any failure it stops and reaps every process
-it started; every process it starts is also killed by the kernel when the orchestrator dies
-(PR_SET_PDEATHSIG), a SIGKILLed orchestrator included, stopped robots included.
+DIR/agents/ (what an earlier run left in DIR goes first). Exits 0 on success, 2 on bad input, 1
+if a robot process died without being told (or the swarm could not start, or a file could not be
+written), 130 / 143 on SIGINT / SIGTERM. On Ctrl-C, SIGTERM or any failure it stops and reaps
+every process it started; on a signal it then writes what it heard up to then (metrics.json
+``"interrupted": true``, ``time_reached``). Every process it starts is also killed by the kernel
+when the orchestrator dies (PR_SET_PDEATHSIG), a SIGKILLed orchestrator included, stopped robots
+included.
 
 What the observer hears is untrusted (docs/swarm.md, "What the observer keeps"): a state message
 is kept only if it decodes, comes from a robot id and incarnation this orchestrator launched,
@@ -40,10 +43,11 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .errors import OneLineParser, ScenarioError
+from ..events import EventHandler, Timeline, dispatch
+from ..scenario.errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "Orchestrator", "Bounds", "plausibility_bounds", "ObserverLog",
-           "die_with_parent"]
+           "die_with_parent", "keep_up_verdict"]
 
 EXIT_BAD_INPUT = 2
 SPAWN_BATCH = 6  # robot processes starting at once
@@ -52,6 +56,7 @@ STALE_WALL_S = 2.0  # a state this much older than its robot's latest is dropped
 PRESENCE_MAX = 100_000  # liveliness changes kept (a flapping token may not grow the log)
 ROBOT_NICE = 0  # robots yield to the shared processes (observer, relays, router) by this much; measured no gain at 64 (docs/performance.md)
 STANDBY_POOL = 4  # warm interpreters kept ready for the add and restart events still to come
+LIVE_PERIOD_S = 0.05  # wall seconds between two frames for the live page (--live): 20 Hz
 
 
 class _Stop(Exception):
@@ -131,7 +136,7 @@ def plausibility_bounds(scn) -> Bounds:
     radii + 10, and 10 x (the leader's peak speed + 1 + the terminal speed + the box's
     half-width); ``[network] workspace`` (the half-width) and ``max_speed`` override them), so
     that the record refuses what the robots refuse."""
-    from .runtime import plausibility_bounds as robots_bounds
+    from ..sim.runtime import plausibility_bounds as robots_bounds
 
     b = robots_bounds(scn)
     e = float(b["extent"])
@@ -144,7 +149,7 @@ def plausibility_bounds(scn) -> Bounds:
 
 
 class _Rows(np.ndarray):
-    """Rows as an array whose truth is 'has rows' (netsim.build_trajectory tests ``if rows``)."""
+    """Rows as an array whose truth is 'has rows' (report.trajectory.build_trajectory tests ``if rows``)."""
 
     def __bool__(self) -> bool:
         return self.shape[0] > 0
@@ -160,7 +165,7 @@ class ObserverLog:
 
     trajectory.csv samples every ``ts`` = max(run.sample, control_period) and, at sample time
     t_k (``np.round(k * ts, 12)``), uses each robot's latest message stamped at or before
-    t_k + 1e-9 (netsim.build_trajectory). Of the messages stamped in (t_(k-1) + 1e-9, t_k + 1e-9]
+    t_k + 1e-9 (report.trajectory.build_trajectory). Of the messages stamped in (t_(k-1) + 1e-9, t_k + 1e-9]
     (bucket k), only the latest can ever be that one: the log keeps, per robot, the best message
     of its current bucket in memory and writes each finished bucket's to an unlinked temporary
     file (``folder``), read back by :meth:`records` at the end. The same trajectory results as
@@ -312,13 +317,13 @@ def _sanitize(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]", "-", name)[:40] or "swarm"
 
 
-class Orchestrator:
+class Orchestrator(EventHandler):
     def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
                  gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
                  port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0,
                  robot_nice: int = 0, router_relay: bool = False) -> None:
-        from .runtime import NetworkModel, network_of
+        from ..sim.runtime import NetworkModel, network_of
 
         self.scn = scn
         self.out = out
@@ -337,8 +342,8 @@ class Orchestrator:
         self.relay_procs: list = []
         self.swarm = swarm_name or f"{_sanitize(scn.name)}-{os.getpid()}-{secrets.token_hex(3)}"
         self.port = port
-        self.ids = sorted({r.id for r in scn.robots} |
-                          {e.robot for e in scn.events if e.action == "add"})
+        self.timeline = Timeline.of(scn)  # the events to come (a live view may add to it)
+        self.ids = self.timeline.ids()
         self.agents: dict[int, _Agent] = {}
         self.dead_agents: list[_Agent] = []
         # The observer believes only robots it launched: id -> the incarnations it started.
@@ -358,7 +363,7 @@ class Orchestrator:
         self.unexpected: list[str] = []
         self.observer_rejects: dict[str, int] = {}
         # sender's send -> observer's drain, wall seconds (fixed memory)
-        from .metrics import LogHistogram
+        from ..report.metrics import LogHistogram
 
         self.latency = LogHistogram()
         self.t0: Optional[float] = None
@@ -369,10 +374,21 @@ class Orchestrator:
         self.standby: list = []
         self.standby_made = 0
         self.standby_used = 0
+        self.stop_signal: Optional[int] = None  # set by a SIGINT / SIGTERM handler
+        self.time_reached: Optional[float] = None  # mission time when it stopped early
+        # --live (ringleader.live.attach sets these): the page's server, its frames, the check
+        # of what it asks for; what it asked that was refused
+        self.live = None
+        self.live_feed = None
+        self.live_checker = None
+        self.live_refused: list[dict] = []
+        self.agent_scenario = scn.path  # the robots' file (--live: with spare ids, docs/live.md)
+        self._live_events: dict = {}  # id -> event added from the page, until it is applied
+        self._live_next = 0.0
 
     # -- processes -----------------------------------------------------------------------------
     def _spawn(self, rid: int, *, position=None, joining=False) -> _Agent:
-        from .transport.zenoh_link import free_port, limit_runtime_threads
+        from ..transport.zenoh_link import free_port, limit_runtime_threads
 
         prev = self.agents.get(rid)
         inc = (prev.incarnation + 1) if prev else 1
@@ -387,7 +403,7 @@ class Orchestrator:
         stats = adir / f"robot{rid}-{inc}.json"
         connect = [self.router] if self.router else [self.observer_ep]
         others = [a.endpoint for a in self.agents.values() if a.proc.poll() is None][-2:]
-        cmd = [sys.executable, "-m", "ringleader.agent", "--scenario", self.scn.path,
+        cmd = [sys.executable, "-m", "ringleader.swarm.agent", "--scenario", self.agent_scenario,
                "--id", str(rid), "--swarm", self.swarm, "--listen", ep,
                "--speed", repr(self.speed), "--incarnation", str(inc),
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
@@ -420,12 +436,11 @@ class Orchestrator:
         return a
 
     def _events_to_come(self) -> int:
-        t = self.mission_time()
-        return sum(1 for e in self.scn.events if e.action in ("add", "restart") and e.t >= t)
+        return self.timeline.count("add", "restart", since=self.mission_time())
 
     def _fill_standby(self, pending_events: int) -> None:
         """Keep min(events still to come, STANDBY_POOL) warm interpreters."""
-        from .transport.zenoh_link import limit_runtime_threads
+        from ..transport.zenoh_link import limit_runtime_threads
 
         self.standby = [w for w in self.standby if w[0].poll() is None]
         while len(self.standby) < min(pending_events, STANDBY_POOL):
@@ -434,7 +449,7 @@ class Orchestrator:
             self.standby_made += 1
             log = adir / f"standby{self.standby_made}.log"
             with open(log, "wb") as fh:
-                proc = subprocess.Popen([sys.executable, "-m", "ringleader.agent", "--standby",
+                proc = subprocess.Popen([sys.executable, "-m", "ringleader.swarm.agent", "--standby",
                                          "--swarm", self.swarm],
                                         stdin=subprocess.PIPE, stdout=fh,
                                         stderr=subprocess.STDOUT, env=limit_runtime_threads(),
@@ -483,11 +498,11 @@ class Orchestrator:
             pass
 
     def _spawn_relay(self, k: int) -> None:
-        from .transport.zenoh_link import free_port, limit_runtime_threads
+        from ..transport.zenoh_link import free_port, limit_runtime_threads
 
         adir = self.out / "agents"
         adir.mkdir(parents=True, exist_ok=True)
-        cmd = [sys.executable, "-m", "ringleader.relay", "--swarm", self.swarm, "--id", str(k),
+        cmd = [sys.executable, "-m", "ringleader.swarm.relay", "--swarm", self.swarm, "--id", str(k),
                "--mode", self.agent_mode, "--connect", self.router or self.observer_ep]
         ep = ""
         if self.agent_mode != "client":
@@ -554,7 +569,7 @@ class Orchestrator:
     def _observe(self) -> None:
         """Take in every state message and presence change heard since the last call. Nothing a
         peer sends can raise here or grow what is kept beyond the robots launched."""
-        from .transport import codec
+        from ..transport import codec
 
         now_wall = time.time()
         t_now = self.mission_time()
@@ -612,7 +627,7 @@ class Orchestrator:
             self.presence_log.append((t_now, rid, alive))
 
     def _send(self, target: str, msg: dict, times: int = 2) -> None:
-        from .transport import codec
+        from ..transport import codec
 
         raw = codec.encode_control(msg)
         for _ in range(times):
@@ -628,40 +643,92 @@ class Orchestrator:
 
     def _apply(self, ev) -> None:
         t = self.mission_time()
-        entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
+        self._entry = {"t": ev.t, "applied_at": t, "action": ev.action, "robot": ev.robot}
+        if self._live_events.pop(id(ev), None) is not None:
+            self._entry["source"] = "live"  # asked for on the live page
+        dispatch(self, ev, t)
+        self.event_log.append(self._entry)
+
+    # one method per action (ringleader.events.EventHandler), at mission time t
+    def on_kill(self, ev, t) -> None:
+        self._kill(ev.robot, "kill")
+
+    def on_freeze(self, ev, t) -> None:
+        self._send(str(ev.robot), {"cmd": ev.action})
+
+    on_unfreeze = on_freeze
+
+    def on_stop(self, ev, t) -> None:
         a = self.agents.get(ev.robot)
-        if ev.action == "kill":
-            self._kill(ev.robot, "kill")
-        elif ev.action in ("freeze", "unfreeze"):
-            self._send(str(ev.robot), {"cmd": ev.action})
-        elif ev.action == "stop" and a is not None:
+        if a is not None:
             self._signal(a, signal.SIGSTOP)
             a.stopped = True
-        elif ev.action == "resume" and a is not None:
+
+    def on_resume(self, ev, t) -> None:
+        a = self.agents.get(ev.robot)
+        if a is not None:
             self._signal(a, signal.SIGCONT)
             a.stopped = False
-        elif ev.action == "add":
-            self._spawn(ev.robot, position=ev.position, joining=True)
-        elif ev.action == "restart":
-            pos = ev.position if ev.position is not None else self._last_position(ev.robot)
-            self._kill(ev.robot, "restart")
-            self._spawn(ev.robot, position=pos, joining=True)
-            entry["position"] = list(pos)
-        elif ev.action == "partition":
-            self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
-                               "oneway": bool(ev.oneway)})
-        elif ev.action == "heal":
-            self._send("all", {"cmd": "heal"})
-        elif ev.action == "impair":
-            self.model.apply_impair(ev)
-            for rid in list(self.agents):
-                self._send(str(rid), {"cmd": "impair",
-                                      "spec": self.model.config_for(rid, self.ids).to_dict()})
-        self.event_log.append(entry)
+
+    def on_add(self, ev, t) -> None:
+        self._spawn(ev.robot, position=ev.position, joining=True)
+        self._entry["position"] = list(ev.position)
+
+    def on_restart(self, ev, t) -> None:
+        pos = ev.position if ev.position is not None else self._last_position(ev.robot)
+        self._kill(ev.robot, "restart")
+        self._spawn(ev.robot, position=pos, joining=True)
+        self._entry["position"] = list(pos)
+
+    def on_partition(self, ev, t) -> None:
+        self._entry["groups"] = [list(g) for g in ev.groups]
+        self._entry["oneway"] = bool(ev.oneway)
+        self._send("all", {"cmd": "partition", "groups": [list(g) for g in ev.groups],
+                           "oneway": bool(ev.oneway)})
+
+    def on_heal(self, ev, t) -> None:
+        self._send("all", {"cmd": "heal"})
+
+    def on_impair(self, ev, t) -> None:
+        self.model.apply_impair(ev)
+        for rid in list(self.agents):
+            self._send(str(rid), {"cmd": "impair",
+                                  "spec": self.model.config_for(rid, self.ids).to_dict()})
+
+    # -- the live page (--live: ringleader.live) -----------------------------------------------
+    def _live_step(self) -> None:
+        """Take what the pages asked for (each made an event and added to the timeline, which
+        the loop applies as it applies a scripted one) and hand the server a frame of what the
+        observer holds, at most every LIVE_PERIOD_S."""
+        for req, answer in self.live.take_requests():
+            answer(*self._live_action(req))
+        now = time.time()
+        if now >= self._live_next:
+            self._live_next = now + LIVE_PERIOD_S
+            self.live.publish(self.live_feed.frame())
+
+    def _live_action(self, req) -> tuple[bool, str]:
+        from ..live.steer import Refused, steer
+
+        t = self.mission_time()
+        try:
+            if not 0.0 <= t < self.scn.run.t_end:
+                raise Refused("the mission is not running")
+            ev = steer(self.live_checker, self.timeline, req, t, alive=sorted(self.agents),
+                       ids=self.ids, launched=set(self.launched))
+        except Refused as e:
+            self.live_refused.append({"t": t if t > -math.inf else None,
+                                      "action": str(req.get("action"))[:20],
+                                      "robot": req.get("robot") if isinstance(
+                                          req.get("robot"), int) else None,
+                                      "message": str(e)})
+            return False, str(e)
+        self._live_events[id(ev)] = ev
+        return True, f"{ev.action} at t = {ev.t:.2f}"
 
     # -- progress ------------------------------------------------------------------------------
     def _progress_line(self) -> str:
-        from .metrics import formation_shape
+        from ..report.metrics import formation_shape
 
         t = self.mission_time()
         pos, ids, st = [], [], []
@@ -687,7 +754,10 @@ class Orchestrator:
 
     # -- the run ---------------------------------------------------------------------------------
     def run(self) -> int:
-        from .transport.zenoh_link import LinkConfig, SwarmLink, free_port
+        """Start the robots, run the mission, stop every process. A signal handler setting
+        ``stop_signal`` ends the mission early: ``time_reached`` says where (None: before the
+        start)."""
+        from ..transport.zenoh_link import LinkConfig, SwarmLink, free_port
 
         self.out.mkdir(parents=True, exist_ok=True)
         port = self.port or free_port()
@@ -706,10 +776,14 @@ class Orchestrator:
             pending = [r.id for r in self.scn.robots]
             deadline = time.time() + 30.0 + 0.5 * len(want)
             while seen != want:
+                if self.stop_signal is not None:  # SIGINT / SIGTERM before the start
+                    raise _Stop()
                 while pending and len(set(self.agents) - seen) < SPAWN_BATCH:
                     self._spawn(pending.pop(0))
                 for rid, alive in self.link.drain_presence():
                     (seen.add if alive else seen.discard)(rid)
+                if self.live is not None:
+                    self._live_step()
                 self._check_children()
                 if self.unexpected:
                     raise _Stop()
@@ -724,7 +798,6 @@ class Orchestrator:
             if self.progress:
                 print(f"[swarm] {len(want)} robot processes up (swarm '{self.swarm}'), "
                       f"speed x{self.speed:g}; writing to {self.out}", flush=True)
-            events = list(self.scn.events)
             t_end = self.scn.run.t_end
             last_progress = 0.0
             started: set = set()
@@ -734,13 +807,13 @@ class Orchestrator:
                     started = set(self.log.count)
                     if t > 0.05:
                         self._send("all", {"cmd": "start", "t0": self.t0}, times=1)
-                while events and t >= events[0].t:
-                    ev = events.pop(0)
+                while (ev := self.timeline.pop_due(t)) is not None:
                     self._apply(ev)
                     if ev.action in ("add", "restart"):
-                        self._fill_standby(sum(1 for e in events
-                                               if e.action in ("add", "restart")))
+                        self._fill_standby(self.timeline.count("add", "restart"))
                 self._observe()
+                if self.live is not None:
+                    self._live_step()
                 self._check_children()
                 if self.unexpected:
                     raise _Stop()
@@ -749,13 +822,17 @@ class Orchestrator:
                     print(self._progress_line(), flush=True)
                 if t >= t_end:
                     break
-                nxt = self._wall_of(events[0].t) if events else self._wall_of(t_end)
+                if self.stop_signal is not None:  # SIGINT / SIGTERM: stop, keep what was heard
+                    self.time_reached = t
+                    raise _Stop()
+                nxt_t = self.timeline.next_t()
+                nxt = self._wall_of(nxt_t if nxt_t is not None else t_end)
                 time.sleep(max(0.0, min(0.02, nxt - time.time())))
             # The agents leave by themselves at t_end; collect their last words.
             deadline = time.time() + 10.0
             while any(a.proc.poll() is None for a in self.agents.values()):
                 self._observe()
-                if time.time() > deadline:
+                if time.time() > deadline or self.stop_signal is not None:
                     break
                 time.sleep(0.02)
             self._observe()
@@ -773,16 +850,17 @@ class Orchestrator:
 
 # -- results ----------------------------------------------------------------------------------
 
-def build_trajectory(orc: Orchestrator):
+def build_trajectory(orc: Orchestrator, t_end: Optional[float] = None):
     """Trajectory rows (and the leader copies' spread) from what the observer kept: the rule of
-    netsim.build_trajectory, shared with simulate's network mode, computed in arrays
-    (metrics.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
-    from .metrics import trajectory_from_messages
+    report.trajectory.build_trajectory, shared with simulate's network mode, computed in arrays
+    (report.trajectory.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
+    from ..report.trajectory import trajectory_from_messages
 
     scn, net = orc.scn, orc.net
     return trajectory_from_messages(orc.log.records(), orc.presence_log,
                                     sample=max(scn.run.sample, net.control_period),
-                                    t_end=scn.run.t_end, silent_timeout=net.silent_timeout,
+                                    t_end=scn.run.t_end if t_end is None else t_end,
+                                    silent_timeout=net.silent_timeout,
                                     has_leader=scn.leader is not None)
 
 
@@ -793,23 +871,16 @@ def _pct(xs, q):
     return float(np.percentile(xs, q)) if xs else None
 
 
-REFORM_TOL = 0.12  # formation error of a re-formed moving polygon (docs/reproduction.md)
+#: The machine kept up if at most this share of the robots' ticks ran more than a control period
+#: late (pooled over every robot): otherwise the run is not the mission the scenario describes.
+LATE_TICKS_MAX = 0.01
 
 
-def _reformed(series, since: float, until: float, tol: float):
-    """The first sample time in [since, until) after which the formation error stays <= tol
-    until `until` (the next event), or None. ``series``: (times, errors) of the whole run
-    (metrics.formation_error_series, computed once for all the events)."""
-    t, e = series
-    m = (t >= since) & (t < until)
-    t, e = t[m], e[m]
-    if t.size == 0 or not (e[-1] <= tol):
-        return None
-    bad = np.flatnonzero(~(e <= tol))
-    return float(t[bad[-1] + 1]) if bad.size else float(t[0])
+def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
+    """network.json's contents. ``series``: the formation error series of ``traj``
+    (formation_error_series), if the caller has it."""
+    from ..report.metrics import formation_verdict
 
-
-def network_report(orc: Orchestrator, traj, spread) -> dict:
     stats = []
     for f in sorted((orc.out / "agents").glob("robot*.json")):
         try:
@@ -851,16 +922,23 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
                     notice.append(tf - t_ev)
                     break
         if series is None:
-            from .metrics import formation_error_series
+            from ..report.metrics import formation_error_series
 
-            series = formation_error_series(traj)
-        reform = _reformed(series, e["t"], t_next, REFORM_TOL)
+            series = formation_error_series(traj, orc.scn.leader is not None)
+        v = formation_verdict(*series, since=e["t"], until=t_next)  # docs/metrics.md
         faults.append({**e, "noticed_after_s": {"min": min(notice) if notice else None,
                                                   "max": max(notice) if notice else None,
                                                   "robots": len(notice)},
-                       "reformed_after_s": (reform - e["t"]) if reform is not None else None})
+                       "reformed": v.formed, "reformed_steady_error": v.steady_error,
+                       "reformed_after_s": (v.at - e["t"]) if v.at is not None else None})
     sp = [s for _, s in spread]
+    ticks = sum(int(s.get("ticks") or 0) for s in stats)
+    late = sum(int(s.get("late_ticks") or 0) for s in stats)
     return {
+        "ticks": ticks,
+        "late_ticks": late,
+        "late_tick_share": (late / ticks) if ticks else None,
+        "kept_up": (late <= LATE_TICKS_MAX * ticks) if ticks else None,
         "swarm": orc.swarm,
         "speed": orc.speed,
         "control_period_s": orc.net.control_period,
@@ -890,6 +968,7 @@ def network_report(orc: Orchestrator, traj, spread) -> dict:
                                "final": sp[-1] if sp else None},
         "faults": faults,
         "events": orc.event_log,
+        "live_refused": orc.live_refused,
         "agents": [{"id": s["id"], "incarnation": s["incarnation"], "sent": s.get("sent"),
                     "ticks": s.get("ticks"), "hangs": s.get("hangs"),
                     "age_p99": s.get("age_p99")} for s in stats],
@@ -904,7 +983,7 @@ def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120, half: 
     from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
 
-    from .plot import robot_color
+    from ..report.plot import robot_color
 
     times = traj.times()
     if times.size == 0:
@@ -971,6 +1050,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--swarm-name", help="key-expression prefix ringleader/NAME (default: unique)")
     p.add_argument("--port", type=int, help="the orchestrator's Zenoh listen port on 127.0.0.1 "
                    "(default: a free one); other processes may connect to it")
+    p.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve a page that shows the run as it goes and steers it (HOST "
+                   "default 127.0.0.1; docs/live.md)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
     add_impairment_flags(p)
@@ -993,7 +1075,7 @@ def _flags_from(args) -> list[str]:
 
 def run_swarm(args, *, summary: bool = True) -> int:
     from .agent import impairment_overrides
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
 
     try:
         scn = load_scenario(args.scenario)
@@ -1010,8 +1092,16 @@ def run_swarm(args, *, summary: bool = True) -> int:
             raise ValueError("--router-relay: needs --router and --relays K >= 1")
         if getattr(args, "agent_mode", "peer") == "client" and not args.router:
             raise ValueError("--agent-mode client: needs --router (clients talk to a router only)")
+        if getattr(args, "live", None):
+            from ..live.server import parse_listen
+
+            parse_listen(args.live)
         cli, seed = impairment_overrides(args)
         out = Path(args.out) if args.out else Path("out") / f"{scn.name}-swarm"
+        from ..report.output import clear_outputs
+
+        # The folder never mixes two runs' files: what an earlier run wrote goes first.
+        clear_outputs(out, SWARM_FILES, folders=("agents",))
         orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
                            flags=_flags_from(args), router=args.router, progress=not args.quiet,
                            gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
@@ -1023,59 +1113,139 @@ def run_swarm(args, *, summary: bool = True) -> int:
     except (ScenarioError, ValueError) as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    live = None
     try:
+        if getattr(args, "live", None):
+            from ..live import attach
+
+            try:
+                live = attach(orc, args.live)
+            except (ValueError, OSError) as e:
+                print(f"ringleader: {e}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            print(f"[swarm] live page: {live.url}", flush=True)
         return _run_and_write(orc, scn, out, summary)
     finally:
+        if live is not None:
+            live.stop()
         orc.log.close()
 
 
+SWARM_FILES = ("trajectory.csv", "metrics.json", "plot.png", "network.json", "swarm.gif",
+               "run.mcap", "live-scenario.toml")
+
+
 def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
+    """Run the mission and write its files. SIGINT or SIGTERM stops the mission: every process
+    is reaped and what the observer heard up to then is written (metrics.json ``interrupted``,
+    ``time_reached``), exit 130 / 143; a second signal while writing stops at once (the files
+    written so far are whole: each is written atomically)."""
+    from ..report.metrics import formation_error_series
+    from ..report.output import atomic_path, finite_json, write_json, write_results
 
     def on_signal(signum, frame):
+        if orc.stop_signal is None:
+            orc.stop_signal = signum
+            return
         raise KeyboardInterrupt()
 
-    old = signal.signal(signal.SIGTERM, on_signal)
+    old = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     wall0 = time.time()
     try:
-        rc = orc.run()
-    except KeyboardInterrupt:
-        orc.reap_all()
-        print("ringleader swarm: interrupted; every robot process was stopped", file=sys.stderr)
-        return 130
-    finally:
-        signal.signal(signal.SIGTERM, old)
-    for msg in orc.unexpected:
-        print(f"ringleader swarm: {msg}", file=sys.stderr)
-    from .output import atomic_path, finite_json, write_json, write_results
-
-    traj, spread = build_trajectory(orc)
-    nulled: dict = {}
-    if traj.n_samples == 0:  # network.json still says what was heard and refused
-        net, nulled["network.json"] = finite_json(network_report(orc, traj, spread))
-        net["nonfinite_nulled"] = nulled
+        try:
+            rc = orc.run()
+        except KeyboardInterrupt:  # a second signal before the processes were reaped
+            orc.reap_all()
+            print("ringleader swarm: interrupted; every robot process was stopped, nothing "
+                  "written", file=sys.stderr)
+            return 128 + int(orc.stop_signal or signal.SIGINT)
+        interrupted = orc.stop_signal is not None
+        status = 128 + int(orc.stop_signal) if interrupted else rc
+        if interrupted:
+            print("ringleader swarm: interrupted at mission time "
+                  + (f"{max(0.0, orc.time_reached):.2f}" if orc.time_reached is not None
+                     else "- (before the start)")
+                  + "; every robot process was stopped; writing what was recorded",
+                  file=sys.stderr)
+        for msg in orc.unexpected:
+            print(f"ringleader swarm: {msg}", file=sys.stderr)
+        reached = None
+        if interrupted:
+            reached = max(0.0, orc.time_reached) if orc.time_reached is not None else -1.0
+        traj, spread = (build_trajectory(orc, t_end=reached) if reached is None or reached >= 0
+                        else (None, []))
+        nulled: dict = {}
+        if traj is None or traj.n_samples == 0:  # network.json still says what was heard
+            empty = traj if traj is not None else _empty_trajectory()
+            net, nulled["network.json"] = finite_json(network_report(orc, empty, spread))
+            net["nonfinite_nulled"] = nulled
+            write_json(out / "network.json", net)
+            write_json(out / "metrics.json", {
+                "scenario": scn.name, "interrupted": interrupted, "n_samples": 0,
+                "time_reached": reached if reached is not None and reached >= 0 else None,
+                "mission_t_end": scn.run.t_end,
+                "verdict": "verdict: " + ("INTERRUPTED before anything was recorded"
+                                          if interrupted else "no usable state message")})
+            print("ringleader swarm: no usable state message was observed (network.json: "
+                  f"observer_rejected {net['observer_rejected']})", file=sys.stderr)
+            return status if interrupted else 1
+        series = formation_error_series(traj, scn.leader is not None)
+        net, nulled["network.json"] = finite_json(network_report(orc, traj, spread, series))
+        net["nonfinite_nulled"] = nulled  # values written as null because they were not finite
+        res = _SwarmResult(scn, traj, orc, interrupted)
+        warnings, clauses = keep_up_verdict(net, orc.speed)
+        extra = {"network": {k: net[k] for k in ("delivery_ratio", "state_age_s",
+                                                  "leader_copy_spread", "late_tick_share")},
+                 "kept_up": net.get("kept_up")}
+        m = write_results(res, out, plot=True, nulled=nulled, series=series, extra=extra,
+                          warnings=warnings, verdict_extra=clauses, network=net,
+                          mcap_events=orc.event_log)
         write_json(out / "network.json", net)
-        print("ringleader swarm: no usable state message was observed (network.json: "
-              f"observer_rejected {net['observer_rejected']})", file=sys.stderr)
-        return 1
-    res = _SwarmResult(scn, traj, orc)
-    m = write_results(res, out, plot=True, nulled=nulled)
-    net, nulled["network.json"] = finite_json(network_report(orc, traj, spread))
-    net["nonfinite_nulled"] = nulled  # values written as null because they were not finite
-    m["network"] = {k: net[k] for k in ("delivery_ratio", "state_age_s", "leader_copy_spread")}
-    write_json(out / "network.json", net)
-    if orc.gif:
-        with atomic_path(out / "swarm.gif") as tmp:
-            write_gif(traj, scn, tmp)
-    if summary:
-        print(_summary(scn, m, net, out, time.time() - wall0, orc))
-    return rc
+        if orc.gif:
+            with atomic_path(out / "swarm.gif") as tmp:
+                write_gif(traj, scn, tmp)
+        if summary:
+            print(_summary(scn, m, net, out, time.time() - wall0, orc))
+        for w in m["warnings"]:
+            print(f"ringleader swarm: warning: {w}", file=sys.stderr)
+        return status
+    except KeyboardInterrupt:  # a second signal while writing: stop now
+        print("ringleader swarm: interrupted again while writing; the files written are whole, "
+              "the others are missing", file=sys.stderr)
+        return 128 + int(orc.stop_signal or signal.SIGINT)
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
+def keep_up_verdict(net: dict, speed: float) -> tuple[list, list]:
+    """(warnings, verdict clauses) on whether the machine kept up, from network.json's
+    ``kept_up`` and ``late_tick_share`` (:func:`network_report`; LATE_TICKS_MAX)."""
+    kept_up = net.get("kept_up")
+    if kept_up is False:
+        share = net["late_tick_share"]
+        return ([f"the machine could not keep up: {100 * share:.3g} % of the robots' ticks ran "
+                 f"more than a control period late (at --speed {speed:g}; at most "
+                 f"{100 * LATE_TICKS_MAX:g} % is keeping up): the run is not the mission the "
+                 "scenario describes"], ["the machine could NOT keep up"])
+    if kept_up:
+        return [], ["the machine kept up"]
+    return [], []
+
+
+def _empty_trajectory():
+    from ..results import Trajectory
+
+    z = np.zeros(0)
+    return Trajectory(t=z, ids=np.zeros(0, np.int64), pos=np.zeros((0, 2)),
+                      vel=np.zeros((0, 2)), status=np.zeros(0, np.int8))
 
 
 class _SwarmResult:
     """What output.write_results needs, from a swarm run."""
 
-    def __init__(self, scn, traj, orc: Orchestrator) -> None:
-        from .netsim import sampled_stats
+    def __init__(self, scn, traj, orc: Orchestrator, interrupted: bool = False) -> None:
+        from ..report.trajectory import sampled_stats
 
         self.scenario = scn
         self.traj = traj
@@ -1085,13 +1255,15 @@ class _SwarmResult:
                        for e in orc.event_log]
         self.stats = sampled_stats(traj, scn)
         self.wall_s = 0.0
+        self.interrupted = interrupted
 
 
 def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
     sides = m.get("final_sides") or []
     lines = [
         f"{scn.name}: {orc.spawned} robot processes over Zenoh, mission t = 0 .. "
-        f"{scn.run.t_end:g} at x{orc.speed:g} in {wall:.1f} s wall",
+        f"{m['time_reached']:g}" + (f" (of {scn.run.t_end:g}: interrupted)" if m["interrupted"]
+                                     else "") + f" at x{orc.speed:g} in {wall:.1f} s wall",
         f"  robots at the end: {m['final_robot_ids']} (active {m['final_active_ids']})",
         "  final sides: " + ", ".join(f"{s:.3f}" for s in sides)
         + (f"  (spread {m['final_side_spread']:.1%})" if m.get("final_side_spread") is not None else ""),
@@ -1115,11 +1287,15 @@ def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
         noticed = ("" if f["action"] in ("add", "freeze") else "noticed after "
                    + (f"{na['max']:.3f} s, " if na["max"] is not None else "-, "))
         lines.append(f"  {f['action']} robot {f['robot']} at t = {f['t']:g}: {noticed}re-formed "
-                     "after " + (f"{ra:.1f} s" if ra is not None else "- (not within the window)"))
+                     "after " + (f"{ra:.1f} s" if ra is not None else
+                                 "- (not before the next event or the end)"))
+    if net.get("late_tick_share") is not None:
+        lines.append(f"  ticks more than a control period late: {net['late_tick_share']:.2%}")
     if orc.unexpected:
         lines.append(f"  UNEXPECTED: {len(orc.unexpected)} robot process(es) died")
-    lines.append(f"  wrote {out}/trajectory.csv, metrics.json, network.json, plot.png"
+    lines.append(f"  wrote {out}/trajectory.csv, plot.png, metrics.json, network.json, run.mcap"
                  + (", swarm.gif" if orc.gif else ""))
+    lines.append(m["verdict"])
     return "\n".join(lines)
 
 

@@ -2,7 +2,7 @@
 
 All control forces are computed by the C++ core (``ringleader._core.World``); this module only
 builds the world from a :class:`~ringleader.scenario.Scenario`, runs it from event to event, and
-collects the samples into a :class:`~ringleader.metrics.Trajectory`.
+collects the samples into a :class:`~ringleader.results.Trajectory`.
 
 Time is counted in integer steps of ``dt`` (t = k dt), so runs are reproducible to the bit.
 An event at time t acts at step round(t / dt), just after the sample of that instant (so the
@@ -12,32 +12,20 @@ row at the event time still shows the world before the event).
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable, Optional
 
 import numpy as np
 
-from .errors import ScenarioError
-from .metrics import Trajectory
-from .scenario import Scenario
+from ..scenario.errors import ScenarioError
+from ..results import SimResult, Trajectory
+from ..events import EventHandler, Timeline, dispatch
+from ..scenario import ACTIONS, Scenario
 
-#: What the centralized stepper can do (it models no network and no processes).
-CENTRAL_ACTIONS = ("freeze", "kill", "add")
+#: The core runs at most about this many robot-pair steps per call, so that ``stop`` is asked
+#: at least every few milliseconds of compute (a whole 120 s mission of 4 robots is one call).
+CHUNK_PAIR_STEPS = 4_000_000
 
-__all__ = ["SimResult", "build_world", "simulate"]
-
-
-@dataclass
-class SimResult:
-    """What one run produced."""
-
-    scenario: Scenario
-    traj: Trajectory
-    stats: dict[str, Any]
-    dt: float
-    t_end: float
-    events: list[dict[str, Any]] = field(default_factory=list)
-    wall_s: float = 0.0
+__all__ = ["CENTRAL_ACTIONS", "SimResult", "build_world", "simulate"]
 
 
 def _code(e) -> list[tuple[int, float]]:
@@ -46,7 +34,7 @@ def _code(e) -> list[tuple[int, float]]:
 
 def build_world(scn: Scenario, dt: float, *, single: bool = False):
     """A core World (double, or float with single=True) holding the scenario's initial state."""
-    from . import _core
+    from .. import _core
 
     cls = _core.WorldF32 if single else _core.World
     av = scn.avoidance
@@ -81,6 +69,29 @@ def build_world(scn: Scenario, dt: float, *, single: bool = False):
     return world
 
 
+class _CentralEvents(EventHandler):
+    """What the centralized stepper can do (it models no network and no processes)."""
+
+    def __init__(self, world, formation) -> None:
+        self.world = world
+        self.formation = formation
+
+    def on_freeze(self, ev, t: float) -> None:
+        self.world.freeze_robot(ev.robot)
+
+    def on_kill(self, ev, t: float) -> None:
+        self.world.remove_robot(ev.robot)
+
+    def on_add(self, ev, t: float) -> None:
+        f = self.formation
+        self.world.add_robot(ev.robot, ev.position, (0.0, 0.0), f.charge if f else 0.0,
+                             f.ks if f else 0.0, None)
+
+
+#: What the centralized stepper can do (it models no network and no processes).
+CENTRAL_ACTIONS = tuple(a for a in ACTIONS if _CentralEvents.handles(a))
+
+
 class _Collector:
     """Accumulates (times, ids, samples) chunks and builds one sorted Trajectory."""
 
@@ -110,10 +121,15 @@ class _Collector:
 
 
 def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = None,
-             single: bool = False) -> SimResult:
+             single: bool = False, stop: Optional[Callable[[], bool]] = None) -> SimResult:
     """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt).
 
-    With a ``[network]`` section, the network mode (:mod:`ringleader.netsim`): control period,
+    ``stop``: asked between chunks of the core's stepping, each ending on a sample; when it
+    returns True the run ends there and returns what it recorded (``interrupted`` True, t_end
+    the last sample's time): a signal handler sets it (``ringleader simulate``). Splitting the
+    stepping changes nothing of the numbers (the core samples by its absolute step count).
+
+    With a ``[network]`` section, the network mode (:mod:`ringleader.sim.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
     centralized stepper: every robot knows every other exactly, at every step, or with
     ``[run] knowledge = "held"`` as of the previous step (the network mode's ideal network)."""
@@ -128,7 +144,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     n_total = int(round(t_end / dt))
     every = max(1, int(round(scn.run.sample / dt)))
     for i, ev in enumerate(scn.events):
-        if ev.action not in CENTRAL_ACTIONS:
+        if not _CentralEvents.handles(ev.action):
             raise ScenarioError(scn.path, f"events[{i}].action",
                                 f"'{ev.action}' needs the network simulation (add a [network] "
                                 f"section): the centralized stepper supports "
@@ -140,30 +156,35 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     applied: list[dict[str, Any]] = []
     formation = scn.formation
 
-    def advance(to_step: int) -> None:
-        n = to_step - world.steps
-        if n <= 0:
-            return
-        s0 = world.steps
-        ids = world.ids()
-        samples = world.run(n, every)
-        first = (s0 // every + 1) * every
-        steps = np.arange(first, to_step + 1, every, dtype=np.int64)
-        col.add(steps * dt, ids, samples)
+    stopped = False
 
-    for ev in scn.events:
+    def advance(to_step: int) -> None:
+        nonlocal stopped
+        while world.steps < to_step and not stopped:
+            s0 = world.steps
+            nb = max(1, len(world.ids()))
+            chunk = every * max(1, (CHUNK_PAIR_STEPS // (nb * nb)) // every)
+            end = min(to_step, (s0 // every) * every + chunk)  # ends on a sample (or to_step)
+            ids = world.ids()
+            samples = world.run(end - s0, every)
+            first = (s0 // every + 1) * every
+            steps = np.arange(first, end + 1, every, dtype=np.int64)
+            col.add(steps * dt, ids, samples)
+            if stop is not None and end < n_total and stop():
+                stopped = True
+
+    handler = _CentralEvents(world, formation)
+    timeline = Timeline.of(scn)
+    while (ev := timeline.pop()) is not None:
         k = min(n_total, int(round(ev.t / dt)))
         advance(k)
-        if ev.action == "freeze":
-            world.freeze_robot(ev.robot)
-        elif ev.action == "kill":
-            world.remove_robot(ev.robot)
-        elif ev.action == "add":
-            q = formation.charge if formation else 0.0
-            ks = formation.ks if formation else 0.0
-            world.add_robot(ev.robot, ev.position, (0.0, 0.0), q, ks, None)
+        if stopped:
+            break
+        dispatch(handler, ev, k * dt)
         applied.append({"t": k * dt, "action": ev.action, "robot": ev.robot})
     advance(n_total)
     stats = world.stats()
-    return SimResult(scenario=scn, traj=col.trajectory(), stats=stats, dt=dt, t_end=n_total * dt,
-                     events=applied, wall_s=_time.perf_counter() - wall0)
+    traj = col.trajectory()
+    reached = float(traj.times()[-1]) if stopped else n_total * dt
+    return SimResult(scenario=scn, traj=traj, stats=stats, dt=dt, t_end=reached,
+                     events=applied, wall_s=_time.perf_counter() - wall0, interrupted=stopped)

@@ -1,0 +1,396 @@
+"""Writing a run's results: trajectory.csv, metrics.json, plot.png (docs/metrics.md).
+
+Every file is written atomically (:func:`atomic_path`: a temporary file in the same folder,
+flushed to disk, then renamed over the target), so a reader, or a run killed half-way, never
+sees half a file; every JSON file is strict JSON (:func:`write_json`: a value that is not finite
+is written as null and counted, never as ``Infinity`` or ``NaN``). A run first removes what an
+earlier run wrote into the same folder (:func:`clear_outputs`), so a folder never holds the files
+of two runs. An operating-system error while writing (a full disk, a folder it may not write) is
+an :class:`OutputError` naming the file: the CLI reports it as such (exit 1), never as bad input.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+import numpy as np
+
+from .metrics import compute_metrics, formation_error_series, formation_verdict
+from ..results import SimResult
+
+__all__ = ["CSV_HEADER", "OUTPUT_FILES", "OutputError", "atomic_path", "clear_outputs",
+           "finite_json", "run_metrics", "verdict_line", "write_json", "write_results",
+           "write_trajectory_csv"]
+
+CSV_HEADER = "t,id,x,y,vx,vy,status"
+#: What a run writes into its folder (``ringleader swarm`` adds network.json, swarm.gif and
+#: agents/); :func:`clear_outputs` removes these, and only these, before a run writes anew.
+OUTPUT_FILES = ("trajectory.csv", "metrics.json", "plot.png", "run.mcap")
+_CSV_CHUNK = 65536  # rows formatted at once (bounded memory for a trajectory of any length)
+
+
+class OutputError(OSError):
+    """An operating-system error while writing an output file: ``path`` the file (or folder),
+    ``reason`` the system's words (``strerror``). Not bad input: the CLI exits 1 on it."""
+
+    def __init__(self, path: str | os.PathLike, err: OSError) -> None:
+        super().__init__(err.errno, err.strerror or str(err), os.fspath(path))
+        self.path = os.fspath(path)
+        self.reason = err.strerror or str(err)
+
+    def __str__(self) -> str:
+        return f"cannot write {self.path}: {self.reason}"
+
+
+@contextlib.contextmanager
+def _writing(path: str | os.PathLike) -> Iterator[None]:
+    """Turn an OSError (not already an OutputError) into an OutputError naming ``path``."""
+    try:
+        yield
+    except OutputError:
+        raise
+    except OSError as e:
+        raise OutputError(path, e) from e
+
+
+def clear_outputs(out_dir: str | os.PathLike, names: Sequence[str] = OUTPUT_FILES,
+                  folders: Sequence[str] = ()) -> None:
+    """Remove the files ``names`` (and the folders ``folders``, with what is in them) that an
+    earlier run left in ``out_dir``, so that the folder never mixes the files of two runs; any
+    other file in it is left alone. Creates ``out_dir`` if need be."""
+    out = Path(out_dir)
+    with _writing(out):
+        out.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        with _writing(out / name):
+            with contextlib.suppress(FileNotFoundError):
+                (out / name).unlink()
+    for name in folders:
+        d = out / name
+        if d.is_dir() and not d.is_symlink():
+            with _writing(d):
+                shutil.rmtree(d)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary path in ``path``'s folder (same suffix, so writers that go by the
+    suffix, like matplotlib's, pick the same format); when the block ends without an exception
+    the file is flushed to disk (fsync) and renamed over ``path`` (os.replace: atomic on POSIX);
+    otherwise it is removed and ``path`` is left as it was."""
+    path = Path(path)
+    with _writing(path):
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        with _writing(path):
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp_path, 0o666 & ~umask)  # as open() would have made it (mkstemp: 0600)
+            yield tmp_path
+            with open(tmp_path, "rb+") as f:
+                os.fsync(f.fileno())
+            os.replace(tmp_path, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp_path.unlink()
+        raise
+
+
+def finite_json(obj: Any) -> tuple[Any, int]:
+    """A copy of ``obj`` (dicts, lists, tuples, numbers, strings, None, NumPy scalars and
+    arrays) that strict JSON can hold: each float that is not finite becomes None; NumPy values
+    become plain Python ones. Returns (copy, how many values were replaced)."""
+    count = 0
+
+    def walk(o):
+        nonlocal count
+        if isinstance(o, bool) or o is None or isinstance(o, str):
+            return o
+        if isinstance(o, int):
+            return o
+        if isinstance(o, float):
+            if math.isfinite(o):
+                return o
+            count += 1
+            return None
+        if isinstance(o, np.generic):
+            return walk(o.item())
+        if isinstance(o, np.ndarray):
+            return walk(o.tolist())
+        if isinstance(o, dict):
+            return {(k if isinstance(k, str) else str(walk(k))): walk(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [walk(v) for v in o]
+        if isinstance(o, Path):
+            return str(o)
+        raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+    return walk(obj), count
+
+
+def write_json(path: str | os.PathLike, obj: Any) -> int:
+    """Write ``obj`` to ``path`` as strict JSON (indent 2, sorted keys, a final newline),
+    atomically; values that are not finite are written as null. Returns how many were."""
+    clean, count = finite_json(obj)
+    text = json.dumps(clean, indent=2, sort_keys=True, allow_nan=False) + "\n"
+    with atomic_path(path) as tmp, _writing(path):
+        tmp.write_text(text, encoding="utf-8")
+    return count
+
+
+def write_trajectory_csv(res: SimResult, path: str | os.PathLike) -> None:
+    """One row per present body per sample; id 0 = leader / fixed centre; status 0 active, 1 frozen.
+
+    Times are written from the integer step count (t = k dt), so the last rows are exactly t_end.
+    Numbers use 10 significant digits (``%.10g``, the bytes ``np.savetxt`` wrote before: a test
+    holds them equal); the same input gives the same bytes.
+    """
+    with atomic_path(path) as tmp, _writing(path), \
+            open(tmp, "w", encoding="ascii", newline="\n") as f:
+        f.write(CSV_HEADER + "\n")
+        for chunk in _csv_chunks(res.traj):
+            f.write(chunk)
+
+
+def _csv_chunks(tr) -> Iterator[str]:
+    """trajectory.csv's rows as text, _CSV_CHUNK rows at a time: every float formatted with one
+    C-level ``%`` call each (map), the row assembled by one str.join of the interleaved columns
+    (the separators carried inside the formatted strings), a sample's time formatted once."""
+    n = len(tr)
+    times = tr.times()
+    counts = np.diff(tr._starts)
+    t_of_row = np.repeat(np.arange(times.size), counts)  # the sample of each row
+    t_str = list(map("%.10g".__mod__, times.tolist()))
+    small: dict[int, str] = {}
+    cg = ",%.10g".__mod__
+    for r0 in range(0, n, _CSV_CHUNK):
+        r1 = min(n, r0 + _CSV_CHUNK)
+        k = r1 - r0
+        parts: list = [None] * (7 * k)
+        parts[0::7] = [t_str[i] for i in t_of_row[r0:r1].tolist()]
+        ids = tr.ids[r0:r1].tolist()
+        for v in set(ids) - small.keys():
+            small[v] = f",{v}"
+        parts[1::7] = [small[v] for v in ids]
+        vals = list(map(cg, np.column_stack((tr.pos[r0:r1], tr.vel[r0:r1])).ravel().tolist()))
+        for j in range(4):
+            parts[2 + j::7] = vals[j::4]
+        parts[6::7] = [",1\n" if s else ",0\n" for s in tr.status[r0:r1].tolist()]
+        yield "".join(parts)
+
+
+def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = None, *,
+                extra: dict | None = None, warnings: Sequence[str] = (),
+                verdict_extra: Sequence[str] = ()) -> dict[str, Any]:
+    """metrics.json contents: see docs/metrics.md. ``series``: the formation error series of
+    ``res.traj`` if the caller has it (:func:`~ringleader.report.metrics.formation_error_series`);
+    ``extra``: more keys (``swarm``: the network's, ``kept_up``); ``warnings``: more warnings;
+    ``verdict_extra``: more clauses of the verdict (:func:`verdict_line`).
+    """
+    scn = res.scenario
+    has_leader = scn.leader is not None
+    if series is None:
+        series = formation_error_series(res.traj, has_leader)
+    m = compute_metrics(
+        res.traj,
+        res.stats,
+        radius_alpha=scn.formation.radius if scn.formation else None,
+        obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+        has_leader=has_leader,
+        series=series,
+    )
+    last = res.events[-1]["t"] if res.events else None
+    after = formation_verdict(*series, since=last) if last is not None else None
+    m["formed_after_last_event"] = after.formed if after is not None else None
+    m["time_to_formation_after_last_event"] = after.at if after is not None else None
+    if scn.formation is None:  # nothing to form (Example 2: two robots and an obstacle)
+        for k in ("formed", "time_to_formation", "steady_formation_error", "formation_band",
+                  "formed_after_last_event", "time_to_formation_after_last_event"):
+            m[k] = None
+    m["scenario"] = scn.name
+    m["dt"] = res.dt
+    m["t_end"] = res.t_end
+    m["interrupted"] = bool(getattr(res, "interrupted", False))
+    m["time_reached"] = res.t_end  # the mission time the run reached (t_end unless interrupted)
+    m["mission_t_end"] = scn.run.t_end
+    m["events"] = res.events
+    m["saturated_steps"] = int(res.stats.get("saturated_steps", 0))
+    m["coincident_steps"] = int(res.stats.get("coincident_steps", 0))
+    m.update(extra or {})
+    m["warnings"] = list(warnings)
+    if scn.formation is not None and m["formed"] is False:
+        m["warnings"].append("the formation never formed (docs/metrics.md, \"Did it form?\")")
+    m["verdict"] = verdict_line(m, verdict_extra)
+    return m
+
+
+def _pct(x: float) -> str:
+    return f"{100.0 * x:.3g} %"
+
+
+def verdict_line(m: dict[str, Any], extra: Sequence[str] = ()) -> str:
+    """The one-line verdict printed at the end of a run and kept as metrics.json's ``verdict``:
+    interrupted or not, whether and when the formation formed (docs/metrics.md, "Did it form?"),
+    whether a robot touched an obstacle; ``extra``: more clauses (``swarm``: did the machine
+    keep up)."""
+    parts = []
+    if m.get("interrupted"):
+        parts.append(f"INTERRUPTED at t = {m['time_reached']:g} of {m['mission_t_end']:g}")
+    if m.get("formed") is None and m.get("formation_band") is None \
+            and m.get("steady_formation_error") is None:
+        parts.append("no formation to form" if m.get("radius_alpha") is None
+                     else "the formation cannot be judged (no sample)")
+    elif m.get("formed"):
+        parts.append(f"formed at t = {m['time_to_formation']:g} (steady error "
+                     f"{_pct(m['steady_formation_error'])}, within {_pct(m['formation_band'])})")
+    else:
+        se = m.get("steady_formation_error")
+        parts.append("did NOT form " + (f"(steady error {_pct(se)}, above 20 %)" if se is not None
+                                        else "(no polygon at the end: no active robot)"))
+    if m.get("n_obstacles"):
+        parts.append("COLLIDED with an obstacle" if m.get("collided")
+                     else "never touched an obstacle")
+    parts += list(extra)
+    return "verdict: " + "; ".join(parts)
+
+
+def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = True,
+                  nulled: dict | None = None,
+                  series: tuple[np.ndarray, np.ndarray] | None = None,
+                  extra: dict | None = None, warnings: Sequence[str] = (),
+                  verdict_extra: Sequence[str] = (), parallel: bool = False,
+                  mcap: bool = True, network: dict | None = None,
+                  mcap_events: Sequence[dict] | None = None) -> dict[str, Any]:
+    """Write trajectory.csv, plot.png (unless ``plot`` is false), run.mcap (unless ``mcap`` is
+    false: report/mcap.py, with ``network``'s figures and ``mcap_events``, default the run's
+    events) and then metrics.json into
+    out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a folder
+    holds the files of one run only); return the metrics. metrics.json comes last: when it is
+    there, the run's other files are complete. ``parallel``: draw plot.png in a child process
+    (forked; it imports matplotlib and draws while this one writes trajectory.csv: the two
+    cores a machine has, and the same bytes); the CLI's ``simulate`` asks for it. ``nulled``: if
+    given, ``nulled["metrics.json"]`` = how many non-finite values were written as null
+    (compute_metrics writes null itself where a value is undefined: 0 is the rule).
+    ``series``, ``extra``, ``warnings``, ``verdict_extra``: as :func:`run_metrics`.
+    Raises :class:`OutputError` (naming the file) on an operating-system error."""
+    out = Path(out_dir)
+    clear_outputs(out)
+    scn = res.scenario
+    if series is None:
+        series = formation_error_series(res.traj, scn.leader is not None)
+    m, n_null = finite_json(run_metrics(res, series, extra=extra, warnings=warnings,
+                                        verdict_extra=verdict_extra))
+    job = None
+    if plot:
+        reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
+        kw = dict(title=f"{scn.name}: t = 0 .. {res.t_end:g}{reached}",
+                  obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+                  ra=scn.avoidance.ra if scn.avoidance else None,
+                  events=[(e["t"], f"{e['action']} {e['robot']}") for e in res.events],
+                  has_leader=scn.leader is not None, error_series=series,
+                  band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
+        if parallel and hasattr(os, "fork"):
+            job = _PlotChild(out / "plot.png", res.traj, kw)
+        else:
+            _write_plot(out / "plot.png", res.traj, kw)
+    try:
+        write_trajectory_csv(res, out / "trajectory.csv")
+    except BaseException:  # the CSV failed, or a second signal came: the plot stops too
+        if job is not None:
+            job.finish(kill=True)
+        raise
+    if job is not None:
+        job.finish()
+    if mcap:
+        from .mcap import write_mcap
+
+        write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
+                   obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+                   ra=scn.avoidance.ra if scn.avoidance else None,
+                   events=res.events if mcap_events is None else mcap_events,
+                   network=network, has_leader=scn.leader is not None)
+    write_json(out / "metrics.json", m)
+    if nulled is not None:
+        nulled["metrics.json"] = n_null
+    return m
+
+
+def _write_plot(path: Path, traj, kw: dict) -> None:
+    from .plot import plot_run
+
+    with atomic_path(path) as tmp:
+        plot_run(traj, tmp, **kw)
+
+
+class _PlotChild:
+    """plot.png drawn by a forked child. The child ignores SIGINT (a Ctrl-C reaches the whole
+    process group: the parent decides), dies with the parent (PR_SET_PDEATHSIG on Linux), and
+    reports an error to the parent through a pipe; :meth:`finish` waits for it (or, when the
+    parent is leaving on an exception, kills it) and raises what it raised."""
+
+    def __init__(self, path: Path, traj, kw: dict) -> None:
+        import signal
+
+        self.path = path
+        parent = os.getpid()
+        r, w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: never returns
+            code = 0
+            try:
+                os.close(r)
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                _die_with(parent)
+                _write_plot(path, traj, kw)
+            except BaseException as e:  # noqa: BLE001 - everything goes to the parent
+                code = 1
+                err = {"errno": getattr(e, "errno", None),
+                       "strerror": getattr(e, "reason", None) or getattr(e, "strerror", None),
+                       "text": f"{type(e).__name__}: {e}"}
+                with contextlib.suppress(Exception):
+                    os.write(w, json.dumps(err).encode())
+            finally:
+                os._exit(code)
+        os.close(w)
+        self.pid, self._r = pid, r
+
+    def finish(self, kill: bool = False) -> None:
+        leaving = kill
+        try:
+            if leaving:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(self.pid, 9)
+            _, status = os.waitpid(self.pid, 0)
+            msg = b""
+            while chunk := os.read(self._r, 65536):
+                msg += chunk
+        finally:
+            os.close(self._r)
+        if leaving or status == 0:
+            return
+        err = json.loads(msg) if msg else {"text": f"the plot's process ended with {status}"}
+        if err.get("strerror"):
+            raise OutputError(self.path, OSError(err.get("errno") or 0, err["strerror"]))
+        raise RuntimeError(f"{self.path}: {err['text']}")
+
+
+def _die_with(parent: int) -> None:
+    """In a forked child: SIGKILL when the parent dies (Linux), or now if it already has."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, 9, 0, 0, 0)  # PR_SET_PDEATHSIG, SIGKILL
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:
+        os._exit(1)

@@ -1,0 +1,178 @@
+"""``simulate``'s network mode: every robot's :class:`~ringleader.sim.runtime.RobotRuntime` in one
+process, ticking in lockstep at the control period, exchanging the same binary messages through
+the same seeded receive paths as ``ringleader swarm`` does over Zenoh. Deterministic: the same file
+gives the same bytes. Used when the scenario has a ``[network]`` section.
+
+Clock skew: a robot whose clock is off by s lives its whole mission s early (as a real process
+ticking on its own clock does: its tick k happens at true time k * period - s, its copy of the
+leader runs s ahead). Here s is rounded to whole control periods (m = round(s / period) ticks);
+``ringleader swarm`` applies it exactly.
+
+Per control tick k (true mission time t = k * period): events due are applied; every running robot
+ticks (its robot node, ``_core.Node``: knowledge, leader agreement, its state message, integration
+to t + period); the tick's messages are in flight until the next tick, where, after that tick's
+events, they go to every robot that was there to hear them, in one call per receiver (the node
+decodes and checks them in C++; a receiver with impairments takes them through its seeded receive
+path at their send time), so with no impairment a robot uses its peers' tick-k states at tick
+k + 1 -- what happens over a real network too, where all robots wake at the same instant. Presence: a killed robot's
+token is gone at once (its peers forget it at the same tick); a stopped one is only noticed by the
+silent timeout; a partition hides messages, not tokens, in this model.
+
+The trajectory is built, as the orchestrator builds it, from every message said
+(``report.trajectory.trajectory_from_messages``).
+"""
+
+from __future__ import annotations
+
+import time as _time
+from typing import Optional
+
+from ..events import EventHandler, Timeline, dispatch
+from ..report.trajectory import sampled_stats, trajectory_from_messages
+from ..results import SimResult
+from .runtime import NetworkModel, RobotRuntime, network_of
+from ..scenario import Scenario
+from ..transport import codec
+
+__all__ = ["simulate_network"]
+
+
+def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None):
+    """Run the scenario's robots as network runtimes in one process; returns a SimResult whose
+    ``network`` attribute holds per-robot statistics."""
+    net = network_of(scn)
+    period = net.control_period
+    model = NetworkModel.from_scenario(scn, cli, seed)
+    ids = sorted({r.id for r in scn.robots} | {e.robot for e in scn.events if e.action == "add"})
+    n_ticks = int(round(scn.run.t_end / period))
+    wall0 = _time.perf_counter()
+    inc: dict[int, int] = {}
+    robots: dict[int, RobotRuntime] = {}
+    stopped: set = set()
+    records: dict[int, list] = {}
+    presence: list = []
+    events_done: list = []
+    finished: list = []
+
+    def start(rid, pos, vel, joining):
+        inc[rid] = inc.get(rid, 0) + 1
+        robots[rid] = RobotRuntime(scn, rid, position=pos, velocity=vel, incarnation=inc[rid],
+                                   impairments=model.config_for(rid, ids), joining=joining)
+
+    def gone(rid, t):
+        rt = robots.pop(rid)
+        stopped.discard(rid)
+        finished.append(rt.stats(t))
+        presence.append((t, rid, False))
+        for other in robots.values():
+            other.presence(rid, False, own(other.id, t))
+
+    shift = {rid: int(round(net.skew_of(rid) / period)) for rid in ids}
+
+    def own(rid, t):  # robot rid's clock at true time t (whole periods)
+        return t + shift.get(rid, 0) * period
+
+    for r in scn.robots:
+        start(r.id, r.position, r.velocity, False)
+        for j in range(shift[r.id]):  # a clock ahead: its mission began m ticks before ours
+            robots[r.id].tick(j * period)
+
+    class NetEvents(EventHandler):  # an event at tick time t, on the robots of this run
+        def on_kill(self, ev, t):
+            if ev.robot in robots:
+                gone(ev.robot, t)
+
+        def on_freeze(self, ev, t):
+            if ev.robot in robots:
+                robots[ev.robot].control({"cmd": ev.action}, t)
+
+        on_unfreeze = on_freeze
+
+        def on_stop(self, ev, t):
+            if ev.robot in robots:
+                stopped.add(ev.robot)
+
+        def on_resume(self, ev, t):
+            if ev.robot in robots:
+                stopped.discard(ev.robot)
+                robots[ev.robot].stand_still()
+
+        def on_add(self, ev, t):
+            start(ev.robot, ev.position, (0.0, 0.0), True)
+            presence.append((t, ev.robot, True))
+
+        def on_restart(self, ev, t):
+            rt = robots.get(ev.robot)
+            if rt is None:
+                return
+            s = rt.state4
+            pos = ev.position if ev.position is not None else (float(s[0]), float(s[1]))
+            gone(ev.robot, t)
+            start(ev.robot, pos, (0.0, 0.0), True)
+            presence.append((t, ev.robot, True))
+
+        def on_partition(self, ev, t):
+            for o in robots.values():
+                o.control({"cmd": "partition", "groups": [list(g) for g in ev.groups],
+                           "oneway": bool(ev.oneway)}, t)
+
+        def on_heal(self, ev, t):
+            for o in robots.values():
+                o.control({"cmd": "heal"}, t)
+
+        def on_impair(self, ev, t):
+            model.apply_impair(ev)
+            for rid, o in robots.items():
+                o.control({"cmd": "impair", "spec": model.config_for(rid, ids).to_dict()}, t)
+
+    handler = NetEvents()
+    timeline = Timeline.of(scn)
+    said: list = []
+    heard_by: list = []
+    unusable: dict[int, int] = {}  # robot -> its messages the codec refused
+    for k in range(n_ticks + 1):
+        t = k * period
+        while (ev := timeline.pop_due(t, 1e-9)) is not None:
+            events_done.append({"t": t, "action": ev.action, "robot": ev.robot})
+            dispatch(handler, ev, t)
+        # Last tick's messages, in flight until now (so an event of this tick, a kill, comes
+        # first): to every robot that was there to hear them, one call each (the node skips its
+        # own); an impaired receiver takes them through its receive path at their send time.
+        for o in heard_by:
+            if robots.get(o.id) is o:
+                o.take_in([], said, own(o.id, t if o.rx.transparent else t - period))
+        said = []
+        for rid in sorted(robots):
+            if rid in stopped or own(rid, t) < -1e-9:  # stopped, or its clock not at 0 yet
+                continue
+            rt = robots[rid]
+            payload = rt.tick(own(rid, t), advance=k < n_ticks)
+            said.append((rid, payload))
+            # the observer's row: what this message says (state at t, before the advance); a
+            # message the codec refuses (a state driven non-finite) is heard by nobody
+            row = _row(t, payload)
+            if row is None:
+                unusable[rid] = unusable.get(rid, 0) + 1
+            else:
+                records.setdefault(rid, []).append(row)
+        heard_by = list(robots.values())
+    for rid in list(robots):
+        finished.append(robots[rid].stats(n_ticks * period))
+    traj, spread = trajectory_from_messages(records, presence,
+                                            sample=max(scn.run.sample, net.control_period),
+                                            t_end=scn.run.t_end,
+                                            silent_timeout=net.silent_timeout,
+                                            has_leader=scn.leader is not None)
+    res = SimResult(scenario=scn, traj=traj, stats=sampled_stats(traj, scn), dt=scn.run.dt,
+                    t_end=n_ticks * period, events=events_done,
+                    wall_s=_time.perf_counter() - wall0)
+    res.network = {"robots": finished, "leader_copy_spread": spread,
+                   "unusable_messages": {str(k): v for k, v in sorted(unusable.items())}}
+    return res
+
+
+def _row(t: float, payload: bytes) -> Optional[tuple]:
+    s = codec.decode(payload)
+    if type(s) is not codec.State:
+        return None
+    return (t, s.x, s.y, s.vx, s.vy, s.status, s.lx, s.ly, s.lvx, s.lvy, s.incarnation, s.seq, 0.0)
