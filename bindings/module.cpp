@@ -544,9 +544,6 @@ PYBIND11_MODULE(_core, m) {
   m.attr("STATUS_FLAGS") = flags;
   bind_peers(m);
   bind_node(m);
-#if defined(RINGLEADER_HAVE_AVX512_PAIRS)
-  m.attr("PAIRS_KERNEL") = "avx512-symmetric";
-#else
-  m.attr("PAIRS_KERNEL") = "portable";
-#endif
+  // the kernel the all-pairs sum runs on this CPU (chosen at run time: charges.hpp)
+  m.attr("PAIRS_KERNEL") = ringleader::pairs_kernel();
 }

@@ -9,7 +9,7 @@ Program = Sequence[tuple[int, float]]  # ringleader.expr bytecode: (opcode, oper
 ForceProgram = Sequence[Program]       # two programs: x and y components
 
 STATUS_FLAGS: dict[str, int]
-PAIRS_KERNEL: str  # "avx512-symmetric" or "portable"
+PAIRS_KERNEL: str  # "avx512-symmetric" or "portable": what this CPU runs (chosen at import)
 
 #: The body and the safety filter (RobotParams, onboard.hpp), the `robot` keyword of World and
 #: Node: model ("point" | "unicycle"), lookahead, max_speed, max_turn_rate, wheel_base,

@@ -42,7 +42,7 @@ for i in range(40):
     w.add_robot(i + 1, (r * math.cos(a), r * math.sin(a)), (0.0, 0.0), 0.5 + 0.01 * i, 100.0)
 start = w.positions().tolist()
 w.step(300)
-print(json.dumps({"start": start, "end": w.positions().tolist()}))
+print(json.dumps({"start": start, "end": w.positions().tolist(), "kernel": _core.PAIRS_KERNEL}))
 """
 
 
@@ -98,6 +98,7 @@ def test_all_pairs_world_agrees_with_this_cpu(cpu, qemu, native, tmp_path):
     p = _run([qemu, "-cpu", cpu, sys.executable, "-c", WORLD], tmp_path)
     _check(p, f"the all-pairs World under qemu-x86_64 -cpu {cpu}")
     got = json.loads(p.stdout)
+    assert got["kernel"] == "portable"  # what the module says it runs on a CPU without AVX-512
     start, end, want = (np.array(a) for a in (got["start"], got["end"], native["world"]["end"]))
     assert end.shape == want.shape == (40, 2)
     assert np.all(np.isfinite(end))

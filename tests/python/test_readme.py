@@ -12,6 +12,10 @@ that is not the clone. Two blocks are not run from here, each for a reason this 
 - the C++ block: ctest ``readme_snippet`` extracts the README's first ``cpp`` block, compiles it
   with warnings as errors and checks its output (cpp/tests/CMakeLists.txt). Here: it is the only
   ``cpp`` block, so none escapes that test.
+
+The "Watch it live" block starts servers (``demo --live``, ``view``), which a user stops with
+Ctrl-C: test_the_live_block_runs_as_written runs each of its lines as written, fetches the page
+each prints the address of, and stops ``view`` with SIGINT as a user would.
 """
 
 from __future__ import annotations
@@ -40,7 +44,10 @@ def _name(block: tuple[str, str]) -> str:
     return f"{lang}:{re.sub(r'[^A-Za-z0-9]+', '-', first)[:48]}"
 
 
-SHELL = [b for b in blocks() if b[0] == "sh" and "./run.sh" not in b[1]]
+SHELL = [b for b in blocks() if b[0] == "sh" and "./run.sh" not in b[1]
+         and "--live" not in b[1]]
+#: the "Watch it live" block: servers, run line by line by test_the_live_block_runs_as_written
+LIVE = [b for b in blocks() if b[0] == "sh" and "--live" in b[1]]
 
 
 def test_every_block_is_run_here_or_by_a_named_test():
@@ -48,7 +55,8 @@ def test_every_block_is_run_here_or_by_a_named_test():
     assert set(langs) <= {"sh", "python", "cpp"}, langs  # a new kind of block needs a runner
     assert langs.count("cpp") == 1  # ctest readme_snippet runs the first one only
     run_sh = [b for b in blocks() if b[0] == "sh" and "./run.sh" in b[1]]
-    assert len(run_sh) == 1 and len(SHELL) + len(run_sh) == langs.count("sh")
+    assert len(run_sh) == 1 and len(LIVE) == 1
+    assert len(SHELL) + len(run_sh) + len(LIVE) == langs.count("sh")
     cmake = (ROOT / "cpp" / "tests" / "CMakeLists.txt").read_text()
     assert "README.md" in cmake and "add_test(NAME readme_snippet" in cmake
 
@@ -111,3 +119,64 @@ def test_the_scenarios_table_of_the_docs_says_how_long_each_paper_case_runs():
     for name, t_end in said.items():
         assert load_scenario(ROOT / "scenarios" / "paper" / f"{name}.toml").run.t_end == \
             float(t_end), name
+
+
+def _wait_for_url(proc, pattern: str, timeout: float) -> str:
+    """The first http URL on a line of ``proc``'s stdout that matches ``pattern``."""
+    import selectors
+    import time
+
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stdout, selectors.EVENT_READ)
+    deadline = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < deadline and proc.poll() is None:
+        if sel.select(timeout=0.5):
+            line = proc.stdout.readline()
+            seen.append(line)
+            m = re.search(r"(http://[0-9.]+:[0-9]+/?)", line)
+            if m and re.search(pattern, line):
+                return m.group(1)
+    raise AssertionError(f"no {pattern!r} URL within {timeout} s; stdout: {''.join(seen)[-2000:]}")
+
+
+def _fetch(url: str) -> str:
+    import urllib.request
+
+    with urllib.request.urlopen(url, timeout=10) as r:
+        assert r.status == 200
+        return r.read().decode("utf-8", "replace")
+
+
+def test_the_live_block_runs_as_written(user_root):
+    import signal
+
+    (_, text), = LIVE
+    lines = [ln.split("#")[0].strip() for ln in text.strip().splitlines()]
+    demo, view = lines
+    assert " demo --live " in demo and " view " in view
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    p = subprocess.Popen(["bash", "-c", "exec " + demo], cwd=user_root, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        url = _wait_for_url(p, "live page", 120)
+        assert "<html" in _fetch(url).lower()  # the page, while the demo runs
+        out, err = p.communicate(timeout=900)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+    assert p.returncode == 0, err[-3000:]
+    assert any(ln.startswith("verdict: ") for ln in out.splitlines()), out[-3000:]
+    v = subprocess.Popen(["bash", "-c", "exec " + view], cwd=user_root, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        url = _wait_for_url(v, "ringleader view", 60)
+        assert "<html" in _fetch(url).lower()  # the replay of what the demo wrote
+        v.send_signal(signal.SIGINT)  # Ctrl-C, as the README's user stops it
+        _, err = v.communicate(timeout=30)
+    finally:
+        if v.poll() is None:
+            v.kill()
+            v.communicate()
+    assert v.returncode == 0, err[-3000:]

@@ -186,7 +186,7 @@ void run(Script& s, int id, std::uint8_t flags) {
         FUZZ_CHECK(finite(node.state().p) && finite(node.state().v));
         FUZZ_CHECK(finite(node.leader().p) && finite(node.leader().v));
         StateMsg m;
-        FUZZ_CHECK(wire::decode(out, sizeof out, id, m) == Verdict::kAccepted);
+        FUZZ_CHECK(wire::decode(out, node.message_size(), id, m) == Verdict::kAccepted);
         FUZZ_CHECK(m.id == id && m.incarnation == p.incarnation);
         FUZZ_CHECK(m.seq == last_seq + 1);
         FUZZ_CHECK(m.t == now);
