@@ -60,17 +60,7 @@ class Obstacle {
     if (!(a2 > S(0)) || !(b2 > S(0)) || !isfinite(a2) || !isfinite(b2) || !(ab > S(0)) ||
         !(ba > S(0)) || !isfinite(ab) || !isfinite(ba))
       return false;
-    center_ = c;
-    half_ = h;
-    a2_ = a2;
-    b2_ = b2;
-    ab_ = ab;
-    ba_ = ba;
-    cos_ = S(1);
-    sin_ = S(0);
-    rotated_ = false;
-    rectangle_ = true;
-    valid_ = true;
+    assign(c, h, a2, b2, ab, ba, S(1), S(0), false, true);
     return true;
   }
 
@@ -96,17 +86,9 @@ class Obstacle {
     if (!(ab > S(0)) || !(ba > S(0)) || !isfinite(ab) || !isfinite(ba) || !(h.x() > S(0)) ||
         !(h.y() > S(0)) || !isfinite(h.x()) || !isfinite(h.y()))
       return false;
-    center_ = c;
-    half_ = h;
-    a2_ = a2;
-    b2_ = b2;
-    ab_ = ab;
-    ba_ = ba;
-    rotated_ = angle != S(0);
-    cos_ = rotated_ ? cos(angle) : S(1);
-    sin_ = rotated_ ? sin(angle) : S(0);
-    rectangle_ = false;
-    valid_ = true;
+    const bool rotated = angle != S(0);
+    assign(c, h, a2, b2, ab, ba, rotated ? cos(angle) : S(1), rotated ? sin(angle) : S(0),
+           rotated, false);
     return true;
   }
 
@@ -163,6 +145,22 @@ class Obstacle {
   }
 
  private:
+  /// The one place a valid obstacle's fields are set (set_rectangle, set_ellipse).
+  void assign(const Vec2<S>& c, const Vec2<S>& h, S a2, S b2, S ab, S ba, S cs, S sn,
+              bool rotated, bool rectangle) {
+    center_ = c;
+    half_ = h;
+    a2_ = a2;
+    b2_ = b2;
+    ab_ = ab;
+    ba_ = ba;
+    cos_ = cs;
+    sin_ = sn;
+    rotated_ = rotated;
+    rectangle_ = rectangle;
+    valid_ = true;
+  }
+
   /// Distance from p to the ellipse (0 on or inside): Eberly's bisection ("Distance from a point
   /// to an ellipse", 2013) in the axes' frame, a fixed bound of 200 halvings.
   S ellipse_distance(const Vec2<S>& p) const {
