@@ -9,14 +9,16 @@
 #   demo  PyPI only, into .venv: the package (`pip install ".[test]"`, which compiles the module
 #         against Eigen from PyPI's cmeel-eigen), NumPy, Matplotlib, eclipse-zenoh, pytest,
 #         hypothesis. No root needed, no Debian package.
-#   test  the same, plus from PyPI cmake, ninja, build, auditwheel, selenium and the build
-#         requirements (scikit-build-core, pybind11, cmeel-eigen: the wheel test builds without
-#         isolation), and from Debian (apt-get, as root or through sudo) only what pip cannot
+#   test  the same from PyPI, the package built as a user gets it (`python -m build`: the sdist,
+#         and the wheel from it, in build/dist; the wheel installed into .venv and, by the wheel
+#         test, into a fresh venv), plus cmake, ninja, build, auditwheel, selenium and the build
+#         requirements (scikit-build-core, pybind11, cmeel-eigen: built without isolation), and
+#         from Debian (apt-get, as root or through sudo) only what pip cannot
 #         give: the firmware preset's Arm toolchain and qemu-system-arm, qemu-user and
 #         g++-aarch64-linux-gnu (the portable build's tests), chromium and chromium-driver (the
 #         live page's browser tests), clang and its libFuzzer runtime (the fuzz preset).
-# The package is reinstalled only when what it is built from changed (a hash of those files,
-# kept in the venv: .venv/.ringleader-package-stamp). Everything comes from Debian's packages or
+# The package is rebuilt and reinstalled only when what it is built from changed (a hash of those
+# files, kept in the venv: .venv/.ringleader-package-stamp, .venv/.ringleader-dist-stamp). Everything comes from Debian's packages or
 # PyPI by name.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -81,12 +83,45 @@ pip_once() {
   printf '%s\n' "$want" >"$stamp"
 }
 
-setup() {
+make_venv() {
   if [ ! -x "$VENV/bin/python" ]; then
     log "creating $VENV"
     "$PY" -m venv "$VENV"
     "$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
   fi
+}
+
+# dist_once: build/dist/ holds the sdist and the wheel of these sources (python -m build, its
+# output in build/dist/build.log) and the wheel is installed in the venv, unless the stamp says
+# both are in place already.
+dist_once() {
+  local stamp="$VENV/.ringleader-dist-stamp"
+  local want
+  want=$(install_hash --sources dist)
+  if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && [ -f build/dist/build.log ]; then
+    log "up to date in $VENV, not rebuilt: the sdist and wheel in build/dist"
+    return 0
+  fi
+  rm -f "$stamp"
+  rm -rf build/dist && mkdir -p build/dist
+  log "python -m build: the sdist, and the wheel built from it (into build/dist; ~1-3 min)"
+  if ! "$VENV/bin/python" -m build --no-isolation --outdir build/dist \
+      -C cmake.define.CMAKE_IGNORE_PREFIX_PATH=/usr . >build/dist/build.log 2>&1; then
+    tail -40 build/dist/build.log >&2
+    log "python -m build failed (the whole log: build/dist/build.log)"
+    exit 1
+  fi
+  local wheel
+  wheel=$(ls build/dist/ringleader-*.whl)
+  log "pip install $wheel (into $VENV)"
+  "$VENV/bin/python" -m pip install -q "$wheel"
+  "$VENV/bin/python" -m pip install -q --force-reinstall --no-deps "$wheel"
+  rm -f "$VENV/.ringleader-package-stamp"  # ./run.sh demo reinstalls from the sources
+  printf '%s\n' "$want" >"$stamp"
+}
+
+setup() {
+  make_venv
   # The package: its C++ module compiled against Eigen from PyPI (cmeel-eigen), ~40 s idle.
   [ -x "$VENV/bin/ringleader" ] || rm -f "$VENV/.ringleader-package-stamp"
   pip_once package --sources ".[test]"
@@ -100,10 +135,16 @@ case "$cmd" in
     exec "$VENV/bin/ringleader" demo "$@"
     ;;
   test)
-    setup
-    # Test tools, and the build requirements for the wheel test's --no-build-isolation build.
-    pip_once tools cmake ninja build auditwheel selenium "scikit-build-core>=0.10" \
-      "pybind11>=2.12" "cmeel-eigen>=3.4,<3.5"
+    make_venv
+    # Test tools, and the build requirements of the sdist and wheel built below (without
+    # isolation: the venv has them).
+    pip_once tools cmake ninja build auditwheel selenium pytest hypothesis \
+      "scikit-build-core>=0.10" "pybind11>=2.12" "cmeel-eigen>=3.4,<3.5"
+    # The package as a user gets it: `python -m build` makes the sdist and builds the wheel from
+    # it (Eigen from PyPI: the system's /usr hidden from CMake), the wheel is installed here, and
+    # tests/python/test_wheel.py installs the same files into a fresh venv (one compile, not two).
+    dist_once
+    export RINGLEADER_TEST_DIST="$PWD/build/dist"
     # The firmware preset's cross toolchain and emulator (docs/firmware.md); without recommends
     # (qemu-system-arm's would bring a GUI). qemu-user and the aarch64 cross compiler: the
     # portable build's tests (a CPU without AVX-512 under qemu-x86_64, the portable path built
@@ -130,11 +171,11 @@ case "$cmd" in
     log "C++ core: configure, build, ctest"
     "$VENV/bin/cmake" -S . -B build/ctest "${NINJA[@]}" "${EIGEN[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
     "$VENV/bin/cmake" --build build/ctest
-    "$VENV/bin/ctest" --test-dir build/ctest --output-on-failure
+    "$VENV/bin/ctest" --test-dir build/ctest --output-on-failure -j 2
     log "embedded profile on the host (sanitizers): cmake --preset embedded, build, ctest"
     "$VENV/bin/cmake" --preset embedded "${NINJA[@]}" "${EIGEN[@]}" >/dev/null
     "$VENV/bin/cmake" --build --preset embedded
-    "$VENV/bin/ctest" --preset embedded
+    "$VENV/bin/ctest" --preset embedded -j 2
     log "firmware (Cortex-M4F cross build, run under QEMU, size check): cmake --preset firmware"
     "$VENV/bin/cmake" --preset firmware "${NINJA[@]}" "${EIGEN[@]}" >/dev/null
     "$VENV/bin/cmake" --build --preset firmware
@@ -142,9 +183,9 @@ case "$cmd" in
     log "fuzzing the receive path (libFuzzer, ASan + UBSan, 20 s a target): cmake --preset fuzz"
     "$VENV/bin/cmake" --preset fuzz "${NINJA[@]}" "${EIGEN[@]}" >/dev/null
     "$VENV/bin/cmake" --build --preset fuzz
-    "$VENV/bin/ctest" --preset fuzz
+    "$VENV/bin/ctest" --preset fuzz -j 3
     log "Python: pytest"
-    exec "$VENV/bin/python" -m pytest
+    exec "$VENV/bin/python" -m pytest --durations=25
     ;;
   *)
     echo "usage: ./run.sh demo | test" >&2

@@ -10,7 +10,9 @@ policy allows (the wheel's tag stays linux_<arch>: it is built on this Debian, n
 image; docs/install.md says what it runs on).
 
 The build is without isolation (the venv has the build requirements: ./run.sh test installs
-them), to use no network and keep the test at about a minute.
+them), to use no network. `./run.sh test` runs the same build once before the tests and installs
+its wheel in the test venv (RINGLEADER_TEST_DIST names the folder), so the suite compiles the
+module once, from the sdist.
 """
 
 from __future__ import annotations
@@ -41,13 +43,22 @@ def _run(cmd: list, cwd: pathlib.Path, timeout: float = 900) -> subprocess.Compl
 
 @pytest.fixture(scope="module")
 def dist(tmp_path_factory) -> dict:
-    out = tmp_path_factory.mktemp("dist")
-    p = _run([sys.executable, "-m", "build", "--no-isolation", "--outdir", out,
-              "-C", "cmake.define.CMAKE_IGNORE_PREFIX_PATH=/usr", ROOT], ROOT)
+    """The sdist and the wheel: those `./run.sh test` built with this very command before the
+    tests (RINGLEADER_TEST_DIST: its build/dist, the command's output in build.log, the wheel
+    installed in the test session's venv), or built here."""
+    given = os.environ.get("RINGLEADER_TEST_DIST")
+    if given:
+        out = pathlib.Path(given)
+        log = (out / "build.log").read_text()
+    else:
+        out = tmp_path_factory.mktemp("dist")
+        p = _run([sys.executable, "-m", "build", "--no-isolation", "--outdir", out,
+                  "-C", "cmake.define.CMAKE_IGNORE_PREFIX_PATH=/usr", ROOT], ROOT)
+        log = p.stdout + p.stderr
     sdists = list(out.glob("ringleader-*.tar.gz"))
     wheels = list(out.glob("ringleader-*.whl"))
     assert len(sdists) == 1 and len(wheels) == 1, sorted(os.listdir(out))
-    return {"sdist": sdists[0], "wheel": wheels[0], "log": p.stdout + p.stderr}
+    return {"sdist": sdists[0], "wheel": wheels[0], "log": log}
 
 
 def test_the_wheel_is_built_from_the_sdist_with_eigen_from_pypi(dist):
