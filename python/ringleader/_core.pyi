@@ -248,6 +248,9 @@ def leader_disagreement(table: PeerTable, now: float, period: float, history: Le
     """(n, dx, dy, dvx, dvy): the active fresh peers' leader copies minus ours at their tick."""
 
 def ellipse_of_rectangle(center: Sequence[float], half_size: Sequence[float]) -> tuple[float, float]: ...
+def format_csv(columns: Sequence[npt.ArrayLike]) -> bytes:
+    """Rows of equal-length 1-D columns as CSV (no header): floats as %.10g, integers and bools as integers."""
+    ...
 
 def polygon_ellipse(vertices: Sequence[Sequence[float]]) -> dict[str, Any]:
     """Minimum-area ellipse of a convex polygon: center, E (2x2), a2, b2, angle (rad), area,

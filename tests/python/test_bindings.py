@@ -144,3 +144,24 @@ def test_world_releases_nothing_nan_with_robots_at_one_point(max_force):
     if max_force:
         # saturated: the robots settle on the circle (radius >= alpha) as a triangle
         assert np.allclose(np.hypot(p[:, 0], p[:, 1]), 3.0, rtol=0.05)
+
+
+def test_format_csv_writes_what_python_percent_g_writes():
+    rng = np.random.default_rng(11)
+    x = np.concatenate([[np.nan, -np.nan, np.inf, -np.inf, -0.0, 0.0, 5e-324, 1e16, 2.0 / 3.0],
+                        rng.standard_normal(500) * 10.0 ** rng.integers(-20, 20, 500)])
+    k = np.arange(x.size, dtype=np.int64) - 7
+    flags = (k % 3 == 0)
+    want = "".join(f"{'%.10g' % a},{b},{int(c)}\n" for a, b, c in zip(x.tolist(), k.tolist(),
+                                                                   flags.tolist()))
+    assert _core.format_csv([x, k, flags]).decode("ascii") == want
+
+
+def test_format_csv_refuses_columns_of_unequal_length_or_kind():
+    with pytest.raises(ValueError, match="column 1 has 2 rows, column 0 has 3"):
+        _core.format_csv([np.zeros(3), np.zeros(2)])
+    with pytest.raises(ValueError, match="column 0 is not 1-D"):
+        _core.format_csv([np.zeros((3, 2))])
+    with pytest.raises(TypeError, match="neither float nor integer"):
+        _core.format_csv([np.array(["a", "b"])])
+    assert _core.format_csv([]) == b""

@@ -61,50 +61,34 @@ def write_trajectory_csv(res: SimResult, path: str | os.PathLike) -> None:
 
     Times are written from the integer step count (t = k dt), so the last rows are exactly t_end.
     Numbers use 10 significant digits (``%.10g``, the bytes ``np.savetxt`` wrote before: a test
-    holds them equal); the same input gives the same bytes.
+    holds them equal); the same input gives the same bytes. The text is formatted in the core
+    module (``_core.format_csv``), _CSV_CHUNK rows at a time.
     """
     pose = getattr(res.traj, "pose", None)
-    with atomic_path(path) as tmp, _writing(path), \
-            open(tmp, "w", encoding="ascii", newline="\n") as f:
-        f.write((CSV_HEADER if pose is None else CSV_HEADER_UNICYCLE) + "\n")
+    with atomic_path(path) as tmp, _writing(path), open(tmp, "wb") as f:
+        f.write(((CSV_HEADER if pose is None else CSV_HEADER_UNICYCLE) + "\n").encode("ascii"))
         for chunk in _csv_chunks(res.traj):
             f.write(chunk)
 
 
-def _csv_chunks(tr) -> Iterator[str]:
-    """trajectory.csv's rows as text, _CSV_CHUNK rows at a time: every float formatted with one
-    C-level ``%`` call each (map), the row assembled by one str.join of the interleaved columns
-    (the separators carried inside the formatted strings), a sample's time formatted once."""
+def _csv_chunks(tr) -> Iterator[bytes]:
+    """trajectory.csv's rows as bytes, _CSV_CHUNK rows at a time: t (the sample's t = k dt), id,
+    x, y, vx, vy, status, and for unicycle runs theta, v, omega."""
+    from .. import _core
+
     n = len(tr)
     pose = getattr(tr, "pose", None)  # unicycle runs: theta, v, omega after status
-    w = 7 if pose is None else 10  # parts per row
     times = tr.times()
-    counts = np.diff(tr._starts)
-    t_of_row = np.repeat(np.arange(times.size), counts)  # the sample of each row
-    t_str = list(map("%.10g".__mod__, times.tolist()))
-    small: dict[int, str] = {}
-    cg = ",%.10g".__mod__
+    t_of_row = np.repeat(times, np.diff(tr._starts))  # the time of each row's sample
+    status = (np.asarray(tr.status) != 0).astype(np.int64)
     for r0 in range(0, n, _CSV_CHUNK):
         r1 = min(n, r0 + _CSV_CHUNK)
-        k = r1 - r0
-        parts: list = [None] * (w * k)
-        parts[0::w] = [t_str[i] for i in t_of_row[r0:r1].tolist()]
-        ids = tr.ids[r0:r1].tolist()
-        for v in set(ids) - small.keys():
-            small[v] = f",{v}"
-        parts[1::w] = [small[v] for v in ids]
-        vals = list(map(cg, np.column_stack((tr.pos[r0:r1], tr.vel[r0:r1])).ravel().tolist()))
-        for j in range(4):
-            parts[2 + j::w] = vals[j::4]
-        if pose is None:
-            parts[6::7] = [",1\n" if s else ",0\n" for s in tr.status[r0:r1].tolist()]
-        else:
-            parts[6::10] = [",1" if s else ",0" for s in tr.status[r0:r1].tolist()]
-            pv = list(map(cg, pose[r0:r1].ravel().tolist()))
-            parts[7::10] = pv[0::3]
-            parts[8::10] = pv[1::3]
-            parts[9::10] = [x + "\n" for x in pv[2::3]]
-        yield "".join(parts)
+        cols = [t_of_row[r0:r1], np.asarray(tr.ids[r0:r1], dtype=np.int64),
+                tr.pos[r0:r1, 0], tr.pos[r0:r1, 1], tr.vel[r0:r1, 0], tr.vel[r0:r1, 1],
+                status[r0:r1]]
+        if pose is not None:
+            cols += [pose[r0:r1, 0], pose[r0:r1, 1], pose[r0:r1, 2]]
+        yield _core.format_csv(cols)
 
 
 def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = None, *,

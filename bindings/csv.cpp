@@ -1,0 +1,103 @@
+// ringleader._core.format_csv: the rows of a table as CSV text, in C++ (report/output.py's
+// trajectory.csv writer; docs/performance.md, "End to end").
+//
+// Floating-point columns are written as printf's "%.10g" (std::to_chars with chars_format::general
+// and precision 10 is specified to give exactly printf's characters), the bytes Python's
+// "%.10g" % x and np.savetxt give; integer columns as decimal integers. Non-finite values are
+// spelled as Python spells them: "nan" (whatever the sign bit), "inf", "-inf". The GIL is released
+// while the text is formatted.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace py = pybind11;
+
+namespace {
+
+using F64 = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using I64 = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+
+struct Column {
+  const double* f = nullptr;        // a float column, or
+  const std::int64_t* i = nullptr;  // an integer column
+};
+
+constexpr std::size_t kMaxNumber = 32;  // "%.10g" of a double: at most 17 characters
+
+char* put_double(char* p, double x) {
+  if (std::isnan(x)) {
+    std::memcpy(p, "nan", 3);
+    return p + 3;
+  }
+  if (std::isinf(x)) {
+    if (x < 0) *p++ = '-';
+    std::memcpy(p, "inf", 3);
+    return p + 3;
+  }
+  return std::to_chars(p, p + kMaxNumber, x, std::chars_format::general, 10).ptr;
+}
+
+char* put_int(char* p, std::int64_t v) { return std::to_chars(p, p + kMaxNumber, v).ptr; }
+
+py::bytes format_csv(const std::vector<py::array>& cols) {
+  // Keep each column's converted array alive while its data pointer is used.
+  std::vector<F64> floats;
+  std::vector<I64> ints;
+  floats.reserve(cols.size());
+  ints.reserve(cols.size());
+  std::vector<Column> view;
+  py::ssize_t n = -1;
+  for (std::size_t j = 0; j < cols.size(); ++j) {
+    const py::array& c = cols[j];
+    if (c.ndim() != 1) throw py::value_error("format_csv: column " + std::to_string(j) + " is not 1-D");
+    if (n < 0) n = c.shape(0);
+    if (c.shape(0) != n) throw py::value_error("format_csv: column " + std::to_string(j) + " has "
+                                               + std::to_string(c.shape(0)) + " rows, column 0 has "
+                                               + std::to_string(n));
+    const char kind = c.dtype().kind();
+    Column col;
+    if (kind == 'f') {
+      floats.emplace_back(F64::ensure(c));
+      col.f = floats.back().data();
+    } else if (kind == 'i' || kind == 'u' || kind == 'b') {
+      ints.emplace_back(I64::ensure(c));
+      col.i = ints.back().data();
+    } else {
+      throw py::type_error("format_csv: column " + std::to_string(j) + " is neither float nor integer");
+    }
+    view.push_back(col);
+  }
+  if (n <= 0 || view.empty()) return py::bytes("");
+  std::string out;
+  {
+    py::gil_scoped_release release;
+    const std::size_t rows = static_cast<std::size_t>(n);
+    out.resize(rows * view.size() * (kMaxNumber + 1));  // the most a row can take
+    char* p = out.data();
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (std::size_t j = 0; j < view.size(); ++j) {
+        if (j) *p++ = ',';
+        p = view[j].f ? put_double(p, view[j].f[r]) : put_int(p, view[j].i[r]);
+      }
+      *p++ = '\n';
+    }
+    out.resize(static_cast<std::size_t>(p - out.data()));
+  }
+  return py::bytes(out);
+}
+
+}  // namespace
+
+void bind_csv(py::module_& m) {
+  m.def("format_csv", &format_csv, py::arg("columns"),
+        "Rows of equal-length 1-D columns as CSV text (bytes, one line per row, no header): "
+        "float columns as printf's %.10g (nan, inf, -inf as Python spells them), integer and "
+        "bool columns as integers.");
+}
