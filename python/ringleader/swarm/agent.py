@@ -251,8 +251,7 @@ def _run(args) -> int:
     incarnation = args.incarnation if args.incarnation is not None else codec.default_incarnation()
     rt = RobotRuntime(scn, args.id, position=pos, velocity=vel, incarnation=incarnation,
                       impairments=model.config_for(args.id, sorted(ids)), joining=args.joining,
-                      stamp_slack=HANG_WALL_S * args.speed,
-                      state_version=_state_version(args.relayed))
+                      stamp_slack=HANG_WALL_S * args.speed)  # says v2 if a unicycle, else v1
 
     def on_term(signum, frame):
         raise _Leave()
@@ -424,6 +423,8 @@ def _run(args) -> int:
             out = rt.stats(now)
             out.update(stats)
             out["oversize_dropped"] = dict(link.oversize)
+            # the state message it said: 112 bytes (v1, a point mass) or 128 (v2, a unicycle)
+            out["state_message_bytes"] = rt.node.message_size
             out["worst_lateness_by_second"] = {str(k): v for k, v in sorted(worst.items())}
             out["tick_lateness_p50_s"] = lateness.percentile(50)
             out["tick_lateness_p99_s"] = lateness.percentile(99)
@@ -431,17 +432,6 @@ def _run(args) -> int:
             tmp.write_text(json.dumps(out, allow_nan=False, default=float) + "\n")
             os.replace(tmp, args.stats_out)
     return 0
-
-
-def _state_version(relayed: bool) -> int:
-    """The state message this robot says over Zenoh (the node's state_version): by its body (a
-    unicycle v2, 128 bytes) when the link carries 128-byte states, else v1, whose fields are all
-    its peers need (docs/protocol.md, "State message v2"). Relayed: v1, as long as the relay
-    (swarm/relay.py) forwards 112-byte states only."""
-    from ..transport import codec, zenoh_link
-
-    cap = getattr(zenoh_link, "STATE_MAX_BYTES", codec.STATE_SIZE)
-    return 0 if cap >= codec.STATE_SIZE_V2 and not relayed else 1
 
 
 if __name__ == "__main__":

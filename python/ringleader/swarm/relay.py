@@ -11,9 +11,10 @@ states arrive as a burst once per tick, and the relay sends the burst's batch as
 one state from every robot heard in the last second, or ``--flush`` (wall time) after the
 burst's first state, whichever comes first. A relayed robot receives about one Zenoh message per
 tick instead of one per peer. A relay decodes nothing: it keeps the key's
-robot id beside each 112-byte message, drops messages of any other size (their size read before
-anything is copied), and every robot still checks each record (replay, spoof, NaN) itself. It
-computes no control.
+robot id beside each message of a state message's size (112 bytes, v1; 128, v2: a unicycle's),
+drops messages of any other size (their size read before anything is copied), and every robot
+still checks each record (replay, spoof, NaN) itself. Batches are v1 when every record is 112
+bytes, else v2 (per-record sizes; codec.encode_batch). It computes no control.
 
 A relay keeps no loop of its own: the records are taken in by a callback on the Zenoh thread that
 received them, and the batch goes out from that thread the moment the burst is complete (no
@@ -49,14 +50,15 @@ class Batcher:
     of that swarm heard in the last second (a sender never heard before does not count until its
     first batch, so a first burst waits its window instead of going out a record at a time), or
     ``flush`` wall seconds after its first state. Records are kept as received with the key's
-    robot id: nothing is decoded, anything but a 112-byte payload on a robot's key is dropped and
-    counted, and every robot still checks each record itself (replay, spoof, NaN)."""
+    robot id: nothing is decoded, anything but a payload of a state message's size (112 or 128
+    bytes, codec.STATE_SIZES) on a robot's key is dropped and counted, and every robot still
+    checks each record itself (replay, spoof, NaN)."""
 
     def __init__(self, session, relay_id: int, *, flush: float = 0.008,
                  swarm: Optional[str] = None, clock: Callable[[], float] = time.time) -> None:
         import zenoh
 
-        from ..transport.codec import BATCH_MAX, STATE_SIZE, encode_batch
+        from ..transport.codec import BATCH_MAX, STATE_SIZES, encode_batch
         from ..transport.zenoh_link import _id_from_key, on_zenoh_thread
 
         self._zenoh = zenoh
@@ -64,8 +66,9 @@ class Batcher:
         self._id = int(relay_id)
         self._flush = float(flush)
         self._clock = clock
-        self._encode, self._max, self._size, self._key_id = (encode_batch, BATCH_MAX, STATE_SIZE,
-                                                             _id_from_key)
+        self._encode, self._max, self._sizes, self._key_id = (encode_batch, BATCH_MAX,
+                                                              frozenset(STATE_SIZES),
+                                                              _id_from_key)
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
         self._swarms: dict = {}   # prefix -> _Burst
@@ -90,7 +93,7 @@ class Batcher:
                 self._keys[key] = kid
         prefix, sid = kid
         p = smp.payload
-        if sid is None or len(p) != self._size:  # checked before the copy (len: no copy)
+        if sid is None or len(p) not in self._sizes:  # checked before the copy (len: no copy)
             with self._lock:
                 self.dropped += 1
             return

@@ -18,8 +18,8 @@ docs/protocol.md and the field notes on Zenoh:
   by a callback into a bounded deque, which can wake a robot waiting for it (``wait_states``);
 - a payload's size is checked before it is copied out of Zenoh (``len`` of a ZBytes reads its
   length, ``to_bytes`` copies; measured: 6 us against 74 ms for 64 MB): one larger than the
-  largest valid message of its channel (state 112 bytes, relay batch 6 + 1024 * 114, control
-  64 KiB) is counted in ``SwarmLink.oversize`` and handed on as a small stand-in that the
+  largest valid message of its channel (state 128 bytes: a v2 message, relay batch
+  6 + 1024 * (4 + 128): a batch v2, control 64 KiB) is counted in ``SwarmLink.oversize`` and handed on as a small stand-in that the
   decoders refuse and count as they did (oversized state, malformed batch, bad control), so
   the robots' statistics do not change; and Zenoh itself drops any message over
   RX_MAX_MESSAGE_BYTES (1 MiB) before it reaches Python.
@@ -39,7 +39,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Optional
 
-from .codec import BATCH_HEADER, BATCH_MAX, CONTROL_MAX_BYTES, STATE_SIZE, id_from_key
+from .codec import (BATCH_HEADER, BATCH_MAX, CONTROL_MAX_BYTES, STATE_SIZE, STATE_SIZE_V2,
+                    id_from_key)
 from .security import Security, secure_endpoint
 
 __all__ = ["LinkConfig", "SwarmLink", "free_port", "make_config", "open_router",
@@ -91,10 +92,13 @@ def limit_runtime_threads(env: Optional[dict] = None) -> dict:
 
 
 # The largest valid payload of each channel (docs/protocol.md); anything larger is not copied.
-STATE_MAX_BYTES = STATE_SIZE
-BATCH_MAX_BYTES = BATCH_HEADER.size + BATCH_MAX * (2 + STATE_SIZE)
+# A state: v2 (a unicycle's, 128 bytes; v1 is 112). A batch: v2 at its largest, BATCH_MAX records
+# of (sender u16, size u16, a 128-byte state) after the 6-byte header (a batch v1 of as many
+# records, 2 + 112 bytes each, is smaller).
+STATE_MAX_BYTES = STATE_SIZE_V2
+BATCH_MAX_BYTES = BATCH_HEADER.size + BATCH_MAX * (4 + STATE_SIZE_V2)
 # Handed on instead of an oversized payload: refused by the decoders for the same reason.
-OVERSIZED_STATE = bytes(STATE_SIZE + 1)  # codec / core: "oversized"
+OVERSIZED_STATE = bytes(STATE_SIZE + 1)  # codec / core: "oversized" (113 bytes, version byte 0)
 OVERSIZED_BATCH = b""  # decode_batch: malformed
 OVERSIZED_CONTROL = b""  # decode_control: not a command
 # Zenoh drops a message larger than this before it reaches us (its default is 1 GiB: a peer
