@@ -16,7 +16,8 @@ from ..results import Trajectory
 if TYPE_CHECKING:
     from ..scenario import Scenario
 
-__all__ = ["build_trajectory", "sampled_stats", "trajectory_from_messages"]
+__all__ = ["build_trajectory", "pose_rows", "sampled_stats", "trajectory_from_messages",
+           "unicycle_rows"]
 
 
 def build_trajectory(scn: Scenario, net, records: dict, presence_log: list):
@@ -189,6 +190,48 @@ def trajectory_from_messages(records: dict, presence_log: Sequence, *, sample: f
     traj = Trajectory(t=tt[present], ids=ids[present], pos=pos[present], vel=vel[present],
                       status=status[present])
     return traj, spread
+
+
+def unicycle_rows(rows) -> tuple[np.ndarray, np.ndarray]:
+    """A unicycle's rows from its state messages v2 (docs/protocol.md), as the network mode
+    records them from the robot itself (a test holds the two equal).
+
+    ``rows``: (n, >= 15) float64, the 13 columns of :func:`trajectory_from_messages`' records
+    as the message says them (x, y, vx, vy of the look-ahead point), then theta (rad) and
+    lookahead (> 0). Returns (axle rows (n, 13): x, y the axle centre, (x, y) - l (cos, sin)
+    theta (U2), vx, vy = v (cos, sin) theta, the other columns unchanged; poses (n, 4): t,
+    theta, v, omega, with (v, omega) = (c vx + s vy, (-s vx + c vy) / l) (U4), docs/design.md)."""
+    a = np.asarray(rows, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] < 15:
+        raise ValueError(f"unicycle_rows: expected (n, >= 15) rows, got shape {a.shape}")
+    th, la = a[:, 13], a[:, 14]
+    c, s = np.cos(th), np.sin(th)
+    vx, vy = a[:, 3], a[:, 4]
+    v = c * vx + s * vy
+    om = (c * vy - s * vx) / la
+    axle = a[:, :13].copy()
+    axle[:, 1] = a[:, 1] - la * c
+    axle[:, 2] = a[:, 2] - la * s
+    axle[:, 3] = v * c
+    axle[:, 4] = v * s
+    return axle, np.column_stack((a[:, 0], th, v, om))
+
+
+def pose_rows(traj: Trajectory, poses: dict) -> np.ndarray:
+    """(rows, 3) theta, v, omega of each trajectory row (``Trajectory.pose``): the pose of the
+    robot's row it shows (its latest at or before the sample time, as trajectory_from_messages
+    picks: ``poses[id]`` rows (t, theta, v, omega) in the time order of that robot's records,
+    ties in arrival order); the leader's zeros."""
+    out = np.zeros((len(traj), 3))
+    for rid, rows in poses.items():
+        a = np.asarray(rows, dtype=np.float64)
+        m = np.flatnonzero(traj.ids == rid)
+        if not m.size or not a.size:
+            continue
+        k = np.searchsorted(a[:, 0], traj.t[m] + 1e-9, side="right") - 1
+        ok = k >= 0
+        out[m[ok]] = a[k[ok], 1:4]
+    return out
 
 
 # --------------------------------------------------------------------------------------------

@@ -30,10 +30,8 @@ import math
 import time as _time
 from typing import Optional
 
-import numpy as np
-
 from ..events import EventHandler, Timeline, dispatch
-from ..report.trajectory import sampled_stats, trajectory_from_messages
+from ..report.trajectory import pose_rows, sampled_stats, trajectory_from_messages
 from ..results import SimResult
 from .runtime import NetworkModel, RobotRuntime, network_of
 from ..scenario import Scenario
@@ -184,7 +182,7 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     traj, spread = build(records, presence)
     if unicycle:
         stats = sampled_stats(build(ctl_records, presence)[0], scn)
-        traj = dataclasses.replace(traj, pose=_pose_rows(traj, poses))
+        traj = dataclasses.replace(traj, pose=pose_rows(traj, poses))
     else:
         stats = sampled_stats(traj, scn)
     _polygon_clearance(stats, traj if not unicycle else build(ctl_records, presence)[0], scn)
@@ -194,22 +192,6 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     res.network = {"robots": finished, "leader_copy_spread": spread,
                    "unusable_messages": {str(k): v for k, v in sorted(unusable.items())}}
     return res
-
-
-def _pose_rows(traj, poses: dict) -> np.ndarray:
-    """(rows, 3) theta, v, omega of each trajectory row: the pose of the robot's row it shows
-    (its latest at or before the sample time, as trajectory_from_messages picks); the leader's
-    zeros."""
-    out = np.zeros((len(traj), 3))
-    for rid, rows in poses.items():
-        a = np.asarray(rows, dtype=np.float64)
-        m = np.flatnonzero(traj.ids == rid)
-        if not m.size:
-            continue
-        k = np.searchsorted(a[:, 0], traj.t[m] + 1e-9, side="right") - 1
-        ok = k >= 0
-        out[m[ok]] = a[k[ok], 1:4]
-    return out
 
 
 def _polygon_clearance(stats: dict, traj, scn: Scenario) -> None:

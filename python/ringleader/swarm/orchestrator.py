@@ -25,6 +25,7 @@ streamed to an unlinked temporary file in DIR and read back at the end.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import math
 import os
@@ -156,7 +157,10 @@ class _Rows(np.ndarray):
 
 
 ROW_WIDTH = 13  # t_true, x, y, vx, vy, status, lx, ly, lvx, lvy, incarnation, seq, recv_wall
-_ROW = struct.Struct(f"<{ROW_WIDTH + 1}d")  # on disk: robot id, then the row
+# a unicycle mission's rows: then the message v2's theta and lookahead (x, y, vx, vy are the
+# look-ahead point's, as said; build_trajectory turns them into the axle's: docs/swarm.md)
+ROW_WIDTH_UNICYCLE = ROW_WIDTH + 2
+_V2_TAIL = struct.Struct("<dd")  # theta, lookahead: a state message v2's last 16 bytes
 
 
 class ObserverLog:
@@ -172,16 +176,19 @@ class ObserverLog:
     keeping every message (a test holds it). A message for an earlier bucket than the robot's
     current one (out of order) is written as it is (build_trajectory takes the latest of what it
     is given), unless it is more than ``window`` mission seconds behind: then it is dropped and
-    counted as ``stale``. Also kept per robot: the number of messages and the latest one."""
+    counted as ``stale``. Also kept per robot: the number of messages and the latest one.
+    ``width``: the floats of a row (ROW_WIDTH; a unicycle mission's ROW_WIDTH_UNICYCLE)."""
 
     def __init__(self, ts: float, t_end: float, folder: Path, window: float,
-                 flush_rows: int = 4096) -> None:
+                 flush_rows: int = 4096, width: int = ROW_WIDTH) -> None:
+        self.width = int(width)
+        self._row = struct.Struct(f"<{self.width + 1}d")  # on disk: robot id, then the row
         self.ts = float(ts)
         self.n = int(math.floor(t_end / self.ts + 1e-9))  # samples 0..n
         self.window_buckets = max(2, int(math.ceil(window / self.ts)))
         self._folder = folder
         self._file = tempfile.TemporaryFile(dir=folder, prefix=".observer-")
-        self._buf = bytearray()  # rows packed as _ROW (robot id, then the row), to be written
+        self._buf = bytearray()  # rows packed as self._row (robot id, then the row), to be written
         self._in_buf = 0
         self._flush_rows = int(flush_rows)
         self._cur: dict[int, list] = {}  # robot id -> [bucket, its latest row]
@@ -231,7 +238,7 @@ class ObserverLog:
         return True
 
     def _write(self, rid: int, row: tuple) -> None:
-        self._buf += _ROW.pack(rid, *row)
+        self._buf += self._row.pack(rid, *row)
         self._in_buf += 1
         if self._in_buf >= self._flush_rows:
             self._flush()
@@ -255,7 +262,7 @@ class ObserverLog:
         self._file.flush()
         rids = sorted(self.count)
         files: dict = {}
-        width = ROW_WIDTH + 1
+        width = self.width + 1
         for g in range(0, len(rids), FILES_AT_ONCE):  # (a bounded number of files open)
             group = rids[g:g + FILES_AT_ONCE]
             for rid in group:
@@ -273,7 +280,7 @@ class ObserverLog:
                         files[rid].write(a[m, 1:].tobytes())
             for rid in group:
                 files[rid].flush()
-        self._robot_files = _RobotFiles(files)
+        self._robot_files = _RobotFiles(files, self.width)
         return self._robot_files
 
     def close(self) -> None:
@@ -292,13 +299,14 @@ CHUNK_ROWS = 65536  # rows of the log read at once (7 MB)
 class _RobotFiles(Mapping):
     """robot id -> its rows (an array), read from its own file when asked."""
 
-    def __init__(self, files: dict) -> None:
+    def __init__(self, files: dict, width: int = ROW_WIDTH) -> None:
         self._files = files
+        self._width = width
 
     def __getitem__(self, rid: int):
         f = self._files[rid]
         f.seek(0)
-        return np.fromfile(f, dtype="<f8").reshape(-1, ROW_WIDTH).view(_Rows)
+        return np.fromfile(f, dtype="<f8").reshape(-1, self._width).view(_Rows)
 
     def __iter__(self):
         return iter(sorted(self._files))
@@ -383,8 +391,14 @@ class Orchestrator(EventHandler):
         # tick on the same host clock; half a second of wall time is plenty.
         self.future_tol = FUTURE_TOL_WALL_S * speed + 2.0 * self.net.control_period
         out.mkdir(parents=True, exist_ok=True)
+        # A unicycle's messages are v2 (its heading): kept with theta and lookahead, whose
+        # lookahead must be the scenario's (the robots were launched with it)
+        self.unicycle = bool(scn.robot.unicycle)
+        self.lookahead = float(scn.robot.lookahead) if self.unicycle else 0.0
+        self.controlled_traj = None  # a unicycle run's look-ahead points (build_trajectory)
         self.log = ObserverLog(max(scn.run.sample, self.net.control_period), scn.run.t_end, out,
-                               window=STALE_WALL_S * speed + self.future_tol)
+                               window=STALE_WALL_S * speed + self.future_tol,
+                               width=ROW_WIDTH_UNICYCLE if self.unicycle else ROW_WIDTH)
         self.presence_log: list[tuple[float, int, bool]] = []
         self.presence_dropped = 0
         self.event_log: list[dict] = []
@@ -614,6 +628,8 @@ class Orchestrator(EventHandler):
         launched = self.launched
         skew = self._skew
         key_ids = self._key_ids
+        unicycle, lookahead = self.unicycle, self.lookahead
+        tail = _V2_TAIL.unpack_from
         for key, payload in self.link.drain_states_raw():
             sid = key_ids.get(key, -1)
             if sid == -1:  # a key not seen before (a rogue peer could send many: bounded)
@@ -648,9 +664,20 @@ class Orchestrator(EventHandler):
                 self._reject("implausible_leader")
                 if status == codec.STATUS_ACTIVE:
                     status = codec.STATUS_JOINING
-            if not self.log.add(st.id, (t_true, st.x, st.y, st.vx, st.vy, status, st.lx,
-                                        st.ly, st.lvx, st.lvy, st.incarnation, st.seq,
-                                        now_wall)):
+            row = (t_true, st.x, st.y, st.vx, st.vy, status, st.lx, st.ly, st.lvx, st.lvy,
+                   st.incarnation, st.seq, now_wall)
+            if unicycle:  # its heading and lookahead (decode checked them: finite, l > 0)
+                if st.version != codec.VERSION_2:
+                    self._reject("no_heading")  # a v1 message of a unicycle: no axle in it
+                    continue
+                th, la = tail(payload, codec.STATE_SIZE)
+                if abs(la - lookahead) > 1e-9 * lookahead or not -4.0 <= th <= 4.0:
+                    # not the lookahead it was launched with, or a heading outside the core's
+                    # [-pi, pi]
+                    self._reject("implausible")
+                    continue
+                row += (th, la)
+            if not self.log.add(st.id, row):
                 self._reject("stale")
                 continue
             if st.wall > 0.0:
@@ -673,6 +700,8 @@ class Orchestrator(EventHandler):
     # -- events ----------------------------------------------------------------------------------
     def _last_position(self, rid: int):
         r = self.log.last.get(rid)
+        if r is not None and self.unicycle:  # the axle centre (U2): where it restarts
+            return (r[1] - r[14] * math.cos(r[13]), r[2] - r[14] * math.sin(r[13]))
         if r is not None:
             return (r[1], r[2])
         spec = next((r for r in self.scn.robots if r.id == rid), None)
@@ -897,15 +926,56 @@ class Orchestrator(EventHandler):
 def build_trajectory(orc: Orchestrator, t_end: Optional[float] = None):
     """Trajectory rows (and the leader copies' spread) from what the observer kept: the rule of
     report.trajectory.build_trajectory, shared with simulate's network mode, computed in arrays
-    (report.trajectory.trajectory_from_messages: the same numbers, a fraction of the memory and time)."""
-    from ..report.trajectory import trajectory_from_messages
+    (report.trajectory.trajectory_from_messages: the same numbers, a fraction of the memory and time).
+
+    A unicycle mission (simulate's network mode records the same): the trajectory shows the
+    axle centres with ``pose`` (theta, v, omega), from each message v2's look-ahead state,
+    heading and lookahead (report.trajectory.unicycle_rows); ``orc.controlled_traj`` is the
+    trajectory of the look-ahead points, the ones the law and the safety filter act on, which
+    min_pair_distance and min_clearance measure (as simulate's do)."""
+    from ..report.trajectory import pose_rows, trajectory_from_messages, unicycle_rows
 
     scn, net = orc.scn, orc.net
-    return trajectory_from_messages(orc.log.records(), orc.presence_log,
-                                    sample=max(scn.run.sample, net.control_period),
-                                    t_end=scn.run.t_end if t_end is None else t_end,
-                                    silent_timeout=net.silent_timeout,
-                                    has_leader=scn.leader is not None)
+
+    def build(records):
+        return trajectory_from_messages(records, orc.presence_log,
+                                        sample=max(scn.run.sample, net.control_period),
+                                        t_end=scn.run.t_end if t_end is None else t_end,
+                                        silent_timeout=net.silent_timeout,
+                                        has_leader=scn.leader is not None)
+
+    records = orc.log.records()
+    if not getattr(orc, "unicycle", False):
+        return build(records)
+    poses = {}
+    for rid in records:  # one robot's rows at a time (read from its file)
+        poses[rid] = unicycle_rows(_in_time_order(records[rid]))[1]
+    traj, spread = build(_Mapped(records, lambda a: unicycle_rows(_in_time_order(a))[0]))
+    orc.controlled_traj, _ = build(_Mapped(records, lambda a: a[:, :ROW_WIDTH]))
+    return dataclasses.replace(traj, pose=pose_rows(traj, poses)), spread
+
+
+def _in_time_order(a: np.ndarray) -> np.ndarray:
+    """A robot's rows sorted by stamp, ties in arrival order (trajectory_from_messages' order,
+    so that pose_rows picks the pose of the row the trajectory shows)."""
+    return a[np.argsort(a[:, 0], kind="stable")]
+
+
+class _Mapped(Mapping):
+    """robot id -> fn(its rows), computed when asked (the rows read from disk one robot at a
+    time, as _RobotFiles does)."""
+
+    def __init__(self, records: Mapping, fn) -> None:
+        self._records, self._fn = records, fn
+
+    def __getitem__(self, rid: int):
+        return self._fn(self._records[rid])
+
+    def __iter__(self):
+        return iter(self._records)
+
+    def __len__(self) -> int:
+        return len(self._records)
 
 
 def _pct(xs, q):
@@ -1324,7 +1394,8 @@ class _SwarmResult:
         self.t_end = float(traj.times()[-1])
         self.events = [{"t": e["t"], "action": e["action"], "robot": e["robot"]}
                        for e in orc.event_log]
-        self.stats = sampled_stats(traj, scn)
+        ctl = getattr(orc, "controlled_traj", None)  # unicycles: the look-ahead points
+        self.stats = sampled_stats(traj if ctl is None else ctl, scn)
         self.wall_s = 0.0
         self.interrupted = interrupted
 
