@@ -108,6 +108,43 @@ def test_garbage_and_keys_naming_no_robot_are_dropped_and_counted(session):
         assert b.dropped == 2 and b.forwarded == 1
 
 
+def state_v2(rid: int, seq: int) -> bytes:
+    """A unicycle's state (v2: 128 bytes, its heading and lookahead)."""
+    return codec.encode(rid, 1, seq, 0.02 * seq, float(rid), 0.0, 0.5, 0.0, 10.0, 1e9,
+                        0.0, 0.0, 0.0, 0.0, theta=0.25 * rid, lookahead=0.2)
+
+
+def test_unicycles_v2_states_go_out_in_a_batch_v2_byte_for_byte(session):
+    with relay(session, "u", flush=0.03) as (b, out):
+        put = session.put
+        put("ringleader/u/state/1", state_v2(1, 1))
+        put("ringleader/u/state/2", state_v2(2, 1))
+        first = out.wait(1)[0]
+        assert dict(first) == {1: state_v2(1, 1), 2: state_v2(2, 1)}  # as sent, heading kept
+        # a mixed burst (a v1 and a v2 record) is one batch v2 with each record's size
+        put("ringleader/u/state/1", state(1, 2))
+        put("ringleader/u/state/2", state_v2(2, 2))
+        second = out.wait(2)[1]
+        assert dict(second) == {1: state(1, 2), 2: state_v2(2, 2)}
+        assert [codec.heading_of(p, sid) is not None for sid, p in sorted(second)] == \
+            [False, True]
+        assert b.dropped == 0 and b.forwarded == 4
+
+
+def test_a_v1_only_burst_is_still_a_batch_v1(session):
+    # the paper's missions (point masses) send the bytes they always did
+    raw = []
+    sub = session.declare_subscriber("ringleader/p/batch/1",
+                                     lambda smp: raw.append(smp.payload.to_bytes()))
+    try:
+        with relay(session, "p", flush=0.03) as (_b, out):
+            put_tick(session, "p", (1, 2), 1)
+            out.wait(1)
+        assert raw and raw[0][2] == 1 and len(raw[0]) == 6 + 2 * (2 + codec.STATE_SIZE)
+    finally:
+        sub.undeclare()
+
+
 def test_one_batcher_serves_each_swarm_on_its_own_key(session):
     # a router started with --relay R batches every swarm that goes through it
     with relay(session, None, listen=("s1", "s2")) as (_b, outs):
@@ -139,7 +176,9 @@ def test_a_payload_of_the_wrong_size_is_dropped_before_it_is_copied(session):
     with relay(session, "big") as (b, out):
         b._on_state(_Sample("ringleader/big/state/2", 1 << 30))  # what a peer says it sent
         b._on_state(_Sample("ringleader/big/state/2", 111))
-        assert b.dropped == 2
+        for n in (113, 127, 129):  # neither a v1 (112) nor a v2 (128) state
+            b._on_state(_Sample("ringleader/big/state/2", n))
+        assert b.dropped == 5
         session.put("ringleader/big/state/2", state(2, 1))  # and the relay still works
         assert [sid for sid, _ in out.wait(1)[0]] == [2]
 

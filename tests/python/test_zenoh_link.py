@@ -121,3 +121,47 @@ def test_a_relay_burst_holds_the_newest_state_of_a_peer_at_100x_once():
         finally:
             b.close()
             sub.undeclare()
+
+
+def _v2(rid: int, seq: int) -> bytes:
+    from ringleader.transport import codec
+
+    return codec.encode(rid, 1, seq, 0.02 * seq, float(rid), 0.0, 0.3, 0.1, 10.0, 1e9,
+                        0.0, 0.0, 0.0, 0.0, theta=0.5, lookahead=0.2)
+
+
+def test_a_v2_state_and_the_largest_v2_batch_pass_the_caps_and_one_byte_more_is_refused():
+    # A unicycle says 128-byte states (v2); a relay batches up to BATCH_MAX of them with their
+    # sizes (batch v2). Both reach the robot as sent; a payload one byte longer is counted and
+    # handed on as the stand-in the decoders refuse.
+    from ringleader.transport import codec
+    from ringleader.transport.zenoh_link import (BATCH_MAX_BYTES, OVERSIZED_STATE,
+                                                 STATE_MAX_BYTES)
+
+    state = _v2(2, 1)
+    assert len(state) == codec.STATE_SIZE_V2 == STATE_MAX_BYTES
+    big = codec.encode_batch([(2, _v2(2, k + 1)) for k in range(codec.BATCH_MAX)])
+    assert big[2] == 2 and len(big) == BATCH_MAX_BYTES  # the largest valid batch, exactly
+    too_long = state + b"\0"  # 129 bytes
+    assert codec.decode(too_long, 2) is codec.Reject.OVERSIZED
+    with SwarmLink(SWARM, 1, LinkConfig(), relayed=True, senders=[2]) as link:
+        link.set_direct(True)
+        pub = link.session.declare_publisher(f"ringleader/{SWARM}/state/2")
+        pub.put(state)
+        pub.put(too_long)
+        got = [m for d in drain_until(link, lambda ms: len(ms) >= 2) for m in d]
+        assert got == [(2, state), (2, OVERSIZED_STATE)]
+        assert codec.decode(got[1][1], 2) is codec.Reject.OVERSIZED  # as the 129 bytes were
+        bpub = link.session.declare_publisher(f"ringleader/{SWARM}/batch/1")
+        bpub.put(big)
+        bpub.put(big + b"\0")
+        deadline = time.monotonic() + 10.0
+        batches: list = []
+        while len(batches) < 2 and time.monotonic() < deadline:
+            batches += link.drain_batches()
+            time.sleep(0.02)
+        assert len(batches) == 2 and batches[0] == big
+        assert codec.decode_batch(batches[1]) is None  # refused whole, not copied
+        recs = codec.decode_batch(batches[0])
+        assert len(recs) == codec.BATCH_MAX and recs[-1] == (2, _v2(2, codec.BATCH_MAX))
+        assert link.oversize == {"state": 1, "batch": 1, "control": 0}

@@ -1,0 +1,200 @@
+"""Unicycle robots in ``ringleader swarm`` (issue 13): each robot process says state message v2
+(its heading, 128 bytes) over Zenoh, over the mesh and through a relay, and the orchestrator
+records what ``simulate`` records for a unicycle: the axle centre, theta, v, omega.
+
+The real-process runs are short (t = 6 at x2) so that this file stays well under a minute."""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+
+import numpy as np
+import pytest
+
+from swarm_util import agent_stats, results, run_swarm
+
+UNICYCLES = """name = "{name}"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+max_force = 20.0
+model = "unicycle"
+lookahead = 0.2
+max_speed = 4.0
+max_turn_rate = 6.0
+[formation]
+radius = 3.0
+ks = 100.0
+kr = 10.0
+charge = 10.0
+[leader]
+position = [0.0, 0.0]
+velocity = [0.6, 0.3]
+[[robots]]
+position = [1.0, 0.0]
+heading = 1.0
+[[robots]]
+position = [0.0, 1.5]
+[[robots]]
+position = [-1.0, 0.2]
+heading = -2.0
+[[robots]]
+position = [0.3, -1.2]
+heading = 2.5
+[safety]
+min_separation = 0.5
+[network]
+control_period = 0.02
+silent_timeout = 1.0
+[run]
+t_end = {t_end}
+"""
+STARTS = {1: (1.0, 0.0, 1.0), 2: (0.0, 1.5, 0.0), 3: (-1.0, 0.2, -2.0), 4: (0.3, -1.2, 2.5)}
+LOOKAHEAD = 0.2
+
+
+def _scenario(tmp_path, name="uni", t_end=6.0):
+    p = tmp_path / f"{name}.toml"
+    p.write_text(UNICYCLES.format(name=name, t_end=t_end))
+    return p
+
+
+def _csv(out):
+    return np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
+
+
+def _lateral_motion(rows) -> float:
+    """The largest sideways displacement of a robot between two samples, across its heading
+    at the middle of the interval (a unicycle cannot move sideways: its axle's chord is along
+    theta + omega h / 2, U5; a look-ahead point moves sideways by l omega h when it turns)."""
+    th = np.unwrap(rows["theta"])
+    dx, dy = np.diff(rows["x"]), np.diff(rows["y"])
+    mid = th[:-1] + 0.5 * np.diff(th)
+    return float(np.max(np.abs(-dx * np.sin(mid) + dy * np.cos(mid))))
+
+
+@pytest.mark.parametrize("relays", [0, 1], ids=["mesh", "relayed"])
+def test_a_unicycle_swarm_says_v2_forms_and_records_the_axle_and_heading(tmp_path, relays):
+    p = _scenario(tmp_path, f"uni{relays}")
+    out = tmp_path / "o"
+    extra = ["--relays", str(relays)] if relays else []
+    r = run_swarm(p, out, *extra, speed=2.0, timeout=120.0)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m, n = results(out)
+    assert m["formed"] is True and "verdict: formed" in r.stdout, r.stdout[-2000:]
+    # trajectory.csv: simulate's unicycle columns
+    assert (out / "trajectory.csv").read_text().splitlines()[0] == \
+        "t,id,x,y,vx,vy,status,theta,v,omega"
+    a = _csv(out)
+    rob = a[a["id"] > 0]
+    assert sorted(set(rob["id"].astype(int))) == [1, 2, 3, 4]
+    for rid, (x0, y0, th0) in STARTS.items():  # t = 0: the axle where the scenario puts it
+        first = rob[(rob["id"] == rid) & (rob["t"] == 0.0)]
+        assert len(first) == 1, rid
+        assert first["x"][0] == pytest.approx(x0, abs=1e-9)
+        assert first["y"][0] == pytest.approx(y0, abs=1e-9)
+        assert first["theta"][0] == pytest.approx(th0, abs=1e-9)
+    th, v = rob["theta"], rob["v"]
+    # the axle's velocity is along the heading (the CSV's 10 significant digits)
+    np.testing.assert_allclose(rob["vx"], v * np.cos(th), atol=1e-7)
+    np.testing.assert_allclose(rob["vy"], v * np.sin(th), atol=1e-7)
+    assert np.max(np.abs(v)) > 0.5 and np.max(np.abs(rob["omega"])) > 1.0  # it drove and turned
+    for rid in STARTS:  # and the rows are the axle's: no sideways motion between samples
+        assert _lateral_motion(rob[rob["id"] == rid]) < 2e-3, rid
+    # every robot said v2 (128 bytes) and every peer's states were taken, none refused
+    stats = agent_stats(out)
+    assert len(stats) == 4
+    for s in stats:
+        assert s["state_message_bytes"] == 128, s["id"]
+        assert s["oversize_dropped"]["state"] == 0 and s["oversize_dropped"]["batch"] == 0
+        peers = s["peers"]
+        assert peers["rejected"] == {}, (s["id"], peers["rejected"])
+        for j in STARTS:
+            if j != s["id"]:
+                assert peers["peers"][str(j)]["accepted"] > 200, (s["id"], j)
+        if relays:  # through the relay's batches (v2), not the direct fallback
+            assert s["batches"] > 200 and s["bad_batches"] == 0 and s["direct_ticks"] == 0
+            assert peers["relay"]["malformed_batches"] == 0
+    rej = n["observer_rejected"]
+    for why in ("no_heading", "oversized", "truncated", "malformed", "implausible"):
+        assert rej.get(why, 0) == 0, rej
+    if relays:
+        line = (out / "agents" / "relay1.log").read_text()
+        got = re.search(r"forwarded (\d+) in (\d+) batches, dropped (\d+)", line)
+        assert got, line
+        assert int(got.group(1)) > 800 and int(got.group(3)) == 0, line
+
+
+def _lockstep(scn, n_ticks):
+    """The scenario's robots (RobotRuntime, the node every runtime runs) in one process, as
+    simulate's network mode ticks them: (robot id, payload) of every message said, per tick."""
+    from ringleader.sim.runtime import RobotRuntime
+
+    robots = {r.id: RobotRuntime(scn, r.id, position=r.position, velocity=r.velocity)
+              for r in scn.robots}
+    said, ticks = [], []
+    for k in range(n_ticks + 1):
+        t = k * 0.02
+        for o in robots.values():
+            o.take_in([], said, t)
+        said = [(rid, robots[rid].tick(t, advance=k < n_ticks)) for rid in sorted(robots)]
+        ticks.append(said)
+    return ticks
+
+
+def test_the_observer_builds_from_v2_messages_the_trajectory_simulate_builds(tmp_path):
+    # The oracle: simulate's network mode, which records each unicycle's pose from the robot
+    # itself (the node's axle, heading, v, omega); the observer has only the messages.
+    from ringleader.scenario import load_scenario
+    from ringleader.sim.netsim import simulate_network
+    from ringleader.swarm.orchestrator import Orchestrator, _SwarmResult, build_trajectory
+    from ringleader.transport import codec
+
+    scn = load_scenario(_scenario(tmp_path, "obs", t_end=3.0))
+    want = simulate_network(scn)
+    orc = Orchestrator(scn, out=tmp_path / "o", speed=1.0, cli_spec={}, seed=None, flags=[],
+                       swarm_name="obs")
+
+    class Link:
+        states: list = []
+
+        def drain_states_raw(self):
+            out, self.states = self.states, []
+            return out
+
+        def drain_presence(self):
+            return []
+
+    orc.link = Link()
+    for rid in STARTS:
+        orc.launched[rid] = {1}
+    orc.t0 = time.time() - 4.0  # mission time 4: every stamp is in the past
+    key = "ringleader/obs/state/{}".format
+    for said in _lockstep(scn, 150):
+        assert all(len(p) == codec.STATE_SIZE_V2 for _, p in said)
+        orc.link.states = [(key(rid), p) for rid, p in said]
+        orc._observe()
+    # a unicycle's message without its heading (v1), or with another lookahead, is refused
+    v1 = codec.encode(1, 1, 10_000, 2.0, 1.0, 0.0, 0.0, 0.0, 10.0, math.inf, 0.0, 0.0, 0.0, 0.0)
+    other = codec.encode(2, 1, 10_000, 2.0, 1.0, 0.0, 0.0, 0.0, 10.0, math.inf, 0.0, 0.0, 0.0,
+                         0.0, theta=0.0, lookahead=0.5)
+    orc.link.states = [(key(1), v1), (key(2), other)]
+    orc._observe()
+    assert orc.observer_rejects == {"no_heading": 1, "implausible": 1}
+    traj, _spread = build_trajectory(orc)
+    w = want.traj
+    np.testing.assert_array_equal(traj.t, w.t)
+    np.testing.assert_array_equal(traj.ids, w.ids)
+    np.testing.assert_allclose(traj.pos, w.pos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(traj.vel, w.vel, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(traj.pose, w.pose, rtol=0, atol=1e-9)
+    # min_pair_distance of the look-ahead points, as simulate measures it
+    stats = _SwarmResult(scn, traj, orc).stats
+    assert stats["min_pair_distance"] == pytest.approx(want.stats["min_pair_distance"],
+                                                       abs=1e-12)
+    assert orc._last_position(1) == pytest.approx(tuple(traj.pos[traj.ids == 1][-1]),
+                                                  abs=1e-12)  # a restart starts at the axle
+    orc.log.close()
