@@ -51,14 +51,14 @@ control_period = 0.02
 silent_timeout = 1.0
 [run]
 t_end = {t_end}
-"""
+{events}"""
 STARTS = {1: (1.0, 0.0, 1.0), 2: (0.0, 1.5, 0.0), 3: (-1.0, 0.2, -2.0), 4: (0.3, -1.2, 2.5)}
 LOOKAHEAD = 0.2
 
 
-def _scenario(tmp_path, name="uni", t_end=6.0):
+def _scenario(tmp_path, name="uni", t_end=6.0, events=""):
     p = tmp_path / f"{name}.toml"
-    p.write_text(UNICYCLES.format(name=name, t_end=t_end))
+    p.write_text(UNICYCLES.format(name=name, t_end=t_end, events=events))
     return p
 
 
@@ -126,6 +126,30 @@ def test_a_unicycle_swarm_says_v2_forms_and_records_the_axle_and_heading(tmp_pat
         got = re.search(r"forwarded (\d+) in (\d+) batches, dropped (\d+)", line)
         assert got, line
         assert int(got.group(1)) > 800 and int(got.group(3)) == 0, line
+
+
+def test_a_restarted_unicycle_starts_at_its_last_axle_and_heading(tmp_path):
+    # The orchestrator restarts a robot where it was last seen: for a unicycle its axle centre
+    # (not the look-ahead point the message says) and the heading it last said (not the
+    # scenario's start heading), as simulate's network mode does.
+    p = _scenario(tmp_path, "urestart", t_end=5.0,
+                  events='[[events]]\nt = 2.5\naction = "restart"\nrobot = 2\n')
+    out = tmp_path / "o"
+    r = run_swarm(p, out, speed=2.0, timeout=120.0)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert sorted(s["incarnation"] for s in agent_stats(out) if s["id"] == 2) == [2]
+    a = _csv(out)
+    q = a[a["id"] == 2]
+    # the new process's first message: at rest (v = omega = 0, the moving robot before it never
+    # is exactly), after the restart
+    new = np.flatnonzero((q["t"] > 2.5) & (q["v"] == 0.0) & (q["omega"] == 0.0))
+    assert new.size, "no row of the restarted robot at rest"
+    before, after = q[new[0] - 1], q[new[0]]
+    assert after["x"] == pytest.approx(before["x"], abs=0.02)
+    assert after["y"] == pytest.approx(before["y"], abs=0.02)
+    assert math.remainder(after["theta"] - before["theta"], 2 * math.pi) == \
+        pytest.approx(0.0, abs=0.02)
+    assert abs(math.remainder(after["theta"] - STARTS[2][2], 2 * math.pi)) > 0.1  # not the start
 
 
 def _lockstep(scn, n_ticks):
@@ -198,3 +222,22 @@ def test_the_observer_builds_from_v2_messages_the_trajectory_simulate_builds(tmp
     assert orc._last_position(1) == pytest.approx(tuple(traj.pos[traj.ids == 1][-1]),
                                                   abs=1e-12)  # a restart starts at the axle
     orc.log.close()
+
+
+@pytest.mark.parametrize("model, value", [("unicycle", "nan"), ("point", "1.0")])
+def test_a_bad_heading_flag_is_refused_with_one_line_naming_it(tmp_path, model, value):
+    import subprocess
+    import sys
+
+    text = UNICYCLES.format(name="h", t_end=1.0, events="")
+    if model == "point":  # the same mission with the paper's robots (no heading keys)
+        text = re.sub(r'model = "unicycle"\n(.*\n){3}', "", text)
+        text = re.sub(r"heading = .*\n", "", text).replace("[safety]\nmin_separation = 0.5\n", "")
+    p = tmp_path / "h.toml"
+    p.write_text(text)
+    r = subprocess.run([sys.executable, "-m", "ringleader.swarm.agent", "--scenario", str(p),
+                        "--id", "1", "--swarm", "h", f"--heading={value}"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--heading" in lines[0] and "Traceback" not in r.stderr, r.stderr

@@ -2,7 +2,8 @@
 
     ringleader agent --scenario FILE --id K --swarm NAME --listen tcp/127.0.0.1:PORT
                      [--connect EP ...] [--t0 EPOCH] [--speed X] [--incarnation N]
-                     [--position X,Y] [--joining] [--stats-out FILE] [impairment flags]
+                     [--position X,Y] [--heading RAD] [--joining] [--stats-out FILE]
+                     [impairment flags]
                      [--secure DIR] [--zenoh-config FILE]
     ringleader agent --standby      (a warm interpreter: reads the arguments above, as one JSON
                                      list, from stdin; the orchestrator's add and restart)
@@ -137,6 +138,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=1.0)
     p.add_argument("--incarnation", type=int)
     p.add_argument("--position", help="X,Y: start here at rest (add, restart)")
+    p.add_argument("--heading", type=float,
+                   help="RAD: a unicycle's heading at the start (restart: where it was "
+                   "heading); default the scenario's [[robots]] heading, 0 for an added robot")
     p.add_argument("--joining", action="store_true",
                    help="join a running mission: adopt the leader copies heard first")
     p.add_argument("--stats-out", help="write this robot's network statistics (JSON) at exit")
@@ -244,6 +248,9 @@ def _run(args) -> int:
     else:
         ev = next(e for e in scn.events if e.action == "add" and e.robot == args.id)
         pos, vel = ev.position, (0.0, 0.0)
+    if args.heading is not None and not (scn.robot.unicycle and math.isfinite(args.heading)):
+        raise ValueError("--heading: a finite number of radians, for a unicycle only "
+                         f'(robot.model = "unicycle"), got {args.heading!r}')
     cli, seed = impairment_overrides(args)
     model = NetworkModel.from_scenario(scn, cli, seed)
     net = network_of(scn)
@@ -251,7 +258,8 @@ def _run(args) -> int:
     incarnation = args.incarnation if args.incarnation is not None else codec.default_incarnation()
     rt = RobotRuntime(scn, args.id, position=pos, velocity=vel, incarnation=incarnation,
                       impairments=model.config_for(args.id, sorted(ids)), joining=args.joining,
-                      stamp_slack=HANG_WALL_S * args.speed)  # says v2 if a unicycle, else v1
+                      stamp_slack=HANG_WALL_S * args.speed,  # says v2 if a unicycle, else v1
+                      heading=args.heading)
 
     def on_term(signum, frame):
         raise _Leave()

@@ -429,7 +429,7 @@ class Orchestrator(EventHandler):
         self._live_next = 0.0
 
     # -- processes -----------------------------------------------------------------------------
-    def _spawn(self, rid: int, *, position=None, joining=False) -> _Agent:
+    def _spawn(self, rid: int, *, position=None, joining=False, heading=None) -> _Agent:
         from ..transport.zenoh_link import free_port, limit_runtime_threads
 
         prev = self.agents.get(rid)
@@ -461,6 +461,8 @@ class Orchestrator(EventHandler):
             cmd += ["--connect", c]
         if position is not None:
             cmd.append(f"--position={float(position[0])!r},{float(position[1])!r}")
+        if heading is not None:  # a unicycle restarted: where it was heading
+            cmd.append(f"--heading={float(heading)!r}")
         if joining:
             cmd.append("--joining")
         if self.t0 is not None:
@@ -742,8 +744,10 @@ class Orchestrator(EventHandler):
 
     def on_restart(self, ev, t) -> None:
         pos = ev.position if ev.position is not None else self._last_position(ev.robot)
+        last = self.log.last.get(ev.robot)  # a unicycle restarts with the heading it last said
+        heading = last[13] if self.unicycle and last is not None else None
         self._kill(ev.robot, "restart")
-        self._spawn(ev.robot, position=pos, joining=True)
+        self._spawn(ev.robot, position=pos, joining=True, heading=heading)
         self._entry["position"] = list(pos)
 
     def on_partition(self, ev, t) -> None:

@@ -19,10 +19,11 @@ docs/protocol.md and the field notes on Zenoh:
 - a payload's size is checked before it is copied out of Zenoh (``len`` of a ZBytes reads its
   length, ``to_bytes`` copies; measured: 6 us against 74 ms for 64 MB): one larger than the
   largest valid message of its channel (state 128 bytes: a v2 message, relay batch
-  6 + 1024 * (4 + 128): a batch v2, control 64 KiB) is counted in ``SwarmLink.oversize`` and handed on as a small stand-in that the
-  decoders refuse and count as they did (oversized state, malformed batch, bad control), so
-  the robots' statistics do not change; and Zenoh itself drops any message over
-  RX_MAX_MESSAGE_BYTES (1 MiB) before it reaches Python.
+  6 + 1024 * (4 + 128): a batch v2, control 64 KiB) is counted in ``SwarmLink.oversize``
+  and handed on as a small stand-in that the decoders refuse and count as they did
+  (oversized state, malformed batch, bad control), so the robots' statistics do not change;
+  and Zenoh itself drops any message over RX_MAX_MESSAGE_BYTES (1 MiB) before it reaches
+  Python.
 """
 
 from __future__ import annotations
