@@ -261,6 +261,9 @@ def _run(args) -> int:
                       stamp_slack=HANG_WALL_S * args.speed,  # says v2 if a unicycle, else v1
                       heading=args.heading)
 
+    # where it starts (a unicycle: axle x, y, heading; a point mass: x, y), for its statistics
+    start_pose = list(rt.pose[:3]) if rt.unicycle else list(rt.state4[:2])
+
     def on_term(signum, frame):
         raise _Leave()
 
@@ -433,6 +436,7 @@ def _run(args) -> int:
             out["oversize_dropped"] = dict(link.oversize)
             # the state message it said: 112 bytes (v1, a point mass) or 128 (v2, a unicycle)
             out["state_message_bytes"] = rt.node.message_size
+            out["start_pose"] = start_pose
             out["worst_lateness_by_second"] = {str(k): v for k, v in sorted(worst.items())}
             out["tick_lateness_p50_s"] = lateness.percentile(50)
             out["tick_lateness_p99_s"] = lateness.percentile(99)

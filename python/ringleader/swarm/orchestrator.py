@@ -749,6 +749,8 @@ class Orchestrator(EventHandler):
         self._kill(ev.robot, "restart")
         self._spawn(ev.robot, position=pos, joining=True, heading=heading)
         self._entry["position"] = list(pos)
+        if heading is not None:
+            self._entry["heading"] = heading
 
     def on_partition(self, ev, t) -> None:
         self._entry["groups"] = [list(g) for g in ev.groups]
