@@ -151,7 +151,7 @@ def test_a_restarted_unicycle_starts_at_its_last_axle_and_heading(tmp_path):
     assert abs(math.remainder(heading - last["theta"], 2 * math.pi)) < 0.05, (heading, last)
     assert abs(math.remainder(heading - STARTS[2][2], 2 * math.pi)) > 0.1  # not its start
     # and the new process started there: axle and heading
-    new = [s for s in agent_stats(out) if s["id"] == 2][0]
+    new = next(s for s in agent_stats(out) if s["id"] == 2)
     assert new["start_pose"] == pytest.approx([pos[0], pos[1], heading], abs=1e-12)
 
 
@@ -186,7 +186,8 @@ def test_the_observer_builds_from_v2_messages_the_trajectory_simulate_builds(tmp
                        swarm_name="obs")
 
     class Link:
-        states: list = []
+        def __init__(self) -> None:
+            self.states: list = []
 
         def drain_states_raw(self):
             out, self.states = self.states, []
@@ -240,7 +241,7 @@ def test_a_bad_heading_flag_is_refused_with_one_line_naming_it(tmp_path, model, 
     p.write_text(text)
     r = subprocess.run([sys.executable, "-m", "ringleader.swarm.agent", "--scenario", str(p),
                         "--id", "1", "--swarm", "h", f"--heading={value}"],
-                       capture_output=True, text=True, timeout=60)
+                       capture_output=True, text=True, timeout=60, check=False)
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "--heading" in lines[0] and "Traceback" not in r.stderr, r.stderr
