@@ -2,7 +2,8 @@
 
     ringleader agent --scenario FILE --id K --swarm NAME --listen tcp/127.0.0.1:PORT
                      [--connect EP ...] [--t0 EPOCH] [--speed X] [--incarnation N]
-                     [--position X,Y] [--joining] [--stats-out FILE] [impairment flags]
+                     [--position X,Y] [--heading RAD] [--joining] [--stats-out FILE]
+                     [impairment flags]
                      [--secure DIR] [--zenoh-config FILE]
     ringleader agent --standby      (a warm interpreter: reads the arguments above, as one JSON
                                      list, from stdin; the orchestrator's add and restart)
@@ -137,6 +138,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=1.0)
     p.add_argument("--incarnation", type=int)
     p.add_argument("--position", help="X,Y: start here at rest (add, restart)")
+    p.add_argument("--heading", type=float,
+                   help="RAD: a unicycle's heading at the start (restart: where it was "
+                   "heading); default the scenario's [[robots]] heading, 0 for an added robot")
     p.add_argument("--joining", action="store_true",
                    help="join a running mission: adopt the leader copies heard first")
     p.add_argument("--stats-out", help="write this robot's network statistics (JSON) at exit")
@@ -244,6 +248,9 @@ def _run(args) -> int:
     else:
         ev = next(e for e in scn.events if e.action == "add" and e.robot == args.id)
         pos, vel = ev.position, (0.0, 0.0)
+    if args.heading is not None and not (scn.robot.unicycle and math.isfinite(args.heading)):
+        raise ValueError("--heading: a finite number of radians, for a unicycle only "
+                         f'(robot.model = "unicycle"), got {args.heading!r}')
     cli, seed = impairment_overrides(args)
     model = NetworkModel.from_scenario(scn, cli, seed)
     net = network_of(scn)
@@ -251,8 +258,11 @@ def _run(args) -> int:
     incarnation = args.incarnation if args.incarnation is not None else codec.default_incarnation()
     rt = RobotRuntime(scn, args.id, position=pos, velocity=vel, incarnation=incarnation,
                       impairments=model.config_for(args.id, sorted(ids)), joining=args.joining,
-                      stamp_slack=HANG_WALL_S * args.speed,
-                      state_version=_state_version(args.relayed))
+                      stamp_slack=HANG_WALL_S * args.speed,  # says v2 if a unicycle, else v1
+                      heading=args.heading)
+
+    # where it starts (a unicycle: axle x, y, heading; a point mass: x, y), for its statistics
+    start_pose = list(rt.pose[:3]) if rt.unicycle else list(rt.state4[:2])
 
     def on_term(signum, frame):
         raise _Leave()
@@ -424,6 +434,9 @@ def _run(args) -> int:
             out = rt.stats(now)
             out.update(stats)
             out["oversize_dropped"] = dict(link.oversize)
+            # the state message it said: 112 bytes (v1, a point mass) or 128 (v2, a unicycle)
+            out["state_message_bytes"] = rt.node.message_size
+            out["start_pose"] = start_pose
             out["worst_lateness_by_second"] = {str(k): v for k, v in sorted(worst.items())}
             out["tick_lateness_p50_s"] = lateness.percentile(50)
             out["tick_lateness_p99_s"] = lateness.percentile(99)
@@ -431,17 +444,6 @@ def _run(args) -> int:
             tmp.write_text(json.dumps(out, allow_nan=False, default=float) + "\n")
             os.replace(tmp, args.stats_out)
     return 0
-
-
-def _state_version(relayed: bool) -> int:
-    """The state message this robot says over Zenoh (the node's state_version): by its body (a
-    unicycle v2, 128 bytes) when the link carries 128-byte states, else v1, whose fields are all
-    its peers need (docs/protocol.md, "State message v2"). Relayed: v1, as long as the relay
-    (swarm/relay.py) forwards 112-byte states only."""
-    from ..transport import codec, zenoh_link
-
-    cap = getattr(zenoh_link, "STATE_MAX_BYTES", codec.STATE_SIZE)
-    return 0 if cap >= codec.STATE_SIZE_V2 and not relayed else 1
 
 
 if __name__ == "__main__":
