@@ -177,23 +177,6 @@ def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
     return "\n".join(lines)
 
 
-def _mcap_network(res) -> Optional[dict]:
-    """The network figures run.mcap carries for simulate's network mode (None otherwise)."""
-    net = getattr(res, "network", None)  # the network mode's robots' statistics
-    summary = None
-    if net is not None:
-        offered = delivered = 0
-        for r in net.get("robots", []):
-            for link in r.get("receive_path", {}).values():
-                offered += int(link.get("offered", 0))
-                delivered += int(link.get("delivered", 0))
-        spread = [s for _, s in net.get("leader_copy_spread", [])]
-        summary = {"offered": offered, "delivered": delivered,
-                   "delivery_ratio": delivered / offered if offered else None,
-                   "leader_copy_spread": {"max": max(spread) if spread else None}}
-    return summary
-
-
 def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
               plot: bool) -> int:
     from .scenario import load_scenario
@@ -212,7 +195,7 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
         try:
             clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
             res = simulate(scn, stop=None if network else sigs.stop)
-            m = write_results(res, out_dir, plot=plot, parallel=True, network=_mcap_network(res))
+            m = write_results(res, out_dir, plot=plot, parallel=True)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted (signal {sigs.signum or signal.SIGINT}) before "
                   f"{out_dir} was written"

@@ -15,7 +15,7 @@ import numpy as np
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-__all__ = ["ACTIVE", "FROZEN", "LEADER_ID", "SimResult", "Trajectory"]
+__all__ = ["ACTIVE", "FROZEN", "LEADER_ID", "RUNTIMES", "SimResult", "Trajectory"]
 
 ACTIVE = 0
 FROZEN = 1
@@ -131,10 +131,30 @@ class Trajectory:
         return self.t[m], self.pos[m], self.status[m]
 
 
+#: Which runtime produced a :class:`SimResult`: ``simulate``'s centralized stepper, its network
+#: mode (a ``[network]`` section) or ``ringleader swarm`` (one process per robot over Zenoh).
+RUNTIMES = ("central", "network", "swarm")
+
+
 @dataclass
 class SimResult:
-    """What one run produced. ``t_end``: the mission time the run reached (the scenario's t_end,
-    unless ``interrupted``: a run stopped early, by a signal, keeps what it recorded up to then)."""
+    """What one run produced, whichever runtime ran it (``runtime``, one of :data:`RUNTIMES`);
+    ``ringleader.report.output`` writes a run's files from this alone.
+
+    ``t_end`` (also :attr:`time_reached`): the mission time the run reached, s: the scenario's
+    t_end unless ``interrupted`` (a run stopped early, by a signal, keeps what it recorded up to
+    then; t_end is then its last sample's time). ``dt``: the step (central) or the control
+    period (swarm), s. ``stats``: the core's (or the sampled) whole-run figures. ``events``: the
+    events applied, in order, each a dict with at least ``t`` (s), ``action``, ``robot``
+    (``swarm``'s also carry ``applied_at``, ``source``, ...; metrics.json keeps the three).
+    ``wall_s``: the compute time of the run, s (0 for ``swarm``, which runs in real time).
+
+    ``network`` (None for the centralized stepper): the network's figures. Network mode:
+    ``robots`` (each robot process's statistics), ``leader_copy_spread`` ((t, spread) pairs),
+    ``unusable_messages`` (robot id -> its messages the codec refused); swarm: network.json's
+    contents (delivery_ratio, state_age_s, leader_copy_spread {max, p99}, kept_up, ...).
+    ``warnings`` and ``verdict_extra``: what the runtime adds to metrics.json's warnings and to
+    the verdict line (swarm: whether the machine kept up)."""
 
     scenario: Scenario
     traj: Trajectory
@@ -144,3 +164,22 @@ class SimResult:
     events: list[dict[str, Any]] = field(default_factory=list)
     wall_s: float = 0.0
     interrupted: bool = False
+    runtime: str = "central"
+    network: Optional[dict[str, Any]] = None
+    warnings: list[str] = field(default_factory=list)
+    verdict_extra: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.runtime not in RUNTIMES:
+            raise ValueError(f"SimResult: runtime must be one of {', '.join(RUNTIMES)}, got "
+                             f"{self.runtime!r}")
+
+    @property
+    def time_reached(self) -> float:
+        """The mission time the run reached, s (= t_end; below the scenario's if interrupted)."""
+        return self.t_end
+
+    @property
+    def mission_t_end(self) -> float:
+        """The scenario's t_end, s: where the run was to end."""
+        return float(self.scenario.run.t_end)

@@ -479,3 +479,38 @@ def test_stepping_in_chunks_changes_no_number(name, monkeypatch):
     for k in ("t", "ids", "pos", "vel", "status"):
         np.testing.assert_array_equal(getattr(whole.traj, k), getattr(chunked.traj, k))
     assert whole.stats == chunked.stats and whole.t_end == chunked.t_end
+
+
+# ------------------------------------------------------------------ one result for every runtime
+
+
+def test_every_runtime_returns_one_result_that_the_writer_takes_alone(paper_runs, tmp_path):
+    """The centralized stepper and the network mode return the same SimResult (swarm's is made
+    and written by test_sigint_during_swarm... and test_the_machine_not_keeping_up...); the
+    files come from it alone: run.mcap's /network from the network mode's per-robot figures."""
+    import mcap.reader as mcap_reader
+
+    from ringleader.report.output import write_results
+    from ringleader.results import SimResult
+    from ringleader.scenario import load_scenario
+    from ringleader.sim import simulate
+
+    central = paper_runs("scenario1")
+    assert type(central) is SimResult and central.runtime == "central"
+    assert central.network is None and central.time_reached == central.mission_t_end
+    net = simulate(load_scenario(PAPER.parent / "demo.toml"), t_end=10.0)
+    assert type(net) is SimResult and net.runtime == "network" and not net.interrupted
+    assert net.time_reached == 10.0 and net.mission_t_end == 10.0
+    links = [v for r in net.network["robots"] for v in r["receive_path"].values()]
+    offered = sum(v["offered"] for v in links)
+    delivered = sum(v["delivered"] for v in links)
+    assert 0 < delivered < offered  # the demo's [network] loses some
+    m = write_results(net, tmp_path, plot=False)
+    assert "network" not in m and "kept_up" not in m  # (swarm's keys)
+    with open(tmp_path / "run.mcap", "rb") as f:
+        got = [json.loads(msg.data) for _s, ch, msg in
+               mcap_reader.make_reader(f).iter_messages() if ch.topic == "/network"]
+    assert got and got[0]["offered"] == offered and got[0]["delivered"] == delivered
+    assert got[0]["delivery_ratio"] == pytest.approx(delivered / offered)
+    with pytest.raises(ValueError, match="runtime"):
+        SimResult(scenario=None, traj=central.traj, stats={}, dt=0.1, t_end=1.0, runtime="x")

@@ -25,7 +25,7 @@ from .files import OutputError, _writing, atomic_path, finite_json, write_json
 from .metrics import compute_metrics, formation_error_series, formation_verdict
 
 __all__ = ["CSV_HEADER", "OUTPUT_FILES", "OutputError", "atomic_path", "clear_outputs",
-           "finite_json", "run_metrics", "verdict_line", "write_json", "write_results",
+           "finite_json", "network_figures", "run_metrics", "verdict_line", "write_json", "write_results",
            "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
@@ -107,13 +107,17 @@ def _csv_chunks(tr) -> Iterator[str]:
         yield "".join(parts)
 
 
-def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = None, *,
-                extra: dict | None = None, warnings: Sequence[str] = (),
-                verdict_extra: Sequence[str] = ()) -> dict[str, Any]:
-    """metrics.json contents: see docs/metrics.md. ``series``: the formation error series of
-    ``res.traj`` if the caller has it (:func:`~ringleader.report.metrics.formation_error_series`);
-    ``extra``: more keys (``swarm``: the network's, ``kept_up``); ``warnings``: more warnings;
-    ``verdict_extra``: more clauses of the verdict (:func:`verdict_line`).
+#: metrics.json's ``network`` (``swarm`` only): these keys of network.json
+METRICS_NETWORK_KEYS = ("delivery_ratio", "state_age_s", "leader_copy_spread", "late_tick_share")
+
+
+def run_metrics(res: SimResult,
+                series: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Any]:
+    """metrics.json contents (docs/metrics.md), from the run's result alone, whichever runtime
+    ran it. ``series``: the formation error series of ``res.traj`` if the caller has it
+    (:func:`~ringleader.report.metrics.formation_error_series`). ``swarm``'s result adds
+    ``network`` (:data:`METRICS_NETWORK_KEYS` of network.json) and ``kept_up``; every result
+    adds its ``warnings`` and its ``verdict_extra`` clauses (:func:`verdict_line`).
     """
     scn = res.scenario
     has_leader = scn.leader is not None
@@ -138,18 +142,38 @@ def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = N
     m["scenario"] = scn.name
     m["dt"] = res.dt
     m["t_end"] = res.t_end
-    m["interrupted"] = bool(getattr(res, "interrupted", False))
+    m["interrupted"] = bool(res.interrupted)
     m["time_reached"] = res.t_end  # the mission time the run reached (t_end unless interrupted)
     m["mission_t_end"] = scn.run.t_end
-    m["events"] = res.events
+    m["events"] = [{"t": e["t"], "action": e["action"], "robot": e["robot"]} for e in res.events]
     m["saturated_steps"] = int(res.stats.get("saturated_steps", 0))
     m["coincident_steps"] = int(res.stats.get("coincident_steps", 0))
-    m.update(extra or {})
-    m["warnings"] = list(warnings)
+    if res.runtime == "swarm" and res.network is not None:
+        m["network"] = {k: res.network.get(k) for k in METRICS_NETWORK_KEYS}
+        m["kept_up"] = res.network.get("kept_up")
+    m["warnings"] = list(res.warnings)
     if scn.formation is not None and m["formed"] is False:
         m["warnings"].append("the formation never formed (docs/metrics.md, \"Did it form?\")")
-    m["verdict"] = verdict_line(m, verdict_extra)
+    m["verdict"] = verdict_line(m, res.verdict_extra)
     return m
+
+
+def network_figures(res: SimResult) -> dict[str, Any] | None:
+    """The network's summary figures of a run (run.mcap's ``/network``): None for the
+    centralized stepper; the network mode's offered and delivered messages (summed over every
+    receive path), their ratio and the leader copies' largest spread; ``swarm``'s network.json."""
+    net = res.network
+    if net is None or res.runtime != "network":
+        return net
+    offered = delivered = 0
+    for r in net.get("robots", []):
+        for link in r.get("receive_path", {}).values():
+            offered += int(link.get("offered", 0))
+            delivered += int(link.get("delivered", 0))
+    spread = [s for _, s in net.get("leader_copy_spread", [])]
+    return {"offered": offered, "delivered": delivered,
+            "delivery_ratio": delivered / offered if offered else None,
+            "leader_copy_spread": {"max": max(spread) if spread else None}}
 
 
 def _pct(x: float) -> str:
@@ -185,13 +209,10 @@ def verdict_line(m: dict[str, Any], extra: Sequence[str] = ()) -> str:
 def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = True,
                   nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
-                  extra: dict | None = None, warnings: Sequence[str] = (),
-                  verdict_extra: Sequence[str] = (), parallel: bool = False,
-                  mcap: bool = True, network: dict | None = None,
-                  mcap_events: Sequence[dict] | None = None) -> dict[str, Any]:
+                  parallel: bool = False, mcap: bool = True) -> dict[str, Any]:
     """Write trajectory.csv, plot.png (unless ``plot`` is false), run.mcap (unless ``mcap`` is
-    false: report/mcap.py, with ``network``'s figures and ``mcap_events``, default the run's
-    events) and then metrics.json into
+    false: report/mcap.py, with the run's events and :func:`network_figures`) and then
+    metrics.json into
     out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a folder
     holds the files of one run only); return the metrics. metrics.json comes last: when it is
     there, the run's other files are complete. ``parallel``: draw plot.png in a child process
@@ -199,15 +220,15 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     cores a machine has, and the same bytes); the CLI's ``simulate`` asks for it. ``nulled``: if
     given, ``nulled["metrics.json"]`` = how many non-finite values were written as null
     (compute_metrics writes null itself where a value is undefined: 0 is the rule).
-    ``series``, ``extra``, ``warnings``, ``verdict_extra``: as :func:`run_metrics`.
+    ``series``: as :func:`run_metrics`. Everything else comes from ``res``, whichever runtime
+    made it.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
     clear_outputs(out)
     scn = res.scenario
     if series is None:
         series = formation_error_series(res.traj, scn.leader is not None)
-    m, n_null = finite_json(run_metrics(res, series, extra=extra, warnings=warnings,
-                                        verdict_extra=verdict_extra))
+    m, n_null = finite_json(run_metrics(res, series))
     job = None
     if plot:
         reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
@@ -235,8 +256,8 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
         write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
                    obstacles=[(o.center, o.half_size) for o in scn.obstacles],
                    ra=scn.avoidance.ra if scn.avoidance else None,
-                   events=res.events if mcap_events is None else mcap_events,
-                   network=network, has_leader=scn.leader is not None)
+                   events=res.events, network=network_figures(res),
+                   has_leader=scn.leader is not None)
     write_json(out / "metrics.json", m)
     if nulled is not None:
         nulled["metrics.json"] = n_null

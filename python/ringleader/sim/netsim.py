@@ -43,8 +43,8 @@ __all__ = ["simulate_network"]
 
 
 def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None):
-    """Run the scenario's robots as network runtimes in one process; returns a SimResult whose
-    ``network`` attribute holds per-robot statistics."""
+    """Run the scenario's robots as network runtimes in one process; returns a SimResult
+    (``runtime`` "network") whose ``network`` holds the per-robot statistics."""
     net = network_of(scn)
     period = net.control_period
     model = NetworkModel.from_scenario(scn, cli, seed)
@@ -188,12 +188,12 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     else:
         stats = sampled_stats(traj, scn)
     _polygon_clearance(stats, traj if not unicycle else build(ctl_records, presence)[0], scn)
-    res = SimResult(scenario=scn, traj=traj, stats=stats, dt=scn.run.dt,
-                    t_end=n_ticks * period, events=events_done,
-                    wall_s=_time.perf_counter() - wall0)
-    res.network = {"robots": finished, "leader_copy_spread": spread,
-                   "unusable_messages": {str(k): v for k, v in sorted(unusable.items())}}
-    return res
+    return SimResult(scenario=scn, traj=traj, stats=stats, dt=scn.run.dt,
+                     t_end=n_ticks * period, events=events_done,
+                     wall_s=_time.perf_counter() - wall0, runtime="network",
+                     network={"robots": finished, "leader_copy_spread": spread,
+                              "unusable_messages": {str(k): v
+                                                    for k, v in sorted(unusable.items())}})
 
 
 def _pose_rows(traj, poses: dict) -> np.ndarray:

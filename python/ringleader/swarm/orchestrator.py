@@ -1263,14 +1263,8 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
         series = formation_error_series(traj, scn.leader is not None)
         net, nulled["network.json"] = finite_json(network_report(orc, traj, spread, series))
         net["nonfinite_nulled"] = nulled  # values written as null because they were not finite
-        res = _SwarmResult(scn, traj, orc, interrupted)
-        warnings, clauses = keep_up_verdict(net, orc.speed)
-        extra = {"network": {k: net[k] for k in ("delivery_ratio", "state_age_s",
-                                                  "leader_copy_spread", "late_tick_share")},
-                 "kept_up": net.get("kept_up")}
-        m = write_results(res, out, plot=True, nulled=nulled, series=series, extra=extra,
-                          warnings=warnings, verdict_extra=clauses, network=net,
-                          mcap_events=orc.event_log)
+        res = _swarm_result(scn, traj, orc, interrupted, net)
+        m = write_results(res, out, plot=True, nulled=nulled, series=series)
         write_json(out / "network.json", net)
         if orc.gif:
             with atomic_path(out / "swarm.gif") as tmp:
@@ -1312,21 +1306,16 @@ def _empty_trajectory():
                       vel=np.zeros((0, 2)), status=np.zeros(0, np.int8))
 
 
-class _SwarmResult:
-    """What output.write_results needs, from a swarm run."""
+def _swarm_result(scn, traj, orc: Orchestrator, interrupted: bool, net: dict):
+    """The run as a SimResult (results.py, ``runtime`` "swarm"): what report.output writes."""
+    from ..report.trajectory import sampled_stats
+    from ..results import SimResult
 
-    def __init__(self, scn, traj, orc: Orchestrator, interrupted: bool = False) -> None:
-        from ..report.trajectory import sampled_stats
-
-        self.scenario = scn
-        self.traj = traj
-        self.dt = orc.net.control_period
-        self.t_end = float(traj.times()[-1])
-        self.events = [{"t": e["t"], "action": e["action"], "robot": e["robot"]}
-                       for e in orc.event_log]
-        self.stats = sampled_stats(traj, scn)
-        self.wall_s = 0.0
-        self.interrupted = interrupted
+    warnings, clauses = keep_up_verdict(net, orc.speed)
+    return SimResult(scenario=scn, traj=traj, stats=sampled_stats(traj, scn),
+                     dt=orc.net.control_period, t_end=float(traj.times()[-1]),
+                     events=list(orc.event_log), interrupted=interrupted, runtime="swarm",
+                     network=net, warnings=warnings, verdict_extra=clauses)
 
 
 def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
