@@ -49,12 +49,10 @@ class _Signals:
     """SIGINT and SIGTERM while a run is on: the first is recorded (the run stops at its next
     chance and writes what it has: ``stop()`` is true); a second one stops at once
     (KeyboardInterrupt). ``exit_status``: 130 for SIGINT, 143 for SIGTERM, as a shell reports
-    a process killed by them. ``at_once``: every signal stops at once (a run that cannot be
-    asked to stop)."""
+    a process killed by them."""
 
-    def __init__(self, at_once: bool = False) -> None:
+    def __init__(self) -> None:
         self.signum: Optional[int] = None
-        self.at_once = at_once
         self._old: dict = {}
 
     def __enter__(self) -> "_Signals":
@@ -70,7 +68,7 @@ class _Signals:
         first = self.signum is None
         if first:
             self.signum = signum
-        if self.at_once or not first:
+        if not first:
             raise KeyboardInterrupt()
 
     def stop(self) -> bool:
@@ -188,19 +186,16 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
     from .sim.central import simulate
 
     out_dir = Path(out) if out else Path("out") / scn.name
-    network = getattr(scn, "network", None) is not None
-    # simulate's network mode cannot be asked to stop (it keeps its messages to the end), so
-    # there a signal stops at once and nothing is written.
-    with _Signals(at_once=network) as sigs:
+    # the first signal stops the run (either mode) at its next chance, and what it recorded is
+    # written; a second one stops at once
+    with _Signals() as sigs:
         try:
             clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
-            res = simulate(scn, stop=None if network else sigs.stop)
+            res = simulate(scn, stop=sigs.stop)
             m = write_results(res, out_dir, plot=plot, parallel=True)
         except KeyboardInterrupt:
-            print(f"ringleader: interrupted (signal {sigs.signum or signal.SIGINT}) before "
-                  f"{out_dir} was written"
-                  + ("; simulate's network mode keeps nothing until its end" if network else ""),
-                  file=sys.stderr)
+            print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "
+                  f"{out_dir} was written", file=sys.stderr)
             return sigs.exit_status
     print(_summary(m, out_dir, res.wall_s, res.t_end, plot))
     if res.stats.get("nonfinite_steps"):

@@ -332,6 +332,58 @@ def test_a_signal_during_simulate_writes_what_was_recorded(sig, status, tmp_path
     assert not (out / "plot.png").exists()
 
 
+@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_during_simulates_network_mode_writes_what_was_recorded(sig, status, tmp_path):
+    """The demo's [network] (six robot nodes, loss, latency) run to t = 3000: a signal half-way
+    ends it at the next control tick with what it recorded, as in the centralized mode."""
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "plot.png").write_bytes(b"an earlier run's plot")
+    demo = PAPER.parent / "demo.toml"
+    proc = subprocess.Popen(_cli("simulate", str(demo), "--out", str(out), "--no-plot",
+                                 "--t-end", "3000"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(lambda: not (out / "plot.png").exists(), 60, "simulate to start ticking")
+        proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, stderr
+    assert "Traceback" not in stderr
+    assert "interrupted at t = " in stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["interrupted"] is True and m["mission_t_end"] == 3000.0
+    assert 0.0 <= m["time_reached"] < 3000.0 and m["t_end"] == m["time_reached"]
+    assert m["verdict"].startswith("verdict: INTERRUPTED at t = ")
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert float(rows[-1].split(",")[0]) == m["time_reached"]
+    assert {r.split(",")[1] for r in rows[1:]} >= {"0", "1", "2", "3", "4", "5", "6"}
+    assert (out / "run.mcap").stat().st_size > 0
+    assert stdout.strip().splitlines()[-1] == m["verdict"]
+    assert not (out / "plot.png").exists()
+
+
+def test_the_network_mode_stopped_keeps_the_numbers_of_the_full_run_up_to_then():
+    """Asking ``stop`` between ticks changes nothing: the run stopped at t = 6 holds the rows of
+    the uninterrupted run's first 6 s, to the bit."""
+    from ringleader.scenario import load_scenario
+    from ringleader.sim import simulate
+
+    scn = load_scenario(PAPER.parent / "demo.toml").with_run(t_end=10.0)
+    full = simulate(scn)
+    ticks = iter(range(10**9))
+    period = scn.network.control_period
+    cut = simulate(scn, stop=lambda: next(ticks) * period >= 6.0)
+    assert cut.interrupted and not full.interrupted
+    assert 5.0 < cut.time_reached <= 6.0 and full.time_reached == 10.0
+    k = full.traj.t <= cut.time_reached + 1e-9
+    assert np.array_equal(full.traj.t[k], cut.traj.t)
+    assert np.array_equal(full.traj.ids[k], cut.traj.ids)
+    assert np.array_equal(full.traj.pos[k], cut.traj.pos)
+    assert np.array_equal(full.traj.vel[k], cut.traj.vel)
+
+
 def test_sigint_during_swarm_writes_what_was_heard_and_leaves_no_process(tmp_path):
     from swarm_util import agent_pids, scenario
 

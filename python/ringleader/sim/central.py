@@ -133,7 +133,8 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     ``stop``: asked between chunks of the core's stepping, each ending on a sample; when it
     returns True the run ends there and returns what it recorded (``interrupted`` True, t_end
     the last sample's time): a signal handler sets it (``ringleader simulate``). Splitting the
-    stepping changes nothing of the numbers (the core samples by its absolute step count).
+    stepping changes nothing of the numbers (the core samples by its absolute step count). The
+    network mode asks it before every control tick.
 
     With a ``[network]`` section, the network mode (:mod:`ringleader.sim.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
@@ -144,7 +145,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     if getattr(scn, "network", None) is not None and not single:
         from .netsim import simulate_network
 
-        return simulate_network(scn)
+        return simulate_network(scn, stop=stop)
     dt = scn.run.dt
     t_end = scn.run.t_end
     n_total = int(round(t_end / dt))

@@ -28,7 +28,7 @@ import dataclasses
 import functools
 import math
 import time as _time
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -42,9 +42,15 @@ from ..transport import codec
 __all__ = ["simulate_network"]
 
 
-def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None):
+def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None,
+                     stop: Optional[Callable[[], bool]] = None) -> SimResult:
     """Run the scenario's robots as network runtimes in one process; returns a SimResult
-    (``runtime`` "network") whose ``network`` holds the per-robot statistics."""
+    (``runtime`` "network") whose ``network`` holds the per-robot statistics.
+
+    ``stop``: asked before every control tick after the first; when it returns True the run
+    ends there and returns what it recorded up to the tick before (``interrupted`` True, t_end
+    the last sample's time): ``ringleader simulate``'s signal handler sets it, as for the
+    centralized stepper. Asking changes nothing of the numbers."""
     net = network_of(scn)
     period = net.control_period
     model = NetworkModel.from_scenario(scn, cli, seed)
@@ -142,7 +148,11 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     said: list = []
     heard_by: list = []
     unusable: dict[int, int] = {}  # robot -> its messages the codec refused
+    last = n_ticks  # the last tick run
     for k in range(n_ticks + 1):
+        if k and stop is not None and stop():
+            last = k - 1
+            break
         t = k * period
         while (ev := timeline.pop_due(t, 1e-9)) is not None:
             events_done.append({"t": t, "action": ev.action, "robot": ev.robot})
@@ -175,11 +185,13 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                     (row[0], x, y, v * math.cos(th), v * math.sin(th)) + row[5:])
                 poses.setdefault(rid, []).append((row[0], th, v, om))
         heard_by = list(robots.values())
+    interrupted = last < n_ticks
     for rid in list(robots):
-        finished.append(robots[rid].stats(n_ticks * period))
+        finished.append(robots[rid].stats(last * period))
     build = functools.partial(trajectory_from_messages, sample=max(scn.run.sample,
                                                                    net.control_period),
-                              t_end=scn.run.t_end, silent_timeout=net.silent_timeout,
+                              t_end=last * period if interrupted else scn.run.t_end,
+                              silent_timeout=net.silent_timeout,
                               has_leader=scn.leader is not None)
     traj, spread = build(records, presence)
     if unicycle:
@@ -188,8 +200,9 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     else:
         stats = sampled_stats(traj, scn)
     _polygon_clearance(stats, traj if not unicycle else build(ctl_records, presence)[0], scn)
+    reached = float(traj.times()[-1]) if interrupted else n_ticks * period
     return SimResult(scenario=scn, traj=traj, stats=stats, dt=scn.run.dt,
-                     t_end=n_ticks * period, events=events_done,
+                     t_end=reached, events=events_done, interrupted=interrupted,
                      wall_s=_time.perf_counter() - wall0, runtime="network",
                      network={"robots": finished, "leader_copy_spread": spread,
                               "unusable_messages": {str(k): v
