@@ -17,6 +17,9 @@ folder it may not write) or an unexpected internal error; 130 / 143 interrupted 
 SIGTERM (``simulate`` and ``swarm`` still write what they recorded up to then, metrics.json
 saying ``"interrupted": true``).
 
+On a terminal, ``simulate`` draws a progress bar on stderr (redrawn every 1 % of the mission);
+when stderr is not a terminal (a pipe, a log file) it draws nothing.
+
 Start-up is kept short: this module imports argparse and the scenario errors only; NumPy, the
 core, matplotlib and Zenoh are imported by the command that needs them.
 """
@@ -77,6 +80,36 @@ class _Signals:
     @property
     def exit_status(self) -> int:
         return 128 + int(self.signum if self.signum is not None else signal.SIGINT)
+
+
+class _Bar:
+    """``simulate``'s progress bar, on a terminal only (the CLI makes one when stderr is a tty):
+    one line, redrawn with a carriage return when the whole percent changes,
+    ``[#######-------------]  35 %  t = 42.0 / 120 s``; :meth:`close` ends the line. Called
+    about every 1 % of the mission (``progress`` of ``sim.central.simulate``)."""
+
+    WIDTH = 30  # characters between the brackets
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+        self.shown = -1  # the percent on screen (-1: nothing drawn yet)
+
+    def __call__(self, t: float, t_end: float) -> None:
+        frac = min(1.0, max(0.0, t / t_end)) if t_end > 0 else 1.0
+        pct = int(frac * 100 + 1e-9)
+        if pct == self.shown:
+            return
+        self.shown = pct
+        n = int(frac * self.WIDTH + 1e-9)
+        self.stream.write(f"\r[{'#' * n}{'-' * (self.WIDTH - n)}] {pct:3d} %  "
+                          f"t = {t:.1f} / {t_end:g} s")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.shown >= 0:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = -1
 
 
 def _number(flag: str):
@@ -188,10 +221,15 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
     out_dir = Path(out) if out else Path("out") / scn.name
     # the first signal stops the run (either mode) at its next chance, and what it recorded is
     # written; a second one stops at once
+    bar = _Bar(sys.stderr) if sys.stderr.isatty() else None  # a terminal only
     with _Signals() as sigs:
         try:
             clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
-            res = simulate(scn, stop=sigs.stop)
+            try:
+                res = simulate(scn, stop=sigs.stop, progress=bar)
+            finally:
+                if bar is not None:
+                    bar.close()
             m = write_results(res, out_dir, plot=plot, parallel=True)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "

@@ -24,8 +24,14 @@ from ..scenario import ACTIONS, Scenario
 #: The core runs at most about this many robot-pair steps per call, so that ``stop`` is asked
 #: at least every few milliseconds of compute (a whole 120 s mission of 4 robots is one call).
 CHUNK_PAIR_STEPS = 4_000_000
+#: ``progress`` is called about this many times over a mission (every 1 % of it), never per step.
+PROGRESS_CALLS = 100
 
-__all__ = ["CENTRAL_ACTIONS", "SimResult", "build_world", "simulate"]
+#: ``progress(t, t_end)``: the mission time reached and the mission's end, s.
+Progress = Callable[[float, float], None]
+
+__all__ = ["CENTRAL_ACTIONS", "PROGRESS_CALLS", "Progress", "SimResult", "build_world",
+           "simulate"]
 
 
 def _code(e) -> list[tuple[int, float]]:
@@ -127,7 +133,8 @@ class _Collector:
 
 
 def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = None,
-             single: bool = False, stop: Optional[Callable[[], bool]] = None) -> SimResult:
+             single: bool = False, stop: Optional[Callable[[], bool]] = None,
+             progress: Optional[Progress] = None) -> SimResult:
     """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt).
 
     ``stop``: asked between chunks of the core's stepping, each ending on a sample; when it
@@ -135,6 +142,11 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     the last sample's time): a signal handler sets it (``ringleader simulate``). Splitting the
     stepping changes nothing of the numbers (the core samples by its absolute step count). The
     network mode asks it before every control tick.
+
+    ``progress(t, t_end)``: called with the mission time reached about every 1 % of the mission
+    (:data:`PROGRESS_CALLS` times; the core's stepping is split there, which changes no number)
+    and once at the end, with the time reached (a progress bar: ``ringleader simulate`` on a
+    terminal).
 
     With a ``[network]`` section, the network mode (:mod:`ringleader.sim.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
@@ -145,11 +157,14 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     if getattr(scn, "network", None) is not None and not single:
         from .netsim import simulate_network
 
-        return simulate_network(scn, stop=stop)
+        return simulate_network(scn, stop=stop, progress=progress)
     dt = scn.run.dt
     t_end = scn.run.t_end
     n_total = int(round(t_end / dt))
     every = max(1, int(round(scn.run.sample / dt)))
+    # with a progress callback, the core is called at least every 1 % of the mission (whole
+    # samples: the stepping ends on one)
+    report = every * max(1, n_total // (PROGRESS_CALLS * every)) if progress else None
     for i, ev in enumerate(scn.events):
         if not _CentralEvents.handles(ev.action):
             raise ScenarioError(scn.path, f"events[{i}].action",
@@ -171,12 +186,16 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
             s0 = world.steps
             nb = max(1, len(world.ids()))
             chunk = every * max(1, (CHUNK_PAIR_STEPS // (nb * nb)) // every)
+            if report is not None:
+                chunk = min(chunk, report)
             end = min(to_step, (s0 // every) * every + chunk)  # ends on a sample (or to_step)
             ids = world.ids()
             samples = world.run(end - s0, every)
             first = (s0 // every + 1) * every
             steps = np.arange(first, end + 1, every, dtype=np.int64)
             col.add(steps * dt, ids, samples)
+            if progress is not None and end < n_total:
+                progress(end * dt, t_end)
             if stop is not None and end < n_total and stop():
                 stopped = True
 
@@ -193,5 +212,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     stats = world.stats()
     traj = col.trajectory()
     reached = float(traj.times()[-1]) if stopped else n_total * dt
+    if progress is not None:
+        progress(reached, t_end)
     return SimResult(scenario=scn, traj=traj, stats=stats, dt=dt, t_end=reached,
                      events=applied, wall_s=_time.perf_counter() - wall0, interrupted=stopped)

@@ -43,14 +43,17 @@ __all__ = ["simulate_network"]
 
 
 def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None,
-                     stop: Optional[Callable[[], bool]] = None) -> SimResult:
+                     stop: Optional[Callable[[], bool]] = None,
+                     progress: Optional[Callable[[float, float], None]] = None) -> SimResult:
     """Run the scenario's robots as network runtimes in one process; returns a SimResult
     (``runtime`` "network") whose ``network`` holds the per-robot statistics.
 
     ``stop``: asked before every control tick after the first; when it returns True the run
     ends there and returns what it recorded up to the tick before (``interrupted`` True, t_end
     the last sample's time): ``ringleader simulate``'s signal handler sets it, as for the
-    centralized stepper. Asking changes nothing of the numbers."""
+    centralized stepper. Asking changes nothing of the numbers. ``progress(t, t_end)``: called
+    with the mission time reached every 1 % of the mission's ticks and once at the end (as
+    ``sim.central.simulate`` calls it)."""
     net = network_of(scn)
     period = net.control_period
     model = NetworkModel.from_scenario(scn, cli, seed)
@@ -149,10 +152,13 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     heard_by: list = []
     unusable: dict[int, int] = {}  # robot -> its messages the codec refused
     last = n_ticks  # the last tick run
+    report = max(1, n_ticks // 100) if progress is not None else 0
     for k in range(n_ticks + 1):
         if k and stop is not None and stop():
             last = k - 1
             break
+        if report and k and k % report == 0 and k < n_ticks:
+            progress(k * period, scn.run.t_end)
         t = k * period
         while (ev := timeline.pop_due(t, 1e-9)) is not None:
             events_done.append({"t": t, "action": ev.action, "robot": ev.robot})
@@ -201,6 +207,8 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         stats = sampled_stats(traj, scn)
     _polygon_clearance(stats, traj if not unicycle else build(ctl_records, presence)[0], scn)
     reached = float(traj.times()[-1]) if interrupted else n_ticks * period
+    if progress is not None:
+        progress(reached, scn.run.t_end)
     return SimResult(scenario=scn, traj=traj, stats=stats, dt=scn.run.dt,
                      t_end=reached, events=events_done, interrupted=interrupted,
                      wall_s=_time.perf_counter() - wall0, runtime="network",
