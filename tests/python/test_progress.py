@@ -4,6 +4,7 @@ never per step, and at the end."""
 
 from __future__ import annotations
 
+import math
 import os
 import pty
 import re
@@ -15,6 +16,34 @@ import time
 import pytest
 
 from conftest import PAPER
+
+def _ring(tmp_path, n=40, t_end=60.0):
+    """n robots about a fixed centre for t_end s (dt 0.001): about 1e8 robot-pair steps, long
+    enough (a second or so) for the bar to be redrawn every 1 %."""
+    robots = "".join(f"[[robots]]\nposition = [{3 * math.cos(k):.6f}, {3 * math.sin(k):.6f}]\n"
+                     for k in range(n))
+    p = tmp_path / "ring.toml"
+    p.write_text(f"""name = "ring"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+[formation]
+radius = 3.0
+ks = 1.0
+kr = 0.15
+charge = 10.0
+[leader]
+position = [0.0, 0.0]
+fixed = true
+{robots}
+[run]
+t_end = {t_end}
+dt = 0.001
+sample = 0.1
+""")
+    return p
+
 
 BAR = re.compile(r"\r\[([#-]{30})\] +(\d+) %  t = ([0-9.]+) / ([0-9.]+) s")
 
@@ -57,10 +86,10 @@ def _run_on_a_pty(args, deadline_s=300.0):
     return proc.returncode, shown.decode(), stdout.decode()
 
 
-@pytest.mark.parametrize("scenario", [PAPER / "scenario3.toml", PAPER.parent / "demo.toml"],
-                         ids=["centralized", "network-mode"])
-def test_a_terminal_shows_a_bar_that_ends_at_100_percent(scenario, tmp_path):
-    t_end = "120" if scenario.name != "demo.toml" else "20"
+@pytest.mark.parametrize("mode", ["centralized", "network-mode"])
+def test_a_terminal_shows_a_bar_that_ends_at_100_percent(mode, tmp_path):
+    scenario = _ring(tmp_path) if mode == "centralized" else PAPER.parent / "demo.toml"
+    t_end = "60" if mode == "centralized" else "20"
     status, shown, stdout = _run_on_a_pty(_cli("simulate", str(scenario), "--out",
                                                str(tmp_path), "--no-plot", "--t-end", t_end))
     assert status == 0, shown
@@ -84,12 +113,14 @@ def test_no_terminal_no_bar(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["scenario3", "example1"])
-def test_progress_is_called_every_percent_and_at_the_end_and_changes_no_number(name):
+def test_progress_is_called_every_percent_and_at_the_end_and_changes_no_number(name,
+                                                                              monkeypatch):
     import numpy as np
 
     from ringleader.scenario import load_scenario
-    from ringleader.sim import simulate
+    from ringleader.sim import central, simulate
 
+    monkeypatch.setattr(central, "PROGRESS_PAIR_STEPS", 1)  # every 1 %, however short the run
     scn = load_scenario(PAPER / f"{name}.toml")
     calls = []
     with_bar = simulate(scn, progress=lambda t, end: calls.append((t, end)))
@@ -101,6 +132,22 @@ def test_progress_is_called_every_percent_and_at_the_end_and_changes_no_number(n
     assert np.array_equal(with_bar.traj.pos, plain.traj.pos)
     assert np.array_equal(with_bar.traj.t, plain.traj.t)
     assert with_bar.stats == plain.stats
+
+
+def test_a_short_run_is_not_split_for_its_bar(tmp_path):
+    """Scenario 3 (1.9e6 robot-pair steps, about 25 ms of compute) is stepped in at most a few
+    pieces with a bar (PROGRESS_PAIR_STEPS), a long run every 1 %."""
+    from ringleader.scenario import load_scenario
+    from ringleader.sim import simulate
+
+    calls = []
+    scn = load_scenario(PAPER / "scenario3.toml")
+    simulate(scn, progress=lambda t, end: calls.append(t))
+    assert 1 <= len(calls) <= 5 and calls[-1] == scn.run.t_end
+    calls.clear()
+    simulate(load_scenario(_ring(tmp_path, n=40, t_end=60.0)),
+             progress=lambda t, end: calls.append(t))
+    assert 99 <= len(calls) <= 101
 
 
 def test_the_network_mode_calls_progress_every_percent_of_its_ticks():

@@ -24,13 +24,17 @@ from ..scenario import ACTIONS, Scenario
 #: The core runs at most about this many robot-pair steps per call, so that ``stop`` is asked
 #: at least every few milliseconds of compute (a whole 120 s mission of 4 robots is one call).
 CHUNK_PAIR_STEPS = 4_000_000
-#: ``progress`` is called about this many times over a mission (every 1 % of it), never per step.
+#: ``progress`` is called about this many times over a mission (every 1 % of it), never per step,
+#: and at most once per this many robot-pair steps (about 10 ms of the core's compute here: a
+#: call splits the core's stepping, about 30 us of Python per split), so that a short run is not
+#: slowed by its bar (Scenario 3, 1.9e6 pair steps, has 2 calls and the end's).
 PROGRESS_CALLS = 100
+PROGRESS_PAIR_STEPS = 1_000_000
 
 #: ``progress(t, t_end)``: the mission time reached and the mission's end, s.
 Progress = Callable[[float, float], None]
 
-__all__ = ["CENTRAL_ACTIONS", "PROGRESS_CALLS", "Progress", "SimResult", "build_world",
+__all__ = ["CENTRAL_ACTIONS", "PROGRESS_CALLS", "PROGRESS_PAIR_STEPS", "Progress", "SimResult", "build_world",
            "simulate"]
 
 
@@ -144,9 +148,9 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     network mode asks it before every control tick.
 
     ``progress(t, t_end)``: called with the mission time reached about every 1 % of the mission
-    (:data:`PROGRESS_CALLS` times; the core's stepping is split there, which changes no number)
-    and once at the end, with the time reached (a progress bar: ``ringleader simulate`` on a
-    terminal).
+    (:data:`PROGRESS_CALLS` times, at most once per :data:`PROGRESS_PAIR_STEPS` of compute; the
+    core's stepping is split there, which changes no number) and once at the end, with the time
+    reached (a progress bar: ``ringleader simulate`` on a terminal).
 
     With a ``[network]`` section, the network mode (:mod:`ringleader.sim.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
@@ -163,8 +167,8 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     n_total = int(round(t_end / dt))
     every = max(1, int(round(scn.run.sample / dt)))
     # with a progress callback, the core is called at least every 1 % of the mission (whole
-    # samples: the stepping ends on one)
-    report = every * max(1, n_total // (PROGRESS_CALLS * every)) if progress else None
+    # samples: the stepping ends on one), unless that is less than PROGRESS_PAIR_STEPS
+    report = n_total // PROGRESS_CALLS if progress else None
     for i, ev in enumerate(scn.events):
         if not _CentralEvents.handles(ev.action):
             raise ScenarioError(scn.path, f"events[{i}].action",
@@ -187,7 +191,8 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
             nb = max(1, len(world.ids()))
             chunk = every * max(1, (CHUNK_PAIR_STEPS // (nb * nb)) // every)
             if report is not None:
-                chunk = min(chunk, report)
+                chunk = min(chunk, every * max(1, max(report, PROGRESS_PAIR_STEPS // (nb * nb))
+                                               // every))
             end = min(to_step, (s0 // every) * every + chunk)  # ends on a sample (or to_step)
             ids = world.ids()
             samples = world.run(end - s0, every)
