@@ -30,8 +30,8 @@ import argparse
 import math
 import signal
 import sys
+from collections.abc import Sequence  # (not typing's: the CLI's start-up does not import typing)
 from pathlib import Path
-from typing import Optional, Sequence
 
 __all__ = ["main"]
 
@@ -55,7 +55,7 @@ class _Signals:
     a process killed by them."""
 
     def __init__(self) -> None:
-        self.signum: Optional[int] = None
+        self.signum: int | None = None
         self._old: dict = {}
 
     def __enter__(self) -> "_Signals":
@@ -134,8 +134,8 @@ def _default_scenario(name: str) -> Path:
     return root / f"{name}.toml" if (root / f"{name}.toml").exists() else root / "paper" / f"{name}.toml"
 
 
-def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = None,
-          secure: Optional[str] = None, zenoh_config: Optional[str] = None) -> int:
+def _demo(out: str | None, speed: float, local: bool, live: str | None = None,
+          secure: str | None = None, zenoh_config: str | None = None) -> int:
     """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
     file predicted in one process."""
     path = str(_default_scenario("demo"))
@@ -208,7 +208,7 @@ def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
     return "\n".join(lines)
 
 
-def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
+def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
               plot: bool) -> int:
     from .scenario import load_scenario
 
@@ -258,7 +258,7 @@ def _bare(p: argparse.ArgumentParser) -> int:
     return EXIT_BAD_INPUT
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return _main(argv)

@@ -355,13 +355,13 @@ def test_help_is_plain_text(cmd):
 
 def test_start_up_loads_no_heavy_module_before_a_command_needs_it():
     # `ringleader --version` and the parsing of every command line load neither NumPy, the
-    # core, matplotlib nor Zenoh (start-up: docs/performance.md, "End to end").
+    # core, matplotlib, Zenoh nor even typing (start-up: docs/performance.md, "Start-up").
     code = ("import sys\nfrom ringleader import cli\n"
             "cli._main(['--version'])\n"
             "for argv in (['simulate', '-h'], ['demo', '-h'], ['-h']):\n"
             "    try:\n        cli._main(argv)\n    except SystemExit:\n        pass\n"
             "print(sorted(m for m in ('numpy', 'matplotlib', 'zenoh', 'ringleader._core', "
-            "'ringleader.scenario') if m in sys.modules))")
+            "'ringleader.scenario', 'typing') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[0].startswith("ringleader ")
