@@ -799,19 +799,61 @@ _TOP_OPTIONAL = ("formation", "leader", "avoidance", "obstacles", "events", "net
 
 def parse_scenario(data: dict, file: str) -> Scenario:
     """Validate an already-parsed TOML document (``file`` is used in error messages and
-    becomes ``Scenario.path``)."""
+    becomes ``Scenario.path``). One function per section, called in the order below (which
+    decides the error reported when a file has several): the document's keys, name, [robot],
+    [safety], [run] (early: event times are checked against t_end), [formation], [leader],
+    [avoidance], [[obstacles]], [[robots]], [[events]] (on the robots' lives), the sections
+    the robots need, [network], the size of the run."""
     file = os.fspath(file)
     v = _V(file)
     v.table(data, "")
     v.keys(data, "", _TOP_REQUIRED, _TOP_OPTIONAL)
+    name = _parse_name(v, data["name"])
+    robot = _parse_robot(v, v.table(data["robot"], "robot"))
+    safety = _parse_safety(v, v.table(data["safety"], "safety")) if "safety" in data \
+        else SafetyCfg()
+    run = _parse_run(v, v.table(data["run"], "run"))
+    formation = _parse_formation(v, v.table(data["formation"], "formation")) \
+        if "formation" in data else None
+    leader = _parse_leader(v, v.table(data["leader"], "leader")) if "leader" in data else None
+    avoidance = _parse_avoidance(v, v.table(data["avoidance"], "avoidance")) \
+        if "avoidance" in data else None
+    obstacles = _parse_obstacles(v, v.table_array(data.get("obstacles", []), "obstacles"))
+    if obstacles and avoidance is None:
+        raise v.err("avoidance", "missing required section [avoidance] (there are obstacles)")
+    robots = _parse_robots(v, v.table_array(data["robots"], "robots"), robot, formation,
+                           obstacles)
+    events, adds = _parse_events(v, v.table_array(data.get("events", []), "events"), run,
+                                 robots, obstacles)
+    # every robot id that exists at some time (for skew, [[network.links]], impair from/to)
+    ever = {r.id for r in robots} | {e.robot for e in events if e.action == "add"}
 
-    # name
-    name = v.string(data["name"], "name")
+    # formation and leader: needed by any robot that follows the formation
+    followers = [i for i, r in enumerate(robots) if r.force is None]
+    for section in ("formation", "leader"):
+        if section not in data and (followers or adds):
+            why = (f"robots[{followers[0]}] has no force of its own" if followers
+                   else f"events[{adds[0]}] adds a robot that follows the formation")
+            raise v.err(section, f"missing required section [{section}] ({why})")
+
+    network: Optional[NetworkCfg] = None
+    if "network" in data:
+        network = _parse_network(v, v.table(data["network"], "network"), run, ever)
+    _check_rows(v, run, len(ever) + ("leader" in data), network)
+    return Scenario(name=name, path=file, robot=robot, formation=formation, leader=leader,
+                    avoidance=avoidance, obstacles=tuple(obstacles), robots=tuple(robots),
+                    events=events, run=run, network=network, safety=safety)
+
+
+def _parse_name(v: _V, value: Any) -> str:
+    name = v.string(value, "name")
     if not _NAME_RE.fullmatch(name) or set(name) == {"."}:
         raise v.err("name", f"must match [A-Za-z0-9_.-]+ and not be only dots, got {name!r}")
+    return name
 
-    # [robot]
-    d = v.table(data["robot"], "robot")
+
+def _parse_robot(v: _V, d: dict) -> RobotModelCfg:
+    """[robot]: the robots' common model (a point mass, or a unicycle and its limits)."""
     v.keys(d, "robot", ("mass", "damping", "kd"), ("max_force", "model") + _UNICYCLE_KEYS)
     model = v.string(d.get("model", "point"), "robot.model")
     if model not in ROBOT_MODELS:
@@ -837,7 +879,7 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         if "wheel_base" in d:
             uni["wheel_base"] = v.positive(d["wheel_base"], "robot.wheel_base")
             uni["max_wheel_speed"] = v.positive(d["max_wheel_speed"], "robot.max_wheel_speed")
-    robot = RobotModelCfg(
+    return RobotModelCfg(
         mass=v.at_least(d["mass"], "robot.mass", MIN_DIVISOR),
         damping=v.nonneg(d["damping"], "robot.damping"),
         kd=v.nonneg(d["kd"], "robot.kd"),
@@ -846,19 +888,19 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         **uni,
     )
 
-    # [safety]
-    safety = SafetyCfg()
-    if "safety" in data:
-        d = v.table(data["safety"], "safety")
-        v.keys(d, "safety", (), ("min_separation", "obstacle_margin", "gain"))
-        safety = SafetyCfg(
-            min_separation=v.nonneg(d.get("min_separation", 0.0), "safety.min_separation"),
-            obstacle_margin=v.nonneg(d.get("obstacle_margin", 0.0), "safety.obstacle_margin"),
-            gain=v.positive(d["gain"], "safety.gain") if "gain" in d else None,
-        )
 
-    # [run] (early: event times are checked against t_end)
-    d = v.table(data["run"], "run")
+def _parse_safety(v: _V, d: dict) -> SafetyCfg:
+    """[safety]: the safety filter's margins and gain (unicycles)."""
+    v.keys(d, "safety", (), ("min_separation", "obstacle_margin", "gain"))
+    return SafetyCfg(
+        min_separation=v.nonneg(d.get("min_separation", 0.0), "safety.min_separation"),
+        obstacle_margin=v.nonneg(d.get("obstacle_margin", 0.0), "safety.obstacle_margin"),
+        gain=v.positive(d["gain"], "safety.gain") if "gain" in d else None,
+    )
+
+
+def _parse_run(v: _V, d: dict) -> RunCfg:
+    """[run]: t_end, dt, sample (checked together: _check_run) and knowledge."""
     v.keys(d, "run", ("t_end",), ("dt", "sample", "knowledge"))
     run = _check_run(
         v,
@@ -872,61 +914,57 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         if knowledge not in ("fresh", "held"):
             raise v.err("run.knowledge", f"must be one of fresh, held, got {knowledge!r}")
         run = dataclasses.replace(run, knowledge=knowledge)
+    return run
 
-    # [formation]
-    formation: Optional[FormationCfg] = None
-    if "formation" in data:
-        d = v.table(data["formation"], "formation")
-        v.keys(d, "formation", ("radius", "ks", "kr", "charge"), ())
-        formation = FormationCfg(
-            radius=v.positive(d["radius"], "formation.radius"),
-            ks=v.nonneg(d["ks"], "formation.ks"),
-            kr=v.nonneg(d["kr"], "formation.kr"),
-            charge=v.nonneg(d["charge"], "formation.charge"),
-        )
 
-    # [leader]
-    leader: Optional[LeaderCfg] = None
-    if "leader" in data:
-        d = v.table(data["leader"], "leader")
-        v.keys(d, "leader", ("position",), ("velocity", "fixed", "force"))
-        fixed = v.boolean(d.get("fixed", False), "leader.fixed")
-        velocity = v.vec2(d["velocity"], "leader.velocity") if "velocity" in d else (0.0, 0.0)
-        if fixed and "force" in d:
-            raise v.err("leader.force", "not allowed when leader.fixed = true")
-        if fixed and velocity != (0.0, 0.0):
-            raise v.err("leader.velocity", "must be [0, 0] (or absent) when leader.fixed = true")
-        force = v.force(d["force"], "leader.force") if "force" in d else \
-            (compile_expr("0"), compile_expr("0"))
-        leader = LeaderCfg(
-            position=v.vec2(d["position"], "leader.position"),
-            velocity=velocity,
-            fixed=fixed,
-            force=force,
-        )
+def _parse_formation(v: _V, d: dict) -> FormationCfg:
+    v.keys(d, "formation", ("radius", "ks", "kr", "charge"), ())
+    return FormationCfg(
+        radius=v.positive(d["radius"], "formation.radius"),
+        ks=v.nonneg(d["ks"], "formation.ks"),
+        kr=v.nonneg(d["kr"], "formation.kr"),
+        charge=v.nonneg(d["charge"], "formation.charge"),
+    )
 
-    # [avoidance]
-    avoidance: Optional[AvoidanceCfg] = None
-    if "avoidance" in data:
-        d = v.table(data["avoidance"], "avoidance")
-        v.keys(d, "avoidance", ("ra", "kp", "tau"), ("field",))
-        field = v.string(d.get("field", "rotational"), "avoidance.field")
-        if field not in FIELDS:
-            raise v.err("avoidance.field", f"must be one of {', '.join(FIELDS)}, got {field!r}")
-        avoidance = AvoidanceCfg(
-            ra=v.positive(d["ra"], "avoidance.ra"),
-            kp=v.nonneg(d["kp"], "avoidance.kp"),
-            tau=v.positive(d["tau"], "avoidance.tau"),
-            field=field,
-        )
 
-    # [[obstacles]]
-    obstacles: list[ObstacleCfg] = []
-    raw_obstacles = v.table_array(data.get("obstacles", []), "obstacles")
-    if len(raw_obstacles) > MAX_OBSTACLES:
+def _parse_leader(v: _V, d: dict) -> LeaderCfg:
+    v.keys(d, "leader", ("position",), ("velocity", "fixed", "force"))
+    fixed = v.boolean(d.get("fixed", False), "leader.fixed")
+    velocity = v.vec2(d["velocity"], "leader.velocity") if "velocity" in d else (0.0, 0.0)
+    if fixed and "force" in d:
+        raise v.err("leader.force", "not allowed when leader.fixed = true")
+    if fixed and velocity != (0.0, 0.0):
+        raise v.err("leader.velocity", "must be [0, 0] (or absent) when leader.fixed = true")
+    force = v.force(d["force"], "leader.force") if "force" in d else \
+        (compile_expr("0"), compile_expr("0"))
+    return LeaderCfg(
+        position=v.vec2(d["position"], "leader.position"),
+        velocity=velocity,
+        fixed=fixed,
+        force=force,
+    )
+
+
+def _parse_avoidance(v: _V, d: dict) -> AvoidanceCfg:
+    v.keys(d, "avoidance", ("ra", "kp", "tau"), ("field",))
+    field = v.string(d.get("field", "rotational"), "avoidance.field")
+    if field not in FIELDS:
+        raise v.err("avoidance.field", f"must be one of {', '.join(FIELDS)}, got {field!r}")
+    return AvoidanceCfg(
+        ra=v.positive(d["ra"], "avoidance.ra"),
+        kp=v.nonneg(d["kp"], "avoidance.kp"),
+        tau=v.positive(d["tau"], "avoidance.tau"),
+        field=field,
+    )
+
+
+def _parse_obstacles(v: _V, raw: list) -> list[ObstacleCfg]:
+    """[[obstacles]]: each a rectangle (center, half_size) or a convex polygon."""
+    if len(raw) > MAX_OBSTACLES:
         raise v.err(f"obstacles[{MAX_OBSTACLES}]", f"at most {MAX_OBSTACLES} obstacles (the "
-                    f"core's capacity), got {len(raw_obstacles)}")
-    for i, d in enumerate(raw_obstacles):
+                    f"core's capacity), got {len(raw)}")
+    obstacles: list[ObstacleCfg] = []
+    for i, d in enumerate(raw):
         p = f"obstacles[{i}]"
         if "polygon" in d:
             for k in d:
@@ -945,13 +983,16 @@ def parse_scenario(data: dict, file: str) -> Scenario:
             raise v.err(f"{p}.half_size", f"both components must be at least {MIN_DIVISOR:g}, "
                         f"got [{_fmt(half[0])}, {_fmt(half[1])}]")
         obstacles.append(ObstacleCfg(center=center, half_size=half))
-    if obstacles and avoidance is None:
-        raise v.err("avoidance", "missing required section [avoidance] (there are obstacles)")
+    return obstacles
 
-    # [[robots]]
+
+def _parse_robots(v: _V, robot_list: list, robot: RobotModelCfg,
+                  formation: Optional[FormationCfg],
+                  obstacles: list[ObstacleCfg]) -> list[RobotSpec]:
+    """[[robots]]: distinct ids and positions, none inside an obstacle's ellipse; charge and ks
+    default to the formation's."""
     default_charge = formation.charge if formation is not None else 0.0
     default_ks = formation.ks if formation is not None else 0.0
-    robot_list = v.table_array(data["robots"], "robots")
     if not robot_list:
         raise v.err("robots", "at least one robot is required")
     robots: list[RobotSpec] = []
@@ -983,87 +1024,23 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         if robot.unicycle and robots[-1].velocity != (0.0, 0.0):
             raise v.err(f"{p}.velocity", 'must be [0, 0] (or absent) with robot.model = '
                         '"unicycle": a unicycle starts at rest (it cannot move sideways)')
+    return robots
 
-    # [[events]]
+
+def _parse_events(v: _V, raw: list, run: RunCfg, robots: list[RobotSpec],
+                  obstacles: list[ObstacleCfg]) -> tuple[tuple[EventCfg, ...], list[int]]:
+    """[[events]]: each table on its own (:func:`_parse_event`), then all in time order on the
+    robots' lives (scenario/life.py: each must make sense when it happens). Returns the events
+    in time order and the file indices of the add events, in time order."""
     raw_events: list[tuple[int, EventCfg]] = []
-    raw_tables: dict[int, dict] = {}
-    for i, d in enumerate(v.table_array(data.get("events", []), "events")):
-        p = f"events[{i}]"
-        v.keys(d, p, ("t", "action"), _EVENT_ANY_KEYS)
-        t = v.number(d["t"], f"{p}.t")
-        if t < 0.0 or t > run.t_end:
-            raise v.err(f"{p}.t", f"must be in [0, run.t_end = {_fmt(run.t_end)}], got {_fmt(t)}")
-        action = v.string(d["action"], f"{p}.action")
-        if action not in ACTIONS:
-            raise v.err(f"{p}.action", f"must be one of {', '.join(ACTIONS)}, got {action!r}")
-        required, optional = _EVENT_KEYS[action]
-        for k in d:
-            if k not in ("t", "action") and k not in required and k not in optional:
-                if k == "position":  # (the historical message)
-                    raise v.err(f"{p}.position", f"only allowed for add and restart, not {action}")
-                allowed = ", ".join(("t", "action") + required + optional)
-                raise v.err(f"{p}.{k}", f"not allowed for {action} (allowed: {allowed})")
-        for k in required:
-            if k not in d:
-                raise v.err(f"{p}.{k}", f"missing required key (required for {action})")
-        rid = v.robot_id(d["robot"], f"{p}.robot") if "robot" in d else 0
-        position = None
-        if "position" in d:
-            position = v.vec2(d["position"], f"{p}.position")
-            for j, ob in enumerate(obstacles):
-                if _inside_ellipse(position, ob):
-                    raise v.err(f"{p}.position",
-                                f"inside the avoidance ellipse of obstacles[{j}]")
-        extra: dict[str, Any] = {}
-        if action == "partition":
-            extra["oneway"] = v.boolean(d.get("oneway", False), f"{p}.oneway")
-            # the shape here; the ids are checked against the robots alive at t below
-            g = d["groups"]
-            if not isinstance(g, list) or len(g) < 2:
-                raise v.err(f"{p}.groups", "must be an array of at least 2 groups (arrays of "
-                            "robot ids), got " + (f"{len(g)} group{'s' * (len(g) != 1)}"
-                                                  if isinstance(g, list) else _typename(g)))
-            if len(g) > MAX_GROUPS:
-                raise v.err(f"{p}.groups", f"at most {MAX_GROUPS} groups (what a robot takes in "
-                            f"a partition message), got {len(g)}")
-            groups = []
-            group_of: dict[int, int] = {}  # robot id -> its group
-            for gi, grp in enumerate(g):
-                gk = f"{p}.groups[{gi}]"
-                if not isinstance(grp, list) or not grp:
-                    raise v.err(gk, "must be a non-empty array of robot ids, got "
-                                + ("an empty array" if isinstance(grp, list) else _typename(grp)))
-                ids = []
-                for j, x in enumerate(grp):
-                    k = f"{gk}[{j}]"
-                    r = v.robot_id(x, k)
-                    if group_of.get(r) == gi:
-                        raise v.err(k, f"robot {r} is listed twice in {gk}")
-                    if r in group_of:
-                        raise v.err(k, f"robot {r} is already in {p}.groups[{group_of[r]}] "
-                                    "(groups must be disjoint)")
-                    group_of[r] = gi
-                    ids.append(r)
-                groups.append(tuple(ids))
-            extra["groups"] = tuple(groups)
-        elif action == "impair":
-            spec = _partial_spec(v, d, p)
-            if not spec.given():
-                raise v.err(p, "impair needs at least one of " + ", ".join(LINK_SPEC_KEYS))
-            extra["spec"] = spec
-        raw_events.append((i, EventCfg(t=t, action=action, robot=rid, position=position,
-                                       **extra)))
-        raw_tables[i] = d
+    for i, d in enumerate(raw):
+        raw_events.append((i, _parse_event(v, d, f"events[{i}]", run, obstacles)))
     raw_events.sort(key=lambda ie: ie[1].t)  # stable: same t keeps file order
-
-    # every robot id that exists at some time (for skew, [[network.links]], impair from/to)
     ever = {r.id for r in robots} | {e.robot for _, e in raw_events if e.action == "add"}
-
-    # the events in time order on the robots' lives (scenario/life.py): each must make sense then
     lives = Lives(r.id for r in robots)
     for n, (i, e) in enumerate(raw_events):
         if e.action == "impair":
-            d = raw_tables[i]
+            d = raw[i]
             senders = _id_list(v, d["from"], f"events[{i}].from", ever) if "from" in d else None
             receivers = _id_list(v, d["to"], f"events[{i}].to", ever) if "to" in d else None
             raw_events[n] = (i, dataclasses.replace(e, senders=senders, receivers=receivers))
@@ -1071,37 +1048,79 @@ def parse_scenario(data: dict, file: str) -> Scenario:
         if why is not None:
             raise v.err(f"events[{i}].{why[0]}", why[1])
         lives.apply(e)
-    events = tuple(e for _, e in raw_events)
+    return (tuple(e for _, e in raw_events), [i for i, e in raw_events if e.action == "add"])
 
-    # formation and leader: needed by any robot that follows the formation
-    followers = [i for i, r in enumerate(robots) if r.force is None]
-    adds = [i for i, e in raw_events if e.action == "add"]
-    for section in ("formation", "leader"):
-        if section not in data and (followers or adds):
-            why = (f"robots[{followers[0]}] has no force of its own" if followers
-                   else f"events[{adds[0]}] adds a robot that follows the formation")
-            raise v.err(section, f"missing required section [{section}] ({why})")
 
-    # [network]
-    network: Optional[NetworkCfg] = None
-    if "network" in data:
-        network = _parse_network(v, v.table(data["network"], "network"), run, ever)
-    _check_rows(v, run, len(ever) + ("leader" in data), network)
+def _parse_event(v: _V, d: dict, p: str, run: RunCfg, obstacles: list[ObstacleCfg]) -> EventCfg:
+    """One [[events]] table (``p``: its key, ``events[i]``): t, action and the keys of that
+    action (_EVENT_KEYS); partition groups in shape (the ids are checked on the lives later),
+    impair's link spec."""
+    v.keys(d, p, ("t", "action"), _EVENT_ANY_KEYS)
+    t = v.number(d["t"], f"{p}.t")
+    if t < 0.0 or t > run.t_end:
+        raise v.err(f"{p}.t", f"must be in [0, run.t_end = {_fmt(run.t_end)}], got {_fmt(t)}")
+    action = v.string(d["action"], f"{p}.action")
+    if action not in ACTIONS:
+        raise v.err(f"{p}.action", f"must be one of {', '.join(ACTIONS)}, got {action!r}")
+    required, optional = _EVENT_KEYS[action]
+    for k in d:
+        if k not in ("t", "action") and k not in required and k not in optional:
+            if k == "position":  # (the historical message)
+                raise v.err(f"{p}.position", f"only allowed for add and restart, not {action}")
+            allowed = ", ".join(("t", "action") + required + optional)
+            raise v.err(f"{p}.{k}", f"not allowed for {action} (allowed: {allowed})")
+    for k in required:
+        if k not in d:
+            raise v.err(f"{p}.{k}", f"missing required key (required for {action})")
+    rid = v.robot_id(d["robot"], f"{p}.robot") if "robot" in d else 0
+    position = None
+    if "position" in d:
+        position = v.vec2(d["position"], f"{p}.position")
+        for j, ob in enumerate(obstacles):
+            if _inside_ellipse(position, ob):
+                raise v.err(f"{p}.position",
+                            f"inside the avoidance ellipse of obstacles[{j}]")
+    extra: dict[str, Any] = {}
+    if action == "partition":
+        extra["oneway"] = v.boolean(d.get("oneway", False), f"{p}.oneway")
+        extra["groups"] = _partition_groups(v, d["groups"], f"{p}.groups")
+    elif action == "impair":
+        spec = _partial_spec(v, d, p)
+        if not spec.given():
+            raise v.err(p, "impair needs at least one of " + ", ".join(LINK_SPEC_KEYS))
+        extra["spec"] = spec
+    return EventCfg(t=t, action=action, robot=rid, position=position, **extra)
 
-    return Scenario(
-        name=name,
-        path=file,
-        robot=robot,
-        formation=formation,
-        leader=leader,
-        avoidance=avoidance,
-        obstacles=tuple(obstacles),
-        robots=tuple(robots),
-        events=events,
-        run=run,
-        network=network,
-        safety=safety,
-    )
+
+def _partition_groups(v: _V, g: Any, key: str) -> tuple[tuple[int, ...], ...]:
+    """A partition's groups, in shape: at least 2 disjoint non-empty arrays of robot ids."""
+    if not isinstance(g, list) or len(g) < 2:
+        raise v.err(key, "must be an array of at least 2 groups (arrays of "
+                    "robot ids), got " + (f"{len(g)} group{'s' * (len(g) != 1)}"
+                                          if isinstance(g, list) else _typename(g)))
+    if len(g) > MAX_GROUPS:
+        raise v.err(key, f"at most {MAX_GROUPS} groups (what a robot takes in "
+                    f"a partition message), got {len(g)}")
+    groups = []
+    group_of: dict[int, int] = {}  # robot id -> its group
+    for gi, grp in enumerate(g):
+        gk = f"{key}[{gi}]"
+        if not isinstance(grp, list) or not grp:
+            raise v.err(gk, "must be a non-empty array of robot ids, got "
+                        + ("an empty array" if isinstance(grp, list) else _typename(grp)))
+        ids = []
+        for j, x in enumerate(grp):
+            k = f"{gk}[{j}]"
+            r = v.robot_id(x, k)
+            if group_of.get(r) == gi:
+                raise v.err(k, f"robot {r} is listed twice in {gk}")
+            if r in group_of:
+                raise v.err(k, f"robot {r} is already in {key}[{group_of[r]}] "
+                            "(groups must be disjoint)")
+            group_of[r] = gi
+            ids.append(r)
+        groups.append(tuple(ids))
+    return tuple(groups)
 
 
 def _heading(v: _V, d: dict, p: str, robot: RobotModelCfg) -> float:
