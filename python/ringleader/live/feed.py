@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -56,6 +56,13 @@ class LiveFeed:
         self._groups = None
         self._oneway = False
         self._events_seen = 0
+        from .links import LinkMeter
+
+        self.links = LinkMeter(orc)  # per-link delivery, measured by the robots (links.py)
+        self._links_seen = -1
+        self._links_next = 0.0
+        self._set_key = None
+        self._set: list = []
 
     def _partition(self) -> None:
         ev = self.orc.event_log
@@ -66,6 +73,37 @@ class LiveFeed:
             elif e["action"] == "heal":
                 self._groups, self._oneway = None, False
         self._events_seen = len(ev)
+
+    def _link_loss(self) -> list:
+        """[[j, i, loss], ...] for every link whose loss is set apart from the default (a
+        ``[[network.links]]`` entry, an ``impair`` with from/to), recomputed when the model
+        changes."""
+        m = self.orc.model
+        ids = sorted(self.orc.ids)
+        key = (len(m.overrides), id(m.default), tuple(ids))
+        if key != self._set_key:
+            self._set_key = key
+            d = float(m.default.loss or 0.0)
+            self._set = []
+            for i in ids if m.overrides else ():
+                for (j, _), sp in sorted(m.config_for(i, ids).links.items()):
+                    if float(sp.loss) != d:
+                        self._set.append([j, i, float(sp.loss)])
+        return self._set
+
+    def _links_message(self, now: float, t: float) -> Optional[dict[str, Any]]:
+        """The measured link figures (``links.LinkMeter.cells``), when new reports came in,
+        at most every LINKS_PERIOD_S / 2 (the server sends each page the newest one)."""
+        from .links import LINKS_PERIOD_S, LINKS_WINDOW_S
+
+        self.links.drain(now)
+        if self.links.version == self._links_seen or now < self._links_next:
+            return None
+        self._links_seen = self.links.version
+        self._links_next = now + 0.5 * LINKS_PERIOD_S
+        return {"type": "links", "t": _finite(t) if t > -math.inf else None,
+                "window_s": LINKS_WINDOW_S, "cells": self.links.cells(now),
+                "loss_set": self._link_loss()}
 
     def frame(self) -> dict[str, Any]:
         from ..report.metrics import formation_shape
@@ -126,7 +164,8 @@ class LiveFeed:
         self._partition()
         d = orc.model.default
         evs = orc.event_log
-        return {"type": "frame", "t": _finite(t) if t > -math.inf else None, "wall": now,
+        links = self._links_message(now, t)
+        out = {"type": "frame", "t": _finite(t) if t > -math.inf else None, "wall": now,
                 "speed": round((t - t0) / dwall, 3) if dwall > 0.2 and t0 > -math.inf else None,
                 "speed_set": orc.speed, "robots": robots, "leader": leader, "error": err,
                 "delivery": delivery, "heard": {str(k): v for k, v in heard.items()},
@@ -135,3 +174,6 @@ class LiveFeed:
                 "events": evs[-200:], "n_events": len(evs),
                 "refused": getattr(orc, "live_refused", [])[-20:],
                 "add_ids": [r for r in orc.ids if r not in orc.launched]}
+        if links is not None:
+            out["links"] = links  # (the server keeps it apart: every page gets the newest)
+        return out

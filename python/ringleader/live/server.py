@@ -78,6 +78,10 @@ class LiveServer:
         self._requests: queue.Queue = queue.Queue(maxsize=MAX_PENDING)
         self._latest: Optional[str] = None
         self._version = 0
+        # a frame's "links" (live.links: measured per-link figures, a few times a second) is
+        # kept apart: a page that skips frames still gets the newest one
+        self._links: Optional[str] = None
+        self._links_version = 0
         self._loop: Optional[asyncio.AbstractEventLoop] = None
         self._changed: Optional[asyncio.Condition] = None
         self._stop: Optional[asyncio.Event] = None
@@ -156,12 +160,16 @@ class LiveServer:
             self.clients -= 1
 
     async def _sender(self, ws) -> None:
-        seen = -1
+        seen = seen_links = -1
         try:
             while True:
                 async with self._changed:
                     await self._changed.wait_for(lambda: self._version != seen)
                     seen, text = self._version, self._latest
+                    links, lv = self._links, self._links_version
+                if links is not None and lv != seen_links:
+                    seen_links = lv
+                    await ws.send(links)
                 if text is not None:
                     await ws.send(text)
                     self.frames_sent += 1
@@ -206,8 +214,11 @@ class LiveServer:
         except Exception:
             pass
 
-    async def _set(self, text: str) -> None:
+    async def _set(self, text: str, links: Optional[str] = None) -> None:
         async with self._changed:
+            if links is not None:
+                self._links = links
+                self._links_version += 1
             self._latest = text
             self._version += 1
             self._changed.notify_all()
@@ -220,7 +231,12 @@ class LiveServer:
             return
 
         def go() -> None:
-            asyncio.ensure_future(self._set(dumps(frame)))
+            links = frame.get("links") if isinstance(frame, dict) else None
+            if links is not None:
+                rest = {k: v for k, v in frame.items() if k != "links"}
+                asyncio.ensure_future(self._set(dumps(rest), dumps(links)))
+            else:
+                asyncio.ensure_future(self._set(dumps(frame)))
 
         try:
             loop.call_soon_threadsafe(go)

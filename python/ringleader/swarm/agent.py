@@ -273,6 +273,9 @@ def _run(args) -> int:
                                 user_config=args.zenoh_config), relayed=args.relayed,
                      relays=args.relays if args.relays > 0 else 0,
                      senders=mission_ids(scn))  # state/<id> for these only: docs/protocol.md
+    from ..live.links import LinksPublisher
+
+    links = LinksPublisher(link, args.id, incarnation)  # per-sender counts: "Link counts"
     lateness = LogHistogram(lo=1e-6, hi=3600.0, per_decade=100)  # wall s; fixed memory
     stats: dict = {"ticks": 0, "late_ticks": 0, "hangs": 0, "bad_control": 0,
                    "batches": 0, "bad_batches": 0, "direct_ticks": 0, "relay_switches": 0,
@@ -404,6 +407,7 @@ def _run(args) -> int:
             if late * speed > period:
                 stats["late_ticks"] += 1
             link.publish_state(rt.tick(t_tick, wall=wall))
+            links.tick(rt, wall)
             stats["ticks"] += 1
             now = t_tick
             k += 1
@@ -419,11 +423,13 @@ def _run(args) -> int:
             link.publish_state(rt.tick(now, advance=False))
         except Exception:  # noqa: BLE001 - the session may already be gone
             pass
+        links.close()
         link.close()
         if args.stats_out:
             out = rt.stats(now)
             out.update(stats)
             out["oversize_dropped"] = dict(link.oversize)
+            out["links_reports"] = links.sent
             out["worst_lateness_by_second"] = {str(k): v for k, v in sorted(worst.items())}
             out["tick_lateness_p50_s"] = lateness.percentile(50)
             out["tick_lateness_p99_s"] = lateness.percentile(99)

@@ -938,6 +938,11 @@ def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
             for kk, vv in v.items():
                 if isinstance(vv, (int, float)):
                     d[kk] = d.get(kk, 0) + vv
+    for s in stats:  # per link, the states the receiver's peer table accepted of the sender
+        for j, p in s.get("peers", {}).get("peers", {}).items():  # (the live page's numerator)
+            if isinstance(p, dict) and type(p.get("accepted")) is int:
+                d = links.setdefault(f"{j}->{s['id']}", {})
+                d["accepted"] = d.get("accepted", 0) + p["accepted"]
     sent = {}
     for s in stats:
         sent[str(s["id"])] = sent.get(str(s["id"]), 0) + int(s.get("sent", 0))
@@ -1013,6 +1018,7 @@ def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
         "faults": faults,
         "events": orc.event_log,
         "live_refused": orc.live_refused,
+        **({"live_links": orc.live_feed.links.summary()} if orc.live_feed is not None else {}),
         "agents": [{"id": s["id"], "incarnation": s["incarnation"], "sent": s.get("sent"),
                     "ticks": s.get("ticks"), "hangs": s.get("hangs"),
                     "age_p99": s.get("age_p99")} for s in stats],

@@ -48,6 +48,7 @@ function connect() {
     const m = JSON.parse(ev.data);
     if (m.type === "hello") onHello(m);
     else if (m.type === "frame") onFrame(m);
+    else if (m.type === "links") onLinks(m);
     else if (m.type === "reply") onReply(m);
   };
   ws.onclose = () => {
@@ -289,6 +290,72 @@ function drawChart(cv, data, tNow, yMax) {
   c.fillText(yMax === 1 ? "100 %" : (100 * ym).toFixed(0) + " %", 2, 10);
 }
 
+// The measured links (live.links: robot i's count of robot j's states it accepted, over what j
+// said, in the last few seconds), newest first; kept until the next one.
+let links = null;
+const LINKS_FRESH_MS = 3000;   // measured figures older than this (wall) are not shown
+const linkCells = new Map();   // "j,i" -> [got, said, span_s]
+const linkLoss = new Map();    // "j,i" -> loss set on that link apart from the default
+function onLinks(m) {
+  links = m;
+  links.at = performance.now();
+  linkCells.clear();
+  for (const [j, i, got, said, span] of m.cells || []) linkCells.set(`${j},${i}`, [got, said, span]);
+  linkLoss.clear();
+  for (const [j, i, loss] of m.loss_set || []) linkLoss.set(`${j},${i}`, loss);
+  if (lastFrame && hello) drawLinks(lastFrame);
+}
+
+// A partition as the robots apply it (transport/impair.py Partition): robots in no group are
+// one more group, ranked last; two-way: blocked across groups; one-way: blocked from an earlier
+// group to a later one only.
+function blocked(net, a, b) {
+  const gs = net.groups || [];
+  if (!gs.length) return false;
+  const rank = (id) => { const k = gs.findIndex((g) => g.includes(id)); return k < 0 ? gs.length : k; };
+  const ra = rank(a), rb = rank(b);
+  return net.oneway ? ra < rb : ra !== rb;
+}
+
+const linksView = { ids: [], pad: 0, s: 1, hover: null };
+
+// What the link from sender a to receiver b is: [colour, text for its title].
+function linkOf(f, st, a, b) {
+  const net = f.net || {};
+  const bad = (x) => x === "gone" || x === "hung";
+  if (a === b) {
+    const h = f.heard ? f.heard[String(a)] : undefined;
+    return [h === undefined || bad(st.get(a)) ? "#bbb"
+      : `hsl(${Math.round(120 * Math.min(1, h))}, 60%, 45%)`,
+      `robot ${a}: the observer heard ${h === undefined ? "-" : Math.round(100 * Math.min(1, h))} %`
+      + " of its messages over the last second"];
+  }
+  const cut = blocked(net, a, b);
+  const loss = linkLoss.has(`${a},${b}`) ? linkLoss.get(`${a},${b}`) : (net.loss || 0);
+  const set = (cut ? (net.oneway ? "partitioned (one-way)" : "partitioned") : "not partitioned")
+    + (loss > 0 ? `, loss ${loss} set` : "");
+  const m = links && performance.now() - links.at < LINKS_FRESH_MS
+    ? linkCells.get(`${a},${b}`) : undefined;
+  let text = `${a} -> ${b}: `, col;
+  if (m && m[1] > 0) {
+    const r = Math.min(1, m[0] / m[1]);
+    text += `${(100 * r).toFixed(0)} % delivered (measured: ${m[0]} of ${m[1]} states in the `
+      + `last ${m[2].toFixed(1)} s)`;
+    col = `hsl(${Math.round(120 * r)}, 60%, 45%)`;
+  } else {
+    text += m ? `not measured (${a} said nothing in the last ${m[2].toFixed(1)} s)`
+      : "not measured";
+    col = null;
+  }
+  if (bad(st.get(a)) || bad(st.get(b))) {
+    col = "#bbb";
+    text += `; robot ${bad(st.get(a)) ? a : b} ${bad(st.get(a)) ? st.get(a) : st.get(b)}`;
+  } else if (col === null) {
+    col = cut ? "#e70" : loss > 0 ? "#9c6" : "#3a3";
+  }
+  return [col, `${text}; ${set}`];
+}
+
 function drawLinks(f) {
   const cv = $("#links"), c = cv.getContext("2d"), W = cv.width;
   c.clearRect(0, 0, W, W);
@@ -297,26 +364,14 @@ function drawLinks(f) {
   const n = ids.length;
   if (!n) return;
   const pad = n <= 24 ? 16 : 0, s = (W - pad) / n;
-  const net = f.net || {};
-  const group = new Map();
-  (net.groups || []).forEach((g, i) => g.forEach((id) => group.set(id, i)));
-  const bad = (x) => x === "gone" || x === "hung";
+  Object.assign(linksView, { ids, pad, s, st, f });
   for (let i = 0; i < n; i++) {
     for (let j = 0; j < n; j++) {
-      const a = ids[i], b = ids[j];
-      let col;
-      if (i === j) {
-        const h = f.heard ? f.heard[String(a)] : undefined;
-        col = h === undefined || bad(st.get(a)) ? "#bbb"
-          : `hsl(${Math.round(120 * Math.min(1, h))}, 60%, 45%)`;
-      } else if (bad(st.get(a)) || bad(st.get(b))) col = "#bbb";
-      else if (group.size && group.get(a) !== group.get(b)) col = "#e70";
-      else if ((net.loss || 0) > 0) col = "#9c6";
-      else col = "#3a3";
-      c.fillStyle = col;
+      c.fillStyle = linkOf(f, st, ids[i], ids[j])[0];
       c.fillRect(pad + j * s, pad + i * s, Math.max(1, s - 1), Math.max(1, s - 1));
     }
   }
+  hoverLink();
   if (pad) {
     c.fillStyle = "#333"; c.font = `${Math.min(11, s)}px sans-serif`;
     ids.forEach((id, k) => {
@@ -325,6 +380,26 @@ function drawLinks(f) {
     });
   }
 }
+
+// The cell under the pointer: its figure as the matrix's title (the tooltip), and
+// data-from / data-to on the canvas.
+function hoverLink() {
+  const cv = $("#links"), h = linksView.hover, v = linksView;
+  if (!h || !v.f) { cv.title = ""; delete cv.dataset.from; delete cv.dataset.to; return; }
+  const k = cv.width / cv.clientWidth;
+  const col = Math.floor((h.x * k - v.pad) / v.s), row = Math.floor((h.y * k - v.pad) / v.s);
+  if (row < 0 || col < 0 || row >= v.ids.length || col >= v.ids.length) {
+    cv.title = ""; delete cv.dataset.from; delete cv.dataset.to; return;
+  }
+  const a = v.ids[row], b = v.ids[col];
+  cv.title = linkOf(v.f, v.st, a, b)[1];
+  cv.dataset.from = a; cv.dataset.to = b;
+}
+$("#links").addEventListener("mousemove", (ev) => {
+  linksView.hover = { x: ev.offsetX, y: ev.offsetY };
+  hoverLink();
+});
+$("#links").addEventListener("mouseleave", () => { linksView.hover = null; hoverLink(); });
 
 // -- replay -----------------------------------------------------------------------------------
 function requestAt(t) {
