@@ -330,3 +330,142 @@ def test_what_a_page_sends_cannot_crash_the_server_and_only_its_own_files_are_se
         assert [r for r, _answer in reqs] == [{"type": "action"}]
     finally:
         server.stop()
+
+
+# -- the link matrix: per-link delivery measured by the robots ---------------------------------
+
+def link_title(d, sender: int, receiver: int) -> str:
+    """The matrix's title (tooltip) with the pointer over the cell sender -> receiver (row,
+    column), as a user sees it: the pointer moved there by the browser."""
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    cv = d.find_element("id", "links")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'})", cv)
+    ids = sorted(robots_on_page(d))
+    w, cw, ch = d.execute_script("const c = document.getElementById('links');"
+                                 "return [c.width, c.clientWidth, c.clientHeight]")
+    pad = 16 if len(ids) <= 24 else 0
+    s = (w - pad) / len(ids)
+    k = w / cw
+    x = (pad + (ids.index(receiver) + 0.5) * s) / k
+    y = (pad + (ids.index(sender) + 0.5) * s) / k
+    ActionChains(d).move_to_element_with_offset(cv, int(x - cw / 2), int(y - ch / 2)).perform()
+    assert cv.get_attribute("data-from") == str(sender), \
+        f"the pointer is not over that cell: {cv.get_attribute('title')!r}"
+    assert cv.get_attribute("data-to") == str(receiver)
+    return cv.get_attribute("title")
+
+
+def link_hue(d, sender: int, receiver: int) -> str:
+    """'red', 'green' or 'other': the colour the matrix draws the cell sender -> receiver in."""
+    ids = sorted(robots_on_page(d))
+    r, g, b = d.execute_script(
+        "const [ids, a, b] = arguments; const c = document.getElementById('links');"
+        "const pad = ids.length <= 24 ? 16 : 0, s = (c.width - pad) / ids.length;"
+        "const x = pad + (ids.indexOf(b) + 0.5) * s, y = pad + (ids.indexOf(a) + 0.5) * s;"
+        "return [...c.getContext('2d').getImageData(x, y, 1, 1).data].slice(0, 3);",
+        ids, sender, receiver)
+    return "red" if r > 2 * g else "green" if g > 2 * r else "other"
+
+
+def measured(title: str) -> tuple[int, int]:
+    """(got, said) from a cell's title: '... (measured: 51 of 102 states in the last 2.0 s)'."""
+    import re
+
+    m = re.search(r"(\d+) % delivered \(measured: (\d+) of (\d+) states in the last", title)
+    assert m, title
+    pct, got, said = (int(v) for v in m.groups())
+    assert said > 0 and pct == round(100 * min(1, got / said)), title
+    return got, said
+
+
+ONEWAY = """
+[[events]]
+t = 2.0
+action = "partition"
+groups = [[1], [2, 3, 4]]
+oneway = true
+"""
+
+LOSSY_LINK = """
+[[network.links]]
+from = [2]
+to = [3]
+loss = 0.5
+"""
+
+
+def test_the_link_matrix_shows_measured_delivery_and_a_one_way_partition_one_way(tmp_path):
+    """Robot 1's messages are blocked towards 2, 3, 4 (a one-way partition), theirs still reach
+    it; the link 2 -> 3 loses half its messages ([[network.links]]). The matrix shows what the
+    robots measured: 1 -> 2 at 0 % (red), 2 -> 1 delivering (green), 2 -> 3 about half, and
+    that figure agrees with network.json's per-link count after the run."""
+    path = scenario(tmp_path, "links", n=4, t_end=16.0, events=ONEWAY, network=LOSSY_LINK)
+    out = tmp_path / "out"
+    swarm = f"t{os.getpid()}-links"
+    port = free_port()
+    d = browser()
+    try:
+        with running_swarm(path, out, swarm, "--live", f"127.0.0.1:{port}", speed=1.0) as orc:
+            d.get(f"http://127.0.0.1:{port}/")
+            wait_for(lambda: set(robots_on_page(d)) == {1, 2, 3, 4}, 30, "four robots drawn")
+            # a window wholly after the partition (t = 2; the window is 2 s)
+            wait_for(lambda: (mission_time(d) or 0) > 5.0, 30, "the mission past t = 5")
+            for j in (2, 3, 4):
+                t_blocked = wait_for(lambda j=j: "0 % delivered" in link_title(d, 1, j)
+                                     and link_title(d, 1, j), 10, f"1 -> {j} at 0 %")
+                assert measured(t_blocked)[0] == 0 and "partitioned (one-way)" in t_blocked
+                assert link_hue(d, 1, j) == "red"
+                back = link_title(d, j, 1)
+                got, said = measured(back)
+                assert got >= 0.9 * said and "not partitioned" in back, back
+                assert link_hue(d, j, 1) == "green"
+            assert link_hue(d, 3, 4) == "green" and link_hue(d, 4, 2) == "green"
+            wait_for(lambda: (mission_time(d) or 0) > 12.0, 30, "the mission past t = 12")
+            lossy = link_title(d, 2, 3)
+            got, said = measured(lossy)
+            assert 0.25 <= got / said <= 0.75 and "loss 0.5 set" in lossy, lossy
+            assert orc.wait(timeout=60) == 0
+    finally:
+        d.quit()
+    net = json.loads((out / "network.json").read_text())
+    # the page's numerator is the receiver's count of accepted states, which network.json has
+    # per link for the whole run: the same figure over 2 s and over 16 s, within the noise of
+    # a 2 s window of ~100 coin flips
+    run = net["links"]["2->3"]["accepted"] / net["sent"]["2"]
+    assert abs(got / said - run) < 0.15, (lossy, run)
+    assert net["links"]["3->2"]["accepted"] / net["sent"]["3"] > 0.95
+    # robot 1 was heard by 2 before the partition only (t < 2 of 16)
+    assert net["links"]["1->2"]["accepted"] / net["sent"]["1"] < 0.2
+    assert net["live_links"]["reports"] > 0 and net["live_links"]["rejected"] == {}
+
+
+def test_a_link_report_is_untrusted_input():
+    """What a peer says on links/<id> (docs/protocol.md "Link counts") is checked before the
+    observer keeps it: its own key, a launched incarnation, mission ids, bounded counts."""
+    from ringleader.live.links import decode_links, encode_links, links_max_bytes
+
+    ids, launched = {1, 2, 3}, {1: {7}, 2: {9}}
+    ok = encode_links(1, 7, 100, {2: 50, 3: 0})
+    assert decode_links(1, ok, ids=ids, launched=launched) == ((1, 7, {2: 50}), "")
+    bad = [
+        (1, b"x" * (links_max_bytes(3) + 1), "oversize"),
+        (1, b"not json", "malformed"),
+        (1, b"[1, 2]", "malformed"),
+        (1, json.dumps({"v": 1, "id": 1, "inc": 7, "sent": 1, "acc": [], "x": 0}).encode(),
+         "malformed"),
+        (1, json.dumps({"v": 2, "id": 1, "inc": 7, "sent": 1, "acc": []}).encode(), "version"),
+        (2, ok, "spoofed"),
+        (3, encode_links(3, 1, 1, {}), "unknown_robot"),
+        (1, encode_links(1, 8, 1, {}), "unknown_incarnation"),
+        (1, encode_links(1, 7, 1, {9: 1}), "sender"),
+        (1, encode_links(1, 7, 1, {1: 1}), "sender"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1,"acc":[[2,1],[2,1]]}', "sender"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1,"acc":[[2,-1]]}', "count"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1,"acc":[[2,NaN]]}', "count"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1e3,"acc":[]}', "count"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1,"acc":[[2,1,3]]}', "malformed"),
+        (None, ok, "spoofed"),
+    ]
+    for key_id, payload, why in bad:
+        assert decode_links(key_id, payload, ids=ids, launched=launched) == (None, why), payload
