@@ -93,14 +93,14 @@ class LiveFeed:
 
     def _links_message(self, now: float, t: float) -> Optional[dict[str, Any]]:
         """The measured link figures (``links.LinkMeter.cells``), when new reports came in,
-        at most every LINKS_PERIOD_S / 2 (the server sends each page the newest one)."""
+        at most every LINKS_PERIOD_S (the server sends each page the newest one)."""
         from .links import LINKS_PERIOD_S, LINKS_WINDOW_S
 
         self.links.drain(now)
         if self.links.version == self._links_seen or now < self._links_next:
             return None
         self._links_seen = self.links.version
-        self._links_next = now + 0.5 * LINKS_PERIOD_S
+        self._links_next = now + LINKS_PERIOD_S
         return {"type": "links", "t": _finite(t) if t > -math.inf else None,
                 "window_s": LINKS_WINDOW_S, "cells": self.links.cells(now),
                 "loss_set": self._link_loss()}
