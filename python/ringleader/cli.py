@@ -104,7 +104,8 @@ def _default_scenario(name: str) -> Path:
 
 
 def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = None,
-          secure: Optional[str] = None, zenoh_config: Optional[str] = None) -> int:
+          secure: Optional[str] = None, zenoh_config: Optional[str] = None,
+          foxglove: Optional[str] = None) -> int:
     """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
     file predicted in one process."""
     path = str(_default_scenario("demo"))
@@ -128,7 +129,8 @@ def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = N
     args = argparse.Namespace(scenario=path, out=out or "out/demo", speed=speed, router=None,
                               quiet=False, no_gif=False, swarm_name=None, port=None, loss=None,
                               latency=None, jitter=None, duplicate=None, reorder=None, burst=None,
-                              seed=None, live=live, secure=secure, zenoh_config=zenoh_config)
+                              seed=None, live=live, secure=secure, zenoh_config=zenoh_config,
+                              foxglove=foxglove)
     return run_swarm(args)
 
 
@@ -314,6 +316,9 @@ def _main(argv: list) -> int:
     d.add_argument("--live", metavar="[HOST:]PORT",
                    help="serve a page that shows the run as it goes and steers it (HOST default "
                    "127.0.0.1; docs/live.md)")
+    d.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="serve the run to Foxglove through its WebSocket protocol (needs the "
+                   "foxglove-sdk package; docs/live.md)")
     d.add_argument("--secure", metavar="DIR",  # (swarm/keys.py's flags, without its imports)
                    help="mutual TLS and access control (docs/security.md); DIR is made with the "
                    "demo's certificates if it holds none")
@@ -336,11 +341,13 @@ def _main(argv: list) -> int:
             from .scenario.errors import ScenarioError
 
             raise ScenarioError("--speed", "", "must be > 0")
-        if args.live and args.local:
+        if (args.live or args.foxglove) and args.local:
             from .scenario.errors import ScenarioError
 
-            raise ScenarioError("--live", "", "shows a swarm; not with --local")
-        return _demo(args.out, args.speed, args.local, args.live, args.secure, args.zenoh_config)
+            raise ScenarioError("--live" if args.live else "--foxglove", "",
+                                "shows a swarm; not with --local")
+        return _demo(args.out, args.speed, args.local, args.live, args.secure, args.zenoh_config,
+                     args.foxglove)
     if args.cmd == "view":
         return _view(args.out_dir, args.listen)
     return 1

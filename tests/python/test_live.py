@@ -276,6 +276,8 @@ def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
         (["swarm", str(scenario(tmp_path, "x")), "--live", "localhost:http"], "--live: not"),
         (["swarm", str(scenario(tmp_path, "y")), "--live", "70000"], "--live: port"),
         (["demo", "--local", "--live", "8000"], "--live"),
+        (["swarm", str(scenario(tmp_path, "z")), "--foxglove", "localhost:ws"], "--foxglove: not"),
+        (["demo", "--local", "--foxglove", "8765"], "--foxglove"),
     ]
     for argv, want in cases:
         r = subprocess.run([sys.executable, "-m", "ringleader.cli", *argv],
@@ -476,3 +478,75 @@ def test_a_link_report_is_untrusted_input():
     ]
     for key_id, payload, why in bad:
         assert decode_links(key_id, payload, ids=ids, launched=launched) == (None, why), payload
+
+
+# -- --foxglove: the live run through Foxglove's WebSocket protocol -----------------------------
+
+def test_foxglove_clients_get_the_live_run_on_run_mcaps_topics(tmp_path):
+    """A client speaking Foxglove's WebSocket protocol (subprotocol foxglove.sdk.v1: what the
+    Foxglove app opens) is advertised run.mcap's topics and schemas, and gets every robot on
+    /robots/scene at mission time, where trajectory.csv has it, and the measured links."""
+    import asyncio
+    import struct
+
+    from websockets.asyncio.client import connect
+    from websockets.exceptions import ConnectionClosed
+
+    path = scenario(tmp_path, "fox", n=3, t_end=10.0)
+    out = tmp_path / "out"
+    swarm = f"t{os.getpid()}-fox"
+    port = free_port()
+    seen: dict = {"scene": [], "links": [], "topics": {}}
+
+    async def client():
+        for _ in range(100):
+            try:
+                ws = await connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"])
+                break
+            except OSError:
+                await asyncio.sleep(0.2)
+        chans = {}
+        async for m in ws:
+            if isinstance(m, str):
+                j = json.loads(m)
+                if j["op"] == "advertise":
+                    for c in j["channels"]:
+                        chans[c["id"]] = c["topic"]
+                        seen["topics"][c["topic"]] = c["schemaName"]
+                    await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                        {"id": k, "channelId": k} for k in chans]}))
+                continue
+            assert m[0] == 1  # message data: subscription id, log time (ns), payload
+            sid, ns = struct.unpack_from("<IQ", m, 1)
+            msg = json.loads(m[13:])
+            if chans[sid] == "/robots/scene":
+                seen["scene"].append((ns, msg))
+            elif chans[sid] == "/links" and msg["links"]:
+                seen["links"].append(msg)
+
+    with running_swarm(path, out, swarm, "--foxglove", f"127.0.0.1:{port}", speed=1.0) as orc:
+        try:
+            asyncio.run(asyncio.wait_for(client(), 60))
+        except (ConnectionClosed, asyncio.TimeoutError):
+            pass  # the run ended (the server closes): what was received is checked below
+        assert orc.wait(timeout=60) == 0
+    from ringleader.report.mcap import TOPICS
+
+    assert {t: s for t, s in TOPICS.items() if t != "/network"}.items() \
+        <= seen["topics"].items()
+    assert len(seen["scene"]) > 50
+    ns, last = seen["scene"][-1]
+    ids = {e["id"]: e for e in last["entities"]}
+    assert set(ids) == {"robot-1", "robot-2", "robot-3"}
+    assert all(e["metadata"] == [{"key": "status", "value": "active"}] for e in ids.values())
+    # the last message's positions are trajectory.csv's near that mission time (the robots
+    # stand in their formation about a fixed leader by then)
+    rows = read_csv(out / "trajectory.csv")
+    tk = rows[rows[:, 0] <= ns / 1e9 + 1e-9][-1, 0]
+    assert abs(tk - ns / 1e9) < 0.5
+    for r in rows[(rows[:, 0] == tk) & (rows[:, 1] >= 1)]:
+        p = ids[f"robot-{int(r[1])}"]["spheres"][0]["pose"]["position"]
+        assert (p["x"], p["y"]) == pytest.approx((r[2], r[3]), abs=0.1)
+    links = {(e["from"], e["to"]): e for e in seen["links"][-1]["links"]}
+    assert set(links) == {(j, i) for j in (1, 2, 3) for i in (1, 2, 3) if j != i}
+    assert all(e["said"] > 0 and e["delivery"] > 0.6 for e in links.values())

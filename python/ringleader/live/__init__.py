@@ -4,12 +4,14 @@ replay a finished run in the same page (``ringleader view OUT_DIR``). docs/live.
 - :mod:`.server`: the HTTP + WebSocket server (``websockets``), the page's static files;
 - :mod:`.feed`: the frames, built from the orchestrator's observer only;
 - :mod:`.steer`: an action from the page -> an event, checked by the scenario checker;
-- :mod:`.replay`: a finished run's files -> the same frames, at any time.
+- :mod:`.replay`: a finished run's files -> the same frames, at any time;
+- :mod:`.links`: per-link delivery measured by the robots (their reports, the observer's figures);
+- :mod:`.foxglove`: the same frames to Foxglove's WebSocket protocol (``--foxglove``).
 """
 
 from __future__ import annotations
 
-__all__ = ["attach", "SPARE_IDS"]
+__all__ = ["SPARE_IDS", "attach", "attach_foxglove"]
 
 SPARE_IDS = 4  # ids reserved for robots added from the page
 
@@ -71,3 +73,18 @@ def attach(orc, listen: str):
         raise ValueError(f"--live: cannot listen on {host}:{port}: {e.strerror or e}") from None
     orc.live = server
     return server
+
+
+def attach_foxglove(orc, listen: str):
+    """Serve orchestrator ``orc``'s run to Foxglove on ``listen`` (``[HOST:]PORT``), beside the
+    page if there is one: the same frames (live.feed), as Foxglove messages (live.foxglove).
+    Returns the started :class:`~.foxglove.FoxgloveBridge` (ValueError naming --foxglove for a
+    bad address, a port that cannot be had, or no foxglove-sdk package)."""
+    from .feed import LiveFeed
+    from .foxglove import Tee, start_foxglove
+
+    bridge = start_foxglove(listen, orc.scn)
+    if orc.live_feed is None:
+        orc.live_feed = LiveFeed(orc)
+    orc.live = Tee(orc.live, bridge)
+    return bridge

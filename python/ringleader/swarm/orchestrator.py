@@ -1112,6 +1112,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--live", metavar="[HOST:]PORT",
                    help="serve a page that shows the run as it goes and steers it (HOST "
                    "default 127.0.0.1; docs/live.md)")
+    p.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="serve the run to Foxglove through its WebSocket protocol (needs the "
+                   "foxglove-sdk package; docs/live.md)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
     add_impairment_flags(p)
@@ -1168,6 +1171,10 @@ def run_swarm(args, *, summary: bool = True) -> int:
             from ..live.server import parse_listen
 
             parse_listen(args.live)
+        if getattr(args, "foxglove", None):
+            from ..live.server import parse_listen
+
+            parse_listen(args.foxglove, "--foxglove")
         cli, seed = impairment_overrides(args)
         from .keys import check_swarm_security
 
@@ -1201,9 +1208,21 @@ def run_swarm(args, *, summary: bool = True) -> int:
                 print(f"ringleader: {e}", file=sys.stderr)
                 return EXIT_BAD_INPUT
             print(f"[swarm] live page: {live.url}", flush=True)
+        if getattr(args, "foxglove", None):
+            from ..live import attach_foxglove
+
+            try:
+                fox = attach_foxglove(orc, args.foxglove)
+            except ValueError as e:
+                print(f"ringleader: {e}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            print(f"[swarm] Foxglove: {fox.url} (open connection, Foxglove WebSocket)",
+                  flush=True)
         return _run_and_write(orc, scn, out, summary)
     finally:
-        if live is not None:
+        if orc.live is not None:
+            orc.live.stop()
+        elif live is not None:
             live.stop()
         orc.log.close()
 
