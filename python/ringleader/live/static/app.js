@@ -294,6 +294,7 @@ function drawChart(cv, data, tNow, yMax) {
 // said, in the last few seconds), newest first; kept until the next one.
 let links = null;
 const LINKS_FRESH_MS = 3000;   // measured figures older than this (wall) are not shown
+let linksFresh = false;        // (set once per drawing of the matrix)
 const linkCells = new Map();   // "j,i" -> [got, said, span_s]
 const linkLoss = new Map();    // "j,i" -> loss set on that link apart from the default
 function onLinks(m) {
@@ -309,18 +310,24 @@ function onLinks(m) {
 // A partition as the robots apply it (transport/impair.py Partition): robots in no group are
 // one more group, ranked last; two-way: blocked across groups; one-way: blocked from an earlier
 // group to a later one only.
+let rankOf = { groups: null, map: new Map() };
 function blocked(net, a, b) {
   const gs = net.groups || [];
   if (!gs.length) return false;
-  const rank = (id) => { const k = gs.findIndex((g) => g.includes(id)); return k < 0 ? gs.length : k; };
+  if (rankOf.groups !== gs) {  // (a new frame's groups: ranks once per frame, not per cell)
+    rankOf = { groups: gs, map: new Map() };
+    gs.forEach((g, k) => g.forEach((id) => rankOf.map.set(id, k)));
+  }
+  const rank = (id) => (rankOf.map.has(id) ? rankOf.map.get(id) : gs.length);
   const ra = rank(a), rb = rank(b);
   return net.oneway ? ra < rb : ra !== rb;
 }
 
 const linksView = { ids: [], pad: 0, s: 1, hover: null };
 
-// What the link from sender a to receiver b is: [colour, text for its title].
-function linkOf(f, st, a, b) {
+// What the link from sender a to receiver b is: [colour, text for its title] (the text only
+// when asked for: the matrix draws 4096 cells at 64 robots, the title is one).
+function linkOf(f, st, a, b, wantText) {
   const net = f.net || {};
   const bad = (x) => x === "gone" || x === "hung";
   if (a === b) {
@@ -331,28 +338,25 @@ function linkOf(f, st, a, b) {
       + " of its messages over the last second"];
   }
   const cut = blocked(net, a, b);
-  const loss = linkLoss.has(`${a},${b}`) ? linkLoss.get(`${a},${b}`) : (net.loss || 0);
-  const set = (cut ? (net.oneway ? "partitioned (one-way)" : "partitioned") : "not partitioned")
-    + (loss > 0 ? `, loss ${loss} set` : "");
-  const m = links && performance.now() - links.at < LINKS_FRESH_MS
-    ? linkCells.get(`${a},${b}`) : undefined;
-  let text = `${a} -> ${b}: `, col;
-  if (m && m[1] > 0) {
-    const r = Math.min(1, m[0] / m[1]);
+  const key = `${a},${b}`;
+  const loss = linkLoss.has(key) ? linkLoss.get(key) : (net.loss || 0);
+  const m = links && linksFresh ? linkCells.get(key) : undefined;
+  const down = bad(st.get(a)) || bad(st.get(b));
+  const r = m && m[1] > 0 ? Math.min(1, m[0] / m[1]) : null;
+  const col = down ? "#bbb" : r !== null ? `hsl(${Math.round(120 * r)}, 60%, 45%)`
+    : cut ? "#e70" : loss > 0 ? "#9c6" : "#3a3";
+  if (!wantText) return [col, ""];
+  let text = `${a} -> ${b}: `;
+  if (r !== null) {
     text += `${(100 * r).toFixed(0)} % delivered (measured: ${m[0]} of ${m[1]} states in the `
       + `last ${m[2].toFixed(1)} s)`;
-    col = `hsl(${Math.round(120 * r)}, 60%, 45%)`;
   } else {
     text += m ? `not measured (${a} said nothing in the last ${m[2].toFixed(1)} s)`
       : "not measured";
-    col = null;
   }
-  if (bad(st.get(a)) || bad(st.get(b))) {
-    col = "#bbb";
-    text += `; robot ${bad(st.get(a)) ? a : b} ${bad(st.get(a)) ? st.get(a) : st.get(b)}`;
-  } else if (col === null) {
-    col = cut ? "#e70" : loss > 0 ? "#9c6" : "#3a3";
-  }
+  if (down) text += `; robot ${bad(st.get(a)) ? a : b} ${bad(st.get(a)) ? st.get(a) : st.get(b)}`;
+  const set = (cut ? (net.oneway ? "partitioned (one-way)" : "partitioned") : "not partitioned")
+    + (loss > 0 ? `, loss ${loss} set` : "");
   return [col, `${text}; ${set}`];
 }
 
@@ -365,9 +369,10 @@ function drawLinks(f) {
   if (!n) return;
   const pad = n <= 24 ? 16 : 0, s = (W - pad) / n;
   Object.assign(linksView, { ids, pad, s, st, f });
+  linksFresh = links !== null && performance.now() - links.at < LINKS_FRESH_MS;
   for (let i = 0; i < n; i++) {
     for (let j = 0; j < n; j++) {
-      c.fillStyle = linkOf(f, st, ids[i], ids[j])[0];
+      c.fillStyle = linkOf(f, st, ids[i], ids[j], false)[0];
       c.fillRect(pad + j * s, pad + i * s, Math.max(1, s - 1), Math.max(1, s - 1));
     }
   }
@@ -392,7 +397,7 @@ function hoverLink() {
     cv.title = ""; delete cv.dataset.from; delete cv.dataset.to; return;
   }
   const a = v.ids[row], b = v.ids[col];
-  cv.title = linkOf(v.f, v.st, a, b)[1];
+  cv.title = linkOf(v.f, v.st, a, b, true)[1];
   cv.dataset.from = a; cv.dataset.to = b;
 }
 $("#links").addEventListener("mousemove", (ev) => {
