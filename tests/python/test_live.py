@@ -550,3 +550,58 @@ def test_foxglove_clients_get_the_live_run_on_run_mcaps_topics(tmp_path):
     links = {(e["from"], e["to"]): e for e in seen["links"][-1]["links"]}
     assert set(links) == {(j, i) for j in (1, 2, 3) for i in (1, 2, 3) if j != i}
     assert all(e["said"] > 0 and e["delivery"] > 0.6 for e in links.values())
+
+
+def test_the_observer_measures_a_link_over_its_window_and_a_flood_costs_one_decode():
+    """LinkMeter (live/links.py) with reports handed to it as Zenoh would: j -> i is i's
+    accepted count of j over the window against the seq j said meanwhile; a robot's restart
+    starts its window again; a flood on one key is decoded once per drain."""
+    from types import SimpleNamespace
+
+    from ringleader.live.links import LINKS_WINDOW_S, LinkMeter, encode_links
+
+    class Ring:
+        def __init__(self):
+            self.q = []
+
+        def try_recv(self):
+            return self.q.pop(0) if self.q else None
+
+    class P(bytes):  # (a payload whose len() and to_bytes() Zenoh's ZBytes has)
+        def to_bytes(self):
+            return bytes(self)
+
+    orc = SimpleNamespace(ids=[1, 2], launched={1: {5}, 2: {6}}, link=SimpleNamespace(
+        prefix="ringleader/s"), log=SimpleNamespace(last={}))
+    m = LinkMeter(orc)
+    m._sub = ring = Ring()
+    acc1 = acc2 = 0  # 1 accepts all of 2's states; 2 none of 1's (a one-way partition)
+    t = 1000.0
+    for k in range(6):  # reports every 0.5 s: 25 states said by each in between
+        seq = {1: 25 * k, 2: 25 * k}
+        orc.log.last = {r: (0.0,) * 10 + (inc, seq[r]) for r, inc in ((1, 5), (2, 6))}
+        acc1 = 25 * k
+        ring.q += [SimpleNamespace(key_expr="ringleader/s/links/1",
+                                   payload=P(encode_links(1, 5, seq[1], {2: acc1}))),
+                   SimpleNamespace(key_expr="ringleader/s/links/2",
+                                   payload=P(encode_links(2, 6, seq[2], {1: acc2})))]
+        assert m.drain(t + 0.5 * k) == 2
+    cells = {(j, i): (got, said) for j, i, got, said, _ in m.cells(t + 2.5)}
+    assert cells == {(2, 1): (100, 100), (1, 2): (0, 100)}  # the last 2 s: 4 periods
+    assert all(span >= LINKS_WINDOW_S for *_, span in m.cells(t + 2.5))
+    # a flood of 1000 reports on robot 1's key: one decode, the newest
+    ring.q += [SimpleNamespace(key_expr="ringleader/s/links/1",
+                               payload=P(encode_links(1, 5, 999, {2: n}))) for n in range(1000)]
+    assert m.drain(t + 3.0) == 1 and m.superseded == 999
+    assert m._hist[1][-1][2] == {2: 999}
+    # a report of robot 1 under a new incarnation (restarted: launched) starts its window again
+    orc.launched[1].add(7)
+    ring.q.append(SimpleNamespace(key_expr="ringleader/s/links/1",
+                                  payload=P(encode_links(1, 7, 0, {}))))
+    m.drain(t + 3.5)
+    assert len(m._hist[1]) == 1 and not [c for c in m.cells(t + 3.5) if c[1] == 1]
+    # nothing that arrives raises or is kept: bad keys, junk
+    ring.q += [SimpleNamespace(key_expr="ringleader/s/links/007", payload=P(b"{}")),
+               SimpleNamespace(key_expr="ringleader/s/links/2", payload=P(b"\xff" * 50))]
+    assert m.drain(t + 4.0) == 0
+    assert m.rejected == {"spoofed": 1, "malformed": 1}

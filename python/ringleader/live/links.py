@@ -16,7 +16,6 @@ counted and dropped.
 from __future__ import annotations
 
 import json
-import math
 import time
 from collections import deque
 from typing import Any, Iterable, Optional
@@ -149,6 +148,7 @@ class LinkMeter:
         self.rejected: dict[str, int] = {}
         self._ids = frozenset(orc.ids)
         self.version = 0  # bumped on every report taken in
+        self.superseded = 0  # reports a newer one of the same robot replaced before decoding
 
     def _subscribe(self) -> None:
         import zenoh
@@ -190,6 +190,7 @@ class LinkMeter:
         prefix = f"{orc.link.prefix}/{_KEY}"
         last = orc.log.last
         kept = 0
+        newest: dict = {}  # key id -> its newest payload this call
         for _ in range(self.RING):
             try:
                 s = self._sub.try_recv()
@@ -201,8 +202,16 @@ class LinkMeter:
             if len(p) > lim:  # (len reads the length: no copy)
                 self._reject("oversize")
                 continue
-            got, why = decode_links(id_from_key(str(s.key_expr), prefix), p.to_bytes(),
-                                    ids=self._ids, launched=orc.launched)
+            kid = id_from_key(str(s.key_expr), prefix)
+            if kid is None or kid not in self._ids:
+                self._reject("spoofed")  # a key that names no robot of the mission
+                continue
+            if kid in newest:  # counts are cumulative: a newer report of a key supersedes
+                self.superseded += 1
+            newest[kid] = p
+        # at most one decode per mission id per call, however many a robot said
+        for kid, p in newest.items():
+            got, why = decode_links(kid, p.to_bytes(), ids=self._ids, launched=orc.launched)
             if got is None:
                 self._reject(why)
                 continue
@@ -251,9 +260,8 @@ class LinkMeter:
         self._hist.pop(rid, None)
 
     def summary(self) -> dict[str, Any]:
-        return {"reports": self.reports, "rejected": dict(sorted(self.rejected.items())),
+        return {"reports": self.reports, "superseded": self.superseded,
+                "rejected": dict(sorted(self.rejected.items())),
                 "window_s": LINKS_WINDOW_S, "period_s": LINKS_PERIOD_S}
 
 
-def ratio(got: int, said: int) -> Optional[float]:
-    return min(1.0, got / said) if said > 0 and math.isfinite(got / said) else None
