@@ -276,6 +276,8 @@ def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
         (["swarm", str(scenario(tmp_path, "x")), "--live", "localhost:http"], "--live: not"),
         (["swarm", str(scenario(tmp_path, "y")), "--live", "70000"], "--live: port"),
         (["demo", "--local", "--live", "8000"], "--live"),
+        (["swarm", str(scenario(tmp_path, "z")), "--foxglove", "localhost:ws"], "--foxglove: not"),
+        (["demo", "--local", "--foxglove", "8765"], "--foxglove"),
     ]
     for argv, want in cases:
         r = subprocess.run([sys.executable, "-m", "ringleader.cli", *argv],
@@ -330,3 +332,276 @@ def test_what_a_page_sends_cannot_crash_the_server_and_only_its_own_files_are_se
         assert [r for r, _answer in reqs] == [{"type": "action"}]
     finally:
         server.stop()
+
+
+# -- the link matrix: per-link delivery measured by the robots ---------------------------------
+
+def link_title(d, sender: int, receiver: int) -> str:
+    """The matrix's title (tooltip) with the pointer over the cell sender -> receiver (row,
+    column), as a user sees it: the pointer moved there by the browser."""
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    cv = d.find_element("id", "links")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'})", cv)
+    ids = sorted(robots_on_page(d))
+    w, cw, ch = d.execute_script("const c = document.getElementById('links');"
+                                 "return [c.width, c.clientWidth, c.clientHeight]")
+    pad = 16 if len(ids) <= 24 else 0
+    s = (w - pad) / len(ids)
+    k = w / cw
+    x = (pad + (ids.index(receiver) + 0.5) * s) / k
+    y = (pad + (ids.index(sender) + 0.5) * s) / k
+    ActionChains(d).move_to_element_with_offset(cv, int(x - cw / 2), int(y - ch / 2)).perform()
+    assert cv.get_attribute("data-from") == str(sender), \
+        f"the pointer is not over that cell: {cv.get_attribute('title')!r}"
+    assert cv.get_attribute("data-to") == str(receiver)
+    return cv.get_attribute("title")
+
+
+def link_hue(d, sender: int, receiver: int) -> str:
+    """'red', 'green' or 'other': the colour the matrix draws the cell sender -> receiver in."""
+    ids = sorted(robots_on_page(d))
+    r, g, b = d.execute_script(
+        "const [ids, a, b] = arguments; const c = document.getElementById('links');"
+        "const pad = ids.length <= 24 ? 16 : 0, s = (c.width - pad) / ids.length;"
+        "const x = pad + (ids.indexOf(b) + 0.5) * s, y = pad + (ids.indexOf(a) + 0.5) * s;"
+        "return [...c.getContext('2d').getImageData(x, y, 1, 1).data].slice(0, 3);",
+        ids, sender, receiver)
+    return "red" if r > 2 * g else "green" if g > 2 * r else "other"
+
+
+def measured(title: str) -> tuple[int, int]:
+    """(got, said) from a cell's title: '... (measured: 51 of 102 states in the last 2.0 s)'."""
+    import re
+
+    m = re.search(r"(\d+) % delivered \(measured: (\d+) of (\d+) states in the last", title)
+    assert m, title
+    pct, got, said = (int(v) for v in m.groups())
+    assert said > 0 and pct == round(100 * min(1, got / said)), title
+    return got, said
+
+
+ONEWAY = """
+[[events]]
+t = 2.0
+action = "partition"
+groups = [[1], [2, 3, 4]]
+oneway = true
+"""
+
+LOSSY_LINK = """
+[[network.links]]
+from = [2]
+to = [3]
+loss = 0.5
+"""
+
+
+def test_the_link_matrix_shows_measured_delivery_and_a_one_way_partition_one_way(tmp_path):
+    """Robot 1's messages are blocked towards 2, 3, 4 (a one-way partition), theirs still reach
+    it; the link 2 -> 3 loses half its messages ([[network.links]]). The matrix shows what the
+    robots measured: 1 -> 2 at 0 % (red), 2 -> 1 delivering (green), 2 -> 3 about half, and
+    that figure agrees with network.json's per-link count after the run."""
+    path = scenario(tmp_path, "links", n=4, t_end=16.0, events=ONEWAY, network=LOSSY_LINK)
+    out = tmp_path / "out"
+    swarm = f"t{os.getpid()}-links"
+    port = free_port()
+    d = browser()
+    try:
+        with running_swarm(path, out, swarm, "--live", f"127.0.0.1:{port}", speed=1.0) as orc:
+            d.get(f"http://127.0.0.1:{port}/")
+            wait_for(lambda: set(robots_on_page(d)) == {1, 2, 3, 4}, 30, "four robots drawn")
+            # a window wholly after the partition (t = 2; the window is 2 s)
+            wait_for(lambda: (mission_time(d) or 0) > 5.0, 30, "the mission past t = 5")
+            for j in (2, 3, 4):
+                t_blocked = wait_for(lambda j=j: (lambda t: measured(t)[0] == 0 and t)(
+                    link_title(d, 1, j)), 10, f"1 -> {j} at 0 %")
+                assert "0 % delivered" in t_blocked and "partitioned (one-way)" in t_blocked
+                assert link_hue(d, 1, j) == "red"
+                # the other way delivers (most of it: a loaded machine may drop some; what
+                # the robots lose is what the figure is for)
+                back = wait_for(lambda j=j: (lambda t: measured(t)[0] >= 0.6 * measured(t)[1]
+                                             and t)(link_title(d, j, 1)), 10, f"{j} -> 1 up")
+                assert "not partitioned" in back and link_hue(d, j, 1) != "red", back
+            assert "not partitioned" in link_title(d, 3, 4)
+            wait_for(lambda: (mission_time(d) or 0) > 10.0, 30, "the mission past t = 10")
+            figures = []
+            for _ in range(3):  # three windows, a second apart: their median
+                lossy = link_title(d, 2, 3)
+                assert "loss 0.5 set" in lossy, lossy
+                got, said = measured(lossy)
+                figures.append(got / said)
+                time.sleep(1.0)
+            figure = sorted(figures)[1]
+            assert 0.25 <= figure <= 0.75, figures
+            assert orc.wait(timeout=60) == 0
+    finally:
+        d.quit()
+    net = json.loads((out / "network.json").read_text())
+    # the page's numerator is the receiver's count of accepted states, which network.json has
+    # per link for the whole run: the same figure over 2 s and over 16 s, within the noise of
+    # a 2 s window of ~100 coin flips
+    run = net["links"]["2->3"]["accepted"] / net["sent"]["2"]
+    assert abs(figure - run) < 0.15, (figures, run)
+    assert net["links"]["3->2"]["accepted"] / net["sent"]["3"] > 0.9
+    # robot 1 was heard by 2 before the partition only (t < 2 of 16)
+    assert net["links"]["1->2"]["accepted"] / net["sent"]["1"] < 0.2
+    assert net["live_links"]["reports"] > 0 and net["live_links"]["rejected"] == {}
+
+
+def test_a_link_report_is_untrusted_input():
+    """What a peer says on links/<id> (docs/protocol.md "Link counts") is checked before the
+    observer keeps it: its own key, a launched incarnation, mission ids, bounded counts."""
+    from ringleader.live.links import decode_links, encode_links, links_max_bytes
+
+    ids, launched = {1, 2, 3}, {1: {7}, 2: {9}}
+    ok = encode_links(1, 7, 100, {2: 50, 3: 0})
+    assert decode_links(1, ok, ids=ids, launched=launched) == ((1, 7, {2: 50}), "")
+    bad = [
+        (1, b"x" * (links_max_bytes(3) + 1), "oversize"),
+        (1, b"not json", "malformed"),
+        (1, b"[1, 2]", "malformed"),
+        (1, json.dumps({"v": 1, "id": 1, "inc": 7, "sent": 1, "acc": [], "x": 0}).encode(),
+         "malformed"),
+        (1, json.dumps({"v": 2, "id": 1, "inc": 7, "sent": 1, "acc": []}).encode(), "version"),
+        (2, ok, "spoofed"),
+        (3, encode_links(3, 1, 1, {}), "unknown_robot"),
+        (1, encode_links(1, 8, 1, {}), "unknown_incarnation"),
+        (1, encode_links(1, 7, 1, {9: 1}), "sender"),
+        (1, encode_links(1, 7, 1, {1: 1}), "sender"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1,"acc":[[2,1],[2,1]]}', "sender"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1,"acc":[[2,-1]]}', "count"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1,"acc":[[2,NaN]]}', "count"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1e3,"acc":[]}', "count"),
+        (1, b'{"v":1,"id":1,"inc":7,"sent":1,"acc":[[2,1,3]]}', "malformed"),
+        (None, ok, "spoofed"),
+    ]
+    for key_id, payload, why in bad:
+        assert decode_links(key_id, payload, ids=ids, launched=launched) == (None, why), payload
+
+
+# -- --foxglove: the live run through Foxglove's WebSocket protocol -----------------------------
+
+def test_foxglove_clients_get_the_live_run_on_run_mcaps_topics(tmp_path):
+    """A client speaking Foxglove's WebSocket protocol (subprotocol foxglove.sdk.v1: what the
+    Foxglove app opens) is advertised run.mcap's topics and schemas, and gets every robot on
+    /robots/scene at mission time, where trajectory.csv has it, and the measured links."""
+    import asyncio
+    import struct
+
+    from websockets.asyncio.client import connect
+    from websockets.exceptions import ConnectionClosed
+
+    path = scenario(tmp_path, "fox", n=3, t_end=10.0)
+    out = tmp_path / "out"
+    swarm = f"t{os.getpid()}-fox"
+    port = free_port()
+    seen: dict = {"scene": [], "links": [], "topics": {}}
+
+    async def client():
+        for _ in range(100):
+            try:
+                ws = await connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"])
+                break
+            except OSError:
+                await asyncio.sleep(0.2)
+        chans = {}
+        async for m in ws:
+            if isinstance(m, str):
+                j = json.loads(m)
+                if j["op"] == "advertise":
+                    for c in j["channels"]:
+                        chans[c["id"]] = c["topic"]
+                        seen["topics"][c["topic"]] = c["schemaName"]
+                    await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                        {"id": k, "channelId": k} for k in chans]}))
+                continue
+            assert m[0] == 1  # message data: subscription id, log time (ns), payload
+            sid, ns = struct.unpack_from("<IQ", m, 1)
+            msg = json.loads(m[13:])
+            if chans[sid] == "/robots/scene":
+                seen["scene"].append((ns, msg))
+            elif chans[sid] == "/links" and msg["links"]:
+                seen["links"].append(msg)
+
+    with running_swarm(path, out, swarm, "--foxglove", f"127.0.0.1:{port}", speed=1.0) as orc:
+        try:
+            asyncio.run(asyncio.wait_for(client(), 60))
+        except (ConnectionClosed, asyncio.TimeoutError):
+            pass  # the run ended (the server closes): what was received is checked below
+        assert orc.wait(timeout=60) == 0
+    from ringleader.report.mcap import TOPICS
+
+    assert {t: s for t, s in TOPICS.items() if t != "/network"}.items() \
+        <= seen["topics"].items()
+    assert len(seen["scene"]) > 50
+    ns, last = seen["scene"][-1]
+    ids = {e["id"]: e for e in last["entities"]}
+    assert set(ids) == {"robot-1", "robot-2", "robot-3"}
+    assert all(e["metadata"] == [{"key": "status", "value": "active"}] for e in ids.values())
+    # the last message's positions are trajectory.csv's near that mission time (the robots
+    # stand in their formation about a fixed leader by then)
+    rows = read_csv(out / "trajectory.csv")
+    tk = rows[rows[:, 0] <= ns / 1e9 + 1e-9][-1, 0]
+    assert abs(tk - ns / 1e9) < 0.5
+    for r in rows[(rows[:, 0] == tk) & (rows[:, 1] >= 1)]:
+        p = ids[f"robot-{int(r[1])}"]["spheres"][0]["pose"]["position"]
+        assert (p["x"], p["y"]) == pytest.approx((r[2], r[3]), abs=0.1)
+    links = {(e["from"], e["to"]): e for e in seen["links"][-1]["links"]}
+    assert set(links) == {(j, i) for j in (1, 2, 3) for i in (1, 2, 3) if j != i}
+    assert all(e["said"] > 0 and e["delivery"] > 0.6 for e in links.values())
+
+
+def test_the_observer_measures_a_link_over_its_window_and_a_flood_costs_one_decode():
+    """LinkMeter (live/links.py) with reports handed to it as Zenoh would: j -> i is i's
+    accepted count of j over the window against the seq j said meanwhile; a robot's restart
+    starts its window again; a flood on one key is decoded once per drain."""
+    from types import SimpleNamespace
+
+    from ringleader.live.links import LINKS_WINDOW_S, LinkMeter, encode_links
+
+    class Ring:
+        def __init__(self):
+            self.q = []
+
+        def try_recv(self):
+            return self.q.pop(0) if self.q else None
+
+    class P(bytes):  # (a payload whose len() and to_bytes() Zenoh's ZBytes has)
+        def to_bytes(self):
+            return bytes(self)
+
+    orc = SimpleNamespace(ids=[1, 2], launched={1: {5}, 2: {6}}, link=SimpleNamespace(
+        prefix="ringleader/s"), log=SimpleNamespace(last={}))
+    m = LinkMeter(orc)
+    m._sub = ring = Ring()
+    acc1 = acc2 = 0  # 1 accepts all of 2's states; 2 none of 1's (a one-way partition)
+    t = 1000.0
+    for k in range(6):  # reports every 0.5 s: 25 states said by each in between
+        seq = {1: 25 * k, 2: 25 * k}
+        orc.log.last = {r: (0.0,) * 10 + (inc, seq[r]) for r, inc in ((1, 5), (2, 6))}
+        acc1 = 25 * k
+        ring.q += [SimpleNamespace(key_expr="ringleader/s/links/1",
+                                   payload=P(encode_links(1, 5, seq[1], {2: acc1}))),
+                   SimpleNamespace(key_expr="ringleader/s/links/2",
+                                   payload=P(encode_links(2, 6, seq[2], {1: acc2})))]
+        assert m.drain(t + 0.5 * k) == 2
+    cells = {(j, i): (got, said) for j, i, got, said, _ in m.cells(t + 2.5)}
+    assert cells == {(2, 1): (100, 100), (1, 2): (0, 100)}  # the last 2 s: 4 periods
+    assert all(span >= LINKS_WINDOW_S for *_, span in m.cells(t + 2.5))
+    # a flood of 1000 reports on robot 1's key: one decode, the newest
+    ring.q += [SimpleNamespace(key_expr="ringleader/s/links/1",
+                               payload=P(encode_links(1, 5, 999, {2: n}))) for n in range(1000)]
+    assert m.drain(t + 3.0) == 1 and m.superseded == 999
+    assert m._hist[1][-1][2] == {2: 999}
+    # a report of robot 1 under a new incarnation (restarted: launched) starts its window again
+    orc.launched[1].add(7)
+    ring.q.append(SimpleNamespace(key_expr="ringleader/s/links/1",
+                                  payload=P(encode_links(1, 7, 0, {}))))
+    m.drain(t + 3.5)
+    assert len(m._hist[1]) == 1 and not [c for c in m.cells(t + 3.5) if c[1] == 1]
+    # nothing that arrives raises or is kept: bad keys, junk
+    ring.q += [SimpleNamespace(key_expr="ringleader/s/links/007", payload=P(b"{}")),
+               SimpleNamespace(key_expr="ringleader/s/links/2", payload=P(b"\xff" * 50))]
+    assert m.drain(t + 4.0) == 0
+    assert m.rejected == {"spoofed": 1, "malformed": 1}

@@ -1014,6 +1014,11 @@ def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
             for kk, vv in v.items():
                 if isinstance(vv, (int, float)):
                     d[kk] = d.get(kk, 0) + vv
+    for s in stats:  # per link, the states the receiver's peer table accepted of the sender
+        for j, p in s.get("peers", {}).get("peers", {}).items():  # (the live page's numerator)
+            if isinstance(p, dict) and type(p.get("accepted")) is int:
+                d = links.setdefault(f"{j}->{s['id']}", {})
+                d["accepted"] = d.get("accepted", 0) + p["accepted"]
     sent = {}
     for s in stats:
         sent[str(s["id"])] = sent.get(str(s["id"]), 0) + int(s.get("sent", 0))
@@ -1089,6 +1094,7 @@ def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
         "faults": faults,
         "events": orc.event_log,
         "live_refused": orc.live_refused,
+        **({"live_links": orc.live_feed.links.summary()} if orc.live_feed is not None else {}),
         "agents": [{"id": s["id"], "incarnation": s["incarnation"], "sent": s.get("sent"),
                     "ticks": s.get("ticks"), "hangs": s.get("hangs"),
                     "age_p99": s.get("age_p99")} for s in stats],
@@ -1182,6 +1188,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--live", metavar="[HOST:]PORT",
                    help="serve a page that shows the run as it goes and steers it (HOST "
                    "default 127.0.0.1; docs/live.md)")
+    p.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="serve the run to Foxglove through its WebSocket protocol (needs the "
+                   "foxglove-sdk package; docs/live.md)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
     add_impairment_flags(p)
@@ -1238,6 +1247,10 @@ def run_swarm(args, *, summary: bool = True) -> int:
             from ..live.server import parse_listen
 
             parse_listen(args.live)
+        if getattr(args, "foxglove", None):
+            from ..live.server import parse_listen
+
+            parse_listen(args.foxglove, "--foxglove")
         cli, seed = impairment_overrides(args)
         from .keys import check_swarm_security
 
@@ -1271,9 +1284,21 @@ def run_swarm(args, *, summary: bool = True) -> int:
                 print(f"ringleader: {e}", file=sys.stderr)
                 return EXIT_BAD_INPUT
             print(f"[swarm] live page: {live.url}", flush=True)
+        if getattr(args, "foxglove", None):
+            from ..live import attach_foxglove
+
+            try:
+                fox = attach_foxglove(orc, args.foxglove)
+            except ValueError as e:
+                print(f"ringleader: {e}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            print(f"[swarm] Foxglove: {fox.url} (open connection, Foxglove WebSocket)",
+                  flush=True)
         return _run_and_write(orc, scn, out, summary)
     finally:
-        if live is not None:
+        if orc.live is not None:
+            orc.live.stop()
+        elif live is not None:
             live.stop()
         orc.log.close()
 
