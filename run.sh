@@ -138,7 +138,7 @@ case "$cmd" in
     make_venv
     # Test tools, and the build requirements of the sdist and wheel built below (without
     # isolation: the venv has them).
-    pip_once tools cmake ninja build auditwheel selenium pytest hypothesis \
+    pip_once tools cmake ninja build auditwheel selenium pytest hypothesis "foxglove-sdk>=0.30" \
       "scikit-build-core>=0.10" "pybind11>=2.12" "cmeel-eigen>=3.4,<3.5"
     # The package as a user gets it: `python -m build` makes the sdist and builds the wheel from
     # it (Eigen from PyPI: the system's /usr hidden from CMake), the wheel is installed here, and

@@ -1,13 +1,14 @@
 """The ``ringleader`` command line.
 
     ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot]
-    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [--live [HOST:]PORT] [impairment flags]
+    ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [--live [HOST:]PORT] [--foxglove [HOST:]PORT]
+                                   [impairment flags]
                                                                                  (swarm/orchestrator.py)
     ringleader agent ...                                                         (swarm/agent.py)
     ringleader router [--listen EP]                                              (swarm/router.py)
     ringleader relay ...                                                         (swarm/relay.py)
     ringleader keys DIR --robots 1-64 [--relays K] [--routers K] [--hosts H,...] (swarm/keys.py)
-    ringleader demo [--out DIR] [--speed X] [--local] [--live [HOST:]PORT]
+    ringleader demo [--out DIR] [--speed X] [--local] [--live [HOST:]PORT] [--foxglove [HOST:]PORT]
     ringleader view OUT_DIR [--listen [HOST:]PORT]                               (live/)
     ringleader --version
 
