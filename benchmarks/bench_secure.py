@@ -14,11 +14,13 @@ run, the order rotated with --repeat:
   secure-2    two routers, --secure
 
 Prints one JSON object a run (n, condition, delivery_ratio, age_p50_s, age_p99_s,
-tick_lateness_p99_s, cpu_cores, cpu_per_robot_pct, the machine's load average before it) and the
-ratios secure/plain per N, and saves them in benchmarks/results/secure.json.
+tick_lateness_p99_s, cpu_cores, cpu_per_robot_pct, the machine's 1-minute load average before
+and after it, and per hop: what the robots sent, what each router's relay received, superseded,
+took twice (duplicates) and forwarded, how its bursts ended, and what the robots took in) and
+the ratios secure/plain per N, and saves them in benchmarks/results/secure[_TAG].json.
 
     python3 benchmarks/bench_secure.py [--n 16 --n 64] [--seconds 8] [--repeat 1]
-        [--conditions plain-1,secure-1,plain-2,secure-2]
+        [--conditions plain-1,secure-1,plain-2,secure-2] [--keep DIR] [--tag TAG]
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -40,6 +43,26 @@ from bench_swarm_scale import PERIOD, _pooled_pct, scenario  # noqa: E402
 use_repo_python()
 
 CONDITIONS = ("plain-1", "secure-1", "plain-2", "secure-2")
+_RELAY_LINE = re.compile(r"relay (\d+) forwarded (\d+) in (\d+) batches, dropped (\d+), superseded "
+                         r"(\d+), duplicates (\d+), bursts sent complete (\d+) / at the deadline "
+                         r"(\d+) \(latest ([0-9.]+) ms past it\)(?:, left to the other relays (\d+), taken over "
+                         r"from a silent one (\d+))?")
+
+
+def relay_counters(agents: Path) -> list[dict]:
+    """Each router's relay counters, from the line it prints at exit (router*.log)."""
+    out = []
+    for f in sorted(agents.glob("router*.log")):
+        for m in _RELAY_LINE.finditer(f.read_text(errors="replace")):
+            k, fw, nb, dr, sup, dup, comp, dead, late, others, taken = m.groups()
+            out.append({"relay": int(k), "received": int(fw) + int(dr) + int(sup) + int(dup),
+                        "forwarded": int(fw), "batches": int(nb), "dropped": int(dr),
+                        "superseded": int(sup), "duplicates": int(dup),
+                        "bursts_complete": int(comp), "bursts_at_deadline": int(dead),
+                        "deadline_late_max_ms": float(late),
+                        "left_to_other_relays": int(others or 0),
+                        "taken_over": int(taken or 0)})
+    return out
 
 
 def run(n: int, seconds: float, cond: str, folder: Path, keys: Path) -> dict:
@@ -57,10 +80,12 @@ def run(n: int, seconds: float, cond: str, folder: Path, keys: Path) -> dict:
     t0 = time.time()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
     wall = time.time() - t0
+    load_after = os.getloadavg()[0]
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if r.returncode != 0:
-        return {"n": n, "condition": cond, "error": r.stderr.strip().splitlines()[-3:]}
+        return {"n": n, "condition": cond, "error": r.stderr.strip().splitlines()[-3:],
+                "load_before": load, "load_after": load_after}
     stats = [json.loads(f.read_text()) for f in sorted((out / "agents").glob("robot*.json"))]
     delivered = sum(s["peers"]["accepted"] for s in stats)
     should = sum(s["sent"] - 2 for s in stats) * (n - 1)  # (as bench_swarm_scale counts it)
@@ -69,13 +94,29 @@ def run(n: int, seconds: float, cond: str, folder: Path, keys: Path) -> dict:
         for k, v in s.get("age_periods", {}).items():
             pooled[int(k)] = pooled.get(int(k), 0) + v
     late = [s["tick_lateness_p99_s"] for s in stats if s["tick_lateness_p99_s"] is not None]
+    relays = relay_counters(out / "agents")
+    hops = {  # robot -> router (its relay) -> robots
+        "robots_sent": sum(s["sent"] for s in stats),
+        "relays_received": [x["received"] for x in relays],  # (their own robots', if split)
+        "relays_left_to_others": [x["left_to_other_relays"] for x in relays],
+        "relays_superseded": [x["superseded"] for x in relays],
+        "relays_duplicates": [x["duplicates"] for x in relays],
+        "relays_forwarded": [x["forwarded"] for x in relays],
+        "robots_batches": sum(s.get("batches", 0) for s in stats),
+        "robots_accepted": delivered,
+        "robots_relay_switches": sum(s.get("relay_switches", 0) for s in stats),
+        "robots_direct_ticks": sum(s.get("direct_ticks", 0) for s in stats),
+        "robots_forgot_for_silence": sum(1 for s in stats for f in s.get("forgotten", [])
+                                         if isinstance(f, dict) and f.get("why") == "silent"),
+    }
     return {"n": n, "condition": cond, "secure": secure, "routers": routers,
             "delivery_ratio": delivered / should if should else None,
             "age_p50_s": _pooled_pct(pooled, 0.50, PERIOD),
             "age_p99_s": _pooled_pct(pooled, 0.99, PERIOD),
             "tick_lateness_p99_s": max(late) if late else None,
             "cpu_cores": cpu / wall, "cpu_per_robot_pct": 100.0 * cpu / wall / n,
-            "wall_s": wall, "mission_s": seconds, "load_before": load}
+            "wall_s": wall, "mission_s": seconds, "load_before": load,
+            "load_after": load_after, "hops": hops, "relays": relays}
 
 
 def main() -> int:
@@ -84,6 +125,9 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=8.0)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--conditions", default=",".join(CONDITIONS))
+    ap.add_argument("--keep", help="keep each run's swarm output (agents' statistics and logs, "
+                    "the routers' logs) under this folder")
+    ap.add_argument("--tag", help="save as results/secure_TAG.json")
     args = ap.parse_args()
     conds = [c for c in args.conditions.split(",") if c]
     for c in conds:
@@ -92,6 +136,9 @@ def main() -> int:
     ns = args.n or [16, 64]
     rows = []
     with tempfile.TemporaryDirectory() as d:
+        if args.keep:
+            d = args.keep
+            Path(d).mkdir(parents=True, exist_ok=True)
         keys = Path(d) / "keys"
         from ringleader.swarm.keys import issue
 
@@ -117,7 +164,8 @@ def main() -> int:
                     f: mean(s, f) / mean(p, f) for f in ("cpu_cores", "age_p99_s",
                                                          "delivery_ratio") if mean(p, f)}
     print(json.dumps({"secure_over_plain": ratios}), flush=True)
-    save("secure", {"command": " ".join(sys.argv), "rows": rows, "secure_over_plain": ratios})
+    save("secure" + (f"_{args.tag}" if args.tag else ""),
+         {"command": " ".join(sys.argv), "rows": rows, "secure_over_plain": ratios})
     return 0
 
 

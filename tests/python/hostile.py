@@ -6,7 +6,16 @@ benchmarks/bench_flood.py; not part of the package.
     python tests/python/hostile.py --swarm NAME --connect tcp/127.0.0.1:PORT \\
         --mode MODE[,MODE...] [--duration S] [--start-t T] [--stop-t T] [--victim 3]
         [--ids 5,6,8] [--linger S] [--report FILE] [--mark FILE]
+        [--secure DIR [--identity robot-2]]
     (or, from tests/python: python -m hostile ...)
+
+--secure DIR: against a secure swarm (ringleader swarm --secure DIR), as a holder of one of its
+certificates (--identity, default robot-2: a robot whose key was stolen): mutual TLS with
+DIR/IDENTITY.pem, every --connect a tls/ endpoint, the swarm's own access control in its session
+(docs/security.md). It then watches the robots by one subscription per robot of DIR's roster
+(state/<id>, as the robots subscribe: the access control allows a robot no state/*). What it
+puts is what that identity may not (another robot's key, control) or may (its own key): the
+swarm's routers and robots decide what is heard, and the robots' counters show it.
 
 Modes (several may run at once, comma-separated):
 
@@ -132,7 +141,8 @@ class Attack:
                  speed: Optional[float] = None, period: Optional[float] = None,
                  flood_first: int = 1000, flood_ids: int = 5000, flood_rate: float = 2000.0,
                  fast_factor: float = 100.0, drag_offset: tuple = (0.25, 0.0),
-                 listen: Sequence[str] = ()) -> None:
+                 listen: Sequence[str] = (), secure: Optional[str] = None,
+                 identity: str = "robot-2") -> None:
         import zenoh
 
         from ringleader.transport import codec
@@ -181,10 +191,22 @@ class Attack:
         c.insert_json5("connect/endpoints", json.dumps(list(connect)))
         c.insert_json5("listen/endpoints", json.dumps(list(listen)))
         c.insert_json5("transport/shared_memory/enabled", "false")
+        watch = [f"{self.prefix}/state/*"]
+        if secure is not None:
+            from ringleader.transport.security import Security, read_roster
+
+            for ep in list(connect) + list(listen):
+                if not ep.startswith("tls/"):
+                    raise ValueError(f"--secure: every endpoint is tls/HOST:PORT, got {ep!r}")
+            sec = Security(os.path.abspath(secure), identity).check()  # ValueError naming a file
+            for k, v in sec.settings().items():
+                c.insert_json5(k, json.dumps(v))
+            watch = [f"{self.prefix}/state/{i}" for i in read_roster(secure)["robots"]]
+        self.secure, self.identity = secure, identity if secure is not None else None
         self.session = zenoh.open(c)
-        self._sub = self.session.declare_subscriber(
-            f"{self.prefix}/state/*", zenoh.handlers.RingChannel(8192),
-            allowed_origin=zenoh.Locality.REMOTE)
+        self._subs = [self.session.declare_subscriber(
+            k, zenoh.handlers.RingChannel(8192), allowed_origin=zenoh.Locality.REMOTE)
+            for k in watch]
         self._alive = self.session.liveliness().declare_subscriber(
             f"{self.prefix}/alive/*", zenoh.handlers.RingChannel(1024), history=True)
         self._pubs: dict = {}
@@ -219,10 +241,7 @@ class Attack:
             rid = codec.id_from_key(str(s.key_expr), f"{self.prefix}/alive")
             if rid is not None and rid not in self.fake:
                 self.robot_ids.add(rid)
-        while True:
-            s = self._sub.try_recv()
-            if s is None:
-                break
+        for s in self._drain_states():
             key = str(s.key_expr)
             sid = codec.id_from_key(key, f"{self.prefix}/state")
             if sid is None:
@@ -243,6 +262,14 @@ class Attack:
                 self._victim_new.append(st)
         if len(self._victim_new) > 64:
             del self._victim_new[:-64]
+
+    def _drain_states(self):
+        for sub in self._subs:
+            while True:
+                s = sub.try_recv()
+                if s is None:
+                    break
+                yield s
 
     def _latest_copy(self):
         """The newest active honest message (its stamp and leader copy): the swarm's copy now."""
@@ -531,10 +558,10 @@ class Attack:
                 "ids": {"absurd-leader": self.absurd_ids, "drag": self.drag_id,
                         "fast": self.fast_id,
                         "flood": [self.flood_first, self.flood_first + self.flood_n - 1]},
-                "robots": sorted(self.robot_ids), "seen": seen}
+                "robots": sorted(self.robot_ids), "seen": seen, "identity": self.identity}
 
     def close(self) -> None:
-        for ent in [self._sub, self._alive, *self._pubs.values(), *self._tokens]:
+        for ent in [*self._subs, self._alive, *self._pubs.values(), *self._tokens]:
             try:
                 ent.undeclare()
             except Exception:  # noqa: BLE001 - the session may be gone
@@ -586,6 +613,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--drag-offset", default="0.25,0", help="DX,DY added to the leader copy")
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--report", help="also write the JSON report here")
+    p.add_argument("--secure", metavar="DIR", help="TLS with a certificate of this keys folder "
+                   "(ringleader keys), against a secure swarm")
+    p.add_argument("--identity", default="robot-2",
+                   help="with --secure: whose certificate (default robot-2)")
     p.add_argument("--mark", help="write this file (JSON: mission and wall time) when the attack "
                    "begins, and FILE.stopped when it stops")
     return p
@@ -608,7 +639,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         atk = Attack(args.swarm, args.connect, modes, victim=args.victim, ids=ids, seed=args.seed,
                      speed=args.speed, period=args.period, flood_first=args.flood_first,
                      flood_ids=args.flood_ids, flood_rate=args.flood_rate,
-                     fast_factor=args.fast_factor, drag_offset=off)
+                     fast_factor=args.fast_factor, drag_offset=off, secure=args.secure,
+                     identity=args.identity)
     except ValueError as e:
         print(f"hostile: {e}", file=sys.stderr)
         return 2

@@ -384,19 +384,38 @@ def test_a_stolen_robot_key_forging_for_the_whole_mission_is_heard_by_no_robot(t
     cmd = [sys.executable, "-m", "ringleader.cli", "swarm", str(p), "--out", str(out), "--speed",
            "2", "--quiet", "--no-gif", "--swarm-name", swarm, "--port", str(port), "--secure",
            str(keys)]
+    # and tests/python/hostile.py holding robot 2's certificate too (--secure: the flood and
+    # hostile measurements run against a secure swarm with it): robot 3's own messages echoed
+    # on robot 3's key with forged sequence numbers and with a forged incarnation
+    hrep = tmp_path / "hostile.json"
+    hostile = [sys.executable, os.path.join(os.path.dirname(__file__), "hostile.py"), "--swarm",
+               swarm, "--connect", f"tls/127.0.0.1:{port}", "--secure", str(keys), "--identity",
+               "robot-2", "--victim", "3", "--mode", "forge-seq,forge-incarnation",
+               "--stop-t", "9", "--report", str(hrep)]
     orc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    atk = None
     try:
         th.start()  # (its session keeps trying until the orchestrator listens)
+        atk = subprocess.Popen(hostile, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True)
         _so, se = orc.communicate(timeout=240)
+        _ho, he = atk.communicate(timeout=60)
     finally:
         stop.set()
         th.join(timeout=30)
-        if orc.poll() is None:
-            orc.kill()
-            orc.communicate()
+        for proc in (orc, atk):
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+                proc.communicate()
         kill_swarm(swarm)
     assert orc.returncode == 0, se[-3000:]
     assert report.get("sent", 0) > 1000 and report["heard_robot_1"] > 100, report
+    assert atk.returncode == 0, he[-3000:]
+    hr = json.loads(hrep.read_text())
+    # it was connected over TLS as robot 2 (it heard robot 3, which its access control allows)
+    # and it forged for most of the mission
+    assert hr["identity"] == "robot-2" and hr["seen"]["3"]["messages"] > 100, hr["seen"]
+    assert hr["sent"]["forge-seq"] > 100 and hr["sent"]["forge-incarnation"] > 100, hr["sent"]
     m, n = results(out)
     stats = {s["id"]: s for s in agent_stats(out)}
     assert sorted(stats) == IDS
@@ -455,10 +474,11 @@ def test_the_secure_demo_runs(tmp_path):
 
 def test_two_routers_one_killed_mid_mission_the_polygon_holds_and_delivery_is_back_within_1s(
         tmp_path, keys):
-    """--routers 2 --router-relay: router k is relay k; robots in client mode connect to both
-    (their own first). Router 1 (and relay 1 in it) is SIGKILLed at t = 5 and started again at
-    t = 9: its robots move to router 2 and relay 2, and no state a robot used was ever older
-    than 1 s (50 control periods), at mission speed 1."""
+    """--routers 2 --router-relay: router k is relay k of 2 split relays (it batches the robots
+    whose first router it is; every robot takes both relays' batches); robots in client mode
+    connect to both (their own first). Router 1 (and relay 1 in it) is SIGKILLed at t = 5 and
+    started again at t = 9: its robots move to router 2, relay 2 batches them too, and no state a
+    robot used was ever older than 1 s (50 control periods), at mission speed 1."""
     p = scenario(tmp_path, "failover", n=5, t_end=13.0)
     out = tmp_path / "o"
     r = run_swarm(p, out, "--secure", str(keys), "--routers", "2", "--agent-mode", "client",
@@ -468,12 +488,22 @@ def test_two_routers_one_killed_mid_mission_the_polygon_holds_and_delivery_is_ba
     m, n = results(out)
     assert m["final_robot_ids"] == IDS and m["final_side_spread"] < 0.02, m["final_sides"]
     assert [e["action"] for e in n["events"]] == ["router-kill", "router-restart"]
-    moved = 0
+    moved = set()
     for s in agent_stats(out):
         worst = max(int(k) for k in s["age_periods"])
         assert worst <= 50, (s["id"], s["age_periods"])  # delivery back within 1 s
         assert s["batches"] > 400, (s["id"], s["batches"])  # from relay batches throughout
-        moved += s["relay_switches"]
-    assert moved >= 2, "no robot had to leave router 1 (nothing was tested)"
+        assert s["direct_ticks"] == 0, (s["id"], s["direct_ticks"])  # never without a relay
+        # a robot that left router 1 for router 2 took its liveliness token along: the others
+        # saw it go and come back
+        moved |= {f["peer"] for f in s["forgotten"]
+                  if f["why"] == "liveliness" and 5.0 <= f["t"] < 9.0}  # (not the end's)
+    assert moved & {1, 3, 5}, "no robot had to leave router 1 (nothing was tested)"
     logs = sorted(p.name for p in (out / "agents").glob("router*.log"))
     assert len(logs) == 3, logs  # router 1, router 2, router 1 again
+    # relay 2 batched router 1's robots while relay 1 was down
+    import re
+
+    taken = re.search(r"taken over from a silent one (\d+)",
+                      (out / "agents" / "router2-2.log").read_text())
+    assert taken and int(taken.group(1)) > 0, (out / "agents" / "router2-2.log").read_text()

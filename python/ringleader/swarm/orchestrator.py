@@ -437,8 +437,10 @@ class Orchestrator(EventHandler):
                "--speed", repr(self.speed), "--incarnation", str(inc),
                "--stats-out", str(stats), "--lease-ms", str(self.lease_ms),
                "--mode", self.agent_mode, *self.flags, *self._net_flags]
-        if self.relays:
-            cmd += ["--relayed", "--relays", str(self.relays)]
+        if self.relays:  # split relays (routers.py): every relay's batches, else one at a time
+            split = self.router_set is not None and self.router_set.split and \
+                self.relays == self.router_set.split
+            cmd += ["--relayed", "--relays", "0" if split else str(self.relays)]
         if self.robot_nice:
             cmd += ["--nice", str(self.robot_nice)]
         if self.agent_mode == "client":
@@ -800,7 +802,12 @@ class Orchestrator(EventHandler):
         port = self.port or free_port()
         self.observer_ep = f"{self.scheme}/127.0.0.1:{port}"
         if self.router_set is not None:
-            self.router_set.start_all()
+            try:
+                self.router_set.start_all()  # returns once every router accepts connections
+            except RuntimeError as e:
+                self.router_set.reap()
+                print(f"ringleader swarm: {e}", file=sys.stderr, flush=True)
+                raise SystemExit(1) from None
         self.link = SwarmLink(self.swarm, None,
                               LinkConfig(listen=[self.observer_ep], connect=list(self.routers),
                                          lease_ms=self.lease_ms, security=self.secure,

@@ -40,6 +40,8 @@ from ..scenario.errors import OneLineParser
 __all__ = ["Batcher", "check_options", "main"]
 
 SWARM_GONE_S = 10.0  # a swarm silent this long (wall s) is forgotten (a router outlives missions)
+TAKEOVER_S = 0.25  # of K split relays, one whose batches are not heard this long (wall s) has its
+#                    robots batched by the others (as a robot moves to the next relay, agent.py)
 
 
 class Batcher:
@@ -53,7 +55,8 @@ class Batcher:
     counted, and every robot still checks each record itself (replay, spoof, NaN)."""
 
     def __init__(self, session, relay_id: int, *, flush: float = 0.008,
-                 swarm: Optional[str] = None, clock: Callable[[], float] = time.time) -> None:
+                 swarm: Optional[str] = None, clock: Callable[[], float] = time.time,
+                 split: int = 0) -> None:
         import zenoh
 
         from ..transport.codec import BATCH_MAX, STATE_SIZE, encode_batch
@@ -66,11 +69,25 @@ class Batcher:
         self._clock = clock
         self._encode, self._max, self._size, self._key_id = (encode_batch, BATCH_MAX, STATE_SIZE,
                                                              _id_from_key)
+        # split = K > 0: relay k of K batches only the robots r with ((r - 1) mod K) + 1 == k
+        # (those whose first router carries it: routers.RouterSet.order_for) and the robots of
+        # a relay not heard for TAKEOVER_S; the robots take every relay's batches
+        # (docs/swarm.md "Redundant routers": a burst then holds no state that crossed from
+        # another router, and that router's burst comes over as one batch, not N / K states)
+        self._split = max(0, int(split))
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
         self._swarms: dict = {}   # prefix -> _Burst
         self._keys: dict = {}     # key expression -> (prefix, robot id or None)
         self.forwarded = self.dropped = self.batches = self.superseded = 0
+        # how bursts ended and what crowded them (docs/swarm.md "Redundant routers"):
+        # duplicates = a state already in the burst, byte for byte (the same message by two
+        # paths); complete/deadline = bursts sent whole / at their deadline; late_max = the
+        # most a deadline was missed by (wall s: the timer thread waiting for a CPU)
+        self.duplicates = self.complete_sends = self.deadline_sends = 0
+        self.others = 0  # split: states of another relay's robots, left to it
+        self.taken_over = 0  # split: ... batched here, that relay being silent
+        self.late_max = 0.0
         self.last_heard = 0.0
         self._closed = False
         part = swarm if swarm else "*"
@@ -78,6 +95,31 @@ class Batcher:
         self._timer.start()
         self._sub = session.declare_subscriber(f"ringleader/{part}/state/*",
                                                on_zenoh_thread(self._on_state))
+        self._peers_sub = None
+        if self._split > 1:  # the other relays' batches: which of them are alive
+            self._peers_sub = session.declare_subscriber(
+                f"ringleader/{part}/batch/*", on_zenoh_thread(self._on_batch),
+                allowed_origin=zenoh.Locality.REMOTE)
+
+    def _on_batch(self, smp) -> None:
+        head, _, tail = str(smp.key_expr).rpartition("/batch/")
+        k = self._key_id(tail)
+        if k is None or not 1 <= k <= self._split or k == self._id:
+            return
+        with self._lock:
+            burst = self._swarms.get(head)
+            if burst is not None:
+                burst.relays_heard[k] = self._clock()
+
+    def _mine(self, burst: "_Burst", sid: int, t: float) -> bool:  # with the lock held
+        k = (sid - 1) % self._split + 1
+        if k == self._id:
+            return True
+        heard = burst.relays_heard.get(k, burst.born)  # a relay never heard: from our start
+        if t - heard > TAKEOVER_S:
+            self.taken_over += 1
+            return True
+        return False
 
     # -- the Zenoh thread ----------------------------------------------------------------------
     def _on_state(self, smp) -> None:
@@ -106,7 +148,20 @@ class Batcher:
                 burst = self._swarms[prefix] = _Burst(self._session.declare_publisher(
                     f"{prefix}/batch/{self._id}",
                     congestion_control=self._zenoh.CongestionControl.DROP))
+                burst.born = t
+            if self._split > 1 and not self._mine(burst, sid, t):
+                self.others += 1
+                return
             burst.heard = t
+            if burst.recs and t - burst.first >= self._flush:
+                # Its window is over and the timer thread has not sent it yet (the process
+                # waited for a CPU or for the interpreter's lock): send it now, so that this
+                # state opens the next burst instead of taking an older state's place in this
+                # one (measured: with two routers at 64 robots on a loaded machine the timer ran
+                # up to 0.4 s late and 79 % of the states were superseded so, docs/swarm.md)
+                self.deadline_sends += 1
+                self.late_max = max(self.late_max, t - burst.first - self._flush)
+                self._send(burst, t)
             if not burst.recs:
                 burst.first = t
                 self._wake.notify()  # the timer thread: a deadline to watch
@@ -114,10 +169,13 @@ class Batcher:
             if i is None:
                 burst.senders[sid] = len(burst.recs)
                 burst.recs.append((sid, b))
+            elif burst.recs[i][1] == b:  # the same message again (a second path): nothing new
+                self.duplicates += 1
             else:  # a second state of one robot in one burst: the newer takes the older's
                 burst.recs[i] = (sid, b)  # place (robots hold the newest anyway), so a peer
                 self.superseded += 1      # at 100x the rate adds one record a batch, not 100
             if burst.complete(t):
+                self.complete_sends += 1
                 self._send(burst, t)
 
     def _send(self, burst: "_Burst", t: float) -> None:  # with the lock held
@@ -140,6 +198,8 @@ class Batcher:
                     if burst.recs:
                         end = burst.first + self._flush
                         if t >= end:
+                            self.deadline_sends += 1
+                            self.late_max = max(self.late_max, t - end)
                             self._send(burst, t)
                         elif due is None or end < due:
                             due = end
@@ -155,14 +215,25 @@ class Batcher:
         except Exception:  # noqa: BLE001
             pass
 
+    def summary(self) -> str:
+        """The counters, one line (printed by relay and router at exit)."""
+        return (f"forwarded {self.forwarded} in {self.batches} batches, dropped {self.dropped}, "
+                f"superseded {self.superseded}, duplicates {self.duplicates}, bursts sent "
+                f"complete {self.complete_sends} / at the deadline {self.deadline_sends} "
+                f"(latest {1000.0 * self.late_max:.1f} ms past it)"
+                + (f", left to the other relays {self.others}, taken over from a silent one "
+                   f"{self.taken_over}" if self._split > 1 else ""))
+
     def close(self) -> None:
         with self._lock:
             self._closed = True
             self._wake.notify()
-        try:
-            self._sub.undeclare()
-        except Exception:  # noqa: BLE001 - already gone with a closed session
-            pass
+        for sub in (self._sub, self._peers_sub):
+            try:
+                if sub is not None:
+                    sub.undeclare()
+            except Exception:  # noqa: BLE001 - already gone with a closed session
+                pass
         self._timer.join(timeout=2.0)
         with self._lock:
             for burst in self._swarms.values():
@@ -174,7 +245,8 @@ class Batcher:
 
 
 class _Burst:
-    __slots__ = ("pub", "recs", "senders", "known", "first", "pruned", "heard")
+    __slots__ = ("pub", "recs", "senders", "known", "first", "pruned", "heard", "born",
+                 "relays_heard")
 
     def __init__(self, pub) -> None:
         self.pub = pub
@@ -184,6 +256,8 @@ class _Burst:
         self.first = 0.0         # wall time of the burst's first state
         self.pruned = 0.0
         self.heard = 0.0         # wall time of the swarm's last state
+        self.born = 0.0          # wall time of the swarm's first state
+        self.relays_heard: dict = {}  # split: other relay -> wall time of its last batch
 
     def complete(self, t: float) -> bool:
         """Every sender of the last second is in."""
@@ -259,8 +333,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             session.close()
         except Exception:  # noqa: BLE001
             pass
-    print(f"ringleader relay {args.id}: forwarded {batcher.forwarded} in {batcher.batches} "
-          f"batches, dropped {batcher.dropped}, superseded {batcher.superseded}", flush=True)
+    print(f"ringleader relay {args.id}: {batcher.summary()}", flush=True)
     return 0
 
 

@@ -1,7 +1,8 @@
 """``ringleader router``: a Zenoh router for robots on several machines.
 
     ringleader router [--listen tcp/127.0.0.1:7447] [--connect EP ...] [--lease-ms 1000]
-                      [--relay R [--flush 8ms]] [--secure DIR [--id K]] [--zenoh-config FILE]
+                      [--relay R [--flush 8ms] [--split K]] [--secure DIR [--id K]]
+                      [--zenoh-config FILE]
 
 Robots (``ringleader agent --connect tcp/ROUTER_HOST:7447``, or ``ringleader swarm --router ...``)
 meet through it; any standard Zenoh router (zenohd) with the same endpoint works as well. Runs
@@ -10,7 +11,8 @@ until SIGINT or SIGTERM.
 ``--relay R``: the router is also relay R (``ringleader relay``'s batcher, in this process) for
 every swarm that goes through it: each state reaches the batcher without a network hop, and the
 batches leave from where the robots are connected (``ringleader swarm --router EP --relays K
---router-relay``: the router is relay 1, the swarm starts relays 2..K).
+--router-relay``: the router is relay 1, the swarm starts relays 2..K). ``--split K``: relay R
+is one of K routers' relays and batches only its own robots (docs/swarm.md "Redundant routers").
 
 It listens on 127.0.0.1 unless told otherwise, and warns (one line on stderr) when told to
 listen on an address other machines can reach without ``--secure``: then anyone who reaches the
@@ -49,6 +51,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--lease-ms", type=int, default=1000)
     p.add_argument("--relay", type=int, help="also be relay R (batches on ringleader/*/batch/R)")
     p.add_argument("--flush", default="8ms", help="with --relay: a burst's longest wait")
+    p.add_argument("--split", type=int, default=0, metavar="K",
+                   help="with --relay R: R is one of K relays carried by K routers; batch only "
+                   "the robots r with ((r - 1) mod K) + 1 == R (this router's own) and those of "
+                   "a relay silent for 0.25 s; the robots take every relay's batches "
+                   "(ringleader swarm --routers K --relays K --router-relay)")
     from .keys import add_security_flags, security_of
 
     add_security_flags(p)
@@ -61,6 +68,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         flush = check_options(args.flush, args.relay, "--relay")
         if not 1 <= args.id <= 65535:
             raise ValueError("--id: must be 1..65535")
+        if args.split and not (args.relay is not None and 2 <= args.split <= 65535
+                               and args.relay <= args.split):
+            raise ValueError("--split: needs --relay R and K >= 2 relays with R <= K")
         security = security_of(args, router_name(args.id))
     except ValueError as e:
         print(f"ringleader router: {e}", file=sys.stderr)
@@ -81,7 +91,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ValueError as e:
         print(f"ringleader router: {e}", file=sys.stderr)
         return 2
-    batcher = Batcher(session, args.relay, flush=flush) if args.relay is not None else None
+    batcher = (Batcher(session, args.relay, flush=flush, split=args.split)
+               if args.relay is not None else None)
     print(f"ringleader router: listening on {', '.join(listen)}"
           + (f"; relay {args.relay}" if batcher else ""), flush=True)
     try:
@@ -90,9 +101,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     finally:
         if batcher is not None:
             batcher.close()
-            print(f"ringleader router: relay {args.relay} forwarded {batcher.forwarded} in "
-                  f"{batcher.batches} batches, dropped {batcher.dropped}, superseded "
-                  f"{batcher.superseded}", flush=True)
+            print(f"ringleader router: relay {args.relay} {batcher.summary()}", flush=True)
         session.close()
     return 0
 

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import re
 import signal
+import socket
 import subprocess
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
@@ -61,11 +63,15 @@ class RouterSet:
         self.folder = folder
         self.net_flags = list(net_flags)
         self.relays = int(relays)  # routers 1..relays carry relay k
+        # every router carries one relay and there are no others: split them (each batches its
+        # own robots; the robots take every relay's batches: docs/swarm.md "Redundant routers")
+        self.split = self.count if self.count > 1 and self.relays == self.count else 0
         self.lease_ms = int(lease_ms)
         self.preexec = preexec
         self.env = env
         self.endpoints = [f"{scheme}/127.0.0.1:{free_port()}" for _ in range(self.count)]
         self.procs: dict[int, subprocess.Popen] = {}
+        self.logs: dict[int, Path] = {}
         self.starts = 0
 
     def start(self, k: int) -> None:
@@ -76,17 +82,37 @@ class RouterSet:
             if j != k:  # each router connects to the others (retrying those not up yet)
                 cmd += ["--connect", self.endpoints[j - 1]]
         if k <= self.relays:
-            cmd += ["--relay", str(k)]
+            cmd += ["--relay", str(k)] + (["--split", str(self.split)] if self.split else [])
         self.folder.mkdir(parents=True, exist_ok=True)
         self.starts += 1
-        with open(self.folder / f"router{k}-{self.starts}.log", "wb") as fh:
+        self.logs[k] = self.folder / f"router{k}-{self.starts}.log"
+        with open(self.logs[k], "wb") as fh:
             self.procs[k] = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
                                              stderr=subprocess.STDOUT, env=self.env,
                                              preexec_fn=self.preexec)
 
-    def start_all(self) -> None:
+    def start_all(self, timeout: float = 60.0) -> None:
+        """Start every router and return once each accepts connections (a robot in client
+        mode that finds no router listening gives up at once: on a loaded machine a router
+        takes seconds to start). RuntimeError if one died or is still not listening after
+        ``timeout`` wall seconds."""
         for k in range(1, self.count + 1):
             self.start(k)
+        deadline = time.monotonic() + timeout
+        for k in range(1, self.count + 1):
+            host, port = self.endpoints[k - 1].split("/", 1)[1].rsplit(":", 1)
+            while True:
+                if self.procs[k].poll() is not None:
+                    raise RuntimeError(f"router {k} exited with status {self.procs[k].returncode}"
+                                       f" (log: {self.logs[k]})")
+                try:
+                    socket.create_connection((host, int(port)), timeout=1.0).close()
+                    break
+                except OSError:
+                    if time.monotonic() > deadline:
+                        raise RuntimeError(f"router {k} is not listening on "
+                                           f"{self.endpoints[k - 1]} after {timeout:g} s") from None
+                    time.sleep(0.05)
 
     def kill(self, k: int) -> None:
         p = self.procs.get(k)
