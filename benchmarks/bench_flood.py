@@ -26,7 +26,13 @@ live (--live, about 2 minutes)
     and of its control loop alone (its main thread, /proc/PID/task/PID/stat: drain, node,
     publish); ratio = a phase over the mean of the attack-free phases around it.
 
+    --secure DIR: the live swarm runs secure (ringleader swarm --secure DIR: mutual TLS and
+    access control; DIR made by ringleader keys, or made here if it holds no roster) and the
+    attacker holds robot 2's certificate (hostile.py --secure DIR: a robot whose key was
+    stolen), so its flood and fast peer are refused by the access control where they enter.
+
     nice -n 10 python3 benchmarks/bench_flood.py [--in-process] [--live] [--phase 15]
+        [--secure DIR]
     python3 benchmarks/bench_flood.py --quick     # in process, 300 ticks per condition (smoke)
 """
 
@@ -42,6 +48,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Optional
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import fixed_ring_scenario, save, table, use_repo_python  # noqa: E402
@@ -181,9 +188,17 @@ def _robot_pids(swarm: str) -> dict[int, int]:
     return pids
 
 
-def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> dict:
+def live(folder: Path, phase: float, flood_rate: float, fast_factor: float,
+         secure: Optional[str] = None) -> dict:
     import hostile
     from ringleader.transport.zenoh_link import free_port
+
+    scheme, sec = "tcp", []
+    if secure:
+        from ringleader.swarm.keys import ensure
+
+        ensure(secure, range(1, max(IDS + [FAST_ID]) + 1))  # (kept if it has a roster)
+        scheme, sec = "tls", ["--secure", secure]
 
     phases = ["none", "flood-ids", "none", "fast", "none"]
     t_end = 12.0 + phase * len(phases) + 8.0
@@ -193,14 +208,14 @@ def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> d
     out = folder / "out"
     orc = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "swarm", str(path), "--out",
                             str(out), "--speed", "1", "--quiet", "--no-gif", "--swarm-name", swarm,
-                            "--port", str(port)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True)
+                            "--port", str(port), *sec], stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True)
     atk = None
     rows = []
     try:
-        atk = hostile.Attack(swarm, [f"tcp/127.0.0.1:{port}"], ["watch"], speed=1.0,
+        atk = hostile.Attack(swarm, [f"{scheme}/127.0.0.1:{port}"], ["watch"], speed=1.0,
                              period=PERIOD, flood_rate=flood_rate, fast_factor=fast_factor,
-                             ids=(5, 5, FAST_ID))
+                             ids=(5, 5, FAST_ID), secure=secure, identity="robot-2")
         # the mission runs and the formation has settled
         atk.run(start_t=10.0, duration=0.1, give_up=120.0)
         if not atk.clock.known():
@@ -272,7 +287,7 @@ def live(folder: Path, phase: float, flood_rate: float, fast_factor: float) -> d
                 if b:
                     worst.append(v / statistics.fmean(b))
             r[out + "ratio_worst_robot"] = max(worst) if worst else None
-    return {"phases": rows, "orchestrator_exit": orc.returncode,
+    return {"phases": rows, "secure": bool(secure), "orchestrator_exit": orc.returncode,
             "orchestrator_stderr": se[-2000:] if se else ""}
 
 
@@ -290,6 +305,8 @@ def main() -> int:
                     help="a smoke run: in process only, 300 ticks per condition; saved under "
                     "benchmarks/results/quick/")
     ap.add_argument("--tag", help="saved as benchmarks/results/flood_TAG.json")
+    ap.add_argument("--secure", metavar="DIR", help="live: a secure swarm, the attacker with "
+                    "robot 2's certificate (DIR: a ringleader keys folder, made if empty)")
     args = ap.parse_args()
     if args.quick:
         args.in_process, args.live, args.ticks = True, False, 300
@@ -307,7 +324,8 @@ def main() -> int:
                           f"{v['ratio']:.2f}", v["known_peers_at_end"]] for c, v in ip.items()]))
         if args.live or both:
             print(f"\nlive: 5 robots at 50 Hz, phases of {args.phase:g} s", flush=True)
-            lv = live(Path(d), args.phase, args.flood_rate, args.fast_factor)
+            lv = live(Path(d), args.phase, args.flood_rate, args.fast_factor,
+                      os.path.abspath(args.secure) if args.secure else None)
             res["live"] = {"phase_s": args.phase, "flood_rate": args.flood_rate,
                            "fast_factor": args.fast_factor, **lv}
             def ratio(r, k):

@@ -40,8 +40,10 @@ from ..scenario.errors import OneLineParser
 __all__ = ["Batcher", "check_options", "main"]
 
 SWARM_GONE_S = 10.0  # a swarm silent this long (wall s) is forgotten (a router outlives missions)
-TAKEOVER_S = 0.25  # of K split relays, one whose batches are not heard this long (wall s) has its
-#                    robots batched by the others (as a robot moves to the next relay, agent.py)
+TAKEOVER_S = 0.5  # of K split relays, one whose batches are not heard this long (wall s) has its
+#                   robots batched by the others (0.25 s, as long as a robot waits before it moves
+#                   to the next relay, agent.py, took over 7 % of the states on a loaded machine
+#                   from relays that were only late)
 
 
 class Batcher:
@@ -151,6 +153,7 @@ class Batcher:
                 burst.born = t
             if self._split > 1 and not self._mine(burst, sid, t):
                 self.others += 1
+                burst.known.pop(sid, None)  # taken over, and its relay is back: no more awaited
                 return
             burst.heard = t
             if burst.recs and t - burst.first >= self._flush:

@@ -78,9 +78,11 @@ class RouterSet:
         cmd = [sys.executable, "-m", "ringleader.swarm.router", "--id", str(k),
                "--listen", self.endpoints[k - 1], "--lease-ms", str(self.lease_ms),
                *self.net_flags]
-        for j in range(1, self.count + 1):
-            if j != k:  # each router connects to the others (retrying those not up yet)
-                cmd += ["--connect", self.endpoints[j - 1]]
+        for j in range(1, k):  # to the routers before it; the later ones connect to it (and
+            cmd += ["--connect", self.endpoints[j - 1]]  # again when it is restarted). With
+            # every router connecting to every other, both at once, one run of 32 robots had
+            # no link between the two at all (each relay heard only its own robots, each robot
+            # only its own router's): a race of the two connections, likely, not proven
         if k <= self.relays:
             cmd += ["--relay", str(k)] + (["--split", str(self.split)] if self.split else [])
         self.folder.mkdir(parents=True, exist_ok=True)
