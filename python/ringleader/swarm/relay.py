@@ -23,6 +23,10 @@ a timer thread wakes only for a burst's deadline. The same batcher runs inside `
 
 Run two for redundancy: a robot takes each record once from whichever relay brings it and, when
 it hears no relay for two seconds, subscribes to the robots directly until a relay is back.
+Carried by K routers (``ringleader router --relay R --split K``), the relays are split: relay R
+batches only the robots whose first router is router R, and a silent relay's robots, and every
+robot takes every relay's batches (docs/swarm.md "Redundant routers"). A burst whose window is
+over never takes another state: the state that arrives then sends it and opens the next one.
 Exits on SIGINT/SIGTERM, or when the robots have been silent for ``--idle-exit`` seconds after
 having spoken (120 s before that): no relay outlives its mission.
 """
@@ -37,7 +41,7 @@ import time
 from typing import Callable, Optional, Sequence
 from ..scenario.errors import OneLineParser
 
-__all__ = ["Batcher", "check_options", "main"]
+__all__ = ["TAKEOVER_S", "Batcher", "check_options", "main"]
 
 SWARM_GONE_S = 10.0  # a swarm silent this long (wall s) is forgotten (a router outlives missions)
 TAKEOVER_S = 0.5  # of K split relays, one whose batches are not heard this long (wall s) has its
@@ -140,6 +144,8 @@ class Batcher:
             return
         b = p.to_bytes()
         with self._lock:
+            if self._closed:  # (a state still arriving while the session closes)
+                return
             t = self._clock()
             self.last_heard = t
             burst = self._swarms.get(prefix)

@@ -54,7 +54,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--split", type=int, default=0, metavar="K",
                    help="with --relay R: R is one of K relays carried by K routers; batch only "
                    "the robots r with ((r - 1) mod K) + 1 == R (this router's own) and those of "
-                   "a relay silent for 0.25 s; the robots take every relay's batches "
+                   "a relay silent for 0.5 s; the robots take every relay's batches "
                    "(ringleader swarm --routers K --relays K --router-relay)")
     from .keys import add_security_flags, security_of
 
