@@ -21,6 +21,7 @@ the ratios secure/plain per N, and saves them in benchmarks/results/secure[_TAG]
 
     python3 benchmarks/bench_secure.py [--n 16 --n 64] [--seconds 8] [--repeat 1]
         [--conditions plain-1,secure-1,plain-2,secure-2] [--keep DIR] [--tag TAG]
+        [--robot-nice N]
 """
 
 from __future__ import annotations
@@ -65,7 +66,8 @@ def relay_counters(agents: Path) -> list[dict]:
     return out
 
 
-def run(n: int, seconds: float, cond: str, folder: Path, keys: Path) -> dict:
+def run(n: int, seconds: float, cond: str, folder: Path, keys: Path,
+        robot_nice: int = 0) -> dict:
     secure, routers = cond.split("-")[0] == "secure", int(cond.split("-")[1])
     folder.mkdir(parents=True, exist_ok=True)
     path = scenario(n, seconds, folder)
@@ -75,6 +77,8 @@ def run(n: int, seconds: float, cond: str, folder: Path, keys: Path) -> dict:
            "client", "--relays", str(routers), "--router-relay"]
     if secure:
         cmd += ["--secure", str(keys)]
+    if robot_nice:
+        cmd += ["--robot-nice", str(robot_nice)]
     load = os.getloadavg()[0]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.time()
@@ -110,6 +114,7 @@ def run(n: int, seconds: float, cond: str, folder: Path, keys: Path) -> dict:
                                          if isinstance(f, dict) and f.get("why") == "silent"),
     }
     return {"n": n, "condition": cond, "secure": secure, "routers": routers,
+            "robot_nice": robot_nice,
             "delivery_ratio": delivered / should if should else None,
             "age_p50_s": _pooled_pct(pooled, 0.50, PERIOD),
             "age_p99_s": _pooled_pct(pooled, 0.99, PERIOD),
@@ -128,6 +133,8 @@ def main() -> int:
     ap.add_argument("--keep", help="keep each run's swarm output (agents' statistics and logs, "
                     "the routers' logs) under this folder")
     ap.add_argument("--tag", help="save as results/secure_TAG.json")
+    ap.add_argument("--robot-nice", type=int, default=0,
+                    help="ringleader swarm --robot-nice N: the robots yield to the routers")
     args = ap.parse_args()
     conds = [c for c in args.conditions.split(",") if c]
     for c in conds:
@@ -147,7 +154,8 @@ def main() -> int:
             for n in ns:
                 order = conds[rep % len(conds):] + conds[:rep % len(conds)]
                 for c in order:
-                    row = run(n, args.seconds, c, Path(d) / f"rep{rep}", keys)
+                    row = run(n, args.seconds, c, Path(d) / f"rep{rep}", keys,
+                              args.robot_nice)
                     row["repeat"] = rep
                     print(json.dumps(row), flush=True)
                     rows.append(row)
