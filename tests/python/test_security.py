@@ -242,6 +242,41 @@ def test_robot_2s_certificate_can_speak_only_for_robot_2_and_command_nobody(keys
         r1.link.close()
 
 
+def test_a_robot_may_report_its_own_link_counts_only(keys):
+    """The live page's per-sender counts (links/K, docs/live.md): the orchestrator's access
+    control takes robot 2's report on links/2 and drops the one it puts on links/3."""
+    import zenoh
+
+    from ringleader.transport.security import Security
+    from ringleader.transport.zenoh_link import free_port
+
+    ep = f"tls/127.0.0.1:{free_port()}"
+    c = zenoh.Config()
+    c.insert_json5("scouting/multicast/enabled", "false")
+    c.insert_json5("connect/endpoints", "[]")
+    c.insert_json5("listen/endpoints", json.dumps([ep]))
+    for k, v in Security(str(keys), "orchestrator").settings().items():
+        c.insert_json5(k, json.dumps(v))
+    got: list = []
+    with zenoh.open(c) as orc:
+        sub = orc.declare_subscriber("ringleader/s/links/*", lambda s: got.append(str(s.key_expr)))
+        rogue = _raw_session([ep], Security(str(keys), "robot-2").settings())
+        try:
+            deadline = time.time() + 20.0
+            while time.time() < deadline and "ringleader/s/links/2" not in got:
+                rogue.put("ringleader/s/links/3", b"{}")
+                rogue.put("ringleader/s/links/2", b"{}")
+                time.sleep(0.05)
+            for _ in range(10):  # and a little longer, for anything late
+                rogue.put("ringleader/s/links/3", b"{}")
+                time.sleep(0.05)
+        finally:
+            rogue.close()
+            sub.undeclare()
+    assert "ringleader/s/links/2" in got, "robot 2's own report never arrived (nothing tested)"
+    assert set(got) == {"ringleader/s/links/2"}, sorted(set(got))
+
+
 # -- --zenoh-config, --secure's checks, the router's defaults ----------------------------------
 
 def test_a_zenoh_config_file_is_merged_over_ours_and_secure_and_a_bad_one_exits_2(tmp_path,

@@ -11,13 +11,14 @@ folder's ``ca.pem`` (no plain ``tcp/`` link is accepted), and each process filte
 remotes may do by their name (Zenoh ``access_control``, checked on each link, on what comes in
 from the remote: "ingress"):
 
-- ``robot-K`` may put only on ``ringleader/*/state/K``, declare only the liveliness token
+- ``robot-K`` may put only on ``ringleader/*/state/K`` (and ``links/K``, its per-sender counts
+  for the live page), declare only the liveliness token
   ``ringleader/*/alive/K``, and subscribe to what a robot needs: ``state/<id>`` for each robot
   of the roster (one key per id, not ``state/*``: robots take their mission's ids one by one,
   zenoh_link.SwarmLink(senders=...)), ``batch/*``, ``ctl/*``, and the liveliness of
   ``alive/*`` and ``orchestrator``;
 - ``orchestrator`` may put only on ``ringleader/*/ctl/*`` (the only identity that may), declare
-  the token ``ringleader/*/orchestrator``, subscribe to ``state/*`` and ``ctl/*`` and watch
+  the token ``ringleader/*/orchestrator``, subscribe to ``state/*``, ``ctl/*`` and ``links/*`` and watch
   ``alive/*``;
 - ``relay-K`` may put only on ``ringleader/*/batch/K`` and subscribe to ``state/*``;
 - ``router-K`` may do all of the above: a router forwards what others said, and checks each of
@@ -202,7 +203,7 @@ def access_control(roster: dict) -> dict:
         rules.append(_rule("robot-live", _LIVE_SUB, robot_live))
     for i in robots:
         n = robot_name(i)
-        rules.append(_rule(f"{n}-own", _PUT, [f"{p}/state/{i}"]))
+        rules.append(_rule(f"{n}-own", _PUT, [f"{p}/state/{i}", f"{p}/links/{i}"]))
         rules.append(_rule(f"{n}-token", _TOKEN, [f"{p}/alive/{i}"]))
         subjects.append({"id": n, "cert_common_names": [n]})
         policies.append({"id": f"{n}-policy", "rules": ["robot-sub", "robot-live", f"{n}-own",
@@ -212,7 +213,7 @@ def access_control(roster: dict) -> dict:
         n = ORCHESTRATOR
         rules.append(_rule("orchestrator-ctl", _PUT, [f"{p}/ctl/*"]))
         rules.append(_rule("orchestrator-token", _TOKEN, [f"{p}/orchestrator"]))
-        rules.append(_rule("orchestrator-sub", _SUB, [f"{p}/state/*", f"{p}/ctl/*"]))
+        rules.append(_rule("orchestrator-sub", _SUB, [f"{p}/state/*", f"{p}/ctl/*", f"{p}/links/*"]))
         rules.append(_rule("orchestrator-live", _LIVE_SUB, [f"{p}/alive/*"]))
         subjects.append({"id": n, "cert_common_names": [n]})
         policies.append({"id": "orchestrator-policy", "rules": [
