@@ -3,7 +3,9 @@
 // robots that already touch are pushed apart; a robot driven at an obstacle stays outside the
 // inflated ellipse; the filtered command is the nearest admissible one (against the closed-form
 // projection on the one binding row); an empty program brakes and says so; the filter off, or not
-// binding, returns the nominal command bit for bit. Float and double.
+// binding, returns the nominal command bit for bit; the deadlock tie-break (S6-S7) against its
+// closed form, and crafted deadlocks (head-on unicycles, a unicycle pushed at an obstacle its
+// slot is behind) that stall without it and get past with it, the barriers kept. Float and double.
 #include <cmath>
 #include <cstring>
 #include <type_traits>
@@ -284,6 +286,178 @@ void obstacle_margin() {
   }
 }
 
+// --- the deadlock tie-break (safety.hpp, S6-S7) ----------------------------------------------
+
+template <class S>
+UnicycleParams<S> deadlock_unicycle() {
+  UnicycleParams<S> up;
+  up.lookahead = S(0.2);
+  up.max_speed = S(1);
+  up.max_turn_rate = S(6);
+  return up;
+}
+
+// The nominal of a robot whose formation slot is `goal`: a spring to the slot (the formation
+// term of eq. 5 for one robot and a standing leader), through (U4), within the limits.
+template <class S>
+Vec2<S> slot_command(const UnicycleState<S>& u, const UnicycleParams<S>& up, const Vec2<S>& goal) {
+  Status st = kOk;
+  const Vec2<S> p = lookahead_point(u.x, u.y, u.theta, up.lookahead);
+  return saturate_command(command_for_velocity(u.theta, Vec2<S>(S(2) * (goal - p)), up.lookahead),
+                          up, st);
+}
+
+template <class S>
+void tie_break_closed_form() {
+  // A unicycle at the origin heading +x, a standing robot exactly d ahead, the nominal straight
+  // at it: the nearest admissible command is zero (the deadlock). With the tie-break (S7, w = 1):
+  // the nominal turned onto the tangent J n, n = (-1, 0) the row's normal: z = |z_nom| (0, -1),
+  // i.e. v = 0 and omega = -|z_nom| / l: the look-ahead point moves to the right (-y), as the
+  // convention says (keep right); the row still holds (its slack 0).
+  SafetyParams<S> sp;
+  sp.min_separation = S(0.5);
+  const UnicycleParams<S> up = deadlock_unicycle<S>();
+  const SafetyPeer<S> ahead{Vec2<S>(S(0.5), S(0)), Vec2<S>::Zero(), S(1)};
+  const Vec2<S> u_nom(S(0.8), S(0));
+  Qp2<S, kRows> qp;
+  Vec2<S> u;
+  const auto none = static_cast<const Obstacle<S>*>(nullptr);
+  CHECK((filter_unicycle(sp, up, S(0), Vec2<S>::Zero().eval(), &ahead, 1, none, 0, u_nom, u, qp,
+                         S(0), false) & kSafetyActive) != 0);
+  CHECK(std::fabs(double(u.x())) < 1e-6 && std::fabs(double(u.y())) < 1e-6);
+  CHECK((filter_unicycle(sp, up, S(0), Vec2<S>::Zero().eval(), &ahead, 1, none, 0, u_nom, u,
+                         qp) & kSafetyActive) != 0);
+  CHECK_NEAR(u.x(), 0, 1e-5);
+  CHECK_NEAR(u.y(), -0.8 / 0.2, 1e-4);
+  // The same seen by the robot ahead (heading -x, the first one now d ahead of it): it too turns
+  // to its own right (+y in the world), so the two pass each other instead of mirroring.
+  const SafetyPeer<S> back{Vec2<S>(S(0), S(0)), Vec2<S>::Zero(), S(1)};
+  const S pi = S(3.14159265358979323846);
+  CHECK((filter_unicycle(sp, up, pi, Vec2<S>(S(0.5), S(0)), &back, 1, none, 0, u_nom, u, qp) &
+         kSafetyActive) != 0);
+  const Vec2<S> w = lookahead_velocity(pi, u.x(), u.y(), up.lookahead);
+  CHECK(w.y() > S(0.79) && std::fabs(double(w.x())) < 1e-4);
+  // Nominal partly along the boundary (progress >= pi_0): no tie-break, the plain projection.
+  const Vec2<S> oblique(S(0.8), S(0.8) / up.lookahead);  // z_nom = (0.8, 0.8)
+  Vec2<S> plain;
+  filter_unicycle(sp, up, S(0), Vec2<S>::Zero().eval(), &ahead, 1, none, 0, oblique, plain, qp,
+                  S(0), false);
+  filter_unicycle(sp, up, S(0), Vec2<S>::Zero().eval(), &ahead, 1, none, 0, oblique, u, qp);
+  CHECK(u == plain);
+  CHECK_NEAR(u.x(), 0, 1e-5);
+  CHECK_NEAR(u.y(), 0.8 / 0.2, 1e-4);
+}
+
+// Two unicycles head-on, each toward the other's start, exactly symmetric (on one line, facing
+// each other): without the tie-break they stop d apart (until rounding lets them slip); with it
+// both get past and reach their goals within 7 s, d apart at every step. Returns the step both
+// were within 0.05 of their goals (-1: not in `steps`).
+template <class S>
+int head_on(bool tie_break, int steps, double& least) {
+  SafetyParams<S> sp;
+  sp.min_separation = S(0.5);
+  const UnicycleParams<S> up = deadlock_unicycle<S>();
+  const S dt = S(1e-3);
+  UnicycleState<S> a, b;
+  a.x = S(-2);
+  b.x = S(2);
+  b.theta = S(3.14159265358979323846);
+  const Vec2<S> ga = lookahead_point(b.x, b.y, b.theta, up.lookahead),
+                gb = lookahead_point(a.x, a.y, a.theta, up.lookahead);
+  Qp2<S, kRows> qp;
+  least = 1e300;
+  const auto none = static_cast<const Obstacle<S>*>(nullptr);
+  for (int k = 0; k < steps; ++k) {
+    const BodyState<S> la = lookahead_body(a, up.lookahead), lb = lookahead_body(b, up.lookahead);
+    if ((la.p - ga).norm() < S(0.05) && (lb.p - gb).norm() < S(0.05)) return k;
+    const SafetyPeer<S> pa{la.p, la.v, S(0.5)}, pb{lb.p, lb.v, S(0.5)};
+    Vec2<S> ua, ub;
+    filter_unicycle(sp, up, a.theta, la.p, &pb, 1, none, 0, slot_command(a, up, ga), ua, qp, S(0),
+                    tie_break);
+    filter_unicycle(sp, up, b.theta, lb.p, &pa, 1, none, 0, slot_command(b, up, gb), ub, qp, S(0),
+                    tie_break);
+    CHECK(command_scale(ua.x(), ua.y(), up) >= S(1) - S(1e-4));
+    a.v = ua.x();
+    a.omega = ua.y();
+    b.v = ub.x();
+    b.omega = ub.y();
+    integrate_exact(a, dt);
+    integrate_exact(b, dt);
+    least = std::fmin(least, double((lookahead_point(a.x, a.y, a.theta, up.lookahead) -
+                                     lookahead_point(b.x, b.y, b.theta, up.lookahead)).norm()));
+  }
+  return -1;
+}
+
+// A unicycle whose formation slot is straight behind an obstacle (a rectangle, then a hexagon),
+// its nominal pushing it into the middle of the inflated ellipse: without the tie-break it
+// stops at the margin for good; with it, it slides round (counterclockwise) and reaches the slot
+// within 20 s, the margin kept at every step. Returns the step it reached the slot (-1: never).
+template <class S>
+int behind_obstacle(bool tie_break, const Obstacle<S>& ob, int steps, double& least) {
+  SafetyParams<S> sp;
+  sp.min_separation = S(0.5);
+  sp.obstacle_margin = S(0.3);
+  const UnicycleParams<S> up = deadlock_unicycle<S>();
+  const S dt = S(1e-3);
+  UnicycleState<S> a;
+  a.x = S(-1);
+  const Vec2<S> goal(S(8), S(0));
+  Qp2<S, kRows> qp;
+  least = 1e300;
+  for (int k = 0; k < steps; ++k) {
+    const Vec2<S> p = lookahead_point(a.x, a.y, a.theta, up.lookahead);
+    if ((p - goal).norm() < S(0.05)) return k;
+    Vec2<S> u;
+    filter_unicycle(sp, up, a.theta, p, static_cast<const SafetyPeer<S>*>(nullptr), 0, &ob, 1,
+                    slot_command(a, up, goal), u, qp, S(0), tie_break);
+    a.v = u.x();
+    a.omega = u.y();
+    integrate_exact(a, dt);
+    // The inflated ellipse's level (S2) of the look-ahead point: >= 0 outside.
+    const Vec2<S> q = lookahead_point(a.x, a.y, a.theta, up.lookahead), d = q - ob.center();
+    least = std::fmin(least, double(d.dot(inflated_gradient(ob, d, sp.obstacle_margin)) - S(1)));
+  }
+  return -1;
+}
+
+template <class S>
+void deadlock() {
+  const double tol = 1e-4;  // of the level (S2): sampled at dt = 1e-3, not continuous
+  double least = 0;
+  // Head-on.
+  // (Without it, only rounding breaks the symmetry - b's heading pi is not exact: they slip
+  // past after 10 s in float, 16 s in double. With it: 4.8 s.)
+  const int k0 = head_on<S>(false, 7000, least);
+  std::printf("head-on unicycles, no tie-break: least distance %.6f, at the goals after %d "
+              "steps (-1: not in 7000)\n", least, k0);
+  CHECK(k0 < 0);
+  CHECK(least >= 0.5 * (1 - 1e-3));
+  const int k = head_on<S>(true, 7000, least);
+  std::printf("head-on unicycles, tie-break: both at their goals after %d steps, least "
+              "distance %.6f\n", k, least);
+  CHECK(k > 0 && k < 7000);
+  CHECK(least >= 0.5 * (1 - 1e-3));
+  // Behind an obstacle: a rectangle and a hexagon, both centred on the line to the slot.
+  Vec2<S> hexv[6];
+  for (int i = 0; i < 6; ++i)
+    hexv[i] = Vec2<S>(S(3.5 + 1.5 * std::cos(1.0471975511965976 * i)),
+                      S(1.5 * std::sin(1.0471975511965976 * i)));
+  ConvexPolygon<S, 6> hex;
+  CHECK(hex.set(hexv, 6) == PolygonCheck::kOk);
+  const Obstacle<S> obstacles[2] = {Obstacle<S>(Vec2<S>(S(3.5), S(0)), Vec2<S>(S(1), S(1.5))),
+                                    hex.obstacle()};
+  for (const Obstacle<S>& ob : obstacles) {
+    CHECK(behind_obstacle<S>(false, ob, 30000, least) < 0);
+    CHECK(least >= -tol);
+    const int kb = behind_obstacle<S>(true, ob, 30000, least);
+    std::printf("unicycle behind an obstacle, tie-break: at its slot after %d steps, least "
+                "level %.3g\n", kb, least);
+    CHECK(kb > 0 && kb <= 20000);
+    CHECK(least >= -tol);
+  }
+}
+
 template <class S>
 void parameters() {
   SafetyParams<S> s;
@@ -311,6 +485,10 @@ int main() {
   unicycle_pairs<double>();
   obstacle_margin<float>();
   obstacle_margin<double>();
+  tie_break_closed_form<float>();
+  tie_break_closed_form<double>();
+  deadlock<float>();
+  deadlock<double>();
   parameters<float>();
   parameters<double>();
   TEST_MAIN_END();

@@ -26,6 +26,23 @@
 // of the same program: |z1| <= max_speed, |z2| <= l max_turn_rate, |z1 +- z2 b / (2 l)| <=
 // max_wheel_speed. The objective |z - z_nom|^2 is |p' - p'_nom|^2: the nearest look-ahead velocity.
 //
+// Tie-break (unicycle): the nearest admissible command can be zero while the nominal one is not,
+// when the nominal pushes straight into one barrier or into the corner of two (two robots
+// head-on along an obstacle's margin, a robot driven at an obstacle its goal is behind): the
+// classic deadlock of CBF filters. With z* the program's solution from z_nom, its progress
+//   pi = z*.z_nom / |z_nom|^2,   w = clamp(1 - pi / pi_0, 0, 1),   pi_0 = 1/4          (S6)
+// and, when w > 0 and a barrier row is active, the program is solved again from the nominal
+// turned toward the boundary's tangent t (unit; J: rotation by +90 degrees):
+//   z_nom' = (1 - w) z_nom + w |z_nom| t                                                (S7)
+//   t = J n for the one active barrier row n; for two, n_1 and n_2: J n_k for the k with
+//   n_other.(J n_k) >= 0 (exactly one of the two, as a.(J b) = -b.(J a); the first if both 0)
+// the convention every robot shares: go counterclockwise round the barrier, i.e. keep right
+// (two robots head-on each veer to their own right). t is admissible at the corner, so at a
+// full stall (w = 1) z_nom'.t = |z_nom| and the solution moves at least (2w - 1)|z_nom| along
+// the boundary. The result is the program's solution from z_nom': every row holds as before
+// (the guarantee is the same); only the objective's centre moved. Decentralized (its own rows),
+// deterministic, stateless; once past the saddle the nominal carries the robot on (pi >= pi_0).
+//
 // Procedure: if the nominal command satisfies every barrier row it is returned unchanged, bit for
 // bit (kOk); otherwise the limit rows are added (point robot: the octagon inscribed in the circle
 // |f| <= max_force, if max_force > 0) and the program is solved: kSafetyActive and the nearest
@@ -163,14 +180,34 @@ inline Status filter_point(const SafetyParams<S>& sp, const BodyModel<S>& model,
   return st | kSafetyInfeasible;
 }
 
+/// Progress below which the unicycle filter breaks a tie, (S6): pi_0 (nondimensional).
+constexpr double kTieBreakProgress = 0.25;
+
+/// The tangent t of (S7) at the active rows act[0..na) of qp, only those < n_barrier counted
+/// (barrier rows; the limit rows come after them). false if no barrier row is active.
+template <class S, int MaxRows>
+inline bool tie_break_tangent(const Qp2<S, MaxRows>& qp, const int* act, int na, int n_barrier,
+                              Vec2<S>& t) {
+  const auto turn = [](const Vec2<S>& a) { return Vec2<S>(-a.y(), a.x()); };  // J a
+  int b[2] = {-1, -1}, nb = 0;
+  for (int k = 0; k < na; ++k)
+    if (act[k] >= 0 && act[k] < n_barrier) b[nb++] = act[k];
+  if (nb == 0) return false;
+  t = turn(qp.normal(b[0]));
+  if (nb == 2 && qp.normal(b[1]).dot(t) < S(0)) t = turn(qp.normal(b[1]));
+  return true;
+}
+
 /// The filter of a unicycle through its look-ahead point (see the header comment). p: the
 /// look-ahead point; theta: the heading; u_nom = (v, omega) within the limits; peers as in
-/// filter_point(). Writes the command to apply into u_out; returns as filter_point().
+/// filter_point(); tie_break: (S6)-(S7) (on in every runtime; off: the plain nearest admissible
+/// command, for tests). Writes the command to apply into u_out; returns as filter_point().
 template <class S, int MaxRows>
 inline Status filter_unicycle(const SafetyParams<S>& sp, const UnicycleParams<S>& up, S theta,
                               const Vec2<S>& p, const SafetyPeer<S>* peers, int n,
                               const Obstacle<S>* obs, int n_obs, const Vec2<S>& u_nom,
-                              Vec2<S>& u_out, Qp2<S, MaxRows>& qp, S ahead = S(0)) {
+                              Vec2<S>& u_out, Qp2<S, MaxRows>& qp, S ahead = S(0),
+                              bool tie_break = true) {
   Status st = kOk;
   u_out = u_nom;
   if (!sp.enabled()) return st;
@@ -203,6 +240,7 @@ inline Status filter_unicycle(const SafetyParams<S>& sp, const UnicycleParams<S>
   bool holds = true;
   for (int i = 0; i < qp.rows() && holds; ++i) holds = qp.slack(i, z_nom) >= -qp.tolerance(i, z_nom);
   if (holds) return st;
+  const int n_barrier = qp.rows();
   // The limits as rows (a bound of +inf adds nothing).
   const auto bound = [&qp](const Vec2<S>& a, S b) {
     if (std::isfinite(b)) {
@@ -218,7 +256,17 @@ inline Status filter_unicycle(const SafetyParams<S>& sp, const UnicycleParams<S>
     bound(Vec2<S>(S(1), -k), up.max_wheel_speed);
   }
   Vec2<S> z;
-  if (qp.solve(z_nom, z) == QpResult::kOptimal && detail::finite2(z)) {
+  int act[2] = {-1, -1}, na = 0;
+  if (qp.solve(z_nom, z, act, &na) == QpResult::kOptimal && detail::finite2(z)) {
+    const S nom2 = z_nom.squaredNorm();
+    const S w = nom2 > S(0) ? S(1) - z.dot(z_nom) / (nom2 * S(kTieBreakProgress)) : S(0);  // (S6)
+    Vec2<S> t;
+    if (tie_break && w > S(0) && tie_break_tangent(qp, act, na, n_barrier, t)) {
+      const S wc = w < S(1) ? w : S(1);
+      const Vec2<S> z_tb = (S(1) - wc) * z_nom + (wc * std::sqrt(nom2)) * t;  // (S7)
+      Vec2<S> z2;
+      if (qp.solve(z_tb, z2) == QpResult::kOptimal && detail::finite2(z2)) z = z2;
+    }
     u_out = Vec2<S>(z.x(), z.y() / l);
     return st | kSafetyActive;
   }
