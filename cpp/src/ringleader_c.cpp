@@ -16,6 +16,7 @@
 
 #include "ringleader/node.hpp"
 #include "ringleader/onboard.hpp"
+#include "ringleader/polygon.hpp"
 
 namespace {
 
@@ -110,9 +111,71 @@ bool obstacles(const rl_obstacle* obs, int32_t n, ringleader::Obstacle<S>* out) 
   return true;
 }
 
+using Polygon = ringleader::ConvexPolygon<S, RL_MAX_POLYGON_VERTICES>;
+static_assert(RL_POLYGON_OK == static_cast<int>(ringleader::PolygonCheck::kOk) &&
+                  RL_POLYGON_TOO_FEW == static_cast<int>(ringleader::PolygonCheck::kTooFew) &&
+                  RL_POLYGON_TOO_MANY == static_cast<int>(ringleader::PolygonCheck::kTooMany) &&
+                  RL_POLYGON_NON_FINITE == static_cast<int>(ringleader::PolygonCheck::kNonFinite) &&
+                  RL_POLYGON_DEGENERATE == static_cast<int>(ringleader::PolygonCheck::kDegenerate) &&
+                  RL_POLYGON_NOT_CONVEX == static_cast<int>(ringleader::PolygonCheck::kNotConvex),
+              "C polygon reasons must equal ringleader::PolygonCheck");
+
+// rl_polygon -> the core's check of it, and (if p is given and it passes) the polygon itself.
+ringleader::PolygonCheck polygon(const rl_polygon& in, Polygon* p) {
+  if (in.xy == nullptr || in.n_vertices < 3) return ringleader::PolygonCheck::kTooFew;
+  if (in.n_vertices > RL_MAX_POLYGON_VERTICES) return ringleader::PolygonCheck::kTooMany;
+  ringleader::Vec2<S> v[RL_MAX_POLYGON_VERTICES];
+  for (int32_t k = 0; k < in.n_vertices; ++k) v[k] = ringleader::Vec2<S>(in.xy[2 * k], in.xy[2 * k + 1]);
+  return p != nullptr ? p->set(v, in.n_vertices) : Polygon::check(v, in.n_vertices);
+}
+
+// Rectangles then polygons into buf[0..RL_MAX_OBSTACLES): the number kept in *count, the
+// capacity flag in *st. false (why set) when an argument or a polygon is refused.
+bool shapes(const rl_obstacle* rects, int32_t n_rects, const rl_polygon* polys, int32_t n_polys,
+            ringleader::Obstacle<S>* buf, int32_t* count, rl_status* st, int32_t* why) {
+  if (why != nullptr) *why = RL_POLYGON_OK;
+  if (n_rects < 0 || n_polys < 0 || (n_rects > 0 && rects == nullptr) ||
+      (n_polys > 0 && polys == nullptr))
+    return false;
+  for (int32_t k = 0; k < n_polys; ++k) {  // all of them, before anything is computed
+    const ringleader::PolygonCheck c = polygon(polys[k], nullptr);
+    if (c != ringleader::PolygonCheck::kOk) {
+      if (why != nullptr) *why = static_cast<int32_t>(c);
+      return false;
+    }
+  }
+  const int32_t kr = n_rects < RL_MAX_OBSTACLES ? n_rects : RL_MAX_OBSTACLES;
+  if (!obstacles(rects, kr, buf)) return false;
+  const int32_t room = RL_MAX_OBSTACLES - kr;
+  const int32_t kp = n_polys < room ? n_polys : room;
+  for (int32_t k = 0; k < kp; ++k) {
+    Polygon p;
+    if (polygon(polys[k], &p) != ringleader::PolygonCheck::kOk) return false;  // (checked above)
+    buf[kr + k] = p.obstacle();
+    if (!buf[kr + k].valid()) return false;
+  }
+  *count = kr + kp;
+  if (kr < n_rects || kp < n_polys) *st |= RL_CAPACITY_EXCEEDED;
+  return true;
+}
+
 }  // namespace
 
 extern "C" {
+
+int32_t rl_polygon_ellipse(const rl_polygon* poly, rl_real out[5]) {
+  if (poly == nullptr) return RL_POLYGON_TOO_FEW;
+  Polygon p;
+  const ringleader::PolygonCheck c = polygon(*poly, &p);
+  if (c != ringleader::PolygonCheck::kOk || out == nullptr) return static_cast<int32_t>(c);
+  const ringleader::Obstacle<S> o = p.obstacle();
+  out[0] = o.center().x();
+  out[1] = o.center().y();
+  out[2] = S(1) / std::sqrt(o.a2());
+  out[3] = S(1) / std::sqrt(o.b2());
+  out[4] = std::atan2(o.sin_angle(), o.cos_angle());
+  return RL_POLYGON_OK;
+}
 
 size_t rl_robot_storage_size(void) { return sizeof(Impl); }
 
@@ -235,6 +298,18 @@ rl_status rl_robot_set_obstacles(rl_robot* r, const rl_obstacle* obs, int32_t n)
   ringleader::Obstacle<S> buf[RL_MAX_OBSTACLES];
   if (!obstacles(obs, n, buf)) return RL_INVALID_ARGUMENT;
   return st | im->robot.set_obstacles(buf, n);
+}
+
+rl_status rl_robot_set_obstacle_shapes(rl_robot* r, const rl_obstacle* rects, int32_t n_rects,
+                                       const rl_polygon* polys, int32_t n_polys, int32_t* why) {
+  Impl* im = impl(r);
+  if (why != nullptr) *why = RL_POLYGON_OK;
+  if (im == nullptr) return RL_INVALID_ARGUMENT;
+  ringleader::Obstacle<S> buf[RL_MAX_OBSTACLES];
+  int32_t count = 0;
+  rl_status st = RL_OK;
+  if (!shapes(rects, n_rects, polys, n_polys, buf, &count, &st, why)) return RL_INVALID_ARGUMENT;
+  return st | im->robot.set_obstacles(buf, count);
 }
 
 rl_status rl_robot_step(rl_robot* r, int32_t n_sub, rl_real t0) {
@@ -430,6 +505,18 @@ rl_status rl_node_set_obstacles(rl_node* n, const rl_obstacle* obs, int32_t coun
   }
   ringleader::Obstacle<S> buf[RL_MAX_OBSTACLES];
   if (!obstacles(obs, count, buf)) return RL_INVALID_ARGUMENT;
+  return st | im->node.set_obstacles(buf, count);
+}
+
+rl_status rl_node_set_obstacle_shapes(rl_node* n, const rl_obstacle* rects, int32_t n_rects,
+                                      const rl_polygon* polys, int32_t n_polys, int32_t* why) {
+  NodeImpl* im = node_impl(n);
+  if (why != nullptr) *why = RL_POLYGON_OK;
+  if (im == nullptr) return RL_INVALID_ARGUMENT;
+  ringleader::Obstacle<S> buf[RL_MAX_OBSTACLES];
+  int32_t count = 0;
+  rl_status st = RL_OK;
+  if (!shapes(rects, n_rects, polys, n_polys, buf, &count, &st, why)) return RL_INVALID_ARGUMENT;
   return st | im->node.set_obstacles(buf, count);
 }
 

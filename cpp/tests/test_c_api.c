@@ -1,7 +1,8 @@
 /* The C API (ringleader/c/ringleader.h) from C: static storage, parameters, neighbours and
  * obstacles, a step, the force and the status; bad input refused with RL_INVALID_ARGUMENT. Then
  * the robot node (rl_node_*): three nodes exchanging their state messages through the C API only,
- * against values computed here by hand, and what a bad message gets (its verdict). */
+ * against values computed here by hand, and what a bad message gets (its verdict); unicycles with
+ * the safety filter; convex polygon obstacles (their ellipses against closed forms). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -480,6 +481,181 @@ static void unicycles_keep_apart_and_say_their_heading(void) {
   CHECK(rl_node_init(&g_uni[0], &p) == RL_INVALID_ARGUMENT);
 }
 
+/* Convex polygon obstacles through the C API: the ellipse the core computes for a rectangle
+ * (Lemma 2: semi-axes sqrt(2) times the half sizes) and for a triangle (its Steiner
+ * circumellipse: centre the centroid, area 4 pi / (3 sqrt 3) times the triangle's), refusals with
+ * their reasons (nothing changed), a rectangle given as a polygon steering a robot as the same
+ * rectangle given by centre and half sizes, and a unicycle node pushed straight at a hexagon (its
+ * own force, the safety filter with a margin) that never enters it and gets past. */
+static int inside_convex(const rl_real* xy, int n, double x, double y) {
+  int k, pos = 0, neg = 0;
+  for (k = 0; k < n; ++k) {
+    const int j = (k + 1) % n;
+    const double ex = (double)xy[2 * j] - (double)xy[2 * k];
+    const double ey = (double)xy[2 * j + 1] - (double)xy[2 * k + 1];
+    const double c = ex * (y - (double)xy[2 * k + 1]) - ey * (x - (double)xy[2 * k]);
+    if (c > 0) ++pos;
+    if (c < 0) ++neg;
+  }
+  return pos == n || neg == n;
+}
+
+static rl_node g_hex_node;
+static unsigned char g_hex_bus[RL_STATE_MAX_BYTES];
+
+static void polygon_obstacles(void) {
+  const rl_real rect_xy[8] = {-1.0f, -0.5f, 3.0f, -0.5f, 3.0f, 1.5f, -1.0f, 1.5f};
+  const rl_polygon rect = {rect_xy, 4};
+  const rl_real tri_xy[6] = {0.0f, 0.0f, 3.0f, 0.0f, 0.0f, 3.0f};
+  const rl_polygon tri = {tri_xy, 3};
+  rl_real e[5];
+  int32_t why = -1;
+  CHECK(rl_polygon_ellipse(&rect, e) == RL_POLYGON_OK);
+  CHECK(near(e[0], 1.0f, 1e-5f) && near(e[1], 0.5f, 1e-5f));
+  CHECK(near(e[2] * e[3], 2.0f * 2.0f * 1.0f, 1e-5f)); /* sqrt2 * 2 times sqrt2 * 1 */
+  CHECK(near(fmaxf(e[2], e[3]), 2.0f * 1.41421356f, 1e-5f));
+  CHECK(near(fminf(e[2], e[3]), 1.41421356f, 1e-5f));
+  CHECK(rl_polygon_ellipse(&tri, e) == RL_POLYGON_OK);
+  CHECK(near(e[0], 1.0f, 1e-4f) && near(e[1], 1.0f, 1e-4f));
+  CHECK(near(e[2] * e[3], (float)(4.0 / (3.0 * sqrt(3.0)) * 4.5), 1e-4f));
+  {
+    const rl_real dart[8] = {0.0f, 0.0f, 2.0f, 1.0f, 0.0f, 2.0f, 1.0f, 1.0f};
+    const rl_real line[6] = {0.0f, 0.0f, 1.0f, 1.0f, 2.0f, 2.0f};
+    const rl_real bad[6] = {0.0f, 0.0f, NAN, 0.0f, 0.0f, 3.0f};
+    rl_real many[2 * (RL_MAX_POLYGON_VERTICES + 1)];
+    int k;
+    const rl_polygon p_dart = {dart, 4}, p_line = {line, 3}, p_bad = {bad, 3}, p_two = {tri_xy, 2},
+                     p_null = {NULL, 3};
+    rl_polygon p_many;
+    for (k = 0; k <= RL_MAX_POLYGON_VERTICES; ++k) {
+      many[2 * k] = cosf(0.3f * (float)k);
+      many[2 * k + 1] = sinf(0.3f * (float)k);
+    }
+    p_many.xy = many;
+    p_many.n_vertices = RL_MAX_POLYGON_VERTICES + 1;
+    CHECK(rl_polygon_ellipse(&p_dart, e) == RL_POLYGON_NOT_CONVEX);
+    CHECK(rl_polygon_ellipse(&p_line, e) == RL_POLYGON_DEGENERATE);
+    CHECK(rl_polygon_ellipse(&p_bad, e) == RL_POLYGON_NON_FINITE);
+    CHECK(rl_polygon_ellipse(&p_two, e) == RL_POLYGON_TOO_FEW);
+    CHECK(rl_polygon_ellipse(&p_null, e) == RL_POLYGON_TOO_FEW);
+    CHECK(rl_polygon_ellipse(&p_many, e) == RL_POLYGON_TOO_MANY);
+    /* through a robot: refused with its reason, its obstacles as they were */
+    {
+      rl_params p;
+      const rl_real pos[2] = {1.0f, 3.5f}, zero[2] = {0.0f, 0.0f};
+      const rl_polygon two[2] = {{tri_xy, 3}, {dart, 4}};
+      rl_real r0;
+      rl_params_default(&p);
+      p.leader_fixed = 1;
+      p.dt = 0.01f;
+      CHECK(rl_robot_init(&g_robot, &p) == RL_OK);
+      rl_robot_set_state(&g_robot, pos, zero);
+      rl_robot_set_leader(&g_robot, zero, zero);
+      CHECK(rl_robot_set_obstacle_shapes(&g_robot, NULL, 0, &rect, 1, &why) == RL_OK);
+      CHECK(why == RL_POLYGON_OK);
+      rl_robot_step(&g_robot, 1, 0.0f);
+      r0 = rl_robot_min_obstacle_radius(&g_robot);
+      CHECK(isfinite(r0));
+      rl_robot_set_state(&g_robot, pos, zero);
+      CHECK(rl_robot_set_obstacle_shapes(&g_robot, NULL, 0, two, 2, &why) == RL_INVALID_ARGUMENT);
+      CHECK(why == RL_POLYGON_NOT_CONVEX);
+      rl_robot_step(&g_robot, 1, 0.0f);
+      CHECK(rl_robot_min_obstacle_radius(&g_robot) == r0); /* the rectangle still */
+      CHECK(rl_robot_set_obstacle_shapes(&g_robot, NULL, 0, &p_many, 1, NULL) ==
+            RL_INVALID_ARGUMENT);
+      CHECK(rl_robot_set_obstacle_shapes(&g_robot, NULL, -1, &rect, 1, &why) ==
+            RL_INVALID_ARGUMENT);
+      CHECK(rl_robot_set_obstacle_shapes(NULL, NULL, 0, &rect, 1, &why) == RL_INVALID_ARGUMENT);
+    }
+  }
+  /* The rectangle as a polygon and as centre + half sizes: the same run (to float rounding). */
+  {
+    rl_params p;
+    const rl_obstacle box = {1.0f, 0.5f, 2.0f, 1.0f};
+    rl_polygon polys[RL_MAX_OBSTACLES + 1];
+    rl_real xa[2], va[2], xb[2], vb[2];
+    const rl_real pos[2] = {-4.0f, 0.7f}, zero[2] = {0.0f, 0.0f}, goal[2] = {6.0f, 0.7f};
+    int k, j;
+    double worst = 0.0;
+    rl_params_default(&p);
+    p.leader_fixed = 1;
+    p.alpha = 0.5f;
+    p.max_force = 20.0f;
+    p.dt = 0.01f;
+    CHECK(rl_robot_init(&g_robot, &p) == RL_OK);
+    for (j = 0; j < 2; ++j) {
+      rl_robot_init(&g_robot, &p);
+      rl_robot_set_state(&g_robot, pos, zero);
+      rl_robot_set_leader(&g_robot, goal, zero);
+      if (j == 0) CHECK(rl_robot_set_obstacles(&g_robot, &box, 1) == RL_OK);
+      else CHECK(rl_robot_set_obstacle_shapes(&g_robot, NULL, 0, &rect, 1, &why) == RL_OK);
+      for (k = 0; k < 600; ++k) rl_robot_step(&g_robot, 1, 0.01f * (float)k);
+      if (j == 0) rl_robot_get_state(&g_robot, xa, va);
+      else rl_robot_get_state(&g_robot, xb, vb);
+    }
+    worst = fabs((double)xa[0] - (double)xb[0]) + fabs((double)xa[1] - (double)xb[1]);
+    printf("C API rectangle as a polygon: end states %.6f %.6f and %.6f %.6f\n", (double)xa[0],
+           (double)xa[1], (double)xb[0], (double)xb[1]);
+    CHECK(worst <= 1e-3);
+    CHECK(xa[0] > 3.5f); /* and it got past the box */
+    /* more shapes than the capacity: flagged */
+    for (j = 0; j <= RL_MAX_OBSTACLES; ++j) polys[j] = tri;
+    CHECK(rl_robot_set_obstacle_shapes(&g_robot, &box, 1, polys, RL_MAX_OBSTACLES, &why) ==
+          RL_CAPACITY_EXCEEDED);
+  }
+  /* A unicycle node pushed straight at a hexagon: never inside, and past it. */
+  {
+    rl_node_params p;
+    rl_real hex[12];
+    const rl_polygon hp = {hex, 6};
+    const rl_real axle[2] = {-1.2f, 0.0f}, lead[2] = {0.0f, 0.0f};
+    int k, entered = 0;
+    double least = 1e30;
+    rl_real pa[2], va[2];
+    for (k = 0; k < 6; ++k) {
+      hex[2 * k] = 3.0f + 1.0f * cosf(1.04719755f * (float)k);
+      hex[2 * k + 1] = 1.0f * sinf(1.04719755f * (float)k);
+    }
+    node_params(&p, 1);
+    p.robot.mode = RL_MODE_OWN_FORCE;
+    p.robot.q = 0.0f;
+    p.robot.own_fx.ops = g_const_op;
+    p.robot.own_fx.args = g_push_right;
+    p.robot.own_fx.size = 1;
+    p.robot.own_fy.ops = g_const_op;
+    p.robot.own_fy.args = g_zero;
+    p.robot.own_fy.size = 1;
+    p.robot.dt = 0.001f;
+    p.body.model = RL_MODEL_UNICYCLE;
+    p.body.lookahead = 0.2f;
+    p.body.max_speed = 1.0f;
+    p.body.max_turn_rate = 6.0f;
+    p.body.min_separation = 0.5f;
+    p.body.obstacle_margin = 0.3f;
+    CHECK(rl_node_init(&g_hex_node, &p) == RL_OK);
+    CHECK(rl_node_set_obstacle_shapes(&g_hex_node, NULL, 0, &hp, 1, &why) == RL_OK);
+    rl_node_start_pose(&g_hex_node, axle, 0.0f, lead, lead, 0);
+    for (k = 0; k < 1000; ++k) {
+      rl_real pose[5];
+      rl_node_tick(&g_hex_node, (double)k * PERIOD, 1, 0.0, g_hex_bus);
+      rl_node_state(&g_hex_node, pa, va);
+      rl_node_pose(&g_hex_node, pose);
+      if (inside_convex(hex, 6, (double)pa[0], (double)pa[1]) ||
+          inside_convex(hex, 6, (double)pose[0], (double)pose[1]))
+        entered = 1;
+      {
+        const double d = hypot((double)pa[0] - 3.0, (double)pa[1]);
+        if (d < least) least = d;
+      }
+    }
+    printf("C API unicycle at a hexagon: look-ahead point at %.3f %.3f after 20 s, least distance "
+           "to its centre %.3f (circumradius 1)\n", (double)pa[0], (double)pa[1], least);
+    CHECK(!entered);
+    CHECK(least >= 1.0);
+    CHECK(pa[0] > 4.5f); /* past it */
+  }
+}
+
 int main(void) {
   rl_params p;
   rl_real f[2];
@@ -598,6 +774,7 @@ int main(void) {
   capacity_batches_and_presence();
   frozen_leaving_joining_reset();
   unicycles_keep_apart_and_say_their_heading();
+  polygon_obstacles();
 
   printf("%d checks, %d failures\n", g_checks, g_failures);
   return g_failures == 0 ? 0 : 1;

@@ -7,7 +7,8 @@
  *   rl_params p; rl_params_default(&p); p.dt = 0.01f;
  *   rl_status st = rl_robot_init(&robot, &p);
  *   rl_robot_set_neighbours(&robot, nb, n_nb);
- *   rl_robot_set_obstacles(&robot, obs, n_obs);
+ *   rl_robot_set_obstacles(&robot, obs, n_obs);  // (rectangles; with convex polygons:
+ *                                                // rl_robot_set_obstacle_shapes())
  *   st = rl_robot_step(&robot, 1, t);       // control force, then own and leader-copy dynamics
  *   rl_real f[2]; rl_robot_force(&robot, f);
  *
@@ -110,6 +111,29 @@ typedef struct rl_obstacle {
   rl_real cx, cy, half_x, half_y;
 } rl_obstacle;
 
+/* A convex polygon obstacle (either orientation): n_vertices vertices in order round it, vertex
+ * k at (xy[2 k], xy[2 k + 1]). The core replaces it by its minimum-area enclosing ellipse
+ * (ringleader/polygon.hpp: Khachiyan's algorithm, in double, once when it is set, never in the
+ * control step), which takes the place of Lemma 2's rectangle ellipse in the rotational field and
+ * the safety filter. */
+#define RL_MAX_POLYGON_VERTICES 16
+typedef struct rl_polygon {
+  const rl_real* xy;
+  int32_t n_vertices; /* 3..RL_MAX_POLYGON_VERTICES */
+} rl_polygon;
+
+/* Why a polygon was refused (ringleader::PolygonCheck; 0: it was not). */
+#define RL_POLYGON_OK 0
+#define RL_POLYGON_TOO_FEW 1     /* fewer than 3 vertices (or xy NULL) */
+#define RL_POLYGON_TOO_MANY 2    /* more than RL_MAX_POLYGON_VERTICES */
+#define RL_POLYGON_NON_FINITE 3  /* a vertex with NaN/Inf */
+#define RL_POLYGON_DEGENERATE 4  /* a repeated vertex, three collinear ones, or zero area */
+#define RL_POLYGON_NOT_CONVEX 5  /* turns both ways, or winds more than once (a star) */
+
+/* The ellipse the core puts in the place of *poly: out[0..5) = centre x, y, semi-axes a, b and
+ * the angle (rad) of the a axis from +x. Returns RL_POLYGON_* (out untouched unless OK). */
+int32_t rl_polygon_ellipse(const rl_polygon* poly, rl_real out[5]);
+
 /* One robot: opaque, suitably aligned storage; declare it anywhere (static, stack, struct). */
 typedef struct rl_robot {
   union {
@@ -142,6 +166,12 @@ void rl_robot_reset(rl_robot* r);
 rl_status rl_robot_set_neighbours(rl_robot* r, const rl_neighbour* nb, int32_t n);
 /* Copied; resets the latches. A half size <= 0: RL_INVALID_ARGUMENT, nothing changed. */
 rl_status rl_robot_set_obstacles(rl_robot* r, const rl_obstacle* obs, int32_t n);
+/* Rectangles and convex polygons: obstacles rects[0..n_rects), then polys[0..n_polys) (each its
+ * minimum-area ellipse, as rl_polygon_ellipse()); otherwise as rl_robot_set_obstacles(). A
+ * refused polygon: RL_INVALID_ARGUMENT, nothing changed, and (why not NULL) *why its RL_POLYGON_*
+ * reason (RL_POLYGON_OK otherwise). Every polygon is checked, even past the capacity. */
+rl_status rl_robot_set_obstacle_shapes(rl_robot* r, const rl_obstacle* rects, int32_t n_rects,
+                                       const rl_polygon* polys, int32_t n_polys, int32_t* why);
 
 /* n_sub physics sub-steps from mission time t0: the control force from the robot's own fresh
  * state and the held knowledge, then the exact ZOH step of the robot and its leader copy.
@@ -304,6 +334,9 @@ void rl_node_params_default(rl_node_params* p);
 rl_status rl_node_init(rl_node* n, const rl_node_params* p);
 /* Copied; as rl_robot_set_obstacles(). */
 rl_status rl_node_set_obstacles(rl_node* n, const rl_obstacle* obs, int32_t count);
+/* Copied; as rl_robot_set_obstacle_shapes(). */
+rl_status rl_node_set_obstacle_shapes(rl_node* n, const rl_obstacle* rects, int32_t n_rects,
+                                      const rl_polygon* polys, int32_t n_polys, int32_t* why);
 
 /* Where it starts: its own state and its leader copy; joining != 0: it joins a running mission
  * (holds still, says RL_SAYS_JOINING and adopts the median of the first leader copies it hears,
