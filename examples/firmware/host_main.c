@@ -20,7 +20,7 @@ int main(void) {
   }
   static rl_node nodes[SW_N];
   const swarm_io sio = {write_stdout, rl_node_tick};
-  if (swarm_run(nodes, &sio) != 0) {
+  if (swarm_run(nodes, &sio, 0) != 0 || swarm_run(nodes, &sio, 1) != 0) {
     fputs("swarm set-up refused by the C API\n", stdout);
     return 1;
   }

@@ -1,6 +1,7 @@
 /* The firmware example (Cortex-M4F, e.g. QEMU's mps2-an386): runs the fixed scenario of
  * scenario.h through the C API and prints each control step's force over semihosting, then the
- * swarm of swarm.h (SW_N robot nodes exchanging their state messages over an in-memory bus), then
+ * swarm of swarm.h (SW_N robot nodes exchanging their state messages over an in-memory bus:
+ * point masses, then unicycles with the safety filter), then
  * the stack one control step and one node tick used (measured by painting the stack below the
  * caller). No heap, no C library I/O. */
 #include <stdint.h>
@@ -80,7 +81,7 @@ int main(void) {
   }
   static rl_node nodes[SW_N]; /* the swarm's robots: static, sized at compile time */
   const swarm_io sio = {semihost_write, measured_tick};
-  if (swarm_run(nodes, &sio) != 0) {
+  if (swarm_run(nodes, &sio, 0) != 0 || swarm_run(nodes, &sio, 1) != 0) {
     semihost_write("swarm set-up refused by the C API\n");
     return 1;
   }

@@ -19,6 +19,8 @@
  * (with ks = 100 and dt = 0.002, a float robot at rest cannot resolve a velocity below
  * ulp(x) / (2 dt) ~ 6e-5, and the comparison would measure that, not the firmware).
  *
+ * The swarm runs twice: point masses (the paper's robots), then unicycles (below).
+ *
  * Numbers are written through SCN_LIT(x) (x##f for float, x for double). */
 #ifndef RINGLEADER_FIRMWARE_SWARM_H
 #define RINGLEADER_FIRMWARE_SWARM_H
@@ -47,6 +49,21 @@
 #define SW_MAX_SPEED 50.0
 #define SW_MAX_CHARGE 100.0
 #define SW_LEADER_TOLERANCE 1.0
+
+/* The unicycle variant (SW_UNICYCLE runs, lines prefixed "U "): the same swarm of differential-
+ * drive robots driven through their look-ahead points (docs/design.md, "Unicycle robots and the
+ * safety filter"), each through the safety filter (pairs of look-ahead points at least
+ * SW_U_MIN_SEPARATION apart, the deadlock tie-break of safety.hpp) and saying state message v2
+ * with its heading (128 bytes on the bus). The start positions are the axle centres, at rest with
+ * the headings SW_U_HEADING. SW_U_MIN_SEPARATION is below the final pentagon's side (3.618) but
+ * above the least distance of the point-mass run's transient (2.79), so the filter binds on the
+ * way (fw_check checks it did) and leaves the polygon as eq. (5)-(6) give it. */
+#define SW_U_LOOKAHEAD SCN_LIT(0.2)
+#define SW_U_MAX_SPEED SCN_LIT(3.0)
+#define SW_U_MAX_TURN_RATE SCN_LIT(6.0) /* rad per mission s */
+#define SW_U_MIN_SEPARATION SCN_LIT(3.2)
+#define SW_U_GAIN SCN_LIT(4.0)
+#define SW_U_HEADING {SCN_LIT(0.0), SCN_LIT(1.5), SCN_LIT(-2.0), SCN_LIT(3.0), SCN_LIT(0.5)}
 
 /* start positions (at rest) */
 #define SW_START                                                                             \

@@ -107,12 +107,16 @@ struct Swarm {
   std::array<std::array<unsigned long long, kStatFields>, SW_N> stats{};
   std::array<std::uint32_t, SW_N> flags{};
   std::array<bool, SW_N> have_stats{};
+  double least = -1;  // the least distance between two controlled points after any tick
 };
 
-void swarm_reference(Swarm& out) {
+// unicycle: the variant of swarm.h's end (unicycles with the safety filter, saying v2).
+void swarm_reference(Swarm& out, bool unicycle) {
   static NodeD nodes[SW_N];  // ~15 KiB each: off the stack
-  static unsigned char bus[SW_N][ringleader::wire::kStateSize];
+  static unsigned char bus[SW_N][ringleader::wire::kStateSizeV2];
   const S start[SW_N][2] = SW_START;
+  const S heading[SW_N] = SW_U_HEADING;
+  out.least = 1e300;
   const std::int32_t ops[SW_PROGRAM_LEN] = SW_PROGRAM_OPS;
   const S fx[SW_PROGRAM_LEN] = SW_PROGRAM_ARGS(SW_LEADER_FX);
   const S fy[SW_PROGRAM_LEN] = SW_PROGRAM_ARGS(SW_LEADER_FY);
@@ -136,10 +140,19 @@ void swarm_reference(Swarm& out) {
     p.bounds.max_speed = SW_MAX_SPEED;
     p.bounds.max_charge = SW_MAX_CHARGE;
     p.bounds.leader_tolerance = SW_LEADER_TOLERANCE;
+    if (unicycle) {
+      p.robot.model = ringleader::RobotModel::kUnicycle;
+      p.robot.unicycle.lookahead = SW_U_LOOKAHEAD;
+      p.robot.unicycle.max_speed = SW_U_MAX_SPEED;
+      p.robot.unicycle.max_turn_rate = SW_U_MAX_TURN_RATE;
+      p.robot.safety.min_separation = SW_U_MIN_SEPARATION;
+      p.robot.safety.gain = SW_U_GAIN;
+    }
     if (nodes[i].configure(p) != ringleader::kOk) std::abort();
-    nodes[i].start({V(start[i][0], start[i][1]), V::Zero()}, {}, i == SW_N - 1);
+    if (unicycle) nodes[i].start(V(start[i][0], start[i][1]), heading[i], {}, i == SW_N - 1);
+    else nodes[i].start({V(start[i][0], start[i][1]), V::Zero()}, {}, i == SW_N - 1);
   }
-  constexpr std::size_t kB = ringleader::wire::kStateSize;
+  const std::size_t kB = nodes[0].message_size();
   for (int k = 0; k < SW_TICKS; ++k) {
     const double now = static_cast<double>(k) * SW_PERIOD;
     const int n = k < SW_JOIN_TICK ? SW_N - 1 : SW_N;
@@ -147,8 +160,11 @@ void swarm_reference(Swarm& out) {
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j)
         if (j != i) nodes[j].receive(bus[i], kB, i + 1, now);
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j)
+        out.least = std::min(out.least, (nodes[i].state().p - nodes[j].state().p).norm());
     if (k == SW_HOSTILE_TICK) {
-      unsigned char bad[kB];
+      unsigned char bad[ringleader::wire::kStateSizeV2];
       const unsigned char big[8] = {0xea, 0x8c, 0xa0, 0x39, 0x59, 0x3e, 0x29, 0x46};  // 1e30
       out.hostile[0] = static_cast<long>(nodes[0].receive(bus[1], kB - 12, 2, now));
       out.hostile[1] = static_cast<long>(nodes[0].receive(bus[2], kB, 2, now));
@@ -236,7 +252,9 @@ int check_polygon(const Swarm& sw, const char* what) {
   return (spread <= 0.01 && rerr <= 0.01) ? 0 : 1;
 }
 
-int compare_swarm(const Swarm& ref, const Swarm& got) {
+// what: "" for the point masses, "unicycles" for the variant (and its separation check).
+int compare_swarm(const Swarm& ref, const Swarm& got, const char* what) {
+  const bool uni = what[0] != '\0';
   const double tol = 1e-4;  // absolute, nondimensional (positions, velocities, leader copies)
   int bad = 0, missing = 0;
   double worst = 0.0;
@@ -264,9 +282,9 @@ int compare_swarm(const Swarm& ref, const Swarm& got) {
     std::printf("swarm: %d snapshots missing\n", missing);
   }
   static const char* const names[6] = {"x", "y", "vx", "vy", "lx", "ly"};
-  std::printf("fw_check: swarm: %d nodes, %d ticks, %d snapshots each; worst absolute difference "
-              "%.3g (tick %d, node %d, %s), tolerance %g\n",
-              SW_N, SW_TICKS, kSnaps, worst, worst_k, worst_i + 1,
+  std::printf("fw_check: swarm%s%s: %d nodes, %d ticks, %d snapshots each; worst absolute "
+              "difference %.3g (tick %d, node %d, %s), tolerance %g\n",
+              uni ? " of " : "", what, SW_N, SW_TICKS, kSnaps, worst, worst_k, worst_i + 1,
               worst_c >= 0 ? names[worst_c] : "-", tol);
   if (!(worst <= tol)) ++bad;
   // The bad frames: each its own verdict, the same as the reference's.
@@ -297,8 +315,20 @@ int compare_swarm(const Swarm& ref, const Swarm& got) {
               "%llu replayed; accepted %llu; statistics of all nodes %s\n",
               got.stats[0][2], got.stats[0][6], got.stats[0][1 + 11], got.stats[0][7],
               got.stats[0][1], bad == 0 ? "equal to the reference" : "checked");
-  bad += check_polygon(ref, "reference");
-  bad += check_polygon(got, "run");
+  bad += check_polygon(ref, uni ? "unicycles, reference" : "reference");
+  bad += check_polygon(got, uni ? "unicycles, run" : "run");
+  if (uni) {  // the safety filter's separation (sampled once a tick; peers a tick old: 2 %)
+    const double d = SW_U_MIN_SEPARATION;
+    std::printf("fw_check: swarm of unicycles: least look-ahead distance %.6f (reference %.6f), "
+                "min_separation %g (limit %g)\n", got.least, ref.least, d, d * (1 - 2e-2));
+    if (!(got.least >= d * (1 - 2e-2)) || !(ref.least >= d * (1 - 2e-2))) ++bad;
+    int filtered = 0;  // nodes whose filter changed their command at some tick
+    for (int i = 0; i < SW_N; ++i)
+      if ((got.flags[static_cast<std::size_t>(i)] & ringleader::kSafetyActive) != 0) ++filtered;
+    std::printf("fw_check: swarm of unicycles: the safety filter bound in %d of %d nodes\n",
+                filtered, SW_N);
+    if (filtered == 0) ++bad;  // the variant must exercise the filter
+  }
   return bad;
 }
 
@@ -309,13 +339,62 @@ float from_hex(const char* s) {
   return f;
 }
 
+// One line of a swarm's output (run_swarm.h: S, H, N, D) into sw; false if it is none of them.
+bool parse_swarm(const char* line, Swarm& sw) {
+  int k;
+  char a[32], b[32], c[32], d[32];
+  if (line[0] == 'S' && line[1] == ' ') {
+    int i;
+    char e[32], f[32];
+    if (std::sscanf(line, "S %d %d %31s %31s %31s %31s %31s %31s", &k, &i, a, b, c, d, e, f) == 8 &&
+        (k + 1) % SW_EVERY == 0 && k < SW_TICKS && i >= 0 && i < SW_N) {
+      const auto u = static_cast<std::size_t>((k + 1) / SW_EVERY - 1);
+      const auto w = static_cast<std::size_t>(i);
+      const char* const fields[6] = {a, b, c, d, e, f};
+      for (std::size_t q = 0; q < 6; ++q) sw.snap[u][w][q] = from_hex(fields[q]);
+      sw.seen[u][w] = true;
+    }
+    return true;
+  }
+  if (line[0] == 'H' && line[1] == ' ') {
+    long h[4];
+    if (std::sscanf(line, "H %ld %ld %ld %ld", &h[0], &h[1], &h[2], &h[3]) == 4)
+      for (std::size_t q = 0; q < 4; ++q) sw.hostile[q] = h[q];
+    return true;
+  }
+  if (line[0] == 'N' && line[1] == ' ') {  // N i ticks accepted r1..r12 outliers updates live flags
+    const char* p = line + 2;
+    char* end = nullptr;
+    const long i = std::strtol(p, &end, 10);
+    if (end != p && i >= 0 && i < SW_N) {
+      const auto w = static_cast<std::size_t>(i);
+      bool ok = true;
+      for (std::size_t q = 0; q < static_cast<std::size_t>(kStatFields) && ok; ++q) {
+        p = end;
+        sw.stats[w][q] = std::strtoull(p, &end, 10);
+        ok = end != p;
+      }
+      p = end;
+      sw.flags[w] = static_cast<std::uint32_t>(std::strtoul(p, &end, 16));
+      sw.have_stats[w] = ok && end != p;
+    }
+    return true;
+  }
+  if (line[0] == 'D' && line[1] == ' ') {
+    if (std::sscanf(line, "D %31s", a) == 1) sw.least = from_hex(a);
+    return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   static Run ref;
   reference(ref);
-  static Swarm swarm_ref;
-  swarm_reference(swarm_ref);
+  static Swarm swarm_ref, swarm_ref_u;
+  swarm_reference(swarm_ref, false);
+  swarm_reference(swarm_ref_u, true);
   if (argc == 2 && std::strcmp(argv[1], "--reference") == 0) {
     for (int k = 0; k < SCN_STEPS; ++k) {
       const Step& s = ref.steps[static_cast<std::size_t>(k)];
@@ -335,7 +414,14 @@ int main(int argc, char** argv) {
       for (unsigned long long c : swarm_ref.stats[static_cast<std::size_t>(i)]) std::printf(" %llu", c);
       std::printf(" %08" PRIx32 "\n", swarm_ref.flags[static_cast<std::size_t>(i)]);
     }
-    return check_polygon(swarm_ref, "reference");
+    for (int k = 0; k < kSnaps; ++k)
+      for (int i = 0; i < SW_N; ++i) {
+        const auto& v = swarm_ref_u.snap[static_cast<std::size_t>(k)][static_cast<std::size_t>(i)];
+        std::printf("U S %d %d %.9g %.9g %.9g %.9g %.9g %.9g\n", (k + 1) * SW_EVERY - 1, i, v[0],
+                    v[1], v[2], v[3], v[4], v[5]);
+      }
+    std::printf("U D %.9g\n", swarm_ref_u.least);
+    return check_polygon(swarm_ref, "reference") + check_polygon(swarm_ref_u, "unicycles");
   }
   if (argc != 2) {
     std::fprintf(stderr, "usage: fw_check OUTPUT.txt | --reference\n");
@@ -348,7 +434,7 @@ int main(int argc, char** argv) {
   }
   const double tol = 1e-4;
   static Run got;
-  static Swarm swarm_got;
+  static Swarm swarm_got, swarm_got_u;
   std::array<bool, SCN_STEPS> seen{};
   char line[256];
   int done = -1, stack = -1, status_mismatch = 0, bad = 0, have_p = 0;
@@ -368,38 +454,10 @@ int main(int argc, char** argv) {
       got.vx = from_hex(c);
       got.vy = from_hex(d);
       have_p = 1;
-    } else if (line[0] == 'S' && line[1] == ' ') {
-      int i;
-      char e[32], f[32];
-      if (std::sscanf(line, "S %d %d %31s %31s %31s %31s %31s %31s", &k, &i, a, b, c, d, e, f) == 8 &&
-          (k + 1) % SW_EVERY == 0 && k < SW_TICKS && i >= 0 && i < SW_N) {
-        const auto u = static_cast<std::size_t>((k + 1) / SW_EVERY - 1);
-        const auto w = static_cast<std::size_t>(i);
-        const char* const fields[6] = {a, b, c, d, e, f};
-        for (std::size_t q = 0; q < 6; ++q) swarm_got.snap[u][w][q] = from_hex(fields[q]);
-        swarm_got.seen[u][w] = true;
-      }
-    } else if (line[0] == 'H' && line[1] == ' ') {
-      long h[4];
-      if (std::sscanf(line, "H %ld %ld %ld %ld", &h[0], &h[1], &h[2], &h[3]) == 4)
-        for (std::size_t q = 0; q < 4; ++q) swarm_got.hostile[q] = h[q];
-    } else if (line[0] == 'N' && line[1] == ' ') {
-      // N i ticks accepted r1..r12 outliers updates live flags
-      char* p = line + 2;
-      char* end = nullptr;
-      const long i = std::strtol(p, &end, 10);
-      if (end != p && i >= 0 && i < SW_N) {
-        const auto w = static_cast<std::size_t>(i);
-        bool ok = true;
-        for (std::size_t q = 0; q < static_cast<std::size_t>(kStatFields) && ok; ++q) {
-          p = end;
-          swarm_got.stats[w][q] = std::strtoull(p, &end, 10);
-          ok = end != p;
-        }
-        p = end;
-        swarm_got.flags[w] = static_cast<std::uint32_t>(std::strtoul(p, &end, 16));
-        swarm_got.have_stats[w] = ok && end != p;
-      }
+    } else if (line[0] == 'U' && line[1] == ' ') {
+      parse_swarm(line + 2, swarm_got_u);
+    } else if (parse_swarm(line, swarm_got)) {
+      continue;
     } else if (std::sscanf(line, "STACK %d", &k) == 1) {
       stack = k;
     } else if (std::sscanf(line, "DONE %d", &k) == 1) {
@@ -447,7 +505,8 @@ int main(int argc, char** argv) {
               pos_err, status_mismatch, ref.inside);
   if (stack >= 0) std::printf("fw_check: stack of one control step (measured by the run): %d bytes\n", stack);
   if (status_mismatch > 0) ++bad;
-  bad += compare_swarm(swarm_ref, swarm_got);
+  bad += compare_swarm(swarm_ref, swarm_got, "");
+  bad += compare_swarm(swarm_ref_u, swarm_got_u, "unicycles");
   std::printf("fw_check: %s\n", bad == 0 ? "OK" : "FAILED");
   return bad == 0 ? 0 : 1;
 }
