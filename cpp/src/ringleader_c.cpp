@@ -4,6 +4,19 @@
 // exceptions, no RTTI, no static data.
 #include "ringleader/c/ringleader.h"
 
+// The minimum-area ellipse of a polygon (polygon.hpp: the outer products q q^T and d d^T of
+// Eigen fixed-size vectors, lines 176 and 214) inlined into this file makes arm-none-eabi-g++
+// -O2 (the firmware preset's strict warnings) report a "potential null pointer dereference"
+// inside Eigen's evaluators (CoreEvaluators.h, mapbase_evaluator::coeff): a false positive of
+// its value-range analysis on Eigen's own map of a fixed-size vector, with no pointer of ours
+// on the path. GCC reports it at Eigen's line, whose pragma state is set before Eigen is
+// included, so a push/pop around our polygon code does not reach it: -Wnull-dereference is off
+// for this file only (every other target keeps it, test_polygon's build of the same ellipse
+// code and the firmware example's own sources included).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wnull-dereference"
+#endif
+
 #ifndef RINGLEADER_MAX_PROGRAM_CODE
 #define RINGLEADER_MAX_PROGRAM_CODE RL_MAX_PROGRAM_CODE
 #endif
