@@ -2,10 +2,13 @@
 network mode without loss, with loss and latency), a unicycle team through Scenario 3, a team
 past a hexagon.
 
-    python scripts/robots.py [--img docs/img] [--json docs/robots.json]
+    python scripts/robots.py [--img docs/img] [--json docs/robots.json] [--demo-only]
 
 Prints a markdown table; writes docs/img/robots_*.png and the numbers as JSON. Deterministic
-(the network runs are seeded).
+(the network runs are seeded). Then the demo scenario (scenarios/demo.toml: unicycles with the
+safety layer) over seeds 1..10 of simulate's network mode, with point masses beside it: does it
+form (metrics.json's formed after the last event), how close do two robots come. --demo-only:
+that part alone (printed, not written).
 """
 
 from __future__ import annotations
@@ -109,7 +112,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--img", default=str(ROOT / "docs" / "img"))
     ap.add_argument("--json", default=str(ROOT / "docs" / "robots.json"))
+    ap.add_argument("--demo-only", action="store_true", help="only the demo's seeds, printed")
     a = ap.parse_args()
+    if a.demo_only:
+        demo_seeds()
+        return
     import matplotlib
 
     matplotlib.use("Agg")
@@ -196,34 +203,42 @@ def main() -> None:
     fig.tight_layout()
     fig.savefig(img / "robots_unicycle_hexagon.png", dpi=110)
     plt.close(fig)
-    # The demo (scenarios/demo.toml: six robots, 10 % loss, 20 ms latency, a kill and an add)
-    # with the filter, point masses and unicycles, over seeds 1..10 of the network mode: does the
-    # team rebuild (final side spread), how close do two robots come (not promised under loss)?
+    out["demo_seeds"] = demo_seeds()
+    pathlib.Path(a.json).write_text(json.dumps(out, indent=2, sort_keys=True) + "\n")
+
+
+def demo_seeds() -> dict:
+    """The demo (scenarios/demo.toml: six unicycles with the safety layer, 10 % loss, 20 ms
+    latency, a kill and an add) over seeds 1..10 of the network mode, and the same team as point
+    masses with the filter: does it form after the last event, how close do two robots come (the
+    controlled points, sampled at the control period; not promised under loss)? Prints a table."""
     demo = load_scenario(ROOT / "scenarios" / "demo.toml")
+    assert demo.robot.model == "unicycle" and demo.safety.min_separation > 0
     variants = {
         "point masses + min_separation 0.5": dataclasses.replace(
-            demo, safety=dataclasses.replace(demo.safety, min_separation=0.5)),
-        "unicycles + min_separation 0.5 + obstacle_margin 0.3": dataclasses.replace(
-            demo, robot=dataclasses.replace(demo.robot, model="unicycle", lookahead=0.2,
-                                            max_speed=4.0, max_turn_rate=6.0),
-            safety=dataclasses.replace(demo.safety, min_separation=0.5, obstacle_margin=0.3)),
+            demo, robot=dataclasses.replace(demo.robot, model="point", lookahead=None,
+                                            max_speed=None, max_turn_rate=None),
+            safety=dataclasses.replace(demo.safety, obstacle_margin=0.0)),
+        "unicycles + min_separation 0.5 + obstacle_margin 0.3 (scenarios/demo.toml)": demo,
     }
-    out["demo_seeds"] = {}
-    print("\n| demo variant (network mode, seeds 1..10) | final side spread per seed | least "
-          "pair distance, min .. max |")
-    print("|---|---|---|")
+    out = {}
+    print("\n| demo variant (network mode, seeds 1..10) | formed | final side spread per seed | "
+          "least pair distance, min .. max |")
+    print("|---|---|---|---|")
     for label, scn in variants.items():
         runs = []
         for seed in range(1, 11):
             sc = dataclasses.replace(scn, network=dataclasses.replace(scn.network, seed=seed))
             m = run_metrics(simulate(sc))
-            runs.append({"seed": seed, "final_side_spread": m["final_side_spread"],
+            runs.append({"seed": seed, "formed": m["formed_after_last_event"],
+                         "verdict": m["verdict"], "final_side_spread": m["final_side_spread"],
                          "min_pair_distance": m["min_pair_distance"]})
-        out["demo_seeds"][label] = runs
-        print(f"| {label} | " + ", ".join(f"{r['final_side_spread']:.3f}" for r in runs)
-              + f" | {min(r['min_pair_distance'] for r in runs):.3f} .. "
-              f"{max(r['min_pair_distance'] for r in runs):.3f} |")
-    pathlib.Path(a.json).write_text(json.dumps(out, indent=2, sort_keys=True) + "\n")
+        out[label] = runs
+        print(f"| {label} | {sum(bool(r['formed']) for r in runs)} of {len(runs)} | "
+              + ", ".join(f"{r['final_side_spread']:.3f}" for r in runs)
+              + f" | {min(r['min_pair_distance'] for r in runs):.4f} .. "
+              f"{max(r['min_pair_distance'] for r in runs):.4f} |")
+    return out
 
 
 def _inside(p, verts) -> bool:
