@@ -2,7 +2,8 @@
 // know each other only through their encoded state messages, one tick (20 sub-steps) old, driven
 // head-on by their own force programs, keep min_separation apart with the filter and collide
 // without it; a unicycle node moves within its limits, says its look-ahead point, and its axle
-// centre follows its heading; bad parameters are refused. Float and double.
+// centre follows its heading; two unicycle nodes exactly head-on pass each other (the deadlock
+// tie-break, each to its right); bad parameters are refused. Float and double.
 #include <cmath>
 #include <cstdio>
 
@@ -180,6 +181,39 @@ void unicycle_nodes_keep_their_distance() {
   CHECK((all & kSafetyActive) != 0);
 }
 
+// Two unicycle nodes exactly head-on (one line, facing each other), each pushed at the other for
+// good by its constant own force, knowing the other only through its messages a tick old: the
+// barriers alone would hold them min_separation apart for good (the deadlock: test_safety shows
+// it without the tie-break); with the tie-break each veers to its right and they pass each other
+// within 8 s, the separation kept at every tick.
+template <class S>
+void unicycle_nodes_pass_head_on() {
+  NodeParams<S> pa = params<S>(1, 5, 0), pb = params<S>(2, -5, 0);
+  for (NodeParams<S>* p : {&pa, &pb}) {
+    p->robot.model = RobotModel::kUnicycle;
+    p->robot.unicycle.lookahead = S(0.2);
+    p->robot.unicycle.max_speed = S(1);
+    p->robot.unicycle.max_turn_rate = S(6);
+    p->robot.safety.min_separation = S(0.5);
+  }
+  TestNode<S> a, b;
+  CHECK(a.configure(pa) == kOk);
+  CHECK(b.configure(pb) == kOk);
+  BodyState<S> lead;
+  a.start(Vec2<S>(S(-2), S(0)), S(0), lead, false);
+  b.start(Vec2<S>(S(2), S(0)), S(3.14159265358979323846), lead, false);
+  Status all = kOk;
+  const double least = run_pair(a, b, 400, all);
+  const Vec2<S> ea = a.state().p, eb = b.state().p;
+  std::printf("unicycle nodes head-on: least look-ahead distance at the ticks %.5f; after 8 s at "
+              "(%.2f, %.2f) and (%.2f, %.2f)\n", least, double(ea.x()), double(ea.y()),
+              double(eb.x()), double(eb.y()));
+  CHECK(least >= 0.5 * (1 - 1e-2));
+  CHECK((all & kSafetyActive) != 0);
+  CHECK(ea.x() > eb.x() + S(1));  // they passed: each is beyond the other's side
+  CHECK(ea.y() < S(0) && eb.y() > S(0));  // each on its own right (a heading +x, b heading -x)
+}
+
 template <class S>
 void bad_robot_parameters_are_refused() {
   NodeParams<S> p = params<S>(1, 0, 0);
@@ -208,6 +242,8 @@ int main() {
   unicycle_node_moves_within_its_limits<double>();
   unicycle_nodes_keep_their_distance<float>();
   unicycle_nodes_keep_their_distance<double>();
+  unicycle_nodes_pass_head_on<float>();
+  unicycle_nodes_pass_head_on<double>();
   bad_robot_parameters_are_refused<float>();
   bad_robot_parameters_are_refused<double>();
   TEST_MAIN_END();
