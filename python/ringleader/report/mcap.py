@@ -16,8 +16,10 @@ topic                       schema                       messages
 ``/leader``                 foxglove.PoseInFrame         one per sample with id 0 (the virtual
                                                          leader, or the fixed centre)
 ``/obstacles``              foxglove.SceneUpdate         one, at t = 0: each obstacle's
-                                                         rectangle, minimum ellipse (Lemma 2)
-                                                         and active region (r_a)
+                                                         rectangle (a cube) or polygon (its
+                                                         outline, a closed line, and a filled
+                                                         fan), minimum ellipse (Lemma 2's, or
+                                                         the polygon's) and active region (r_a)
 ``/events``                 foxglove.Log                 one per event applied (faults, steering
                                                          from the page: ``source`` in the text)
 ``/formation_error``        ringleader.FormationError    one per sample: e(t) (nondimensional;
@@ -142,33 +144,57 @@ def _entity(eid: str, ns: int, **prims) -> dict:
     return e
 
 
-def _ellipse_points(cx: float, cy: float, a: float, b: float, n: int = 48) -> list:
-    return [{"x": cx + a * math.cos(2 * math.pi * k / n),
-             "y": cy + b * math.sin(2 * math.pi * k / n), "z": 0.0} for k in range(n)]
+def _ellipse_points(cx: float, cy: float, a: float, b: float, angle: float = 0.0,
+                    n: int = 48) -> list:
+    c, s = math.cos(angle), math.sin(angle)
+    out = []
+    for k in range(n):
+        u, w = a * math.cos(2 * math.pi * k / n), b * math.sin(2 * math.pi * k / n)
+        out.append({"x": cx + c * u - s * w, "y": cy + s * u + c * w, "z": 0.0})
+    return out
 
 
 def _obstacles_update(obstacles, ra: Optional[float]) -> dict:
-    from .metrics import ellipse_semi_axes
+    """One entity per obstacle: a rectangle as a cube, a polygon as its outline (a closed
+    LinePrimitive through its vertices, in order) filled by a triangle fan; then its
+    minimum-area ellipse and, with ra > 0, its active region (closed lines)."""
+    from .metrics import obstacle_shapes
 
     ents = []
     grey = {"r": 0.55, "g": 0.55, "b": 0.55, "a": 1.0}
     dark = {"r": 0.2, "g": 0.2, "b": 0.2, "a": 1.0}
-    for k, (c, h) in enumerate(obstacles):
-        cx, cy, v1, v2 = float(c[0]), float(c[1]), float(h[0]), float(h[1])
-        a, b = ellipse_semi_axes((v1, v2), 1.0)
-        lines = [{"type": 1, "pose": _pose(0.0, 0.0), "thickness": 2.0, "scale_invariant": True,
-                  "points": _ellipse_points(cx, cy, a, b), "color": dark, "colors": [],
-                  "indices": []}]
+    for k, ob in enumerate(obstacle_shapes(obstacles)):
+        cx, cy, a, b, ang = ob.ellipse_at(1.0)
+        lines = []
+        cubes, triangles = [], []
+        if ob.polygon is not None:
+            pts = [{"x": float(x), "y": float(y), "z": 0.0} for x, y in ob.polygon]
+            lines.append({"type": 1, "pose": _pose(0.0, 0.0), "thickness": 2.0,
+                          "scale_invariant": True, "points": pts, "color": dark, "colors": [],
+                          "indices": []})
+            fan = [p for j in range(1, len(pts) - 1) for p in (pts[0], pts[j], pts[j + 1])]
+            triangles.append({"pose": _pose(0.0, 0.0), "points": fan, "color": grey,
+                              "colors": [], "indices": []})
+        else:
+            (bx, by), (v1, v2) = ob.center, ob.half_size
+            cubes.append({"pose": _pose(bx, by), "size": {"x": 2 * v1, "y": 2 * v2, "z": 0.2},
+                          "color": grey})
+        lines.append({"type": 1, "pose": _pose(0.0, 0.0), "thickness": 2.0,
+                      "scale_invariant": True, "points": _ellipse_points(cx, cy, a, b, ang),
+                      "color": dark, "colors": [], "indices": []})
         meta = [{"key": "ellipse_semi_axes", "value": f"{a:g}, {b:g}"}]
+        if ob.polygon is not None:
+            meta.append({"key": "ellipse_angle_rad", "value": f"{ang:g}"})
         if ra is not None and ra > 0:
-            a2, b2 = ellipse_semi_axes((v1, v2), 1.0 + float(ra) ** 2)
+            _, _, a2, b2, _ = ob.ellipse_at(1.0 + float(ra) ** 2)
             lines.append({"type": 1, "pose": _pose(0.0, 0.0), "thickness": 1.0,
-                          "scale_invariant": True, "points": _ellipse_points(cx, cy, a2, b2),
+                          "scale_invariant": True,
+                          "points": _ellipse_points(cx, cy, a2, b2, ang),
                           "color": {"r": 0.2, "g": 0.2, "b": 0.2, "a": 0.5}, "colors": [],
                           "indices": []})
             meta.append({"key": "active_region_semi_axes", "value": f"{a2:g}, {b2:g}"})
-        ents.append(_entity(f"obstacle-{k}", 0, metadata=meta, lines=lines, cubes=[{
-            "pose": _pose(cx, cy), "size": {"x": 2 * v1, "y": 2 * v2, "z": 0.2}, "color": grey}]))
+        ents.append(_entity(f"obstacle-{k}", 0, metadata=meta, lines=lines, cubes=cubes,
+                            triangles=triangles))
     return {"deletions": [], "entities": ents}
 
 
@@ -237,14 +263,15 @@ def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
                events: Iterable[dict] = (), network: Optional[dict] = None,
                has_leader: Optional[bool] = None) -> dict[str, int]:
     """Write ``traj`` (and the obstacles, events and network figures) to ``path`` as MCAP
-    (atomically: a reader never sees half a file). ``obstacles``: (centre, half size) pairs;
+    (atomically: a reader never sees half a file). ``obstacles``: the scenario's (ObstacleCfg: a
+    polygon is written as one) or (centre, half size) pairs;
     ``events``: dicts with ``t``, ``action``, ``robot`` (and ``position``, ``groups``, ``source``);
     ``network``: network.json's contents or None. Returns the messages written per topic."""
     from mcap.writer import CompressionType, Writer
 
     from .metrics import formation_error_series
 
-    obstacles = [(tuple(c), tuple(h)) for c, h in obstacles]
+    obstacles = list(obstacles)
     counts = {t: 0 for t in TOPICS}
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         w = Writer(f, compression=CompressionType.ZSTD)

@@ -123,7 +123,7 @@ def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = N
         res.traj,
         res.stats,
         radius_alpha=scn.formation.radius if scn.formation else None,
-        obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+        obstacles=scn.obstacles,
         has_leader=has_leader,
         series=series,
     )
@@ -144,6 +144,13 @@ def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = N
     m["events"] = res.events
     m["saturated_steps"] = int(res.stats.get("saturated_steps", 0))
     m["coincident_steps"] = int(res.stats.get("coincident_steps", 0))
+    safety = getattr(scn, "safety", None)
+    if safety is not None and safety.enabled:
+        # the core's counts (simulate's centralized stepper); a runtime that does not count
+        # them (network mode, swarm: each robot's node filters its own command) writes null
+        for k in ("safety_active_steps", "safety_infeasible_steps"):
+            v = res.stats.get(k)
+            m[k] = None if v is None else int(v)
     m.update(extra or {})
     m["warnings"] = list(warnings)
     if scn.formation is not None and m["formed"] is False:
@@ -212,9 +219,9 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     if plot:
         reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
         kw = dict(title=f"{scn.name}: t = 0 .. {res.t_end:g}{reached}",
-                  obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+                  obstacles=scn.obstacles,
                   ra=scn.avoidance.ra if scn.avoidance else None,
-                  events=[(e["t"], f"{e['action']} {e['robot']}") for e in res.events],
+                  events=res.events,
                   has_leader=scn.leader is not None, error_series=series,
                   band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
         if parallel and hasattr(os, "fork"):
@@ -233,7 +240,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
         from .mcap import write_mcap
 
         write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
-                   obstacles=[(o.center, o.half_size) for o in scn.obstacles],
+                   obstacles=scn.obstacles,
                    ra=scn.avoidance.ra if scn.avoidance else None,
                    events=res.events if mcap_events is None else mcap_events,
                    network=network, has_leader=scn.leader is not None)

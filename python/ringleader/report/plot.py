@@ -13,20 +13,21 @@ from typing import Any, Sequence
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.patches import Ellipse, Rectangle
+from matplotlib.lines import Line2D
+from matplotlib.patches import Rectangle
 from matplotlib.ticker import FuncFormatter, NullLocator
 
+from .draw import Paths, draw_events, draw_obstacles, event_marks, robot_color
 from .metrics import (
     FROZEN,
     LEADER_ID,
     Trajectory,
-    ellipse_semi_axes,
     formation_error_series,
     formation_shape,
-    parse_obstacles,
 )
 
-__all__ = ["plot_run", "plot_small", "robot_color"]
+__all__ = ["MAP_MARGIN", "MAP_MARGIN_MIN", "MAP_MIN_RATIO", "build_figure", "map_limits",
+           "plot_run", "plot_small", "robot_color"]
 
 #: Points drawn of a path: a figure 880 pixels wide cannot show more (a path longer than this is
 #: thinned by a fixed stride, its last point kept).
@@ -37,9 +38,13 @@ _MAX_ERROR_BUCKETS = 1000
 _E_FLOOR = 1e-6
 
 
-def robot_color(body_id: int) -> str:
-    """Stable colour per robot id (matplotlib's tab10 cycle, robot 1 = C0)."""
-    return f"C{(int(body_id) - 1) % 10}"
+#: The map's margin about the paths: this share of their larger extent, plus MAP_MARGIN_MIN
+#: (nondimensional), on every side.
+MAP_MARGIN = 0.05
+MAP_MARGIN_MIN = 0.5
+#: The map's shorter side is at least this share of its longer one (a straight run along one
+#: axis still gets a readable strip, not a line).
+MAP_MIN_RATIO = 0.25
 
 
 def _thin(x: np.ndarray) -> np.ndarray:
@@ -74,114 +79,192 @@ def _percent(v: float, _pos: Any = None) -> str:
     return f"{p:.0f} %" if p >= 1.0 else f"{p:.2g} %"
 
 
-def _events(events: Any) -> list[tuple[float, str]]:
-    out = []
-    for ev in events or ():
-        if isinstance(ev, (int, float, np.floating, np.integer)):
-            out.append((float(ev), ""))
-        elif isinstance(ev, dict):
-            out.append((float(ev["t"]), str(ev.get("label", ""))))
-        else:
-            t, label = ev[0], (ev[1] if len(ev) > 1 else "")
-            out.append((float(t), str(label)))
-    return out
+def map_limits(traj: Trajectory) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((x0, x1), (y0, y1)) of the map: the extent of every body's samples (robots and leader),
+    MAP_MARGIN of its larger side plus MAP_MARGIN_MIN on each side, the shorter side widened
+    about its middle to MAP_MIN_RATIO of the longer one."""
+    if not len(traj):
+        return (-1.0, 1.0), (-1.0, 1.0)
+    lo, hi = traj.pos.min(axis=0), traj.pos.max(axis=0)
+    span = hi - lo
+    big = float(span.max())
+    for k in range(2):
+        short = MAP_MIN_RATIO * big
+        if span[k] < short:
+            mid = 0.5 * (lo[k] + hi[k])
+            lo[k], hi[k] = mid - 0.5 * short, mid + 0.5 * short
+    m = MAP_MARGIN * big + MAP_MARGIN_MIN
+    return (float(lo[0] - m), float(hi[0] + m)), (float(lo[1] - m), float(hi[1] + m))
 
 
-def plot_run(traj: Trajectory, path_png: str | os.PathLike, *, title: str = "",
-             obstacles: Any = (), ra: float | None = None, final_ids: Sequence[int] | None = None,
-             events: Any = (), dpi: float = 110, figsize: tuple[float, float] = (8.0, 6.0),
-             show_error: bool = True, has_leader: bool | None = None,
-             error_series: tuple[np.ndarray, np.ndarray] | None = None,
-             band: float | None = None, formed_at: float | None = None) -> str:
-    """Draw paths, final polygon, obstacles (rectangle, ellipse, active region) and e(t); save PNG.
+def _final_shape(traj: Trajectory, t_end: float, final_ids, has_leader):
+    ids, pos, _vel, st = traj.at(t_end)
+    if final_ids is not None:
+        keep = np.isin(ids, np.asarray(list(final_ids), dtype=np.int64)) | (ids == LEADER_ID)
+        st = np.where(ids >= 1, 0, st).astype(np.int8)  # the caller chose the members
+        ids, pos, st = ids[keep], pos[keep], st[keep]
+    return formation_shape(ids, pos, st, has_leader), (ids, pos, st)
 
-    final_ids: robots whose final positions form the polygon (default: the active robots at the
-    last sample). events: (t, label) pairs (or bare times) marked on the e(t) panel and, on the
-    map, by a small tick at each robot's position at that time. error_series: e(t) if the caller
-    has it (formation_error_series(traj, has_leader)). band, formed_at: the formation's band and
-    the time it formed (docs/metrics.md, "Did it form?"), drawn on the e(t) panel (a dotted
-    line; a dot where it formed). Returns the path written.
-    """
-    obs = parse_obstacles(obstacles)
-    evs = _events(events)
+
+def _closed(p: np.ndarray) -> np.ndarray:
+    return np.vstack([p, p[:1]]) if p.shape[0] >= 3 else p
+
+
+def _outward(p: np.ndarray, centre: np.ndarray, pts: float = 8.0) -> tuple[float, float]:
+    """An offset in points from centre's side of p: a label pushed away from the polygon."""
+    d = np.asarray(p, dtype=np.float64) - centre
+    n = float(np.hypot(d[0], d[1]))
+    if not (n > 1e-12 and math.isfinite(n)):
+        return (pts * 0.7, pts * 0.7)
+    return (pts * float(d[0]) / n, pts * float(d[1]) / n)
+
+
+def _draw_inset(ax, traj: Trajectory, shape, final, obstacles, t_end: float) -> None:
+    """The final polygon, close up: robots at the end (ids beside them), leader, polygon."""
+    ids, pos, st = final
+    centre = shape.centre if np.all(np.isfinite(shape.centre)) else (
+        pos[ids >= 1].mean(axis=0) if np.any(ids >= 1) else np.zeros(2))
+    rob = ids >= 1
+    r = float(np.max(np.hypot(*(pos[rob] - centre).T))) if rob.any() else 1.0
+    half = 1.35 * max(r, 0.5)
+    draw_obstacles(ax, obstacles, labels=False, lw=0.6)
+    if shape.ids.size >= 2:
+        poly = _closed(shape.pos)
+        ax.plot(poly[:, 0], poly[:, 1], "-", color="0.15", lw=1.0, alpha=0.8, zorder=4)
+    lead = np.flatnonzero(ids == LEADER_ID)
+    if lead.size:
+        ax.plot(pos[lead[0], 0], pos[lead[0], 1], "+", color="k", ms=9, mew=1.5, zorder=5)
+    for rid, p, s in zip(ids[rob].tolist(), pos[rob], st[rob]):
+        c = robot_color(rid)
+        ax.plot(p[0], p[1], "s" if s != FROZEN else "x", color=c, ms=6, mew=2.0, zorder=5)
+        ax.annotate(str(rid), (p[0], p[1]), xytext=_outward(p, centre, 9.0),
+                    textcoords="offset points", fontsize=8, color=c, ha="center", va="center",
+                    zorder=6)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xticks([])  # (no ticks: an axes' ticks cost as much as the rest of it; its
+    ax.set_yticks([])  # scale is in the title)
+    size = ""
+    if shape.sides.size:
+        size = f"\nmean side {float(np.mean(shape.sides)):.3g}"
+    if shape.radii.size and np.all(np.isfinite(shape.radii)):
+        size += f", radius {float(np.mean(shape.radii)):.3g}" if size else \
+            f"\nmean radius {float(np.mean(shape.radii)):.3g}"
+    ax.set_title(f"final formation, t = {t_end:g}{size}", fontsize=7)
+
+
+def build_figure(traj: Trajectory, *, title: str = "", obstacles: Any = (),
+                 ra: float | None = None, final_ids: Sequence[int] | None = None,
+                 events: Any = (), dpi: float = 110, figsize: tuple[float, float] = (8.0, 6.0),
+                 show_error: bool = True, has_leader: bool | None = None,
+                 error_series: tuple[np.ndarray, np.ndarray] | None = None,
+                 band: float | None = None, formed_at: float | None = None,
+                 inset: bool = True) -> Figure:
+    """plot.png's figure, not saved: the map (paths, their ids at their ends, the final polygon,
+    obstacles as they are with their ellipse and active region, events where and when they
+    happened) fitted to where the robots went (:func:`map_limits`); beside it the legend and
+    (``inset``) the final polygon close up with the robots' ids; below, e(t).
+
+    obstacles: the scenario's (ObstacleCfg: a polygon is drawn as one) or (center, half_size)
+    pairs. final_ids: robots whose final positions form the polygon (default: the active robots
+    at the last sample). events: dicts with t, action, robot (a run's events), or (t, label)
+    pairs, or bare times: a marker each on the map and a dashed line on e(t). error_series: e(t)
+    if the caller has it (formation_error_series(traj, has_leader)). band, formed_at: the
+    formation's band and the time it formed (docs/metrics.md, "Did it form?"), drawn on the
+    e(t) panel (a dotted line; a dot where it formed). The map is ``fig.axes[0]``."""
+    marks = event_marks(events)
     fig = Figure(figsize=figsize, dpi=dpi)
     FigureCanvasAgg(fig)
+    times = traj.times()
     if show_error and traj.n_samples > 0:
-        gs = fig.add_gridspec(2, 1, height_ratios=[3.2, 1.0], hspace=0.32)
-        ax = fig.add_subplot(gs[0])
+        gs = fig.add_gridspec(2, 1, height_ratios=[3.2, 1.0], hspace=0.3, left=0.1, right=0.97,
+                              top=0.94, bottom=0.08)
+        top = gs[0].subgridspec(1, 2, width_ratios=[3.0, 1.25], wspace=0.12)
         ax_e = fig.add_subplot(gs[1])
     else:
-        ax = fig.add_subplot(1, 1, 1)
+        top = fig.add_gridspec(1, 2, width_ratios=[3.0, 1.25], wspace=0.12, left=0.1,
+                               right=0.97, top=0.94, bottom=0.08)
         ax_e = None
+    ax = fig.add_subplot(top[0])
+    side = top[1].subgridspec(2, 1, height_ratios=[1.15, 1.0], hspace=0.15)
 
-    # Obstacles: filled rectangle, minimum-area ellipse (solid), active region (dotted).
-    for k, ((cx, cy), (v1, v2)) in enumerate(obs):
-        ax.add_patch(Rectangle((cx - v1, cy - v2), 2 * v1, 2 * v2, facecolor="0.6",
-                               edgecolor="0.3", lw=0.8, zorder=1,
-                               label="obstacle" if k == 0 else None))
-        a, b = ellipse_semi_axes((v1, v2), 1.0)
-        ax.add_patch(Ellipse((cx, cy), 2 * a, 2 * b, fill=False, edgecolor="0.25", lw=0.8,
-                             ls="-", zorder=1))
-        if ra is not None and ra > 0:
-            a, b = ellipse_semi_axes((v1, v2), 1.0 + float(ra) ** 2)
-            ax.add_patch(Ellipse((cx, cy), 2 * a, 2 * b, fill=False, edgecolor="0.25", lw=0.9,
-                                 ls=":", zorder=1))
-
-    times = traj.times()
+    draw_obstacles(ax, obstacles, ra)
     t_end = float(times[-1]) if times.size else 0.0
+    paths = Paths(traj)
 
     # Leader / centre.
-    lt, lp, _ = traj.path(LEADER_ID)
-    if lt.size:
+    if LEADER_ID in paths.by_id:
+        _lt, lp, _ = paths.by_id[LEADER_ID]
         lp_t = _thin(lp)
         moving = float(np.ptp(lp[:, 0]) + np.ptp(lp[:, 1])) > 1e-12
         if moving:
             ax.plot(lp_t[:, 0], lp_t[:, 1], ls="--", color="k", lw=1.2, label="leader", zorder=3)
             ax.plot(lp[0, 0], lp[0, 1], "o", mfc="none", mec="k", ms=6, zorder=4)
-            ax.plot(lp[-1, 0], lp[-1, 1], "s", color="k", ms=5, zorder=4)
+            ax.plot(lp[-1, 0], lp[-1, 1], "+", color="k", ms=9, mew=1.5, zorder=4)
         else:
             ax.plot(lp[0, 0], lp[0, 1], "+", color="k", ms=10, mew=1.5, label="centre", zorder=4)
 
-    # Robots.
-    killed_labelled = False
-    for rid in (int(i) for i in traj.body_ids() if i >= 1):
-        rt, rp, rs = traj.path(rid)
+    shape, final = (_final_shape(traj, t_end, final_ids, has_leader) if times.size
+                    else (None, None))
+    centre = None
+    if shape is not None:
+        centre = shape.centre if np.all(np.isfinite(shape.centre)) else None
+    if centre is None and len(traj):
+        centre = traj.pos[traj.t == t_end].mean(axis=0)
+
+    # Robots: path, start (hollow circle), end (square; an x where it stopped, was frozen or
+    # went), its id beside the end, pushed away from the final centre.
+    for rid in paths.robots():
+        rt, rp, rs = paths.by_id[rid]
         c = robot_color(rid)
         rp_t = _thin(rp)
-        ax.plot(rp_t[:, 0], rp_t[:, 1], "-", color=c, lw=1.3, label=f"robot {rid}", zorder=3)
+        ax.plot(rp_t[:, 0], rp_t[:, 1], "-", color=c, lw=1.3, zorder=3)
         ax.plot(rp[0, 0], rp[0, 1], "o", mfc="none", mec=c, ms=6, mew=1.2, zorder=4)
         stopped = rs[-1] == FROZEN or rt[-1] < t_end
-        if stopped:
-            ax.plot(rp[-1, 0], rp[-1, 1], "x", color=c, ms=9, mew=2.0, zorder=5,
-                    label=None if killed_labelled else "frozen / lost")
-            killed_labelled = True
-        else:
-            ax.plot(rp[-1, 0], rp[-1, 1], "s", color=c, ms=6, zorder=5)
-        for te, _ in evs:
-            j = np.searchsorted(rt, te)
-            if 0 <= j < rt.size:
-                ax.plot(rp[j, 0], rp[j, 1], "|", color=c, ms=8, mew=1.5, zorder=5)
+        ax.plot(rp[-1, 0], rp[-1, 1], "x" if stopped else "s", color=c,
+                ms=9 if stopped else 6, mew=2.0, zorder=5)
+        txt = ax.annotate(str(rid), (rp[-1, 0], rp[-1, 1]),
+                          xytext=_outward(rp[-1], centre if centre is not None else rp[0]),
+                          textcoords="offset points", fontsize=7, color=c, ha="center",
+                          va="center", zorder=6)
+        txt.set_gid(f"end-{rid}")
 
-    # Final polygon of the active robots, closed, in angular order about the leader/centroid.
-    if times.size:
-        ids, pos, _vel, st = traj.at(t_end)
-        if final_ids is not None:
-            keep = np.isin(ids, np.asarray(list(final_ids), dtype=np.int64)) | (ids == LEADER_ID)
-            st = np.where(ids >= 1, 0, st).astype(np.int8)  # the caller chose the members
-            ids, pos, st = ids[keep], pos[keep], st[keep]
-        shape = formation_shape(ids, pos, st, has_leader)
-        if shape.ids.size >= 2:
-            poly = np.vstack([shape.pos, shape.pos[:1]]) if shape.ids.size >= 3 else shape.pos
-            ax.plot(poly[:, 0], poly[:, 1], "-", color="0.15", lw=1.0, alpha=0.8, zorder=4,
-                    label="final formation")
+    if shape is not None and shape.ids.size >= 2:
+        poly = _closed(shape.pos)
+        ax.plot(poly[:, 0], poly[:, 1], "-", color="0.15", lw=1.0, alpha=0.8, zorder=4)
 
-    ax.set_aspect("equal", adjustable="datalim")
+    draw_events(ax, paths, marks)
+
+    (x0, x1), (y0, y1) = map_limits(traj)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (nondimensional)")
     ax.set_ylabel("y (nondimensional)")
     ax.grid(True, lw=0.4, alpha=0.5)
     if title:
-        ax.set_title(title, fontsize=11)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.85, ncol=2)
+        fig.suptitle(title, fontsize=11)
+
+    if inset and shape is not None:
+        ax_in = fig.add_subplot(side[1])
+        _draw_inset(ax_in, traj, shape, final, obstacles, t_end)
+        lo = np.array(ax_in.get_xlim()), np.array(ax_in.get_ylim())
+        ax.add_patch(Rectangle((lo[0][0], lo[1][0]), np.ptp(lo[0]), np.ptp(lo[1]), fill=False,
+                               edgecolor="0.3", lw=0.6, ls="--", zorder=2))
+
+    # The legend: what each kind of mark is (the robots: their colour and the id at their end).
+    h, lab = ax.get_legend_handles_labels()
+    kinds = [Line2D([], [], color="0.3", lw=1.3, label="robot path (id at end)"),
+             Line2D([], [], ls="none", marker="o", mfc="none", mec="0.3", ms=6, label="start"),
+             Line2D([], [], ls="none", marker="s", color="0.3", ms=6, label="end"),
+             Line2D([], [], ls="none", marker="x", color="0.3", ms=8, mew=2,
+                    label="end: frozen / gone"),
+             Line2D([], [], color="0.15", lw=1.0, label="final formation")]
+    box = side[0].get_position(fig)  # (a figure legend there: no axes to lay out for it)
+    fig.legend(kinds + h, [k.get_label() for k in kinds] + lab, loc="upper left",
+               bbox_to_anchor=(box.x0, box.y1), fontsize=6.5, framealpha=0.85,
+               borderaxespad=0.0)
 
     # Formation error e(t) = max(side spread, radius spread) on a log axis.
     if ax_e is not None:
@@ -201,10 +284,10 @@ def plot_run(traj: Trajectory, path_png: str | os.PathLike, *, title: str = "",
                 ax_e.plot([formed_at], [band], "o", color="C2", ms=4)
                 ax_e.annotate(f"formed (e within {100 * band:.3g} %)", (formed_at, band),
                               xytext=(4, 3), textcoords="offset points", fontsize=7, color="C2")
-        for t_ev, label in evs:
-            ax_e.axvline(t_ev, color="C3", lw=0.8, ls="--")
-            if label:
-                ax_e.annotate(label, (t_ev, 1.0), xycoords=("data", "axes fraction"),
+        for ev in marks:
+            ax_e.axvline(ev.t, color="C3", lw=0.8, ls="--")
+            if ev.text:
+                ax_e.annotate(ev.text, (ev.t, 1.0), xycoords=("data", "axes fraction"),
                               xytext=(2, -2), textcoords="offset points", fontsize=7,
                               color="C3", va="top")
         ax_e.set_xlabel("t (nondimensional)")
@@ -212,8 +295,17 @@ def plot_run(traj: Trajectory, path_png: str | os.PathLike, *, title: str = "",
         ax_e.grid(True, which="major", lw=0.4, alpha=0.5)
         if times.size:
             ax_e.set_xlim(float(times[0]), max(t_end, float(times[0]) + 1e-9))
+    return fig
 
-    fig.savefig(os.fspath(path_png), dpi=dpi, metadata={"Software": None})
+
+def plot_run(traj: Trajectory, path_png: str | os.PathLike, *, dpi: float = 110,
+             compress_level: int = 1, **kw: Any) -> str:
+    """:func:`build_figure` saved as a PNG (no Software stamp: the same input, the same bytes).
+    ``compress_level``: zlib's, 0..9 (1: a run's plot.png, ~8 % larger than at 6 and its
+    encoding half as long; plot_small's figures for docs use 9). Returns the path written."""
+    fig = build_figure(traj, dpi=dpi, **kw)
+    fig.savefig(os.fspath(path_png), dpi=dpi, metadata={"Software": None},
+                pil_kwargs={"compress_level": int(compress_level)})
     return os.fspath(path_png)
 
 
@@ -221,4 +313,5 @@ def plot_small(traj: Trajectory, path_png: str | os.PathLike, **kw: Any) -> str:
     """A small PNG for docs (about 360x270 px, typically well under 80 KB)."""
     kw.setdefault("dpi", 60)
     kw.setdefault("figsize", (6.0, 4.5))
+    kw.setdefault("compress_level", 9)
     return plot_run(traj, path_png, **kw)

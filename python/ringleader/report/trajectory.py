@@ -85,7 +85,8 @@ def _alive(iv: dict, rid: int, t: float) -> bool:
 
 def sampled_stats(traj: Trajectory, scn: Scenario) -> dict:
     """min_pair_distance and min_clearance over the samples (the runtimes are measured at
-    sample resolution, not at every physics step)."""
+    sample resolution, not at every physics step); a clearance is the distance to the obstacle
+    itself, the polygon for a polygon obstacle (metrics.min_clearances)."""
     best = math.inf
     for _t, ids, pos, _v, _s in traj.samples():
         p = pos[ids > 0]
@@ -93,11 +94,9 @@ def sampled_stats(traj: Trajectory, scn: Scenario) -> dict:
             d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
             d[np.diag_indices(len(p))] = math.inf
             best = min(best, float(d.min()))
-    clear = []
-    p = traj.pos[traj.ids > 0]
-    for o in scn.obstacles:
-        d = np.maximum(np.abs(p - np.array(o.center)) - np.array(o.half_size), 0.0)
-        clear.append(float(np.min(np.hypot(d[:, 0], d[:, 1]))) if len(p) else math.inf)
+    from .metrics import min_clearances  # (metrics imports this module)
+
+    clear = min_clearances(traj.pos[traj.ids > 0], scn.obstacles)
     return {"min_pair_distance": best, "min_clearance": clear, "inside_ellipse_steps": 0,
             "nonfinite_steps": 0}
 

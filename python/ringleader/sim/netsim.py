@@ -187,7 +187,6 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         traj = dataclasses.replace(traj, pose=_pose_rows(traj, poses))
     else:
         stats = sampled_stats(traj, scn)
-    _polygon_clearance(stats, traj if not unicycle else build(ctl_records, presence)[0], scn)
     res = SimResult(scenario=scn, traj=traj, stats=stats, dt=scn.run.dt,
                     t_end=n_ticks * period, events=events_done,
                     wall_s=_time.perf_counter() - wall0)
@@ -210,19 +209,6 @@ def _pose_rows(traj, poses: dict) -> np.ndarray:
         ok = k >= 0
         out[m[ok]] = a[k[ok], 1:4]
     return out
-
-
-def _polygon_clearance(stats: dict, traj, scn: Scenario) -> None:
-    """min_clearance of a polygon obstacle: the distance to the polygon (sampled_stats measures
-    a rectangle, here the polygon's bounding box)."""
-    from .. import _core
-
-    p = traj.pos[traj.ids > 0]
-    for j, o in enumerate(scn.obstacles):
-        if o.polygon is None or not len(p):
-            continue
-        verts = [list(v) for v in o.polygon]
-        stats["min_clearance"][j] = min(_core.polygon_clearance(verts, q) for q in p)
 
 
 def _row(t: float, payload: bytes) -> Optional[tuple]:

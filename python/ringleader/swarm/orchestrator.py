@@ -44,6 +44,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..events import EventHandler, Timeline, dispatch
+from ..report.gif import write_gif
 from ..scenario.errors import OneLineParser, ScenarioError
 
 __all__ = ["main", "Orchestrator", "Bounds", "plausibility_bounds", "ObserverLog",
@@ -1019,52 +1020,6 @@ def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
     }
 
 
-def write_gif(traj, scn, path: Path, *, fps: int = 10, frames: int = 120, half: float = 12.0) -> None:
-    """An animation of the run: robots (dots; squares when frozen), leader (x), obstacles, the
-    last five seconds' trails, in a window of +-half that follows the leader (or the centroid)."""
-    from matplotlib.animation import PillowWriter
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Rectangle
-
-    from ..report.plot import robot_color
-
-    times = traj.times()
-    if times.size == 0:
-        return
-    pick = np.unique(np.linspace(0, times.size - 1, min(frames, times.size)).astype(int))
-    fig = Figure(figsize=(5, 5), dpi=72)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot(111)
-    writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(path), dpi=72):
-        for k in pick:
-            t = times[k]
-            ax.clear()
-            ids, pos, vel, st = traj.at(t)
-            c = pos[0] if ids[0] == 0 else pos.mean(axis=0)
-            ax.set_xlim(c[0] - half, c[0] + half)
-            ax.set_ylim(c[1] - half, c[1] + half)
-            ax.set_aspect("equal")
-            for o in scn.obstacles:
-                ax.add_patch(Rectangle((o.center[0] - o.half_size[0], o.center[1] - o.half_size[1]),
-                                       2 * o.half_size[0], 2 * o.half_size[1], color="0.6"))
-            for rid in ids:
-                tt, pp, _ = traj.path(int(rid))
-                m = (tt <= t) & (tt >= t - 5.0)
-                if rid == 0:
-                    ax.plot(pp[m, 0], pp[m, 1], "k--", lw=0.8)
-                else:
-                    ax.plot(pp[m, 0], pp[m, 1], "-", lw=0.8, color=robot_color(int(rid)))
-            for rid, p, s in zip(ids, pos, st):
-                if rid == 0:
-                    ax.plot(p[0], p[1], "kx", ms=8)
-                else:
-                    ax.plot(p[0], p[1], "o" if s == 0 else "s", ms=7, color=robot_color(int(rid)))
-            ax.set_title(f"{scn.name}: t = {t:.1f}, {int(np.sum(ids > 0))} robots")
-            writer.grab_frame()
-
-
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from .agent import add_impairment_flags
 
@@ -1274,7 +1229,7 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
         write_json(out / "network.json", net)
         if orc.gif:
             with atomic_path(out / "swarm.gif") as tmp:
-                write_gif(traj, scn, tmp)
+                write_gif(traj, scn, tmp, events=orc.event_log)
         if summary:
             print(_summary(scn, m, net, out, time.time() - wall0, orc))
         for w in m["warnings"]:
