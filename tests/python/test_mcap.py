@@ -100,3 +100,55 @@ def test_simulate_writes_an_mcap_whose_channels_match_the_trajectory(tmp_path):
     # e(t): finite numbers once the robots are in formation
     errs = [m["error"] for _, m in msgs["/formation_error"]]
     assert Counter(type(e) for e in errs[-10:]) == Counter({float: 10})
+
+
+def test_a_polygon_obstacle_is_its_polygon_in_the_mcap(tmp_path):
+    """A polygon obstacle is written as its polygon (a closed line through its vertices and a
+    filled fan), not its bounding box; its ellipse is the polygon's, turned by its angle."""
+    import math
+
+    from ringleader.scenario import load_scenario
+
+    src = ROOT / "scenarios" / "robots" / "hexagon.toml"
+    out = tmp_path / "hex"
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "simulate", str(src), "--out",
+                        str(out), "--no-plot", "--t-end", "2"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    (ob,) = load_scenario(src).obstacles
+    _counts, msgs, _schemas = read_mcap(out / "run.mcap")
+    (_, obst), = msgs["/obstacles"]
+    (ent,) = obst["entities"]
+    assert ent["cubes"] == []  # no bounding box
+    outline, ellipse, active = ent["lines"]
+    assert outline["type"] == 1  # LINE_LOOP: closed
+    assert [(p["x"], p["y"]) for p in outline["points"]] == [tuple(v) for v in ob.polygon]
+    (fan,) = ent["triangles"]
+    assert len(fan["points"]) == 3 * (len(ob.polygon) - 2)
+    # every point of the ellipse line on the polygon's ellipse A^2 u^2 + B^2 w^2 = 1 (level 1),
+    # of the active region on level 1 + ra^2 = 2; the hexagon's is all but a circle: a
+    # triangle's, turned, too
+    from ringleader import _core
+    from ringleader.report.mcap import write_mcap
+    from ringleader.results import Trajectory
+
+    tri = [(0.0, 0.0), (4.0, 1.0), (1.0, 3.0)]
+    fit = _core.polygon_ellipse([list(v) for v in tri])
+    assert abs(math.sin(fit["angle"])) > 0.1
+    z = np.zeros((1, 2))
+    write_mcap(tmp_path / "tri.mcap", Trajectory(t=np.zeros(1), ids=np.ones(1, np.int64),
+                                                 pos=z + 9.0, vel=z, status=np.zeros(1, np.int8)),
+               scenario_name="tri", obstacles=[{"polygon": tri}], ra=1.0)
+    (_, tri_obst), = read_mcap(tmp_path / "tri.mcap")[1]["/obstacles"]
+    (tri_ent,) = tri_obst["entities"]
+    assert [(p["x"], p["y"]) for p in tri_ent["lines"][0]["points"]] == tri
+    for ell, lines in ((ob.ellipse, (ellipse, active)),
+                       ((*fit["center"], fit["a2"], fit["b2"], fit["angle"]),
+                        tri_ent["lines"][1:])):
+        cx, cy, a2, b2, ang = ell
+        for line, level in zip(lines, (1.0, 2.0)):
+            for p in line["points"]:
+                dx, dy = p["x"] - cx, p["y"] - cy
+                u = math.cos(ang) * dx + math.sin(ang) * dy
+                w = -math.sin(ang) * dx + math.cos(ang) * dy
+                assert a2 * u * u + b2 * w * w == pytest.approx(level, rel=1e-9)

@@ -306,3 +306,63 @@ def test_plot_small_and_no_leader(tmp_path):
     p3 = tmp_path / "f.png"
     plot_run(tr, p3, title="ids", obstacles=[], ra=None, final_ids=[1, 2], show_error=False)
     assert p3.read_bytes()[:8] == PNG_SIG
+
+
+# ---------------------------------------------------------------------- polygon obstacles
+
+HEX = [(28.5, 25.0), (26.75, 28.0311), (23.25, 28.0311), (21.5, 25.0), (23.25, 21.9689),
+       (26.75, 21.9689)]
+
+
+def _oracle_polygon_distance(p, verts):
+    """Distance of p to a convex polygon, the long way: 0 if p is on the inner side of every
+    edge (the polygon's own orientation), else the least distance to an edge segment."""
+    n = len(verts)
+    area2 = sum(verts[k][0] * verts[(k + 1) % n][1] - verts[(k + 1) % n][0] * verts[k][1]
+                for k in range(n))
+    sides, best = [], math.inf
+    for k in range(n):
+        (ax, ay), (bx, by) = verts[k], verts[(k + 1) % n]
+        ex, ey, dx, dy = bx - ax, by - ay, p[0] - ax, p[1] - ay
+        sides.append((ex * dy - ey * dx) * area2 >= 0.0)
+        s = min(1.0, max(0.0, (dx * ex + dy * ey) / (ex * ex + ey * ey)))
+        best = min(best, math.hypot(dx - s * ex, dy - s * ey))
+    return 0.0 if all(sides) else best
+
+
+def test_a_polygon_obstacles_clearance_is_the_distance_to_the_polygon():
+    from ringleader.report.metrics import min_clearances, obstacle_shapes, polygon_distance
+
+    rng = np.random.default_rng(7)
+    pts = rng.uniform([15.0, 18.0], [35.0, 32.0], size=(2000, 2))
+    for verts in (HEX, HEX[::-1]):  # either orientation
+        got = polygon_distance(pts, np.array(verts))
+        want = np.array([_oracle_polygon_distance(p, verts) for p in pts])
+        assert np.max(np.abs(got - want)) < 1e-12
+        assert np.sum(want == 0.0) > 100 and np.sum(want > 0.0) > 100  # both kinds met
+    # inside the bounding box but outside the polygon (its corner): the box would say 0
+    corner = np.array([[28.4, 27.9]])
+    (ob,) = obstacle_shapes([{"polygon": HEX}])
+    assert ob.center == pytest.approx((25.0, 25.0)) and ob.half_size == pytest.approx(
+        (3.5, 3.0311))
+    assert min_clearances(corner, [ob])[0] == pytest.approx(
+        _oracle_polygon_distance(corner[0], HEX)) and _oracle_polygon_distance(
+        corner[0], HEX) > 0.5
+    # the metrics of a run and the sampled runtimes' statistics measure the same
+    samples = [(0.1 * k, {1: (28.4 + 0.01 * k, 27.9), 2: (10.0, 10.0)}) for k in range(5)]
+    tr = make_traj(samples)
+    want = min(_oracle_polygon_distance((28.4 + 0.01 * k, 27.9), HEX) for k in range(5))
+    m = metrics(tr, has_leader=False, obstacles=[{"polygon": HEX}],
+                stats=dict(STATS0, min_clearance=[want]))
+    assert m["sampled_min_clearance"] == [pytest.approx(want)]
+    from conftest import ROOT
+    from ringleader.report.trajectory import sampled_stats
+    from ringleader.scenario import load_scenario
+
+    scn = load_scenario(ROOT / "scenarios" / "robots" / "hexagon.toml")
+    assert sampled_stats(tr, scn)["min_clearance"] == [pytest.approx(want)]
+    # ... which is what the core says of every point (polygon.hpp)
+    from ringleader import _core
+
+    assert want == pytest.approx(min(_core.polygon_clearance([list(v) for v in HEX], p)
+                                     for p in tr.pos[tr.ids == 1]), abs=1e-12)

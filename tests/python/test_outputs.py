@@ -479,3 +479,24 @@ def test_stepping_in_chunks_changes_no_number(name, monkeypatch):
     for k in ("t", "ids", "pos", "vel", "status"):
         np.testing.assert_array_equal(getattr(whole.traj, k), getattr(chunked.traj, k))
     assert whole.stats == chunked.stats and whole.t_end == chunked.t_end
+
+
+def test_the_safety_filters_counters_are_in_metrics_json_when_it_is_on(tmp_path):
+    """[safety]: metrics.json says at how many steps the filter changed a command and found
+    none admissible (docs/metrics.md); without [safety], the keys are not there."""
+    robots = PAPER.parent / "robots"
+    r = _run("simulate", str(robots / "scenario3_safety.toml"), "--t-end", "40", "--no-plot",
+             "--out", str(tmp_path / "on"))
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "on" / "metrics.json").read_text())
+    steps = round(40 / m["dt"])
+    # Scenario 3's square squeezes past the obstacle by t = 40: the filter binds, and holds
+    # every pair 0.5 apart
+    assert 0 < m["safety_active_steps"] < steps
+    assert 0 <= m["safety_infeasible_steps"] < steps
+    assert m["min_pair_distance"] >= 0.5 - 1e-6
+    r = _run("simulate", str(PAPER / "scenario3.toml"), "--t-end", "40", "--no-plot",
+             "--out", str(tmp_path / "off"))
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "off" / "metrics.json").read_text())
+    assert not [k for k in m if k.startswith("safety_")]

@@ -17,8 +17,15 @@ import numpy as np
 
 from .metrics import LEADER_ID, ObstacleShape, Trajectory, obstacle_shapes
 
-__all__ = ["EventMark", "EVENT_STYLE", "Paths", "draw_events", "draw_obstacles", "event_marks",
-           "robot_color"]
+__all__ = [
+    "EVENT_STYLE",
+    "EventMark",
+    "Paths",
+    "draw_events",
+    "draw_obstacles",
+    "event_marks",
+    "robot_color",
+]
 
 #: Marker and colour of each event's action (hollow markers, drawn over the paths): faults in
 #: red, what brings a robot back in green, the network's in purple.

@@ -15,7 +15,15 @@ from typing import Any
 
 import numpy as np
 
-from .draw import EVENT_STYLE, GONE_COLOR, Paths, draw_events, draw_obstacles, event_marks, robot_color
+from .draw import (
+    EVENT_STYLE,
+    GONE_COLOR,
+    Paths,
+    draw_events,
+    draw_obstacles,
+    event_marks,
+    robot_color,
+)
 from .metrics import FROZEN, LEADER_ID, Trajectory
 
 __all__ = ["GifFrames", "write_gif"]

@@ -125,7 +125,10 @@ def _draw_inset(ax, traj: Trajectory, shape, final, obstacles, t_end: float) -> 
     centre = shape.centre if np.all(np.isfinite(shape.centre)) else (
         pos[ids >= 1].mean(axis=0) if np.any(ids >= 1) else np.zeros(2))
     rob = ids >= 1
-    r = float(np.max(np.hypot(*(pos[rob] - centre).T))) if rob.any() else 1.0
+    # the window: about the polygon (its members, the active robots; a robot frozen far
+    # behind is on the map, and in here only if it is near)
+    r = float(np.max(shape.radii)) if shape.radii.size and np.all(np.isfinite(shape.radii)) \
+        else 1.0
     half = 1.35 * max(r, 0.5)
     draw_obstacles(ax, obstacles, labels=False, lw=0.6)
     if shape.ids.size >= 2:
@@ -139,7 +142,7 @@ def _draw_inset(ax, traj: Trajectory, shape, final, obstacles, t_end: float) -> 
         ax.plot(p[0], p[1], "s" if s != FROZEN else "x", color=c, ms=6, mew=2.0, zorder=5)
         ax.annotate(str(rid), (p[0], p[1]), xytext=_outward(p, centre, 9.0),
                     textcoords="offset points", fontsize=8, color=c, ha="center", va="center",
-                    zorder=6)
+                    zorder=6, annotation_clip=True)
     ax.set_xlim(centre[0] - half, centre[0] + half)
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_aspect("equal", adjustable="box")
@@ -172,7 +175,8 @@ def build_figure(traj: Trajectory, *, title: str = "", obstacles: Any = (),
     pairs, or bare times: a marker each on the map and a dashed line on e(t). error_series: e(t)
     if the caller has it (formation_error_series(traj, has_leader)). band, formed_at: the
     formation's band and the time it formed (docs/metrics.md, "Did it form?"), drawn on the
-    e(t) panel (a dotted line; a dot where it formed). The map is ``fig.axes[0]``."""
+    e(t) panel (a dotted line; a dot where it formed). The map is ``fig.axes[0]``, e(t)
+    ``fig.axes[1]`` (if shown), the close-up the last."""
     marks = event_marks(events)
     fig = Figure(figsize=figsize, dpi=dpi)
     FigureCanvasAgg(fig)
@@ -181,12 +185,11 @@ def build_figure(traj: Trajectory, *, title: str = "", obstacles: Any = (),
         gs = fig.add_gridspec(2, 1, height_ratios=[3.2, 1.0], hspace=0.3, left=0.1, right=0.97,
                               top=0.94, bottom=0.08)
         top = gs[0].subgridspec(1, 2, width_ratios=[3.0, 1.25], wspace=0.12)
-        ax_e = fig.add_subplot(gs[1])
     else:
         top = fig.add_gridspec(1, 2, width_ratios=[3.0, 1.25], wspace=0.12, left=0.1,
                                right=0.97, top=0.94, bottom=0.08)
-        ax_e = None
-    ax = fig.add_subplot(top[0])
+    ax = fig.add_subplot(top[0])  # (fig.axes[0]; then e(t), then the close-up)
+    ax_e = fig.add_subplot(gs[1]) if show_error and traj.n_samples > 0 else None
     side = top[1].subgridspec(2, 1, height_ratios=[1.15, 1.0], hspace=0.15)
 
     draw_obstacles(ax, obstacles, ra)
