@@ -67,9 +67,12 @@ def event_marks(events: Any) -> list[EventMark]:
             text = ev.get("label") or (f"{action} {rid}" if rid else action)
         elif isinstance(ev, (int, float, np.floating, np.integer)):
             t, action, rid, text = float(ev), "", None, ""
-        else:
+        else:  # (t, label): a label "action robot" ("kill 6") names the robot too
             t, text = float(ev[0]), str(ev[1]) if len(ev) > 1 else ""
-            action, rid = (text.split() or [""])[0], None
+            words = text.split()
+            action = words[0] if words else ""
+            rid = int(words[1]) if len(words) == 2 and words[1].isdigit() else None
+            rid = rid or None
         out.append(EventMark(t, action, rid, str(text)))
     return out
 

@@ -163,7 +163,7 @@ def build_figure(traj: Trajectory, *, title: str = "", obstacles: Any = (),
                  show_error: bool = True, has_leader: bool | None = None,
                  error_series: tuple[np.ndarray, np.ndarray] | None = None,
                  band: float | None = None, formed_at: float | None = None,
-                 inset: bool = True) -> Figure:
+                 inset: bool = True, legend_kinds: bool = True) -> Figure:
     """plot.png's figure, not saved: the map (paths, their ids at their ends, the final polygon,
     obstacles as they are with their ellipse and active region, events where and when they
     happened) fitted to where the robots went (:func:`map_limits`); beside it the legend and
@@ -175,19 +175,22 @@ def build_figure(traj: Trajectory, *, title: str = "", obstacles: Any = (),
     pairs, or bare times: a marker each on the map and a dashed line on e(t). error_series: e(t)
     if the caller has it (formation_error_series(traj, has_leader)). band, formed_at: the
     formation's band and the time it formed (docs/metrics.md, "Did it form?"), drawn on the
-    e(t) panel (a dotted line; a dot where it formed). The map is ``fig.axes[0]``, e(t)
+    e(t) panel (a dotted line; a dot where it formed). legend_kinds: the legend also says what
+    the marks of the robots are (start, end, ...; plot_small leaves them out for room). The map is ``fig.axes[0]``, e(t)
     ``fig.axes[1]`` (if shown), the close-up the last."""
     marks = event_marks(events)
     fig = Figure(figsize=figsize, dpi=dpi)
     FigureCanvasAgg(fig)
     times = traj.times()
+    w_in, h_in = fig.get_size_inches()
+    # margins in inches (the labels' room does not shrink with the figure)
+    box = dict(left=0.75 / w_in, right=1.0 - 0.25 / w_in, top=1.0 - 0.4 / h_in,
+               bottom=0.5 / h_in)
     if show_error and traj.n_samples > 0:
-        gs = fig.add_gridspec(2, 1, height_ratios=[3.2, 1.0], hspace=0.3, left=0.1, right=0.97,
-                              top=0.94, bottom=0.08)
+        gs = fig.add_gridspec(2, 1, height_ratios=[3.2, 1.0], hspace=0.3, **box)
         top = gs[0].subgridspec(1, 2, width_ratios=[3.0, 1.25], wspace=0.12)
     else:
-        top = fig.add_gridspec(1, 2, width_ratios=[3.0, 1.25], wspace=0.12, left=0.1,
-                               right=0.97, top=0.94, bottom=0.08)
+        top = fig.add_gridspec(1, 2, width_ratios=[3.0, 1.25], wspace=0.12, **box)
     ax = fig.add_subplot(top[0])  # (fig.axes[0]; then e(t), then the close-up)
     ax_e = fig.add_subplot(gs[1]) if show_error and traj.n_samples > 0 else None
     side = top[1].subgridspec(2, 1, height_ratios=[1.15, 1.0], hspace=0.15)
@@ -258,7 +261,8 @@ def build_figure(traj: Trajectory, *, title: str = "", obstacles: Any = (),
 
     # The legend: what each kind of mark is (the robots: their colour and the id at their end).
     h, lab = ax.get_legend_handles_labels()
-    kinds = [Line2D([], [], color="0.3", lw=1.3, label="robot path (id at end)"),
+    kinds = [] if not legend_kinds else [
+             Line2D([], [], color="0.3", lw=1.3, label="robot path (id at end)"),
              Line2D([], [], ls="none", marker="o", mfc="none", mec="0.3", ms=6, label="start"),
              Line2D([], [], ls="none", marker="s", color="0.3", ms=6, label="end"),
              Line2D([], [], ls="none", marker="x", color="0.3", ms=8, mew=2,
@@ -317,4 +321,5 @@ def plot_small(traj: Trajectory, path_png: str | os.PathLike, **kw: Any) -> str:
     kw.setdefault("dpi", 60)
     kw.setdefault("figsize", (6.0, 4.5))
     kw.setdefault("compress_level", 9)
+    kw.setdefault("legend_kinds", False)
     return plot_run(traj, path_png, **kw)
