@@ -1,7 +1,8 @@
 """Metrics of a simulated run: formation shape, distances, clearances, convergence time.
 
-Everything here is pure NumPy and reads only what the simulator recorded (a `Trajectory` plus the
-core's whole-run `run_stats`); it computes no control forces. All quantities are nondimensional,
+Everything here is pure NumPy (but for a polygon given without its ellipse: the core fits it) and
+reads only what the simulator recorded (a `Trajectory` plus the core's whole-run `run_stats`); it
+computes no control forces. All quantities are nondimensional,
 as in the paper. Exact definitions: docs/metrics.md.
 """
 

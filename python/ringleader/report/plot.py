@@ -1,4 +1,6 @@
-"""Figures of a run in the spirit of the paper's Fig. 1 and Fig. 4-7.
+"""Figures of a run in the spirit of the paper's Fig. 1 and Fig. 4-7: plot.png (docs/metrics.md,
+"The plot"). :func:`build_figure` builds the figure (a test looks at its artists), :func:`plot_run`
+saves it; what swarm.gif draws the same way is in draw.py.
 
 Uses matplotlib's object API with the Agg canvas (no pyplot, no global backend switch), and writes
 PNGs without a Software/date stamp, so the same input gives the same bytes.
