@@ -13,7 +13,6 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
-
 from ringleader.report import plot
 from ringleader.report.gif import GifFrames, write_gif
 from ringleader.results import Trajectory
@@ -164,10 +163,9 @@ def test_the_gif_keeps_a_killed_robot_as_a_grey_x_where_it_died():
 
 
 def test_write_gif_writes_the_frames(tmp_path):
-    from PIL import Image
-
-    from ringleader.scenario import load_scenario
     from conftest import ROOT
+    from PIL import Image
+    from ringleader.scenario import load_scenario
 
     scn = load_scenario(ROOT / "scenarios" / "robots" / "hexagon.toml")
     tr, events = run_with_faults()
