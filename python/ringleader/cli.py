@@ -17,6 +17,9 @@ folder it may not write) or an unexpected internal error; 130 / 143 interrupted 
 SIGTERM (``simulate`` and ``swarm`` still write what they recorded up to then, metrics.json
 saying ``"interrupted": true``).
 
+On a terminal, ``simulate`` draws a progress bar on stderr (redrawn every 1 % of the mission);
+when stderr is not a terminal (a pipe, a log file) it draws nothing.
+
 Start-up is kept short: this module imports argparse and the scenario errors only; NumPy, the
 core, matplotlib and Zenoh are imported by the command that needs them.
 """
@@ -27,8 +30,8 @@ import argparse
 import math
 import signal
 import sys
+from collections.abc import Sequence  # (not typing's: the CLI's start-up does not import typing)
 from pathlib import Path
-from typing import Optional, Sequence
 
 __all__ = ["main"]
 
@@ -49,12 +52,10 @@ class _Signals:
     """SIGINT and SIGTERM while a run is on: the first is recorded (the run stops at its next
     chance and writes what it has: ``stop()`` is true); a second one stops at once
     (KeyboardInterrupt). ``exit_status``: 130 for SIGINT, 143 for SIGTERM, as a shell reports
-    a process killed by them. ``at_once``: every signal stops at once (a run that cannot be
-    asked to stop)."""
+    a process killed by them."""
 
-    def __init__(self, at_once: bool = False) -> None:
-        self.signum: Optional[int] = None
-        self.at_once = at_once
+    def __init__(self) -> None:
+        self.signum: int | None = None
         self._old: dict = {}
 
     def __enter__(self) -> "_Signals":
@@ -70,7 +71,7 @@ class _Signals:
         first = self.signum is None
         if first:
             self.signum = signum
-        if self.at_once or not first:
+        if not first:
             raise KeyboardInterrupt()
 
     def stop(self) -> bool:
@@ -79,6 +80,36 @@ class _Signals:
     @property
     def exit_status(self) -> int:
         return 128 + int(self.signum if self.signum is not None else signal.SIGINT)
+
+
+class _Bar:
+    """``simulate``'s progress bar, on a terminal only (the CLI makes one when stderr is a tty):
+    one line, redrawn with a carriage return when the whole percent changes,
+    ``[#######-------------]  35 %  t = 42.0 / 120 s``; :meth:`close` ends the line. Called
+    about every 1 % of the mission (``progress`` of ``sim.central.simulate``)."""
+
+    WIDTH = 30  # characters between the brackets
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+        self.shown = -1  # the percent on screen (-1: nothing drawn yet)
+
+    def __call__(self, t: float, t_end: float) -> None:
+        frac = min(1.0, max(0.0, t / t_end)) if t_end > 0 else 1.0
+        pct = int(frac * 100 + 1e-9)
+        if pct == self.shown:
+            return
+        self.shown = pct
+        n = int(frac * self.WIDTH + 1e-9)
+        self.stream.write(f"\r[{'#' * n}{'-' * (self.WIDTH - n)}] {pct:3d} %  "
+                          f"t = {t:.1f} / {t_end:g} s")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.shown >= 0:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = -1
 
 
 def _number(flag: str):
@@ -103,8 +134,8 @@ def _default_scenario(name: str) -> Path:
     return root / f"{name}.toml" if (root / f"{name}.toml").exists() else root / "paper" / f"{name}.toml"
 
 
-def _demo(out: Optional[str], speed: float, local: bool, live: Optional[str] = None,
-          secure: Optional[str] = None, zenoh_config: Optional[str] = None) -> int:
+def _demo(out: str | None, speed: float, local: bool, live: str | None = None,
+          secure: str | None = None, zenoh_config: str | None = None) -> int:
     """The main job: six robot processes over Zenoh (scenarios/demo.toml), or --local: the same
     file predicted in one process."""
     path = str(_default_scenario("demo"))
@@ -177,24 +208,7 @@ def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
     return "\n".join(lines)
 
 
-def _mcap_network(res) -> Optional[dict]:
-    """The network figures run.mcap carries for simulate's network mode (None otherwise)."""
-    net = getattr(res, "network", None)  # the network mode's robots' statistics
-    summary = None
-    if net is not None:
-        offered = delivered = 0
-        for r in net.get("robots", []):
-            for link in r.get("receive_path", {}).values():
-                offered += int(link.get("offered", 0))
-                delivered += int(link.get("delivered", 0))
-        spread = [s for _, s in net.get("leader_copy_spread", [])]
-        summary = {"offered": offered, "delivered": delivered,
-                   "delivery_ratio": delivered / offered if offered else None,
-                   "leader_copy_spread": {"max": max(spread) if spread else None}}
-    return summary
-
-
-def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optional[float],
+def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
               plot: bool) -> int:
     from .scenario import load_scenario
 
@@ -205,19 +219,21 @@ def _simulate(path: str, out: Optional[str], t_end: Optional[float], dt: Optiona
     from .sim.central import simulate
 
     out_dir = Path(out) if out else Path("out") / scn.name
-    network = getattr(scn, "network", None) is not None
-    # simulate's network mode cannot be asked to stop (it keeps its messages to the end), so
-    # there a signal stops at once and nothing is written.
-    with _Signals(at_once=network) as sigs:
+    # the first signal stops the run (either mode) at its next chance, and what it recorded is
+    # written; a second one stops at once
+    bar = _Bar(sys.stderr) if sys.stderr.isatty() else None  # a terminal only
+    with _Signals() as sigs:
         try:
             clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
-            res = simulate(scn, stop=None if network else sigs.stop)
-            m = write_results(res, out_dir, plot=plot, parallel=True, network=_mcap_network(res))
+            try:
+                res = simulate(scn, stop=sigs.stop, progress=bar)
+            finally:
+                if bar is not None:
+                    bar.close()
+            m = write_results(res, out_dir, plot=plot, parallel=True)
         except KeyboardInterrupt:
-            print(f"ringleader: interrupted (signal {sigs.signum or signal.SIGINT}) before "
-                  f"{out_dir} was written"
-                  + ("; simulate's network mode keeps nothing until its end" if network else ""),
-                  file=sys.stderr)
+            print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "
+                  f"{out_dir} was written", file=sys.stderr)
             return sigs.exit_status
     print(_summary(m, out_dir, res.wall_s, res.t_end, plot))
     if res.stats.get("nonfinite_steps"):
@@ -242,7 +258,7 @@ def _bare(p: argparse.ArgumentParser) -> int:
     return EXIT_BAD_INPUT
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return _main(argv)

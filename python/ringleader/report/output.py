@@ -25,7 +25,7 @@ from .files import OutputError, _writing, atomic_path, finite_json, write_json
 from .metrics import compute_metrics, formation_error_series, formation_verdict
 
 __all__ = ["CSV_HEADER", "OUTPUT_FILES", "OutputError", "atomic_path", "clear_outputs",
-           "finite_json", "run_metrics", "verdict_line", "write_json", "write_results",
+           "finite_json", "network_figures", "run_metrics", "verdict_line", "write_json", "write_results",
            "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
@@ -61,59 +61,47 @@ def write_trajectory_csv(res: SimResult, path: str | os.PathLike) -> None:
 
     Times are written from the integer step count (t = k dt), so the last rows are exactly t_end.
     Numbers use 10 significant digits (``%.10g``, the bytes ``np.savetxt`` wrote before: a test
-    holds them equal); the same input gives the same bytes.
+    holds them equal); the same input gives the same bytes. The text is formatted in the core
+    module (``_core.format_csv``), _CSV_CHUNK rows at a time.
     """
     pose = getattr(res.traj, "pose", None)
-    with atomic_path(path) as tmp, _writing(path), \
-            open(tmp, "w", encoding="ascii", newline="\n") as f:
-        f.write((CSV_HEADER if pose is None else CSV_HEADER_UNICYCLE) + "\n")
+    with atomic_path(path) as tmp, _writing(path), open(tmp, "wb") as f:
+        f.write(((CSV_HEADER if pose is None else CSV_HEADER_UNICYCLE) + "\n").encode("ascii"))
         for chunk in _csv_chunks(res.traj):
             f.write(chunk)
 
 
-def _csv_chunks(tr) -> Iterator[str]:
-    """trajectory.csv's rows as text, _CSV_CHUNK rows at a time: every float formatted with one
-    C-level ``%`` call each (map), the row assembled by one str.join of the interleaved columns
-    (the separators carried inside the formatted strings), a sample's time formatted once."""
+def _csv_chunks(tr) -> Iterator[bytes]:
+    """trajectory.csv's rows as bytes, _CSV_CHUNK rows at a time: t (the sample's t = k dt), id,
+    x, y, vx, vy, status, and for unicycle runs theta, v, omega."""
+    from .. import _core
+
     n = len(tr)
     pose = getattr(tr, "pose", None)  # unicycle runs: theta, v, omega after status
-    w = 7 if pose is None else 10  # parts per row
     times = tr.times()
-    counts = np.diff(tr._starts)
-    t_of_row = np.repeat(np.arange(times.size), counts)  # the sample of each row
-    t_str = list(map("%.10g".__mod__, times.tolist()))
-    small: dict[int, str] = {}
-    cg = ",%.10g".__mod__
+    t_of_row = np.repeat(times, np.diff(tr._starts))  # the time of each row's sample
+    status = (np.asarray(tr.status) != 0).astype(np.int64)
     for r0 in range(0, n, _CSV_CHUNK):
         r1 = min(n, r0 + _CSV_CHUNK)
-        k = r1 - r0
-        parts: list = [None] * (w * k)
-        parts[0::w] = [t_str[i] for i in t_of_row[r0:r1].tolist()]
-        ids = tr.ids[r0:r1].tolist()
-        for v in set(ids) - small.keys():
-            small[v] = f",{v}"
-        parts[1::w] = [small[v] for v in ids]
-        vals = list(map(cg, np.column_stack((tr.pos[r0:r1], tr.vel[r0:r1])).ravel().tolist()))
-        for j in range(4):
-            parts[2 + j::w] = vals[j::4]
-        if pose is None:
-            parts[6::7] = [",1\n" if s else ",0\n" for s in tr.status[r0:r1].tolist()]
-        else:
-            parts[6::10] = [",1" if s else ",0" for s in tr.status[r0:r1].tolist()]
-            pv = list(map(cg, pose[r0:r1].ravel().tolist()))
-            parts[7::10] = pv[0::3]
-            parts[8::10] = pv[1::3]
-            parts[9::10] = [x + "\n" for x in pv[2::3]]
-        yield "".join(parts)
+        cols = [t_of_row[r0:r1], np.asarray(tr.ids[r0:r1], dtype=np.int64),
+                tr.pos[r0:r1, 0], tr.pos[r0:r1, 1], tr.vel[r0:r1, 0], tr.vel[r0:r1, 1],
+                status[r0:r1]]
+        if pose is not None:
+            cols += [pose[r0:r1, 0], pose[r0:r1, 1], pose[r0:r1, 2]]
+        yield _core.format_csv(cols)
 
 
-def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = None, *,
-                extra: dict | None = None, warnings: Sequence[str] = (),
-                verdict_extra: Sequence[str] = ()) -> dict[str, Any]:
-    """metrics.json contents: see docs/metrics.md. ``series``: the formation error series of
-    ``res.traj`` if the caller has it (:func:`~ringleader.report.metrics.formation_error_series`);
-    ``extra``: more keys (``swarm``: the network's, ``kept_up``); ``warnings``: more warnings;
-    ``verdict_extra``: more clauses of the verdict (:func:`verdict_line`).
+#: metrics.json's ``network`` (``swarm`` only): these keys of network.json
+METRICS_NETWORK_KEYS = ("delivery_ratio", "state_age_s", "leader_copy_spread", "late_tick_share")
+
+
+def run_metrics(res: SimResult,
+                series: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Any]:
+    """metrics.json contents (docs/metrics.md), from the run's result alone, whichever runtime
+    ran it. ``series``: the formation error series of ``res.traj`` if the caller has it
+    (:func:`~ringleader.report.metrics.formation_error_series`). ``swarm``'s result adds
+    ``network`` (:data:`METRICS_NETWORK_KEYS` of network.json) and ``kept_up``; every result
+    adds its ``warnings`` and its ``verdict_extra`` clauses (:func:`verdict_line`).
     """
     scn = res.scenario
     has_leader = scn.leader is not None
@@ -138,10 +126,10 @@ def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = N
     m["scenario"] = scn.name
     m["dt"] = res.dt
     m["t_end"] = res.t_end
-    m["interrupted"] = bool(getattr(res, "interrupted", False))
+    m["interrupted"] = bool(res.interrupted)
     m["time_reached"] = res.t_end  # the mission time the run reached (t_end unless interrupted)
     m["mission_t_end"] = scn.run.t_end
-    m["events"] = res.events
+    m["events"] = [{"t": e["t"], "action": e["action"], "robot": e["robot"]} for e in res.events]
     m["saturated_steps"] = int(res.stats.get("saturated_steps", 0))
     m["coincident_steps"] = int(res.stats.get("coincident_steps", 0))
     safety = getattr(scn, "safety", None)
@@ -151,12 +139,32 @@ def run_metrics(res: SimResult, series: tuple[np.ndarray, np.ndarray] | None = N
         for k in ("safety_active_steps", "safety_infeasible_steps"):
             v = res.stats.get(k)
             m[k] = None if v is None else int(v)
-    m.update(extra or {})
-    m["warnings"] = list(warnings)
+    if res.runtime == "swarm" and res.network is not None:
+        m["network"] = {k: res.network.get(k) for k in METRICS_NETWORK_KEYS}
+        m["kept_up"] = res.network.get("kept_up")
+    m["warnings"] = list(res.warnings)
     if scn.formation is not None and m["formed"] is False:
         m["warnings"].append("the formation never formed (docs/metrics.md, \"Did it form?\")")
-    m["verdict"] = verdict_line(m, verdict_extra)
+    m["verdict"] = verdict_line(m, res.verdict_extra)
     return m
+
+
+def network_figures(res: SimResult) -> dict[str, Any] | None:
+    """The network's summary figures of a run (run.mcap's ``/network``): None for the
+    centralized stepper; the network mode's offered and delivered messages (summed over every
+    receive path), their ratio and the leader copies' largest spread; ``swarm``'s network.json."""
+    net = res.network
+    if net is None or res.runtime != "network":
+        return net
+    offered = delivered = 0
+    for r in net.get("robots", []):
+        for link in r.get("receive_path", {}).values():
+            offered += int(link.get("offered", 0))
+            delivered += int(link.get("delivered", 0))
+    spread = [s for _, s in net.get("leader_copy_spread", [])]
+    return {"offered": offered, "delivered": delivered,
+            "delivery_ratio": delivered / offered if offered else None,
+            "leader_copy_spread": {"max": max(spread) if spread else None}}
 
 
 def _pct(x: float) -> str:
@@ -192,13 +200,10 @@ def verdict_line(m: dict[str, Any], extra: Sequence[str] = ()) -> str:
 def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = True,
                   nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
-                  extra: dict | None = None, warnings: Sequence[str] = (),
-                  verdict_extra: Sequence[str] = (), parallel: bool = False,
-                  mcap: bool = True, network: dict | None = None,
-                  mcap_events: Sequence[dict] | None = None) -> dict[str, Any]:
+                  parallel: bool = False, mcap: bool = True) -> dict[str, Any]:
     """Write trajectory.csv, plot.png (unless ``plot`` is false), run.mcap (unless ``mcap`` is
-    false: report/mcap.py, with ``network``'s figures and ``mcap_events``, default the run's
-    events) and then metrics.json into
+    false: report/mcap.py, with the run's events and :func:`network_figures`) and then
+    metrics.json into
     out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a folder
     holds the files of one run only); return the metrics. metrics.json comes last: when it is
     there, the run's other files are complete. ``parallel``: draw plot.png in a child process
@@ -206,15 +211,15 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     cores a machine has, and the same bytes); the CLI's ``simulate`` asks for it. ``nulled``: if
     given, ``nulled["metrics.json"]`` = how many non-finite values were written as null
     (compute_metrics writes null itself where a value is undefined: 0 is the rule).
-    ``series``, ``extra``, ``warnings``, ``verdict_extra``: as :func:`run_metrics`.
+    ``series``: as :func:`run_metrics`. Everything else comes from ``res``, whichever runtime
+    made it.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
     clear_outputs(out)
     scn = res.scenario
     if series is None:
         series = formation_error_series(res.traj, scn.leader is not None)
-    m, n_null = finite_json(run_metrics(res, series, extra=extra, warnings=warnings,
-                                        verdict_extra=verdict_extra))
+    m, n_null = finite_json(run_metrics(res, series))
     job = None
     if plot:
         reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
@@ -242,8 +247,8 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
         write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
                    obstacles=scn.obstacles,
                    ra=scn.avoidance.ra if scn.avoidance else None,
-                   events=res.events if mcap_events is None else mcap_events,
-                   network=network, has_leader=scn.leader is not None)
+                   events=res.events, network=network_figures(res),
+                   has_leader=scn.leader is not None)
     write_json(out / "metrics.json", m)
     if nulled is not None:
         nulled["metrics.json"] = n_null

@@ -24,8 +24,18 @@ from ..scenario import ACTIONS, Scenario
 #: The core runs at most about this many robot-pair steps per call, so that ``stop`` is asked
 #: at least every few milliseconds of compute (a whole 120 s mission of 4 robots is one call).
 CHUNK_PAIR_STEPS = 4_000_000
+#: ``progress`` is called about this many times over a mission (every 1 % of it), never per step,
+#: and at most once per this many robot-pair steps (about 10 ms of the core's compute here: a
+#: call splits the core's stepping, about 30 us of Python per split), so that a short run is not
+#: slowed by its bar (Scenario 3, 1.9e6 pair steps, has 2 calls and the end's).
+PROGRESS_CALLS = 100
+PROGRESS_PAIR_STEPS = 1_000_000
 
-__all__ = ["CENTRAL_ACTIONS", "SimResult", "build_world", "simulate"]
+#: ``progress(t, t_end)``: the mission time reached and the mission's end, s.
+Progress = Callable[[float, float], None]
+
+__all__ = ["CENTRAL_ACTIONS", "PROGRESS_CALLS", "PROGRESS_PAIR_STEPS", "Progress", "SimResult", "build_world",
+           "simulate"]
 
 
 def _code(e) -> list[tuple[int, float]]:
@@ -127,13 +137,20 @@ class _Collector:
 
 
 def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = None,
-             single: bool = False, stop: Optional[Callable[[], bool]] = None) -> SimResult:
+             single: bool = False, stop: Optional[Callable[[], bool]] = None,
+             progress: Optional[Progress] = None) -> SimResult:
     """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt).
 
     ``stop``: asked between chunks of the core's stepping, each ending on a sample; when it
     returns True the run ends there and returns what it recorded (``interrupted`` True, t_end
     the last sample's time): a signal handler sets it (``ringleader simulate``). Splitting the
-    stepping changes nothing of the numbers (the core samples by its absolute step count).
+    stepping changes nothing of the numbers (the core samples by its absolute step count). The
+    network mode asks it before every control tick.
+
+    ``progress(t, t_end)``: called with the mission time reached about every 1 % of the mission
+    (:data:`PROGRESS_CALLS` times, at most once per :data:`PROGRESS_PAIR_STEPS` of compute; the
+    core's stepping is split there, which changes no number) and once at the end, with the time
+    reached (a progress bar: ``ringleader simulate`` on a terminal).
 
     With a ``[network]`` section, the network mode (:mod:`ringleader.sim.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
@@ -144,11 +161,14 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     if getattr(scn, "network", None) is not None and not single:
         from .netsim import simulate_network
 
-        return simulate_network(scn)
+        return simulate_network(scn, stop=stop, progress=progress)
     dt = scn.run.dt
     t_end = scn.run.t_end
     n_total = int(round(t_end / dt))
     every = max(1, int(round(scn.run.sample / dt)))
+    # with a progress callback, the core is called at least every 1 % of the mission (whole
+    # samples: the stepping ends on one), unless that is less than PROGRESS_PAIR_STEPS
+    report = n_total // PROGRESS_CALLS if progress else None
     for i, ev in enumerate(scn.events):
         if not _CentralEvents.handles(ev.action):
             raise ScenarioError(scn.path, f"events[{i}].action",
@@ -170,12 +190,17 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
             s0 = world.steps
             nb = max(1, len(world.ids()))
             chunk = every * max(1, (CHUNK_PAIR_STEPS // (nb * nb)) // every)
+            if report is not None:
+                chunk = min(chunk, every * max(1, max(report, PROGRESS_PAIR_STEPS // (nb * nb))
+                                               // every))
             end = min(to_step, (s0 // every) * every + chunk)  # ends on a sample (or to_step)
             ids = world.ids()
             samples = world.run(end - s0, every)
             first = (s0 // every + 1) * every
             steps = np.arange(first, end + 1, every, dtype=np.int64)
             col.add(steps * dt, ids, samples)
+            if progress is not None and end < n_total:
+                progress(end * dt, t_end)
             if stop is not None and end < n_total and stop():
                 stopped = True
 
@@ -192,5 +217,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     stats = world.stats()
     traj = col.trajectory()
     reached = float(traj.times()[-1]) if stopped else n_total * dt
+    if progress is not None:
+        progress(reached, t_end)
     return SimResult(scenario=scn, traj=traj, stats=stats, dt=dt, t_end=reached,
                      events=applied, wall_s=_time.perf_counter() - wall0, interrupted=stopped)

@@ -28,12 +28,10 @@ import dataclasses
 import functools
 import math
 import time as _time
-from typing import Optional
-
-import numpy as np
+from typing import Callable, Optional
 
 from ..events import EventHandler, Timeline, dispatch
-from ..report.trajectory import sampled_stats, trajectory_from_messages
+from ..report.trajectory import pose_rows, sampled_stats, trajectory_from_messages
 from ..results import SimResult
 from .runtime import NetworkModel, RobotRuntime, network_of
 from ..scenario import Scenario
@@ -42,9 +40,18 @@ from ..transport import codec
 __all__ = ["simulate_network"]
 
 
-def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None):
-    """Run the scenario's robots as network runtimes in one process; returns a SimResult whose
-    ``network`` attribute holds per-robot statistics."""
+def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optional[int] = None,
+                     stop: Optional[Callable[[], bool]] = None,
+                     progress: Optional[Callable[[float, float], None]] = None) -> SimResult:
+    """Run the scenario's robots as network runtimes in one process; returns a SimResult
+    (``runtime`` "network") whose ``network`` holds the per-robot statistics.
+
+    ``stop``: asked before every control tick after the first; when it returns True the run
+    ends there and returns what it recorded up to the tick before (``interrupted`` True, t_end
+    the last sample's time): ``ringleader simulate``'s signal handler sets it, as for the
+    centralized stepper. Asking changes nothing of the numbers. ``progress(t, t_end)``: called
+    with the mission time reached every 1 % of the mission's ticks and once at the end (as
+    ``sim.central.simulate`` calls it)."""
     net = network_of(scn)
     period = net.control_period
     model = NetworkModel.from_scenario(scn, cli, seed)
@@ -142,7 +149,14 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
     said: list = []
     heard_by: list = []
     unusable: dict[int, int] = {}  # robot -> its messages the codec refused
+    last = n_ticks  # the last tick run
+    report = max(1, n_ticks // 100) if progress is not None else 0
     for k in range(n_ticks + 1):
+        if k and stop is not None and stop():
+            last = k - 1
+            break
+        if report and k and k % report == 0 and k < n_ticks:
+            progress(k * period, scn.run.t_end)
         t = k * period
         while (ev := timeline.pop_due(t, 1e-9)) is not None:
             events_done.append({"t": t, "action": ev.action, "robot": ev.robot})
@@ -175,40 +189,29 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                     (row[0], x, y, v * math.cos(th), v * math.sin(th)) + row[5:])
                 poses.setdefault(rid, []).append((row[0], th, v, om))
         heard_by = list(robots.values())
+    interrupted = last < n_ticks
     for rid in list(robots):
-        finished.append(robots[rid].stats(n_ticks * period))
+        finished.append(robots[rid].stats(last * period))
     build = functools.partial(trajectory_from_messages, sample=max(scn.run.sample,
                                                                    net.control_period),
-                              t_end=scn.run.t_end, silent_timeout=net.silent_timeout,
+                              t_end=last * period if interrupted else scn.run.t_end,
+                              silent_timeout=net.silent_timeout,
                               has_leader=scn.leader is not None)
     traj, spread = build(records, presence)
     if unicycle:
         stats = sampled_stats(build(ctl_records, presence)[0], scn)
-        traj = dataclasses.replace(traj, pose=_pose_rows(traj, poses))
+        traj = dataclasses.replace(traj, pose=pose_rows(traj, poses))
     else:
         stats = sampled_stats(traj, scn)
-    res = SimResult(scenario=scn, traj=traj, stats=stats, dt=scn.run.dt,
-                    t_end=n_ticks * period, events=events_done,
-                    wall_s=_time.perf_counter() - wall0)
-    res.network = {"robots": finished, "leader_copy_spread": spread,
-                   "unusable_messages": {str(k): v for k, v in sorted(unusable.items())}}
-    return res
-
-
-def _pose_rows(traj, poses: dict) -> np.ndarray:
-    """(rows, 3) theta, v, omega of each trajectory row: the pose of the robot's row it shows
-    (its latest at or before the sample time, as trajectory_from_messages picks); the leader's
-    zeros."""
-    out = np.zeros((len(traj), 3))
-    for rid, rows in poses.items():
-        a = np.asarray(rows, dtype=np.float64)
-        m = np.flatnonzero(traj.ids == rid)
-        if not m.size:
-            continue
-        k = np.searchsorted(a[:, 0], traj.t[m] + 1e-9, side="right") - 1
-        ok = k >= 0
-        out[m[ok]] = a[k[ok], 1:4]
-    return out
+    reached = float(traj.times()[-1]) if interrupted else n_ticks * period
+    if progress is not None:
+        progress(reached, scn.run.t_end)
+    return SimResult(scenario=scn, traj=traj, stats=stats, dt=scn.run.dt,
+                     t_end=reached, events=events_done, interrupted=interrupted,
+                     wall_s=_time.perf_counter() - wall0, runtime="network",
+                     network={"robots": finished, "leader_copy_spread": spread,
+                              "unusable_messages": {str(k): v
+                                                    for k, v in sorted(unusable.items())}})
 
 
 def _row(t: float, payload: bytes) -> Optional[tuple]:
