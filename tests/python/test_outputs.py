@@ -566,3 +566,24 @@ def test_every_runtime_returns_one_result_that_the_writer_takes_alone(paper_runs
     assert got[0]["delivery_ratio"] == pytest.approx(delivered / offered)
     with pytest.raises(ValueError, match="runtime"):
         SimResult(scenario=None, traj=central.traj, stats={}, dt=0.1, t_end=1.0, runtime="x")
+
+
+def test_the_safety_filters_counters_are_in_metrics_json_when_it_is_on(tmp_path):
+    """[safety]: metrics.json says at how many steps the filter changed a command and found
+    none admissible (docs/metrics.md); without [safety], the keys are not there."""
+    robots = PAPER.parent / "robots"
+    r = _run("simulate", str(robots / "scenario3_safety.toml"), "--t-end", "40", "--no-plot",
+             "--out", str(tmp_path / "on"))
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "on" / "metrics.json").read_text())
+    steps = round(40 / m["dt"])
+    # Scenario 3's square squeezes past the obstacle by t = 40: the filter binds, and holds
+    # every pair 0.5 apart
+    assert 0 < m["safety_active_steps"] < steps
+    assert 0 <= m["safety_infeasible_steps"] < steps
+    assert m["min_pair_distance"] >= 0.5 - 1e-6
+    r = _run("simulate", str(PAPER / "scenario3.toml"), "--t-end", "40", "--no-plot",
+             "--out", str(tmp_path / "off"))
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "off" / "metrics.json").read_text())
+    assert not [k for k in m if k.startswith("safety_")]

@@ -203,7 +203,6 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         traj = dataclasses.replace(traj, pose=pose_rows(traj, poses))
     else:
         stats = sampled_stats(traj, scn)
-    _polygon_clearance(stats, traj if not unicycle else build(ctl_records, presence)[0], scn)
     reached = float(traj.times()[-1]) if interrupted else n_ticks * period
     if progress is not None:
         progress(reached, scn.run.t_end)
@@ -213,19 +212,6 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
                      network={"robots": finished, "leader_copy_spread": spread,
                               "unusable_messages": {str(k): v
                                                     for k, v in sorted(unusable.items())}})
-
-
-def _polygon_clearance(stats: dict, traj, scn: Scenario) -> None:
-    """min_clearance of a polygon obstacle: the distance to the polygon (sampled_stats measures
-    a rectangle, here the polygon's bounding box)."""
-    from .. import _core
-
-    p = traj.pos[traj.ids > 0]
-    for j, o in enumerate(scn.obstacles):
-        if o.polygon is None or not len(p):
-            continue
-        verts = [list(v) for v in o.polygon]
-        stats["min_clearance"][j] = min(_core.polygon_clearance(verts, q) for q in p)
 
 
 def _row(t: float, payload: bytes) -> Optional[tuple]:
