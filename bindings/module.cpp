@@ -225,6 +225,16 @@ class PyWorld {
     d["coincident_steps"] = w_.coincident_steps();
     d["safety_active_steps"] = w_.safety_active_steps();
     d["safety_infeasible_steps"] = w_.safety_infeasible_steps();
+    // per robot (every id ever added): {id: {"active": robot-steps, "infeasible": robot-steps}}
+    py::dict by;
+    for (int k = 0; k < w_.num_safety_counts(); ++k) {
+      const auto& c = w_.safety_count(k);
+      py::dict e;
+      e["active"] = c.active;
+      e["infeasible"] = c.infeasible;
+      by[py::int_(c.id)] = e;
+    }
+    d["safety_by_robot"] = by;
     return d;
   }
 

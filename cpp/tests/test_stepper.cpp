@@ -1,5 +1,6 @@
 // Behaviour of stepper.hpp: the centralized N-robot world. The closed form of
-// docs/paper-notes.md ("A closed form"), robot removal/freezing, bookkeeping, coincident robots.
+// docs/paper-notes.md ("A closed form"), robot removal/freezing, bookkeeping, coincident robots,
+// the safety filter's per-robot counters.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -473,7 +474,90 @@ void onboard_coincident_rule_with_ids() {
 }
 
 template <class S>
+typename Stepper<S>::SafetyCount count_of(const Stepper<S>& w, int id) {
+  for (int k = 0; k < w.num_safety_counts(); ++k)
+    if (w.safety_count(k).id == id) return w.safety_count(k);
+  return typename Stepper<S>::SafetyCount{-1, -1, -1};
+}
+
+// The safety counters are robot-steps (docs/metrics.md): two robots driven head-on by their own
+// constant forces (q = 0: no charge to keep them apart) with min_separation 0.5 both have their
+// filter bind, at the same steps (the pair is mirror-symmetric), so the total is twice the
+// number of steps at which step() says kSafetyActive; a third robot far away never binds
+// (count 0); the records sum to the totals; a removed robot's record stays and goes on counting
+// when its id comes back; reset_stats() zeroes them. A robot closing faster than max_force can
+// stop it finds no admissible command: infeasible robot-steps, exclusive of the active ones.
+template <class S>
+void safety_counts_per_robot() {
+  WorldParams<S> p = fixed_centre_params<S>();
+  RobotParams<S> rp;
+  rp.safety.min_separation = S(0.5);
+  const auto push = [](double fx) {
+    ForceProgram<S> f;
+    f.fx = Program<S>::constant(S(fx));
+    return f;
+  };
+  const DesiredMode own = DesiredMode::kOwnForce;
+  Stepper<S> w;
+  CHECK(w.configure(p) == kOk);
+  CHECK(w.set_dt(S(0.01)) == kOk);
+  CHECK(w.configure_robot(rp) == kOk);
+  w.set_leader_state(BodyState<S>{});
+  CHECK(w.add_robot(1, Vec2<S>(S(-2), S(0)), Vec2<S>::Zero(), S(0), S(0), own, push(5)) == kOk);
+  CHECK(w.add_robot(2, Vec2<S>(S(2), S(0)), Vec2<S>::Zero(), S(0), S(0), own, push(-5)) == kOk);
+  CHECK(w.add_robot(3, Vec2<S>(S(0), S(50)), Vec2<S>::Zero(), S(0), S(0), own, push(0)) == kOk);
+  const int steps = 400;  // 4 time units: they meet after ~1.3 and are held 0.5 apart
+  long long any = 0;
+  for (int k = 0; k < steps; ++k)
+    if (w.step() & kSafetyActive) ++any;
+  CHECK(w.min_pair_distance() >= S(0.5) - S(1e-3));
+  CHECK(w.num_safety_counts() == 3);
+  const auto count = [&w](int id) { return count_of(w, id); };
+  const long long a1 = count(1).active, a2 = count(2).active;
+  CHECK(any > 100 && any < steps);
+  CHECK(a1 > 100 && a2 > 100);
+  CHECK(a1 <= any && a2 <= any && a1 + a2 > any);
+  CHECK(std::llabs(a1 - a2) <= 2);
+  CHECK(count(3).active == 0 && count(3).infeasible == 0);
+  CHECK(w.safety_active_steps() == a1 + a2);
+  CHECK(w.safety_infeasible_steps() == 0 && count(1).infeasible == 0);
+  // A kill keeps the record; the same id added again goes on counting in it.
+  CHECK(w.remove_robot(2) == kOk);
+  CHECK(w.num_safety_counts() == 3 && count(2).active == a2);
+  w.step();
+  CHECK(count(1).active == a1 && w.safety_active_steps() == a1 + a2);  // nobody near robot 1
+  CHECK(w.add_robot(2, Vec2<S>(S(0.2), S(0)), Vec2<S>::Zero(), S(0), S(0), own, push(-5)) ==
+        kOk);
+  w.step();
+  CHECK(w.num_safety_counts() == 3 && count(2).active == a2 + 1 && count(1).active == a1 + 1);
+  w.reset_stats();
+  CHECK(w.safety_active_steps() == 0 && count(1).active == 0 && count(2).active == 0);
+
+  // Infeasible: closing at speed 10 from 1 apart with |f| <= 1, nothing can stop them in time.
+  WorldParams<S> q = p;
+  q.robot.max_force = S(1);
+  Stepper<S> v;
+  CHECK(v.configure(q) == kOk);
+  CHECK(v.set_dt(S(0.01)) == kOk);
+  CHECK(v.configure_robot(rp) == kOk);
+  v.set_leader_state(BodyState<S>{});
+  CHECK(v.add_robot(1, Vec2<S>(S(-0.5), S(0)), Vec2<S>(S(5), S(0)), S(0), S(0), own, push(0)) ==
+        kOk);
+  CHECK(v.add_robot(2, Vec2<S>(S(0.5), S(0)), Vec2<S>(S(-5), S(0)), S(0), S(0), own, push(0)) ==
+        kOk);
+  long long inf_any = 0;
+  for (int k = 0; k < 100; ++k)
+    if (v.step() & kSafetyInfeasible) ++inf_any;
+  CHECK(inf_any > 0);
+  CHECK(count_of(v, 1).infeasible > 0 && count_of(v, 2).infeasible > 0);
+  CHECK(v.safety_infeasible_steps() == count_of(v, 1).infeasible + count_of(v, 2).infeasible);
+  CHECK(count_of(v, 1).active + count_of(v, 1).infeasible <= 100);
+  CHECK(v.safety_active_steps() + v.safety_infeasible_steps() <= 2 * 100);
+}
+
+template <class S>
 void run() {
+  safety_counts_per_robot<S>();
   onboard_coincident_rule_with_ids<S>();
   held_knowledge<S>();
   closed_form_polygons<S>();

@@ -55,7 +55,12 @@ class World:
     def positions(self) -> npt.NDArray[np.float64]: ...
     def forces(self) -> npt.NDArray[np.float64]: ...
     def rotations(self) -> npt.NDArray[np.int8]: ...
-    def stats(self) -> dict: ...
+    def stats(self) -> dict:
+        """The whole-run figures since reset_stats(): min_pair_distance, min_clearance (list per
+        obstacle), inside_ellipse_steps, nonfinite_steps, saturated_steps, coincident_steps (steps
+        of dt), safety_active_steps, safety_infeasible_steps (robot-steps: one robot, one step of
+        dt, summed over the robots) and safety_by_robot {id: {"active", "infeasible"}} (every id
+        ever added, a removed robot's included)."""
     def set_held_knowledge(self, period_steps: int) -> None:
         """0: every robot knows the others' states now (fresh); P >= 1: as said at the last
         control tick of P steps (the network mode's ideal network; docs/design.md)."""

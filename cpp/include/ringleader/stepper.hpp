@@ -135,6 +135,8 @@ class Stepper {
     uni_.reserve(u);
     cmd_.reserve(u);
     peers_.reserve(u);
+    sidx_.reserve(u);
+    scount_.reserve(u);
   }
 
   /// Add a robot at rest or moving. kInvalidArgument for a duplicate id, id < 1, non-finite
@@ -157,6 +159,16 @@ class Stepper {
     }
     uni_.push_back(us);
     cmd_.push_back(Vec2<S>::Zero());
+    // Its safety counts: the record of this id (a robot added again after a kill goes on
+    // counting in its old record), kept after remove_robot().
+    int rec = -1;
+    for (std::size_t k = 0; k < scount_.size(); ++k)
+      if (scount_[k].id == id) rec = static_cast<int>(k);
+    if (rec < 0) {
+      rec = static_cast<int>(scount_.size());
+      scount_.push_back(SafetyCount{id, 0, 0});
+    }
+    sidx_.push_back(rec);
     id_.push_back(id);
     x_.push_back(b.p.x());
     y_.push_back(b.p.y());
@@ -195,6 +207,7 @@ class Stepper {
     deaf_.erase(deaf_.begin() + off);
     uni_.erase(uni_.begin() + off);
     cmd_.erase(cmd_.begin() + off);
+    sidx_.erase(sidx_.begin() + off);
     // Held knowledge: its token went, so the nodes forget it, but what they hold until their
     // next tick stays (its held entry repels until the next control tick; it says nothing more).
     said_.forget(id);
@@ -419,15 +432,27 @@ class Stepper {
   long long nonfinite_steps() const { return nonfinite_steps_; }
   long long saturated_steps() const { return saturated_steps_; }
   long long coincident_steps() const { return coincident_steps_; }
-  /// Steps at which some robot's safety filter changed its command / found no admissible one.
+  /// Robot-steps (one robot, one step dt) at which the robot's safety filter changed its
+  /// command (a barrier was binding: kSafetyActive) / found no admissible one (it braked:
+  /// kSafetyInfeasible), summed over the robots since reset_stats(); the two are exclusive per
+  /// robot-step, so each is at most (robots) x (steps).
   long long safety_active_steps() const { return safety_active_steps_; }
   long long safety_infeasible_steps() const { return safety_infeasible_steps_; }
+  /// The same per robot: one record per id ever added (a removed robot's record stays, so the
+  /// records sum to the totals), in the order the ids were first added.
+  struct SafetyCount {
+    int id;
+    long long active, infeasible;
+  };
+  int num_safety_counts() const { return static_cast<int>(scount_.size()); }
+  const SafetyCount& safety_count(int k) const { return scount_[static_cast<std::size_t>(k)]; }
   /// Start the whole-run figures afresh from the current state.
   void reset_stats() {
     min_pair_d2_ = std::numeric_limits<S>::infinity();
     std::fill(min_clearance_.begin(), min_clearance_.end(), std::numeric_limits<S>::infinity());
     inside_steps_ = nonfinite_steps_ = saturated_steps_ = coincident_steps_ = 0;
     safety_active_steps_ = safety_infeasible_steps_ = 0;
+    for (SafetyCount& c : scount_) c.active = c.infeasible = 0;
   }
 
   /// The all-pairs charge sum (6) for every robot into the repulsion buffers, with the
@@ -758,6 +783,15 @@ class Stepper {
         }
         cmd_[u] = c;
       }
+      SafetyCount& sc = scount_[static_cast<std::size_t>(sidx_[u])];
+      if (st & kSafetyActive) {
+        ++sc.active;
+        ++safety_active_steps_;
+      }
+      if (st & kSafetyInfeasible) {
+        ++sc.infeasible;
+        ++safety_infeasible_steps_;
+      }
       all |= st;
     }
     for (int i = 0; i < n; ++i) {
@@ -777,8 +811,6 @@ class Stepper {
       vx_[u] = s.v.x();
       vy_[u] = s.v.y();
     }
-    if (all & kSafetyActive) ++safety_active_steps_;
-    if (all & kSafetyInfeasible) ++safety_infeasible_steps_;
     return all;
   }
 
@@ -817,7 +849,9 @@ class Stepper {
   std::vector<UnicycleState<S>> uni_;
   std::vector<Vec2<S>> cmd_;
   std::vector<SafetyPeer<S>> peers_;
-  long long safety_active_steps_{0}, safety_infeasible_steps_{0};
+  long long safety_active_steps_{0}, safety_infeasible_steps_{0};  // robot-steps, all robots
+  std::vector<int> sidx_;              // per robot: its record in scount_
+  std::vector<SafetyCount> scount_;    // per id ever added (reserve(): no allocation up to n)
   // Held knowledge (set_held_knowledge()): its period in steps (0: fresh), what was said at the
   // last tick and what is known (said at the one before), each robot's own held entry, each
   // robot's leader copy, and the held team's aggregate.
