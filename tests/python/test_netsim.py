@@ -212,3 +212,57 @@ def test_an_impair_of_every_link_after_one_of_some_links_merges_over_both(tmp_pa
     assert two_one.latency == 0.0 and two_one.loss == 0.1  # the second only
     res = simulate(scn)  # and the run goes through
     assert res.network["robots"]
+
+
+def _safety_variant(tmp_path, name, *, network, knowledge="fresh", t_end=40.0, dt=0.01,
+                    extra=""):
+    """Scenario 3 with min_separation 0.5 (scenarios/robots/scenario3_safety.toml) at dt, the
+    network mode's control period = dt without loss and without the leader agreement (what the
+    stepper's held knowledge models: test_equivalence.py)."""
+    import re
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[2] / "scenarios" / "robots" / "scenario3_safety.toml"
+    text = re.sub(r"(?m)^t_end\s*=.*$", f"t_end = {t_end}", src.read_text())
+    text = re.sub(r"(?m)^dt\s*=.*$", f"dt = {dt}", text)
+    text = text.replace("[run]\n", f'[run]\nknowledge = "{knowledge}"\n') + extra
+    if network:
+        text += f"\n[network]\ncontrol_period = {dt}\nleader_consensus = 0.0\n"
+    p = tmp_path / f"{name}.toml"
+    p.write_text(text)
+    return load_scenario(p)
+
+
+def test_the_safety_counts_of_an_ideal_network_equal_the_stepper_with_held_knowledge(tmp_path):
+    # Over an ideal network (control period = dt) every node filters at each tick with its
+    # peers' states of the previous tick, carried forward along their velocity: the stepper
+    # with [run] knowledge = "held" runs that same law and filter on the same numbers, so it
+    # finds the filter binding at the same robot-steps, robot by robot (docs/metrics.md).
+    net = simulate(_safety_variant(tmp_path, "net", network=True))
+    held = simulate(_safety_variant(tmp_path, "held", network=False, knowledge="held"))
+    fresh = simulate(_safety_variant(tmp_path, "fresh", network=False))
+    assert net.runtime == "network" and held.runtime == "central"
+    steps = round(40.0 / 0.01)
+    keys = ("safety_active_steps", "safety_infeasible_steps", "safety_by_robot")
+    a, h, f = ({k: r.stats[k] for k in keys} for r in (net, held, fresh))
+    assert a == h
+    assert sorted(a["safety_by_robot"]) == [1, 2, 3, 4]
+    assert 0 < a["safety_active_steps"] <= 4 * steps
+    assert sum(c["active"] for c in a["safety_by_robot"].values()) == a["safety_active_steps"]
+    assert sum(c["active"] > 0 for c in a["safety_by_robot"].values()) >= 2
+    # the control: fresh knowledge is another law (the filter sees the others now), and its
+    # counts differ, so the equality above is not one that any two runs would show
+    assert f["safety_by_robot"] != a["safety_by_robot"]
+
+
+def test_the_network_modes_safety_counts_keep_a_killed_robots_ticks(tmp_path):
+    # A robot killed at t = 30 stops counting, but its counts stay in the run's (its runtime's
+    # statistics at its death): those of the same run ended at t = 30 (the same ticks).
+    kill = '\n[[events]]\nt = 30.0\naction = "kill"\nrobot = 4\n'
+    upto = simulate(_safety_variant(tmp_path, "upto", network=True, t_end=30.0))
+    res = simulate(_safety_variant(tmp_path, "kill", network=True, extra=kill))
+    by = res.stats["safety_by_robot"]
+    assert sorted(by) == [1, 2, 3, 4]
+    assert by[4] == upto.stats["safety_by_robot"][4] and by[4]["active"] > 0
+    assert by[1]["active"] > upto.stats["safety_by_robot"][1]["active"]  # the others went on
+    assert res.stats["safety_active_steps"] == sum(c["active"] for c in by.values())

@@ -568,22 +568,90 @@ def test_every_runtime_returns_one_result_that_the_writer_takes_alone(paper_runs
         SimResult(scenario=None, traj=central.traj, stats={}, dt=0.1, t_end=1.0, runtime="x")
 
 
+def _safety_keys(m):
+    return sorted(k for k in m if k.startswith("safety_"))
+
+
+SAFETY_KEYS = ["safety_active_steps", "safety_by_robot", "safety_infeasible_steps"]
+
+
+def _check_safety_counts(m, ids, steps):
+    """metrics.json's safety keys (docs/metrics.md): robot control steps, so each robot's
+    count is at most its steps and the totals are the per-robot counts summed."""
+    by = m["safety_by_robot"]
+    assert sorted(by, key=int) == [str(i) for i in ids], by
+    for rid, c in by.items():
+        assert sorted(c) == ["active", "infeasible"], (rid, c)
+        assert 0 <= c["active"] <= steps and 0 <= c["infeasible"] <= steps, (rid, c)
+    assert m["safety_active_steps"] == sum(c["active"] for c in by.values())
+    assert m["safety_infeasible_steps"] == sum(c["infeasible"] for c in by.values())
+    assert 0 < m["safety_active_steps"] <= len(ids) * steps
+
+
 def test_the_safety_filters_counters_are_in_metrics_json_when_it_is_on(tmp_path):
-    """[safety]: metrics.json says at how many steps the filter changed a command and found
-    none admissible (docs/metrics.md); without [safety], the keys are not there."""
+    """[safety]: metrics.json says at how many robot control steps the filter changed a command
+    and found none admissible, in total and per robot, from the centralized stepper and from
+    the network mode alike (docs/metrics.md); without [safety], the keys are in neither."""
     robots = PAPER.parent / "robots"
+    src = (robots / "scenario3_safety.toml").read_text()
     r = _run("simulate", str(robots / "scenario3_safety.toml"), "--t-end", "40", "--no-plot",
              "--out", str(tmp_path / "on"))
     assert r.returncode == 0, r.stderr
     m = json.loads((tmp_path / "on" / "metrics.json").read_text())
+    assert _safety_keys(m) == SAFETY_KEYS
     steps = round(40 / m["dt"])
-    # Scenario 3's square squeezes past the obstacle by t = 40: the filter binds, and holds
-    # every pair 0.5 apart
-    assert 0 < m["safety_active_steps"] < steps
-    assert 0 <= m["safety_infeasible_steps"] < steps
+    # Scenario 3's square squeezes past the obstacle by t = 40: the filter binds, for more than
+    # one robot (a pair's barrier binds on both sides), and holds every pair 0.5 apart
+    _check_safety_counts(m, [1, 2, 3, 4], steps)
+    assert sum(c["active"] > 0 for c in m["safety_by_robot"].values()) >= 2
     assert m["min_pair_distance"] >= 0.5 - 1e-6
+    # the network mode (control period 0.02: a count of robot control ticks)
+    net = tmp_path / "net.toml"
+    net.write_text(src + "\n[network]\ncontrol_period = 0.02\n")
+    r = _run("simulate", str(net), "--t-end", "40", "--no-plot", "--out", str(tmp_path / "n"))
+    assert r.returncode == 0, r.stderr
+    mn = json.loads((tmp_path / "n" / "metrics.json").read_text())
+    assert _safety_keys(mn) == SAFETY_KEYS
+    _check_safety_counts(mn, [1, 2, 3, 4], round(40 / 0.02))
+    # without [safety]: not there, centralized nor network mode
     r = _run("simulate", str(PAPER / "scenario3.toml"), "--t-end", "40", "--no-plot",
              "--out", str(tmp_path / "off"))
     assert r.returncode == 0, r.stderr
     m = json.loads((tmp_path / "off" / "metrics.json").read_text())
-    assert not [k for k in m if k.startswith("safety_")]
+    assert _safety_keys(m) == []
+    off = tmp_path / "off.toml"
+    off.write_text((PAPER / "scenario3.toml").read_text() + "\n[network]\ncontrol_period = 0.02\n")
+    r = _run("simulate", str(off), "--t-end", "10", "--no-plot", "--out", str(tmp_path / "noff"))
+    assert r.returncode == 0, r.stderr
+    assert _safety_keys(json.loads((tmp_path / "noff" / "metrics.json").read_text())) == []
+
+
+def test_metrics_json_has_the_safety_keys_only_with_safety_whatever_the_runtime():
+    """run_metrics writes the safety keys from a result's statistics for [safety] scenarios
+    only, for a swarm result as for the others; a result that counted nothing says null."""
+    import dataclasses
+
+    from ringleader.report.output import run_metrics
+    from ringleader.scenario import load_scenario
+    from ringleader.sim import simulate
+
+    on = load_scenario(PAPER.parent / "robots" / "scenario3_safety.toml")
+    on = dataclasses.replace(on, run=dataclasses.replace(on.run, t_end=0.5))
+    res = simulate(on)
+    counts = {"safety_active_steps": 7, "safety_infeasible_steps": 1,
+              "safety_by_robot": {3: {"active": 5, "infeasible": 1}, 1: {"active": 2,
+                                                                          "infeasible": 0}}}
+    swarm = dataclasses.replace(res, runtime="swarm", stats={**res.stats, **counts})
+    m = run_metrics(swarm)
+    assert (m["safety_active_steps"], m["safety_infeasible_steps"]) == (7, 1)
+    assert m["safety_by_robot"] == {"1": {"active": 2, "infeasible": 0},
+                                    "3": {"active": 5, "infeasible": 1}}
+    assert list(m["safety_by_robot"]) == ["1", "3"]  # in id order
+    bare = {k: v for k, v in res.stats.items() if not k.startswith("safety_")}
+    m = run_metrics(dataclasses.replace(res, runtime="swarm", stats=bare))
+    assert [m[k] for k in SAFETY_KEYS] == [None, None, None]
+    off = dataclasses.replace(on, safety=type(on.safety)())  # the default: off
+    assert not off.safety.enabled
+    for rt in ("central", "network", "swarm"):
+        m = run_metrics(dataclasses.replace(swarm, scenario=off, runtime=rt))
+        assert _safety_keys(m) == [], rt

@@ -119,6 +119,19 @@ def test_a_unicycle_swarm_says_v2_forms_and_records_the_axle_and_heading(tmp_pat
         if relays:  # through the relay's batches (v2: 128-byte records)
             assert s["batches"] > 100 and s["bad_batches"] == 0
             assert peers["relay"]["malformed_batches"] == 0
+    # [safety]: metrics.json has the safety filter's counts as simulate writes them, the
+    # orchestrator's sums of the agents' statistics files (each robot's control ticks with the
+    # flag: at most its ticks), in network.json's agents too (docs/metrics.md)
+    by = m["safety_by_robot"]
+    assert sorted(by, key=int) == ["1", "2", "3", "4"], by
+    for s in stats:
+        c = s["safety"]
+        assert by[str(s["id"])] == c, (s["id"], by, c)
+        assert 0 <= c["active"] <= s["ticks"] and 0 <= c["infeasible"] <= s["ticks"], s["id"]
+    assert m["safety_active_steps"] == sum(c["active"] for c in by.values())
+    assert m["safety_infeasible_steps"] == sum(c["infeasible"] for c in by.values())
+    assert sorted((a["id"], a["safety"]["active"]) for a in n["agents"]) == \
+        sorted((s["id"], s["safety"]["active"]) for s in stats)
     rej = n["observer_rejected"]
     for why in ("no_heading", "oversized", "truncated", "malformed", "implausible"):
         assert rej.get(why, 0) == 0, rej
@@ -177,7 +190,7 @@ def test_the_observer_builds_from_v2_messages_the_trajectory_simulate_builds(tmp
     # itself (the node's axle, heading, v, omega); the observer has only the messages.
     from ringleader.scenario import load_scenario
     from ringleader.sim.netsim import simulate_network
-    from ringleader.swarm.orchestrator import Orchestrator, _SwarmResult, build_trajectory
+    from ringleader.swarm.orchestrator import Orchestrator, _swarm_result, build_trajectory
     from ringleader.transport import codec
 
     scn = load_scenario(_scenario(tmp_path, "obs", t_end=3.0))
@@ -220,7 +233,7 @@ def test_the_observer_builds_from_v2_messages_the_trajectory_simulate_builds(tmp
     np.testing.assert_allclose(traj.vel, w.vel, rtol=0, atol=1e-12)
     np.testing.assert_allclose(traj.pose, w.pose, rtol=0, atol=1e-9)
     # min_pair_distance of the look-ahead points, as simulate measures it
-    stats = _SwarmResult(scn, traj, orc).stats
+    stats = _swarm_result(scn, traj, orc, False, {}).stats
     assert stats["min_pair_distance"] == pytest.approx(want.stats["min_pair_distance"],
                                                        abs=1e-12)
     assert orc._last_position(1) == pytest.approx(tuple(traj.pos[traj.ids == 1][-1]),

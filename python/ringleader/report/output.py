@@ -15,6 +15,7 @@ import contextlib
 import json
 import os
 import shutil
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Iterator, Sequence
 
@@ -134,11 +135,13 @@ def run_metrics(res: SimResult,
     m["coincident_steps"] = int(res.stats.get("coincident_steps", 0))
     safety = getattr(scn, "safety", None)
     if safety is not None and safety.enabled:
-        # the core's counts (simulate's centralized stepper); a runtime that does not count
-        # them (network mode, swarm: each robot's node filters its own command) writes null
+        # robot control steps (docs/metrics.md): the centralized stepper's World.stats(), the
+        # network mode's and swarm's robots' ticks (sim/runtime.py safety_totals); null only
+        # from a result that did not count them
         for k in ("safety_active_steps", "safety_infeasible_steps"):
             v = res.stats.get(k)
             m[k] = None if v is None else int(v)
+        m["safety_by_robot"] = _safety_by_robot(res.stats.get("safety_by_robot"))
     if res.runtime == "swarm" and res.network is not None:
         m["network"] = {k: res.network.get(k) for k in METRICS_NETWORK_KEYS}
         m["kept_up"] = res.network.get("kept_up")
@@ -147,6 +150,16 @@ def run_metrics(res: SimResult,
         m["warnings"].append("the formation never formed (docs/metrics.md, \"Did it form?\")")
     m["verdict"] = verdict_line(m, res.verdict_extra)
     return m
+
+
+def _safety_by_robot(by: Any) -> dict[str, dict[str, int]] | None:
+    """metrics.json's ``safety_by_robot``: {"id": {"active", "infeasible"}} in id order (JSON
+    keys are strings), from a result's {id: {...}}; None without one."""
+    if not isinstance(by, Mapping):
+        return None
+    return {str(int(rid)): {"active": int(c.get("active", 0)),
+                            "infeasible": int(c.get("infeasible", 0))}
+            for rid, c in sorted(by.items(), key=lambda kv: int(kv[0]))}
 
 
 def network_figures(res: SimResult) -> dict[str, Any] | None:

@@ -33,7 +33,7 @@ from typing import Callable, Optional
 from ..events import EventHandler, Timeline, dispatch
 from ..report.trajectory import pose_rows, sampled_stats, trajectory_from_messages
 from ..results import SimResult
-from .runtime import NetworkModel, RobotRuntime, network_of
+from .runtime import NetworkModel, RobotRuntime, network_of, safety_totals
 from ..scenario import Scenario
 from ..transport import codec
 
@@ -203,6 +203,9 @@ def simulate_network(scn: Scenario, *, cli: Optional[dict] = None, seed: Optiona
         traj = dataclasses.replace(traj, pose=pose_rows(traj, poses))
     else:
         stats = sampled_stats(traj, scn)
+    # the safety filter's counts: each robot's control ticks with the flag, every incarnation
+    # (a killed robot's too), summed (docs/metrics.md)
+    stats.update(safety_totals(finished))
     reached = float(traj.times()[-1]) if interrupted else n_ticks * period
     if progress is not None:
         progress(reached, scn.run.t_end)

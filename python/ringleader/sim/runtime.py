@@ -29,9 +29,14 @@ from ..transport.impair import counter_names as rx_counters
 from ..transport.knowledge import batch_arrivals_of, table_stats
 
 __all__ = ["NetworkModel", "RobotRuntime", "network_of", "node_config", "plausibility_bounds",
-           "DEFAULT_CONSENSUS"]
+           "safety_totals", "DEFAULT_CONSENSUS", "SAFETY_KEYS"]
 
 DEFAULT_CONSENSUS = 0.1
+#: The safety filter's flags on a node's tick (types.hpp kSafetyActive / kSafetyInfeasible).
+_SAFETY_ACTIVE = int(_core.STATUS_FLAGS["safety_active"])
+_SAFETY_INFEASIBLE = int(_core.STATUS_FLAGS["safety_infeasible"])
+#: The run statistics' safety keys (docs/metrics.md), as every runtime reports them.
+SAFETY_KEYS = ("safety_active_steps", "safety_infeasible_steps", "safety_by_robot")
 _ZERO = LinkSpecCfg(loss=0.0, latency=0.0, jitter=0.0, duplicate=0.0, reorder=0.0, burst=None)
 
 
@@ -280,6 +285,9 @@ class RobotRuntime:
                         bool(joining), float(heading))
         self.rx = ReceivePath(self.id, impairments, senders=mission_ids(scn))
         self.flags = 0
+        # control ticks whose status had the safety filter's flag (robot control steps)
+        self.safety_active = 0
+        self.safety_infeasible = 0
 
     # -- inputs ------------------------------------------------------------------------------
     def offer(self, sender: Optional[int], payload: bytes, now: float) -> None:
@@ -367,6 +375,10 @@ class RobotRuntime:
         self._deliver(now)
         msg, st = self.node.tick(now, advance, wall)
         self.flags |= st
+        if st & _SAFETY_ACTIVE:
+            self.safety_active += 1
+        if st & _SAFETY_INFEASIBLE:
+            self.safety_infeasible += 1
         return msg
 
     def lagging(self, now: float, max_age: float, window: float) -> int:
@@ -429,4 +441,32 @@ class RobotRuntime:
             "age_periods": dict(ns["age_periods"]),
             "leader": {"outliers": ns["leader_outliers"], "updates": ns["leader_updates"]},
             "status_flags": int(self.flags),
+            # control ticks at which the safety filter changed the command at one sub-step at
+            # least / found none admissible (docs/metrics.md); 0 without [safety]
+            "safety": {"active": self.safety_active, "infeasible": self.safety_infeasible},
         }
+
+
+def safety_totals(robot_stats: Iterable[dict]) -> dict:
+    """The run statistics' safety keys (:data:`SAFETY_KEYS`) from robots' statistics
+    (:meth:`RobotRuntime.stats`, or a swarm agent's statistics file): the totals and
+    ``safety_by_robot`` {id: {"active", "infeasible"}}, summed over a robot's incarnations
+    (a restart is the same robot). Entries without a well-formed ``safety`` count nothing;
+    none at all with one: {} (the keys stay unknown, metrics.json's null)."""
+    by: dict[int, dict[str, int]] = {}
+    for s in robot_stats:
+        c = s.get("safety") if isinstance(s, dict) else None
+        rid = s.get("id") if isinstance(s, dict) else None
+        if not isinstance(c, dict) or type(rid) is not int:
+            continue
+        d = by.setdefault(rid, {"active": 0, "infeasible": 0})
+        for k in ("active", "infeasible"):
+            v = c.get(k)
+            if type(v) is int and v >= 0:
+                d[k] += v
+    if not by:
+        return {}
+    by = dict(sorted(by.items()))
+    return {"safety_active_steps": sum(d["active"] for d in by.values()),
+            "safety_infeasible_steps": sum(d["infeasible"] for d in by.values()),
+            "safety_by_robot": by}

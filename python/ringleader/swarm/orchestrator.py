@@ -1105,8 +1105,23 @@ def network_report(orc: Orchestrator, traj, spread, series=None) -> dict:
         **({"live_links": orc.live_feed.links.summary()} if orc.live_feed is not None else {}),
         "agents": [{"id": s["id"], "incarnation": s["incarnation"], "sent": s.get("sent"),
                     "ticks": s.get("ticks"), "hangs": s.get("hangs"),
-                    "age_p99": s.get("age_p99")} for s in stats],
+                    "age_p99": s.get("age_p99"),
+                    # its control ticks with the safety filter's flags (runtime.py); summed by
+                    # _swarm_result into metrics.json's safety keys (docs/metrics.md)
+                    "safety": _safety_of(s)} for s in stats],
     }
+
+
+def _safety_of(s: dict) -> Optional[dict]:
+    """An agent's safety counts from its statistics file, or None if it has none well formed
+    (an older agent; a file edited by hand): {"active": ticks, "infeasible": ticks}."""
+    c = s.get("safety")
+    if not isinstance(c, dict):
+        return None
+    a, i = c.get("active"), c.get("infeasible")
+    if type(a) is not int or type(i) is not int or a < 0 or i < 0:
+        return None
+    return {"active": a, "infeasible": i}
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -1373,10 +1388,15 @@ def _swarm_result(scn, traj, orc: Orchestrator, interrupted: bool, net: dict):
     """The run as a SimResult (results.py, ``runtime`` "swarm"): what report.output writes."""
     from ..report.trajectory import sampled_stats
     from ..results import SimResult
+    from ..sim.runtime import safety_totals
 
     warnings, clauses = keep_up_verdict(net, orc.speed)
     ctl = getattr(orc, "controlled_traj", None)  # unicycles: the look-ahead points
-    return SimResult(scenario=scn, traj=traj, stats=sampled_stats(traj if ctl is None else ctl, scn),
+    stats = sampled_stats(traj if ctl is None else ctl, scn)
+    # the safety filter's counts, summed over the agents' statistics files (network.json's
+    # agents: every incarnation that wrote one; a robot SIGKILLed writes none, docs/metrics.md)
+    stats.update(safety_totals(a for a in net.get("agents", []) if isinstance(a, dict)))
+    return SimResult(scenario=scn, traj=traj, stats=stats,
                      dt=orc.net.control_period, t_end=float(traj.times()[-1]),
                      events=list(orc.event_log), interrupted=interrupted, runtime="swarm",
                      network=net, warnings=warnings, verdict_extra=clauses)
