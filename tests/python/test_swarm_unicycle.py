@@ -2,7 +2,8 @@
 (its heading, 128 bytes) over Zenoh, over the mesh and through a relay, and the orchestrator
 records what ``simulate`` records for a unicycle: the axle centre, theta, v, omega.
 
-The real-process runs are short (t = 6 at x2) so that this file stays well under a minute."""
+The real-process runs are short (t = 6 at x2; the safety counters' head-on pair t = 3) so that
+this file stays well under a minute."""
 
 from __future__ import annotations
 
@@ -258,3 +259,58 @@ def test_a_bad_heading_flag_is_refused_with_one_line_naming_it(tmp_path, model, 
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "--heading" in lines[0] and "Traceback" not in r.stderr, r.stderr
+
+
+HEAD_ON = """name = "{name}"
+[robot]
+mass = 1.0
+damping = 1.0
+kd = 9.0
+max_force = 20.0
+[[robots]]
+position = [-2.0, 0.0]
+force = ["20", "0"]
+[[robots]]
+position = [2.0, 0.0]
+force = ["-20", "0"]
+{safety}
+[network]
+control_period = 0.02
+silent_timeout = 1.0
+[run]
+t_end = 3.0
+"""
+
+
+def test_a_swarm_counts_the_safety_filters_binding_ticks_per_robot(tmp_path):
+    # Two point robots pushed at each other by their own forces (20 each, within max_force):
+    # with min_separation 0.5 each robot's barrier binds from its first tick that knows the
+    # other on (the pair's barrier caps the push even 4 apart), until the end, so both robots
+    # count most of their ticks; without [safety] the keys are not in metrics.json. simulate's
+    # network mode of the same file is the figure a real run comes near (the first ticks of a
+    # real run may not know the other yet).
+    from ringleader.scenario import load_scenario
+    from ringleader.sim import simulate
+
+    p = tmp_path / "headon.toml"
+    p.write_text(HEAD_ON.format(name="headon", safety="[safety]\nmin_separation = 0.5"))
+    sim = simulate(load_scenario(p)).stats["safety_by_robot"]
+    assert sim[1]["active"] > 140 and sim[2]["active"] > 140, sim  # of 150 ticks
+    out = tmp_path / "o"
+    r = run_swarm(p, out, speed=2.0, timeout=120.0)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m, _n = results(out)
+    by = m["safety_by_robot"]
+    assert sorted(by) == ["1", "2"], by
+    for s in agent_stats(out):
+        c = by[str(s["id"])]
+        assert c == s["safety"], (c, s["safety"])
+        assert s["ticks"] // 2 < c["active"] <= s["ticks"], (s["id"], c, s["ticks"])
+        assert c["infeasible"] == 0
+    assert m["safety_active_steps"] == by["1"]["active"] + by["2"]["active"]
+    q = tmp_path / "off.toml"
+    q.write_text(HEAD_ON.format(name="headoff", safety=""))
+    r = run_swarm(q, tmp_path / "off", speed=4.0, timeout=120.0)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m, _n = results(tmp_path / "off")
+    assert not [k for k in m if k.startswith("safety_")], m
