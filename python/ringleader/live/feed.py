@@ -48,7 +48,7 @@ def _finite(v: float):
 class LiveFeed:
     """Builds the page's frames from an :class:`~ringleader.swarm.orchestrator.Orchestrator`
     (read only: ``log.last``, ``log.count``, ``agents``, ``dead_agents``, ``launched``,
-    ``event_log``, ``model.default``, ``mission_time()``)."""
+    ``event_log``, ``model.default``, ``mission_time()``, ``unicycle``)."""
 
     def __init__(self, orc) -> None:
         self.orc = orc
@@ -106,7 +106,13 @@ class LiveFeed:
                 "loss_set": self._link_loss()}
 
     def frame(self) -> dict[str, Any]:
+        """The page's frame now. ``robots``: per robot with a message, [id, x, y, leader copy x,
+        leader copy y, status, incarnation], in a unicycle mission with theta (rad) after them
+        and x, y its axle centre (report.trajectory.unicycle_rows of the message's look-ahead
+        point, theta and lookahead: where trajectory.csv will have it), else the point mass's
+        position as it said it. e(t) is of those positions, as metrics.json's."""
         from ..report.metrics import formation_shape
+        from ..report.trajectory import unicycle_rows
 
         orc = self.orc
         now = time.time()
@@ -121,7 +127,7 @@ class LiveFeed:
         dwall = now - w0
         per_s = orc.speed / orc.net.control_period  # messages a robot says per wall second
         robots, heard = [], {}
-        ids, pos, st, lead = [], [], [], []
+        kept = []  # (rid, status, row) of every robot with a message
         for rid in sorted(orc.launched):
             a = orc.agents.get(rid)
             row = last.get(rid)
@@ -137,15 +143,29 @@ class LiveFeed:
                 s = int(row[5])
                 status = ("frozen" if s == STATUS_FROZEN else "leaving" if s == STATUS_LEAVING
                           else "joining" if s == STATUS_JOINING else "active")
-            if row is None:
-                continue
-            robots.append([rid, row[1], row[2], row[6], row[7], status, int(row[10])])
+            if row is not None:
+                kept.append((rid, status, row))
+        xy = [(row[1], row[2]) for _, _, row in kept]  # a point mass: where it is
+        headings: list = []
+        if kept and getattr(orc, "unicycle", False):
+            # a unicycle's row is its message v2's: the look-ahead point, theta, lookahead;
+            # drawn at its axle centre with its heading, as trajectory.csv has it (U2)
+            axle, poses = unicycle_rows([row for _, _, row in kept])
+            xy = [(float(x), float(y)) for x, y in axle[:, 1:3]]
+            headings = [float(th) for th in poses[:, 1]]
+        ids, pos, st, lead = [], [], [], []
+        for k, (rid, status, row) in enumerate(kept):
+            x, y = xy[k]
+            r = [rid, x, y, row[6], row[7], status, int(row[10])]
+            if headings:
+                r.append(headings[k])  # theta (rad), unicycles only
+            robots.append(r)
             if dwall > 0.2:
                 heard[rid] = round(min(1.5, (counts.get(rid, 0) - c0.get(rid, 0))
                                        / (per_s * dwall)), 3)
             if status in ("active", "frozen"):
                 ids.append(rid)
-                pos.append((row[1], row[2]))
+                pos.append((x, y))
                 st.append(0 if status == "active" else 1)
                 if status == "active":
                     lead.append((row[6], row[7]))

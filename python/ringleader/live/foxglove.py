@@ -113,17 +113,17 @@ class FoxgloveBridge:
         robots = [r for r in frame.get("robots", []) if r[5] != "gone"]
         if ch["/robots"].has_sinks():
             self._log("/robots", ns, {"timestamp": _stamp(ns), "frame_id": "world",
-                                      "poses": [_pose(r[1], r[2]) for r in robots]})
+                                      "poses": [_pose(r[1], r[2], *r[7:8]) for r in robots]})
         if ch["/robots/scene"].has_sinks():
             from ..report.mcap import ROBOT_DIAMETER, _color
 
             d = ROBOT_DIAMETER
             ents = []
-            for rid, x, y, _lx, _ly, status, _inc in robots:
+            for rid, x, y, _lx, _ly, status, _inc, *theta in robots:  # (unicycles: theta)
                 c = _color(rid, status == "frozen")
                 ents.append(_entity(
                     f"robot-{rid}", ns, metadata=[{"key": "status", "value": status}],
-                    spheres=[{"pose": _pose(x, y), "size": {"x": d, "y": d, "z": d},
+                    spheres=[{"pose": _pose(x, y, *theta), "size": {"x": d, "y": d, "z": d},
                               "color": c}],
                     texts=[{"pose": _pose(x, y + d), "billboard": True, "font_size": 14.0,
                             "scale_invariant": True, "color": c, "text": str(rid)}]))

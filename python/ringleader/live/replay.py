@@ -2,7 +2,8 @@
 page (docs/live.md, "Replay"). The frames come from the run's own files: trajectory.csv (the
 positions and statuses at each sample), metrics.json and network.json (the events, a swarm's
 with their ``source``), run.mcap (the obstacles); the page asks for the frame at a time and gets
-the sample at or just before it, with each robot's last five seconds as its trail.
+the sample at or just before it, with each robot's last five seconds as its trail. A unicycle
+run's robots (trajectory.csv's theta column) are at their axle centres with their heading.
 """
 
 from __future__ import annotations
@@ -28,10 +29,14 @@ class ReplayError(ValueError):
 
 
 def _read_trajectory(path: Path) -> Trajectory:
+    """trajectory.csv as written by report/output.py: a point-mass run's 7 columns, or a
+    unicycle run's 10 (then theta, v, omega after status: Trajectory.pose)."""
+    from ..report.output import CSV_HEADER, CSV_HEADER_UNICYCLE
+
     try:
         with open(path, encoding="ascii") as f:
             head = f.readline().strip()
-            if head != "t,id,x,y,vx,vy,status":
+            if head not in (CSV_HEADER, CSV_HEADER_UNICYCLE):
                 raise ReplayError(f"{path}: not a trajectory.csv (header {head[:60]!r})")
             a = np.loadtxt(f, delimiter=",", ndmin=2)
     except OSError as e:
@@ -42,11 +47,12 @@ def _read_trajectory(path: Path) -> Trajectory:
         raise ReplayError(f"{path}: not a trajectory.csv ({str(e)[:80]})") from None
     if a.size == 0:
         raise ReplayError(f"{path}: no rows")
-    if a.shape[1] != 7 or not np.all(np.isfinite(a)):
-        raise ReplayError(f"{path}: rows must be 7 finite numbers")
+    width = len(head.split(","))
+    if a.shape[1] != width or not np.all(np.isfinite(a)):
+        raise ReplayError(f"{path}: rows must be {width} finite numbers ({head})")
     try:
         return Trajectory(a[:, 0], a[:, 1].astype(np.int64), a[:, 2:4], a[:, 4:6],
-                          a[:, 6].astype(np.int8))
+                          a[:, 6].astype(np.int8), pose=a[:, 7:10] if width == 10 else None)
     except ValueError as e:
         raise ReplayError(f"{path}: {e}") from None
 
@@ -112,6 +118,10 @@ class Replay:
         has_leader = bool(np.any(self.traj.ids == 0))
         _t, self.err = formation_error_series(self.traj, has_leader or None)
         self.paths = {int(i): self.traj.path(int(i)) for i in self.traj.body_ids()}
+        # a unicycle run's headings (theta, rad), row for row with paths[id]; None: point masses
+        pose = self.traj.pose
+        self.headings = (None if pose is None else
+                         {i: pose[self.traj.ids == i, 0] for i in self.paths})
         self.delivery = (network or {}).get("delivery_ratio")
 
     def hello(self) -> dict[str, Any]:
@@ -147,7 +157,10 @@ class Replay:
             else:  # it was here before and is not now: gone, where it was last seen
                 x, y = (float(v) for v in pp[j - 1])
                 status = "gone"
-            robots.append([rid, x, y, None, None, status, 0])
+            r = [rid, x, y, None, None, status, 0]
+            if self.headings is not None:  # theta at the sample shown (or where last seen)
+                r.append(float(self.headings[rid][j - 1]))
+            robots.append(r)
         leader = list(here[0][:2]) if 0 in here else None
         e = float(self.err[k])
         return {"type": "frame", "t": tk, "speed": None, "robots": robots, "leader": leader,

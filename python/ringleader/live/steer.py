@@ -17,7 +17,7 @@ import copy
 import math
 import re
 import tomllib
-from typing import Any, Optional
+from typing import Any
 
 from ..scenario.errors import ScenarioError
 from ..scenario.parse import ACTIONS, NO_BURST, ROBOT_ACTIONS, parse_scenario

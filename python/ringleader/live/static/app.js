@@ -3,7 +3,8 @@
 // The page's contract for tests (docs/live.md): every robot drawn is an element with
 // data-robot="ID" and data-status (and data-x, data-y: its position, scenario units); every
 // control has data-action (and data-robot where it acts on one robot); the mission time is the
-// text of #mission-time.
+// text of #mission-time. A unicycle (a frame's robot row with theta after its incarnation) is
+// drawn at its axle centre with a heading triangle, and carries data-theta (rad).
 "use strict";
 
 const $ = (s) => document.querySelector(s);
@@ -116,6 +117,7 @@ function robotOf(id) {
   const trail = el("polyline", { class: "trail", stroke: color(id), points: "" }, $("#trails"));
   const g = el("g", { class: "robot", "data-robot": id, "data-status": "joining" }, $("#robots"));
   const circle = el("circle", { r: 0.3, cx: 0, cy: 0 }, g);
+  const heading = el("path", { class: "heading", d: "" }, g);  // (unicycles: where it points)
   const text = el("text", { x: 0, y: 0 }, g);
   text.textContent = String(id);
   const copy = el("path", { class: "copy", d: "", "data-copy": id }, $("#copies"));
@@ -135,7 +137,7 @@ function robotOf(id) {
   const tbody = $("#robot-table tbody");
   const after = [...tbody.children].find((tr) => Number(tr.dataset.robot) > id);
   tbody.insertBefore(row, after || null);
-  r = { g, circle, text, trail, copy, pts: [], row, status: "", rad: 0 };
+  r = { g, circle, heading, text, trail, copy, pts: [], row, status: "", rad: 0, th: null };
   robots.set(id, r);
   return r;
 }
@@ -182,7 +184,7 @@ function onFrame(f) {
   fitView(f);
   const rad = view.half / 45;
   const seen = new Set();
-  for (const [id, x, y, lx, ly, st] of f.robots) {
+  for (const [id, x, y, lx, ly, st, , th] of f.robots) {
     const r = robotOf(id);
     seen.add(id);
     r.g.setAttribute("data-status", st);
@@ -194,6 +196,20 @@ function onFrame(f) {
       r.circle.setAttribute("r", rad);
       r.text.setAttribute("y", -1.4 * rad);
       r.text.style.fontSize = `${1.6 * rad}px`;
+      r.th = null;  // (the heading's size too)
+    }
+    const uni = th !== undefined && th !== null;
+    if (uni !== (r.th !== null) || (uni && th !== r.th)) {
+      if (uni) {  // a triangle from the rim ahead of the axle centre, turned to theta
+        r.g.setAttribute("data-theta", th);
+        r.heading.setAttribute("d", `M${2 * rad},0L${0.7 * rad},${-0.7 * rad}`
+          + `L${0.7 * rad},${0.7 * rad}Z`);
+        r.heading.setAttribute("transform", `rotate(${-th * 180 / Math.PI})`);
+      } else {
+        r.g.removeAttribute("data-theta");
+        r.heading.setAttribute("d", "");
+      }
+      r.th = uni ? th : null;
     }
     if (r.status !== st) { r.row.querySelector(".status").textContent = st; r.status = st; }
     if (hello.mode === "live") {
