@@ -8,6 +8,7 @@ The browser tests need Debian's `chromium` and `chromium-driver` and `selenium` 
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -43,13 +44,16 @@ def browser():
 
 
 def robots_on_page(d) -> dict[int, dict]:
-    """{id: {status, x, y}} of every robot the page draws (the contract's attributes)."""
+    """{id: {status, x, y, theta, heading}} of every robot the page draws (the contract's
+    attributes; theta: data-theta, None for a point mass; heading: the triangle's path)."""
     rows = d.execute_script(
         "return [...document.querySelectorAll('#robots [data-robot]')].map(e => "
         "[e.dataset.robot, e.dataset.status, e.dataset.x, e.dataset.y, "
-        "e.getAttribute('visibility')])")
-    return {int(r): {"status": s, "x": float(x), "y": float(y)}
-            for r, s, x, y, vis in rows if vis != "hidden" and x is not None}
+        "e.getAttribute('visibility'), e.dataset.theta, "
+        "(e.querySelector('.heading') || {getAttribute: () => ''}).getAttribute('d')])")
+    return {int(r): {"status": s, "x": float(x), "y": float(y),
+                     "theta": None if th is None else float(th), "heading": hd or ""}
+            for r, s, x, y, vis, th, hd in rows if vis != "hidden" and x is not None}
 
 
 def mission_time(d) -> float | None:
@@ -226,12 +230,20 @@ def test_the_live_page_shows_every_robot_kills_one_and_the_run_records_it(tmp_pa
 
 # -- the replay ------------------------------------------------------------------------------
 
-def test_the_replay_moved_to_a_time_shows_the_positions_of_trajectory_csv(tmp_path):
-    out = tmp_path / "demo"
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory) -> Path:
+    """`simulate` of the demo (unicycles: trajectory.csv has theta, v, omega), once a module."""
+    out = tmp_path_factory.mktemp("live") / "demo"
     r = subprocess.run([sys.executable, "-m", "ringleader.cli", "simulate",
                         str(ROOT / "scenarios" / "demo.toml"), "--out", str(out), "--no-plot"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
+    assert (out / "trajectory.csv").read_text().startswith("t,id,x,y,vx,vy,status,theta,")
+    return out
+
+
+def test_the_replay_moved_to_a_time_shows_the_positions_of_trajectory_csv(demo_run):
+    out = demo_run
     port = free_port()
     view = subprocess.Popen([sys.executable, "-m", "ringleader.cli", "view", str(out),
                              "--listen", f"127.0.0.1:{port}"], stdout=subprocess.PIPE,
@@ -258,6 +270,11 @@ def test_the_replay_moved_to_a_time_shows_the_positions_of_trajectory_csv(tmp_pa
             assert set(live) == set(want)
             for i, (x, y) in want.items():
                 assert (live[i]["x"], live[i]["y"]) == pytest.approx((x, y), abs=1e-6)
+            # unicycles: at the axle centre (x, y above) with trajectory.csv's heading
+            theta = {int(r[1]): r[7] for r in rows[rows[:, 0] == tk] if r[1] >= 1}
+            for i, th in theta.items():
+                assert live[i]["theta"] == pytest.approx(th, abs=1e-6)
+                assert live[i]["heading"], f"robot {i} drawn without its heading"
             if t > 62.0:  # robot 6 was killed at 62: drawn gone where it was last
                 assert got[6]["status"] == "gone"
         # play runs the time on
@@ -267,6 +284,118 @@ def test_the_replay_moved_to_a_time_shows_the_positions_of_trajectory_csv(tmp_pa
         d.quit()
         view.terminate()
         view.communicate(timeout=10)
+
+
+# -- unicycles: drawn at their axle centres with their heading -----------------------------------
+
+def _observed(tmp_path, rows: dict, *, unicycle: bool, gone=(), t=5.0):
+    """An orchestrator as LiveFeed reads it, its observer (the real ObserverLog) given these
+    rows {id: row} as the latest accepted message of each robot; ``gone``: killed ids."""
+    from types import SimpleNamespace
+
+    from ringleader.swarm.orchestrator import ROW_WIDTH, ROW_WIDTH_UNICYCLE, ObserverLog
+
+    log = ObserverLog(0.02, 10.0, tmp_path, window=1.0,
+                      width=ROW_WIDTH_UNICYCLE if unicycle else ROW_WIDTH)
+    for rid, row in rows.items():
+        assert len(row) == log.width
+        log.add(rid, tuple(float(v) for v in row))
+    ids = sorted(rows)
+    return SimpleNamespace(
+        unicycle=unicycle, log=log, ids=ids, launched={i: {i + 100} for i in ids},
+        agents={i: SimpleNamespace(stopped=False) for i in ids if i not in gone},
+        mission_time=lambda: t, speed=1.0, link=None, event_log=[], live_refused=[],
+        net=SimpleNamespace(silent_timeout=1.0, control_period=0.02),
+        model=SimpleNamespace(default=SimpleNamespace(loss=0.0, latency=0.0), overrides={}))
+
+
+def _row(t, x, y, vx, vy, status, lead, inc, *tail):
+    return (t, x, y, vx, vy, status, lead[0], lead[1], 0.1, 0.0, inc, 250.0, 1e9, *tail)
+
+
+def test_a_unicycle_missions_frame_draws_each_robot_at_its_axle_centre_with_its_heading(
+        tmp_path):
+    from ringleader.live.feed import LiveFeed
+    from ringleader.report.metrics import formation_shape
+
+    rng = np.random.default_rng(7)
+    la = 0.35  # the mission's lookahead
+    look = {1: (2.0, 0.5), 2: (-1.0, 2.0), 3: (-1.5, -1.0), 4: (1.0, -2.0), 5: (4.0, 4.0)}
+    theta = {i: float(rng.uniform(-3.1, 3.1)) for i in look}
+    status = {1: 0, 2: 0, 3: 1, 4: 0, 5: 0}  # 3 frozen; 5 killed below
+    rows = {i: _row(4.99, x, y, 0.3, -0.2, status[i], (0.2, 0.1), i + 100, theta[i], la)
+            for i, (x, y) in look.items()}
+    orc = _observed(tmp_path, rows, unicycle=True, gone={5})
+    f = LiveFeed(orc).frame()
+    orc.log.close()
+    got = {r[0]: r for r in f["robots"]}
+    assert set(got) == set(look)
+    axle = {}
+    for i, (xl, yl) in look.items():  # eq. U2: the axle centre behind the look-ahead point
+        axle[i] = (xl - la * math.cos(theta[i]), yl - la * math.sin(theta[i]))
+        rid, x, y, lx, ly, st, inc, th = got[i]
+        assert (x, y) == pytest.approx(axle[i], abs=1e-12)
+        assert th == pytest.approx(theta[i], abs=1e-12)
+        assert (lx, ly) == (0.2, 0.1) and inc == i + 100
+        assert st == {3: "frozen", 5: "gone"}.get(i, "active")
+    # e(t) is the axle centres' (as metrics.json's is of trajectory.csv's), not the look-ahead
+    # points'
+    active = [1, 2, 3, 4]
+    c = np.array([0.2, 0.1])
+
+    def err(p):
+        return float(formation_shape(np.array([0] + active), np.vstack([c, [p[i] for i in active]]),
+                                     np.array([0, 0, 0, 1, 0], dtype=np.int8), True).error)
+
+    assert f["error"] == pytest.approx(err(axle), abs=1e-12)
+    assert abs(err(axle) - err(look)) > 1e-3  # (the test can tell the two apart)
+
+
+def test_a_point_mass_missions_frame_is_unchanged(tmp_path):
+    from ringleader.live.feed import LiveFeed
+
+    rows = {1: _row(4.99, 2.0, 0.5, 0.3, -0.2, 0, (0.2, 0.1), 101),
+            2: _row(4.99, -1.0, 2.0, 0.0, 0.4, 1, (0.3, 0.1), 102),
+            3: _row(1.0, -1.5, -1.0, 0.0, 0.0, 0, (0.2, 0.0), 103)}  # silent: hung
+    orc = _observed(tmp_path, rows, unicycle=False)
+    f = LiveFeed(orc).frame()
+    orc.log.close()
+    assert f["robots"] == [[1, 2.0, 0.5, 0.2, 0.1, "active", 101],
+                           [2, -1.0, 2.0, 0.3, 0.1, "frozen", 102],
+                           [3, -1.5, -1.0, 0.2, 0.0, "hung", 103]]
+
+
+def test_the_replay_of_a_unicycle_run_gives_trajectory_csvs_axle_centres_and_headings(
+        demo_run, tmp_path):
+    from ringleader.live.replay import Replay
+
+    rows = read_csv(demo_run / "trajectory.csv")
+    assert rows.shape[1] == 10
+    rp = Replay(demo_run)
+    for t in (0.0, 12.34, 70.0, 119.99):
+        f = rp.frame_at(t)
+        tk = rows[rows[:, 0] <= t + 1e-9][-1, 0]
+        assert f["t"] == tk
+        want = {int(r[1]): r for r in rows[rows[:, 0] == tk] if r[1] >= 1}
+        got = {r[0]: r for r in f["robots"] if r[5] != "gone"}
+        assert set(got) == set(want)
+        for i, r in want.items():
+            assert got[i][1:3] == pytest.approx([r[2], r[3]], abs=1e-12)
+            assert got[i][7] == pytest.approx(r[7], abs=1e-12)
+        for g in (r for r in f["robots"] if r[5] == "gone"):  # where and how it was last seen
+            last = rows[(rows[:, 1] == g[0]) & (rows[:, 0] <= tk)][-1]
+            assert g[1:3] == pytest.approx(last[2:4].tolist()) and g[7] == pytest.approx(last[7])
+    assert any(r[5] == "gone" for r in rp.frame_at(70.0)["robots"])  # (robot 6, killed at 62)
+    # the same run as a point-mass trajectory.csv (its first 7 columns): no heading
+    pm = tmp_path / "pm"
+    pm.mkdir()
+    lines = (demo_run / "trajectory.csv").read_text().splitlines()
+    (pm / "trajectory.csv").write_text(
+        "\n".join(",".join(ln.split(",")[:7]) for ln in lines) + "\n")
+    f = Replay(pm).frame_at(12.34)
+    assert f["robots"] and all(len(r) == 7 for r in f["robots"])
+    u = {r[0]: r for r in rp.frame_at(12.34)["robots"]}
+    assert all(r[1:7] == u[r[0]][1:7] for r in f["robots"])
 
 
 def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
