@@ -398,6 +398,46 @@ def test_the_replay_of_a_unicycle_run_gives_trajectory_csvs_axle_centres_and_hea
     assert all(r[1:7] == u[r[0]][1:7] for r in f["robots"])
 
 
+def test_the_page_draws_a_polygon_and_its_turned_ellipse_live_and_in_the_replay(tmp_path):
+    """A triangle and a rectangle: the live page's scene (scene_info) and the replay's (read
+    back from run.mcap) give the triangle's vertices and an ellipse, turned by its angle, that
+    holds every vertex; the rectangle as before (Lemma 2: semi-axes sqrt(2) half sizes)."""
+    from ringleader.live.feed import scene_info
+    from ringleader.live.replay import Replay
+    from ringleader.scenario import load_scenario
+
+    tri = [[24.0, 22.0], [29.0, 25.0], [23.0, 27.5]]
+    text = (ROOT / "scenarios" / "robots" / "hexagon.toml").read_text()
+    start = text.index("[[obstacles]]")
+    text = (text[:start] + f"[[obstacles]]\npolygon = {tri}\n\n[[obstacles]]\n"
+            "center = [10.0, 30.0]\nhalf_size = [1.5, 0.5]\n"
+            + text[text.index("\n[[robots]]", start):]).replace("t_end = 120.0", "t_end = 2.0")
+    path = tmp_path / "tri.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "simulate", str(path), "--out",
+                        str(out), "--no-plot"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    live = scene_info(load_scenario(path), [1], mode="live", speed=1.0,
+                      control_period=0.02)["obstacles"]
+    replay = Replay(out).hello()["obstacles"]
+    for obs in (live, replay):
+        assert len(obs) == 2
+        t, rect = obs
+        assert np.allclose(t["polygon"], tri, atol=1e-9, rtol=0)
+        (cx, cy), (a, b), ang = t["ellipse_center"], t["ellipse"], t["angle"]
+        c, s = math.cos(ang), math.sin(ang)
+        level = [((c * (x - cx) + s * (y - cy)) / a) ** 2
+                 + ((-s * (x - cx) + c * (y - cy)) / b) ** 2 for x, y in tri]
+        assert max(level) == pytest.approx(1.0, abs=1e-4)  # every vertex in, some on it
+        assert t["active"] == pytest.approx([a * math.sqrt(2), b * math.sqrt(2)], rel=1e-4)  # r_a 1
+        assert "polygon" not in rect and rect["center"] == [10.0, 30.0]
+        assert rect["ellipse"] == pytest.approx([1.5 * math.sqrt(2), 0.5 * math.sqrt(2)], rel=1e-5)
+    assert replay[0]["ellipse"] == pytest.approx(live[0]["ellipse"], rel=1e-5)
+    assert replay[0]["angle"] == pytest.approx(live[0]["angle"], abs=1e-5)
+    assert replay[0]["ellipse_center"] == pytest.approx(live[0]["ellipse_center"], abs=1e-9)
+
+
 def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
     cases = [
         (["view", str(tmp_path / "nothing")], "not a folder"),

@@ -22,23 +22,33 @@ WINDOW_S = 1.0  # wall seconds over which the observer's reception and the speed
 
 
 def scene_info(scn, ids, *, mode: str, speed: float, control_period: float) -> dict[str, Any]:
-    """The page's fixed facts of a run: name, duration, obstacles (rectangle, minimum ellipse,
-    active region; scenario units), robot ids and start positions."""
-    from ..report.metrics import ellipse_semi_axes
+    """The page's fixed facts of a run: name, duration, obstacles, robot ids and start
+    positions. An obstacle (scenario units): ``center``, ``half_size`` (a rectangle's, or a
+    polygon's bounding box), ``ellipse`` (semi-axes of the minimum ellipse: Lemma 2's, or the
+    polygon's), ``active`` (the active region's, with r_a > 0); a polygon's also ``polygon``
+    (its vertices in order), ``ellipse_center`` and ``angle`` (rad) of its ellipse
+    (report.metrics.obstacle_shapes, as run.mcap draws them)."""
+    from ..report.metrics import obstacle_shapes
 
     ra = scn.avoidance.ra if scn.avoidance else None
-    obstacles = []
-    for o in scn.obstacles:
-        a, b = ellipse_semi_axes(o.half_size, 1.0)
-        d = {"center": list(o.center), "half_size": list(o.half_size), "ellipse": [a, b]}
-        if ra is not None and ra > 0:
-            d["active"] = list(ellipse_semi_axes(o.half_size, 1.0 + float(ra) ** 2))
-        obstacles.append(d)
+    obstacles = [_obstacle(ob, ra) for ob in obstacle_shapes(scn.obstacles)]
     return {"type": "hello", "mode": mode, "name": scn.name, "t_end": scn.run.t_end,
             "speed_set": speed, "control_period": control_period, "ids": sorted(ids),
             "starts": {str(r.id): list(r.position) for r in scn.robots},
             "obstacles": obstacles, "has_leader": scn.leader is not None,
             "fixed_leader": bool(scn.leader is not None and getattr(scn.leader, "fixed", False))}
+
+
+def _obstacle(ob, ra) -> dict[str, Any]:
+    cx, cy, a, b, ang = ob.ellipse_at(1.0)
+    d: dict[str, Any] = {"center": list(ob.center), "half_size": list(ob.half_size),
+                         "ellipse": [a, b]}
+    if ra is not None and ra > 0:
+        d["active"] = list(ob.ellipse_at(1.0 + float(ra) ** 2)[2:4])
+    if ob.polygon is not None:
+        d.update(polygon=np.asarray(ob.polygon, dtype=float).tolist(), ellipse_center=[cx, cy],
+                 angle=ang)
+    return d
 
 
 def _finite(v: float):

@@ -68,7 +68,9 @@ def _read_json(path: Path) -> Optional[dict]:
 
 
 def _obstacles_from_mcap(path: Path) -> list[dict]:
-    """The obstacles of run.mcap's /obstacles (report/mcap.py writes them): [] without one."""
+    """The obstacles of run.mcap's /obstacles (report/mcap.py writes them: a rectangle as a cube,
+    a polygon as its outline and ellipse, closed lines), as live.feed.scene_info gives them: []
+    without one."""
     if not path.exists():
         return []
     from mcap.reader import make_reader
@@ -78,10 +80,19 @@ def _obstacles_from_mcap(path: Path) -> list[dict]:
         with open(path, "rb") as f:
             for _s, _c, m in make_reader(f).iter_messages(topics=["/obstacles"]):
                 for e in json.loads(m.data).get("entities", []):
-                    cube = e["cubes"][0]
-                    p, s = cube["pose"]["position"], cube["size"]
                     meta = {kv["key"]: kv["value"] for kv in e.get("metadata", [])}
-                    d = {"center": [p["x"], p["y"]], "half_size": [s["x"] / 2, s["y"] / 2]}
+                    if e.get("cubes"):  # a rectangle
+                        cube = e["cubes"][0]
+                        p, s = cube["pose"]["position"], cube["size"]
+                        d = {"center": [p["x"], p["y"]], "half_size": [s["x"] / 2, s["y"] / 2]}
+                    else:  # a polygon: its outline, then its ellipse (closed lines)
+                        poly = np.array([[q["x"], q["y"]] for q in e["lines"][0]["points"]])
+                        ell = np.array([[q["x"], q["y"]] for q in e["lines"][1]["points"]])
+                        lo, hi = poly.min(axis=0), poly.max(axis=0)
+                        d = {"center": ((lo + hi) / 2).tolist(),
+                             "half_size": ((hi - lo) / 2).tolist(), "polygon": poly.tolist(),
+                             "ellipse_center": ell.mean(axis=0).tolist(),  # (evenly spaced)
+                             "angle": float(meta.get("ellipse_angle_rad", 0.0))}
                     for key, name in (("ellipse_semi_axes", "ellipse"),
                                       ("active_region_semi_axes", "active")):
                         if key in meta:

@@ -81,12 +81,21 @@ function onHello(h) {
   document.body.dataset.mode = h.mode;
   const g = $("#obstacles");
   g.textContent = "";
-  for (const o of h.obstacles) {
-    const [cx, cy] = o.center, [hx, hy] = o.half_size;
-    el("rect", { class: "obstacle", x: cx - hx, y: -(cy + hy), width: 2 * hx, height: 2 * hy }, g);
-    el("ellipse", { class: "ellipse", cx: cx, cy: -cy, rx: o.ellipse[0], ry: o.ellipse[1] }, g);
+  for (const o of h.obstacles) {  // a rectangle, or a polygon with its turned ellipse
+    const [hx, hy] = o.half_size;
+    const [cx, cy] = o.ellipse_center || o.center;
+    const turn = { transform: `rotate(${-(o.angle || 0) * 180 / Math.PI} ${cx} ${-cy})` };
+    if (o.polygon) {
+      el("polygon", { class: "obstacle", points: o.polygon.map(([x, y]) => `${x},${-y}`)
+        .join(" ") }, g);
+    } else {
+      el("rect", { class: "obstacle", x: o.center[0] - hx, y: -(o.center[1] + hy),
+                   width: 2 * hx, height: 2 * hy }, g);
+    }
+    el("ellipse", { class: "ellipse", cx: cx, cy: -cy, rx: o.ellipse[0], ry: o.ellipse[1],
+                    ...turn }, g);
     if (o.active) el("ellipse", { class: "active-region", cx: cx, cy: -cy, rx: o.active[0],
-                                  ry: o.active[1] }, g);
+                                  ry: o.active[1], ...turn }, g);
   }
   if (h.mode === "replay") {
     $("#steer").hidden = true;
