@@ -438,6 +438,56 @@ def test_the_page_draws_a_polygon_and_its_turned_ellipse_live_and_in_the_replay(
     assert replay[0]["ellipse_center"] == pytest.approx(live[0]["ellipse_center"], abs=1e-9)
 
 
+def test_a_unicycle_swarms_live_frames_have_trajectory_csvs_axle_centres_and_headings(tmp_path):
+    """A real swarm of unicycles with --live: the frames the page gets put each robot where
+    trajectory.csv has it near that mission time (the axle centre: the look-ahead point it says
+    is lookahead = 0.5 ahead, beyond the tolerance) with trajectory.csv's heading."""
+    import asyncio
+
+    from websockets.asyncio.client import connect
+    from websockets.exceptions import ConnectionClosed
+
+    path = scenario(tmp_path, "uni", n=3, t_end=8.0)
+    path.write_text(path.read_text().replace(
+        "[robot]\n", '[robot]\nmodel = "unicycle"\nlookahead = 0.5\nmax_speed = 2.0\n'
+        "max_turn_rate = 4.0\n", 1))
+    out = tmp_path / "out"
+    port = free_port()
+    frames: list = []
+
+    async def page():
+        for _ in range(100):
+            try:
+                ws = await connect(f"ws://127.0.0.1:{port}/ws")
+                break
+            except OSError:
+                await asyncio.sleep(0.2)
+        async for m in ws:
+            f = json.loads(m)
+            if f.get("type") == "frame" and f.get("t") is not None and len(f["robots"]) == 3:
+                frames.append(f)
+
+    with running_swarm(path, out, f"t{os.getpid()}-uni", "--live", f"127.0.0.1:{port}",
+                       speed=1.0) as orc:
+        try:
+            asyncio.run(asyncio.wait_for(page(), 60))
+        except (ConnectionClosed, asyncio.TimeoutError):
+            pass  # the run ended (the server closes): what was received is checked below
+        assert orc.wait(timeout=60) == 0
+    assert len(frames) > 20
+    rows = read_csv(out / "trajectory.csv")
+    assert rows.shape[1] == 10  # (a unicycle run's trajectory.csv: theta, v, omega)
+    f = frames[-1]
+    tk = rows[rows[:, 0] <= f["t"] + 1e-9][-1, 0]
+    assert abs(tk - f["t"]) < 0.5
+    got = {r[0]: r for r in f["robots"]}
+    for r in rows[(rows[:, 0] == tk) & (rows[:, 1] >= 1)]:
+        rid, x, y, _lx, _ly, status, _inc, theta = got[int(r[1])]
+        assert status == "active"
+        assert (x, y) == pytest.approx((r[2], r[3]), abs=0.1)
+        assert math.remainder(theta - r[7], 2 * math.pi) == pytest.approx(0.0, abs=0.1)
+
+
 def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
     cases = [
         (["view", str(tmp_path / "nothing")], "not a folder"),
