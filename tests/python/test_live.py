@@ -398,6 +398,21 @@ def test_the_replay_of_a_unicycle_run_gives_trajectory_csvs_axle_centres_and_hea
     assert all(r[1:7] == u[r[0]][1:7] for r in f["robots"])
 
 
+TRIANGLE = [[24.0, 22.0], [29.0, 25.0], [23.0, 27.5]]
+
+
+def _triangle_and_rectangle(tmp_path) -> Path:
+    """hexagon.toml with a triangle (TRIANGLE) and a rectangle for obstacles, 2 s long."""
+    text = (ROOT / "scenarios" / "robots" / "hexagon.toml").read_text()
+    start = text.index("[[obstacles]]")
+    text = (text[:start] + f"[[obstacles]]\npolygon = {TRIANGLE}\n\n[[obstacles]]\n"
+            "center = [10.0, 30.0]\nhalf_size = [1.5, 0.5]\n"
+            + text[text.index("\n[[robots]]", start):]).replace("t_end = 120.0", "t_end = 2.0")
+    path = tmp_path / "tri.toml"
+    path.write_text(text)
+    return path
+
+
 def test_the_page_draws_a_polygon_and_its_turned_ellipse_live_and_in_the_replay(tmp_path):
     """A triangle and a rectangle: the live page's scene (scene_info) and the replay's (read
     back from run.mcap) give the triangle's vertices and an ellipse, turned by its angle, that
@@ -406,14 +421,8 @@ def test_the_page_draws_a_polygon_and_its_turned_ellipse_live_and_in_the_replay(
     from ringleader.live.replay import Replay
     from ringleader.scenario import load_scenario
 
-    tri = [[24.0, 22.0], [29.0, 25.0], [23.0, 27.5]]
-    text = (ROOT / "scenarios" / "robots" / "hexagon.toml").read_text()
-    start = text.index("[[obstacles]]")
-    text = (text[:start] + f"[[obstacles]]\npolygon = {tri}\n\n[[obstacles]]\n"
-            "center = [10.0, 30.0]\nhalf_size = [1.5, 0.5]\n"
-            + text[text.index("\n[[robots]]", start):]).replace("t_end = 120.0", "t_end = 2.0")
-    path = tmp_path / "tri.toml"
-    path.write_text(text)
+    tri = TRIANGLE
+    path = _triangle_and_rectangle(tmp_path)
     out = tmp_path / "out"
     r = subprocess.run([sys.executable, "-m", "ringleader.cli", "simulate", str(path), "--out",
                         str(out), "--no-plot"], capture_output=True, text=True, timeout=120)
@@ -486,6 +495,54 @@ def test_a_unicycle_swarms_live_frames_have_trajectory_csvs_axle_centres_and_hea
         assert status == "active"
         assert (x, y) == pytest.approx((r[2], r[3]), abs=0.1)
         assert math.remainder(theta - r[7], 2 * math.pi) == pytest.approx(0.0, abs=0.1)
+
+
+def test_foxglove_gets_a_unicycle_at_its_axle_centre_with_its_heading_and_a_polygon_outlined(
+        tmp_path):
+    """The bridge (live/foxglove.py) given a unicycle mission's frame: /robots/scene's spheres
+    at the axle centres (computed here from the look-ahead points), turned to theta; /obstacles
+    with the triangle's outline (not its bounding box)."""
+    import foxglove
+
+    from ringleader.live.feed import LiveFeed
+    from ringleader.live.foxglove import FoxgloveBridge
+    from ringleader.scenario import load_scenario
+
+    class Channel:  # (records what is logged, as if a client subscribed)
+        def __init__(self):
+            self.got = []
+
+        def has_sinks(self):
+            return True
+
+        def log(self, data, log_time):
+            self.got.append(json.loads(data))
+
+    la, theta = 0.4, {1: 2.5, 2: -0.7}
+    rows = {i: _row(4.99, 3.0 * i, 1.0, 0.3, -0.2, 0, (0.2, 0.1), i + 100, theta[i], la)
+            for i in theta}
+    orc = _observed(tmp_path, rows, unicycle=True)
+    frame = LiveFeed(orc).frame()
+    orc.log.close()
+    b = FoxgloveBridge(foxglove, "127.0.0.1", 0, load_scenario(_triangle_and_rectangle(tmp_path)))
+    try:
+        b.ch = {k: Channel() for k in b.ch}
+        b.publish(frame)
+    finally:
+        b.stop()
+    ents = {e["id"]: e for e in b.ch["/robots/scene"].got[-1]["entities"]}
+    for i, th in theta.items():
+        pose = ents[f"robot-{i}"]["spheres"][0]["pose"]
+        assert (pose["position"]["x"], pose["position"]["y"]) == pytest.approx(
+            (3.0 * i - la * math.cos(th), 1.0 - la * math.sin(th)), abs=1e-12)
+        q = pose["orientation"]
+        assert 2 * math.atan2(q["z"], q["w"]) == pytest.approx(th, abs=1e-12)
+    poses = b.ch["/robots"].got[-1]["poses"]
+    assert [p["position"]["x"] for p in poses] == pytest.approx(
+        [3.0 * i - la * math.cos(theta[i]) for i in (1, 2)], abs=1e-12)
+    tri, rect = b.ch["/obstacles"].got[-1]["entities"]
+    assert [[q["x"], q["y"]] for q in tri["lines"][0]["points"]] == TRIANGLE
+    assert not tri["cubes"] and rect["cubes"]
 
 
 def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):

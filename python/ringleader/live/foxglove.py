@@ -73,8 +73,7 @@ class FoxgloveBridge:
             message_encoding="json", context=self.ctx, metadata={"scenario": scn.name})
         self._obstacles = None
         ra = scn.avoidance.ra if scn.avoidance else None
-        self._obstacle_args = ([(tuple(o.center), tuple(o.half_size)) for o in scn.obstacles],
-                               ra)
+        self._obstacle_args = (list(scn.obstacles), ra)  # (a polygon drawn as one, as run.mcap)
         self._next_obstacles = 0.0
         self._events = 0
         self.messages = 0
