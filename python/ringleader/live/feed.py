@@ -22,23 +22,33 @@ WINDOW_S = 1.0  # wall seconds over which the observer's reception and the speed
 
 
 def scene_info(scn, ids, *, mode: str, speed: float, control_period: float) -> dict[str, Any]:
-    """The page's fixed facts of a run: name, duration, obstacles (rectangle, minimum ellipse,
-    active region; scenario units), robot ids and start positions."""
-    from ..report.metrics import ellipse_semi_axes
+    """The page's fixed facts of a run: name, duration, obstacles, robot ids and start
+    positions. An obstacle (scenario units): ``center``, ``half_size`` (a rectangle's, or a
+    polygon's bounding box), ``ellipse`` (semi-axes of the minimum ellipse: Lemma 2's, or the
+    polygon's), ``active`` (the active region's, with r_a > 0); a polygon's also ``polygon``
+    (its vertices in order), ``ellipse_center`` and ``angle`` (rad) of its ellipse
+    (report.metrics.obstacle_shapes, as run.mcap draws them)."""
+    from ..report.metrics import obstacle_shapes
 
     ra = scn.avoidance.ra if scn.avoidance else None
-    obstacles = []
-    for o in scn.obstacles:
-        a, b = ellipse_semi_axes(o.half_size, 1.0)
-        d = {"center": list(o.center), "half_size": list(o.half_size), "ellipse": [a, b]}
-        if ra is not None and ra > 0:
-            d["active"] = list(ellipse_semi_axes(o.half_size, 1.0 + float(ra) ** 2))
-        obstacles.append(d)
+    obstacles = [_obstacle(ob, ra) for ob in obstacle_shapes(scn.obstacles)]
     return {"type": "hello", "mode": mode, "name": scn.name, "t_end": scn.run.t_end,
             "speed_set": speed, "control_period": control_period, "ids": sorted(ids),
             "starts": {str(r.id): list(r.position) for r in scn.robots},
             "obstacles": obstacles, "has_leader": scn.leader is not None,
             "fixed_leader": bool(scn.leader is not None and getattr(scn.leader, "fixed", False))}
+
+
+def _obstacle(ob, ra) -> dict[str, Any]:
+    cx, cy, a, b, ang = ob.ellipse_at(1.0)
+    d: dict[str, Any] = {"center": list(ob.center), "half_size": list(ob.half_size),
+                         "ellipse": [a, b]}
+    if ra is not None and ra > 0:
+        d["active"] = list(ob.ellipse_at(1.0 + float(ra) ** 2)[2:4])
+    if ob.polygon is not None:
+        d.update(polygon=np.asarray(ob.polygon, dtype=float).tolist(), ellipse_center=[cx, cy],
+                 angle=ang)
+    return d
 
 
 def _finite(v: float):
@@ -48,7 +58,7 @@ def _finite(v: float):
 class LiveFeed:
     """Builds the page's frames from an :class:`~ringleader.swarm.orchestrator.Orchestrator`
     (read only: ``log.last``, ``log.count``, ``agents``, ``dead_agents``, ``launched``,
-    ``event_log``, ``model.default``, ``mission_time()``)."""
+    ``event_log``, ``model.default``, ``mission_time()``, ``unicycle``)."""
 
     def __init__(self, orc) -> None:
         self.orc = orc
@@ -106,7 +116,13 @@ class LiveFeed:
                 "loss_set": self._link_loss()}
 
     def frame(self) -> dict[str, Any]:
+        """The page's frame now. ``robots``: per robot with a message, [id, x, y, leader copy x,
+        leader copy y, status, incarnation], in a unicycle mission with theta (rad) after them
+        and x, y its axle centre (report.trajectory.unicycle_rows of the message's look-ahead
+        point, theta and lookahead: where trajectory.csv will have it), else the point mass's
+        position as it said it. e(t) is of those positions, as metrics.json's."""
         from ..report.metrics import formation_shape
+        from ..report.trajectory import unicycle_rows
 
         orc = self.orc
         now = time.time()
@@ -121,7 +137,7 @@ class LiveFeed:
         dwall = now - w0
         per_s = orc.speed / orc.net.control_period  # messages a robot says per wall second
         robots, heard = [], {}
-        ids, pos, st, lead = [], [], [], []
+        kept = []  # (rid, status, row) of every robot with a message
         for rid in sorted(orc.launched):
             a = orc.agents.get(rid)
             row = last.get(rid)
@@ -137,15 +153,29 @@ class LiveFeed:
                 s = int(row[5])
                 status = ("frozen" if s == STATUS_FROZEN else "leaving" if s == STATUS_LEAVING
                           else "joining" if s == STATUS_JOINING else "active")
-            if row is None:
-                continue
-            robots.append([rid, row[1], row[2], row[6], row[7], status, int(row[10])])
+            if row is not None:
+                kept.append((rid, status, row))
+        xy = [(row[1], row[2]) for _, _, row in kept]  # a point mass: where it is
+        headings: list = []
+        if kept and getattr(orc, "unicycle", False):
+            # a unicycle's row is its message v2's: the look-ahead point, theta, lookahead;
+            # drawn at its axle centre with its heading, as trajectory.csv has it (U2)
+            axle, poses = unicycle_rows([row for _, _, row in kept])
+            xy = [(float(x), float(y)) for x, y in axle[:, 1:3]]
+            headings = [float(th) for th in poses[:, 1]]
+        ids, pos, st, lead = [], [], [], []
+        for k, (rid, status, row) in enumerate(kept):
+            x, y = xy[k]
+            r = [rid, x, y, row[6], row[7], status, int(row[10])]
+            if headings:
+                r.append(headings[k])  # theta (rad), unicycles only
+            robots.append(r)
             if dwall > 0.2:
                 heard[rid] = round(min(1.5, (counts.get(rid, 0) - c0.get(rid, 0))
                                        / (per_s * dwall)), 3)
             if status in ("active", "frozen"):
                 ids.append(rid)
-                pos.append((row[1], row[2]))
+                pos.append((x, y))
                 st.append(0 if status == "active" else 1)
                 if status == "active":
                     lead.append((row[6], row[7]))
