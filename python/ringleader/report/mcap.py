@@ -258,15 +258,14 @@ def _event_text(e: dict) -> str:
     return " ".join(parts)
 
 
-def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
-               obstacles: Iterable = (), ra: Optional[float] = None,
-               events: Iterable[dict] = (), network: Optional[dict] = None,
-               has_leader: Optional[bool] = None) -> dict[str, int]:
-    """Write ``traj`` (and the obstacles, events and network figures) to ``path`` as MCAP
-    (atomically: a reader never sees half a file). ``obstacles``: the scenario's (ObstacleCfg: a
-    polygon is written as one) or (centre, half size) pairs;
-    ``events``: dicts with ``t``, ``action``, ``robot`` (and ``position``, ``groups``, ``source``);
-    ``network``: network.json's contents or None. Returns the messages written per topic."""
+def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
+                        obstacles: Iterable = (), ra: Optional[float] = None,
+                        events: Iterable[dict] = (), network: Optional[dict] = None,
+                        has_leader: Optional[bool] = None) -> dict[str, int]:
+    """The writer before :func:`_write_mcap_bulk`, kept as the reference it is checked and
+    timed against (``write_mcap(..., writer="package")``): each message built in Python (dicts
+    and ``json.dumps`` for the leader, e(t) and events) and handed to the ``mcap`` package's
+    ``Writer`` one by one."""
     from mcap.writer import CompressionType, Writer
 
     from .metrics import formation_error_series
@@ -351,3 +350,205 @@ def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
             put("/network", mission_ns(t_last), summary)
         w.finish()
     return counts
+
+
+# The bulk writer's templates: the same text as the package path's (a test compares the bytes
+# of every message), with the constants filled in and positional fields.
+_STAMP_SPACED = '{"sec": %d, "nsec": %d}'  # json.dumps(_stamp(ns)), the robots' stamps
+_STAMP = '{"sec":%d,"nsec":%d}'  # json.dumps(_stamp(ns), separators=(",", ":"))
+_TPOSE_FMT = ('{"position":{"x":%r,"y":%r,"z":0.0},'  # _POSE_FMT of a text: yaw 0
+              '"orientation":{"x":0.0,"y":0.0,"z":0.0,"w":1.0}}')
+_POSE_S = _POSE_FMT.replace("%r", "%s")  # the floats given as their repr
+_ENTITY_ROW = ('{"timestamp":%s,"frame_id":"' + FRAME + '","id":"robot-%d",'
+               '"lifetime":{"sec":0,"nsec":0},"frame_locked":false,'
+               '"metadata":[{"key":"status","value":"%s"}],"arrows":[],"cubes":[],'
+               '"spheres":[{"pose":' + _POSE_S + ',"size":{"x":' + repr(ROBOT_DIAMETER)
+               + ',"y":' + repr(ROBOT_DIAMETER) + ',"z":' + repr(ROBOT_DIAMETER) + '},'
+               '"color":%s}],"cylinders":[],"lines":[],"triangles":[],'
+               '"texts":[{"pose":' + _TPOSE_FMT.replace("%r", "%s") + ',"billboard":true,'
+               '"font_size":14.0,"scale_invariant":true,"color":%s,"text":"%d"}],"models":[]}')
+_ROBOTS_MSG = '{"timestamp":%s,"frame_id":"' + FRAME + '","poses":[%s]}'
+_SCENE_MSG = '{"deletions":[%s],"entities":[%s]}'
+_DELETION = '{"timestamp":%s,"type":0,"id":"robot-%d"}'
+_LEADER_MSG = '{"timestamp":' + _STAMP + ',"frame_id":"' + FRAME + '","pose":' + _POSE_FMT + '}'
+_ERROR_MSG = '{"t":%r,"error":%s,"robots":%d}'
+
+
+def _orientations(vx: np.ndarray, vy: np.ndarray) -> tuple[list, list]:
+    """(sin(yaw / 2), cos(yaw / 2)) per row, yaw = atan2(vy, vx) (0 when at rest): the values
+    :func:`_yaw` and ``math.sin``/``math.cos`` give row by row (math's, not NumPy's, whose
+    vectorized sin and atan2 may differ in the last bit)."""
+    yaw = np.zeros(vx.shape[0])
+    moving = vx * vx + vy * vy > 1e-18
+    if moving.any():
+        yaw[moving] = list(map(math.atan2, vy[moving].tolist(), vx[moving].tolist()))
+    half = (yaw / 2.0).tolist()
+    return list(map(math.sin, half)), list(map(math.cos, half))
+
+
+def _event_json(e: dict, level: int) -> str:
+    ens = mission_ns(float(e.get("t", 0.0)))
+    return json.dumps({"timestamp": _stamp(ens), "level": level, "message": _event_text(e),
+                       "name": "ringleader", "file": "", "line": 0},
+                      separators=(",", ":"), allow_nan=False)
+
+
+def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
+                     obstacles: Iterable = (), ra: Optional[float] = None,
+                     events: Iterable[dict] = (), network: Optional[dict] = None,
+                     has_leader: Optional[bool] = None) -> dict[str, int]:
+    """:func:`write_mcap`'s default: each channel's messages formatted from the trajectory's
+    columns (one ``%`` per row and per message, the floats by ``repr``, which is what
+    ``json.dumps`` writes for a finite float), then the file's records written from arrays by
+    :func:`.mcap_writer.write_chunked_mcap`. The same messages, in the same order, as
+    :func:`_write_mcap_package`."""
+    from .mcap_writer import write_chunked_mcap
+    from .metrics import formation_error_series
+
+    obstacles = list(obstacles)
+    times, err = formation_error_series(traj, has_leader)
+    r = len(traj)
+    t_rows = traj.t
+    starts = (np.flatnonzero(np.r_[True, t_rows[1:] != t_rows[:-1]]) if r
+              else np.zeros(0, np.int64))
+    n_samples = int(starts.size)
+    sample_of_row = np.repeat(np.arange(n_samples), np.diff(np.r_[starts, r]))
+    ts = t_rows[starts].tolist()
+    ns = [mission_ns(t) for t in ts]
+    secs = [divmod(v, 1_000_000_000) for v in ns]
+    stamps_spaced = [_STAMP_SPACED % s for s in secs]
+
+    # robots (ids >= 1): each float of a row formatted once (repr: the costly part), then a
+    # sample's /robots and /robots/scene messages each by one % of a template for its number
+    # of robots
+    rows = np.flatnonzero(traj.ids >= 1)
+    k_row = sample_of_row[rows]
+    pos, vel = traj.pos[rows], traj.vel[rows]
+    sins, coss = _orientations(vel[:, 0], vel[:, 1])
+    xs = list(map(repr, pos[:, 0].tolist()))
+    ys = list(map(repr, pos[:, 1].tolist()))
+    sins, coss = list(map(repr, sins)), list(map(repr, coss))
+    yts = list(map(repr, (pos[:, 1] + ROBOT_DIAMETER).tolist()))
+    rids = traj.ids[rows].tolist()
+    frozen = (traj.status[rows] == FROZEN).tolist()
+    colors = list(map(_color_json, rids, frozen))
+    n_rows = len(rids)
+    pose_args: list = [None] * (4 * n_rows)  # x, y, qz, qw per row
+    for j, col in enumerate((xs, ys, sins, coss)):
+        pose_args[j::4] = col
+    ent_args: list = [None] * (12 * n_rows)  # _ENTITY_ROW's fields per row
+    for j, col in enumerate(([stamps_spaced[k] for k in k_row.tolist()], rids,
+                             ["frozen" if f else "active" for f in frozen], xs, ys, sins, coss,
+                             colors, xs, yts, colors, rids)):
+        ent_args[j::12] = col
+    first = np.searchsorted(k_row, np.arange(n_samples), "left").tolist()
+    last = np.searchsorted(k_row, np.arange(n_samples), "right").tolist()
+    robots_msgs, scene_msgs, robots_k = [], [], []
+    robots_tpl: dict = {}
+    scene_tpl: dict = {}
+    shown: list = []
+    for k, a, b in zip(range(n_samples), first, last):
+        n = b - a
+        if n == 0:
+            continue
+        tpl = robots_tpl.get(n)
+        if tpl is None:
+            tpl = robots_tpl[n] = _ROBOTS_MSG % ("%s", ",".join([_POSE_S] * n))
+            scene_tpl[n] = _SCENE_MSG % ("%s", ",".join([_ENTITY_ROW] * n))
+        st = stamps_spaced[k]
+        robots_msgs.append(tpl % (st, *pose_args[4 * a:4 * b]))
+        now = rids[a:b]
+        dels = ""
+        if now != shown:
+            dels = ",".join(_DELETION % (st, g) for g in sorted(set(shown) - set(now)))
+            shown = now
+        scene_msgs.append(scene_tpl[n] % (dels, *ent_args[12 * a:12 * b]))
+        robots_k.append(k)
+
+    # the leader (id 0): at most one row per sample
+    lrows = np.flatnonzero(traj.ids == LEADER_ID)
+    leader_k = sample_of_row[lrows].tolist()
+    lsin, lcos = _orientations(traj.vel[lrows, 0], traj.vel[lrows, 1])
+    leader_msgs = list(map(_LEADER_MSG.__mod__, zip(
+        [secs[k][0] for k in leader_k], [secs[k][1] for k in leader_k],
+        traj.pos[lrows, 0].tolist(), traj.pos[lrows, 1].tolist(), lsin, lcos)))
+
+    # e(t) per sample, null where undefined
+    n_robots = (np.asarray(last) - np.asarray(first)).tolist() if n_samples else []
+    errors = ["null" if v is None or not math.isfinite(v) else repr(float(v))
+              for v in np.asarray(err, dtype=np.float64).tolist()]
+    error_msgs = list(map(_ERROR_MSG.__mod__, zip(ts, errors, n_robots)))
+
+    # events in time order, each before the first sample at or after it; those after the last
+    # sample at the end (level 2, as the package path writes them)
+    evs = sorted((dict(e) for e in events), key=lambda e: float(e.get("t", 0.0)))
+    ev_k = np.searchsorted(np.asarray(ts, dtype=np.float64),
+                           [float(e.get("t", 0.0)) for e in evs], "left").tolist()
+    ev_msgs = [_event_json(e, 3 if k < n_samples and e.get("action") in
+                           ("kill", "stop", "restart", "partition") else 2)
+               for e, k in zip(evs, ev_k)]
+    t_last = float(times[-1]) if times.size else 0.0
+
+    # (topic, order keys, log times, texts): a sample k's messages are keyed 5k + slot, so a
+    # stable sort gives the package path's order (events, robots, scene, leader, e(t))
+    topic_ids = {topic: j + 1 for j, topic in enumerate(TOPICS)}
+    per_topic = [
+        ("/obstacles", [-1], [0],
+         [json.dumps(_obstacles_update(obstacles, ra), separators=(",", ":"),
+                     allow_nan=False)]),
+        ("/events", [5 * k for k in ev_k], [mission_ns(float(e.get("t", 0.0))) for e in evs],
+         ev_msgs),
+        ("/robots", [5 * k + 1 for k in robots_k], [ns[k] for k in robots_k], robots_msgs),
+        ("/robots/scene", [5 * k + 2 for k in robots_k], [ns[k] for k in robots_k], scene_msgs),
+        ("/leader", [5 * k + 3 for k in leader_k], [ns[k] for k in leader_k], leader_msgs),
+        ("/formation_error", [5 * k + 4 for k in range(n_samples)], ns, error_msgs),
+    ]
+    if network is not None:
+        summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
+        per_topic.append(("/network", [5 * n_samples + 1], [mission_ns(t_last)],
+                          [json.dumps(summary, separators=(",", ":"), allow_nan=False)]))
+    keys = np.concatenate([np.asarray(p[1], dtype=np.int64) for p in per_topic])
+    order = np.argsort(keys, kind="stable")
+    log = np.concatenate([np.asarray(p[2], dtype=np.int64) for p in per_topic])[order]
+    chan = np.concatenate([np.full(len(p[3]), topic_ids[p[0]], np.int64)
+                           for p in per_topic])[order]
+    seq = np.concatenate([np.arange(len(p[3]), dtype=np.int64) for p in per_topic])[order]
+    texts = [s for p in per_topic for s in p[3]]
+    data = [texts[i].encode() for i in order.tolist()]
+    counts = {t: 0 for t in TOPICS}
+    counts.update({p[0]: len(p[3]) for p in per_topic})
+
+    sid = {name: j + 1 for j, name in enumerate(SCHEMAS)}
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        write_chunked_mcap(
+            f, schemas=[(name, "jsonschema", json.dumps(s).encode())
+                        for name, s in SCHEMAS.items()],
+            channels=[(topic, "json", sid[name], {"scenario": scenario_name})
+                      for topic, name in TOPICS.items()],
+            channel_ids=chan, log_times=log, publish_times=log, sequences=seq, data=data,
+            profile="", library="ringleader", compression="zstd")
+    return counts
+
+
+def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
+               obstacles: Iterable = (), ra: Optional[float] = None,
+               events: Iterable[dict] = (), network: Optional[dict] = None,
+               has_leader: Optional[bool] = None, writer: str = "bulk") -> dict[str, int]:
+    """Write ``traj`` (and the obstacles, events and network figures) to ``path`` as MCAP
+    (atomically: a reader never sees half a file). ``obstacles``: the scenario's (ObstacleCfg: a
+    polygon is written as one) or (centre, half size) pairs;
+    ``events``: dicts with ``t``, ``action``, ``robot`` (and ``position``, ``groups``, ``source``);
+    ``network``: network.json's contents or None. Returns the messages written per topic.
+
+    ``writer``: ``"bulk"`` (the default: messages formatted per channel, records written from
+    arrays by report/mcap_writer.py) or ``"package"`` (each message through the ``mcap``
+    package's ``Writer``, the writer before; kept for the test that compares the two files and
+    for benchmarks/bench_end_to_end.py). Both give the same records and message bytes."""
+    if writer == "bulk":
+        fn = _write_mcap_bulk
+    elif writer == "package":
+        fn = _write_mcap_package
+    else:
+        raise ValueError(f"write_mcap: writer must be 'bulk' or 'package', got {writer!r}")
+    return fn(path, traj, scenario_name=scenario_name, obstacles=obstacles, ra=ra,
+              events=events, network=network, has_leader=has_leader)
