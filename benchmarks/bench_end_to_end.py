@@ -10,7 +10,9 @@ In one process (the modules imported), interleaved, median of R rounds, Scenario
                                               (what `ringleader simulate` runs)
   simulate() + write_results(plot=False)
 and the parts of write_results, each beside what it replaced: the CSV writer against
-np.savetxt (the writer before, the same bytes), the formation error series against
+np.savetxt (the writer before, the same bytes), run.mcap's bulk writer against the mcap
+package's Writer fed message by message (write_mcap(writer="package"), the writer before, the
+same bytes), the formation error series against
 formation_shape sample by sample (the loop before; metrics.json, the summary and the plot each
 ran it: three times).
 
@@ -80,7 +82,9 @@ def main() -> int:
     rounds = args.rounds or (3 if args.quick else 9)
 
     from ringleader.report import metrics as metrics_mod
-    from ringleader.report.output import run_metrics, write_results, write_trajectory_csv
+    from ringleader.report.mcap import write_mcap
+    from ringleader.report.output import (network_figures, run_metrics, write_results,
+                                          write_trajectory_csv)
     from ringleader.report.plot import plot_run  # noqa: F401 (imported: start-up, not timed)
     from ringleader.scenario import load_scenario
     from ringleader.sim.central import simulate
@@ -93,7 +97,7 @@ def main() -> int:
     steal0 = steal_s()
     load0 = os.getloadavg()
     names = ["sim", "sim+files", "sim+files-parallel", "sim+files-no-plot", "csv", "savetxt", "series", "loop_series",
-             "metrics", "plot"]
+             "metrics", "plot", "mcap", "mcap_package"]
     walls: dict = {k: [] for k in names}
     with tempfile.TemporaryDirectory() as tmp:
         res = simulate(scn)  # warm-up (caches, fonts)
@@ -121,6 +125,13 @@ def main() -> int:
                     _loop_series(res.traj, has_leader)
                 elif k == "metrics":
                     run_metrics(res)
+                elif k in ("mcap", "mcap_package"):
+                    write_mcap(out + ".mcap", res.traj, scenario_name=scn.name,
+                               obstacles=scn.obstacles,
+                               ra=scn.avoidance.ra if scn.avoidance else None,
+                               events=res.events, network=network_figures(res),
+                               has_leader=has_leader,
+                               writer="bulk" if k == "mcap" else "package")
                 elif k == "plot":
                     series = metrics_mod.formation_error_series(res.traj, has_leader)
                     t0 = time.perf_counter()  # (the series apart: timed above)
@@ -131,6 +142,9 @@ def main() -> int:
                 walls[k].append(time.perf_counter() - t0)
         with open(os.path.join(tmp, "csv0.csv")) as a, open(os.path.join(tmp, "savetxt0.csv")) as b:
             same = a.read() == b.read()
+        with open(os.path.join(tmp, "mcap0.mcap"), "rb") as a, \
+                open(os.path.join(tmp, "mcap_package0.mcap"), "rb") as b:
+            same_mcap = a.read() == b.read()
     med = {k: median(v) for k, v in walls.items()}
 
     # Start-up, in fresh interpreters.
@@ -180,6 +194,9 @@ def main() -> int:
          f"{3 * med['loop_series'] / med['series']:.0f}x"],
         ["run_metrics (metrics.json's dict)", f"{med['metrics']:.4f}", "", ""],
         ["plot_run (plot.png)", f"{med['plot']:.4f}", "", ""],
+        ["run.mcap (bulk writer)", f"{med['mcap']:.4f}",
+         f"mcap package's Writer {med['mcap_package']:.4f}",
+         f"{med['mcap_package'] / med['mcap']:.2f}x"],
     ]
     srows = [[k, f"{v:.3f}"] for k, v in smed.items()]
     whole = smed["ringleader simulate (whole command)"]
@@ -190,6 +207,7 @@ def main() -> int:
     print()
     print(table(["part", "wall s", "before", "gain"], parts))
     print(f"trajectory.csv byte for byte np.savetxt's: {same}")
+    print(f"run.mcap byte for byte the mcap package Writer's: {same_mcap}")
     print()
     print(table(["fresh interpreter", "wall s"], srows))
     print(f"the whole command less its imports (simulate + plot): {beyond:.3f} s "
@@ -201,7 +219,7 @@ def main() -> int:
                                       "end_to_end_plot_in_a_child":
                                           t_end / med["sim+files-parallel"],
                                       "end_to_end_no_plot": t_end / med["sim+files-no-plot"]},
-           "csv_same_bytes_as_savetxt": same,
+           "csv_same_bytes_as_savetxt": same, "mcap_same_bytes_as_package": same_mcap,
            "start_up_median_s": smed, "start_up_all_s": starts,
            "whole_command_less_imports_s": beyond,
            "load_average_before_after": [load0, load1],

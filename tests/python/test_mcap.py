@@ -152,3 +152,89 @@ def test_a_polygon_obstacle_is_its_polygon_in_the_mcap(tmp_path):
                 u = math.cos(ang) * dx + math.sin(ang) * dy
                 w = -math.sin(ang) * dx + math.cos(ang) * dy
                 assert a2 * u * u + b2 * w * w == pytest.approx(level, rel=1e-9)
+
+
+def _records(path: Path):
+    """Everything a reader gets from the file: header, schemas, channels, every message
+    (channel topic, log and publish time, sequence, data bytes) in file order, the summary's
+    statistics and chunk indexes (times, compression; offsets compared as a layout)."""
+    from mcap.records import Header
+
+    with open(path, "rb") as f:
+        reader = mcap_reader.make_reader(f)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        msgs = [(channel.topic, m.log_time, m.publish_time, m.sequence, m.data)
+                for _s, channel, m in reader.iter_messages(log_time_order=False)]
+    assert isinstance(header, Header)
+    st = summary.statistics
+    schemas = {k: (s.name, s.encoding, s.data) for k, s in summary.schemas.items()}
+    channels = {k: (c.topic, c.message_encoding, c.schema_id, c.metadata)
+                for k, c in summary.channels.items()}
+    stats = (st.message_count, st.schema_count, st.channel_count, st.chunk_count,
+             st.message_start_time, st.message_end_time, dict(st.channel_message_counts))
+    chunks = [(c.message_start_time, c.message_end_time, c.compression, c.chunk_start_offset,
+               c.chunk_length, dict(c.message_index_offsets), c.uncompressed_size)
+              for c in summary.chunk_indexes]
+    return (header.profile, header.library), schemas, channels, msgs, stats, chunks
+
+
+@pytest.mark.parametrize("case", ["centralized", "unicycle+polygon"])
+def test_the_bulk_writer_writes_what_the_mcap_package_writer_wrote(tmp_path, case):
+    """write_mcap's bulk writer (report/mcap_writer.py) against the mcap package's Writer fed
+    the same run one message at a time (writer="package", the writer before): the same
+    records through the reader, the same statistics per channel, the same chunks (zstd,
+    indexed), and in the end the same bytes."""
+    from ringleader.report.mcap import write_mcap
+    from ringleader.scenario import load_scenario
+    from ringleader.sim.central import simulate
+
+    if case == "centralized":
+        scn = load_scenario(ROOT / "scenarios" / "paper" / "scenario3.toml").with_run(t_end=30.0)
+        obstacles = scn.obstacles
+        # events: one at t = 0, one between samples, a kill (level 3), one after the end
+        events = [{"t": 0.0, "action": "freeze", "robot": 2},
+                  {"t": 10.0005, "action": "kill", "robot": 3, "source": "live"},
+                  {"t": 12.0, "action": "add", "robot": 7, "position": [1.0, 2.0]},
+                  {"t": 99.0, "action": "partition", "groups": [[1, 2], [3, 4]]}]
+        network = {"delivery_ratio": 0.9, "offered": 10, "delivered": 9,
+                   "state_age_s": {"p99": float("nan")}}
+    else:
+        scn = load_scenario(ROOT / "scenarios" / "robots" / "scenario3_unicycle.toml"
+                            ).with_run(t_end=20.0)
+        obstacles = load_scenario(ROOT / "scenarios" / "robots" / "hexagon.toml").obstacles
+        assert any(o.polygon is not None for o in obstacles)
+        events, network = [], None
+    res = simulate(scn)
+    assert res.traj.pose is not None or case == "centralized"  # the unicycle run has poses
+    kw = dict(scenario_name=scn.name, obstacles=obstacles,
+              ra=scn.avoidance.ra if scn.avoidance else 1.0, events=events + list(res.events),
+              network=network, has_leader=scn.leader is not None)
+    counts_new = write_mcap(tmp_path / "bulk.mcap", res.traj, **kw)
+    counts_old = write_mcap(tmp_path / "package.mcap", res.traj, writer="package", **kw)
+    assert counts_new == counts_old
+    new, old = _records(tmp_path / "bulk.mcap"), _records(tmp_path / "package.mcap")
+    for part_new, part_old in zip(new, old):
+        assert part_new == part_old
+    header, _schemas, channels, msgs, stats, chunks = new
+    assert header == ("", "ringleader")
+    assert len(msgs) == stats[0] == sum(counts_new.values())
+    assert len(chunks) > (1 if case == "centralized" else 0)  # several chunks, each indexed
+    topic_of = {k: c[0] for k, c in channels.items()}
+    assert {topic_of[k]: n for k, n in stats[6].items()} == {
+        t: n for t, n in counts_new.items() if n}
+    assert stats[4] == min(m[1] for m in msgs) and stats[5] == max(m[1] for m in msgs)
+    if case == "centralized":
+        assert counts_new["/events"] == 4 + len(res.events) and counts_new["/network"] == 1
+    assert (tmp_path / "bulk.mcap").read_bytes() == (tmp_path / "package.mcap").read_bytes()
+
+
+def test_write_mcap_refuses_an_unknown_writer(tmp_path):
+    from ringleader.report.mcap import write_mcap
+    from ringleader.results import Trajectory
+
+    z = np.zeros((1, 2))
+    with pytest.raises(ValueError, match="writer must be 'bulk' or 'package'"):
+        write_mcap(tmp_path / "x.mcap", Trajectory(t=np.zeros(1), ids=np.ones(1, np.int64),
+                                                   pos=z, vel=z, status=np.zeros(1, np.int8)),
+                   scenario_name="x", writer="fast")

@@ -372,6 +372,7 @@ _SCENE_MSG = '{"deletions":[%s],"entities":[%s]}'
 _DELETION = '{"timestamp":%s,"type":0,"id":"robot-%d"}'
 _LEADER_MSG = '{"timestamp":' + _STAMP + ',"frame_id":"' + FRAME + '","pose":' + _POSE_FMT + '}'
 _ERROR_MSG = '{"t":%r,"error":%s,"robots":%d}'
+_BLOCK_ROWS = 4096  # rows of the trajectory formatted per batch of messages
 
 
 def _orientations(vx: np.ndarray, vy: np.ndarray) -> tuple[list, list]:
@@ -399,10 +400,11 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
                      has_leader: Optional[bool] = None) -> dict[str, int]:
     """:func:`write_mcap`'s default: each channel's messages formatted from the trajectory's
     columns (one ``%`` per row and per message, the floats by ``repr``, which is what
-    ``json.dumps`` writes for a finite float), then the file's records written from arrays by
-    :func:`.mcap_writer.write_chunked_mcap`. The same messages, in the same order, as
-    :func:`_write_mcap_package`."""
-    from .mcap_writer import write_chunked_mcap
+    ``json.dumps`` writes for a finite float), block by block of samples, each block's
+    records written from arrays by :class:`.mcap_writer.ChunkedMcapWriter` (which compresses a
+    closed chunk on a second thread meanwhile). The same messages, in the same order, as
+    :func:`_write_mcap_package`: the same file, byte for byte (tests/python/test_mcap.py)."""
+    from .mcap_writer import ChunkedMcapWriter
     from .metrics import formation_error_series
 
     obstacles = list(obstacles)
@@ -418,115 +420,138 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
     secs = [divmod(v, 1_000_000_000) for v in ns]
     stamps_spaced = [_STAMP_SPACED % s for s in secs]
 
-    # robots (ids >= 1): each float of a row formatted once (repr: the costly part), then a
-    # sample's /robots and /robots/scene messages each by one % of a template for its number
-    # of robots
-    rows = np.flatnonzero(traj.ids >= 1)
-    k_row = sample_of_row[rows]
-    pos, vel = traj.pos[rows], traj.vel[rows]
-    sins, coss = _orientations(vel[:, 0], vel[:, 1])
-    xs = list(map(repr, pos[:, 0].tolist()))
-    ys = list(map(repr, pos[:, 1].tolist()))
-    sins, coss = list(map(repr, sins)), list(map(repr, coss))
-    yts = list(map(repr, (pos[:, 1] + ROBOT_DIAMETER).tolist()))
-    rids = traj.ids[rows].tolist()
-    frozen = (traj.status[rows] == FROZEN).tolist()
-    colors = list(map(_color_json, rids, frozen))
-    n_rows = len(rids)
-    pose_args: list = [None] * (4 * n_rows)  # x, y, qz, qw per row
-    for j, col in enumerate((xs, ys, sins, coss)):
-        pose_args[j::4] = col
-    ent_args: list = [None] * (12 * n_rows)  # _ENTITY_ROW's fields per row
-    for j, col in enumerate(([stamps_spaced[k] for k in k_row.tolist()], rids,
-                             ["frozen" if f else "active" for f in frozen], xs, ys, sins, coss,
-                             colors, xs, yts, colors, rids)):
-        ent_args[j::12] = col
-    first = np.searchsorted(k_row, np.arange(n_samples), "left").tolist()
-    last = np.searchsorted(k_row, np.arange(n_samples), "right").tolist()
-    robots_msgs, scene_msgs, robots_k = [], [], []
-    robots_tpl: dict = {}
-    scene_tpl: dict = {}
-    shown: list = []
-    for k, a, b in zip(range(n_samples), first, last):
-        n = b - a
-        if n == 0:
-            continue
-        tpl = robots_tpl.get(n)
-        if tpl is None:
-            tpl = robots_tpl[n] = _ROBOTS_MSG % ("%s", ",".join([_POSE_S] * n))
-            scene_tpl[n] = _SCENE_MSG % ("%s", ",".join([_ENTITY_ROW] * n))
-        st = stamps_spaced[k]
-        robots_msgs.append(tpl % (st, *pose_args[4 * a:4 * b]))
-        now = rids[a:b]
-        dels = ""
-        if now != shown:
-            dels = ",".join(_DELETION % (st, g) for g in sorted(set(shown) - set(now)))
-            shown = now
-        scene_msgs.append(scene_tpl[n] % (dels, *ent_args[12 * a:12 * b]))
-        robots_k.append(k)
-
-    # the leader (id 0): at most one row per sample
-    lrows = np.flatnonzero(traj.ids == LEADER_ID)
-    leader_k = sample_of_row[lrows].tolist()
-    lsin, lcos = _orientations(traj.vel[lrows, 0], traj.vel[lrows, 1])
-    leader_msgs = list(map(_LEADER_MSG.__mod__, zip(
-        [secs[k][0] for k in leader_k], [secs[k][1] for k in leader_k],
-        traj.pos[lrows, 0].tolist(), traj.pos[lrows, 1].tolist(), lsin, lcos)))
-
-    # e(t) per sample, null where undefined
-    n_robots = (np.asarray(last) - np.asarray(first)).tolist() if n_samples else []
-    errors = ["null" if v is None or not math.isfinite(v) else repr(float(v))
-              for v in np.asarray(err, dtype=np.float64).tolist()]
-    error_msgs = list(map(_ERROR_MSG.__mod__, zip(ts, errors, n_robots)))
-
-    # events in time order, each before the first sample at or after it; those after the last
-    # sample at the end (level 2, as the package path writes them)
     evs = sorted((dict(e) for e in events), key=lambda e: float(e.get("t", 0.0)))
+    # each event before the first sample at or after it; those after the last sample at the
+    # end (level 2, as the package path writes them)
     ev_k = np.searchsorted(np.asarray(ts, dtype=np.float64),
                            [float(e.get("t", 0.0)) for e in evs], "left").tolist()
     ev_msgs = [_event_json(e, 3 if k < n_samples and e.get("action") in
                            ("kill", "stop", "restart", "partition") else 2)
                for e, k in zip(evs, ev_k)]
-    t_last = float(times[-1]) if times.size else 0.0
-
-    # (topic, order keys, log times, texts): a sample k's messages are keyed 5k + slot, so a
-    # stable sort gives the package path's order (events, robots, scene, leader, e(t))
+    ev_ns = [mission_ns(float(e.get("t", 0.0))) for e in evs]
+    errors = ["null" if v is None or not math.isfinite(v) else repr(float(v))
+              for v in np.asarray(err, dtype=np.float64).tolist()]
     topic_ids = {topic: j + 1 for j, topic in enumerate(TOPICS)}
-    per_topic = [
-        ("/obstacles", [-1], [0],
-         [json.dumps(_obstacles_update(obstacles, ra), separators=(",", ":"),
-                     allow_nan=False)]),
-        ("/events", [5 * k for k in ev_k], [mission_ns(float(e.get("t", 0.0))) for e in evs],
-         ev_msgs),
-        ("/robots", [5 * k + 1 for k in robots_k], [ns[k] for k in robots_k], robots_msgs),
-        ("/robots/scene", [5 * k + 2 for k in robots_k], [ns[k] for k in robots_k], scene_msgs),
-        ("/leader", [5 * k + 3 for k in leader_k], [ns[k] for k in leader_k], leader_msgs),
-        ("/formation_error", [5 * k + 4 for k in range(n_samples)], ns, error_msgs),
-    ]
-    if network is not None:
-        summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
-        per_topic.append(("/network", [5 * n_samples + 1], [mission_ns(t_last)],
-                          [json.dumps(summary, separators=(",", ":"), allow_nan=False)]))
-    keys = np.concatenate([np.asarray(p[1], dtype=np.int64) for p in per_topic])
-    order = np.argsort(keys, kind="stable")
-    log = np.concatenate([np.asarray(p[2], dtype=np.int64) for p in per_topic])[order]
-    chan = np.concatenate([np.full(len(p[3]), topic_ids[p[0]], np.int64)
-                           for p in per_topic])[order]
-    seq = np.concatenate([np.arange(len(p[3]), dtype=np.int64) for p in per_topic])[order]
-    texts = [s for p in per_topic for s in p[3]]
-    data = [texts[i].encode() for i in order.tolist()]
     counts = {t: 0 for t in TOPICS}
-    counts.update({p[0]: len(p[3]) for p in per_topic})
+    shown: list = []
+    robots_tpl: dict = {}
+    scene_tpl: dict = {}
 
+    def block(k0: int, k1: int) -> list:
+        """(topic, order keys, log times, texts) of samples k0 .. k1 - 1 (and their events):
+        a sample k's messages are keyed 5k + slot, so that a stable sort gives the package
+        path's order (events, robots, scene, leader, e(t))."""
+        nonlocal shown
+        r0 = int(starts[k0]) if k0 < n_samples else r
+        r1 = int(starts[k1]) if k1 < n_samples else r
+        ids = traj.ids[r0:r1]
+        # robots (ids >= 1): each float of a row formatted once (repr: the costly part), then
+        # a sample's /robots and /robots/scene messages each by one % of a template for its
+        # number of robots
+        rows = np.flatnonzero(ids >= 1) + r0
+        k_row = sample_of_row[rows]
+        pos, vel = traj.pos[rows], traj.vel[rows]
+        sins, coss = _orientations(vel[:, 0], vel[:, 1])
+        xs = list(map(repr, pos[:, 0].tolist()))
+        ys = list(map(repr, pos[:, 1].tolist()))
+        sins, coss = list(map(repr, sins)), list(map(repr, coss))
+        yts = list(map(repr, (pos[:, 1] + ROBOT_DIAMETER).tolist()))
+        rids = traj.ids[rows].tolist()
+        frozen = (traj.status[rows] == FROZEN).tolist()
+        colors = list(map(_color_json, rids, frozen))
+        n_rows = len(rids)
+        pose_args: list = [None] * (4 * n_rows)  # x, y, qz, qw per row
+        for j, col in enumerate((xs, ys, sins, coss)):
+            pose_args[j::4] = col
+        ent_args: list = [None] * (12 * n_rows)  # _ENTITY_ROW's fields per row
+        for j, col in enumerate(([stamps_spaced[k] for k in k_row.tolist()], rids,
+                                 ["frozen" if f else "active" for f in frozen], xs, ys, sins,
+                                 coss, colors, xs, yts, colors, rids)):
+            ent_args[j::12] = col
+        ks = np.arange(k0, k1)
+        first = np.searchsorted(k_row, ks, "left").tolist()
+        last = np.searchsorted(k_row, ks, "right").tolist()
+        robots_msgs, scene_msgs, robots_k = [], [], []
+        for k, a, b in zip(range(k0, k1), first, last):
+            n = b - a
+            if n == 0:
+                continue
+            tpl = robots_tpl.get(n)
+            if tpl is None:
+                tpl = robots_tpl[n] = _ROBOTS_MSG % ("%s", ",".join([_POSE_S] * n))
+                scene_tpl[n] = _SCENE_MSG % ("%s", ",".join([_ENTITY_ROW] * n))
+            st = stamps_spaced[k]
+            robots_msgs.append(tpl % (st, *pose_args[4 * a:4 * b]))
+            now = rids[a:b]
+            dels = ""
+            if now != shown:
+                dels = ",".join(_DELETION % (st, g) for g in sorted(set(shown) - set(now)))
+                shown = now
+            scene_msgs.append(scene_tpl[n] % (dels, *ent_args[12 * a:12 * b]))
+            robots_k.append(k)
+        # the leader (id 0): at most one row per sample
+        lrows = np.flatnonzero(ids == LEADER_ID) + r0
+        leader_k = sample_of_row[lrows].tolist()
+        lsin, lcos = _orientations(traj.vel[lrows, 0], traj.vel[lrows, 1])
+        leader_msgs = list(map(_LEADER_MSG.__mod__, zip(
+            [secs[k][0] for k in leader_k], [secs[k][1] for k in leader_k],
+            traj.pos[lrows, 0].tolist(), traj.pos[lrows, 1].tolist(), lsin, lcos)))
+        # e(t) per sample, null where undefined
+        n_robots = (np.asarray(last, np.int64) - np.asarray(first, np.int64)).tolist()
+        error_msgs = list(map(_ERROR_MSG.__mod__, zip(ts[k0:k1], errors[k0:k1], n_robots)))
+        mine = [j for j, k in enumerate(ev_k) if k0 <= k < k1]
+        return [
+            ("/events", [5 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
+             [ev_msgs[j] for j in mine]),
+            ("/robots", [5 * k + 1 for k in robots_k], [ns[k] for k in robots_k], robots_msgs),
+            ("/robots/scene", [5 * k + 2 for k in robots_k], [ns[k] for k in robots_k],
+             scene_msgs),
+            ("/leader", [5 * k + 3 for k in leader_k], [ns[k] for k in leader_k], leader_msgs),
+            ("/formation_error", [5 * k + 4 for k in range(k0, k1)], ns[k0:k1], error_msgs),
+        ]
+
+    def put(w, per_topic: list) -> None:
+        per_topic = [p for p in per_topic if p[3]]
+        if not per_topic:
+            return
+        keys = np.concatenate([np.asarray(p[1], dtype=np.int64) for p in per_topic])
+        order = np.argsort(keys, kind="stable")
+        log = np.concatenate([np.asarray(p[2], dtype=np.int64) for p in per_topic])[order]
+        chan = np.concatenate([np.full(len(p[3]), topic_ids[p[0]], np.int64)
+                               for p in per_topic])[order]
+        seq = np.concatenate([np.arange(counts[p[0]], counts[p[0]] + len(p[3]), dtype=np.int64)
+                              for p in per_topic])[order]
+        for p in per_topic:
+            counts[p[0]] += len(p[3])
+        texts = [s for p in per_topic for s in p[3]]
+        w.add(chan, log, log, seq, [texts[i].encode() for i in order.tolist()])
+
+    # blocks of about _BLOCK_ROWS rows: a closed chunk is compressed on the writer's thread
+    # while the next block is formatted
+    bounds = sorted(set(np.searchsorted(starts, np.arange(0, r, _BLOCK_ROWS), "left").tolist())
+                    | {n_samples})
     sid = {name: j + 1 for j, name in enumerate(SCHEMAS)}
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        write_chunked_mcap(
+        w = ChunkedMcapWriter(
             f, schemas=[(name, "jsonschema", json.dumps(s).encode())
                         for name, s in SCHEMAS.items()],
             channels=[(topic, "json", sid[name], {"scenario": scenario_name})
                       for topic, name in TOPICS.items()],
-            channel_ids=chan, log_times=log, publish_times=log, sequences=seq, data=data,
             profile="", library="ringleader", compression="zstd")
+        put(w, [("/obstacles", [-1], [0],
+                 [json.dumps(_obstacles_update(obstacles, ra), separators=(",", ":"),
+                             allow_nan=False)])])
+        for k0, k1 in zip(bounds, bounds[1:]):
+            put(w, block(k0, k1))
+        t_last = float(times[-1]) if times.size else 0.0
+        tail = [j for j, k in enumerate(ev_k) if k >= n_samples]
+        end = [("/events", [0] * len(tail), [ev_ns[j] for j in tail], [ev_msgs[j] for j in tail])]
+        if network is not None:
+            summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
+            end.append(("/network", [1], [mission_ns(t_last)],
+                        [json.dumps(summary, separators=(",", ":"), allow_nan=False)]))
+        put(w, end)
+        w.finish()
     return counts
 
 

@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import struct
 import zlib
-from typing import Mapping, Sequence
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
+from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["MAGIC", "write_chunked_mcap"]
+__all__ = ["MAGIC", "ChunkedMcapWriter", "write_chunked_mcap"]
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -83,116 +85,183 @@ def _compress(data: bytes, compression: str) -> bytes:
     raise ValueError(f"MCAP: unknown compression {compression!r} (zstd, lz4 or '')")
 
 
-def write_chunked_mcap(f, *, schemas: Sequence[tuple[str, str, bytes]],
-                       channels: Sequence[tuple[str, str, int, Mapping[str, str]]],
-                       channel_ids: np.ndarray, log_times: np.ndarray,
-                       publish_times: np.ndarray, sequences: np.ndarray,
-                       data: Sequence[bytes], profile: str = "", library: str = "",
-                       compression: str = "zstd", chunk_size: int = _CHUNK_SIZE) -> int:
-    """Write a whole MCAP file to the binary stream ``f``; returns the bytes written.
+def _pack(body: bytes, compression: str) -> tuple[int, bytes]:
+    """(uncompressed CRC, compressed bytes): run on the writer's thread (zlib and zstandard
+    release the GIL, so the next messages are formatted meanwhile)."""
+    return zlib.crc32(body), _compress(body, compression)
+
+
+class ChunkedMcapWriter:
+    """An MCAP file written message batch by batch (:meth:`add`), closed by :meth:`finish`.
 
     ``schemas``: (name, encoding, data), ids 1, 2, ... in this order; ``channels``: (topic,
-    message encoding, schema id, metadata), ids 1, 2, ...; then the messages in file order:
-    ``channel_ids``, ``log_times`` and ``publish_times`` (ns, >= 0), ``sequences`` (arrays of
-    one length) and ``data`` (bytes each)."""
-    n = len(data)
-    ch = np.asarray(channel_ids, dtype=np.uint16).reshape(-1)
-    log = np.asarray(log_times, dtype=np.uint64).reshape(-1)
-    pub = np.asarray(publish_times, dtype=np.uint64).reshape(-1)
-    seq = np.asarray(sequences, dtype=np.uint32).reshape(-1)
-    if not (ch.shape[0] == log.shape[0] == pub.shape[0] == seq.shape[0] == n):
-        raise ValueError(f"MCAP: {n} messages but {ch.shape[0]} channel ids, {log.shape[0]} "
-                         f"log times, {pub.shape[0]} publish times, {seq.shape[0]} sequences")
-    if n and (int(ch.min()) < 1 or int(ch.max()) > len(channels)):
-        raise ValueError(f"MCAP: a message's channel id is not one of 1..{len(channels)}")
+    message encoding, schema id, metadata), ids 1, 2, .... A closed chunk is compressed on a
+    second thread while the caller builds the next batch; chunks are written in order."""
 
-    schema_recs = [_schema(k + 1, *s) for k, s in enumerate(schemas)]
-    channel_recs = [_channel(k + 1, *c) for k, c in enumerate(channels)]
+    def __init__(self, f, *, schemas: Sequence[tuple[str, str, bytes]],
+                 channels: Sequence[tuple[str, str, int, Mapping[str, str]]],
+                 profile: str = "", library: str = "", compression: str = "zstd",
+                 chunk_size: int = _CHUNK_SIZE) -> None:
+        _compress(b"", compression)  # an unknown compression fails here, before any write
+        self._f = f
+        self._compression = compression
+        self._chunk_size = int(chunk_size)
+        self._n_schemas, self._n_channels = len(schemas), len(channels)
+        self._schema_recs = [_schema(k + 1, *s) for k, s in enumerate(schemas)]
+        self._channel_recs = [_channel(k + 1, *c) for k, c in enumerate(channels)]
+        self._prefix = b"".join(self._schema_recs + self._channel_recs)  # opens chunk 1
+        head = MAGIC + _record(OP_HEADER, _string(profile) + _string(library))
+        f.write(head)
+        self._pos = len(head)
+        # messages not yet in a chunk: channel, log time, fixed parts and data (lists)
+        self._ch = np.zeros(0, np.uint16)
+        self._log = np.zeros(0, np.uint64)
+        self._sizes = np.zeros(0, np.int64)
+        self._parts: list = []
+        self._chunk_indexes: list[bytes] = []
+        self._pool = ThreadPoolExecutor(max_workers=1)
+        self._queue: deque = deque()  # (future, chunk metadata) in file order
+        self._n = 0
+        self._first: dict[int, int] = {}  # channel id -> messages (in first-message order)
+        self._t_start: Optional[int] = None
+        self._t_end = 0
 
-    lengths = np.fromiter(map(len, data), dtype=np.int64, count=n)
-    fixed = np.empty(n, _MSG)
-    fixed["op"] = OP_MESSAGE
-    fixed["len"] = lengths + (_MSG_FIXED - 9)
-    fixed["channel"] = ch
-    fixed["seq"] = seq
-    fixed["log"] = log
-    fixed["pub"] = pub
-    parts: list = [None] * (2 * n)  # fixed part, data, fixed part, data, ...
-    parts[0::2] = fixed.view(np.dtype((np.void, _MSG_FIXED))).tolist()  # bytes each
-    parts[1::2] = data
-    ends = np.cumsum(lengths + _MSG_FIXED)  # end of message k in the message bytes
+    def add(self, channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray,
+            sequences: np.ndarray, data: Sequence[bytes]) -> None:
+        """Messages in file order: ``channel_ids``, ``log_times`` and ``publish_times`` (ns,
+        >= 0), ``sequences`` (arrays of one length) and ``data`` (bytes each)."""
+        n = len(data)
+        ch = np.asarray(channel_ids, dtype=np.uint16).reshape(-1)
+        log = np.asarray(log_times, dtype=np.uint64).reshape(-1)
+        pub = np.asarray(publish_times, dtype=np.uint64).reshape(-1)
+        seq = np.asarray(sequences, dtype=np.uint32).reshape(-1)
+        if not (ch.shape[0] == log.shape[0] == pub.shape[0] == seq.shape[0] == n):
+            raise ValueError(f"MCAP: {n} messages but {ch.shape[0]} channel ids, "
+                             f"{log.shape[0]} log times, {pub.shape[0]} publish times, "
+                             f"{seq.shape[0]} sequences")
+        if n == 0:
+            return
+        if int(ch.min()) < 1 or int(ch.max()) > self._n_channels:
+            raise ValueError(f"MCAP: a message's channel id is not one of "
+                             f"1..{self._n_channels}")
+        lengths = np.fromiter(map(len, data), dtype=np.int64, count=n)
+        fixed = np.empty(n, _MSG)
+        fixed["op"] = OP_MESSAGE
+        fixed["len"] = lengths + (_MSG_FIXED - 9)
+        fixed["channel"] = ch
+        fixed["seq"] = seq
+        fixed["log"] = log
+        fixed["pub"] = pub
+        parts: list = [None] * (2 * n)  # fixed part, data, fixed part, data, ...
+        parts[0::2] = fixed.view(np.dtype((np.void, _MSG_FIXED))).tolist()  # bytes each
+        parts[1::2] = data
+        for c in ch[np.sort(np.unique(ch, return_index=True)[1])].tolist():
+            self._first.setdefault(c, 0)
+        for c, k in zip(*np.unique(ch, return_counts=True)):
+            self._first[int(c)] += int(k)
+        t0, t1 = int(log.min()), int(log.max())
+        self._t_start = t0 if self._t_start is None else min(self._t_start, t0)
+        self._t_end = max(self._t_end, t1)
+        self._n += n
+        self._ch = np.concatenate([self._ch, ch])
+        self._log = np.concatenate([self._log, log])
+        self._sizes = np.concatenate([self._sizes, lengths + _MSG_FIXED])
+        self._parts += parts
+        # the package's rule: a chunk closes after the message that takes it past chunk_size
+        while self._sizes.size:
+            ends = np.cumsum(self._sizes) + len(self._prefix)
+            i1 = int(np.searchsorted(ends, self._chunk_size, side="right"))
+            if i1 >= ends.size:
+                break
+            self._close(i1 + 1)
 
-    out: list = [MAGIC, _record(OP_HEADER, _string(profile) + _string(library))]
-    pos = sum(map(len, out))
-    chunk_indexes: list[bytes] = []
-    i0, prefix = 0, b"".join(schema_recs + channel_recs)  # the first chunk opens with them
-    while i0 < n:
-        before = int(ends[i0 - 1]) if i0 else 0
-        # the package's rule: close the chunk after the message that takes it past chunk_size
-        i1 = min(int(np.searchsorted(ends, chunk_size - len(prefix) + before, side="right")),
-                 n - 1)
-        body = prefix + b"".join(parts[2 * i0:2 * i1 + 2])
-        starts = (ends[i0:i1 + 1] - (lengths[i0:i1 + 1] + _MSG_FIXED) - before
-                  + len(prefix)).astype(np.uint64)
-        t = log[i0:i1 + 1]
-        t0, t1 = int(t.min()), int(t.max())
-        packed = _compress(body, compression)
-        chunk = _record(OP_CHUNK, struct.pack("<QQQI", t0, t1, len(body), zlib.crc32(body))
-                        + _string(compression) + struct.pack("<Q", len(packed)) + packed)
-        chunk_start = pos
-        out.append(chunk)
-        pos += len(chunk)
+    def _close(self, m: int) -> None:
+        """The first ``m`` pending messages as a chunk: built here, compressed on the thread."""
+        body = self._prefix + b"".join(self._parts[:2 * m])
+        sizes = self._sizes[:m]
+        starts = (np.cumsum(sizes) - sizes + len(self._prefix)).astype(np.uint64)
+        meta = (self._ch[:m], self._log[:m], starts, len(body))
+        self._queue.append((self._pool.submit(_pack, body, self._compression), meta))
+        self._ch, self._log, self._sizes = self._ch[m:], self._log[m:], self._sizes[m:]
+        del self._parts[:2 * m]
+        self._prefix = b""
+        while len(self._queue) > 2:  # keep at most two chunks in memory
+            self._write_chunk()
+
+    def _write_chunk(self) -> None:
+        future, (ch, log, starts, size) = self._queue.popleft()
+        crc, packed = future.result()
+        t0, t1 = int(log.min()), int(log.max())
+        chunk = _record(OP_CHUNK, struct.pack("<QQQI", t0, t1, size, crc)
+                        + _string(self._compression) + struct.pack("<Q", len(packed)) + packed)
+        chunk_start = self._pos
+        out = [chunk]
+        pos = self._pos + len(chunk)
         # one MessageIndex per channel, in the order the channels first appear in the chunk
-        c = ch[i0:i1 + 1]
-        uniq, first = np.unique(c, return_index=True)
+        uniq, first = np.unique(ch, return_index=True)
         offsets, index_len = [], 0
         for cid in uniq[np.argsort(first, kind="stable")].tolist():
-            m = c == cid
+            m = ch == cid
             entries = np.empty(int(m.sum()), _INDEX)
-            entries["t"] = t[m]
+            entries["t"] = log[m]
             entries["offset"] = starts[m]
             rec = _record(OP_MESSAGE_INDEX, struct.pack("<HI", cid, entries.nbytes)
                           + entries.tobytes())
             offsets.append(struct.pack("<HQ", cid, pos + index_len))
             out.append(rec)
             index_len += len(rec)
-        pos += index_len
-        chunk_indexes.append(_record(
+        self._chunk_indexes.append(_record(
             OP_CHUNK_INDEX, struct.pack("<QQQQI", t0, t1, chunk_start, len(chunk),
                                         10 * len(offsets)) + b"".join(offsets)
-            + struct.pack("<Q", index_len) + _string(compression)
-            + struct.pack("<QQ", len(packed), len(body))))
-        i0, prefix = i1 + 1, b""
-    data_end = _record(OP_DATA_END, struct.pack("<I", 0))
-    out.append(data_end)
-    pos += len(data_end)
+            + struct.pack("<Q", index_len) + _string(self._compression)
+            + struct.pack("<QQ", len(packed), size)))
+        for b in out:
+            self._f.write(b)
+        self._pos = pos + index_len
 
-    # the summary: each group's records and where they are
-    summary_start = pos
-    if n:
-        uniq, first, counts = np.unique(ch, return_index=True, return_counts=True)
-        order = np.argsort(first, kind="stable")
-        per_channel = b"".join(struct.pack("<HQ", int(uniq[j]), int(counts[j])) for j in order)
-        t_start, t_end = int(log.min()), int(log.max())
-    else:
-        per_channel, t_start, t_end = b"", 0, 0
-    statistics = _record(OP_STATISTICS, struct.pack(
-        "<QHIIIIQQI", n, len(schemas), len(channels), 0, 0, len(chunk_indexes), t_start, t_end,
-        len(per_channel)) + per_channel)
-    groups = [(OP_SCHEMA, b"".join(schema_recs)), (OP_CHANNEL, b"".join(channel_recs)),
-              (OP_STATISTICS, statistics), (OP_CHUNK_INDEX, b"".join(chunk_indexes)),
-              (OP_ATTACHMENT_INDEX, b""), (OP_METADATA_INDEX, b"")]
-    summary, offsets, at = [], [], summary_start
-    for op, block in groups:
-        summary.append(block)
-        offsets.append(_record(OP_SUMMARY_OFFSET, struct.pack("<BQQ", op, at, len(block))))
-        at += len(block)
-    summary_offset_start = at
-    summary.extend(offsets)
-    summary_bytes = b"".join(summary)
-    footer_head = struct.pack("<BQQQ", OP_FOOTER, 20, summary_start, summary_offset_start)
-    crc = zlib.crc32(footer_head, zlib.crc32(summary_bytes))
-    out += [summary_bytes, footer_head, struct.pack("<I", crc), MAGIC]
-    for b in out:
-        f.write(b)
-    return pos + len(summary_bytes) + 20 + 9 + len(MAGIC)
+    def finish(self) -> int:
+        """The last chunk, DataEnd, the summary and the footer; returns the bytes written."""
+        try:
+            if self._sizes.size:
+                self._close(int(self._sizes.size))
+            while self._queue:
+                self._write_chunk()
+        finally:
+            self._pool.shutdown(wait=True)
+        data_end = _record(OP_DATA_END, struct.pack("<I", 0))
+        self._f.write(data_end)
+        summary_start = self._pos + len(data_end)
+        per_channel = b"".join(struct.pack("<HQ", c, k) for c, k in self._first.items())
+        statistics = _record(OP_STATISTICS, struct.pack(
+            "<QHIIIIQQI", self._n, self._n_schemas, self._n_channels, 0, 0,
+            len(self._chunk_indexes), self._t_start or 0, self._t_end, len(per_channel))
+            + per_channel)
+        groups = [(OP_SCHEMA, b"".join(self._schema_recs)),
+                  (OP_CHANNEL, b"".join(self._channel_recs)),
+                  (OP_STATISTICS, statistics), (OP_CHUNK_INDEX, b"".join(self._chunk_indexes)),
+                  (OP_ATTACHMENT_INDEX, b""), (OP_METADATA_INDEX, b"")]
+        summary, offsets, at = [], [], summary_start
+        for op, block in groups:
+            summary.append(block)
+            offsets.append(_record(OP_SUMMARY_OFFSET, struct.pack("<BQQ", op, at, len(block))))
+            at += len(block)
+        summary_offset_start = at
+        summary_bytes = b"".join(summary + offsets)
+        footer_head = struct.pack("<BQQQ", OP_FOOTER, 20, summary_start, summary_offset_start)
+        crc = zlib.crc32(footer_head, zlib.crc32(summary_bytes))
+        self._f.write(summary_bytes + footer_head + struct.pack("<I", crc) + MAGIC)
+        return summary_start + len(summary_bytes) + len(footer_head) + 4 + len(MAGIC)
+
+
+def write_chunked_mcap(f, *, schemas: Sequence[tuple[str, str, bytes]],
+                       channels: Sequence[tuple[str, str, int, Mapping[str, str]]],
+                       channel_ids: np.ndarray, log_times: np.ndarray,
+                       publish_times: np.ndarray, sequences: np.ndarray,
+                       data: Sequence[bytes], profile: str = "", library: str = "",
+                       compression: str = "zstd", chunk_size: int = _CHUNK_SIZE) -> int:
+    """A whole MCAP file written to the binary stream ``f`` at once (a
+    :class:`ChunkedMcapWriter` given every message in one batch); returns the bytes written."""
+    w = ChunkedMcapWriter(f, schemas=schemas, channels=channels, profile=profile,
+                          library=library, compression=compression, chunk_size=chunk_size)
+    w.add(channel_ids, log_times, publish_times, sequences, data)
+    return w.finish()
