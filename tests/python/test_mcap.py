@@ -238,3 +238,32 @@ def test_write_mcap_refuses_an_unknown_writer(tmp_path):
         write_mcap(tmp_path / "x.mcap", Trajectory(t=np.zeros(1), ids=np.ones(1, np.int64),
                                                    pos=z, vel=z, status=np.zeros(1, np.int8)),
                    scenario_name="x", writer="fast")
+
+
+def test_a_unicycle_is_turned_by_its_heading_in_the_mcap(tmp_path):
+    """/robots of a unicycle run carries each robot's heading theta (trajectory.csv's), not the
+    direction of its velocity."""
+    import math
+
+    from ringleader.report.mcap import write_mcap
+    from ringleader.scenario import load_scenario
+    from ringleader.sim.central import simulate
+
+    scn = load_scenario(ROOT / "scenarios" / "robots" / "scenario3_unicycle.toml").with_run(t_end=5.0)
+    res = simulate(scn)
+    tr = res.traj
+    write_mcap(tmp_path / "u.mcap", tr, scenario_name=scn.name, obstacles=scn.obstacles)
+    _counts, by_topic, _schemas = read_mcap(tmp_path / "u.mcap")
+    msgs = by_topic["/robots"]
+    assert len(msgs) == tr.times().size
+    checked = 0
+    for k, (_t, data) in enumerate(msgs):
+        r0, r1 = int(tr._starts[k]), int(tr._starts[k + 1])
+        rows = [r for r in range(r0, r1) if tr.ids[r] >= 1]
+        for pose, r in zip(data["poses"], rows):
+            q = pose["orientation"]
+            yaw = 2.0 * math.atan2(q["z"], q["w"])
+            d = (yaw - float(tr.pose[r, 0]) + math.pi) % (2 * math.pi) - math.pi
+            assert abs(d) < 1e-9, (k, r, yaw, tr.pose[r, 0])
+            checked += 1
+    assert checked > 100

@@ -9,7 +9,8 @@ Foxglove's schema names (``foxglove.PosesInFrame``, ``foxglove.SceneUpdate``, ``
 topic                       schema                       messages
 ==========================  ===========================  ======================================
 ``/robots``                 foxglove.PosesInFrame        one per sample with a robot (ids >= 1,
-                                                         in increasing id order, heading = v)
+                                                         in increasing id order, heading = v;
+                                                         a unicycle's: its theta)
 ``/robots/scene``           foxglove.SceneUpdate         one per sample with a robot: a sphere
                                                          and its id per robot (blue active, grey
                                                          frozen), deletions of robots gone
@@ -298,8 +299,10 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
         ei = 0
         times, err = formation_error_series(traj, has_leader)
         shown: set = set()
+        theta = _headings(traj)
         for k, (t, ids, pos, vel, st) in enumerate(traj.samples()):
             ns = mission_ns(t)
+            th = None if theta is None else theta[int(traj._starts[k]):int(traj._starts[k + 1])]
             while ei < len(evs) and float(evs[ei].get("t", 0.0)) <= t:
                 e = evs[ei]
                 ens = mission_ns(float(e.get("t", 0.0)))
@@ -312,10 +315,11 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
             if robots.any():
                 st_json = json.dumps(_stamp(ns))
                 poses, ents, now = [], [], set()
-                for rid, p, v, s in zip(ids[robots].tolist(), pos[robots].tolist(),
-                                        vel[robots].tolist(), st[robots].tolist()):
+                yaws = None if th is None else th[robots].tolist()
+                for j, (rid, p, v, s) in enumerate(zip(ids[robots].tolist(), pos[robots].tolist(),
+                                                       vel[robots].tolist(), st[robots].tolist())):
                     x, y = p
-                    yaw = _yaw(v[0], v[1])
+                    yaw = _yaw(v[0], v[1]) if yaws is None else yaws[j]
                     pose = _POSE_FMT % (x, y, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
                     poses.append(pose)
                     now.add(rid)
@@ -375,13 +379,25 @@ _ERROR_MSG = '{"t":%r,"error":%s,"robots":%d}'
 _BLOCK_ROWS = 4096  # rows of the trajectory formatted per batch of messages
 
 
-def _orientations(vx: np.ndarray, vy: np.ndarray) -> tuple[list, list]:
-    """(sin(yaw / 2), cos(yaw / 2)) per row, yaw = atan2(vy, vx) (0 when at rest): the values
-    :func:`_yaw` and ``math.sin``/``math.cos`` give row by row (math's, not NumPy's, whose
-    vectorized sin and atan2 may differ in the last bit)."""
+def _headings(traj) -> Optional[np.ndarray]:
+    """A unicycle run's headings theta (rad) per row (trajectory.csv's theta column), so that
+    its robots are drawn turned as they are, not along their velocity (a robot backing up
+    would show theta + pi); None for point masses."""
+    pose = getattr(traj, "pose", None)
+    return None if pose is None else np.asarray(pose[:, 0], dtype=float)
+
+
+def _orientations(vx: np.ndarray, vy: np.ndarray,
+                  theta: Optional[np.ndarray] = None) -> tuple[list, list]:
+    """(sin(yaw / 2), cos(yaw / 2)) per row, yaw = theta if given (unicycles), else
+    atan2(vy, vx) (0 when at rest): the values :func:`_yaw` and ``math.sin``/``math.cos`` give
+    row by row (math's, not NumPy's, whose vectorized sin and atan2 may differ in the last
+    bit)."""
     yaw = np.zeros(vx.shape[0])
     moving = vx * vx + vy * vy > 1e-18
-    if moving.any():
+    if theta is not None:
+        yaw = np.asarray(theta, dtype=float).copy()
+    elif moving.any():
         yaw[moving] = list(map(math.atan2, vy[moving].tolist(), vx[moving].tolist()))
     half = (yaw / 2.0).tolist()
     return list(map(math.sin, half)), list(map(math.cos, half))
@@ -409,6 +425,7 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
 
     obstacles = list(obstacles)
     times, err = formation_error_series(traj, has_leader)
+    theta = _headings(traj)
     r = len(traj)
     t_rows = traj.t
     starts = (np.flatnonzero(np.r_[True, t_rows[1:] != t_rows[:-1]]) if r
@@ -451,7 +468,8 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
         rows = np.flatnonzero(ids >= 1) + r0
         k_row = sample_of_row[rows]
         pos, vel = traj.pos[rows], traj.vel[rows]
-        sins, coss = _orientations(vel[:, 0], vel[:, 1])
+        sins, coss = _orientations(vel[:, 0], vel[:, 1],
+                                   None if theta is None else theta[rows])
         xs = list(map(repr, pos[:, 0].tolist()))
         ys = list(map(repr, pos[:, 1].tolist()))
         sins, coss = list(map(repr, sins)), list(map(repr, coss))
