@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from ..results import Trajectory
+from .geometry import min_clearances
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -87,7 +88,7 @@ def _alive(iv: dict, rid: int, t: float) -> bool:
 def sampled_stats(traj: Trajectory, scn: Scenario) -> dict:
     """min_pair_distance and min_clearance over the samples (the runtimes are measured at
     sample resolution, not at every physics step); a clearance is the distance to the obstacle
-    itself, the polygon for a polygon obstacle (metrics.min_clearances)."""
+    itself, the polygon for a polygon obstacle (geometry.min_clearances)."""
     best = math.inf
     for _t, ids, pos, _v, _s in traj.samples():
         p = pos[ids > 0]
@@ -95,8 +96,6 @@ def sampled_stats(traj: Trajectory, scn: Scenario) -> dict:
             d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
             d[np.diag_indices(len(p))] = math.inf
             best = min(best, float(d.min()))
-    from .metrics import min_clearances  # (metrics imports this module)
-
     clear = min_clearances(traj.pos[traj.ids > 0], scn.obstacles)
     return {"min_pair_distance": best, "min_clearance": clear, "inside_ellipse_steps": 0,
             "nonfinite_steps": 0}
