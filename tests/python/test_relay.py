@@ -246,3 +246,45 @@ def test_zenoh_drops_a_message_over_a_mebibyte_before_python_sees_it(link_and_pe
     peer.put(f"{pre}/ctl/all", codec.encode_control({"cmd": "heal"}))
     got = _until("the small command", link.drain_control)
     assert got == [codec.encode_control({"cmd": "heal"})] and link.oversize["control"] == 0
+
+
+def test_routers_and_relays_stop_on_sigterm_however_the_signal_falls():
+    """`ringleader router` and `ringleader relay` end (exit 0, the relay's summary printed)
+    within 10 s of a SIGTERM sent at any moment of their wait loop. Their handler once called
+    Event.set() on the Event the main thread was waiting on: a signal arriving while that thread
+    held the Event's lock deadlocked the process (a router SIGTERM never stopped)."""
+    import signal
+    import subprocess
+    import sys
+
+    from ringleader.transport.zenoh_link import free_port
+
+    procs = []
+    try:
+        for k in range(4):
+            procs.append(("router", subprocess.Popen(
+                [sys.executable, "-m", "ringleader.cli", "router", "--listen",
+                 f"tcp/127.0.0.1:{free_port()}"], stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE, text=True)))
+            procs.append(("relay", subprocess.Popen(
+                [sys.executable, "-m", "ringleader.cli", "relay", "--swarm", f"sig{k}",
+                 "--id", "1", "--listen", f"tcp/127.0.0.1:{free_port()}"],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
+        for what, p in procs:
+            if what == "router":  # ready: its "listening on" line
+                line = p.stdout.readline()
+                assert "listening on" in line, (line, p.poll())
+        time.sleep(1.0)  # the relays' sessions open meanwhile
+        for j, (_what, p) in enumerate(procs):
+            time.sleep(0.013 * j)  # signals at scattered moments of the 0.1 s poll
+            p.send_signal(signal.SIGTERM)
+        for what, p in procs:
+            out, err = p.communicate(timeout=10)
+            assert p.returncode == 0, (what, p.returncode, err[-2000:])
+            if what == "relay":
+                assert "ringleader relay 1:" in out, out
+    finally:
+        for _what, p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.communicate()

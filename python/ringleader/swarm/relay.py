@@ -323,9 +323,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ValueError as e:
         print(f"ringleader relay: {e}", file=sys.stderr)
         return 2
-    done = threading.Event()
+    # A signal only sets a flag, polled below (a handler calling Event.set() could deadlock on
+    # the lock the main thread holds inside Event.wait(): router.py has the same rule).
+    stop: list = []
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: done.set())
+        signal.signal(sig, lambda *_: stop.append(1))
     import zenoh
 
     session = zenoh.open(conf)
@@ -334,7 +336,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     gc.freeze()  # the long-lived set-up out of the collector's way (as agent.py does)
     started = time.time()
     try:
-        while not done.wait(0.5):  # only the idle exit to watch: a wake-up every half second
+        while not stop:  # only the idle exit to watch: a wake-up every tenth of a second
+            time.sleep(0.1)
             heard = batcher.last_heard
             idle = time.time() - (heard or started)
             if idle > (args.idle_exit if heard else max(120.0, args.idle_exit)):

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import signal
 import sys
-import threading
+import time
 from typing import Optional, Sequence
 from ..scenario.errors import OneLineParser
 
@@ -82,9 +82,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"ringleader router: warning: listening on {', '.join(exposed)} without --secure: "
               "anyone who reaches it can publish as any robot (docs/security.md)",
               file=sys.stderr, flush=True)
-    done = threading.Event()
+    # A signal only sets a flag, which the loop below polls: a handler that called Event.set()
+    # could deadlock, since it runs in the main thread, which may hold that Event's lock inside
+    # Event.wait() when the signal arrives (seen here: a router that SIGTERM never stopped).
+    stop: list = []
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: done.set())
+        signal.signal(sig, lambda *_: stop.append(1))
     try:
         session = open_router(listen, lease_ms=args.lease_ms, connect=args.connect,
                               security=security, user_config=args.zenoh_config)
@@ -96,8 +99,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print(f"ringleader router: listening on {', '.join(listen)}"
           + (f"; relay {args.relay}" if batcher else ""), flush=True)
     try:
-        while not done.wait(0.5):
-            pass
+        while not stop:
+            time.sleep(0.1)
     finally:
         if batcher is not None:
             batcher.close()
