@@ -141,9 +141,15 @@ def test_split_relays_leave_the_robots_of_a_relay_that_is_heard(sessions):
         s.put("ringleader/q/state/1", state(1, 1))  # the swarm is known to the batcher
         until(lambda: "ringleader/q" in b._swarms, "the first state")
         clock.t = 200.0 + 2 * TAKEOVER_S  # long after: relay 2 would be taken over, but
-        other.put("ringleader/q/batch/2", codec.encode_batch([(2, state(2, 1))]))  # it speaks
-        until(lambda: b._swarms["ringleader/q"].relays_heard.get(2) == clock.t,
-              "relay 2's batch heard (from the other session: a remote)")
+        # it speaks: put again until heard (the remote may not have the batcher's subscription
+        # yet, a declaration still on its way over the new link: a put before it goes nowhere)
+        def heard() -> bool:
+            if b._swarms["ringleader/q"].relays_heard.get(2) == clock.t:
+                return True
+            other.put("ringleader/q/batch/2", codec.encode_batch([(2, state(2, 1))]))
+            return False
+
+        until(heard, "relay 2's batch heard (from the other session: a remote)")
         for rid in (1, 2, 3, 4):
             s.put(f"ringleader/q/state/{rid}", state(rid, 2))
         until(lambda: b.others == 2, "robots 2 and 4 left to relay 2")
