@@ -153,3 +153,16 @@ def running_swarm(path: Path, out: Path, swarm: str, *extra: str, speed: float =
             orc.kill()
         orc.communicate()
         kill_swarm(swarm)
+
+
+def refused_in_mission(peers: dict, n_peers: int) -> dict:
+    """A robot's refused peer messages (its statistics' ``peers["rejected"]``) less what the end
+    of a mission explains: robots leave at slightly different moments, and a peer's liveliness
+    token may be gone before its last states and its goodbye arrive, which the dead rule then
+    refuses ("dead"; cpp/include/ringleader/peers.hpp). A few of those per peer (at most 4) are
+    that race; more, or any other reason, is returned as refused."""
+    rej = dict(peers.get("rejected", {}))
+    if rej.get("dead", 0) <= 4 * n_peers:
+        rej.pop("dead", None)
+    return rej
+

@@ -17,7 +17,8 @@ import time
 import numpy as np
 import pytest
 
-from swarm_util import agent_stats, kill_swarm, results, run_swarm, scenario
+from swarm_util import (agent_stats, kill_swarm, refused_in_mission, results, run_swarm,
+                        scenario)
 
 IDS = [1, 2, 3, 4, 5]
 
@@ -457,7 +458,7 @@ def test_a_stolen_robot_key_forging_for_the_whole_mission_is_heard_by_no_robot(t
     for rid, s in stats.items():
         assert s["ticks"] >= 0.9 * 10.0 / 0.02, (rid, s["ticks"])  # nobody left or froze
         assert s["bad_control"] == 0, (rid, s["bad_control"])
-        assert sum(s["peers"]["rejected"].values()) == 0, (rid, s["peers"]["rejected"])
+        assert refused_in_mission(s["peers"], len(IDS) - 1) == {}, (rid, s["peers"]["rejected"])
         if rid != 3:  # what robot rid took from robot 3 is what robot 3 sent, never the forgery
             p3 = s["peers"]["peers"]["3"]
             assert p3["accepted"] <= stats[3]["sent"], (rid, p3, stats[3]["sent"])

@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from swarm_util import agent_stats, results, run_swarm
+from swarm_util import agent_stats, refused_in_mission, results, run_swarm
 
 UNICYCLES = """name = "{name}"
 [robot]
@@ -105,14 +105,15 @@ def test_a_unicycle_swarm_says_v2_forms_and_records_the_axle_and_heading(tmp_pat
     assert np.max(np.abs(v)) > 0.5 and np.max(np.abs(rob["omega"])) > 1.0  # it drove and turned
     for rid in STARTS:  # and the rows are the axle's: no sideways motion between samples
         assert _lateral_motion(rob[rob["id"] == rid]) < 2e-3, rid
-    # every robot said v2 (128 bytes) and every peer's states were taken, none refused
+    # every robot said v2 (128 bytes) and every peer's states were taken, none refused (but the
+    # end of the mission's race: swarm_util.refused_in_mission)
     stats = agent_stats(out)
     assert len(stats) == 4
     for s in stats:
         assert s["state_message_bytes"] == 128, s["id"]
         assert s["oversize_dropped"]["state"] == 0 and s["oversize_dropped"]["batch"] == 0
         peers = s["peers"]
-        assert peers["rejected"] == {}, (s["id"], peers["rejected"])
+        assert refused_in_mission(peers, len(stats) - 1) == {}, (s["id"], peers["rejected"])
         for j in STARTS:
             if j != s["id"]:
                 # (of 301 ticks: a loaded machine loses some over the mesh, none refused)
