@@ -1,11 +1,13 @@
 """Helpers for the tests that run real robot processes on 127.0.0.1."""
 
+import collections
 import contextlib
 import json
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -166,3 +168,24 @@ def refused_in_mission(peers: dict, n_peers: int) -> dict:
         rej.pop("dead", None)
     return rej
 
+
+class Batches:
+    """Every batch published on ringleader/SWARM/batch/R, decoded, as it arrives (a Zenoh
+    subscriber of ``session``; test_relay and test_split_relays)."""
+
+    def __init__(self, session, swarm: str, relay: int = 1) -> None:
+        self.got: collections.deque = collections.deque()
+        self.cond = threading.Condition()
+        self.sub = session.declare_subscriber(f"ringleader/{swarm}/batch/{relay}", self._on)
+
+    def _on(self, smp) -> None:
+        from ringleader.transport import codec
+
+        with self.cond:
+            self.got.append(codec.decode_batch(smp.payload.to_bytes()))
+            self.cond.notify_all()
+
+    def wait(self, n: int, timeout: float = 10.0) -> list:
+        with self.cond:
+            assert self.cond.wait_for(lambda: len(self.got) >= n, timeout), list(self.got)
+            return list(self.got)

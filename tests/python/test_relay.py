@@ -2,9 +2,7 @@
 endpoints publishes robots' states and takes the batches back (Zenoh delivers a session's own
 publications to its own subscribers)."""
 
-import collections
 import contextlib
-import threading
 import time
 
 import pytest
@@ -13,6 +11,7 @@ import zenoh  # a dependency: a broken install fails here instead of skipping
 from ringleader.swarm.relay import Batcher
 from ringleader.transport import codec
 from ringleader.transport.zenoh_link import LinkConfig, make_config
+from swarm_util import Batches
 
 
 @pytest.fixture
@@ -22,25 +21,6 @@ def session():
         yield s
     finally:
         s.close()
-
-
-class Batches:
-    """Every batch published on ringleader/SWARM/batch/R, decoded, as it arrives."""
-
-    def __init__(self, session, swarm: str, relay: int = 1) -> None:
-        self.got: collections.deque = collections.deque()
-        self.cond = threading.Condition()
-        self.sub = session.declare_subscriber(f"ringleader/{swarm}/batch/{relay}", self._on)
-
-    def _on(self, smp) -> None:
-        with self.cond:
-            self.got.append(codec.decode_batch(smp.payload.to_bytes()))
-            self.cond.notify_all()
-
-    def wait(self, n: int, timeout: float = 5.0) -> list:
-        with self.cond:
-            assert self.cond.wait_for(lambda: len(self.got) >= n, timeout), list(self.got)
-            return list(self.got)
 
 
 @contextlib.contextmanager

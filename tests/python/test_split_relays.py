@@ -4,7 +4,6 @@
 relay. In one process, on the batcher's own clock (set by the test), so no timing is asserted:
 only what goes into which batch."""
 
-import collections
 import threading
 
 import pytest
@@ -12,6 +11,7 @@ import zenoh
 from ringleader.swarm.relay import TAKEOVER_S, Batcher
 from ringleader.transport import codec
 from ringleader.transport.zenoh_link import LinkConfig, free_port, make_config
+from swarm_util import Batches
 
 
 class Clock:
@@ -22,23 +22,6 @@ class Clock:
 
     def __call__(self) -> float:
         return self.t
-
-
-class Batches:
-    def __init__(self, session, swarm: str, relay: int) -> None:
-        self.got: collections.deque = collections.deque()
-        self.cond = threading.Condition()
-        self.sub = session.declare_subscriber(f"ringleader/{swarm}/batch/{relay}", self._on)
-
-    def _on(self, smp) -> None:
-        with self.cond:
-            self.got.append(codec.decode_batch(smp.payload.to_bytes()))
-            self.cond.notify_all()
-
-    def wait(self, n: int, timeout: float = 10.0) -> list:
-        with self.cond:
-            assert self.cond.wait_for(lambda: len(self.got) >= n, timeout), list(self.got)
-            return list(self.got)
 
 
 def state(rid: int, seq: int) -> bytes:
