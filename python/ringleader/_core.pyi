@@ -257,6 +257,20 @@ def format_csv(columns: Sequence[npt.ArrayLike]) -> bytes:
     """Rows of equal-length 1-D columns as CSV (no header): floats as %.10g, integers and bools as integers."""
     ...
 
+def format_messages(head: str, row: str = "", tail: str = "", *,
+                    group_columns: Sequence[Any] = ..., row_columns: Sequence[Any] = ...,
+                    row_starts: Optional[npt.ArrayLike] = None, separator: str = ","
+                    ) -> tuple[bytes, npt.NDArray[np.int64]]:
+    """Many messages from templates (text, offsets: message g is text[offsets[g]:offsets[g+1]]):
+    head, the row template per row row_starts[g]..row_starts[g+1]-1 joined by separator, tail;
+    '{$k}' group column k, '{@k}' row column k. Floats as repr(float) (null if not finite),
+    integers as integers, (indices, strings) columns as the strings picked."""
+    ...
+
+def float_repr(x: float) -> str:
+    """repr(x) for a finite float, 'null' otherwise (format_messages' floats)."""
+    ...
+
 def polygon_ellipse(vertices: Sequence[Sequence[float]]) -> dict[str, Any]:
     """Minimum-area ellipse of a convex polygon: center, E (2x2), a2, b2, angle (rad), area,
     iterations, converged. Not convex or degenerate: ValueError naming why."""

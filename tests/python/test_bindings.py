@@ -157,6 +157,68 @@ def test_format_csv_writes_what_python_percent_g_writes():
     assert _core.format_csv([x, k, flags]).decode("ascii") == want
 
 
+def _messages(*args, **kw):
+    text, offsets = _core.format_messages(*args, **kw)
+    assert offsets[0] == 0 and offsets[-1] == len(text)
+    return [text[a:b].decode() for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist())]
+
+
+def test_format_messages_writes_floats_as_python_repr_and_json_reads_them_back():
+    rng = np.random.default_rng(12)
+    bits = rng.integers(0, 2 ** 63, 20000, dtype=np.int64).view(np.float64)  # any exponent
+    x = np.concatenate([bits[np.isfinite(bits)], -bits[np.isfinite(bits)],
+                        rng.standard_normal(5000) * 10.0 ** rng.integers(-8, 20, 5000),
+                        [0.0, -0.0, 5e-324, 1e-4, 9.999e-5, 1e-5, 1e15, 1e16, 9999999999999998.0,
+                         1.7976931348623157e308, 0.1 + 0.2, 100.0, 2.0 ** 53, 1e22, 123.456]])
+    got = _messages("{$0}", group_columns=[x])
+    assert got == [repr(v) for v in x.tolist()]
+    assert [float(g) for g in got] == x.tolist()
+    assert [_core.float_repr(v) for v in x[:50].tolist()] == [repr(v) for v in x[:50].tolist()]
+
+
+def test_format_messages_writes_null_for_what_json_cannot_hold():
+    assert _messages('{"e":{$0}}', group_columns=[np.array([np.nan, np.inf, -np.inf, 1.5])]) == [
+        '{"e":null}', '{"e":null}', '{"e":null}', '{"e":1.5}']
+
+
+def test_format_messages_joins_each_groups_rows_between_head_and_tail():
+    got = _messages('{"t":{$0},"n":{$1},"p":[', '{"id":{@0},"x":{@1},"s":"{@2}","t":{$0}}', "]}",
+                    group_columns=[np.array([0.5, 1.0, 2.0]), np.array([2, 0, 1])],
+                    row_columns=[np.array([3, 4, 5]), np.array([1.0, -2.5, 1e-7]),
+                                 (np.array([1, 0, 1]), ["active", "frozen"])],
+                    row_starts=np.array([0, 2, 2, 3]))
+    assert got == ['{"t":0.5,"n":2,"p":[{"id":3,"x":1.0,"s":"frozen","t":0.5},'
+                   '{"id":4,"x":-2.5,"s":"active","t":0.5}]}',
+                   '{"t":1.0,"n":0,"p":[]}',
+                   '{"t":2.0,"n":1,"p":[{"id":5,"x":1e-07,"s":"frozen","t":2.0}]}']
+    import json
+    assert [len(json.loads(m)["p"]) for m in got] == [2, 0, 1]
+    assert _messages("{$0}", group_columns=[np.zeros(0)]) == []
+
+
+def test_format_messages_refuses_what_it_cannot_format_naming_it():
+    with pytest.raises(ValueError, match="head template names group column 1 but 1 were given"):
+        _core.format_messages("{$1}", group_columns=[np.zeros(2)])
+    with pytest.raises(ValueError, match="only the row template may"):
+        _core.format_messages("{@0}", group_columns=[np.zeros(2)], row_columns=[np.zeros(2)])
+    with pytest.raises(ValueError, match="is not {\\$k} or {@k}"):
+        _core.format_messages("{$x}", group_columns=[np.zeros(2)])
+    with pytest.raises(ValueError, match="group column 1 has 3 values for 2 groups"):
+        _core.format_messages("{$0}{$1}", group_columns=[np.zeros(2), np.zeros(3)])
+    with pytest.raises(ValueError, match="index 2 is not one of its 2 strings"):
+        _core.format_messages("{$0}", group_columns=[(np.array([0, 2]), ["a", "b"])])
+    with pytest.raises(ValueError, match="row_starts must rise"):
+        _core.format_messages("[", "{@0}", "]", row_columns=[np.zeros(2)],
+                              row_starts=np.array([0, 2, 1]))
+    with pytest.raises(ValueError, match="row_starts must rise"):
+        _core.format_messages("[", "{@0}", "]", row_columns=[np.zeros(2)],
+                              row_starts=np.array([0, 3]))
+    with pytest.raises(TypeError, match="neither float, integer"):
+        _core.format_messages("{$0}", group_columns=[np.array(["a"])])
+    with pytest.raises(ValueError, match="how many messages"):
+        _core.format_messages("x")
+
+
 def test_format_csv_refuses_columns_of_unequal_length_or_kind():
     with pytest.raises(ValueError, match="column 1 has 2 rows, column 0 has 3"):
         _core.format_csv([np.zeros(3), np.zeros(2)])

@@ -356,27 +356,38 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
     return counts
 
 
-# The bulk writer's templates: the same text as the package path's (a test compares the bytes
-# of every message), with the constants filled in and positional fields.
-_STAMP_SPACED = '{"sec": %d, "nsec": %d}'  # json.dumps(_stamp(ns)), the robots' stamps
-_STAMP = '{"sec":%d,"nsec":%d}'  # json.dumps(_stamp(ns), separators=(",", ":"))
-_TPOSE_FMT = ('{"position":{"x":%r,"y":%r,"z":0.0},'  # _POSE_FMT of a text: yaw 0
-              '"orientation":{"x":0.0,"y":0.0,"z":0.0,"w":1.0}}')
-_POSE_S = _POSE_FMT.replace("%r", "%s")  # the floats given as their repr
-_ENTITY_ROW = ('{"timestamp":%s,"frame_id":"' + FRAME + '","id":"robot-%d",'
+# The bulk writer's templates (``_core.format_messages``: "{$k}" a sample's column k, "{@k}" a
+# row's): the same text as the package path's (a test compares the bytes of every message), the
+# floats written as repr writes them.
+_STAMP_G = '{"sec": {$0}, "nsec": {$1}}'  # json.dumps(_stamp(ns)), the robots' stamps
+_POSE_ROW = ('{"position":{"x":{@0},"y":{@1},"z":0.0},'
+             '"orientation":{"x":0.0,"y":0.0,"z":{@2},"w":{@3}}}')
+_ROBOTS_HEAD = '{"timestamp":' + _STAMP_G + ',"frame_id":"' + FRAME + '","poses":['
+_SCENE_HEAD = '{"deletions":[{$2}],"entities":['
+_ENTITY_ROW = ('{"timestamp":' + _STAMP_G + ',"frame_id":"' + FRAME + '","id":"robot-{@4}",'
                '"lifetime":{"sec":0,"nsec":0},"frame_locked":false,'
-               '"metadata":[{"key":"status","value":"%s"}],"arrows":[],"cubes":[],'
-               '"spheres":[{"pose":' + _POSE_S + ',"size":{"x":' + repr(ROBOT_DIAMETER)
+               '"metadata":[{"key":"status","value":"{@5}"}],"arrows":[],"cubes":[],'
+               '"spheres":[{"pose":' + _POSE_ROW + ',"size":{"x":' + repr(ROBOT_DIAMETER)
                + ',"y":' + repr(ROBOT_DIAMETER) + ',"z":' + repr(ROBOT_DIAMETER) + '},'
-               '"color":%s}],"cylinders":[],"lines":[],"triangles":[],'
-               '"texts":[{"pose":' + _TPOSE_FMT.replace("%r", "%s") + ',"billboard":true,'
-               '"font_size":14.0,"scale_invariant":true,"color":%s,"text":"%d"}],"models":[]}')
-_ROBOTS_MSG = '{"timestamp":%s,"frame_id":"' + FRAME + '","poses":[%s]}'
-_SCENE_MSG = '{"deletions":[%s],"entities":[%s]}'
+               '"color":{@6}}],"cylinders":[],"lines":[],"triangles":[],'
+               '"texts":[{"pose":{"position":{"x":{@0},"y":{@7},"z":0.0},'
+               '"orientation":{"x":0.0,"y":0.0,"z":0.0,"w":1.0}},"billboard":true,'
+               '"font_size":14.0,"scale_invariant":true,"color":{@6},"text":"{@4}"}],'
+               '"models":[]}')
+_STAMP_SPACED_PY = '{"sec": %d, "nsec": %d}'  # the same, for the rare deletions
 _DELETION = '{"timestamp":%s,"type":0,"id":"robot-%d"}'
-_LEADER_MSG = '{"timestamp":' + _STAMP + ',"frame_id":"' + FRAME + '","pose":' + _POSE_FMT + '}'
-_ERROR_MSG = '{"t":%r,"error":%s,"robots":%d}'
+_LEADER_MSG = ('{"timestamp":{"sec":{$0},"nsec":{$1}},"frame_id":"' + FRAME + '","pose":'
+               '{"position":{"x":{$2},"y":{$3},"z":0.0},'
+               '"orientation":{"x":0.0,"y":0.0,"z":{$4},"w":{$5}}}}')
+_ERROR_MSG = '{"t":{$0},"error":{$1},"robots":{$2}}'
 _BLOCK_ROWS = 4096  # rows of the trajectory formatted per batch of messages
+
+
+def _split(text: bytes, offsets: np.ndarray) -> list:
+    """format_messages' text as one memoryview per message (no copies)."""
+    mv = memoryview(text)
+    o = offsets.tolist()
+    return [mv[a:b] for a, b in zip(o, o[1:])]
 
 
 def _headings(traj) -> Optional[np.ndarray]:
@@ -414,12 +425,14 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
                      obstacles: Iterable = (), ra: Optional[float] = None,
                      events: Iterable[dict] = (), network: Optional[dict] = None,
                      has_leader: Optional[bool] = None) -> dict[str, int]:
-    """:func:`write_mcap`'s default: each channel's messages formatted from the trajectory's
-    columns (one ``%`` per row and per message, the floats by ``repr``, which is what
-    ``json.dumps`` writes for a finite float), block by block of samples, each block's
-    records written from arrays by :class:`.mcap_writer.ChunkedMcapWriter` (which compresses a
-    closed chunk on a second thread meanwhile). The same messages, in the same order, as
-    :func:`_write_mcap_package`: the same file, byte for byte (tests/python/test_mcap.py)."""
+    """:func:`write_mcap`'s default: each channel's messages formatted in C++ from the
+    trajectory's columns (``_core.format_messages``: one call per channel and block of samples,
+    the floats as ``repr`` writes them, which is what ``json.dumps`` writes for a finite float),
+    each block's records written from arrays by :class:`.mcap_writer.ChunkedMcapWriter` (which
+    compresses a closed chunk on a second thread meanwhile). The same messages, in the same
+    order, as :func:`_write_mcap_package`: the same file, byte for byte
+    (tests/python/test_mcap.py)."""
+    from .. import _core
     from .mcap_writer import ChunkedMcapWriter
     from .metrics import formation_error_series
 
@@ -432,10 +445,11 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
               else np.zeros(0, np.int64))
     n_samples = int(starts.size)
     sample_of_row = np.repeat(np.arange(n_samples), np.diff(np.r_[starts, r]))
-    ts = t_rows[starts].tolist()
-    ns = [mission_ns(t) for t in ts]
-    secs = [divmod(v, 1_000_000_000) for v in ns]
-    stamps_spaced = [_STAMP_SPACED % s for s in secs]
+    ts_arr = t_rows[starts]
+    ts = ts_arr.tolist()
+    ns_arr = np.array([mission_ns(t) for t in ts], dtype=np.int64)
+    ns = ns_arr.tolist()
+    sec_arr, nsec_arr = np.divmod(ns_arr, 1_000_000_000)
 
     evs = sorted((dict(e) for e in events), key=lambda e: float(e.get("t", 0.0)))
     # each event before the first sample at or after it; those after the last sample at the
@@ -443,80 +457,91 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
     ev_k = np.searchsorted(np.asarray(ts, dtype=np.float64),
                            [float(e.get("t", 0.0)) for e in evs], "left").tolist()
     ev_msgs = [_event_json(e, 3 if k < n_samples and e.get("action") in
-                           ("kill", "stop", "restart", "partition") else 2)
+                           ("kill", "stop", "restart", "partition") else 2).encode()
                for e, k in zip(evs, ev_k)]
     ev_ns = [mission_ns(float(e.get("t", 0.0))) for e in evs]
-    errors = ["null" if v is None or not math.isfinite(v) else repr(float(v))
-              for v in np.asarray(err, dtype=np.float64).tolist()]
+    err_arr = np.asarray(err, dtype=np.float64)  # None -> nan -> null
     topic_ids = {topic: j + 1 for j, topic in enumerate(TOPICS)}
     counts = {t: 0 for t in TOPICS}
-    shown: list = []
-    robots_tpl: dict = {}
-    scene_tpl: dict = {}
+
+    # The robots (ids >= 1) of every sample, and the deletions of /robots/scene: the robots
+    # that were in the last sample with robots and are not in this one (a change of the ids of
+    # consecutive samples with robots is rare: found with arrays, the deletions then by sets).
+    rrows = np.flatnonzero(traj.ids >= 1)
+    rids_all = traj.ids[rrows]
+    r_first = np.searchsorted(sample_of_row[rrows], np.arange(n_samples + 1), "left")
+    n_rob = np.diff(r_first)
+    with_robots = np.flatnonzero(n_rob > 0)
+    deletions: dict[int, str] = {}
+    if with_robots.size > 1:
+        g_n = n_rob[with_robots]
+        g_first = r_first[with_robots]
+        changed = np.r_[False, g_n[1:] != g_n[:-1]]
+        same_n = np.flatnonzero(~changed[1:]) + 1  # groups with the previous group's count
+        if same_n.size:
+            reps = g_n[same_n]
+            here = np.repeat(g_first[same_n], reps) + (
+                np.arange(int(reps.sum())) - np.repeat(np.cumsum(reps) - reps, reps))
+            there = here - (g_first[same_n] - g_first[same_n - 1]).repeat(reps)
+            diff_rows = rids_all[here] != rids_all[there]
+            if diff_rows.any():
+                changed[np.repeat(same_n, reps)[diff_rows]] = True
+        for gi in np.flatnonzero(changed).tolist():
+            k, kp = int(with_robots[gi]), int(with_robots[gi - 1])
+            now = set(rids_all[r_first[k]:r_first[k + 1]].tolist())
+            gone = sorted(set(rids_all[r_first[kp]:r_first[kp + 1]].tolist()) - now)
+            if gone:
+                st = _STAMP_SPACED_PY % (int(sec_arr[k]), int(nsec_arr[k]))
+                deletions[k] = ",".join(_DELETION % (st, g) for g in gone)
 
     def block(k0: int, k1: int) -> list:
-        """(topic, order keys, log times, texts) of samples k0 .. k1 - 1 (and their events):
+        """(topic, order keys, log times, messages) of samples k0 .. k1 - 1 (and their events):
         a sample k's messages are keyed 5k + slot, so that a stable sort gives the package
         path's order (events, robots, scene, leader, e(t))."""
-        nonlocal shown
         r0 = int(starts[k0]) if k0 < n_samples else r
         r1 = int(starts[k1]) if k1 < n_samples else r
         ids = traj.ids[r0:r1]
-        # robots (ids >= 1): each float of a row formatted once (repr: the costly part), then
-        # a sample's /robots and /robots/scene messages each by one % of a template for its
-        # number of robots
-        rows = np.flatnonzero(ids >= 1) + r0
-        k_row = sample_of_row[rows]
+        # robots: one C++ call per channel for the block's samples with robots
+        a, b = int(r_first[k0]), int(r_first[k1])
+        rows = rrows[a:b]
         pos, vel = traj.pos[rows], traj.vel[rows]
         sins, coss = _orientations(vel[:, 0], vel[:, 1],
                                    None if theta is None else theta[rows])
-        xs = list(map(repr, pos[:, 0].tolist()))
-        ys = list(map(repr, pos[:, 1].tolist()))
-        sins, coss = list(map(repr, sins)), list(map(repr, coss))
-        yts = list(map(repr, (pos[:, 1] + ROBOT_DIAMETER).tolist()))
-        rids = traj.ids[rows].tolist()
-        frozen = (traj.status[rows] == FROZEN).tolist()
-        colors = list(map(_color_json, rids, frozen))
-        n_rows = len(rids)
-        pose_args: list = [None] * (4 * n_rows)  # x, y, qz, qw per row
-        for j, col in enumerate((xs, ys, sins, coss)):
-            pose_args[j::4] = col
-        ent_args: list = [None] * (12 * n_rows)  # _ENTITY_ROW's fields per row
-        for j, col in enumerate(([stamps_spaced[k] for k in k_row.tolist()], rids,
-                                 ["frozen" if f else "active" for f in frozen], xs, ys, sins,
-                                 coss, colors, xs, yts, colors, rids)):
-            ent_args[j::12] = col
-        ks = np.arange(k0, k1)
-        first = np.searchsorted(k_row, ks, "left").tolist()
-        last = np.searchsorted(k_row, ks, "right").tolist()
-        robots_msgs, scene_msgs, robots_k = [], [], []
-        for k, a, b in zip(range(k0, k1), first, last):
-            n = b - a
-            if n == 0:
-                continue
-            tpl = robots_tpl.get(n)
-            if tpl is None:
-                tpl = robots_tpl[n] = _ROBOTS_MSG % ("%s", ",".join([_POSE_S] * n))
-                scene_tpl[n] = _SCENE_MSG % ("%s", ",".join([_ENTITY_ROW] * n))
-            st = stamps_spaced[k]
-            robots_msgs.append(tpl % (st, *pose_args[4 * a:4 * b]))
-            now = rids[a:b]
-            dels = ""
-            if now != shown:
-                dels = ",".join(_DELETION % (st, g) for g in sorted(set(shown) - set(now)))
-                shown = now
-            scene_msgs.append(scene_tpl[n] % (dels, *ent_args[12 * a:12 * b]))
-            robots_k.append(k)
+        rids = rids_all[a:b]
+        frozen = (traj.status[rows] == FROZEN).astype(np.int64)
+        ckey = rids.astype(np.int64) * 2 + frozen
+        ukeys, cidx = np.unique(ckey, return_inverse=True)
+        colors = [_color_json(int(c) // 2, bool(c % 2)) for c in ukeys.tolist()]
+        ks = with_robots[(with_robots >= k0) & (with_robots < k1)]
+        # the rows of the block's samples with robots (contiguous: the samples between have none)
+        rstarts = np.r_[r_first[ks] - a, b - a] if ks.size else np.zeros(1, np.int64)
+        row_cols = [pos[:, 0], pos[:, 1], np.asarray(sins, np.float64),
+                    np.asarray(coss, np.float64), rids,
+                    (frozen, ["active", "frozen"]), (cidx.reshape(-1), colors),
+                    pos[:, 1] + ROBOT_DIAMETER]
+        g_sec, g_nsec = sec_arr[ks], nsec_arr[ks]
+        robots_msgs = _split(*_core.format_messages(
+            _ROBOTS_HEAD, _POSE_ROW, "]}", group_columns=[g_sec, g_nsec],
+            row_columns=row_cols[:4], row_starts=rstarts))
+        dels = [""] + [deletions[k] for k in ks.tolist() if k in deletions]
+        del_idx = np.zeros(ks.size, np.int64)
+        if len(dels) > 1:
+            del_idx[np.isin(ks, list(deletions))] = np.arange(1, len(dels))
+        scene_msgs = _split(*_core.format_messages(
+            _SCENE_HEAD, _ENTITY_ROW, "]}", group_columns=[g_sec, g_nsec, (del_idx, dels)],
+            row_columns=row_cols, row_starts=rstarts))
+        robots_k = ks.tolist()
         # the leader (id 0): at most one row per sample
         lrows = np.flatnonzero(ids == LEADER_ID) + r0
-        leader_k = sample_of_row[lrows].tolist()
+        lk = sample_of_row[lrows]
+        leader_k = lk.tolist()
         lsin, lcos = _orientations(traj.vel[lrows, 0], traj.vel[lrows, 1])
-        leader_msgs = list(map(_LEADER_MSG.__mod__, zip(
-            [secs[k][0] for k in leader_k], [secs[k][1] for k in leader_k],
-            traj.pos[lrows, 0].tolist(), traj.pos[lrows, 1].tolist(), lsin, lcos)))
+        leader_msgs = _split(*_core.format_messages(_LEADER_MSG, group_columns=[
+            sec_arr[lk], nsec_arr[lk], traj.pos[lrows, 0], traj.pos[lrows, 1],
+            np.asarray(lsin, np.float64), np.asarray(lcos, np.float64)]))
         # e(t) per sample, null where undefined
-        n_robots = (np.asarray(last, np.int64) - np.asarray(first, np.int64)).tolist()
-        error_msgs = list(map(_ERROR_MSG.__mod__, zip(ts[k0:k1], errors[k0:k1], n_robots)))
+        error_msgs = _split(*_core.format_messages(_ERROR_MSG, group_columns=[
+            ts_arr[k0:k1], err_arr[k0:k1], n_rob[k0:k1]]))
         mine = [j for j, k in enumerate(ev_k) if k0 <= k < k1]
         return [
             ("/events", [5 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
@@ -541,8 +566,8 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
                               for p in per_topic])[order]
         for p in per_topic:
             counts[p[0]] += len(p[3])
-        texts = [s for p in per_topic for s in p[3]]
-        w.add(chan, log, log, seq, [texts[i].encode() for i in order.tolist()])
+        data = [m for p in per_topic for m in p[3]]
+        w.add(chan, log, log, seq, [data[i] for i in order.tolist()])
 
     # blocks of about _BLOCK_ROWS rows: a closed chunk is compressed on the writer's thread
     # while the next block is formatted
@@ -558,7 +583,7 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
             profile="", library="ringleader", compression="zstd")
         put(w, [("/obstacles", [-1], [0],
                  [json.dumps(_obstacles_update(obstacles, ra), separators=(",", ":"),
-                             allow_nan=False)])])
+                             allow_nan=False).encode()])])
         for k0, k1 in zip(bounds, bounds[1:]):
             put(w, block(k0, k1))
         t_last = float(times[-1]) if times.size else 0.0
@@ -567,7 +592,7 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
         if network is not None:
             summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
             end.append(("/network", [1], [mission_ns(t_last)],
-                        [json.dumps(summary, separators=(",", ":"), allow_nan=False)]))
+                        [json.dumps(summary, separators=(",", ":"), allow_nan=False).encode()]))
         put(w, end)
         w.finish()
     return counts
