@@ -83,8 +83,8 @@ def main() -> int:
 
     from ringleader.report import metrics as metrics_mod
     from ringleader.report.mcap import write_mcap
-    from ringleader.report.output import (network_figures, run_metrics, write_results,
-                                          write_trajectory_csv)
+    from ringleader.report.output import (PlotWorker, network_figures, run_metrics,
+                                          write_results, write_trajectory_csv)
     from ringleader.report.plot import plot_run  # noqa: F401 (imported: start-up, not timed)
     from ringleader.scenario import load_scenario
     from ringleader.sim.central import simulate
@@ -111,8 +111,9 @@ def main() -> int:
                     simulate(scn)
                 elif k == "sim+files":
                     write_results(simulate(scn), out)
-                elif k == "sim+files-parallel":
-                    write_results(simulate(scn), out, parallel=True)
+                elif k == "sim+files-parallel":  # as the CLI: the plot's child forked first
+                    worker = PlotWorker()
+                    write_results(simulate(scn), out, parallel=worker)
                 elif k == "sim+files-no-plot":
                     write_results(simulate(scn), out, plot=False)
                 elif k == "csv":
@@ -156,6 +157,7 @@ def main() -> int:
         "imports of simulate": [py, "-c", IMPORTS_SIMULATE],
         "imports of simulate + plot": [py, "-c", IMPORTS_PLOT],
         "ringleader simulate (whole command)": None,
+        "ringleader simulate --no-plot (whole command)": None,
     }
     starts: dict = {k: [] for k in cmds}
     with tempfile.TemporaryDirectory() as tmp:
@@ -166,6 +168,8 @@ def main() -> int:
                 g.write(f.read().replace("t_end = 120.0", "t_end = 20.0"))
         cmds["ringleader simulate (whole command)"] = cli + ["simulate", scen, "--out",
                                                               os.path.join(tmp, "o")]
+        cmds["ringleader simulate --no-plot (whole command)"] = cli + [
+            "simulate", scen, "--out", os.path.join(tmp, "n"), "--no-plot"]
         keys = list(cmds)
         _wall(cmds["ringleader --version"])  # warm the page cache
         for r in range(rounds):
@@ -201,6 +205,10 @@ def main() -> int:
     srows = [[k, f"{v:.3f}"] for k, v in smed.items()]
     whole = smed["ringleader simulate (whole command)"]
     beyond = whole - smed["imports of simulate + plot"]
+    # start-up = the CLI's imports (matplotlib is imported by the plot's child, forked before
+    # the run, while the parent simulates: not start-up, but in what follows it)
+    beyond_cli = whole - smed["imports of simulate"]
+    beyond_no_plot = smed["ringleader simulate --no-plot (whole command)"] - smed["imports of simulate"]
     print(f"{os.path.relpath(args.scenario, REPO)}: t = 0 .. {t_end:g}, {len(res.traj)} rows; "
           f"median of {rounds} rounds; load average {load0[0]:.1f} -> {load1[0]:.1f}")
     print(table(["in one process", "wall s", "x real time", "/ simulate()"], rows))
@@ -210,7 +218,10 @@ def main() -> int:
     print(f"run.mcap byte for byte the mcap package Writer's: {same_mcap}")
     print()
     print(table(["fresh interpreter", "wall s"], srows))
-    print(f"the whole command less its imports (simulate + plot): {beyond:.3f} s "
+    print(f"the whole command less the CLI's imports (start-up): {beyond_cli:.3f} s "
+          f"({t_end / beyond_cli:.0f}x real time); --no-plot: {beyond_no_plot:.3f} s "
+          f"({t_end / beyond_no_plot:.0f}x)")
+    print(f"the whole command less the imports of simulate and the plot: {beyond:.3f} s "
           f"({t_end / beyond:.0f}x real time)" if beyond > 0 else "")
     out = {"scenario": args.scenario, "t_end": t_end, "rows": len(res.traj), "rounds": rounds,
            "in_process_median_s": med, "in_process_all_s": walls,
@@ -222,6 +233,8 @@ def main() -> int:
            "csv_same_bytes_as_savetxt": same, "mcap_same_bytes_as_package": same_mcap,
            "start_up_median_s": smed, "start_up_all_s": starts,
            "whole_command_less_imports_s": beyond,
+           "whole_command_less_cli_imports_s": beyond_cli,
+           "whole_command_no_plot_less_cli_imports_s": beyond_no_plot,
            "load_average_before_after": [load0, load1],
            "cpu_stolen_s": (steal1 - steal0) if steal0 is not None and steal1 is not None
            else None}

@@ -283,16 +283,20 @@ py::tuple format_messages(const std::string& head, const std::string& row, const
 
   I64 offsets(n_groups + 1);
   std::int64_t* off = offsets.mutable_data();
-  std::string out;
+  const std::size_t per_group = bound(th, g.view, r.view, longest) + bound(tt, g.view, r.view, longest);
+  const std::size_t per_row = bound(tr, g.view, r.view, longest) + separator.size();
+  const std::int64_t* s = has_rows ? starts.data() : nullptr;
+  const std::size_t rows_used = has_rows ? static_cast<std::size_t>(s[n_groups] - s[0]) : 0;
+  const std::size_t most = static_cast<std::size_t>(n_groups) * per_group + rows_used * per_row;
+  // The text is written straight into a bytes object of the most it can take (no zero fill, no
+  // copy), then cut to what was written.
+  PyObject* text = PyBytes_FromStringAndSize(nullptr, static_cast<py::ssize_t>(most));
+  if (!text) throw py::error_already_set();
+  py::object keep = py::reinterpret_steal<py::object>(text);
+  char* const base = PyBytes_AS_STRING(text);
+  char* p = base;
   {
     py::gil_scoped_release release;
-    const std::size_t per_group = bound(th, g.view, r.view, longest) + bound(tt, g.view, r.view, longest);
-    const std::size_t per_row = bound(tr, g.view, r.view, longest) + separator.size();
-    const std::int64_t* s = has_rows ? starts.data() : nullptr;
-    const std::size_t rows_used = has_rows ? static_cast<std::size_t>(s[n_groups] - s[0]) : 0;
-    out.resize(static_cast<std::size_t>(n_groups) * per_group + rows_used * per_row);
-    char* const base = out.data();
-    char* p = base;
     for (py::ssize_t gi = 0; gi < n_groups; ++gi) {
       off[gi] = p - base;
       p = put(p, th, g.view, r.view, tables, gi, -1);
@@ -308,9 +312,10 @@ py::tuple format_messages(const std::string& head, const std::string& row, const
       p = put(p, tt, g.view, r.view, tables, gi, -1);
     }
     off[n_groups] = p - base;
-    out.resize(static_cast<std::size_t>(p - base));
   }
-  return py::make_tuple(py::bytes(out), offsets);
+  keep.release();
+  if (_PyBytes_Resize(&text, static_cast<py::ssize_t>(p - base)) != 0) throw py::error_already_set();
+  return py::make_tuple(py::reinterpret_steal<py::object>(text), offsets);
 }
 
 py::str float_repr(double x) {

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 from collections.abc import Sequence  # (not typing's: the CLI's start-up does not import typing)
@@ -218,26 +219,34 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
     scn = load_scenario(path)
     if t_end is not None or dt is not None:
         scn = scn.with_run(t_end=t_end, dt=dt)
-    from .report.output import OUTPUT_FILES, clear_outputs, write_results
-    from .sim.central import simulate
+    from .report.output import OUTPUT_FILES, PlotWorker, clear_outputs, write_results
 
     out_dir = Path(out) if out else Path("out") / scn.name
     # the first signal stops the run (either mode) at its next chance, and what it recorded is
     # written; a second one stops at once
     bar = _Bar(sys.stderr) if sys.stderr.isatty() else None  # a terminal only
     with _Signals() as sigs:
+        worker = None
         try:
             clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
+            # plot.png's process, forked now: it imports matplotlib while this one simulates
+            worker = PlotWorker() if plot and hasattr(os, "fork") else None
+            from .sim.central import simulate
+
             try:
                 res = simulate(scn, stop=sigs.stop, progress=bar)
             finally:
                 if bar is not None:
                     bar.close()
-            m = write_results(res, out_dir, plot=plot, parallel=True)
+            m = write_results(res, out_dir, plot=plot,
+                              parallel=worker if worker is not None else False)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "
                   f"{out_dir} was written", file=sys.stderr)
             return sigs.exit_status
+        finally:
+            if worker is not None:  # (write_results finished it, unless the run failed first)
+                worker.finish(kill=True)
     print(_summary(m, out_dir, res.wall_s, res.t_end, plot))
     if res.stats.get("nonfinite_steps"):
         print(f"ringleader: warning: {res.stats['nonfinite_steps']} steps had a non-finite force "

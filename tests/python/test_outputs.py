@@ -514,6 +514,31 @@ def test_the_plot_drawn_in_a_child_is_the_same_and_its_errors_reach_the_parent(
     assert not (tmp_path / "fail" / "metrics.json").exists()  # metrics.json only when all is whole
 
 
+def test_a_plot_worker_forked_before_the_run_draws_the_same_plot_and_leaves_no_child(
+        tmp_path, paper_runs):
+    from ringleader.report import output
+
+    res = paper_runs("scenario2")
+    output.write_results(res, tmp_path / "seq")
+    worker = output.PlotWorker()  # as `simulate` does: forked before the run
+    output.write_results(res, tmp_path / "early", parallel=worker)
+    for f in ("plot.png", "trajectory.csv", "metrics.json", "run.mcap"):
+        assert (tmp_path / "seq" / f).read_bytes() == (tmp_path / "early" / f).read_bytes(), f
+    with pytest.raises(ChildProcessError):
+        os.waitpid(worker.pid, os.WNOHANG)  # reaped
+    # a worker that is never sent a plot (--no-plot, or the run failed) ends when finished
+    idle = output.PlotWorker()
+    output.write_results(res, tmp_path / "noplot", plot=False, parallel=idle)
+    assert not (tmp_path / "noplot" / "plot.png").exists()
+    assert (tmp_path / "noplot" / "metrics.json").exists()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(idle.pid, os.WNOHANG)
+    with output.PlotWorker() as left:
+        pass
+    with pytest.raises(ChildProcessError):
+        os.waitpid(left.pid, os.WNOHANG)
+
+
 @pytest.mark.parametrize("name", ["scenario2", "scenario3"])
 def test_stepping_in_chunks_changes_no_number(name, monkeypatch):
     # simulate asks `stop` between chunks of the core's stepping; the chunks must not change a

@@ -26,7 +26,7 @@ from .files import OutputError, _writing, atomic_path, finite_json, write_json
 from .metrics import compute_metrics, formation_error_series, formation_verdict
 
 __all__ = ["CSV_HEADER", "OUTPUT_FILES", "OutputError", "atomic_path", "clear_outputs",
-           "finite_json", "network_figures", "run_metrics", "verdict_line", "write_json", "write_results",
+           "PlotWorker", "finite_json", "network_figures", "run_metrics", "verdict_line", "write_json", "write_results",
            "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
@@ -213,55 +213,59 @@ def verdict_line(m: dict[str, Any], extra: Sequence[str] = ()) -> str:
 def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = True,
                   nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
-                  parallel: bool = False, mcap: bool = True) -> dict[str, Any]:
+                  parallel: bool | PlotWorker = False, mcap: bool = True) -> dict[str, Any]:
     """Write trajectory.csv, plot.png (unless ``plot`` is false), run.mcap (unless ``mcap`` is
     false: report/mcap.py, with the run's events and :func:`network_figures`) and then
     metrics.json into
     out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a folder
     holds the files of one run only); return the metrics. metrics.json comes last: when it is
     there, the run's other files are complete. ``parallel``: draw plot.png in a child process
-    (forked; it imports matplotlib and draws while this one writes trajectory.csv: the two
-    cores a machine has, and the same bytes); the CLI's ``simulate`` asks for it. ``nulled``: if
+    (a :class:`PlotWorker`: given one, the one forked before the run, which has imported
+    matplotlib meanwhile; True: one forked now) while this one writes trajectory.csv and
+    run.mcap: the two cores a machine has, and the same bytes; the CLI's ``simulate`` gives
+    one. ``nulled``: if
     given, ``nulled["metrics.json"]`` = how many non-finite values were written as null
     (compute_metrics writes null itself where a value is undefined: 0 is the rule).
     ``series``: as :func:`run_metrics`. Everything else comes from ``res``, whichever runtime
     made it.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
-    clear_outputs(out)
-    scn = res.scenario
-    if series is None:
-        series = formation_error_series(res.traj, scn.leader is not None)
-    m, n_null = finite_json(run_metrics(res, series))
-    job = None
-    if plot:
-        reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
-        kw = dict(title=f"{scn.name}: t = 0 .. {res.t_end:g}{reached}",
-                  obstacles=scn.obstacles,
-                  ra=scn.avoidance.ra if scn.avoidance else None,
-                  events=res.events,
-                  has_leader=scn.leader is not None, error_series=series,
-                  band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
-        if parallel and hasattr(os, "fork"):
-            job = _PlotChild(out / "plot.png", res.traj, kw)
-        else:
-            _write_plot(out / "plot.png", res.traj, kw)
+    worker = parallel if isinstance(parallel, PlotWorker) else None
     try:
+        clear_outputs(out)
+        scn = res.scenario
+        if series is None:
+            series = formation_error_series(res.traj, scn.leader is not None)
+        m, n_null = finite_json(run_metrics(res, series))
+        if plot:
+            reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
+            kw = dict(title=f"{scn.name}: t = 0 .. {res.t_end:g}{reached}",
+                      obstacles=scn.obstacles,
+                      ra=scn.avoidance.ra if scn.avoidance else None,
+                      events=res.events,
+                      has_leader=scn.leader is not None, error_series=series,
+                      band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
+            if worker is None and parallel is True and hasattr(os, "fork"):
+                worker = PlotWorker()
+            if worker is not None:
+                worker.submit(out / "plot.png", res.traj, kw)
+            else:
+                _write_plot(out / "plot.png", res.traj, kw)
         write_trajectory_csv(res, out / "trajectory.csv")
-    except BaseException:  # the CSV failed, or a second signal came: the plot stops too
-        if job is not None:
-            job.finish(kill=True)
-        raise
-    if job is not None:
-        job.finish()
-    if mcap:
-        from .mcap import write_mcap
+        if mcap:
+            from .mcap import write_mcap
 
-        write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
-                   obstacles=scn.obstacles,
-                   ra=scn.avoidance.ra if scn.avoidance else None,
-                   events=res.events, network=network_figures(res),
-                   has_leader=scn.leader is not None)
+            write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
+                       obstacles=scn.obstacles,
+                       ra=scn.avoidance.ra if scn.avoidance else None,
+                       events=res.events, network=network_figures(res),
+                       has_leader=scn.leader is not None)
+    except BaseException:  # a file failed, or a second signal came: the plot stops too
+        if worker is not None:
+            worker.finish(kill=True)
+        raise
+    if worker is not None:
+        worker.finish()  # (a plot not asked for: the worker just ends)
     write_json(out / "metrics.json", m)
     if nulled is not None:
         nulled["metrics.json"] = n_null
@@ -275,57 +279,114 @@ def _write_plot(path: Path, traj, kw: dict) -> None:
         plot_run(traj, tmp, **kw)
 
 
-class _PlotChild:
-    """plot.png drawn by a forked child. The child ignores SIGINT (a Ctrl-C reaches the whole
-    process group: the parent decides), dies with the parent (PR_SET_PDEATHSIG on Linux), and
-    reports an error to the parent through a pipe; :meth:`finish` waits for it (or, when the
-    parent is leaving on an exception, kills it) and raises what it raised."""
+class PlotWorker:
+    """plot.png drawn by a forked child, forked before the run so that it imports matplotlib
+    (about 0.4 s here) while the parent simulates, then draws the plot it is sent
+    (:meth:`submit`: the trajectory pickled through a pipe, written by a thread so the parent
+    goes on at once) while the parent writes the other files. The child ignores SIGINT (a
+    Ctrl-C reaches the whole process group: the parent decides), dies with the parent
+    (PR_SET_PDEATHSIG on Linux), and reports an error to the parent through a second pipe;
+    :meth:`finish` waits for it (or, when the parent is leaving on an exception, kills it) and
+    raises what it raised. A worker never sent a plot ends when :meth:`finish` closes its
+    pipe. Also a context manager (leaving it finishes, killing the child on an exception)."""
 
-    def __init__(self, path: Path, traj, kw: dict) -> None:
+    def __init__(self) -> None:
         import signal
 
-        self.path = path
         parent = os.getpid()
-        r, w = os.pipe()
+        jr, jw = os.pipe()  # the job: parent -> child
+        er, ew = os.pipe()  # an error: child -> parent
         pid = os.fork()
         if pid == 0:  # the child: never returns
             code = 0
+            path = None
             try:
-                os.close(r)
+                os.close(jw)
+                os.close(er)
                 signal.signal(signal.SIGINT, signal.SIG_IGN)
                 signal.signal(signal.SIGTERM, signal.SIG_DFL)
                 _die_with(parent)
-                _write_plot(path, traj, kw)
+                from . import plot as _plot  # noqa: F401 - matplotlib, while the parent runs
+
+                job = _read_all(jr)
+                if job:
+                    import pickle
+
+                    path, traj, kw = pickle.loads(job)
+                    _write_plot(path, traj, kw)
             except BaseException as e:  # noqa: BLE001 - everything goes to the parent
                 code = 1
                 err = {"errno": getattr(e, "errno", None),
                        "strerror": getattr(e, "reason", None) or getattr(e, "strerror", None),
                        "text": f"{type(e).__name__}: {e}"}
                 with contextlib.suppress(Exception):
-                    os.write(w, json.dumps(err).encode())
+                    os.write(ew, json.dumps(err).encode())
             finally:
                 os._exit(code)
-        os.close(w)
-        self.pid, self._r = pid, r
+        os.close(jr)
+        os.close(ew)
+        self.pid, self._jw, self._er = pid, jw, er
+        self.path: Path | None = None
+        self._sender = None
+        self._done = False
+
+    def submit(self, path: Path, traj, kw: dict) -> None:
+        """Draw ``traj`` (plot_run's ``kw``) into ``path``: the job goes to the child from a
+        thread (a pipe holds 64 KiB; the child may still be importing)."""
+        import pickle
+        import threading
+
+        self.path = Path(path)
+        job = pickle.dumps((self.path, traj, kw), protocol=pickle.HIGHEST_PROTOCOL)
+
+        def send() -> None:
+            try:
+                with contextlib.suppress(OSError):  # (the child gone: finish reports it)
+                    mv = memoryview(job)
+                    while mv:
+                        mv = mv[os.write(self._jw, mv):]
+            finally:
+                os.close(self._jw)
+
+        self._sender = threading.Thread(target=send, name="plot-job", daemon=True)
+        self._sender.start()
 
     def finish(self, kill: bool = False) -> None:
-        leaving = kill
+        if self._done:
+            return
+        self._done = True
         try:
-            if leaving:
+            if kill:
                 with contextlib.suppress(ProcessLookupError):
                     os.kill(self.pid, 9)
+            if self._sender is None:
+                os.close(self._jw)  # nothing to draw: the child reads EOF and ends
             _, status = os.waitpid(self.pid, 0)
-            msg = b""
-            while chunk := os.read(self._r, 65536):
-                msg += chunk
+            if self._sender is not None:
+                self._sender.join()
+            msg = _read_all(self._er)
         finally:
-            os.close(self._r)
-        if leaving or status == 0:
+            os.close(self._er)
+        if kill or status == 0:
             return
+        where = self.path if self.path is not None else "plot.png"
         err = json.loads(msg) if msg else {"text": f"the plot's process ended with {status}"}
         if err.get("strerror"):
-            raise OutputError(self.path, OSError(err.get("errno") or 0, err["strerror"]))
-        raise RuntimeError(f"{self.path}: {err['text']}")
+            raise OutputError(where, OSError(err.get("errno") or 0, err["strerror"]))
+        raise RuntimeError(f"{where}: {err['text']}")
+
+    def __enter__(self) -> PlotWorker:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.finish(kill=exc_type is not None)
+
+
+def _read_all(fd: int) -> bytes:
+    parts = []
+    while chunk := os.read(fd, 1 << 20):
+        parts.append(chunk)
+    return b"".join(parts)
 
 
 def _die_with(parent: int) -> None:
