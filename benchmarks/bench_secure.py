@@ -14,7 +14,9 @@ run, the order rotated with --repeat:
   secure-2    two routers, --secure
 
 Prints one JSON object a run (n, condition, delivery_ratio, age_p50_s, age_p99_s,
-tick_lateness_p99_s, cpu_cores, cpu_per_robot_pct, the machine's 1-minute load average before
+tick_lateness_p99_s, cpu_cores, cpu_per_robot_pct; robot_cpu_us_per_tick, the CPU of one robot
+process (its Zenoh thread included) per control tick, and routers_cpu_cores, both read from
+/proc every 0.25 s over the last seconds - 3 s of the mission; the machine's 1-minute load average before
 and after it, and per hop: what the robots sent, what each router's relay received, superseded,
 took twice (duplicates) and forwarded, how its bursts ended, and what the robots took in) and
 the ratios secure/plain per N, and saves them in benchmarks/results/secure[_TAG].json.
@@ -34,6 +36,7 @@ import resource
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -66,6 +69,64 @@ def relay_counters(agents: Path) -> list[dict]:
     return out
 
 
+def _procs(root: int) -> dict:
+    """{pid: (kind, CPU jiffies)} of the processes under ``root`` (its descendants): kind
+    "robot" (a ringleader agent), "router" or "other", CPU utime + stime from /proc/PID/stat."""
+    parent, cpu = {}, {}
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/stat") as f:
+                st = f.read()
+        except OSError:
+            continue
+        f = st[st.rindex(")") + 2:].split()  # (the command name may hold spaces)
+        parent[int(d)] = int(f[1])
+        cpu[int(d)] = int(f[11]) + int(f[12])
+    out = {}
+    for pid in cpu:
+        p, seen = parent.get(pid), 0
+        while p not in (None, 0, 1, root) and seen < 64:
+            p, seen = parent.get(p), seen + 1
+        if p != root:
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                argv = f.read().split(b"\0")
+        except OSError:
+            continue
+        kind = ("robot" if b"agent" in argv or b"ringleader.swarm.agent" in argv
+                else "router" if b"router" in argv or b"ringleader.swarm.router" in argv
+                else "other")
+        out[pid] = (kind, cpu[pid])
+    return out
+
+
+def _steady_cpu(samples: list, n: int, window_s: float) -> dict:
+    """CPU per robot process per control tick (us) and the routers' (cores), over the last
+    ``window_s`` wall seconds during which all n robot processes were running, ending half a
+    second before the first of them left (the end of the mission): the robots' steady state,
+    without their start-up (imports, connecting) or their exit."""
+    full = [(t, ps) for t, ps in samples if sum(k == "robot" for k, _ in ps.values()) >= n]
+    if len(full) < 2:
+        return {}
+    t_end = full[-1][0] - 0.5
+    t_beg = t_end - window_s
+    win = [(t, ps) for t, ps in full if t_beg <= t <= t_end]
+    if len(win) < 2:
+        return {}
+    (ta, a), (tb, b) = win[0], win[-1]
+    hz = os.sysconf("SC_CLK_TCK")
+    rob = sum(b[p][1] - a[p][1] for p in b if p in a and b[p][0] == "robot") / hz
+    rtr = sum(b[p][1] - a[p][1] for p in b if p in a and b[p][0] == "router") / hz
+    dt = tb - ta
+    return {"steady_window_s": round(dt, 2),
+            "robot_cpu_us_per_tick": 1e6 * rob / dt / n * PERIOD,
+            "robot_cpu_per_robot_pct": 100.0 * rob / dt / n,
+            "routers_cpu_cores": rtr / dt}
+
+
 def run(n: int, seconds: float, cond: str, folder: Path, keys: Path,
         robot_nice: int = 0) -> dict:
     secure, routers = cond.split("-")[0] == "secure", int(cond.split("-")[1])
@@ -82,7 +143,22 @@ def run(n: int, seconds: float, cond: str, folder: Path, keys: Path,
     load = os.getloadavg()[0]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.time()
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    samples: list = []  # (wall s, {pid: (kind, jiffies)}) every 0.25 s: the steady-state CPU
+    done = threading.Event()
+
+    def sample() -> None:
+        while not done.wait(0.25):
+            samples.append((time.time(), _procs(proc.pid)))
+
+    th = threading.Thread(target=sample, daemon=True)
+    th.start()
+    try:
+        so, se = proc.communicate(timeout=900)
+    finally:
+        done.set()
+        th.join()
+    r = subprocess.CompletedProcess(cmd, proc.returncode, so, se)
     wall = time.time() - t0
     load_after = os.getloadavg()[0]
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -120,6 +196,7 @@ def run(n: int, seconds: float, cond: str, folder: Path, keys: Path,
             "age_p99_s": _pooled_pct(pooled, 0.99, PERIOD),
             "tick_lateness_p99_s": max(late) if late else None,
             "cpu_cores": cpu / wall, "cpu_per_robot_pct": 100.0 * cpu / wall / n,
+            **_steady_cpu(samples, n, max(1.0, seconds - 3.0)),
             "wall_s": wall, "mission_s": seconds, "load_before": load,
             "load_after": load_after, "hops": hops, "relays": relays}
 
