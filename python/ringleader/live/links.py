@@ -97,7 +97,7 @@ class LinksPublisher:
 
     def __init__(self, link, rid: int, incarnation: int) -> None:
         self.rid, self.incarnation = int(rid), int(incarnation)
-        self._next = 0.0
+        self.due = 0.0  # wall time of the next report (a tick before it may skip tick())
         self.sent = 0
         try:
             import zenoh
@@ -107,11 +107,12 @@ class LinksPublisher:
                 congestion_control=zenoh.CongestionControl.DROP)
         except Exception:  # noqa: BLE001 - (an access-control refusal: no reports, no harm)
             self._pub = None
+            self.due = float("inf")
 
     def tick(self, rt, wall: float) -> None:
-        if self._pub is None or wall < self._next:
+        if self._pub is None or wall < self.due:
             return
-        self._next = wall + LINKS_PERIOD_S
+        self.due = wall + LINKS_PERIOD_S
         try:
             if not self._pub.matching_status.matching:
                 return

@@ -65,6 +65,9 @@ MAX_DELAY_S = 86400.0  # a day: the bound on delays and start times (codec.check
 MIN_SPEED, MAX_SPEED = 1e-3, 1e3  # mission seconds per wall second
 
 
+_NONE: list = []  # no batches or no direct states this tick (never appended to)
+
+
 class _Leave(Exception):
     pass
 
@@ -298,12 +301,26 @@ def _run(args) -> int:
     window = (CATCH_UP_WINDOW + 0.5) * period  # periods" is three or more
     catching_up = may_wait = False  # in a catch-up; waits still allowed in it
 
+    # The loop below runs 50 times a second in each of up to ~100 processes sharing two cores,
+    # each woken with cold caches: it looks things up once here (bound methods, the queues),
+    # counts in locals (written into stats at the end) and skips calls that have nothing to do
+    # (docs/performance.md "Robot tick CPU").
+    relayed = args.relayed
+    drain_batches, drain_states = link.drain_batches, link.drain_states
+    rt_take, rt_tick, publish = rt.take_in, rt.tick, link.publish_state
+    pres_q, ctl_q = link.presence_queue, link.control_queue
+    lateness_add = lateness.add
+    clock, sleep = time.time, time.sleep
+    direct = link.direct  # the direct subscription declared (always, unless relayed)
+    n_ticks = n_late = n_batches = n_bad = n_direct = 0
+
     def take_in(t_tick: float) -> int:
         """Hand every relay batch and state message that arrived to the runtime; the batches."""
-        batches = link.drain_batches() if args.relayed else []
-        nb, bad = rt.take_in(batches, link.drain_states(), t_tick)
-        stats["batches"] += nb
-        stats["bad_batches"] += bad
+        nonlocal n_batches, n_bad
+        nb, bad = rt_take(drain_batches() if relayed else _NONE,
+                          drain_states() if direct else _NONE, t_tick)
+        n_batches += nb
+        n_bad += bad
         return nb
 
     last_batch = last_switch = None
@@ -344,15 +361,16 @@ def _run(args) -> int:
         k = max(0, math.ceil(own_now() / period - 1e-9))
         if k > 0 and not args.joining:  # we heard the start late: our leader copy catches up
             rt.catch_up_leader(k * period)
+        t_last = t_end + 1e-9
         while True:
             t_tick = k * period
-            if t_tick > t_end + 1e-9:
+            if t_tick > t_last:
                 break
             due = t0 + (t_tick - skew) / speed
-            wait = due - time.time()
+            wait = due - clock()
             if wait > 0:
-                time.sleep(wait)
-            wall = time.time()
+                sleep(wait)
+            wall = clock()
             late = wall - due
             if late > HANG_WALL_S and late * speed > HANG_TICKS * period:
                 # We were hung (SIGSTOP): do not replay the missed ticks; the robot stood still.
@@ -361,30 +379,37 @@ def _run(args) -> int:
                 k = math.ceil(own_now() / period - 1e-9)
                 rt.stand_still()
                 continue
-            for pid, alive in link.drain_presence():
-                rt.presence(pid, alive, t_tick)
-            for raw in link.drain_control():
-                msg = codec.decode_control(raw)
-                if msg is None or codec.check_control(msg, now_wall=wall) is not None:
-                    stats["bad_control"] += 1
-                    continue
-                try:
-                    if rt.control(msg, t_tick) == "leave":
-                        raise _Leave()
-                except (ValueError, TypeError, KeyError, OverflowError):
-                    # (check_control passes only what applies; this is the belt to its braces:
-                    # no control message may end a robot)
-                    stats["bad_control"] += 1
-            nb = take_in(t_tick)
-            if args.relayed:
+            if pres_q:  # (empty on almost every tick)
+                for pid, alive in link.drain_presence():
+                    rt.presence(pid, alive, t_tick)
+            if ctl_q:
+                for raw in link.drain_control():
+                    msg = codec.decode_control(raw)
+                    if msg is None or codec.check_control(msg, now_wall=wall) is not None:
+                        stats["bad_control"] += 1
+                        continue
+                    try:
+                        if rt.control(msg, t_tick) == "leave":
+                            raise _Leave()
+                    except (ValueError, TypeError, KeyError, OverflowError):
+                        # (check_control passes only what applies; this is the belt to its
+                        # braces: no control message may end a robot)
+                        stats["bad_control"] += 1
+            nb, bad = rt_take(drain_batches() if relayed else _NONE,
+                              drain_states() if direct else _NONE, t_tick)
+            n_batches += nb
+            n_bad += bad
+            if relayed:
                 if nb or last_batch is None:
                     last_batch = last_switch = wall
                 elif link.relays > 1 and wall - last_switch > RELAY_SWITCH_S:
                     link.next_relay()  # ours fell silent: the next relay's batches instead
                     stats["relay_switches"] += 1
                     last_switch = wall
-                link.set_direct(wall - last_batch > RELAY_TIMEOUT_S)  # no relay heard: mesh
-                stats["direct_ticks"] += int(link.direct)
+                if (wall - last_batch > RELAY_TIMEOUT_S) != direct:  # no relay heard: mesh
+                    link.set_direct(not direct)
+                    direct = link.direct
+                n_direct += direct
             lp = late * speed / period  # periods late
             if lp <= CATCH_UP_LATE:
                 catching_up = False
@@ -410,15 +435,16 @@ def _run(args) -> int:
                 stats["in_step_wait_s"] += now_w - wall
                 wall = now_w
                 late = wall - due
-            lateness.add(max(0.0, late))
+            lateness_add(late if late > 0.0 else 0.0)
             sec = int(t_tick)
             if late > worst.get(sec, 0.0):
                 worst[sec] = late
             if late * speed > period:
-                stats["late_ticks"] += 1
-            link.publish_state(rt.tick(t_tick, wall=wall))
-            links.tick(rt, wall)
-            stats["ticks"] += 1
+                n_late += 1
+            publish(rt_tick(t_tick, wall=wall))
+            if wall >= links.due:  # (twice a wall second: a links report, if someone listens)
+                links.tick(rt, wall)
+            n_ticks += 1
             now = t_tick
             k += 1
     except _Leave:
@@ -435,6 +461,11 @@ def _run(args) -> int:
             pass
         links.close()
         link.close()
+        stats["ticks"] += n_ticks
+        stats["late_ticks"] += n_late
+        stats["batches"] += n_batches
+        stats["bad_batches"] += n_bad
+        stats["direct_ticks"] += n_direct
         if args.stats_out:
             out = rt.stats(now)
             out.update(stats)

@@ -295,8 +295,11 @@ class SwarmLink:
             self._declare_states()
         if relayed:
             self._declare_batches()
-        self._presence: collections.deque = collections.deque(maxlen=4096)
-        self._control: collections.deque = collections.deque(maxlen=256)
+        # (public so that a robot's tick can look before it calls drain_presence or
+        # drain_control: each is empty on almost every tick)
+        self.presence_queue: collections.deque = collections.deque(maxlen=4096)
+        self.control_queue: collections.deque = collections.deque(maxlen=256)
+        self._presence, self._control = self.presence_queue, self.control_queue
         self._orch: collections.deque = collections.deque(maxlen=64)
         put = zenoh.SampleKind.PUT
         pres, ctl, orch = self._presence, self._control, self._orch
@@ -329,6 +332,9 @@ class SwarmLink:
                 priority=zenoh.Priority.REAL_TIME,
                 express=False,  # let Zenoh batch per link (see docs/performance.md, scale)
             )
+            # publish_state is the publisher's own put from now on: no Python frame of ours
+            # around the one call every robot makes every tick
+            self.publish_state = self._pub.put
             self._token = self.session.liveliness().declare_token(f"{self.prefix}/alive/{robot_id}")
             self._orch_sub = self.session.liveliness().declare_subscriber(
                 f"{self.prefix}/orchestrator",
@@ -367,6 +373,7 @@ class SwarmLink:
 
     # -- state -------------------------------------------------------------------------------
     def publish_state(self, payload: bytes) -> None:
+        """Put our state message (a robot's; __init__ binds this name to the publisher's put)."""
         self._pub.put(payload)
 
     def _declare_states(self) -> None:
