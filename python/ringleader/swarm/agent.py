@@ -395,10 +395,7 @@ def _run(args) -> int:
                         # (check_control passes only what applies; this is the belt to its
                         # braces: no control message may end a robot)
                         stats["bad_control"] += 1
-            nb, bad = rt_take(drain_batches() if relayed else _NONE,
-                              drain_states() if direct else _NONE, t_tick)
-            n_batches += nb
-            n_bad += bad
+            nb = take_in(t_tick)
             if relayed:
                 if nb or last_batch is None:
                     last_batch = last_switch = wall
