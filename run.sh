@@ -26,7 +26,7 @@ ROOT=$(pwd)
 VENV=${RINGLEADER_VENV:-$ROOT/.venv}
 PY=${PYTHON:-python3}
 
-log() { printf '[run.sh] %s\n' "$*" >&2; }
+log() { printf '[run.sh %4ds] %s\n' "$SECONDS" "$*" >&2; }
 
 # need_apt [--no-install-recommends] PKG...: apt-get install what of PKG is missing.
 need_apt() {
