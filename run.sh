@@ -138,7 +138,8 @@ case "$cmd" in
     make_venv
     # Test tools, and the build requirements of the sdist and wheel built below (without
     # isolation: the venv has them).
-    pip_once tools cmake ninja build auditwheel selenium pytest hypothesis "foxglove-sdk>=0.30" \
+    pip_once tools cmake ninja build auditwheel selenium pytest pytest-xdist hypothesis \
+      "foxglove-sdk>=0.30" \
       "scikit-build-core>=0.10" "pybind11>=2.12" "cmeel-eigen>=3.4,<3.5"
     # The package as a user gets it: `python -m build` makes the sdist and builds the wheel from
     # it (Eigen from PyPI: the system's /usr hidden from CMake), the wheel is installed here, and
@@ -184,8 +185,12 @@ case "$cmd" in
     "$VENV/bin/cmake" --preset fuzz "${NINJA[@]}" "${EIGEN[@]}" >/dev/null
     "$VENV/bin/cmake" --build --preset fuzz
     "$VENV/bin/ctest" --preset fuzz -j 3
-    log "Python: pytest"
-    exec "$VENV/bin/python" -m pytest --durations=25
+    # Two workers (pytest-xdist; this machine's two cores): most of the suite's time is robot
+    # processes running missions in real time, so two tests at once halve it (683 s -> 362 s
+    # here); every test that spawns processes uses free ports (the README's blocks their own
+    # fixed, distinct ones) and waits for its conditions with deadlines.
+    log "Python: pytest, two workers"
+    exec "$VENV/bin/python" -m pytest -n 2 --dist worksteal --durations=25
     ;;
   *)
     echo "usage: ./run.sh demo | test" >&2
