@@ -42,8 +42,13 @@ import time
 from typing import Callable, Optional, Sequence
 from ..scenario.errors import OneLineParser
 
-__all__ = ["TAKEOVER_S", "Batcher", "check_options", "main"]
+__all__ = ["PER_ROBOT", "TAKEOVER_S", "Batcher", "check_options", "main"]
 
+PER_ROBOT = 3  # states of one robot one burst holds: a robot two periods late sends three ticks
+#               back to back, and its peers get them all (one a burst, the newest only, lost
+#               1-11 % of the states at 64 robots, docs/performance.md "64 robots again");
+#               more than that from one robot in one burst (a peer at 100x the rate): the
+#               newest PER_ROBOT
 SWARM_GONE_S = 10.0  # a swarm silent this long (wall s) is forgotten (a router outlives missions)
 TAKEOVER_S = 0.5  # of K split relays, one whose batches are not heard this long (wall s) has its
 #                   robots batched by the others (0.25 s, as long as a robot waits before it moves
@@ -177,15 +182,21 @@ class Batcher:
             if not burst.recs:
                 burst.first = t
                 self._wake.notify()  # the timer thread: a deadline to watch
-            i = burst.senders.get(sid)
-            if i is None:
-                burst.senders[sid] = len(burst.recs)
-                burst.recs.append((sid, b))
-            elif burst.recs[i][1] == b:  # the same message again (a second path): nothing new
+            recs = burst.recs
+            mine = burst.senders.get(sid)  # the indices of its records in this burst, oldest first
+            if mine is None:
+                burst.senders[sid] = [len(recs)]
+                recs.append((sid, b))
+            elif any(recs[i][1] == b for i in mine):  # the same message by a second path
                 self.duplicates += 1
-            else:  # a second state of one robot in one burst: the newer takes the older's
-                burst.recs[i] = (sid, b)  # place (robots hold the newest anyway), so a peer
-                self.superseded += 1      # at 100x the rate adds one record a batch, not 100
+            elif len(mine) < PER_ROBOT:  # a robot catching up: ticks back to back, all of them
+                mine.append(len(recs))
+                recs.append((sid, b))
+            else:  # more than PER_ROBOT states of one robot in one burst: its oldest gives way
+                for a, c in zip(mine, mine[1:]):  # (so a peer at 100x the rate adds PER_ROBOT
+                    recs[a] = recs[c]             # records to a batch, not 100)
+                recs[mine[-1]] = (sid, b)
+                self.superseded += 1
             if burst.complete(t):
                 self.complete_sends += 1
                 self._send(burst, t)
@@ -263,7 +274,7 @@ class _Burst:
     def __init__(self, pub) -> None:
         self.pub = pub
         self.recs: list = []     # the burst so far: (robot id, payload)
-        self.senders: dict = {}  # robot id -> its record's index in recs
+        self.senders: dict = {}  # robot id -> the indices of its records in recs, oldest first
         self.known: dict = {}    # sender -> wall time of the last batch it was in
         self.first = 0.0         # wall time of the burst's first state
         self.pruned = 0.0
