@@ -92,69 +92,57 @@ def test_sender_ids_out_of_range_are_refused():
         raise AssertionError("senders=[2, 70000] accepted")
 
 
-def test_a_robot_catching_up_has_every_tick_it_sent_back_to_back_relayed():
-    """A robot two periods late sends three ticks at once: one relay burst carries all three, in
-    order (with one record per robot, 1-11 % of the states at 64 robots never reached a peer)."""
+def _state(rid: int, seq: int, period: float = 0.02) -> bytes:
+    from ringleader.transport import codec
+
+    return codec.encode(rid, 1, seq, period * seq, float(rid), 0.0, 0.0, 0.0, 10.0, 1e9,
+                        0.0, 0.0, 0.0, 0.0)
+
+
+def _one_burst(puts: list) -> tuple[list, object]:
+    """Put ``puts`` ((robot id, payload) in order) on the robots' state keys into relay 1 with a
+    long window (0.5 s: one burst); the first batch it sends (decoded) and the relay."""
     from ringleader.swarm.relay import Batcher
     from ringleader.transport import codec
 
-    def state(rid: int, seq: int) -> bytes:
-        return codec.encode(rid, 1, seq, 0.02 * seq, float(rid), 0.0, 0.0, 0.0, 10.0, 1e9,
-                            0.0, 0.0, 0.0, 0.0)
-
     with SwarmLink(SWARM, None, LinkConfig(), orchestrator=False) as obs:
         s = obs.session
         got: list = []
         sub = s.declare_subscriber(f"ringleader/{SWARM}/batch/1",
                                    lambda smp: got.append(codec.decode_batch(
                                        smp.payload.to_bytes())))
-        b = Batcher(s, 1, flush=0.5, swarm=SWARM)  # a long window: one burst
+        b = Batcher(s, 1, flush=0.5, swarm=SWARM)
         try:
-            s.put(f"ringleader/{SWARM}/state/2", state(2, 7))
-            for i in (5, 6, 7):
-                s.put(f"ringleader/{SWARM}/state/6", state(6, i))
+            for rid, payload in puts:
+                s.put(f"ringleader/{SWARM}/state/{rid}", payload)
             deadline = time.monotonic() + 10.0
             while not got and time.monotonic() < deadline:
                 time.sleep(0.02)
             assert got, "no batch"
-            assert got[0] == [(2, state(2, 7))] + [(6, state(6, i)) for i in (5, 6, 7)]
-            assert b.superseded == 0 and b.forwarded == 4
+            return got[0], b
         finally:
             b.close()
             sub.undeclare()
+
+
+def test_a_robot_catching_up_has_every_tick_it_sent_back_to_back_relayed():
+    """A robot two periods late sends three ticks at once: one relay burst carries all three, in
+    order (with one record per robot, 1-11 % of the states at 64 robots never reached a peer)."""
+    batch, b = _one_burst([(2, _state(2, 7))] + [(6, _state(6, i)) for i in (5, 6, 7)])
+    assert batch == [(2, _state(2, 7))] + [(6, _state(6, i)) for i in (5, 6, 7)]
+    assert b.superseded == 0 and b.forwarded == 4
 
 
 def test_a_relay_burst_holds_the_newest_states_of_a_peer_at_100x_per_robot_times_only():
-    from ringleader.swarm.relay import PER_ROBOT, Batcher
-    from ringleader.transport import codec
+    from ringleader.swarm.relay import PER_ROBOT
 
-    def state(rid: int, seq: int) -> bytes:
-        return codec.encode(rid, 1, seq, 0.0002 * seq, float(rid), 0.0, 0.0, 0.0, 10.0, 1e9,
-                            0.0, 0.0, 0.0, 0.0)
-
-    with SwarmLink(SWARM, None, LinkConfig(), orchestrator=False) as obs:
-        s = obs.session
-        got: list = []
-        sub = s.declare_subscriber(f"ringleader/{SWARM}/batch/1",
-                                   lambda smp: got.append(codec.decode_batch(
-                                       smp.payload.to_bytes())))
-        b = Batcher(s, 1, flush=0.5, swarm=SWARM)  # a long window: all 101 states in one burst
-        try:
-            for i in range(1, 101):
-                s.put(f"ringleader/{SWARM}/state/6", state(6, i))
-            s.put(f"ringleader/{SWARM}/state/2", state(2, 1))
-            deadline = time.monotonic() + 10.0
-            while not got and time.monotonic() < deadline:
-                time.sleep(0.02)
-            assert got, "no batch"
-            assert PER_ROBOT == 3
-            assert sorted(sid for sid, _ in got[0]) == [2, 6, 6, 6]
-            # the newest three, oldest first, byte for byte
-            assert [m for sid, m in got[0] if sid == 6] == [state(6, i) for i in (98, 99, 100)]
-            assert b.superseded == 97 and b.forwarded == 4
-        finally:
-            b.close()
-            sub.undeclare()
+    batch, b = _one_burst([(6, _state(6, i, 0.0002)) for i in range(1, 101)]
+                          + [(2, _state(2, 1, 0.0002))])
+    assert PER_ROBOT == 3
+    assert sorted(sid for sid, _ in batch) == [2, 6, 6, 6]
+    # the newest three, oldest first, byte for byte
+    assert [m for sid, m in batch if sid == 6] == [_state(6, i, 0.0002) for i in (98, 99, 100)]
+    assert b.superseded == 97 and b.forwarded == 4
 
 
 def _v2(rid: int, seq: int) -> bytes:
