@@ -44,11 +44,10 @@ from ..scenario.errors import OneLineParser
 
 __all__ = ["PER_ROBOT", "TAKEOVER_S", "Batcher", "check_options", "main"]
 
-PER_ROBOT = 3  # states of one robot one burst holds: a robot two periods late sends three ticks
-#               back to back, and its peers get them all (one a burst, the newest only, lost
-#               1-11 % of the states at 64 robots, docs/performance.md "64 robots again");
-#               more than that from one robot in one burst (a peer at 100x the rate): the
-#               newest PER_ROBOT
+PER_ROBOT = 3  # the states of one robot a burst holds, oldest first: a robot two periods late
+#               sends three ticks back to back and its peers get all three (holding the newest
+#               only lost 1-11 % of the states at 64 robots: docs/performance.md "64 robots
+#               again"); from a peer at 100x the rate, its newest three
 SWARM_GONE_S = 10.0  # a swarm silent this long (wall s) is forgotten (a router outlives missions)
 TAKEOVER_S = 0.5  # of K split relays, one whose batches are not heard this long (wall s) has its
 #                   robots batched by the others (0.25 s, as long as a robot waits before it moves
