@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import re
 import statistics
 import subprocess
 import time
@@ -125,3 +126,25 @@ def fixed_ring_scenario(name: str, radius: float, robots: str, t_end: float,
     `network`: more [network] lines."""
     return _FIXED_RING.format(name=name, radius=radius, robots=robots, period=period,
                               network=network, t_end=t_end)
+
+
+_RELAY_LINE = re.compile(r"relay (\d+) forwarded (\d+) in (\d+) batches, dropped (\d+), superseded "
+                         r"(\d+), duplicates (\d+), bursts sent complete (\d+) / at the deadline "
+                         r"(\d+) \(latest ([0-9.]+) ms past it\)(?:, left to the other relays (\d+), taken over "
+                         r"from a silent one (\d+))?")
+
+
+def relay_counters_of(text: str) -> list[dict]:
+    """The relay counters in the exit line(s) a relay or a router with a relay prints
+    (swarm/relay.py's Batcher.summary): one dict per relay."""
+    out = []
+    for m in _RELAY_LINE.finditer(text):
+        k, fw, nb, dr, sup, dup, comp, dead, late, others, taken = m.groups()
+        out.append({"relay": int(k), "received": int(fw) + int(dr) + int(sup) + int(dup),
+                    "forwarded": int(fw), "batches": int(nb), "dropped": int(dr),
+                    "superseded": int(sup), "duplicates": int(dup),
+                    "bursts_complete": int(comp), "bursts_at_deadline": int(dead),
+                    "deadline_late_max_ms": float(late),
+                    "left_to_other_relays": int(others or 0),
+                    "taken_over": int(taken or 0)})
+    return out

@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import resource
 import subprocess
 import sys
@@ -41,32 +40,16 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import save, use_repo_python  # noqa: E402
+from _common import relay_counters_of, save, use_repo_python  # noqa: E402
 from bench_swarm_scale import PERIOD, _pooled_pct, scenario  # noqa: E402
 
 use_repo_python()
 
 CONDITIONS = ("plain-1", "secure-1", "plain-2", "secure-2")
-_RELAY_LINE = re.compile(r"relay (\d+) forwarded (\d+) in (\d+) batches, dropped (\d+), superseded "
-                         r"(\d+), duplicates (\d+), bursts sent complete (\d+) / at the deadline "
-                         r"(\d+) \(latest ([0-9.]+) ms past it\)(?:, left to the other relays (\d+), taken over "
-                         r"from a silent one (\d+))?")
-
-
 def relay_counters(agents: Path) -> list[dict]:
     """Each router's relay counters, from the line it prints at exit (router*.log)."""
-    out = []
-    for f in sorted(agents.glob("router*.log")):
-        for m in _RELAY_LINE.finditer(f.read_text(errors="replace")):
-            k, fw, nb, dr, sup, dup, comp, dead, late, others, taken = m.groups()
-            out.append({"relay": int(k), "received": int(fw) + int(dr) + int(sup) + int(dup),
-                        "forwarded": int(fw), "batches": int(nb), "dropped": int(dr),
-                        "superseded": int(sup), "duplicates": int(dup),
-                        "bursts_complete": int(comp), "bursts_at_deadline": int(dead),
-                        "deadline_late_max_ms": float(late),
-                        "left_to_other_relays": int(others or 0),
-                        "taken_over": int(taken or 0)})
-    return out
+    return [c for f in sorted(agents.glob("router*.log"))
+            for c in relay_counters_of(f.read_text(errors="replace"))]
 
 
 def _procs(root: int) -> dict:

@@ -18,6 +18,8 @@ generated scenario: N robots on a ring about a fixed centre, control period 0.02
   latency_over_raw             our one-way latency (sender's send to observer's drain, p50) over
                                half that raw round trip
 
+  relays                       router+relay: the relay's counters from the router's exit line
+                               (received, superseded, forwarded, batches, ...)
   in_step_waits, ...           ticks that waited for lagging peers (agent --catch-up in-step),
                                those whose wait ran out, and the wall seconds waited
 
@@ -48,7 +50,7 @@ from pathlib import Path
 from typing import Optional
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import fixed_ring_scenario, save, steal_s, use_repo_python  # noqa: E402
+from _common import fixed_ring_scenario, relay_counters_of, save, steal_s, use_repo_python  # noqa: E402
 
 use_repo_python()
 
@@ -184,10 +186,10 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
                             *([] if robot_nice is None else ["--robot-nice", str(robot_nice)])],
                            capture_output=True, text=True, timeout=600)
     finally:
+        router_out = ""
         if router is not None:
             router.terminate()
-            router.wait(timeout=10)
-            router.stdout.close()
+            router_out = router.communicate(timeout=10)[0] or ""  # its relay's exit line
     wall = time.time() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     steal1 = steal_s()
@@ -246,6 +248,9 @@ def run_n(n: int, seconds: float, rtt: float, folder: Path, topology: str = "mes
         "in_step_waits": sum(s.get("in_step_waits", 0) for s in stats),
         "in_step_timeouts": sum(s.get("in_step_timeouts", 0) for s in stats),
         "in_step_wait_s": sum(s.get("in_step_wait_s", 0.0) for s in stats),
+        # the router's relay (router+relay), from its exit line: what it received, superseded,
+        # forwarded (docs/performance.md "64 robots again": where a loss of delivery was)
+        "relays": relay_counters_of(router_out),
     }
 
 
