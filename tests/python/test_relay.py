@@ -120,7 +120,9 @@ def test_a_v1_only_burst_is_still_a_batch_v1(session):
         with relay(session, "p", flush=0.03) as (_b, out):
             put_tick(session, "p", (1, 2), 1)
             out.wait(1)
-        assert raw and raw[0][2] == 1 and len(raw[0]) == 6 + 2 * (2 + codec.STATE_SIZE)
+            # (this subscriber's callback may run after out's: wait for it, with a deadline)
+            _until("the batch's bytes", lambda: raw)
+        assert raw[0][2] == 1 and len(raw[0]) == 6 + 2 * (2 + codec.STATE_SIZE)
     finally:
         sub.undeclare()
 
