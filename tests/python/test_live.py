@@ -499,9 +499,10 @@ def test_a_unicycle_swarms_live_frames_have_trajectory_csvs_axle_centres_and_hea
 
 def test_foxglove_gets_a_unicycle_at_its_axle_centre_with_its_heading_and_a_polygon_outlined(
         tmp_path):
-    """The bridge (live/foxglove.py) given a unicycle mission's frame: /robots/scene's spheres
-    at the axle centres (computed here from the look-ahead points), turned to theta; /obstacles
-    with the triangle's outline (not its bounding box)."""
+    """The bridge (live/foxglove.py) given a unicycle mission's frame: each robot's frame in
+    /tf at its axle centre (computed here from the look-ahead points), its sphere and id on
+    /robots/scene locked to that frame, its pose on /robots turned to theta; /obstacles with
+    the triangle's outline (not its bounding box)."""
     import foxglove
 
     from ringleader.live.feed import LiveFeed
@@ -531,15 +532,19 @@ def test_foxglove_gets_a_unicycle_at_its_axle_centre_with_its_heading_and_a_poly
     finally:
         b.stop()
     ents = {e["id"]: e for e in b.ch["/robots/scene"].got[-1]["entities"]}
-    for i, th in theta.items():
-        pose = ents[f"robot-{i}"]["spheres"][0]["pose"]
-        assert (pose["position"]["x"], pose["position"]["y"]) == pytest.approx(
-            (3.0 * i - la * math.cos(th), 1.0 - la * math.sin(th)), abs=1e-12)
+    frames = {f["child_frame_id"]: f for f in b.ch["/tf"].got[-1]["transforms"]}
+    poses = b.ch["/robots"].got[-1]["poses"]
+    for (i, th), pose in zip(theta.items(), poses):
+        axle = (3.0 * i - la * math.cos(th), 1.0 - la * math.sin(th))
+        f = frames[f"robot-{i}"]
+        assert f["parent_frame_id"] == "world"
+        assert (f["translation"]["x"], f["translation"]["y"]) == pytest.approx(axle, abs=1e-12)
+        e = ents[f"robot-{i}"]
+        assert (e["frame_id"], e["frame_locked"]) == (f"robot-{i}", True)
+        assert e["spheres"][0]["pose"]["position"] == {"x": 0.0, "y": 0.0, "z": 0.0}
+        assert (pose["position"]["x"], pose["position"]["y"]) == pytest.approx(axle, abs=1e-12)
         q = pose["orientation"]
         assert 2 * math.atan2(q["z"], q["w"]) == pytest.approx(th, abs=1e-12)
-    poses = b.ch["/robots"].got[-1]["poses"]
-    assert [p["position"]["x"] for p in poses] == pytest.approx(
-        [3.0 * i - la * math.cos(theta[i]) for i in (1, 2)], abs=1e-12)
     tri, rect = b.ch["/obstacles"].got[-1]["entities"]
     assert [[q["x"], q["y"]] for q in tri["lines"][0]["points"]] == TRIANGLE
     assert not tri["cubes"] and rect["cubes"]
@@ -761,7 +766,8 @@ def test_a_link_report_is_untrusted_input():
 def test_foxglove_clients_get_the_live_run_on_run_mcaps_topics(tmp_path):
     """A client speaking Foxglove's WebSocket protocol (subprotocol foxglove.sdk.v1: what the
     Foxglove app opens) is advertised run.mcap's topics and schemas, and gets every robot on
-    /robots/scene at mission time, where trajectory.csv has it, and the measured links."""
+    /robots/scene (locked to its frame) and its frame on /tf at mission time, where
+    trajectory.csv has it, and the measured links."""
     import asyncio
     import struct
 
@@ -772,7 +778,7 @@ def test_foxglove_clients_get_the_live_run_on_run_mcaps_topics(tmp_path):
     out = tmp_path / "out"
     swarm = f"t{os.getpid()}-fox"
     port = free_port()
-    seen: dict = {"scene": [], "links": [], "topics": {}}
+    seen: dict = {"scene": [], "tf": [], "links": [], "topics": {}}
 
     async def client():
         for _ in range(100):
@@ -797,6 +803,8 @@ def test_foxglove_clients_get_the_live_run_on_run_mcaps_topics(tmp_path):
             msg = json.loads(m[13:])
             if chans[sid] == "/robots/scene":
                 seen["scene"].append((ns, msg))
+            elif chans[sid] == "/tf":
+                seen["tf"].append((ns, msg))
             elif chans[sid] == "/links" and msg["links"]:
                 seen["links"].append(msg)
 
@@ -815,13 +823,18 @@ def test_foxglove_clients_get_the_live_run_on_run_mcaps_topics(tmp_path):
     ids = {e["id"]: e for e in last["entities"]}
     assert set(ids) == {"robot-1", "robot-2", "robot-3"}
     assert all(e["metadata"] == [{"key": "status", "value": "active"}] for e in ids.values())
-    # the last message's positions are trajectory.csv's near that mission time (the robots
+    assert all((e["frame_id"], e["frame_locked"]) == (i, True) for i, e in ids.items())
+    # the last frames' positions are trajectory.csv's near that mission time (the robots
     # stand in their formation about a fixed leader by then)
+    assert len(seen["tf"]) > 50
+    ns, tf = seen["tf"][-1]
+    frames = {f["child_frame_id"]: f["translation"] for f in tf["transforms"]}
+    assert set(frames) == {"robot-1", "robot-2", "robot-3"}
     rows = read_csv(out / "trajectory.csv")
     tk = rows[rows[:, 0] <= ns / 1e9 + 1e-9][-1, 0]
     assert abs(tk - ns / 1e9) < 0.5
     for r in rows[(rows[:, 0] == tk) & (rows[:, 1] >= 1)]:
-        p = ids[f"robot-{int(r[1])}"]["spheres"][0]["pose"]["position"]
+        p = frames[f"robot-{int(r[1])}"]
         assert (p["x"], p["y"]) == pytest.approx((r[2], r[3]), abs=0.1)
     links = {(e["from"], e["to"]): e for e in seen["links"][-1]["links"]}
     assert set(links) == {(j, i) for j in (1, 2, 3) for i in (1, 2, 3) if j != i}

@@ -46,24 +46,42 @@ def check_against_trajectory(out: Path) -> dict:
     robot_times = np.unique(t[ids >= 1])
     leader_times = np.unique(t[ids == 0])
     assert schemas["/robots"] == "foxglove.PosesInFrame"
+    assert schemas["/tf"] == "foxglove.FrameTransforms"
     assert schemas["/robots/scene"] == "foxglove.SceneUpdate"
     assert schemas["/leader"] == "foxglove.PoseInFrame"
     assert schemas["/obstacles"] == "foxglove.SceneUpdate"
     assert counts["/robots"] == robot_times.size
-    assert counts["/robots/scene"] == robot_times.size
+    assert counts["/tf"] == robot_times.size
     assert counts["/leader"] == leader_times.size
     assert counts["/formation_error"] == times.size
     assert counts["/obstacles"] == 1
-    # every sample: the same robots at the same places, in increasing id order
+    # every sample: the same robots at the same places, in increasing id order, in /robots and
+    # as the frames of /tf; and the scene in force then (its latest message at or before the
+    # sample: what a player shows, after a seek too) has each of them, with its status, drawn
+    # in its own frame, and no other
     by_t = {}
     for k in range(rows.shape[0]):
         by_t.setdefault(round(t[k] * 1e9), []).append(rows[k])
-    for (ns, poses), (ns2, scene) in zip(msgs["/robots"], msgs["/robots/scene"]):
+    scenes = msgs["/robots/scene"]
+    scene_ns = [ns for ns, _ in scenes]
+    assert scene_ns[0] == round(robot_times[0] * 1e9)
+    # written again at least once a mission second, and only when needed (here: far fewer
+    # than the samples)
+    assert max(np.diff(scene_ns), default=0) <= 1_000_000_000
+    assert len(scenes) < robot_times.size / 10
+    for (ns, poses), (ns2, tf) in zip(msgs["/robots"], msgs["/tf"]):
         assert ns == ns2
         want = [r for r in by_t[ns] if r[1] >= 1]
         got = [(p["position"]["x"], p["position"]["y"]) for p in poses["poses"]]
         assert np.allclose(got, [(r[2], r[3]) for r in want], rtol=1e-8, atol=1e-8)
+        frames = [(f["parent_frame_id"], f["child_frame_id"]) for f in tf["transforms"]]
+        assert frames == [("world", f"robot-{int(r[1])}") for r in want]
+        got = [(f["translation"]["x"], f["translation"]["y"]) for f in tf["transforms"]]
+        assert np.allclose(got, [(r[2], r[3]) for r in want], rtol=1e-8, atol=1e-8)
+        scene = scenes[int(np.searchsorted(scene_ns, ns, side="right")) - 1][1]
         assert [e["id"] for e in scene["entities"]] == [f"robot-{int(r[1])}" for r in want]
+        assert [(e["frame_id"], e["frame_locked"]) for e in scene["entities"]] == [
+            (f"robot-{int(r[1])}", True) for r in want]
         assert [e["metadata"][0]["value"] for e in scene["entities"]] == [
             "frozen" if r[6] == 1 else "active" for r in want]
     for ns, lead in msgs["/leader"]:
@@ -267,3 +285,49 @@ def test_a_unicycle_is_turned_by_its_heading_in_the_mcap(tmp_path):
             assert abs(d) < 1e-9, (k, r, yaw, tr.pose[r, 0])
             checked += 1
     assert checked > 100
+
+
+@pytest.mark.parametrize("writer", ["bulk", "package"])
+def test_the_scene_is_written_when_a_robot_comes_goes_or_freezes_and_once_a_second(
+        tmp_path, writer):
+    """/robots/scene holds every robot there each time it is written, and is written in the
+    first sample with robots, in every sample where a robot came, went, froze or thawed, and in
+    the first sample of every mission second, and at no other sample; deletions name the robots
+    gone since the sample before. Both writers alike (and the same bytes)."""
+    from ringleader.report.mcap import write_mcap
+    from ringleader.results import Trajectory
+
+    # samples every 0.25 s from 0 to 3.5: robots 1-3; robot 2 frozen at 0.5 .. 1.0, thawed at
+    # 1.25; robot 3 gone at 2.25; robot 4 comes at 2.5; the leader alone at 3.25 (no robot)
+    rows = []
+    for k in range(15):
+        t = 0.25 * k
+        rows.append((t, 0, 0))
+        if k == 13:
+            continue
+        for rid in (1, 2, 3, 4):
+            if (rid == 3 and k >= 9) or (rid == 4 and k < 10):
+                continue
+            rows.append((t, rid, 1 if rid == 2 and 2 <= k <= 4 else 0))
+    t, ids, st = (np.array(c) for c in zip(*rows))
+    pos = np.column_stack([ids + t, ids * 2.0])
+    tr = Trajectory(t=t, ids=ids, pos=pos, vel=np.ones_like(pos), status=st)
+    counts = write_mcap(tmp_path / "s.mcap", tr, scenario_name="s", writer=writer)
+    _c, msgs, _s = read_mcap(tmp_path / "s.mcap")
+    got = [(round(ns / 1e9, 2), [(e["id"], e["metadata"][0]["value"]) for e in m["entities"]],
+            [d["id"] for d in m["deletions"]]) for ns, m in msgs["/robots/scene"]]
+    a, f = "active", "frozen"
+    assert got == [
+        (0.0, [("robot-1", a), ("robot-2", a), ("robot-3", a)], []),
+        (0.5, [("robot-1", a), ("robot-2", f), ("robot-3", a)], []),    # 2 frozen
+        (1.0, [("robot-1", a), ("robot-2", f), ("robot-3", a)], []),    # a new second
+        (1.25, [("robot-1", a), ("robot-2", a), ("robot-3", a)], []),   # 2 thawed
+        (2.0, [("robot-1", a), ("robot-2", a), ("robot-3", a)], []),    # a new second
+        (2.25, [("robot-1", a), ("robot-2", a)], ["robot-3"]),          # 3 gone
+        (2.5, [("robot-1", a), ("robot-2", a), ("robot-4", a)], []),    # 4 came
+        (3.0, [("robot-1", a), ("robot-2", a), ("robot-4", a)], []),    # a new second
+    ]
+    assert counts["/robots/scene"] == len(got) and counts["/tf"] == 14
+    if writer == "bulk":
+        write_mcap(tmp_path / "p.mcap", tr, scenario_name="s", writer="package")
+        assert (tmp_path / "s.mcap").read_bytes() == (tmp_path / "p.mcap").read_bytes()

@@ -3,8 +3,10 @@
 
 The same frames as the live page (live.feed: what the observer holds, built in the orchestrator's
 loop), turned into messages on run.mcap's topics and schemas (report/mcap.py), so that a layout
-made for the file works live: ``/robots`` (foxglove.PosesInFrame), ``/robots/scene``
-(foxglove.SceneUpdate: a sphere and its id per robot, status in the metadata), ``/leader``
+made for the file works live: ``/robots`` (foxglove.PosesInFrame), ``/tf``
+(foxglove.FrameTransforms: each robot's frame ``robot-<id>`` where it is), ``/robots/scene``
+(foxglove.SceneUpdate: a sphere and its id per robot locked to its frame, status in the
+metadata; every frame, so a client that joins late has them), ``/leader``
 (foxglove.PoseInFrame), ``/obstacles`` (foxglove.SceneUpdate, every second), ``/events``
 (foxglove.Log), ``/formation_error`` (ringleader.FormationError) and ``/links`` (the measured
 per-link figures, live.links, JSON without a schema). Log time: mission time in ns, as in
@@ -58,7 +60,7 @@ class FoxgloveBridge:
         self.host = host
         self.port = self.server.port
         self.ch = {}
-        for topic in ("/robots", "/robots/scene", "/leader", "/obstacles", "/events",
+        for topic in ("/robots", "/tf", "/robots/scene", "/leader", "/obstacles", "/events",
                       "/formation_error"):
             name = TOPICS[topic]
             schema = foxglove.Schema(name=name, encoding="jsonschema",
@@ -113,18 +115,25 @@ class FoxgloveBridge:
         if ch["/robots"].has_sinks():
             self._log("/robots", ns, {"timestamp": _stamp(ns), "frame_id": "world",
                                       "poses": [_pose(r[1], r[2], *r[7:8]) for r in robots]})
+        if ch["/tf"].has_sinks():
+            self._log("/tf", ns, {"transforms": [
+                {"timestamp": _stamp(ns), "parent_frame_id": "world",
+                 "child_frame_id": f"robot-{r[0]}",
+                 "translation": {"x": r[1], "y": r[2], "z": 0.0},
+                 "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}} for r in robots]})
         if ch["/robots/scene"].has_sinks():
             from ..report.mcap import ROBOT_DIAMETER, _color
 
             d = ROBOT_DIAMETER
             ents = []
-            for rid, x, y, _lx, _ly, status, _inc, *theta in robots:  # (unicycles: theta)
+            for rid, _x, _y, _lx, _ly, status, _inc, *_theta in robots:
                 c = _color(rid, status == "frozen")
                 ents.append(_entity(
-                    f"robot-{rid}", ns, metadata=[{"key": "status", "value": status}],
-                    spheres=[{"pose": _pose(x, y, *theta), "size": {"x": d, "y": d, "z": d},
+                    f"robot-{rid}", ns, frame_id=f"robot-{rid}", frame_locked=True,
+                    metadata=[{"key": "status", "value": status}],
+                    spheres=[{"pose": _pose(0.0, 0.0), "size": {"x": d, "y": d, "z": d},
                               "color": c}],
-                    texts=[{"pose": _pose(x, y + d), "billboard": True, "font_size": 14.0,
+                    texts=[{"pose": _pose(0.0, d), "billboard": True, "font_size": 14.0,
                             "scale_invariant": True, "color": c, "text": str(rid)}]))
             gone = [{"timestamp": _stamp(ns), "type": 0, "id": f"robot-{r[0]}"}
                     for r in frame.get("robots", []) if r[5] == "gone"]

@@ -11,9 +11,14 @@ topic                       schema                       messages
 ``/robots``                 foxglove.PosesInFrame        one per sample with a robot (ids >= 1,
                                                          in increasing id order, heading = v;
                                                          a unicycle's: its theta)
-``/robots/scene``           foxglove.SceneUpdate         one per sample with a robot: a sphere
-                                                         and its id per robot (blue active, grey
-                                                         frozen), deletions of robots gone
+``/tf``                     foxglove.FrameTransforms     one per sample with a robot: frame
+                                                         ``robot-<id>`` of each robot at its
+                                                         position (no rotation), in ``world``
+``/robots/scene``           foxglove.SceneUpdate         when the robots or a status change, and
+                                                         in the first sample of every mission
+                                                         second: a sphere and its id per robot
+                                                         (its colour; grey when frozen), locked
+                                                         to its frame, deletions of robots gone
 ``/leader``                 foxglove.PoseInFrame         one per sample with id 0 (the virtual
                                                          leader, or the fixed centre)
 ``/obstacles``              foxglove.SceneUpdate         one, at t = 0: each obstacle's
@@ -49,6 +54,10 @@ from .files import atomic_path, finite_json
 __all__ = ["TOPICS", "SCHEMAS", "write_mcap", "mission_ns"]
 
 FRAME = "world"
+#: /robots/scene is written again at least once per this much mission time (ns), besides when a
+#: robot comes, goes or changes status: a player that seeks shows a topic's latest message
+#: before the new time, and that message holds every robot there (docs/live.md, "MCAP").
+SCENE_PERIOD_NS = 1_000_000_000
 ROBOT_DIAMETER = 0.4  # drawn size of a robot in Foxglove's 3D panel (scenario units)
 
 # JSON schemas: the fields we write, under Foxglove's names (its panels go by the schema name and
@@ -69,6 +78,11 @@ _ENTITY = {"type": "object", "properties": {
     "triangles": _ARR, "texts": _ARR, "models": _ARR}}
 
 SCHEMAS: dict[str, dict] = {
+    "foxglove.FrameTransforms": {"type": "object", "properties": {
+        "transforms": {"type": "array", "items": {"type": "object", "properties": {
+            "timestamp": _TIME, "parent_frame_id": {"type": "string"},
+            "child_frame_id": {"type": "string"}, "translation": _VEC3,
+            "rotation": _QUAT}}}}},
     "foxglove.PosesInFrame": {"type": "object", "properties": {
         "timestamp": _TIME, "frame_id": {"type": "string"},
         "poses": {"type": "array", "items": _POSE}}},
@@ -97,6 +111,7 @@ SCHEMAS: dict[str, dict] = {
 
 TOPICS: dict[str, str] = {  # topic -> schema name
     "/robots": "foxglove.PosesInFrame",
+    "/tf": "foxglove.FrameTransforms",
     "/robots/scene": "foxglove.SceneUpdate",
     "/leader": "foxglove.PoseInFrame",
     "/obstacles": "foxglove.SceneUpdate",
@@ -226,13 +241,18 @@ _TAB10 = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e3
 # trajectory holds only what the observer or the stepper accepted.
 _POSE_FMT = ('{"position":{"x":%r,"y":%r,"z":0.0},'
              '"orientation":{"x":0.0,"y":0.0,"z":%r,"w":%r}}')
-_ROBOT_FMT = ('{"timestamp":%(ts)s,"frame_id":"world","id":"robot-%(id)d",'
-              '"lifetime":{"sec":0,"nsec":0},"frame_locked":false,'
+_ROBOT_FMT = ('{"timestamp":%(ts)s,"frame_id":"robot-%(id)d","id":"robot-%(id)d",'
+              '"lifetime":{"sec":0,"nsec":0},"frame_locked":true,'
               '"metadata":[{"key":"status","value":"%(status)s"}],"arrows":[],"cubes":[],'
               '"spheres":[{"pose":%(pose)s,"size":{"x":%(d)r,"y":%(d)r,"z":%(d)r},'
               '"color":%(color)s}],"cylinders":[],"lines":[],"triangles":[],'
               '"texts":[{"pose":%(tpose)s,"billboard":true,"font_size":14.0,'
               '"scale_invariant":true,"color":%(color)s,"text":"%(id)d"}],"models":[]}')
+# A robot's frame in /tf: where it is, not turned (its heading is /robots'), so that its id
+# stays above its sphere whichever way it goes.
+_TF_FMT = ('{"timestamp":%(ts)s,"parent_frame_id":"world","child_frame_id":"robot-%(id)d",'
+           '"translation":{"x":%(x)r,"y":%(y)r,"z":0.0},'
+           '"rotation":{"x":0.0,"y":0.0,"z":0.0,"w":1.0}}')
 
 
 _COLOR_JSON: dict = {}
@@ -299,6 +319,10 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
         ei = 0
         times, err = formation_error_series(traj, has_leader)
         shown: set = set()
+        scene_key: Optional[list] = None  # (id, frozen) of each robot at the last scene
+        scene_sec = -1  # the mission second of the last scene
+        origin = _POSE_FMT % (0.0, 0.0, 0.0, 1.0)
+        above = _POSE_FMT % (0.0, ROBOT_DIAMETER, 0.0, 1.0)
         theta = _headings(traj)
         for k, (t, ids, pos, vel, st) in enumerate(traj.samples()):
             ns = mission_ns(t)
@@ -314,28 +338,32 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
             robots = ids >= 1
             if robots.any():
                 st_json = json.dumps(_stamp(ns))
-                poses, ents, now = [], [], set()
+                poses, tfs, ents, now, key = [], [], [], set(), []
                 yaws = None if th is None else th[robots].tolist()
                 for j, (rid, p, v, s) in enumerate(zip(ids[robots].tolist(), pos[robots].tolist(),
                                                        vel[robots].tolist(), st[robots].tolist())):
                     x, y = p
                     yaw = _yaw(v[0], v[1]) if yaws is None else yaws[j]
-                    pose = _POSE_FMT % (x, y, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
-                    poses.append(pose)
+                    poses.append(_POSE_FMT % (x, y, math.sin(yaw / 2.0), math.cos(yaw / 2.0)))
+                    tfs.append(_TF_FMT % {"ts": st_json, "id": rid, "x": x, "y": y})
                     now.add(rid)
                     frozen = s == FROZEN
+                    key.append((rid, frozen))
                     ents.append(_ROBOT_FMT % {
                         "ts": st_json, "id": rid, "status": "frozen" if frozen else "active",
-                        "pose": pose, "d": ROBOT_DIAMETER, "color": _color_json(rid, frozen),
-                        "tpose": _POSE_FMT % (x, y + ROBOT_DIAMETER, 0.0, 1.0)})
+                        "pose": origin, "d": ROBOT_DIAMETER, "color": _color_json(rid, frozen),
+                        "tpose": above})
                 gone = sorted(shown - now)
                 shown = now
                 put_raw("/robots", ns, '{"timestamp":%s,"frame_id":"%s","poses":[%s]}'
                         % (st_json, FRAME, ",".join(poses)))
-                dels = ",".join('{"timestamp":%s,"type":0,"id":"robot-%d"}' % (st_json, r)
-                                for r in gone)
-                put_raw("/robots/scene", ns, '{"deletions":[%s],"entities":[%s]}'
-                        % (dels, ",".join(ents)))
+                put_raw("/tf", ns, '{"transforms":[%s]}' % ",".join(tfs))
+                if key != scene_key or ns // SCENE_PERIOD_NS != scene_sec:
+                    scene_key, scene_sec = key, ns // SCENE_PERIOD_NS
+                    dels = ",".join('{"timestamp":%s,"type":0,"id":"robot-%d"}' % (st_json, r)
+                                    for r in gone)
+                    put_raw("/robots/scene", ns, '{"deletions":[%s],"entities":[%s]}'
+                            % (dels, ",".join(ents)))
             lead = np.flatnonzero(ids == LEADER_ID)
             if lead.size:
                 j = int(lead[0])
@@ -363,15 +391,20 @@ _STAMP_G = '{"sec": {$0}, "nsec": {$1}}'  # json.dumps(_stamp(ns)), the robots' 
 _POSE_ROW = ('{"position":{"x":{@0},"y":{@1},"z":0.0},'
              '"orientation":{"x":0.0,"y":0.0,"z":{@2},"w":{@3}}}')
 _ROBOTS_HEAD = '{"timestamp":' + _STAMP_G + ',"frame_id":"' + FRAME + '","poses":['
+_TF_HEAD = '{"transforms":['
+_TF_ROW = ('{"timestamp":' + _STAMP_G + ',"parent_frame_id":"world",'
+           '"child_frame_id":"robot-{@4}","translation":{"x":{@0},"y":{@1},"z":0.0},'
+           '"rotation":{"x":0.0,"y":0.0,"z":0.0,"w":1.0}}')
 _SCENE_HEAD = '{"deletions":[{$2}],"entities":['
-_ENTITY_ROW = ('{"timestamp":' + _STAMP_G + ',"frame_id":"' + FRAME + '","id":"robot-{@4}",'
-               '"lifetime":{"sec":0,"nsec":0},"frame_locked":false,'
+_ENTITY_ROW = ('{"timestamp":' + _STAMP_G + ',"frame_id":"robot-{@4}","id":"robot-{@4}",'
+               '"lifetime":{"sec":0,"nsec":0},"frame_locked":true,'
                '"metadata":[{"key":"status","value":"{@5}"}],"arrows":[],"cubes":[],'
-               '"spheres":[{"pose":' + _POSE_ROW + ',"size":{"x":' + repr(ROBOT_DIAMETER)
-               + ',"y":' + repr(ROBOT_DIAMETER) + ',"z":' + repr(ROBOT_DIAMETER) + '},'
+               '"spheres":[{"pose":' + _POSE_FMT % (0.0, 0.0, 0.0, 1.0) + ',"size":{"x":'
+               + repr(ROBOT_DIAMETER) + ',"y":' + repr(ROBOT_DIAMETER) + ',"z":'
+               + repr(ROBOT_DIAMETER) + '},'
                '"color":{@6}}],"cylinders":[],"lines":[],"triangles":[],'
-               '"texts":[{"pose":{"position":{"x":{@0},"y":{@7},"z":0.0},'
-               '"orientation":{"x":0.0,"y":0.0,"z":0.0,"w":1.0}},"billboard":true,'
+               '"texts":[{"pose":' + _POSE_FMT % (0.0, ROBOT_DIAMETER, 0.0, 1.0)
+               + ',"billboard":true,'
                '"font_size":14.0,"scale_invariant":true,"color":{@6},"text":"{@4}"}],'
                '"models":[]}')
 _STAMP_SPACED_PY = '{"sec": %d, "nsec": %d}'  # the same, for the rare deletions
@@ -447,7 +480,8 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
     sample_of_row = np.repeat(np.arange(n_samples), np.diff(np.r_[starts, r]))
     ts_arr = t_rows[starts]
     ts = ts_arr.tolist()
-    ns_arr = np.array([mission_ns(t) for t in ts], dtype=np.int64)
+    # mission_ns of each: rint rounds half to even, as round does, the same product
+    ns_arr = np.maximum(0, np.rint(ts_arr * 1e9)).astype(np.int64)
     ns = ns_arr.tolist()
     sec_arr, nsec_arr = np.divmod(ns_arr, 1_000_000_000)
 
@@ -464,30 +498,36 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
     topic_ids = {topic: j + 1 for j, topic in enumerate(TOPICS)}
     counts = {t: 0 for t in TOPICS}
 
-    # The robots (ids >= 1) of every sample, and the deletions of /robots/scene: the robots
-    # that were in the last sample with robots and are not in this one (a change of the ids of
-    # consecutive samples with robots is rare: found with arrays, the deletions then by sets).
+    # The robots (ids >= 1) of every sample; the samples where /robots/scene is written (the
+    # first with robots, those whose robots or statuses differ from the last sample with robots,
+    # the first of each mission second) and its deletions there: the robots that were in the
+    # last sample with robots and are not in this one (a change between consecutive samples
+    # with robots is rare: found with arrays, the deletions then by sets).
     rrows = np.flatnonzero(traj.ids >= 1)
     rids_all = traj.ids[rrows]
+    ckey_all = rids_all.astype(np.int64) * 2 + (traj.status[rrows] == FROZEN)
     r_first = np.searchsorted(sample_of_row[rrows], np.arange(n_samples + 1), "left")
     n_rob = np.diff(r_first)
     with_robots = np.flatnonzero(n_rob > 0)
     deletions: dict[int, str] = {}
-    if with_robots.size > 1:
+    scene_at = np.zeros(n_samples, dtype=bool)
+    if with_robots.size:
         g_n = n_rob[with_robots]
         g_first = r_first[with_robots]
-        changed = np.r_[False, g_n[1:] != g_n[:-1]]
+        changed = np.r_[True, g_n[1:] != g_n[:-1]]
         same_n = np.flatnonzero(~changed[1:]) + 1  # groups with the previous group's count
         if same_n.size:
             reps = g_n[same_n]
             here = np.repeat(g_first[same_n], reps) + (
                 np.arange(int(reps.sum())) - np.repeat(np.cumsum(reps) - reps, reps))
             there = here - (g_first[same_n] - g_first[same_n - 1]).repeat(reps)
-            diff_rows = rids_all[here] != rids_all[there]
+            diff_rows = ckey_all[here] != ckey_all[there]
             if diff_rows.any():
                 changed[np.repeat(same_n, reps)[diff_rows]] = True
-        for gi in np.flatnonzero(changed).tolist():
-            k, kp = int(with_robots[gi]), int(with_robots[gi - 1])
+        sec = ns_arr[with_robots] // SCENE_PERIOD_NS
+        scene_at[with_robots[changed | np.r_[True, sec[1:] != sec[:-1]]]] = True
+        for gi in np.flatnonzero(changed[1:]).tolist():
+            k, kp = int(with_robots[gi + 1]), int(with_robots[gi])
             now = set(rids_all[r_first[k]:r_first[k + 1]].tolist())
             gone = sorted(set(rids_all[r_first[kp]:r_first[kp + 1]].tolist()) - now)
             if gone:
@@ -496,8 +536,8 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
 
     def block(k0: int, k1: int) -> list:
         """(topic, order keys, log times, messages) of samples k0 .. k1 - 1 (and their events):
-        a sample k's messages are keyed 5k + slot, so that a stable sort gives the package
-        path's order (events, robots, scene, leader, e(t))."""
+        a sample k's messages are keyed 6k + slot, so that a stable sort gives the package
+        path's order (events, robots, tf, scene, leader, e(t))."""
         r0 = int(starts[k0]) if k0 < n_samples else r
         r1 = int(starts[k1]) if k1 < n_samples else r
         ids = traj.ids[r0:r1]
@@ -517,19 +557,30 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
         rstarts = np.r_[r_first[ks] - a, b - a] if ks.size else np.zeros(1, np.int64)
         row_cols = [pos[:, 0], pos[:, 1], np.asarray(sins, np.float64),
                     np.asarray(coss, np.float64), rids,
-                    (frozen, ["active", "frozen"]), (cidx.reshape(-1), colors),
-                    pos[:, 1] + ROBOT_DIAMETER]
+                    (frozen, ["active", "frozen"]), (cidx.reshape(-1), colors)]
         g_sec, g_nsec = sec_arr[ks], nsec_arr[ks]
         robots_msgs = _split(*_core.format_messages(
             _ROBOTS_HEAD, _POSE_ROW, "]}", group_columns=[g_sec, g_nsec],
             row_columns=row_cols[:4], row_starts=rstarts))
-        dels = [""] + [deletions[k] for k in ks.tolist() if k in deletions]
-        del_idx = np.zeros(ks.size, np.int64)
+        tf_msgs = _split(*_core.format_messages(
+            _TF_HEAD, _TF_ROW, "]}", group_columns=[g_sec, g_nsec],
+            row_columns=row_cols[:5], row_starts=rstarts))
+        # the scene: at its samples only, of their rows
+        sk = np.flatnonzero(scene_at[ks])
+        scene_k = ks[sk].tolist()
+        lens = np.diff(rstarts)[sk]
+        srows = (np.repeat(rstarts[sk], lens)
+                 + np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens))
+        dels = [""] + [deletions[k] for k in scene_k if k in deletions]
+        del_idx = np.zeros(len(scene_k), np.int64)
         if len(dels) > 1:
-            del_idx[np.isin(ks, list(deletions))] = np.arange(1, len(dels))
+            del_idx[np.isin(scene_k, list(deletions))] = np.arange(1, len(dels))
         scene_msgs = _split(*_core.format_messages(
-            _SCENE_HEAD, _ENTITY_ROW, "]}", group_columns=[g_sec, g_nsec, (del_idx, dels)],
-            row_columns=row_cols, row_starts=rstarts))
+            _SCENE_HEAD, _ENTITY_ROW, "]}",
+            group_columns=[g_sec[sk], g_nsec[sk], (del_idx, dels)],
+            row_columns=[c[srows] if isinstance(c, np.ndarray) else (c[0][srows], c[1])
+                         for c in row_cols],
+            row_starts=np.r_[0, np.cumsum(lens)]))
         robots_k = ks.tolist()
         # the leader (id 0): at most one row per sample
         lrows = np.flatnonzero(ids == LEADER_ID) + r0
@@ -544,13 +595,14 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
             ts_arr[k0:k1], err_arr[k0:k1], n_rob[k0:k1]]))
         mine = [j for j, k in enumerate(ev_k) if k0 <= k < k1]
         return [
-            ("/events", [5 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
+            ("/events", [6 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
              [ev_msgs[j] for j in mine]),
-            ("/robots", [5 * k + 1 for k in robots_k], [ns[k] for k in robots_k], robots_msgs),
-            ("/robots/scene", [5 * k + 2 for k in robots_k], [ns[k] for k in robots_k],
+            ("/robots", [6 * k + 1 for k in robots_k], [ns[k] for k in robots_k], robots_msgs),
+            ("/tf", [6 * k + 2 for k in robots_k], [ns[k] for k in robots_k], tf_msgs),
+            ("/robots/scene", [6 * k + 3 for k in scene_k], [ns[k] for k in scene_k],
              scene_msgs),
-            ("/leader", [5 * k + 3 for k in leader_k], [ns[k] for k in leader_k], leader_msgs),
-            ("/formation_error", [5 * k + 4 for k in range(k0, k1)], ns[k0:k1], error_msgs),
+            ("/leader", [6 * k + 4 for k in leader_k], [ns[k] for k in leader_k], leader_msgs),
+            ("/formation_error", [6 * k + 5 for k in range(k0, k1)], ns[k0:k1], error_msgs),
         ]
 
     def put(w, per_topic: list) -> None:
