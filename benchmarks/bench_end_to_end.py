@@ -4,12 +4,13 @@ CLI's start-up (docs/performance.md, "End to end").
 
 In one process (the modules imported), interleaved, median of R rounds, Scenario 3 to t = 120:
   simulate()                       build the world, step, record (the simulation alone)
-  simulate() + write_results()     ... + trajectory.csv, plot.png, metrics.json (what
+  simulate() + write_results()     ... + trajectory.csv, plot.svg, run.mcap, metrics.json (what
                                    `ringleader simulate` does after its start-up)
-  simulate() + write_results(parallel=True)   the plot drawn in a forked child meanwhile
-                                              (what `ringleader simulate` runs)
+  simulate() + write_results(png=True, parallel=PlotWorker())   ... and plot.png drawn by
+                                   matplotlib in a child forked before the run (`--png`)
   simulate() + write_results(plot=False)
-and the parts of write_results, each beside what it replaced: the CSV writer against
+and the parts of write_results, each beside what it replaced: plot.svg (report/svg.py) beside
+plot.png (matplotlib, report/plot.py), the same figure; the CSV writer against
 np.savetxt (the writer before, the same bytes), run.mcap's bulk writer against the mcap
 package's Writer fed message by message (write_mcap(writer="package"), the writer before, the
 same bytes), the formation error series against
@@ -18,7 +19,7 @@ ran it: three times).
 
 In fresh interpreters, interleaved, median of R: `python -c pass`, `ringleader --version`, the
 imports `simulate` needs before its first step (without and with matplotlib), and the whole
-`ringleader simulate SCENARIO --out DIR` command.
+`ringleader simulate SCENARIO --out DIR` command (and with `--png`, and `--no-plot`).
 
     python3 benchmarks/bench_end_to_end.py [--quick] [--scenario FILE] [--rounds R]
 """
@@ -86,6 +87,7 @@ def main() -> int:
     from ringleader.report.output import (PlotWorker, network_figures, run_metrics,
                                           write_results, write_trajectory_csv)
     from ringleader.report.plot import plot_run  # noqa: F401 (imported: start-up, not timed)
+    from ringleader.report.svg import plot_svg
     from ringleader.scenario import load_scenario
     from ringleader.sim.central import simulate
 
@@ -96,8 +98,8 @@ def main() -> int:
     has_leader = scn.leader is not None
     steal0 = steal_s()
     load0 = os.getloadavg()
-    names = ["sim", "sim+files", "sim+files-parallel", "sim+files-no-plot", "csv", "savetxt", "series", "loop_series",
-             "metrics", "plot", "mcap", "mcap_package"]
+    names = ["sim", "sim+files", "sim+files-png", "sim+files-no-plot", "csv", "savetxt",
+             "series", "loop_series", "metrics", "svg", "plot", "mcap", "mcap_package"]
     walls: dict = {k: [] for k in names}
     with tempfile.TemporaryDirectory() as tmp:
         res = simulate(scn)  # warm-up (caches, fonts)
@@ -111,9 +113,9 @@ def main() -> int:
                     simulate(scn)
                 elif k == "sim+files":
                     write_results(simulate(scn), out)
-                elif k == "sim+files-parallel":  # as the CLI: the plot's child forked first
+                elif k == "sim+files-png":  # as `simulate --png`: the PNG's child forked first
                     worker = PlotWorker()
-                    write_results(simulate(scn), out, parallel=worker)
+                    write_results(simulate(scn), out, png=True, parallel=worker)
                 elif k == "sim+files-no-plot":
                     write_results(simulate(scn), out, plot=False)
                 elif k == "csv":
@@ -133,13 +135,14 @@ def main() -> int:
                                events=res.events, network=network_figures(res),
                                has_leader=has_leader,
                                writer="bulk" if k == "mcap" else "package")
-                elif k == "plot":
+                elif k in ("plot", "svg"):
                     series = metrics_mod.formation_error_series(res.traj, has_leader)
                     t0 = time.perf_counter()  # (the series apart: timed above)
-                    plot_run(res.traj, out + ".png", obstacles=[(o.center, o.half_size)
-                                                                for o in scn.obstacles],
-                             ra=scn.avoidance.ra if scn.avoidance else None,
-                             has_leader=has_leader, error_series=series)
+                    (plot_run if k == "plot" else plot_svg)(
+                        res.traj, out + (".png" if k == "plot" else ".svg"),
+                        obstacles=scn.obstacles,
+                        ra=scn.avoidance.ra if scn.avoidance else None, events=res.events,
+                        has_leader=has_leader, error_series=series)
                 walls[k].append(time.perf_counter() - t0)
         with open(os.path.join(tmp, "csv0.csv")) as a, open(os.path.join(tmp, "savetxt0.csv")) as b:
             same = a.read() == b.read()
@@ -157,6 +160,7 @@ def main() -> int:
         "imports of simulate": [py, "-c", IMPORTS_SIMULATE],
         "imports of simulate + plot": [py, "-c", IMPORTS_PLOT],
         "ringleader simulate (whole command)": None,
+        "ringleader simulate --png (whole command)": None,
         "ringleader simulate --no-plot (whole command)": None,
     }
     starts: dict = {k: [] for k in cmds}
@@ -168,6 +172,8 @@ def main() -> int:
                 g.write(f.read().replace("t_end = 120.0", "t_end = 20.0"))
         cmds["ringleader simulate (whole command)"] = cli + ["simulate", scen, "--out",
                                                               os.path.join(tmp, "o")]
+        cmds["ringleader simulate --png (whole command)"] = cli + [
+            "simulate", scen, "--out", os.path.join(tmp, "p"), "--png"]
         cmds["ringleader simulate --no-plot (whole command)"] = cli + [
             "simulate", scen, "--out", os.path.join(tmp, "n"), "--no-plot"]
         keys = list(cmds)
@@ -181,11 +187,12 @@ def main() -> int:
 
     rows = [
         ["simulate() alone", f"{med['sim']:.4f}", f"{t_end / med['sim']:.0f}x", "1.00"],
-        ["simulate() + files, metrics, plot", f"{med['sim+files']:.4f}",
-         f"{t_end / med['sim+files']:.0f}x", f"{med['sim+files'] / med['sim']:.2f}"],
-        ["... the plot drawn in a child (ringleader simulate)", f"{med['sim+files-parallel']:.4f}",
-         f"{t_end / med['sim+files-parallel']:.0f}x",
-         f"{med['sim+files-parallel'] / med['sim']:.2f}"],
+        ["simulate() + files, metrics, plot.svg (ringleader simulate)",
+         f"{med['sim+files']:.4f}", f"{t_end / med['sim+files']:.0f}x",
+         f"{med['sim+files'] / med['sim']:.2f}"],
+        ["... and plot.png drawn in a child (--png)", f"{med['sim+files-png']:.4f}",
+         f"{t_end / med['sim+files-png']:.0f}x",
+         f"{med['sim+files-png'] / med['sim']:.2f}"],
         ["simulate() + files, metrics (no plot)", f"{med['sim+files-no-plot']:.4f}",
          f"{t_end / med['sim+files-no-plot']:.0f}x",
          f"{med['sim+files-no-plot'] / med['sim']:.2f}"],
@@ -197,17 +204,19 @@ def main() -> int:
          f"per-sample loop {med['loop_series']:.4f} (x3 before)",
          f"{3 * med['loop_series'] / med['series']:.0f}x"],
         ["run_metrics (metrics.json's dict)", f"{med['metrics']:.4f}", "", ""],
-        ["plot_run (plot.png)", f"{med['plot']:.4f}", "", ""],
+        ["plot.svg (report/svg.py)", f"{med['svg']:.4f}",
+         f"plot.png (matplotlib) {med['plot']:.4f}", f"{med['plot'] / med['svg']:.1f}x"],
         ["run.mcap (bulk writer)", f"{med['mcap']:.4f}",
          f"mcap package's Writer {med['mcap_package']:.4f}",
          f"{med['mcap_package'] / med['mcap']:.2f}x"],
     ]
     srows = [[k, f"{v:.3f}"] for k, v in smed.items()]
     whole = smed["ringleader simulate (whole command)"]
-    beyond = whole - smed["imports of simulate + plot"]
-    # start-up = the CLI's imports (matplotlib is imported by the plot's child, forked before
-    # the run, while the parent simulates: not start-up, but in what follows it)
+    # start-up = the CLI's imports (those of simulate); everything after them is the work
     beyond_cli = whole - smed["imports of simulate"]
+    # --png: matplotlib is imported by the PNG's child, forked before the run, while the parent
+    # simulates (here counted as start-up, so this figure flatters --png)
+    beyond = smed["ringleader simulate --png (whole command)"] - smed["imports of simulate + plot"]
     beyond_no_plot = smed["ringleader simulate --no-plot (whole command)"] - smed["imports of simulate"]
     print(f"{os.path.relpath(args.scenario, REPO)}: t = 0 .. {t_end:g}, {len(res.traj)} rows; "
           f"median of {rounds} rounds; load average {load0[0]:.1f} -> {load1[0]:.1f}")
@@ -221,18 +230,18 @@ def main() -> int:
     print(f"the whole command less the CLI's imports (start-up): {beyond_cli:.3f} s "
           f"({t_end / beyond_cli:.0f}x real time); --no-plot: {beyond_no_plot:.3f} s "
           f"({t_end / beyond_no_plot:.0f}x)")
-    print(f"the whole command less the imports of simulate and the plot: {beyond:.3f} s "
+    print(f"--png, less the imports of simulate and of matplotlib: {beyond:.3f} s "
           f"({t_end / beyond:.0f}x real time)" if beyond > 0 else "")
     out = {"scenario": args.scenario, "t_end": t_end, "rows": len(res.traj), "rounds": rounds,
            "in_process_median_s": med, "in_process_all_s": walls,
            "speedup_over_real_time": {"simulate": t_end / med["sim"],
                                       "end_to_end": t_end / med["sim+files"],
-                                      "end_to_end_plot_in_a_child":
-                                          t_end / med["sim+files-parallel"],
+                                      "end_to_end_png_in_a_child":
+                                          t_end / med["sim+files-png"],
                                       "end_to_end_no_plot": t_end / med["sim+files-no-plot"]},
            "csv_same_bytes_as_savetxt": same, "mcap_same_bytes_as_package": same_mcap,
            "start_up_median_s": smed, "start_up_all_s": starts,
-           "whole_command_less_imports_s": beyond,
+           "whole_command_png_less_imports_s": beyond,
            "whole_command_less_cli_imports_s": beyond_cli,
            "whole_command_no_plot_less_cli_imports_s": beyond_no_plot,
            "load_average_before_after": [load0, load1],

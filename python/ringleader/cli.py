@@ -1,6 +1,6 @@
 """The ``ringleader`` command line.
 
-    ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot]
+    ringleader simulate SCENARIO.toml [--out DIR] [--t-end T] [--dt DT] [--no-plot] [--png]
     ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [--live [HOST:]PORT] [--foxglove [HOST:]PORT]
                                    [impairment flags]
                                                                                  (swarm/orchestrator.py)
@@ -189,7 +189,7 @@ def _view(out_dir: str, listen: str) -> int:
     return 0
 
 
-def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
+def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool, png: bool) -> str:
     sides = m.get("final_sides") or []
     lines = [
         f"{m['scenario']}: t = 0 .. {t_end:g} in {wall:.3f} s of compute "
@@ -206,14 +206,14 @@ def _summary(m: dict, out: Path, wall: float, t_end: float, plot: bool) -> str:
                      + ("  (COLLIDED)" if m.get("collided") else "  (never touched)"))
     if m.get("min_pair_distance") is not None:
         lines.append(f"  least distance between two robots: {m['min_pair_distance']:.3f}")
-    lines.append(f"  wrote {out}/trajectory.csv, " + ("plot.png, " if plot else "")
-                 + "metrics.json, run.mcap")
+    lines.append(f"  wrote {out}/trajectory.csv, " + ("plot.svg, " if plot else "")
+                 + ("plot.png, " if plot and png else "") + "metrics.json, run.mcap")
     lines.append(m["verdict"])
     return "\n".join(lines)
 
 
 def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
-              plot: bool) -> int:
+              plot: bool, png: bool = False) -> int:
     from .scenario import load_scenario
 
     scn = load_scenario(path)
@@ -229,8 +229,9 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
         worker = None
         try:
             clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
-            # plot.png's process, forked now: it imports matplotlib while this one simulates
-            worker = PlotWorker() if plot and hasattr(os, "fork") else None
+            # plot.png's process (--png), forked now: it imports matplotlib while this one
+            # simulates
+            worker = PlotWorker() if plot and png and hasattr(os, "fork") else None
             from .sim.central import simulate
 
             try:
@@ -238,7 +239,7 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
             finally:
                 if bar is not None:
                     bar.close()
-            m = write_results(res, out_dir, plot=plot,
+            m = write_results(res, out_dir, plot=plot, png=png,
                               parallel=worker if worker is not None else False)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "
@@ -247,7 +248,7 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
         finally:
             if worker is not None:  # (write_results finished it, unless the run failed first)
                 worker.finish(kill=True)
-    print(_summary(m, out_dir, res.wall_s, res.t_end, plot))
+    print(_summary(m, out_dir, res.wall_s, res.t_end, plot, png))
     if res.stats.get("nonfinite_steps"):
         print(f"ringleader: warning: {res.stats['nonfinite_steps']} steps had a non-finite force "
               "program value or input (set to 0); see metrics.json", file=sys.stderr)
@@ -325,7 +326,10 @@ def _main(argv: list) -> int:
     s.add_argument("--out", help="output folder (default out/<name>/)")
     s.add_argument("--t-end", type=_number("--t-end"), help="override run.t_end")
     s.add_argument("--dt", type=_number("--dt"), help="override run.dt")
-    s.add_argument("--no-plot", action="store_true", help="skip plot.png")
+    s.add_argument("--no-plot", action="store_true", help="skip plot.svg (and plot.png)")
+    s.add_argument("--png", action="store_true",
+                   help="also write plot.png, the same figure through matplotlib (about 0.7 s "
+                   "more here)")
     sub.add_parser("swarm", help="one process per robot over Zenoh (ringleader swarm -h)")
     sub.add_parser("agent", help="one robot process (started by swarm; ringleader agent -h)")
     sub.add_parser("router", help="a Zenoh router for robots on several machines")
@@ -361,7 +365,8 @@ def _main(argv: list) -> int:
     if args.cmd is None:
         return _bare(p)
     if args.cmd == "simulate":
-        return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot)
+        return _simulate(args.scenario, args.out, args.t_end, args.dt, not args.no_plot,
+                         args.png)
     if args.cmd == "demo":
         if not args.speed > 0:
             from .scenario.errors import ScenarioError

@@ -4,6 +4,7 @@ import hashlib
 import json
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 
 import pytest
 
@@ -40,16 +41,32 @@ def test_simulate_writes_trajectory_metrics_and_plot(name, tmp_path):
     for key in ("final_sides", "final_radii", "final_side_spread", "min_pair_distance",
                 "min_clearance", "time_to_formation", "leader_final_position"):
         assert key in m
+    # plot.svg, drawn without matplotlib: an SVG with the map, e(t) and each final robot's id
+    root = ET.parse(out / "plot.svg").getroot()
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    ids = {e.get("id") for e in root.iter() if e.get("id")}
+    assert {"map", "error"} <= ids
+    assert {f"end-{i}" for i in m["final_robot_ids"]} <= ids
+    assert not (out / "plot.png").exists()  # (only with --png)
+    assert "plot.svg" in r.stdout and "plot.png" not in r.stdout
+
+
+def test_simulate_png_writes_plot_png_too(tmp_path):
+    out = tmp_path / "o"
+    r = _run("simulate", str(PAPER / "scenario1.toml"), "--out", str(out), "--png")
+    assert r.returncode == 0, r.stderr
     png = (out / "plot.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert (out / "plot.svg").exists()
+    assert f"wrote {out}/trajectory.csv, plot.svg, plot.png, metrics.json, run.mcap" in r.stdout
 
 
 def test_simulate_is_deterministic_to_the_byte(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     for d in (a, b):
-        r = _run("simulate", str(PAPER / "scenario2.toml"), "--out", str(d))
+        r = _run("simulate", str(PAPER / "scenario2.toml"), "--out", str(d), "--png")
         assert r.returncode == 0, r.stderr
-    for f in ("trajectory.csv", "metrics.json", "plot.png"):
+    for f in ("trajectory.csv", "metrics.json", "plot.svg", "plot.png", "run.mcap"):
         assert _digest(a / f) == _digest(b / f), f
 
 
@@ -74,7 +91,8 @@ def test_demo_runs_six_robot_processes_and_prints_a_summary(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "7 robot processes over Zenoh" in r.stdout and "never touched" in r.stdout
     out = tmp_path / "out" / "demo"
-    for f in ("trajectory.csv", "metrics.json", "network.json", "plot.png", "swarm.gif"):
+    for f in ("trajectory.csv", "metrics.json", "network.json", "plot.svg", "swarm.gif",
+              "run.mcap"):
         assert (out / f).exists(), f
     m = json.loads((out / "metrics.json").read_text())
     assert m["final_robot_ids"] == [1, 2, 3, 4, 5, 7]  # lost robot 6, gained robot 7
@@ -366,11 +384,13 @@ def test_start_up_loads_no_heavy_module_before_a_command_needs_it():
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[0].startswith("ringleader ")
     assert r.stdout.splitlines()[-1] == "[]"
-    # simulate --no-plot never loads matplotlib or Zenoh
-    code = ("import sys, tempfile\nfrom ringleader import cli\n"
-            f"cli.main(['simulate', {str(PAPER / 'example2.toml')!r}, '--t-end', '1', "
-            "'--no-plot', '--out', tempfile.mkdtemp()])\n"
-            "print(sorted(m for m in ('matplotlib', 'zenoh') if m in sys.modules))")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0, r.stderr
-    assert r.stdout.strip().splitlines()[-1] == "[]"
+    # simulate, with its plot.svg or --no-plot, never loads matplotlib or Zenoh
+    for extra in ([], ["--no-plot"]):
+        code = ("import sys, tempfile\nfrom ringleader import cli\n"
+                f"cli.main(['simulate', {str(PAPER / 'example2.toml')!r}, '--t-end', '1', "
+                f"'--out', tempfile.mkdtemp()] + {extra!r})\n"
+                "print(sorted(m for m in ('matplotlib', 'zenoh') if m in sys.modules))")
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           timeout=60)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.strip().splitlines()[-1] == "[]", extra

@@ -219,13 +219,14 @@ def test_the_verdict_is_the_last_line_of_every_simulate(tmp_path):
         assert r.returncode == 0, r.stderr
         m = json.loads((out / "metrics.json").read_text())
         assert r.stdout.strip().splitlines()[-1] == m["verdict"]
-        assert f"wrote {out}/trajectory.csv, plot.png, metrics.json" in r.stdout
+        assert f"wrote {out}/trajectory.csv, plot.svg, metrics.json" in r.stdout
 
 
 def test_no_plot_does_not_say_it_wrote_a_plot(tmp_path):
     r = _run("simulate", str(PAPER / "example2.toml"), "--out", str(tmp_path / "o"), "--no-plot")
     assert r.returncode == 0, r.stderr
-    assert "plot.png" not in r.stdout
+    assert "plot.svg" not in r.stdout and "plot.png" not in r.stdout
+    assert not (tmp_path / "o" / "plot.svg").exists()
     assert not (tmp_path / "o" / "plot.png").exists()
 
 
@@ -414,7 +415,7 @@ def test_sigint_during_swarm_writes_what_was_heard_and_leaves_no_process(tmp_pat
     assert m["verdict"].startswith("verdict: INTERRUPTED")
     rows = (out / "trajectory.csv").read_text().splitlines()
     assert 4.0 < float(rows[-1].split(",")[0]) <= m["time_reached"]
-    assert (out / "network.json").exists() and (out / "plot.png").exists()
+    assert (out / "network.json").exists() and (out / "plot.svg").exists()
     _wait_for(lambda: not agent_pids(name), 10, "every robot process of the swarm to be gone")
 
 
@@ -467,8 +468,8 @@ def test_every_file_is_written_through_a_temporary_name(tmp_path, monkeypatch, p
 
     for module in (output, files, mcap):  # each writer's own name for it
         monkeypatch.setattr(module, "atomic_path", spy)
-    output.write_results(res, tmp_path, plot=True)
-    assert sorted(seen) == ["metrics.json", "plot.png", "run.mcap", "trajectory.csv"]
+    output.write_results(res, tmp_path, plot=True, png=True)
+    assert sorted(seen) == ["metrics.json", "plot.png", "plot.svg", "run.mcap", "trajectory.csv"]
     (tmp_path / "metrics.json").write_text("old\n")
 
     def boom(*_a, **_k):
@@ -497,9 +498,9 @@ def test_the_plot_drawn_in_a_child_is_the_same_and_its_errors_reach_the_parent(
     from ringleader.report import output
 
     res = paper_runs("scenario2")
-    output.write_results(res, tmp_path / "seq")
-    output.write_results(res, tmp_path / "par", parallel=True)
-    for f in ("plot.png", "trajectory.csv", "metrics.json"):
+    output.write_results(res, tmp_path / "seq", png=True)
+    output.write_results(res, tmp_path / "par", png=True, parallel=True)
+    for f in ("plot.png", "plot.svg", "trajectory.csv", "metrics.json"):
         assert (tmp_path / "seq" / f).read_bytes() == (tmp_path / "par" / f).read_bytes(), f
     # a failure in the child (here: plot_run meets a full disk) is the parent's error
     import ringleader.report.plot as plot
@@ -509,7 +510,7 @@ def test_the_plot_drawn_in_a_child_is_the_same_and_its_errors_reach_the_parent(
 
     monkeypatch.setattr(plot, "plot_run", fail)
     with pytest.raises(output.OutputError) as ei:
-        output.write_results(res, tmp_path / "fail", parallel=True)
+        output.write_results(res, tmp_path / "fail", png=True, parallel=True)
     assert str(ei.value) == f"cannot write {tmp_path / 'fail' / 'plot.png'}: No space left on device"
     assert not (tmp_path / "fail" / "metrics.json").exists()  # metrics.json only when all is whole
 
@@ -519,17 +520,18 @@ def test_a_plot_worker_forked_before_the_run_draws_the_same_plot_and_leaves_no_c
     from ringleader.report import output
 
     res = paper_runs("scenario2")
-    output.write_results(res, tmp_path / "seq")
-    worker = output.PlotWorker()  # as `simulate` does: forked before the run
-    output.write_results(res, tmp_path / "early", parallel=worker)
-    for f in ("plot.png", "trajectory.csv", "metrics.json", "run.mcap"):
+    output.write_results(res, tmp_path / "seq", png=True)
+    worker = output.PlotWorker()  # as `simulate --png` does: forked before the run
+    output.write_results(res, tmp_path / "early", png=True, parallel=worker)
+    for f in ("plot.png", "plot.svg", "trajectory.csv", "metrics.json", "run.mcap"):
         assert (tmp_path / "seq" / f).read_bytes() == (tmp_path / "early" / f).read_bytes(), f
     with pytest.raises(ChildProcessError):
         os.waitpid(worker.pid, os.WNOHANG)  # reaped
     # a worker that is never sent a plot (--no-plot, or the run failed) ends when finished
     idle = output.PlotWorker()
-    output.write_results(res, tmp_path / "noplot", plot=False, parallel=idle)
+    output.write_results(res, tmp_path / "noplot", plot=False, png=True, parallel=idle)
     assert not (tmp_path / "noplot" / "plot.png").exists()
+    assert not (tmp_path / "noplot" / "plot.svg").exists()
     assert (tmp_path / "noplot" / "metrics.json").exists()
     with pytest.raises(ChildProcessError):
         os.waitpid(idle.pid, os.WNOHANG)

@@ -1,4 +1,5 @@
-"""Writing a run's results: trajectory.csv, metrics.json, plot.png (docs/metrics.md).
+"""Writing a run's results: trajectory.csv, metrics.json, plot.svg (and plot.png on request),
+run.mcap (docs/metrics.md).
 
 Every file is written atomically (:func:`atomic_path`: a temporary file in the same folder,
 flushed to disk, then renamed over the target), so a reader, or a run killed half-way, never
@@ -34,7 +35,7 @@ CSV_HEADER = "t,id,x,y,vx,vy,status"
 CSV_HEADER_UNICYCLE = CSV_HEADER + ",theta,v,omega"
 #: What a run writes into its folder (``ringleader swarm`` adds network.json, swarm.gif and
 #: agents/); :func:`clear_outputs` removes these, and only these, before a run writes anew.
-OUTPUT_FILES = ("trajectory.csv", "metrics.json", "plot.png", "run.mcap")
+OUTPUT_FILES = ("trajectory.csv", "metrics.json", "plot.svg", "plot.png", "run.mcap")
 _CSV_CHUNK = 65536  # rows formatted at once (bounded memory for a trajectory of any length)
 
 
@@ -211,19 +212,20 @@ def verdict_line(m: dict[str, Any], extra: Sequence[str] = ()) -> str:
 
 
 def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = True,
-                  nulled: dict | None = None,
+                  png: bool = False, nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
                   parallel: bool | PlotWorker = False, mcap: bool = True) -> dict[str, Any]:
-    """Write trajectory.csv, plot.png (unless ``plot`` is false), run.mcap (unless ``mcap`` is
-    false: report/mcap.py, with the run's events and :func:`network_figures`) and then
-    metrics.json into
+    """Write trajectory.csv, plot.svg (unless ``plot`` is false: report/svg.py, no matplotlib),
+    plot.png (if ``png`` and ``plot``: the same figure through matplotlib, report/plot.py),
+    run.mcap (unless ``mcap`` is false: report/mcap.py, with the run's events and
+    :func:`network_figures`) and then metrics.json into
     out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a folder
     holds the files of one run only); return the metrics. metrics.json comes last: when it is
     there, the run's other files are complete. ``parallel``: draw plot.png in a child process
     (a :class:`PlotWorker`: given one, the one forked before the run, which has imported
-    matplotlib meanwhile; True: one forked now) while this one writes trajectory.csv and
-    run.mcap: the two cores a machine has, and the same bytes; the CLI's ``simulate`` gives
-    one. ``nulled``: if
+    matplotlib meanwhile; True: one forked now) while this one writes the other files: the two
+    cores a machine has, and the same bytes; the CLI's ``simulate --png`` gives one.
+    ``nulled``: if
     given, ``nulled["metrics.json"]`` = how many non-finite values were written as null
     (compute_metrics writes null itself where a value is undefined: 0 is the rule).
     ``series``: as :func:`run_metrics`. Everything else comes from ``res``, whichever runtime
@@ -237,6 +239,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
         if series is None:
             series = formation_error_series(res.traj, scn.leader is not None)
         m, n_null = finite_json(run_metrics(res, series))
+        kw: dict = {}
         if plot:
             reached = f" (interrupted at {res.t_end:g})" if m["interrupted"] else ""
             kw = dict(title=f"{scn.name}: t = 0 .. {res.t_end:g}{reached}",
@@ -245,6 +248,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                       events=res.events,
                       has_leader=scn.leader is not None, error_series=series,
                       band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
+        if plot and png:
             if worker is None and parallel is True and hasattr(os, "fork"):
                 worker = PlotWorker()
             if worker is not None:
@@ -252,6 +256,8 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
             else:
                 _write_plot(out / "plot.png", res.traj, kw)
         write_trajectory_csv(res, out / "trajectory.csv")
+        if plot:
+            _write_svg(out / "plot.svg", res.traj, kw)
         if mcap:
             from .mcap import write_mcap
 
@@ -270,6 +276,15 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     if nulled is not None:
         nulled["metrics.json"] = n_null
     return m
+
+
+def _write_svg(path: Path, traj, kw: dict) -> None:
+    from .svg import svg_text
+
+    text = svg_text(traj, **kw)
+    with atomic_path(path) as tmp, _writing(path), open(tmp, "w", encoding="utf-8",
+                                                         newline="\n") as f:
+        f.write(text)
 
 
 def _write_plot(path: Path, traj, kw: dict) -> None:

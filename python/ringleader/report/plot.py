@@ -8,7 +8,6 @@ PNGs without a Software/date stamp, so the same input gives the same bytes.
 
 from __future__ import annotations
 
-import math
 import os
 from typing import Any, Sequence
 
@@ -19,107 +18,28 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 from matplotlib.ticker import FuncFormatter, NullLocator
 
-from .draw import Paths, draw_events, draw_obstacles, event_marks, robot_color
-from .metrics import (
-    FROZEN,
-    LEADER_ID,
-    Trajectory,
-    formation_error_series,
-    formation_shape,
+from .draw import (  # noqa: F401 (MAP_*, map_limits: this module's names too)
+    _E_FLOOR,
+    MAP_MARGIN,
+    MAP_MARGIN_MIN,
+    MAP_MIN_RATIO,
+    Paths,
+    _closed,
+    _envelope,
+    _final_shape,
+    _outward,
+    _percent,
+    _thin,
+    draw_events,
+    draw_obstacles,
+    event_marks,
+    map_limits,
+    robot_color,
 )
+from .metrics import FROZEN, LEADER_ID, Trajectory, formation_error_series
 
 __all__ = ["MAP_MARGIN", "MAP_MARGIN_MIN", "MAP_MIN_RATIO", "build_figure", "map_limits",
            "plot_run", "plot_small", "robot_color"]
-
-#: Points drawn of a path: a figure 880 pixels wide cannot show more (a path longer than this is
-#: thinned by a fixed stride, its last point kept).
-_MAX_PLOT_POINTS = 1500
-#: Points drawn of e(t): its samples taken in buckets, each bucket's least and greatest kept (in
-#: time order), so a spike shows however many samples there are.
-_MAX_ERROR_BUCKETS = 1000
-_E_FLOOR = 1e-6
-
-
-#: The map's margin about the paths: this share of their larger extent, plus MAP_MARGIN_MIN
-#: (nondimensional), on every side.
-MAP_MARGIN = 0.05
-MAP_MARGIN_MIN = 0.5
-#: The map's shorter side is at least this share of its longer one (a straight run along one
-#: axis still gets a readable strip, not a line).
-MAP_MIN_RATIO = 0.25
-
-
-def _thin(x: np.ndarray) -> np.ndarray:
-    """Deterministic stride thinning of a long path, always keeping the last point."""
-    n = x.shape[0]
-    if n <= _MAX_PLOT_POINTS:
-        return x
-    step = int(math.ceil(n / _MAX_PLOT_POINTS))
-    idx = np.r_[np.arange(0, n, step), n - 1]
-    return x[np.unique(idx)]
-
-
-def _envelope(t: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(t, e) reduced to each bucket's least and greatest point, in time order, when longer than
-    2 * _MAX_ERROR_BUCKETS points (the curve's envelope: what a figure can show of it)."""
-    n = t.shape[0]
-    if n <= 2 * _MAX_ERROR_BUCKETS:
-        return t, e
-    size = int(math.ceil(n / _MAX_ERROR_BUCKETS))
-    pad = (-n) % size
-    ep = np.concatenate([e, np.full(pad, e[-1])]).reshape(-1, size)
-    base = np.arange(ep.shape[0]) * size
-    lo = base + np.argmin(ep, axis=1)
-    hi = base + np.argmax(ep, axis=1)
-    idx = np.unique(np.minimum(np.concatenate([lo, hi, [0, n - 1]]), n - 1))
-    return t[idx], e[idx]
-
-
-def _percent(v: float, _pos: Any = None) -> str:
-    """A tick label of e as a percentage, in plain text (no mathtext to lay out)."""
-    p = 100.0 * v
-    return f"{p:.0f} %" if p >= 1.0 else f"{p:.2g} %"
-
-
-def map_limits(traj: Trajectory) -> tuple[tuple[float, float], tuple[float, float]]:
-    """((x0, x1), (y0, y1)) of the map: the extent of every body's samples (robots and leader),
-    MAP_MARGIN of its larger side plus MAP_MARGIN_MIN on each side, the shorter side widened
-    about its middle to MAP_MIN_RATIO of the longer one."""
-    if not len(traj):
-        return (-1.0, 1.0), (-1.0, 1.0)
-    lo, hi = traj.pos.min(axis=0), traj.pos.max(axis=0)
-    span = hi - lo
-    big = float(span.max())
-    for k in range(2):
-        short = MAP_MIN_RATIO * big
-        if span[k] < short:
-            mid = 0.5 * (lo[k] + hi[k])
-            lo[k], hi[k] = mid - 0.5 * short, mid + 0.5 * short
-    m = MAP_MARGIN * big + MAP_MARGIN_MIN
-    return (float(lo[0] - m), float(hi[0] + m)), (float(lo[1] - m), float(hi[1] + m))
-
-
-def _final_shape(traj: Trajectory, t_end: float, final_ids, has_leader):
-    ids, pos, _vel, st = traj.at(t_end)
-    if final_ids is not None:
-        keep = np.isin(ids, np.asarray(list(final_ids), dtype=np.int64)) | (ids == LEADER_ID)
-        st = np.where(ids >= 1, 0, st).astype(np.int8)  # the caller chose the members
-        ids, pos, st = ids[keep], pos[keep], st[keep]
-    return formation_shape(ids, pos, st, has_leader), (ids, pos, st)
-
-
-def _closed(p: np.ndarray) -> np.ndarray:
-    return np.vstack([p, p[:1]]) if p.shape[0] >= 3 else p
-
-
-def _outward(p: np.ndarray, centre: np.ndarray, pts: float = 8.0) -> tuple[float, float]:
-    """An offset in points from centre's side of p: a label pushed away from the polygon."""
-    d = np.asarray(p, dtype=np.float64) - centre
-    n = float(np.hypot(d[0], d[1]))
-    if not (n > 1e-12 and math.isfinite(n)):
-        return (pts * 0.7, pts * 0.7)
-    return (pts * float(d[0]) / n, pts * float(d[1]) / n)
-
 
 def _draw_inset(ax, traj: Trajectory, shape, final, obstacles, t_end: float) -> None:
     """The final polygon, close up: robots at the end (ids beside them), leader, polygon."""

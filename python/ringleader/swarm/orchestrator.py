@@ -4,8 +4,8 @@ its own observer subscription (never from the robots' memory).
 
     ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [--seed S] [impairment flags]
 
-Writes into DIR (default out/<name>-swarm/): trajectory.csv, metrics.json and plot.png as
-``simulate`` does, plus network.json and swarm.gif; each agent's log and statistics under
+Writes into DIR (default out/<name>-swarm/): trajectory.csv, metrics.json, plot.svg (and
+plot.png with ``--png``) and run.mcap as ``simulate`` does, plus network.json and swarm.gif; each agent's log and statistics under
 DIR/agents/ (what an earlier run left in DIR goes first). Exits 0 on success, 2 on bad input, 1
 if a robot process died without being told (or the swarm could not start, or a file could not be
 written), 130 / 143 on SIGINT / SIGTERM. On Ctrl-C, SIGTERM or any failure it stops and reaps
@@ -329,7 +329,8 @@ def _sanitize(name: str) -> str:
 class Orchestrator(EventHandler):
     def __init__(self, scn, *, out: Path, speed: float, cli_spec: dict, seed: Optional[int],
                  flags: list[str], router: Optional[str] = None, progress: bool = True,
-                 gif: bool = True, lease_ms: int = 1000, swarm_name: Optional[str] = None,
+                 gif: bool = True, png: bool = False, lease_ms: int = 1000,
+                 swarm_name: Optional[str] = None,
                  port: Optional[int] = None, agent_mode: str = "peer", relays: int = 0,
                  robot_nice: int = 0, router_relay: bool = False, secure=None,
                  zenoh_config: Optional[str] = None, spawn_routers: int = 0,
@@ -369,6 +370,7 @@ class Orchestrator(EventHandler):
             self._first_relay = carry + 1
         self.progress = progress
         self.gif = gif
+        self.png = png
         self.lease_ms = lease_ms
         self.net = network_of(scn)
         self.model = NetworkModel.from_scenario(scn, cli_spec, seed)
@@ -1170,6 +1172,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    "foxglove-sdk package; docs/live.md)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--no-gif", action="store_true")
+    p.add_argument("--png", action="store_true",
+                   help="also write plot.png, the same figure as plot.svg through matplotlib")
     add_impairment_flags(p)
     from .keys import add_security_flags
 
@@ -1239,7 +1243,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
         clear_outputs(out, SWARM_FILES, folders=("agents",))
         orc = Orchestrator(scn, out=out, speed=args.speed, cli_spec=cli, seed=seed,
                            flags=_flags_from(args), router=args.router, progress=not args.quiet,
-                           gif=not args.no_gif, swarm_name=getattr(args, "swarm_name", None),
+                           gif=not args.no_gif, png=getattr(args, "png", False),
+                           swarm_name=getattr(args, "swarm_name", None),
                            port=getattr(args, "port", None),
                            agent_mode=getattr(args, "agent_mode", "peer"),
                            relays=getattr(args, "relays", 0) or 0,
@@ -1280,7 +1285,8 @@ def run_swarm(args, *, summary: bool = True) -> int:
         orc.log.close()
 
 
-SWARM_FILES = ("trajectory.csv", "metrics.json", "plot.png", "network.json", "swarm.gif",
+SWARM_FILES = ("trajectory.csv", "metrics.json", "plot.svg", "plot.png", "network.json",
+               "swarm.gif",
                "run.mcap", "live-scenario.toml")
 
 
@@ -1342,7 +1348,7 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
         net, nulled["network.json"] = finite_json(network_report(orc, traj, spread, series))
         net["nonfinite_nulled"] = nulled  # values written as null because they were not finite
         res = _swarm_result(scn, traj, orc, interrupted, net)
-        m = write_results(res, out, plot=True, nulled=nulled, series=series)
+        m = write_results(res, out, plot=True, png=orc.png, nulled=nulled, series=series)
         write_json(out / "network.json", net)
         if orc.gif:
             with atomic_path(out / "swarm.gif") as tmp:
@@ -1437,7 +1443,8 @@ def _summary(scn, m, net, out: Path, wall: float, orc: Orchestrator) -> str:
         lines.append(f"  ticks more than a control period late: {net['late_tick_share']:.2%}")
     if orc.unexpected:
         lines.append(f"  UNEXPECTED: {len(orc.unexpected)} robot process(es) died")
-    lines.append(f"  wrote {out}/trajectory.csv, plot.png, metrics.json, network.json, run.mcap"
+    lines.append(f"  wrote {out}/trajectory.csv, plot.svg, "
+                 + ("plot.png, " if orc.png else "") + "metrics.json, network.json, run.mcap"
                  + (", swarm.gif" if orc.gif else ""))
     lines.append(m["verdict"])
     return "\n".join(lines)
