@@ -320,6 +320,42 @@ def test_a_sigkilled_orchestrator_takes_every_process_it_started_with_it(tmp_pat
                  f"every process of the swarm to go (robot 2, stopped, was pid {stopped})")
 
 
+def test_a_child_told_to_die_with_its_parent_does_even_if_the_parent_went_first(tmp_path):
+    # lifeline.py: the child asks for PR_SET_PDEATHSIG itself (no preexec_fn in a process with
+    # threads). A parent SIGKILLed after the child asked takes it along; a child whose parent
+    # is gone before it asks (here: the pid it was told is not its parent's) ends at once.
+    import time
+
+    child = ("import time\nfrom ringleader.swarm.lifeline import hold_on\nhold_on()\n"
+             "print('holding', flush=True)\ntime.sleep(120)\n")
+    parent = ("import subprocess, sys, os, time\n"
+              "from ringleader.swarm.lifeline import child_env\n"
+              f"p = subprocess.Popen([sys.executable, '-c', {child!r}], "
+              "env=child_env(dict(os.environ)), stdout=subprocess.PIPE)\n"
+              "assert p.stdout.readline() == b'holding\\n'\n"
+              "print(p.pid, flush=True)\ntime.sleep(120)\n")
+    mid = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True)
+    try:
+        pid = int(mid.stdout.readline())
+        assert process_state(pid) not in (None, "Z")
+        mid.send_signal(signal.SIGKILL)
+        mid.wait()
+        wait_for(lambda: process_state(pid) in (None, "Z"), 10, "the child to die with its parent")
+    finally:
+        mid.kill()
+        mid.wait()
+        mid.stdout.close()
+    env = dict(os.environ, RINGLEADER_DIE_WITH="1")  # (pid 1 is not this test's)
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, timeout=60)
+    assert r.returncode == -signal.SIGKILL and b"holding" not in r.stdout
+    assert time.monotonic() - t0 < 30
+    # started by hand (no variable): nothing happens
+    r = subprocess.run([sys.executable, "-c", child.replace("time.sleep(120)", "pass")],
+                       capture_output=True, timeout=60)
+    assert r.returncode == 0 and r.stdout == b"holding\n"
+
+
 def test_a_robot_started_by_hand_keeps_going_when_whoever_started_it_is_gone(tmp_path):
     # No orchestrator: `ringleader agent --t0` started by a shell that exits at once runs its
     # mission to the end (it is not tied to its parent's life), and says so in its statistics.

@@ -197,6 +197,9 @@ def _standby() -> Optional[list]:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    from .lifeline import hold_on
+
+    hold_on()  # (started by an orchestrator: die with it)
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--standby"] and (len(argv) == 1 or (len(argv) == 3 and argv[1] == "--swarm")):
         # (--swarm NAME only names the swarm in the process list, for ps and pkill)

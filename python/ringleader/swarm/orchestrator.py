@@ -24,7 +24,6 @@ streamed to an unlinked temporary file in DIR and read back at the end.
 
 from __future__ import annotations
 
-import ctypes
 import dataclasses
 import json
 import math
@@ -79,30 +78,15 @@ class _Agent:
 
 # -- processes die with the orchestrator ------------------------------------------------------
 
-_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
-try:
-    _LIBC = ctypes.CDLL(None, use_errno=True)  # loaded here, in the parent: a forked child only
-    _PRCTL = _LIBC.prctl                       # calls it (no dlopen between fork and exec)
-except (OSError, AttributeError):  # not Linux: no parent-death signal
-    _PRCTL = None
+def die_with_parent(env: dict) -> dict:
+    """``env`` for a process this orchestrator starts: the process asks the kernel for SIGKILL
+    when the orchestrator dies (lifeline.py: PR_SET_PDEATHSIG, kept across exec, set by the
+    child itself first thing; no ``preexec_fn``), so a SIGKILLed orchestrator takes its robots,
+    standbys, relays and routers with it, stopped ones included (SIGKILL reaches a stopped
+    process). Call Popen from the main thread (it lives as long as the process)."""
+    from .lifeline import child_env
 
-
-def die_with_parent():
-    """A ``preexec_fn`` for subprocess.Popen: the child is sent SIGKILL by the kernel when the
-    thread that forked it ends (PR_SET_PDEATHSIG, kept across exec): a SIGKILLed orchestrator
-    takes its robots, standbys and relays with it, stopped ones included (SIGKILL reaches a
-    stopped process). Call Popen from the main thread (it lives as long as the process). If the
-    parent died between the fork and the prctl, the child kills itself. None off Linux."""
-    if _PRCTL is None:
-        return None
-    parent = os.getpid()
-
-    def preexec() -> None:
-        _PRCTL(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
-        if os.getppid() != parent:
-            os.kill(os.getpid(), signal.SIGKILL)
-
-    return preexec
+    return child_env(env)
 
 
 # -- what the observer believes ----------------------------------------------------------------
@@ -363,8 +347,8 @@ class Orchestrator(EventHandler):
             carry = min(spawn_routers, relays) if router_relay else 0
             self.router_set = RouterSet(spawn_routers, out / "agents", scheme=self.scheme,
                                         net_flags=self._net_flags, relays=carry,
-                                        lease_ms=lease_ms, preexec=die_with_parent(),
-                                        env=limit_runtime_threads())
+                                        lease_ms=lease_ms,
+                                        env=die_with_parent(limit_runtime_threads()))
             self.routers = list(self.router_set.endpoints)
             self.router = self.routers[0]
             self._first_relay = carry + 1
@@ -477,8 +461,8 @@ class Orchestrator(EventHandler):
         if proc is None:
             fh = open(log, "wb")
             proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
-                                    stderr=subprocess.STDOUT, env=limit_runtime_threads(),
-                                    preexec_fn=die_with_parent())
+                                    stderr=subprocess.STDOUT,
+                                    env=die_with_parent(limit_runtime_threads()))
             fh.close()
         a = _Agent(rid, inc, proc, ep, log, stats)
         self.agents[rid] = a
@@ -502,8 +486,8 @@ class Orchestrator(EventHandler):
                 proc = subprocess.Popen([sys.executable, "-m", "ringleader.swarm.agent", "--standby",
                                          "--swarm", self.swarm],
                                         stdin=subprocess.PIPE, stdout=fh,
-                                        stderr=subprocess.STDOUT, env=limit_runtime_threads(),
-                                        preexec_fn=die_with_parent())
+                                        stderr=subprocess.STDOUT,
+                                        env=die_with_parent(limit_runtime_threads()))
             self.standby.append((proc, log))
 
     def _take_standby(self, argv: list, log: Path):
@@ -563,8 +547,8 @@ class Orchestrator(EventHandler):
         log = adir / f"relay{k}.log"
         with open(log, "wb") as fh:
             proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
-                                    stderr=subprocess.STDOUT, env=limit_runtime_threads(),
-                                    preexec_fn=die_with_parent())
+                                    stderr=subprocess.STDOUT,
+                                    env=die_with_parent(limit_runtime_threads()))
         self.relay_procs.append(_Agent(-k, 1, proc, ep, log, adir / f"relay{k}.json"))
 
     def reap_all(self, grace: float = 3.0) -> None:

@@ -306,7 +306,9 @@ def check_options(flush: str, relay_id: Optional[int], id_flag: str) -> float:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from ..transport.zenoh_link import LinkConfig, make_config
+    from .lifeline import hold_on
 
+    hold_on()  # (started by an orchestrator: die with it)
     p = OneLineParser(prog="ringleader relay",  # (the docstring's first line, without rst quotes)
                       description=__doc__.split("\n")[0].replace("``", ""))
     p.add_argument("--swarm", required=True)

@@ -39,6 +39,9 @@ def default_listen(secure: bool) -> list[str]:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    from .lifeline import hold_on
+
+    hold_on()  # (started by an orchestrator: die with it)
     p = OneLineParser(prog="ringleader router",  # (the docstring's first line, without rst quotes)
                       description=__doc__.split("\n")[0].replace("``", ""))
     p.add_argument("--listen", action="append", default=[],

@@ -18,7 +18,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional, Sequence
+from typing import Optional, Sequence
 
 __all__ = ["RouterEvent", "RouterSet", "parse_router_events"]
 
@@ -55,8 +55,7 @@ class RouterSet:
     """K router processes on 127.0.0.1 (free ports chosen once)."""
 
     def __init__(self, count: int, folder: Path, *, scheme: str, net_flags: list[str],
-                 relays: int, lease_ms: int, preexec: Optional[Callable] = None,
-                 env: Optional[dict] = None) -> None:
+                 relays: int, lease_ms: int, env: Optional[dict] = None) -> None:
         from ..transport.zenoh_link import free_port
 
         self.count = int(count)
@@ -67,7 +66,6 @@ class RouterSet:
         # own robots; the robots take every relay's batches: docs/swarm.md "Redundant routers")
         self.split = self.count if self.count > 1 and self.relays == self.count else 0
         self.lease_ms = int(lease_ms)
-        self.preexec = preexec
         self.env = env
         self.endpoints = [f"{scheme}/127.0.0.1:{free_port()}" for _ in range(self.count)]
         self.procs: dict[int, subprocess.Popen] = {}
@@ -90,8 +88,7 @@ class RouterSet:
         self.logs[k] = self.folder / f"router{k}-{self.starts}.log"
         with open(self.logs[k], "wb") as fh:
             self.procs[k] = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=fh,
-                                             stderr=subprocess.STDOUT, env=self.env,
-                                             preexec_fn=self.preexec)
+                                             stderr=subprocess.STDOUT, env=self.env)
 
     def start_all(self, timeout: float = 60.0) -> None:
         """Start every router and return once each accepts connections (a robot in client
