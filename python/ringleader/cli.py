@@ -239,8 +239,9 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
             finally:
                 if bar is not None:
                     bar.close()
+            # (parallel: run.mcap written by a child meanwhile, and plot.png by the worker)
             m = write_results(res, out_dir, plot=plot, png=png,
-                              parallel=worker if worker is not None else False)
+                              parallel=worker if worker is not None else True)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "
                   f"{out_dir} was written", file=sys.stderr)

@@ -500,7 +500,7 @@ def test_the_plot_drawn_in_a_child_is_the_same_and_its_errors_reach_the_parent(
     res = paper_runs("scenario2")
     output.write_results(res, tmp_path / "seq", png=True)
     output.write_results(res, tmp_path / "par", png=True, parallel=True)
-    for f in ("plot.png", "plot.svg", "trajectory.csv", "metrics.json"):
+    for f in ("plot.png", "plot.svg", "trajectory.csv", "metrics.json", "run.mcap"):
         assert (tmp_path / "seq" / f).read_bytes() == (tmp_path / "par" / f).read_bytes(), f
     # a failure in the child (here: plot_run meets a full disk) is the parent's error
     import ringleader.report.plot as plot
@@ -513,6 +513,48 @@ def test_the_plot_drawn_in_a_child_is_the_same_and_its_errors_reach_the_parent(
         output.write_results(res, tmp_path / "fail", png=True, parallel=True)
     assert str(ei.value) == f"cannot write {tmp_path / 'fail' / 'plot.png'}: No space left on device"
     assert not (tmp_path / "fail" / "metrics.json").exists()  # metrics.json only when all is whole
+
+
+def test_run_mcap_written_by_a_child_reports_its_errors_and_leaves_no_half_file(
+        tmp_path, paper_runs, monkeypatch):
+    # write_results(parallel=True), what simulate runs: run.mcap in a child forked after the run
+    # while this process writes the other files. Its failure is the parent's error, naming the
+    # file; killed half-way (the parent failed), it leaves no temporary file behind.
+    from ringleader.report import files, mcap, output
+
+    res = paper_runs("scenario2")
+
+    def fail(*_a, **_k):
+        raise OSError(28, "No space left on device")
+
+    with monkeypatch.context() as m:
+        m.setattr(mcap, "write_mcap", fail)
+        with pytest.raises(output.OutputError) as ei:
+            output.write_results(res, tmp_path / "fail", parallel=True)
+    assert str(ei.value) == f"cannot write {tmp_path / 'fail' / 'run.mcap'}: No space left on device"
+    assert not (tmp_path / "fail" / "metrics.json").exists()
+    # the parent fails while the child writes: the child is killed, its temporary file removed
+    real = mcap.write_mcap
+
+    def slow(path, *a, **k):
+        with files.atomic_path(path) as tmp:
+            tmp.write_bytes(b"half")
+            import time
+            time.sleep(60)  # (killed before)
+        return real(path, *a, **k)
+
+    def csv_fails(*_a, **_k):  # once the child is half-way through run.mcap
+        _wait_for(lambda: list((tmp_path / "slow").glob(".run.mcap.*")), 30,
+                  "the child to start writing run.mcap")
+        raise OutputError(tmp_path / "slow" / "trajectory.csv", OSError(28, "No space"))
+
+    from ringleader.report.files import OutputError
+
+    monkeypatch.setattr(mcap, "write_mcap", slow)
+    monkeypatch.setattr(output, "write_trajectory_csv", csv_fails)
+    with pytest.raises(OutputError, match="trajectory.csv"):
+        output.write_results(res, tmp_path / "slow", parallel=True)
+    assert sorted(p.name for p in (tmp_path / "slow").iterdir()) == []
 
 
 def test_a_plot_worker_forked_before_the_run_draws_the_same_plot_and_leaves_no_child(

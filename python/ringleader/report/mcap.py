@@ -282,7 +282,8 @@ def _event_text(e: dict) -> str:
 def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
                         obstacles: Iterable = (), ra: Optional[float] = None,
                         events: Iterable[dict] = (), network: Optional[dict] = None,
-                        has_leader: Optional[bool] = None) -> dict[str, int]:
+                        has_leader: Optional[bool] = None,
+                        error_series: Optional[tuple] = None) -> dict[str, int]:
     """The writer before :func:`_write_mcap_bulk`, kept as the reference it is checked and
     timed against (``write_mcap(..., writer="package")``): each message built in Python (dicts
     and ``json.dumps`` for the leader, e(t) and events) and handed to the ``mcap`` package's
@@ -317,7 +318,8 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
         # is cheaper for them)
         evs = sorted((dict(e) for e in events), key=lambda e: float(e.get("t", 0.0)))
         ei = 0
-        times, err = formation_error_series(traj, has_leader)
+        times, err = (error_series if error_series is not None
+                      else formation_error_series(traj, has_leader))
         shown: set = set()
         scene_key: Optional[list] = None  # (id, frozen) of each robot at the last scene
         scene_sec = -1  # the mission second of the last scene
@@ -457,7 +459,8 @@ def _event_json(e: dict, level: int) -> str:
 def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
                      obstacles: Iterable = (), ra: Optional[float] = None,
                      events: Iterable[dict] = (), network: Optional[dict] = None,
-                     has_leader: Optional[bool] = None) -> dict[str, int]:
+                     has_leader: Optional[bool] = None,
+                     error_series: Optional[tuple] = None) -> dict[str, int]:
     """:func:`write_mcap`'s default: each channel's messages formatted in C++ from the
     trajectory's columns (``_core.format_messages``: one call per channel and block of samples,
     the floats as ``repr`` writes them, which is what ``json.dumps`` writes for a finite float),
@@ -470,7 +473,8 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
     from .metrics import formation_error_series
 
     obstacles = list(obstacles)
-    times, err = formation_error_series(traj, has_leader)
+    times, err = (error_series if error_series is not None
+                  else formation_error_series(traj, has_leader))
     theta = _headings(traj)
     r = len(traj)
     t_rows = traj.t
@@ -653,12 +657,15 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
 def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
                obstacles: Iterable = (), ra: Optional[float] = None,
                events: Iterable[dict] = (), network: Optional[dict] = None,
-               has_leader: Optional[bool] = None, writer: str = "bulk") -> dict[str, int]:
+               has_leader: Optional[bool] = None, writer: str = "bulk",
+               error_series: Optional[tuple] = None) -> dict[str, int]:
     """Write ``traj`` (and the obstacles, events and network figures) to ``path`` as MCAP
     (atomically: a reader never sees half a file). ``obstacles``: the scenario's (ObstacleCfg: a
     polygon is written as one) or (centre, half size) pairs;
     ``events``: dicts with ``t``, ``action``, ``robot`` (and ``position``, ``groups``, ``source``);
-    ``network``: network.json's contents or None. Returns the messages written per topic.
+    ``network``: network.json's contents or None; ``error_series``: e(t) if the caller has it
+    (``formation_error_series(traj, has_leader)``, else computed here). Returns the messages
+    written per topic.
 
     ``writer``: ``"bulk"`` (the default: messages formatted per channel, records written from
     arrays by report/mcap_writer.py) or ``"package"`` (each message through the ``mcap``
@@ -671,4 +678,4 @@ def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
     else:
         raise ValueError(f"write_mcap: writer must be 'bulk' or 'package', got {writer!r}")
     return fn(path, traj, scenario_name=scenario_name, obstacles=obstacles, ra=ra,
-              events=events, network=network, has_leader=has_leader)
+              events=events, network=network, has_leader=has_leader, error_series=error_series)

@@ -26,8 +26,8 @@ from ..results import SimResult
 from .files import OutputError, _writing, atomic_path, finite_json, write_json
 from .metrics import compute_metrics, formation_error_series, formation_verdict
 
-__all__ = ["CSV_HEADER", "OUTPUT_FILES", "OutputError", "atomic_path", "clear_outputs",
-           "PlotWorker", "finite_json", "network_figures", "run_metrics", "verdict_line", "write_json", "write_results",
+__all__ = ["CSV_HEADER", "OUTPUT_FILES", "ForkedWrite", "OutputError", "atomic_path",
+           "clear_outputs", "PlotWorker", "finite_json", "network_figures", "run_metrics", "verdict_line", "write_json", "write_results",
            "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
@@ -221,10 +221,11 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     :func:`network_figures`) and then metrics.json into
     out_dir, after removing what an earlier run left there (:func:`clear_outputs`: a folder
     holds the files of one run only); return the metrics. metrics.json comes last: when it is
-    there, the run's other files are complete. ``parallel``: draw plot.png in a child process
-    (a :class:`PlotWorker`: given one, the one forked before the run, which has imported
-    matplotlib meanwhile; True: one forked now) while this one writes the other files: the two
-    cores a machine has, and the same bytes; the CLI's ``simulate --png`` gives one.
+    there, the run's other files are complete. ``parallel``: write run.mcap in a child forked
+    now (:class:`ForkedWrite`), and plot.png in another (a :class:`PlotWorker`: given one, the
+    one forked before the run, which has imported matplotlib meanwhile; True: one forked now),
+    while this one writes the other files: the two cores a machine has, and the same bytes;
+    ``simulate`` asks for it (``swarm`` does not: a fork of a process with Zenoh's threads).
     ``nulled``: if
     given, ``nulled["metrics.json"]`` = how many non-finite values were written as null
     (compute_metrics writes null itself where a value is undefined: 0 is the rule).
@@ -233,6 +234,8 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
     worker = parallel if isinstance(parallel, PlotWorker) else None
+    fork = bool(parallel) and hasattr(os, "fork")
+    mcap_child: ForkedWrite | None = None
     try:
         clear_outputs(out)
         scn = res.scenario
@@ -255,18 +258,29 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                 worker.submit(out / "plot.png", res.traj, kw)
             else:
                 _write_plot(out / "plot.png", res.traj, kw)
-        write_trajectory_csv(res, out / "trajectory.csv")
-        if plot:
-            _write_svg(out / "plot.svg", res.traj, kw)
         if mcap:
             from .mcap import write_mcap
 
-            write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
-                       obstacles=scn.obstacles,
-                       ra=scn.avoidance.ra if scn.avoidance else None,
-                       events=res.events, network=network_figures(res),
-                       has_leader=scn.leader is not None)
-    except BaseException:  # a file failed, or a second signal came: the plot stops too
+            def write_run_mcap() -> None:
+                write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
+                           obstacles=scn.obstacles,
+                           ra=scn.avoidance.ra if scn.avoidance else None,
+                           events=res.events, network=network_figures(res),
+                           has_leader=scn.leader is not None, error_series=series)
+
+            if fork:  # (first: the longest to write)
+                mcap_child = ForkedWrite(write_run_mcap, out / "run.mcap",
+                                         close=[worker._jw] if worker is not None else [])
+            else:
+                write_run_mcap()
+        write_trajectory_csv(res, out / "trajectory.csv")
+        if plot:
+            _write_svg(out / "plot.svg", res.traj, kw)
+        if mcap_child is not None:
+            mcap_child.finish()
+    except BaseException:  # a file failed, or a second signal came: the others stop too
+        if mcap_child is not None:
+            mcap_child.finish(kill=True)
         if worker is not None:
             worker.finish(kill=True)
         raise
@@ -306,21 +320,14 @@ class PlotWorker:
     pipe. Also a context manager (leaving it finishes, killing the child on an exception)."""
 
     def __init__(self) -> None:
-        import signal
-
         parent = os.getpid()
         jr, jw = os.pipe()  # the job: parent -> child
         er, ew = os.pipe()  # an error: child -> parent
         pid = os.fork()
         if pid == 0:  # the child: never returns
-            code = 0
-            path = None
-            try:
-                os.close(jw)
-                os.close(er)
-                signal.signal(signal.SIGINT, signal.SIG_IGN)
-                signal.signal(signal.SIGTERM, signal.SIG_DFL)
-                _die_with(parent)
+            os.close(jw)
+
+            def draw() -> None:
                 from . import plot as _plot  # noqa: F401 - matplotlib, while the parent runs
 
                 job = _read_all(jr)
@@ -329,15 +336,8 @@ class PlotWorker:
 
                     path, traj, kw = pickle.loads(job)
                     _write_plot(path, traj, kw)
-            except BaseException as e:  # noqa: BLE001 - everything goes to the parent
-                code = 1
-                err = {"errno": getattr(e, "errno", None),
-                       "strerror": getattr(e, "reason", None) or getattr(e, "strerror", None),
-                       "text": f"{type(e).__name__}: {e}"}
-                with contextlib.suppress(Exception):
-                    os.write(ew, json.dumps(err).encode())
-            finally:
-                os._exit(code)
+
+            _child(parent, er, ew, draw)
         os.close(jr)
         os.close(ew)
         self.pid, self._jw, self._er = pid, jw, er
@@ -370,25 +370,10 @@ class PlotWorker:
         if self._done:
             return
         self._done = True
-        try:
-            if kill:
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(self.pid, 9)
-            if self._sender is None:
-                os.close(self._jw)  # nothing to draw: the child reads EOF and ends
-            _, status = os.waitpid(self.pid, 0)
-            if self._sender is not None:
-                self._sender.join()
-            msg = _read_all(self._er)
-        finally:
-            os.close(self._er)
-        if kill or status == 0:
-            return
-        where = self.path if self.path is not None else "plot.png"
-        err = json.loads(msg) if msg else {"text": f"the plot's process ended with {status}"}
-        if err.get("strerror"):
-            raise OutputError(where, OSError(err.get("errno") or 0, err["strerror"]))
-        raise RuntimeError(f"{where}: {err['text']}")
+        if self._sender is None:
+            os.close(self._jw)  # nothing to draw: the child reads EOF and ends
+        _reap(self.pid, self._er, kill, self.path if self.path is not None else "plot.png",
+              "the plot's", self._sender)
 
     def __enter__(self) -> PlotWorker:
         return self
@@ -402,6 +387,84 @@ def _read_all(fd: int) -> bytes:
     while chunk := os.read(fd, 1 << 20):
         parts.append(chunk)
     return b"".join(parts)
+
+
+def _child(parent: int, er: int, ew: int, work) -> None:
+    """The body of a forked writer: ``work()``, its error (if any) sent to the parent through
+    ``ew``; never returns. SIGINT is ignored (a Ctrl-C reaches the whole process group: the
+    parent decides), SIGTERM ends it, and it dies with the parent."""
+    import signal
+
+    code = 0
+    try:
+        os.close(er)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        _die_with(parent)
+        work()
+    except BaseException as e:  # noqa: BLE001 - everything goes to the parent
+        code = 1
+        err = {"errno": getattr(e, "errno", None),
+               "strerror": getattr(e, "reason", None) or getattr(e, "strerror", None),
+               "text": f"{type(e).__name__}: {e}"}
+        with contextlib.suppress(Exception):
+            os.write(ew, json.dumps(err).encode())
+    finally:
+        os._exit(code)
+
+
+def _reap(pid: int, er: int, kill: bool, where, what: str, sender=None) -> None:
+    """Wait for a forked writer (SIGKILL it first if ``kill``, and remove the temporary file
+    it may have left: atomic_path's ``.NAME.*``) and raise what it raised: an
+    :class:`OutputError` naming ``where`` for an operating-system error, else RuntimeError."""
+    try:
+        if kill:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, 9)
+        _, status = os.waitpid(pid, 0)
+        if sender is not None:
+            sender.join()
+        msg = _read_all(er)
+    finally:
+        os.close(er)
+    if kill and isinstance(where, Path):
+        for left in where.parent.glob(f".{where.name}.*"):
+            with contextlib.suppress(OSError):
+                left.unlink()
+    if kill or status == 0:
+        return
+    err = json.loads(msg) if msg else {"text": f"{what} process ended with {status}"}
+    if err.get("strerror"):
+        raise OutputError(where, OSError(err.get("errno") or 0, err["strerror"]))
+    raise RuntimeError(f"{where}: {err['text']}")
+
+
+class ForkedWrite:
+    """``work()`` (a file's writer) run in a child forked now, which has this process's data as
+    it is (nothing is sent), while this process writes the other files: the two cores a machine
+    has. :meth:`finish` waits for it and raises what it raised (an :class:`OutputError` naming
+    ``path``), or kills it (the parent leaving on an exception). The child ignores SIGINT and
+    dies with the parent, as :class:`PlotWorker`'s does; ``close``: descriptors of this process
+    the child must not hold (a PlotWorker's job pipe, whose reader waits for its end)."""
+
+    def __init__(self, work, path, close: Sequence[int] = ()) -> None:
+        parent = os.getpid()
+        er, ew = os.pipe()
+        pid = os.fork()
+        if pid == 0:
+            for fd in close:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+            _child(parent, er, ew, work)
+        os.close(ew)
+        self.pid, self._er, self.path = pid, er, Path(path)
+        self._done = False
+
+    def finish(self, kill: bool = False) -> None:
+        if self._done:
+            return
+        self._done = True
+        _reap(self.pid, self._er, kill, self.path, f"{self.path.name}'s")
 
 
 def _die_with(parent: int) -> None:
