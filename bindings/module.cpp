@@ -439,6 +439,7 @@ void bind_peers(py::module_& m);  // peers.cpp
 void bind_node(py::module_& m);   // node.cpp
 void bind_csv(py::module_& m);    // csv.cpp
 void bind_json(py::module_& m);   // json.cpp
+void bind_mcap(py::module_& m);   // mcap.cpp
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "ringleader core (C++17/Eigen): the control law of Rezaee & Abdollahi (2014).";
@@ -558,6 +559,7 @@ PYBIND11_MODULE(_core, m) {
   bind_node(m);
   bind_csv(m);
   bind_json(m);
+  bind_mcap(m);
   // the kernel the all-pairs sum runs on this CPU (chosen at run time: charges.hpp)
   m.attr("PAIRS_KERNEL") = ringleader::pairs_kernel();
 }

@@ -271,6 +271,22 @@ def float_repr(x: float) -> str:
     """repr(x) for a finite float, 'null' otherwise (format_messages' floats)."""
     ...
 
+def mcap_records(texts: Sequence[bytes], offsets: Sequence[npt.ArrayLike], *,
+                 src: npt.ArrayLike, idx: npt.ArrayLike, channels: npt.ArrayLike,
+                 sequences: npt.ArrayLike, log_times: npt.ArrayLike
+                 ) -> tuple[bytes, npt.NDArray[np.int64]]:
+    """MCAP Message records (op 0x05, publish time = log time), record i the message idx[i]
+    of texts[src[i]] (texts[k][offsets[k][j]:offsets[k][j+1]]): (the records' bytes in order,
+    the size of each)."""
+    ...
+
+def yaw_halves(vx: npt.ArrayLike, vy: npt.ArrayLike, moving: npt.ArrayLike,
+               theta: Optional[npt.ArrayLike] = None
+               ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(sin(yaw / 2), cos(yaw / 2)) per row: yaw = theta if given, else atan2(vy, vx) where
+    moving, else 0 (the C library's functions, as Python's math module)."""
+    ...
+
 def polygon_ellipse(vertices: Sequence[Sequence[float]]) -> dict[str, Any]:
     """Minimum-area ellipse of a convex polygon: center, E (2x2), a2, b2, angle (rad), area,
     iterations, converged. Not convex or degenerate: ValueError naming why."""

@@ -331,3 +331,33 @@ def test_the_scene_is_written_when_a_robot_comes_goes_or_freezes_and_once_a_seco
     if writer == "bulk":
         write_mcap(tmp_path / "p.mcap", tr, scenario_name="s", writer="package")
         assert (tmp_path / "s.mcap").read_bytes() == (tmp_path / "p.mcap").read_bytes()
+
+
+def test_mcap_records_builds_message_records_and_refuses_what_is_out_of_range():
+    """_core.mcap_records (bindings/mcap.cpp): record i is message idx[i] of texts[src[i]],
+    with its 31-byte fixed part (op 5, length, channel, sequence, log and publish time); an
+    index, channel or offset out of range is a ValueError, never a read out of bounds."""
+    import struct
+
+    from ringleader import _core
+
+    texts = [b"abcde", b"XY"]
+    offs = [np.array([0, 2, 5]), np.array([0, 2])]
+    recs, sizes = _core.mcap_records(texts, offs, src=[1, 0, 0], idx=[0, 1, 0],
+                                     channels=[3, 1, 1], sequences=[7, 0, 1],
+                                     log_times=[10, 20, 30])
+    assert sizes.tolist() == [33, 34, 33] and len(recs) == 100
+    want = b""
+    for (data, ch, seq, t) in ((b"XY", 3, 7, 10), (b"cde", 1, 0, 20), (b"ab", 1, 1, 30)):
+        want += struct.pack("<BQHIQQ", 5, 22 + len(data), ch, seq, t, t) + data
+    assert recs == want
+    ok = dict(src=[0], idx=[0], channels=[1], sequences=[0], log_times=[0])
+    for bad in (dict(src=[2]), dict(src=[-1]), dict(idx=[2]), dict(idx=[-1]),
+                dict(channels=[70000]), dict(sequences=[-1]), dict(log_times=[-5]),
+                dict(idx=[0, 1])):
+        with pytest.raises(ValueError, match="mcap_records"):
+            _core.mcap_records(texts, offs, **{**ok, **bad})
+    with pytest.raises(ValueError, match="offsets"):
+        _core.mcap_records(texts, [np.array([0, 9, 5]), offs[1]], **ok)
+    with pytest.raises(ValueError, match="texts"):
+        _core.mcap_records(texts, offs[:1], **ok)

@@ -41,6 +41,7 @@ a ``simulate`` run and a ``swarm`` run of one scenario line up; positions in the
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -279,6 +280,18 @@ def _event_text(e: dict) -> str:
     return " ".join(parts)
 
 
+@contextlib.contextmanager
+def _swapped(module, name: str, value):
+    """``module.name`` is ``value`` inside the block (left as it is when ``value`` is None)."""
+    old = getattr(module, name)
+    if value is not None:
+        setattr(module, name, value)
+    try:
+        yield
+    finally:
+        setattr(module, name, old)
+
+
 def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
                         obstacles: Iterable = (), ra: Optional[float] = None,
                         events: Iterable[dict] = (), network: Optional[dict] = None,
@@ -287,14 +300,26 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
     """The writer before :func:`_write_mcap_bulk`, kept as the reference it is checked and
     timed against (``write_mcap(..., writer="package")``): each message built in Python (dicts
     and ``json.dumps`` for the leader, e(t) and events) and handed to the ``mcap`` package's
-    ``Writer`` one by one."""
+    ``Writer`` one by one. Its chunks are compressed at mcap_writer's zstd level (the package
+    calls ``zstandard.compress(chunk)``, at zstd's default level: that name is pointed at
+    :func:`.mcap_writer.zstd_compress` while this runs), so that the two files can be compared
+    byte for byte."""
+    import mcap.writer as package_writer
     from mcap.writer import CompressionType, Writer
+
+    from .mcap_writer import zstd_compress
 
     from .metrics import formation_error_series
 
     obstacles = list(obstacles)
     counts = {t: 0 for t in TOPICS}
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+    zstd = package_writer.zstandard
+
+    class _AtOurLevel:  # (the package's one call: zstandard.compress(chunk_data))
+        compress = staticmethod(zstd_compress)
+
+    with atomic_path(path) as tmp, open(tmp, "wb") as f, _swapped(package_writer, "zstandard",
+                                                                  _AtOurLevel if zstd else None):
         w = Writer(f, compression=CompressionType.ZSTD)
         w.start(profile="", library="ringleader")
         sid = {name: w.register_schema(name=name, encoding="jsonschema",
@@ -418,11 +443,9 @@ _ERROR_MSG = '{"t":{$0},"error":{$1},"robots":{$2}}'
 _BLOCK_ROWS = 4096  # rows of the trajectory formatted per batch of messages
 
 
-def _split(text: bytes, offsets: np.ndarray) -> list:
-    """format_messages' text as one memoryview per message (no copies)."""
-    mv = memoryview(text)
-    o = offsets.tolist()
-    return [mv[a:b] for a, b in zip(o, o[1:])]
+def _joined(msgs: list) -> tuple[bytes, np.ndarray]:
+    """A few messages (bytes each) as format_messages gives many: (text, offsets)."""
+    return b"".join(msgs), np.r_[0, np.cumsum([len(m) for m in msgs], dtype=np.int64)]
 
 
 def _headings(traj) -> Optional[np.ndarray]:
@@ -434,19 +457,17 @@ def _headings(traj) -> Optional[np.ndarray]:
 
 
 def _orientations(vx: np.ndarray, vy: np.ndarray,
-                  theta: Optional[np.ndarray] = None) -> tuple[list, list]:
+                  theta: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
     """(sin(yaw / 2), cos(yaw / 2)) per row, yaw = theta if given (unicycles), else
     atan2(vy, vx) (0 when at rest): the values :func:`_yaw` and ``math.sin``/``math.cos`` give
-    row by row (math's, not NumPy's, whose vectorized sin and atan2 may differ in the last
-    bit)."""
-    yaw = np.zeros(vx.shape[0])
-    moving = vx * vx + vy * vy > 1e-18
-    if theta is not None:
-        yaw = np.asarray(theta, dtype=float).copy()
-    elif moving.any():
-        yaw[moving] = list(map(math.atan2, vy[moving].tolist(), vx[moving].tolist()))
-    half = (yaw / 2.0).tolist()
-    return list(map(math.sin, half)), list(map(math.cos, half))
+    row by row (the C library's functions, called by ``_core.yaw_halves``; not NumPy's, whose
+    vectorized sin and atan2 may differ in the last bit)."""
+    from .. import _core
+
+    vx = np.ascontiguousarray(vx, dtype=np.float64)
+    vy = np.ascontiguousarray(vy, dtype=np.float64)
+    return _core.yaw_halves(vx, vy, vx * vx + vy * vy > 1e-18,
+                            None if theta is None else np.asarray(theta, dtype=np.float64))
 
 
 def _event_json(e: dict, level: int) -> str:
@@ -563,12 +584,12 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
                     np.asarray(coss, np.float64), rids,
                     (frozen, ["active", "frozen"]), (cidx.reshape(-1), colors)]
         g_sec, g_nsec = sec_arr[ks], nsec_arr[ks]
-        robots_msgs = _split(*_core.format_messages(
+        robots_msgs = _core.format_messages(
             _ROBOTS_HEAD, _POSE_ROW, "]}", group_columns=[g_sec, g_nsec],
-            row_columns=row_cols[:4], row_starts=rstarts))
-        tf_msgs = _split(*_core.format_messages(
+            row_columns=row_cols[:4], row_starts=rstarts)
+        tf_msgs = _core.format_messages(
             _TF_HEAD, _TF_ROW, "]}", group_columns=[g_sec, g_nsec],
-            row_columns=row_cols[:5], row_starts=rstarts))
+            row_columns=row_cols[:5], row_starts=rstarts)
         # the scene: at its samples only, of their rows
         sk = np.flatnonzero(scene_at[ks])
         scene_k = ks[sk].tolist()
@@ -579,51 +600,55 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
         del_idx = np.zeros(len(scene_k), np.int64)
         if len(dels) > 1:
             del_idx[np.isin(scene_k, list(deletions))] = np.arange(1, len(dels))
-        scene_msgs = _split(*_core.format_messages(
+        scene_msgs = _core.format_messages(
             _SCENE_HEAD, _ENTITY_ROW, "]}",
             group_columns=[g_sec[sk], g_nsec[sk], (del_idx, dels)],
             row_columns=[c[srows] if isinstance(c, np.ndarray) else (c[0][srows], c[1])
                          for c in row_cols],
-            row_starts=np.r_[0, np.cumsum(lens)]))
-        robots_k = ks.tolist()
+            row_starts=np.r_[0, np.cumsum(lens)])
         # the leader (id 0): at most one row per sample
         lrows = np.flatnonzero(ids == LEADER_ID) + r0
         lk = sample_of_row[lrows]
-        leader_k = lk.tolist()
         lsin, lcos = _orientations(traj.vel[lrows, 0], traj.vel[lrows, 1])
-        leader_msgs = _split(*_core.format_messages(_LEADER_MSG, group_columns=[
+        leader_msgs = _core.format_messages(_LEADER_MSG, group_columns=[
             sec_arr[lk], nsec_arr[lk], traj.pos[lrows, 0], traj.pos[lrows, 1],
-            np.asarray(lsin, np.float64), np.asarray(lcos, np.float64)]))
+            np.asarray(lsin, np.float64), np.asarray(lcos, np.float64)])
         # e(t) per sample, null where undefined
-        error_msgs = _split(*_core.format_messages(_ERROR_MSG, group_columns=[
-            ts_arr[k0:k1], err_arr[k0:k1], n_rob[k0:k1]]))
+        error_msgs = _core.format_messages(_ERROR_MSG, group_columns=[
+            ts_arr[k0:k1], err_arr[k0:k1], n_rob[k0:k1]])
         mine = [j for j, k in enumerate(ev_k) if k0 <= k < k1]
         return [
             ("/events", [6 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
-             [ev_msgs[j] for j in mine]),
-            ("/robots", [6 * k + 1 for k in robots_k], [ns[k] for k in robots_k], robots_msgs),
-            ("/tf", [6 * k + 2 for k in robots_k], [ns[k] for k in robots_k], tf_msgs),
-            ("/robots/scene", [6 * k + 3 for k in scene_k], [ns[k] for k in scene_k],
-             scene_msgs),
-            ("/leader", [6 * k + 4 for k in leader_k], [ns[k] for k in leader_k], leader_msgs),
-            ("/formation_error", [6 * k + 5 for k in range(k0, k1)], ns[k0:k1], error_msgs),
+             _joined([ev_msgs[j] for j in mine])),
+            ("/robots", 6 * ks + 1, ns_arr[ks], robots_msgs),
+            ("/tf", 6 * ks + 2, ns_arr[ks], tf_msgs),
+            ("/robots/scene", 6 * ks[sk] + 3, ns_arr[ks[sk]], scene_msgs),
+            ("/leader", 6 * lk + 4, ns_arr[lk], leader_msgs),
+            ("/formation_error", 6 * np.arange(k0, k1) + 5, ns_arr[k0:k1], error_msgs),
         ]
 
     def put(w, per_topic: list) -> None:
-        per_topic = [p for p in per_topic if p[3]]
+        """Each topic's (order keys, log times, (text, offsets)) as records in key order (one
+        C++ call: _core.mcap_records), handed to the writer whole."""
+        per_topic = [p for p in per_topic if len(p[1])]
         if not per_topic:
             return
+        n = [len(p[1]) for p in per_topic]
         keys = np.concatenate([np.asarray(p[1], dtype=np.int64) for p in per_topic])
         order = np.argsort(keys, kind="stable")
         log = np.concatenate([np.asarray(p[2], dtype=np.int64) for p in per_topic])[order]
-        chan = np.concatenate([np.full(len(p[3]), topic_ids[p[0]], np.int64)
-                               for p in per_topic])[order]
-        seq = np.concatenate([np.arange(counts[p[0]], counts[p[0]] + len(p[3]), dtype=np.int64)
-                              for p in per_topic])[order]
-        for p in per_topic:
-            counts[p[0]] += len(p[3])
-        data = [m for p in per_topic for m in p[3]]
-        w.add(chan, log, log, seq, [data[i] for i in order.tolist()])
+        chan = np.concatenate([np.full(k, topic_ids[p[0]], np.int64)
+                               for p, k in zip(per_topic, n)])[order]
+        seq = np.concatenate([np.arange(counts[p[0]], counts[p[0]] + k, dtype=np.int64)
+                              for p, k in zip(per_topic, n)])[order]
+        for p, k in zip(per_topic, n):
+            counts[p[0]] += k
+        src = np.repeat(np.arange(len(per_topic), dtype=np.int64), n)[order]
+        idx = np.concatenate([np.arange(k, dtype=np.int64) for k in n])[order]
+        records, sizes = _core.mcap_records(
+            [p[3][0] for p in per_topic], [p[3][1] for p in per_topic], src=src, idx=idx,
+            channels=chan, sequences=seq, log_times=log)
+        w.add_records(records, sizes, chan, log)
 
     # blocks of about _BLOCK_ROWS rows: a closed chunk is compressed on the writer's thread
     # while the next block is formatted
@@ -638,17 +663,19 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
                       for topic, name in TOPICS.items()],
             profile="", library="ringleader", compression="zstd")
         put(w, [("/obstacles", [-1], [0],
-                 [json.dumps(_obstacles_update(obstacles, ra), separators=(",", ":"),
-                             allow_nan=False).encode()])])
+                 _joined([json.dumps(_obstacles_update(obstacles, ra), separators=(",", ":"),
+                                     allow_nan=False).encode()]))])
         for k0, k1 in zip(bounds, bounds[1:]):
             put(w, block(k0, k1))
         t_last = float(times[-1]) if times.size else 0.0
         tail = [j for j, k in enumerate(ev_k) if k >= n_samples]
-        end = [("/events", [0] * len(tail), [ev_ns[j] for j in tail], [ev_msgs[j] for j in tail])]
+        end = [("/events", [0] * len(tail), [ev_ns[j] for j in tail],
+                _joined([ev_msgs[j] for j in tail]))]
         if network is not None:
             summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
             end.append(("/network", [1], [mission_ns(t_last)],
-                        [json.dumps(summary, separators=(",", ":"), allow_nan=False).encode()]))
+                        _joined([json.dumps(summary, separators=(",", ":"),
+                                            allow_nan=False).encode()])))
         put(w, end)
         w.finish()
     return counts

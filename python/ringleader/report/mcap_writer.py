@@ -12,8 +12,7 @@ before; a test reads both back record by record and compares their bytes):
     summary: Schemas, Channels, Statistics, ChunkIndexes, SummaryOffset per group, Footer, magic
 
 A chunk is closed after the message that takes its records past ``chunk_size`` bytes
-(uncompressed), compressed with zstd (``zstandard.compress``, its default level) or lz4 or not
-at all; its uncompressed CRC and the summary's CRC are written, the data section's CRC is 0 (as
+(uncompressed), compressed with zstd (at :data:`ZSTD_LEVEL`) or lz4 or not at all; its uncompressed CRC and the summary's CRC are written, the data section's CRC is 0 (as
 the package writes it). The message indexes and the summary's chunk indexes let a reader
 (Foxglove) seek by time without reading the chunks.
 """
@@ -28,7 +27,12 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["MAGIC", "ChunkedMcapWriter", "write_chunked_mcap"]
+__all__ = ["MAGIC", "ZSTD_LEVEL", "ChunkedMcapWriter", "write_chunked_mcap", "zstd_compress"]
+
+#: zstd's level for the chunks. Decision (session 10): 1, not zstandard's default 3. On run.mcap
+#: of Scenario 3 (21.8 MB of JSON in 21 chunks) level 1 took 0.024 s against 0.041 s and came
+#: out smaller (2.47 MB against 2.83 MB: docs/performance.md, "End to end").
+ZSTD_LEVEL = 1
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -71,11 +75,17 @@ def _channel(cid: int, topic: str, message_encoding: str, schema_id: int,
                    + _string(message_encoding) + _string_map(metadata))
 
 
+def zstd_compress(data: bytes) -> bytes:
+    """A chunk as zstd compresses it at :data:`ZSTD_LEVEL` (what ``zstandard.compress(data,
+    ZSTD_LEVEL)`` gives)."""
+    import zstandard
+
+    return zstandard.compress(data, ZSTD_LEVEL)
+
+
 def _compress(data: bytes, compression: str) -> bytes:
     if compression == "zstd":
-        import zstandard
-
-        return zstandard.compress(data)
+        return zstd_compress(data)
     if compression == "lz4":
         import lz4.frame
 
@@ -113,11 +123,12 @@ class ChunkedMcapWriter:
         head = MAGIC + _record(OP_HEADER, _string(profile) + _string(library))
         f.write(head)
         self._pos = len(head)
-        # messages not yet in a chunk: channel, log time, fixed parts and data (lists)
+        # messages not yet in a chunk: channel, log time, record size (arrays) and the records'
+        # bytes (whole records, in order, in one or more pieces)
         self._ch = np.zeros(0, np.uint16)
         self._log = np.zeros(0, np.uint64)
         self._sizes = np.zeros(0, np.int64)
-        self._parts: list = []
+        self._parts: deque = deque()
         self._chunk_indexes: list[bytes] = []
         self._pool = ThreadPoolExecutor(max_workers=1)
         self._queue: deque = deque()  # (future, chunk metadata) in file order
@@ -155,6 +166,32 @@ class ChunkedMcapWriter:
         parts: list = [None] * (2 * n)  # fixed part, data, fixed part, data, ...
         parts[0::2] = fixed.view(np.dtype((np.void, _MSG_FIXED))).tolist()  # bytes each
         parts[1::2] = data
+        self._stage(ch, log, lengths + _MSG_FIXED, b"".join(parts))
+
+    def add_records(self, records: bytes, sizes: np.ndarray, channel_ids: np.ndarray,
+                    log_times: np.ndarray) -> None:
+        """Messages in file order, as whole Message records already built (``records``, their
+        ``sizes``: ``_core.mcap_records``), with their ``channel_ids`` and ``log_times`` (for
+        the indexes and statistics)."""
+        ch = np.asarray(channel_ids, dtype=np.uint16).reshape(-1)
+        log = np.asarray(log_times, dtype=np.uint64).reshape(-1)
+        sizes = np.asarray(sizes, dtype=np.int64).reshape(-1)
+        if not (ch.shape[0] == log.shape[0] == sizes.shape[0]):
+            raise ValueError(f"MCAP: {sizes.shape[0]} records but {ch.shape[0]} channel ids, "
+                             f"{log.shape[0]} log times")
+        if int(sizes.sum()) != len(records):
+            raise ValueError(f"MCAP: the records' sizes add up to {int(sizes.sum())} bytes, "
+                             f"not their {len(records)}")
+        if ch.shape[0] == 0:
+            return
+        if int(ch.min()) < 1 or int(ch.max()) > self._n_channels:
+            raise ValueError(f"MCAP: a message's channel id is not one of "
+                             f"1..{self._n_channels}")
+        self._stage(ch, log, sizes, records)
+
+    def _stage(self, ch: np.ndarray, log: np.ndarray, sizes: np.ndarray, records) -> None:
+        """Pending records (their bytes in order) into chunks, closing each as it fills."""
+        n = ch.shape[0]
         for c in ch[np.sort(np.unique(ch, return_index=True)[1])].tolist():
             self._first.setdefault(c, 0)
         for c, k in zip(*np.unique(ch, return_counts=True)):
@@ -165,8 +202,8 @@ class ChunkedMcapWriter:
         self._n += n
         self._ch = np.concatenate([self._ch, ch])
         self._log = np.concatenate([self._log, log])
-        self._sizes = np.concatenate([self._sizes, lengths + _MSG_FIXED])
-        self._parts += parts
+        self._sizes = np.concatenate([self._sizes, sizes])
+        self._parts.append(memoryview(records))
         # the package's rule: a chunk closes after the message that takes it past chunk_size
         while self._sizes.size:
             ends = np.cumsum(self._sizes) + len(self._prefix)
@@ -177,13 +214,23 @@ class ChunkedMcapWriter:
 
     def _close(self, m: int) -> None:
         """The first ``m`` pending messages as a chunk: built here, compressed on the thread."""
-        body = self._prefix + b"".join(self._parts[:2 * m])
         sizes = self._sizes[:m]
+        left = int(sizes.sum())
+        take = [self._prefix]
+        while left:
+            piece = self._parts[0]
+            if len(piece) <= left:
+                take.append(self._parts.popleft())
+                left -= len(piece)
+            else:
+                take.append(piece[:left])
+                self._parts[0] = piece[left:]
+                left = 0
+        body = b"".join(take)
         starts = (np.cumsum(sizes) - sizes + len(self._prefix)).astype(np.uint64)
         meta = (self._ch[:m], self._log[:m], starts, len(body))
         self._queue.append((self._pool.submit(_pack, body, self._compression), meta))
         self._ch, self._log, self._sizes = self._ch[m:], self._log[m:], self._sizes[m:]
-        del self._parts[:2 * m]
         self._prefix = b""
         while len(self._queue) > 2:  # keep at most two chunks in memory
             self._write_chunk()
