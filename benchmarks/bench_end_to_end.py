@@ -4,8 +4,10 @@ CLI's start-up (docs/performance.md, "End to end").
 
 In one process (the modules imported), interleaved, median of R rounds, Scenario 3 to t = 120:
   simulate()                       build the world, step, record (the simulation alone)
-  simulate() + write_results()     ... + trajectory.csv, plot.svg, run.mcap, metrics.json (what
+  simulate() + write_results(parallel=True)   ... + trajectory.csv, plot.svg, run.mcap (in a
+                                   child forked after the run), metrics.json (what
                                    `ringleader simulate` does after its start-up)
+  simulate() + write_results()     ... the same in one process
   simulate() + write_results(png=True, parallel=PlotWorker())   ... and plot.png drawn by
                                    matplotlib in a child forked before the run (`--png`)
   simulate() + write_results(plot=False)
@@ -98,7 +100,8 @@ def main() -> int:
     has_leader = scn.leader is not None
     steal0 = steal_s()
     load0 = os.getloadavg()
-    names = ["sim", "sim+files", "sim+files-png", "sim+files-no-plot", "csv", "savetxt",
+    names = ["sim", "sim+files", "sim+files-seq", "sim+files-png", "sim+files-no-plot",
+             "csv", "savetxt",
              "series", "loop_series", "metrics", "svg", "plot", "mcap", "mcap_package"]
     walls: dict = {k: [] for k in names}
     with tempfile.TemporaryDirectory() as tmp:
@@ -111,13 +114,15 @@ def main() -> int:
                 t0 = time.perf_counter()
                 if k == "sim":
                     simulate(scn)
-                elif k == "sim+files":
+                elif k == "sim+files":  # as `simulate`: run.mcap in a child meanwhile
+                    write_results(simulate(scn), out, parallel=True)
+                elif k == "sim+files-seq":
                     write_results(simulate(scn), out)
                 elif k == "sim+files-png":  # as `simulate --png`: the PNG's child forked first
                     worker = PlotWorker()
                     write_results(simulate(scn), out, png=True, parallel=worker)
                 elif k == "sim+files-no-plot":
-                    write_results(simulate(scn), out, plot=False)
+                    write_results(simulate(scn), out, plot=False, parallel=True)
                 elif k == "csv":
                     write_trajectory_csv(res, out + ".csv")
                 elif k == "savetxt":
@@ -190,6 +195,8 @@ def main() -> int:
         ["simulate() + files, metrics, plot.svg (ringleader simulate)",
          f"{med['sim+files']:.4f}", f"{t_end / med['sim+files']:.0f}x",
          f"{med['sim+files'] / med['sim']:.2f}"],
+        ["... all in one process", f"{med['sim+files-seq']:.4f}",
+         f"{t_end / med['sim+files-seq']:.0f}x", f"{med['sim+files-seq'] / med['sim']:.2f}"],
         ["... and plot.png drawn in a child (--png)", f"{med['sim+files-png']:.4f}",
          f"{t_end / med['sim+files-png']:.0f}x",
          f"{med['sim+files-png'] / med['sim']:.2f}"],
