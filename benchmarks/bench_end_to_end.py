@@ -165,6 +165,7 @@ def main() -> int:
         "imports of simulate": [py, "-c", IMPORTS_SIMULATE],
         "imports of simulate + plot": [py, "-c", IMPORTS_PLOT],
         "ringleader simulate (whole command)": None,
+        "... run.mcap written in the same process": None,
         "ringleader simulate --png (whole command)": None,
         "ringleader simulate --no-plot (whole command)": None,
     }
@@ -177,6 +178,12 @@ def main() -> int:
                 g.write(f.read().replace("t_end = 120.0", "t_end = 20.0"))
         cmds["ringleader simulate (whole command)"] = cli + ["simulate", scen, "--out",
                                                               os.path.join(tmp, "o")]
+        # the same command with write_results' run.mcap child turned off (an A/B of the fork)
+        cmds["... run.mcap written in the same process"] = [py, "-c", (
+            "import sys; from ringleader import cli; import ringleader.report.output as o; "
+            "f = o.write_results; "
+            "o.write_results = lambda *a, **k: f(*a, **dict(k, parallel=False)); "
+            f"sys.exit(cli.main(['simulate', {scen!r}, '--out', {os.path.join(tmp, 's')!r}]))")]
         cmds["ringleader simulate --png (whole command)"] = cli + [
             "simulate", scen, "--out", os.path.join(tmp, "p"), "--png"]
         cmds["ringleader simulate --no-plot (whole command)"] = cli + [
@@ -225,6 +232,7 @@ def main() -> int:
     # simulates (here counted as start-up, so this figure flatters --png)
     beyond = smed["ringleader simulate --png (whole command)"] - smed["imports of simulate + plot"]
     beyond_no_plot = smed["ringleader simulate --no-plot (whole command)"] - smed["imports of simulate"]
+    beyond_one = smed["... run.mcap written in the same process"] - smed["imports of simulate"]
     print(f"{os.path.relpath(args.scenario, REPO)}: t = 0 .. {t_end:g}, {len(res.traj)} rows; "
           f"median of {rounds} rounds; load average {load0[0]:.1f} -> {load1[0]:.1f}")
     print(table(["in one process", "wall s", "x real time", "/ simulate()"], rows))
@@ -237,6 +245,8 @@ def main() -> int:
     print(f"the whole command less the CLI's imports (start-up): {beyond_cli:.3f} s "
           f"({t_end / beyond_cli:.0f}x real time); --no-plot: {beyond_no_plot:.3f} s "
           f"({t_end / beyond_no_plot:.0f}x)")
+    print(f"the same with run.mcap written in the same process: {beyond_one:.3f} s "
+          f"({t_end / beyond_one:.0f}x)")
     print(f"--png, less the imports of simulate and of matplotlib: {beyond:.3f} s "
           f"({t_end / beyond:.0f}x real time)" if beyond > 0 else "")
     out = {"scenario": args.scenario, "t_end": t_end, "rows": len(res.traj), "rounds": rounds,
@@ -251,6 +261,7 @@ def main() -> int:
            "whole_command_png_less_imports_s": beyond,
            "whole_command_less_cli_imports_s": beyond_cli,
            "whole_command_no_plot_less_cli_imports_s": beyond_no_plot,
+           "whole_command_one_process_less_cli_imports_s": beyond_one,
            "load_average_before_after": [load0, load1],
            "cpu_stolen_s": (steal1 - steal0) if steal0 is not None and steal1 is not None
            else None}

@@ -179,18 +179,22 @@ def _marker(kind: str, x: float, y: float, size: float, color: str, *, filled: b
                                           for u, w in pts) + f'"{a}/>'
 
 
+def _line(x1: float, y1: float, x2: float, y2: float, stroke: str, width: float,
+          **attrs: Any) -> str:
+    return (f'<line x1="{x1:.1f}" y1="{y1:.1f}" x2="{x2:.1f}" y2="{y2:.1f}" stroke="{stroke}" '
+            f'stroke-width="{width:g}"' + _attrs(attrs) + "/>")
+
+
 def _axes(p: _Panel, out: list, *, xticks: bool = True, yticks: bool = True,
-          xlabel: str = "", ylabel: str = "", grid: bool = True, gid: str = "") -> None:
+          xlabel: str = "", ylabel: str = "", grid: bool = True) -> None:
     """The panel's frame, grid, ticks and labels (appended to ``out``)."""
     right, bottom = p.left + p.w, p.top + p.h
     if xticks:
         for v in _nice_ticks(p.x0, p.x1):
             x = float(p.px(v))
             if grid:
-                out.append(f'<line x1="{x:.1f}" y1="{p.top:.1f}" x2="{x:.1f}" '
-                           f'y2="{bottom:.1f}" stroke="{_GRID}" stroke-width="0.6"/>')
-            out.append(f'<line x1="{x:.1f}" y1="{bottom:.1f}" x2="{x:.1f}" '
-                       f'y2="{bottom + 4:.1f}" stroke="#000" stroke-width="0.8"/>')
+                out.append(_line(x, p.top, x, bottom, _GRID, 0.6))
+            out.append(_line(x, bottom, x, bottom + 4, "#000", 0.8))
             out.append(_text(x, bottom + 16, _fmt(v), 11, "middle"))
     if yticks:
         if p.logy:
@@ -205,10 +209,8 @@ def _axes(p: _Panel, out: list, *, xticks: bool = True, yticks: bool = True,
         for j, v in enumerate(vals):
             y = float(p.py(v))
             if grid:
-                out.append(f'<line x1="{p.left:.1f}" y1="{y:.1f}" x2="{right:.1f}" '
-                           f'y2="{y:.1f}" stroke="{_GRID}" stroke-width="0.6"/>')
-            out.append(f'<line x1="{p.left - 4:.1f}" y1="{y:.1f}" x2="{p.left:.1f}" '
-                       f'y2="{y:.1f}" stroke="#000" stroke-width="0.8"/>')
+                out.append(_line(p.left, y, right, y, _GRID, 0.6))
+            out.append(_line(p.left - 4, y, p.left, y, "#000", 0.8))
             if (len(vals) - 1 - j) % every == 0:
                 out.append(_text(p.left - 7, y + 4, _percent(v) if p.logy else _fmt(v), 11,
                                  "end"))
@@ -461,9 +463,8 @@ def svg_text(traj: Trajectory, *, title: str = "", obstacles: Any = (),
         green, red = TAB10[2], TAB10[3]
         if band is not None and band > 0:
             y = float(ep.py(band))
-            out.append(f'<line x1="{ep.left:.1f}" y1="{y:.1f}" x2="{ep.left + ep.w:.1f}" '
-                       f'y2="{y:.1f}" stroke="{green}" stroke-width="1" '
-                       'stroke-dasharray="1.5 2"/>')
+            out.append(_line(ep.left, y, ep.left + ep.w, y, green, 1,
+                             stroke_dasharray="1.5 2"))
             if formed_at is not None:
                 x = float(ep.px(formed_at))
                 out.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="3" fill="{green}"/>')
@@ -471,9 +472,7 @@ def svg_text(traj: Trajectory, *, title: str = "", obstacles: Any = (),
                                  fill=green))
         for ev in marks:
             x = float(ep.px(ev.t))
-            out.append(f'<line x1="{x:.1f}" y1="{ep.top:.1f}" x2="{x:.1f}" '
-                       f'y2="{ep.top + ep.h:.1f}" stroke="{red}" stroke-width="1" '
-                       'stroke-dasharray="4 2"/>')
+            out.append(_line(x, ep.top, x, ep.top + ep.h, red, 1, stroke_dasharray="4 2"))
             if ev.text:
                 out.append(_text(x + 3, ep.top + 11, ev.text, 10, fill=red))
         out.append("</g></g>")
