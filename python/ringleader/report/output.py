@@ -251,13 +251,6 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                       events=res.events,
                       has_leader=scn.leader is not None, error_series=series,
                       band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
-        if plot and png:
-            if worker is None and parallel is True and hasattr(os, "fork"):
-                worker = PlotWorker()
-            if worker is not None:
-                worker.submit(out / "plot.png", res.traj, kw)
-            else:
-                _write_plot(out / "plot.png", res.traj, kw)
         if mcap:
             from .mcap import write_mcap
 
@@ -268,11 +261,18 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                            events=res.events, network=network_figures(res),
                            has_leader=scn.leader is not None, error_series=series)
 
-            if fork:  # (first: the longest to write)
+            if fork:  # (first: the longest to write; and before any thread of ours starts)
                 mcap_child = ForkedWrite(write_run_mcap, out / "run.mcap",
                                          close=[worker._jw] if worker is not None else [])
             else:
                 write_run_mcap()
+        if plot and png:
+            if worker is None and parallel is True and hasattr(os, "fork"):
+                worker = PlotWorker()
+            if worker is not None:
+                worker.submit(out / "plot.png", res.traj, kw)
+            else:
+                _write_plot(out / "plot.png", res.traj, kw)
         write_trajectory_csv(res, out / "trajectory.csv")
         if plot:
             _write_svg(out / "plot.svg", res.traj, kw)
