@@ -414,23 +414,33 @@ def _child(parent: int, er: int, ew: int, work) -> None:
 
 
 def _reap(pid: int, er: int, kill: bool, where, what: str, sender=None) -> None:
-    """Wait for a forked writer (SIGKILL it first if ``kill``, and remove the temporary file
-    it may have left: atomic_path's ``.NAME.*``) and raise what it raised: an
-    :class:`OutputError` naming ``where`` for an operating-system error, else RuntimeError."""
+    """Wait for a forked writer (SIGKILL it first if ``kill``) and raise what it raised: an
+    :class:`OutputError` naming ``where`` for an operating-system error, else RuntimeError. A
+    writer killed (asked, or because an exception such as a second Ctrl-C came while waiting)
+    is reaped, and the temporary file it may have left (atomic_path's ``.NAME.*``) removed."""
+    msg, status = b"", 0
     try:
         if kill:
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, 9)
-        _, status = os.waitpid(pid, 0)
+        try:
+            _, status = os.waitpid(pid, 0)
+        except BaseException:  # (interrupted while waiting: the child goes too)
+            kill = True
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, 9)
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(pid, 0)
+            raise
         if sender is not None:
             sender.join()
         msg = _read_all(er)
     finally:
         os.close(er)
-    if kill and isinstance(where, Path):
-        for left in where.parent.glob(f".{where.name}.*"):
-            with contextlib.suppress(OSError):
-                left.unlink()
+        if kill and isinstance(where, Path):
+            for left in where.parent.glob(f".{where.name}.*"):
+                with contextlib.suppress(OSError):
+                    left.unlink()
     if kill or status == 0:
         return
     err = json.loads(msg) if msg else {"text": f"{what} process ended with {status}"}
