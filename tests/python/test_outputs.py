@@ -724,3 +724,39 @@ def test_metrics_json_has_the_safety_keys_only_with_safety_whatever_the_runtime(
     for rt in ("central", "network", "swarm"):
         m = run_metrics(dataclasses.replace(swarm, scenario=off, runtime=rt))
         assert _safety_keys(m) == [], rt
+
+
+def test_a_forked_writer_interrupted_while_waited_for_is_killed_and_leaves_no_file(
+        tmp_path, monkeypatch):
+    # A second Ctrl-C while write_results waits for run.mcap's child: the child is killed and
+    # reaped (no process left to finish on its own) and its temporary file removed.
+    import time
+
+    from ringleader.report import files, output
+
+    target = tmp_path / "x.bin"
+
+    def work():
+        with files.atomic_path(target) as tmp:
+            tmp.write_bytes(b"half")
+            time.sleep(60)
+
+    child = output.ForkedWrite(work, target)
+    _wait_for(lambda: list(tmp_path.glob(".x.bin.*")), 30, "the child's temporary file")
+    real, calls = os.waitpid, []
+
+    def interrupted(pid, flags):
+        if not calls:
+            calls.append(pid)
+            raise KeyboardInterrupt
+        return real(pid, flags)
+
+    monkeypatch.setattr(os, "waitpid", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        child.finish()
+    monkeypatch.undo()
+    assert calls == [child.pid]
+    with pytest.raises(ChildProcessError):
+        os.waitpid(child.pid, os.WNOHANG)  # reaped
+    assert list(tmp_path.iterdir()) == []
+    child.finish(kill=True)  # (done: nothing more to do)
