@@ -8,7 +8,6 @@ import io
 import json
 import math
 import os
-import resource
 import signal
 import subprocess
 import sys
@@ -27,9 +26,16 @@ def _cli(*args):
     return [sys.executable, "-m", "ringleader.cli", *args]
 
 
-def _run(*args, cwd=None, preexec_fn=None):
-    return subprocess.run(_cli(*args), capture_output=True, text=True, cwd=cwd, timeout=300,
-                          preexec_fn=preexec_fn)
+def _run(*args, cwd=None, file_size_limit=None):
+    cmd = _cli(*args)
+    if file_size_limit is not None:  # (set by the child itself: no preexec_fn in a process
+        # with threads, as pytest-xdist's workers are; swarm/lifeline.py says why)
+        cmd = [sys.executable, "-c", (
+            "import os, resource, signal, sys\n"
+            "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # write() then fails with EFBIG\n"
+            f"resource.setrlimit(resource.RLIMIT_FSIZE, ({file_size_limit}, {file_size_limit}))\n"
+            "os.execv(sys.executable, [sys.executable] + sys.argv[1:])"), *cmd[1:]]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=300)
 
 
 def _wait_for(cond, deadline_s, what):
@@ -250,19 +256,12 @@ def test_a_reused_folder_holds_the_files_of_the_last_run_only(tmp_path):
 # ------------------------------------------------------------------ OS errors are not bad input
 
 
-def _file_size_limit(nbytes):
-    def preexec():
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # write() then fails with EFBIG
-        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, nbytes))
-    return preexec
-
-
 def test_a_full_disk_is_an_os_error_naming_the_file_and_leaves_no_half_file(tmp_path):
     out = tmp_path / "o"
     out.mkdir()
     (out / "metrics.json").write_text('{"scenario": "an earlier run"}\n')
     r = _run("simulate", str(PAPER / "scenario3.toml"), "--out", str(out), "--no-plot",
-             preexec_fn=_file_size_limit(200_000))  # trajectory.csv is ~4 MB
+             file_size_limit=200_000)  # trajectory.csv is ~4 MB
     line = _one_line(r, 1, str(out / "trajectory.csv"), "File too large")
     assert "bad input" not in line
     assert [p.name for p in out.iterdir()] == []  # no half file, no stale metrics.json
