@@ -288,6 +288,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise
 
 
+def console() -> None:
+    """The ``ringleader`` command (pyproject.toml's entry point, and ``python -m
+    ringleader.cli``): :func:`main` on the command line. After ``simulate`` the process ends
+    without Python's teardown (``os._exit``, once stdout and stderr are flushed): every file is
+    closed and renamed and every child reaped by then, and freeing NumPy's and the core's
+    objects one by one took about 0.035 s of the command's 0.3 s here (docs/performance.md,
+    "End to end"). The other commands exit as usual (``swarm`` and ``demo`` close Zenoh
+    sessions and servers on the way out)."""
+    argv = sys.argv[1:]
+    code = main(argv)
+    if argv[:1] == ["simulate"]:
+        import os
+
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except OSError:  # (a closed pipe: nothing more can be said)
+            pass
+        os._exit(code)
+    sys.exit(code)
+
+
 def _os_error(e: OSError) -> str:
     from .report.output import OutputError
 
@@ -386,4 +408,4 @@ def _main(argv: list) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()
