@@ -40,9 +40,12 @@ from _common import REPO, median, save, steal_s, table, use_repo_python  # noqa:
 
 use_repo_python()
 
+# The start-up: the imports simulate needs, and the process's end as simulate's (os._exit:
+# no teardown, cli.console), so that "the whole command less its start-up" leaves the work.
 IMPORTS_SIMULATE = ("import ringleader.cli, ringleader.scenario, ringleader.sim.central, "
                     "ringleader.report.output, ringleader._core")
 IMPORTS_PLOT = IMPORTS_SIMULATE + ", ringleader.report.plot"
+_END = "; import os; os._exit(0)"
 
 
 def _savetxt(res, path) -> None:
@@ -162,8 +165,8 @@ def main() -> int:
     cmds = {
         "python -c pass": [py, "-c", "pass"],
         "ringleader --version": cli + ["--version"],
-        "imports of simulate": [py, "-c", IMPORTS_SIMULATE],
-        "imports of simulate + plot": [py, "-c", IMPORTS_PLOT],
+        "imports of simulate": [py, "-c", IMPORTS_SIMULATE + _END],
+        "imports of simulate + plot": [py, "-c", IMPORTS_PLOT + _END],
         "ringleader simulate (whole command)": None,
         "... run.mcap written in the same process": None,
         "ringleader simulate --png (whole command)": None,
@@ -183,7 +186,8 @@ def main() -> int:
             "import sys; from ringleader import cli; import ringleader.report.output as o; "
             "f = o.write_results; "
             "o.write_results = lambda *a, **k: f(*a, **dict(k, parallel=False)); "
-            f"sys.exit(cli.main(['simulate', {scen!r}, '--out', {os.path.join(tmp, 's')!r}]))")]
+            f"sys.argv[1:] = ['simulate', {scen!r}, '--out', {os.path.join(tmp, 's')!r}]; "
+            "cli.console()")]
         cmds["ringleader simulate --png (whole command)"] = cli + [
             "simulate", scen, "--out", os.path.join(tmp, "p"), "--png"]
         cmds["ringleader simulate --no-plot (whole command)"] = cli + [
