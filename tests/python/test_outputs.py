@@ -333,6 +333,34 @@ def test_a_signal_during_simulate_writes_what_was_recorded(sig, status, tmp_path
 
 
 @pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_to_the_whole_process_group_writes_every_file_with_png(sig, status, tmp_path):
+    # A Ctrl-C in a terminal, or a SIGTERM to the process group (a CI job's timeout), reaches
+    # simulate's children too: plot.png's (forked before the run) ignores it, as run.mcap's
+    # does, and the parent writes every file of what was recorded; no traceback, no half file.
+    scn = _long_scenario(tmp_path)
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "plot.png").write_bytes(b"an earlier run's plot")
+    proc = subprocess.Popen(_cli("simulate", str(scn), "--out", str(out), "--png"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        _wait_for(lambda: not (out / "plot.png").exists(), 60, "simulate to start stepping")
+        os.killpg(proc.pid, sig)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, stderr
+    assert "Traceback" not in stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["interrupted"] is True
+    assert sorted(p.name for p in out.iterdir()) == [
+        "metrics.json", "plot.png", "plot.svg", "run.mcap", "trajectory.csv"]
+    assert (out / "plot.png").read_bytes()[:4] == b"\x89PNG"
+    assert stdout.strip().splitlines()[-1] == m["verdict"]
+
+
+@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_during_simulates_network_mode_writes_what_was_recorded(sig, status, tmp_path):
     """The demo's [network] (six robot nodes, loss, latency) run to t = 3000: a signal half-way
     ends it at the next control tick with what it recorded, as in the centralized mode."""

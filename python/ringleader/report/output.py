@@ -312,8 +312,8 @@ class PlotWorker:
     """plot.png drawn by a forked child, forked before the run so that it imports matplotlib
     (about 0.4 s here) while the parent simulates, then draws the plot it is sent
     (:meth:`submit`: the trajectory pickled through a pipe, written by a thread so the parent
-    goes on at once) while the parent writes the other files. The child ignores SIGINT (a
-    Ctrl-C reaches the whole process group: the parent decides), dies with the parent
+    goes on at once) while the parent writes the other files. The child ignores SIGINT and
+    SIGTERM (a Ctrl-C reaches the whole process group: the parent decides), dies with the parent
     (PR_SET_PDEATHSIG on Linux), and reports an error to the parent through a second pipe;
     :meth:`finish` waits for it (or, when the parent is leaving on an exception, kills it) and
     raises what it raised. A worker never sent a plot ends when :meth:`finish` closes its
@@ -391,15 +391,16 @@ def _read_all(fd: int) -> bytes:
 
 def _child(parent: int, er: int, ew: int, work) -> None:
     """The body of a forked writer: ``work()``, its error (if any) sent to the parent through
-    ``ew``; never returns. SIGINT is ignored (a Ctrl-C reaches the whole process group: the
-    parent decides), SIGTERM ends it, and it dies with the parent."""
+    ``ew``; never returns. SIGINT and SIGTERM are ignored (a Ctrl-C, or a SIGTERM to the
+    process group, reaches the whole group: the parent decides, and writes what was recorded),
+    and it dies with the parent."""
     import signal
 
     code = 0
     try:
         os.close(er)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         _die_with(parent)
         work()
     except BaseException as e:  # noqa: BLE001 - everything goes to the parent
@@ -437,7 +438,7 @@ def _reap(pid: int, er: int, kill: bool, where, what: str, sender=None) -> None:
         msg = _read_all(er)
     finally:
         os.close(er)
-        if kill and isinstance(where, Path):
+        if (kill or status != 0) and isinstance(where, Path):
             for left in where.parent.glob(f".{where.name}.*"):
                 with contextlib.suppress(OSError):
                     left.unlink()
@@ -454,7 +455,7 @@ class ForkedWrite:
     it is (nothing is sent), while this process writes the other files: the two cores a machine
     has. :meth:`finish` waits for it and raises what it raised (an :class:`OutputError` naming
     ``path``), or kills it (the parent leaving on an exception). The child ignores SIGINT and
-    dies with the parent, as :class:`PlotWorker`'s does; ``close``: descriptors of this process
+    SIGTERM and dies with the parent, as :class:`PlotWorker`'s does; ``close``: descriptors of this process
     the child must not hold (a PlotWorker's job pipe, whose reader waits for its end)."""
 
     def __init__(self, work, path, close: Sequence[int] = ()) -> None:
