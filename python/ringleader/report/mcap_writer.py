@@ -2,18 +2,21 @@
 
 ``run.mcap`` holds tens of thousands of small messages; the ``mcap`` package's ``Writer`` builds
 each record in Python (about 20 us a message here), so this module writes the same records
-from arrays: every Message record's fixed part (opcode, length, channel, sequence, log and
-publish time) is one NumPy structured row, the chunk's records one ``bytes.join``, each
-MessageIndex one array. The layout is the package writer's with its defaults (what run.mcap had
-before; a test reads both back record by record and compares their bytes):
+in bulk: the Message records come whole (:meth:`ChunkedMcapWriter.add_records`, built in C++
+by ``_core.mcap_records``: what run.mcap's writer does) or from arrays (:meth:`~ChunkedMcapWriter.add`:
+each fixed part, opcode, length, channel, sequence, log and publish time, one NumPy structured
+row), a chunk's records one ``bytes.join``, each MessageIndex one array. The layout is the
+package writer's with its defaults, but zstd's level (:data:`ZSTD_LEVEL`; a test reads both
+back record by record and compares their bytes, the package's compressing at the same level):
 
     magic, Header, Chunk (Schemas, Channels, Messages), MessageIndex per channel of the chunk,
     ... more chunks and their indexes ..., DataEnd,
     summary: Schemas, Channels, Statistics, ChunkIndexes, SummaryOffset per group, Footer, magic
 
 A chunk is closed after the message that takes its records past ``chunk_size`` bytes
-(uncompressed), compressed with zstd (at :data:`ZSTD_LEVEL`) or lz4 or not at all; its uncompressed CRC and the summary's CRC are written, the data section's CRC is 0 (as
-the package writes it). The message indexes and the summary's chunk indexes let a reader
+(uncompressed), compressed with zstd (at :data:`ZSTD_LEVEL`) or lz4 or not at all; its
+uncompressed CRC and the summary's CRC are written, the data section's CRC is 0 (as the package
+writes it). The message indexes and the summary's chunk indexes let a reader
 (Foxglove) seek by time without reading the chunks.
 """
 
