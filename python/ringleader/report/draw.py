@@ -27,8 +27,10 @@ __all__ = [
     "draw_events",
     "draw_obstacles",
     "event_marks",
+    "TAB10",
     "map_limits",
     "robot_color",
+    "robot_hex",
 ]
 
 #: Marker and colour of each event's action (hollow markers, drawn over the paths): faults in
@@ -131,9 +133,20 @@ def _outward(p: np.ndarray, centre: np.ndarray, pts: float = 8.0) -> tuple[float
     return (pts * float(d[0]) / n, pts * float(d[1]) / n)
 
 
+#: matplotlib's tab10 cycle as hex colours (robot 1 = C0), written out so that plot.svg and
+#: run.mcap draw the robots in plot.png's colours without loading matplotlib.
+TAB10 = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+         "#7f7f7f", "#bcbd22", "#17becf")
+
+
 def robot_color(body_id: int) -> str:
     """Stable colour per robot id (matplotlib's tab10 cycle, robot 1 = C0)."""
     return f"C{(int(body_id) - 1) % 10}"
+
+
+def robot_hex(body_id: int) -> str:
+    """:func:`robot_color` as a hex colour (TAB10)."""
+    return TAB10[(int(body_id) - 1) % 10]
 
 
 @dataclass(frozen=True)

@@ -225,16 +225,12 @@ def _color(rid: int, frozen: bool) -> dict:
         return _GREY
     c = _COLORS.get(rid)
     if c is None:
-        h = _TAB10[(int(rid) - 1) % 10]
+        from .draw import robot_hex
+
+        h = robot_hex(rid)
         r, g, b = (int(h[k:k + 2], 16) / 255.0 for k in (1, 3, 5))
         c = _COLORS[rid] = {"r": r, "g": g, "b": b, "a": 1.0}
     return c
-
-
-# matplotlib's tab10 cycle (plot.robot_color: robot 1 = C0), written out so that writing
-# run.mcap does not load matplotlib (simulate --no-plot never does: docs/performance.md)
-_TAB10 = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-          "#7f7f7f", "#bcbd22", "#17becf")
 
 
 # The per-robot messages, formatted directly (the bulk of the file: ~5x faster than building

@@ -28,6 +28,7 @@ import numpy as np
 from .draw import (
     _E_FLOOR,
     EVENT_STYLE,
+    TAB10,
     Paths,
     _closed,
     _envelope,
@@ -37,6 +38,7 @@ from .draw import (
     _thin,
     event_marks,
     map_limits,
+    robot_hex,
 )
 from .files import atomic_path
 from .metrics import FROZEN, LEADER_ID, Trajectory, formation_error_series, obstacle_shapes
@@ -45,9 +47,6 @@ __all__ = ["SVG_SIZE", "plot_svg", "svg_text"]
 
 #: The figure's size in pixels (plot.png's at its 110 dpi).
 SVG_SIZE = (880, 660)
-#: matplotlib's tab10 cycle, the colours of plot.png (robot 1 = C0).
-TAB10 = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-         "#7f7f7f", "#bcbd22", "#17becf")
 _FONT = "DejaVu Sans, Arial, Helvetica, sans-serif"
 _EDGE = "#4d4d4d"
 _GRID = "#e0e0e0"
@@ -62,10 +61,6 @@ def _color(c: str) -> str:
         return f"#{g:02x}{g:02x}{g:02x}"
     except ValueError:
         return c
-
-
-def robot_hex(rid: int) -> str:
-    return TAB10[(int(rid) - 1) % 10]
 
 
 def _nice_ticks(lo: float, hi: float, n: int = 6) -> list[float]:
