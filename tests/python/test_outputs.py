@@ -305,21 +305,33 @@ sample = 1.0
     return p
 
 
-@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_a_signal_during_simulate_writes_what_was_recorded(sig, status, tmp_path):
+def _signal_a_simulate(tmp_path, sig, *args, group=False):
+    """``simulate`` of a long mission with ``args``, into a folder holding an earlier run's
+    plot.png, sent ``sig`` once it steps (to its whole process group with ``group``): (its
+    folder, the process, stdout, stderr)."""
     scn = _long_scenario(tmp_path)
     out = tmp_path / "o"
     out.mkdir()
     (out / "plot.png").write_bytes(b"an earlier run's plot")
-    proc = subprocess.Popen(_cli("simulate", str(scn), "--out", str(out), "--no-plot"),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(_cli("simulate", str(scn), "--out", str(out), *args),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=group)
     try:
         # The earlier run's files go just before the stepping starts (the handler is set).
         _wait_for(lambda: not (out / "plot.png").exists(), 60, "simulate to start stepping")
-        proc.send_signal(sig)
+        if group:
+            os.killpg(proc.pid, sig)
+        else:
+            proc.send_signal(sig)
         stdout, stderr = proc.communicate(timeout=120)
     finally:
         proc.kill()
+    return out, proc, stdout, stderr
+
+
+@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_during_simulate_writes_what_was_recorded(sig, status, tmp_path):
+    out, proc, stdout, stderr = _signal_a_simulate(tmp_path, sig, "--no-plot")
     assert proc.returncode == status, stderr
     assert "Traceback" not in stderr
     m = json.loads((out / "metrics.json").read_text())
@@ -337,19 +349,7 @@ def test_a_signal_to_the_whole_process_group_writes_every_file_with_png(sig, sta
     # A Ctrl-C in a terminal, or a SIGTERM to the process group (a CI job's timeout), reaches
     # simulate's children too: plot.png's (forked before the run) ignores it, as run.mcap's
     # does, and the parent writes every file of what was recorded; no traceback, no half file.
-    scn = _long_scenario(tmp_path)
-    out = tmp_path / "o"
-    out.mkdir()
-    (out / "plot.png").write_bytes(b"an earlier run's plot")
-    proc = subprocess.Popen(_cli("simulate", str(scn), "--out", str(out), "--png"),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    try:
-        _wait_for(lambda: not (out / "plot.png").exists(), 60, "simulate to start stepping")
-        os.killpg(proc.pid, sig)
-        stdout, stderr = proc.communicate(timeout=120)
-    finally:
-        proc.kill()
+    out, proc, stdout, stderr = _signal_a_simulate(tmp_path, sig, "--png", group=True)
     assert proc.returncode == status, stderr
     assert "Traceback" not in stderr
     m = json.loads((out / "metrics.json").read_text())
