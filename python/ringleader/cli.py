@@ -351,7 +351,7 @@ def _main(argv: list) -> int:
     s.add_argument("--dt", type=_number("--dt"), help="override run.dt")
     s.add_argument("--no-plot", action="store_true", help="skip plot.svg (and plot.png)")
     s.add_argument("--png", action="store_true",
-                   help="also write plot.png, the same figure through matplotlib (about 0.7 s "
+                   help="also write plot.png, the same figure through matplotlib (about 0.5 s "
                    "more here)")
     sub.add_parser("swarm", help="one process per robot over Zenoh (ringleader swarm -h)")
     sub.add_parser("agent", help="one robot process (started by swarm; ringleader agent -h)")

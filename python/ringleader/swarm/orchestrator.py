@@ -5,14 +5,14 @@ its own observer subscription (never from the robots' memory).
     ringleader swarm SCENARIO.toml [--out DIR] [--speed X] [--seed S] [impairment flags]
 
 Writes into DIR (default out/<name>-swarm/): trajectory.csv, metrics.json, plot.svg (and
-plot.png with ``--png``) and run.mcap as ``simulate`` does, plus network.json and swarm.gif; each agent's log and statistics under
-DIR/agents/ (what an earlier run left in DIR goes first). Exits 0 on success, 2 on bad input, 1
-if a robot process died without being told (or the swarm could not start, or a file could not be
-written), 130 / 143 on SIGINT / SIGTERM. On Ctrl-C, SIGTERM or any failure it stops and reaps
-every process it started; on a signal it then writes what it heard up to then (metrics.json
-``"interrupted": true``, ``time_reached``). Every process it starts is also killed by the kernel
-when the orchestrator dies (PR_SET_PDEATHSIG), a SIGKILLed orchestrator included, stopped robots
-included.
+plot.png with ``--png``) and run.mcap as ``simulate`` does, plus network.json and swarm.gif;
+each agent's log and statistics under DIR/agents/ (what an earlier run left in DIR goes first).
+Exits 0 on success, 2 on bad input, 1 if a robot process died without being told (or the swarm
+could not start, or a file could not be written), 130 / 143 on SIGINT / SIGTERM. On Ctrl-C,
+SIGTERM or any failure it stops and reaps every process it started; on a signal it then writes
+what it heard up to then (metrics.json ``"interrupted": true``, ``time_reached``). Every process
+it starts is also killed by the kernel when the orchestrator dies (PR_SET_PDEATHSIG), a
+SIGKILLed orchestrator included, stopped robots included.
 
 What the observer hears is untrusted (docs/swarm.md, "What the observer keeps"): a state message
 is kept only if it decodes, comes from a robot id and incarnation this orchestrator launched,
