@@ -503,7 +503,6 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
     ts = ts_arr.tolist()
     # mission_ns of each: rint rounds half to even, as round does, the same product
     ns_arr = np.maximum(0, np.rint(ts_arr * 1e9)).astype(np.int64)
-    ns = ns_arr.tolist()
     sec_arr, nsec_arr = np.divmod(ns_arr, 1_000_000_000)
 
     evs = sorted((dict(e) for e in events), key=lambda e: float(e.get("t", 0.0)))
