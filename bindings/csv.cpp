@@ -1,8 +1,8 @@
 // ringleader._core.format_csv: the rows of a table as CSV text, in C++ (report/output.py's
 // trajectory.csv writer; docs/performance.md, "End to end").
 //
-// Floating-point columns are written as printf's "%.10g" (std::to_chars with chars_format::general
-// and precision 10 is specified to give exactly printf's characters), the bytes Python's
+// Floating-point columns are written as printf's "%.10g" (decimal.hpp's put_g10: the same
+// characters, about three times faster than std::to_chars(general, 10)), the bytes Python's
 // "%.10g" % x and np.savetxt give; integer columns as decimal integers. Non-finite values are
 // spelled as Python spells them: "nan" (whatever the sign bit), "inf", "-inf". The GIL is released
 // while the text is formatted.
@@ -16,6 +16,8 @@
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include "decimal.hpp"
 
 namespace py = pybind11;
 
@@ -41,7 +43,7 @@ char* put_double(char* p, double x) {
     std::memcpy(p, "inf", 3);
     return p + 3;
   }
-  return std::to_chars(p, p + kMaxNumber, x, std::chars_format::general, 10).ptr;
+  return ringleader_py::put_g10(p, x);
 }
 
 char* put_int(char* p, std::int64_t v) { return std::to_chars(p, p + kMaxNumber, v).ptr; }

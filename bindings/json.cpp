@@ -6,10 +6,10 @@
 // literal text with fields: "{$k}" is group column k (of group g), "{@k}" row column k (of row r;
 // only in the row template). JSON never contains "{$" or "{@", so the templates are the JSON texts
 // themselves. A column is
-//   - a float array: each value as Python's repr(float) writes it (the shortest text that reads
-//     back to the same double: fixed notation for decimal exponents -4 .. 15, with ".0" when it
-//     is integral, else d.ddde+XX), i.e. what json.dumps writes for a finite float; a NaN or an
-//     infinity as JSON's null;
+//   - a float array: each value to ten significant digits (trajectory.csv's "%.10g"), written as
+//     Python's repr writes the double nearest to them (fixed notation for decimal exponents
+//     -4 .. 15, with ".0" when it is integral, else d.ddde+XX: decimal.hpp's put_repr10), i.e.
+//     what json.dumps(float("%.10g" % x)) writes; a NaN or an infinity as JSON's null;
 //   - an integer or bool array: decimal integers;
 //   - a pair (integer array, list of str): each value picks a string of the list, written as it is
 //     (raw text: the caller gives JSON fragments).
@@ -26,6 +26,8 @@
 #include <string>
 #include <vector>
 
+#include "decimal.hpp"
+
 namespace py = pybind11;
 
 namespace {
@@ -33,58 +35,16 @@ namespace {
 using F64 = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using I64 = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
 
-constexpr std::size_t kMaxNumber = 32;  // repr of a double: at most 24 characters
+constexpr std::size_t kMaxNumber = 32;  // a number: at most 20 characters (an int64)
 
-// Python's repr(float) (Objects/floatobject.c: PyOS_double_to_string(x, 'r', 0,
-// Py_DTSF_ADD_DOT_0)) from the shortest round-trip digits that std::to_chars gives.
-char* put_repr(char* p, double x) {
+// A finite x as ten significant digits in repr's layout (decimal.hpp); NaN and infinities as
+// JSON's null.
+char* put_number(char* p, double x) {
   if (!std::isfinite(x)) {
     std::memcpy(p, "null", 4);
     return p + 4;
   }
-  char buf[kMaxNumber];
-  const char* end = std::to_chars(buf, buf + kMaxNumber, x, std::chars_format::scientific).ptr;
-  const char* q = buf;
-  if (*q == '-') *p++ = *q++;
-  char digits[kMaxNumber];
-  int nd = 0;
-  for (; q < end && *q != 'e'; ++q)
-    if (*q != '.') digits[nd++] = *q;
-  int exp = 0;
-  std::from_chars(q + 1 + (q[1] == '+'), end, exp);
-  if (exp >= -4 && exp < 16) {
-    if (exp < 0) {  // 0.000ddd
-      *p++ = '0';
-      *p++ = '.';
-      for (int k = 0; k < -exp - 1; ++k) *p++ = '0';
-      std::memcpy(p, digits, static_cast<std::size_t>(nd));
-      return p + nd;
-    }
-    if (exp + 1 >= nd) {  // ddd000.0
-      std::memcpy(p, digits, static_cast<std::size_t>(nd));
-      p += nd;
-      for (int k = 0; k < exp + 1 - nd; ++k) *p++ = '0';
-      *p++ = '.';
-      *p++ = '0';
-      return p;
-    }
-    std::memcpy(p, digits, static_cast<std::size_t>(exp + 1));  // dd.ddd
-    p += exp + 1;
-    *p++ = '.';
-    std::memcpy(p, digits + exp + 1, static_cast<std::size_t>(nd - exp - 1));
-    return p + (nd - exp - 1);
-  }
-  *p++ = digits[0];  // d.ddde+XX
-  if (nd > 1) {
-    *p++ = '.';
-    std::memcpy(p, digits + 1, static_cast<std::size_t>(nd - 1));
-    p += nd - 1;
-  }
-  *p++ = 'e';
-  *p++ = exp < 0 ? '-' : '+';
-  const int a = exp < 0 ? -exp : exp;
-  if (a < 10) *p++ = '0';
-  return std::to_chars(p, p + 4, a).ptr;
+  return ringleader_py::put_repr10(p, x);
 }
 
 struct Column {
@@ -220,7 +180,7 @@ char* put(char* p, const Template& t, const std::vector<Column>& g, const std::v
     const Column& c = (f.row ? r : g)[static_cast<std::size_t>(f.column)];
     const py::ssize_t at = f.row ? ri : gi;
     if (c.f) {
-      p = put_repr(p, c.f[at]);
+      p = put_number(p, c.f[at]);
     } else if (c.table >= 0) {
       const std::string& s = tables[static_cast<std::size_t>(c.table)][static_cast<std::size_t>(c.i[at])];
       std::memcpy(p, s.data(), s.size());
@@ -318,9 +278,9 @@ py::tuple format_messages(const std::string& head, const std::string& row, const
   return py::make_tuple(py::reinterpret_steal<py::object>(text), offsets);
 }
 
-py::str float_repr(double x) {
+py::str json_number(double x) {
   char buf[kMaxNumber];
-  return py::str(buf, static_cast<std::size_t>(put_repr(buf, x) - buf));
+  return py::str(buf, static_cast<std::size_t>(put_number(buf, x) - buf));
 }
 
 }  // namespace
@@ -333,8 +293,10 @@ void bind_json(py::module_& m) {
         "Many messages from templates and columns (bytes of all, offsets of each: message g is "
         "text[offsets[g]:offsets[g + 1]]). Message g: head, then the row template for each row "
         "row_starts[g] .. row_starts[g + 1] - 1 joined by separator, then tail. '{$k}' is group "
-        "column k, '{@k}' row column k. Float columns as repr(float) (null if not finite), "
+        "column k, '{@k}' row column k. Float columns to ten significant digits, as "
+        "repr(float('%.10g' % x)) writes them (null if not finite), "
         "integer columns as integers, (indices, strings) columns as the strings picked.");
-  m.def("float_repr", &float_repr, py::arg("x"),
-        "x as format_messages writes it: repr(x) for a finite float, 'null' otherwise.");
+  m.def("json_number", &json_number, py::arg("x"),
+        "x as format_messages writes it: repr(float('%.10g' % x)) for a finite float, 'null' "
+        "otherwise.");
 }

@@ -263,12 +263,13 @@ def format_messages(head: str, row: str = "", tail: str = "", *,
                     ) -> tuple[bytes, npt.NDArray[np.int64]]:
     """Many messages from templates (text, offsets: message g is text[offsets[g]:offsets[g+1]]):
     head, the row template per row row_starts[g]..row_starts[g+1]-1 joined by separator, tail;
-    '{$k}' group column k, '{@k}' row column k. Floats as repr(float) (null if not finite),
+    '{$k}' group column k, '{@k}' row column k. Floats to ten significant digits, as
+    repr(float('%.10g' % x)) writes them (null if not finite; trajectory.csv's numbers),
     integers as integers, (indices, strings) columns as the strings picked."""
     ...
 
-def float_repr(x: float) -> str:
-    """repr(x) for a finite float, 'null' otherwise (format_messages' floats)."""
+def json_number(x: float) -> str:
+    """repr(float('%.10g' % x)) for a finite float, 'null' otherwise (format_messages' floats)."""
     ...
 
 def mcap_records(texts: Sequence[bytes], offsets: Sequence[npt.ArrayLike], *,

@@ -148,8 +148,13 @@ def test_world_releases_nothing_nan_with_robots_at_one_point(max_force):
 
 def test_format_csv_writes_what_python_percent_g_writes():
     rng = np.random.default_rng(11)
-    x = np.concatenate([[np.nan, -np.nan, np.inf, -np.inf, -0.0, 0.0, 5e-324, 1e16, 2.0 / 3.0],
-                        rng.standard_normal(500) * 10.0 ** rng.integers(-20, 20, 500)])
+    ints = rng.integers(0, 10 ** 12, 2000).astype(np.float64)  # ties: 11-12 digit integers
+    bits = rng.integers(0, 2 ** 63, 5000, dtype=np.int64).view(np.float64)  # any exponent
+    x = np.concatenate([[np.nan, -np.nan, np.inf, -np.inf, -0.0, 0.0, 5e-324, 1e16, 2.0 / 3.0,
+                         9999999999.5, 99999999995.0, 10000000005.0, 9.9999999995e-5, 1e-300],
+                        rng.standard_normal(500) * 10.0 ** rng.integers(-20, 20, 500),
+                        rng.uniform(-100.0, 100.0, 2000), ints, ints + 0.5, ints * 5.0 + 5.0,
+                        bits[np.isfinite(bits)], -bits[np.isfinite(bits)]])
     k = np.arange(x.size, dtype=np.int64) - 7
     flags = (k % 3 == 0)
     want = "".join(f"{'%.10g' % a},{b},{int(c)}\n" for a, b, c in zip(x.tolist(), k.tolist(),
@@ -163,17 +168,33 @@ def _messages(*args, **kw):
     return [text[a:b].decode() for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist())]
 
 
-def test_format_messages_writes_floats_as_python_repr_and_json_reads_them_back():
+def _ten(v: float) -> float:
+    """v rounded to ten significant digits (trajectory.csv's); the largest ten-digit double
+    where those digits are no double (they read back as infinity)."""
+    r = float("%.10g" % v)
+    return math.copysign(1.797693134e308, v) if math.isinf(r) else r
+
+
+def _ten_digits(v: float) -> str:
+    """What json.dumps writes for v rounded to ten significant digits."""
+    return repr(_ten(v))
+
+
+def test_format_messages_writes_floats_to_ten_digits_as_repr_and_json_reads_them_back():
     rng = np.random.default_rng(12)
     bits = rng.integers(0, 2 ** 63, 20000, dtype=np.int64).view(np.float64)  # any exponent
+    ints = rng.integers(0, 10 ** 12, 3000).astype(np.float64)  # ties: 11-12 digit integers
     x = np.concatenate([bits[np.isfinite(bits)], -bits[np.isfinite(bits)],
                         rng.standard_normal(5000) * 10.0 ** rng.integers(-8, 20, 5000),
+                        rng.uniform(-100.0, 100.0, 5000), ints, ints + 0.5, ints * 5.0 + 5.0,
                         [0.0, -0.0, 5e-324, 1e-4, 9.999e-5, 1e-5, 1e15, 1e16, 9999999999999998.0,
-                         1.7976931348623157e308, 0.1 + 0.2, 100.0, 2.0 ** 53, 1e22, 123.456]])
+                         1.7976931348623157e308, 0.1 + 0.2, 100.0, 2.0 ** 53, 1e22, 123.456,
+                         9999999999.5, 99999999995.0, 10000000005.0, 0.00048828125, 2.0 ** -20,
+                         1e-300, 2.5e-308, 9.9999999995e-5, 999999999950000.0]])
     got = _messages("{$0}", group_columns=[x])
-    assert got == [repr(v) for v in x.tolist()]
-    assert [float(g) for g in got] == x.tolist()
-    assert [_core.float_repr(v) for v in x[:50].tolist()] == [repr(v) for v in x[:50].tolist()]
+    assert got == [_ten_digits(v) for v in x.tolist()]
+    assert [float(g) for g in got] == [_ten(v) for v in x.tolist()]
+    assert [_core.json_number(v) for v in x[:50].tolist()] == got[:50]
 
 
 def test_format_messages_writes_null_for_what_json_cannot_hold():

@@ -73,11 +73,11 @@ def check_against_trajectory(out: Path) -> dict:
         assert ns == ns2
         want = [r for r in by_t[ns] if r[1] >= 1]
         got = [(p["position"]["x"], p["position"]["y"]) for p in poses["poses"]]
-        assert np.allclose(got, [(r[2], r[3]) for r in want], rtol=1e-8, atol=1e-8)
+        assert got == [(r[2], r[3]) for r in want]  # trajectory.csv's numbers, exactly
         frames = [(f["parent_frame_id"], f["child_frame_id"]) for f in tf["transforms"]]
         assert frames == [("world", f"robot-{int(r[1])}") for r in want]
         got = [(f["translation"]["x"], f["translation"]["y"]) for f in tf["transforms"]]
-        assert np.allclose(got, [(r[2], r[3]) for r in want], rtol=1e-8, atol=1e-8)
+        assert got == [(r[2], r[3]) for r in want]
         scene = scenes[int(np.searchsorted(scene_ns, ns, side="right")) - 1][1]
         assert [e["id"] for e in scene["entities"]] == [f"robot-{int(r[1])}" for r in want]
         assert [(e["frame_id"], e["frame_locked"]) for e in scene["entities"]] == [
@@ -86,7 +86,7 @@ def check_against_trajectory(out: Path) -> dict:
             "frozen" if r[6] == 1 else "active" for r in want]
     for ns, lead in msgs["/leader"]:
         r = [r for r in by_t[ns] if r[1] == 0][0]
-        assert lead["pose"]["position"]["x"] == pytest.approx(r[2], rel=1e-8, abs=1e-8)
+        assert (lead["pose"]["position"]["x"], lead["pose"]["position"]["y"]) == (r[2], r[3])
     return msgs
 
 

@@ -36,7 +36,8 @@ topic                       schema                       messages
 
 Time: mission time in nanoseconds from the mission's start (log and publish time alike), so that
 a ``simulate`` run and a ``swarm`` run of one scenario line up; positions in the scenario's
-(nondimensional) units, z = 0, frame ``world``.
+(nondimensional) units, z = 0, frame ``world``. The numbers of the per-sample messages are
+trajectory.csv's: ten significant digits (``%.10g``), so the two files agree number for number.
 """
 
 from __future__ import annotations
@@ -150,6 +151,12 @@ def _num(v: Any) -> Any:
         return None
     v = float(v)
     return v if math.isfinite(v) else None
+
+
+def _ten(v: float) -> float:
+    """``v`` to ten significant digits: trajectory.csv's ``%.10g``, the numbers of every
+    per-sample message (the bulk writer's, ``_core.format_messages``; docs/live.md, "MCAP")."""
+    return float("%.10g" % v)
 
 
 def _entity(eid: str, ns: int, **prims) -> dict:
@@ -365,9 +372,10 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
                 yaws = None if th is None else th[robots].tolist()
                 for j, (rid, p, v, s) in enumerate(zip(ids[robots].tolist(), pos[robots].tolist(),
                                                        vel[robots].tolist(), st[robots].tolist())):
-                    x, y = p
+                    x, y = _ten(p[0]), _ten(p[1])
                     yaw = _yaw(v[0], v[1]) if yaws is None else yaws[j]
-                    poses.append(_POSE_FMT % (x, y, math.sin(yaw / 2.0), math.cos(yaw / 2.0)))
+                    poses.append(_POSE_FMT % (x, y, _ten(math.sin(yaw / 2.0)),
+                                              _ten(math.cos(yaw / 2.0))))
                     tfs.append(_TF_FMT % {"ts": st_json, "id": rid, "x": x, "y": y})
                     now.add(rid)
                     frozen = s == FROZEN
@@ -390,10 +398,13 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
             lead = np.flatnonzero(ids == LEADER_ID)
             if lead.size:
                 j = int(lead[0])
-                put("/leader", ns, {"timestamp": _stamp(ns), "frame_id": FRAME,
-                                    "pose": _pose(float(pos[j, 0]), float(pos[j, 1]),
-                                                  _yaw(float(vel[j, 0]), float(vel[j, 1])))})
-            put("/formation_error", ns, {"t": float(t), "error": _num(err[k]),
+                pose = _pose(_ten(pos[j, 0]), _ten(pos[j, 1]),
+                             _yaw(float(vel[j, 0]), float(vel[j, 1])))
+                q = pose["orientation"]
+                q["z"], q["w"] = _ten(q["z"]), _ten(q["w"])
+                put("/leader", ns, {"timestamp": _stamp(ns), "frame_id": FRAME, "pose": pose})
+            e = _num(err[k])
+            put("/formation_error", ns, {"t": _ten(t), "error": None if e is None else _ten(e),
                                          "robots": int(robots.sum())})
         t_last = float(times[-1]) if times.size else 0.0
         for e in evs[ei:]:
@@ -409,7 +420,7 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
 
 # The bulk writer's templates (``_core.format_messages``: "{$k}" a sample's column k, "{@k}" a
 # row's): the same text as the package path's (a test compares the bytes of every message), the
-# floats written as repr writes them.
+# floats to ten significant digits (trajectory.csv's), written as repr writes them.
 _STAMP_G = '{"sec": {$0}, "nsec": {$1}}'  # json.dumps(_stamp(ns)), the robots' stamps
 _POSE_ROW = ('{"position":{"x":{@0},"y":{@1},"z":0.0},'
              '"orientation":{"x":0.0,"y":0.0,"z":{@2},"w":{@3}}}')
@@ -480,7 +491,8 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
                      error_series: Optional[tuple] = None) -> dict[str, int]:
     """:func:`write_mcap`'s default: each channel's messages formatted in C++ from the
     trajectory's columns (``_core.format_messages``: one call per channel and block of samples,
-    the floats as ``repr`` writes them, which is what ``json.dumps`` writes for a finite float),
+    the floats to ten significant digits, as ``repr`` writes them: what ``json.dumps`` writes
+    for the float of trajectory.csv's text),
     each block's records written from arrays by :class:`.mcap_writer.ChunkedMcapWriter` (which
     compresses a closed chunk on a second thread meanwhile). The same messages, in the same
     order, as :func:`_write_mcap_package`: the same file, byte for byte
