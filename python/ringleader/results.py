@@ -15,11 +15,19 @@ import numpy as np
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-__all__ = ["ACTIVE", "FROZEN", "LEADER_ID", "RUNTIMES", "SimResult", "Trajectory"]
+__all__ = ["ACTIVE", "FROZEN", "LEADER_ID", "RUNTIMES", "SimResult", "Trajectory", "distinct"]
 
 ACTIVE = 0
 FROZEN = 1
 LEADER_ID = 0
+
+
+def distinct(a: np.ndarray) -> np.ndarray:
+    """The distinct values of ``a``, increasing: ``np.unique(a)`` without its import of
+    ``numpy.ma`` (NumPy 2.x's ``np.unique`` asks ``np.ma.is_masked``: 0.02-0.05 s here, more
+    than the plot that needs it; a test holds ``simulate`` to not importing it)."""
+    a = np.sort(np.asarray(a).reshape(-1))
+    return a[np.r_[True, a[1:] != a[:-1]]] if a.size else a
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,7 +131,7 @@ class Trajectory:
 
     def body_ids(self) -> np.ndarray:
         """All ids that ever appear, increasing."""
-        return np.unique(self.ids)
+        return distinct(self.ids)
 
     def path(self, body_id: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(t, pos, status) of one body over the samples where it is present."""

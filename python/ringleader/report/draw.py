@@ -15,6 +15,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..results import distinct
 from .metrics import LEADER_ID, ObstacleShape, Trajectory, formation_shape, obstacle_shapes
 
 __all__ = [
@@ -67,8 +68,8 @@ def _thin(x: np.ndarray) -> np.ndarray:
     if n <= _MAX_PLOT_POINTS:
         return x
     step = int(math.ceil(n / _MAX_PLOT_POINTS))
-    idx = np.r_[np.arange(0, n, step), n - 1]
-    return x[np.unique(idx)]
+    idx = np.arange(0, n, step)
+    return x[idx] if idx[-1] == n - 1 else x[np.r_[idx, n - 1]]
 
 
 def _envelope(t: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -83,7 +84,7 @@ def _envelope(t: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     base = np.arange(ep.shape[0]) * size
     lo = base + np.argmin(ep, axis=1)
     hi = base + np.argmax(ep, axis=1)
-    idx = np.unique(np.minimum(np.concatenate([lo, hi, [0, n - 1]]), n - 1))
+    idx = distinct(np.minimum(np.concatenate([lo, hi, [0, n - 1]]), n - 1))
     return t[idx], e[idx]
 
 
