@@ -384,12 +384,14 @@ def test_start_up_loads_no_heavy_module_before_a_command_needs_it():
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[0].startswith("ringleader ")
     assert r.stdout.splitlines()[-1] == "[]"
-    # simulate, with its plot.svg or --no-plot, never loads matplotlib or Zenoh
+    # simulate, with its plot.svg (2501 samples: paths thinned, e(t) reduced to its envelope)
+    # or --no-plot, never loads matplotlib, Zenoh or numpy.ma (np.unique's import: 0.02-0.05 s)
     for extra in ([], ["--no-plot"]):
         code = ("import sys, tempfile\nfrom ringleader import cli\n"
-                f"cli.main(['simulate', {str(PAPER / 'example2.toml')!r}, '--t-end', '1', "
+                f"cli.main(['simulate', {str(PAPER / 'example2.toml')!r}, '--t-end', '25', "
                 f"'--out', tempfile.mkdtemp()] + {extra!r})\n"
-                "print(sorted(m for m in ('matplotlib', 'zenoh') if m in sys.modules))")
+                "print(sorted(m for m in ('matplotlib', 'zenoh', 'numpy.ma') "
+                "if m in sys.modules))")
         r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                            timeout=60)
         assert r.returncode == 0, r.stderr

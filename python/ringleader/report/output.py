@@ -239,6 +239,20 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     try:
         clear_outputs(out)
         scn = res.scenario
+
+        def write_run_mcap() -> None:
+            from .mcap import write_mcap
+
+            write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
+                       obstacles=scn.obstacles, ra=scn.avoidance.ra if scn.avoidance else None,
+                       events=res.events, network=network_figures(res),
+                       has_leader=scn.leader is not None, error_series=series)
+
+        # run.mcap's child first (the longest to write; before any thread of ours starts): it
+        # computes e(t) itself (series None) while this process does the same for the rest
+        if mcap and fork:
+            mcap_child = ForkedWrite(write_run_mcap, out / "run.mcap",
+                                     close=[worker._jw] if worker is not None else [])
         if series is None:
             series = formation_error_series(res.traj, scn.leader is not None)
         m, n_null = finite_json(run_metrics(res, series))
@@ -251,21 +265,8 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                       events=res.events,
                       has_leader=scn.leader is not None, error_series=series,
                       band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
-        if mcap:
-            from .mcap import write_mcap
-
-            def write_run_mcap() -> None:
-                write_mcap(out / "run.mcap", res.traj, scenario_name=scn.name,
-                           obstacles=scn.obstacles,
-                           ra=scn.avoidance.ra if scn.avoidance else None,
-                           events=res.events, network=network_figures(res),
-                           has_leader=scn.leader is not None, error_series=series)
-
-            if fork:  # (first: the longest to write; and before any thread of ours starts)
-                mcap_child = ForkedWrite(write_run_mcap, out / "run.mcap",
-                                         close=[worker._jw] if worker is not None else [])
-            else:
-                write_run_mcap()
+        if mcap and not fork:
+            write_run_mcap()
         if plot and png:
             if worker is None and parallel is True and hasattr(os, "fork"):
                 worker = PlotWorker()
