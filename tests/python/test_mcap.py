@@ -247,6 +247,87 @@ def test_the_bulk_writer_writes_what_the_mcap_package_writer_wrote(tmp_path, cas
     assert (tmp_path / "bulk.mcap").read_bytes() == (tmp_path / "package.mcap").read_bytes()
 
 
+def _scene_trajectory():
+    """Samples every 0.25 s from 0 to 3.5: robots 1-3; robot 2 frozen at 0.5 .. 1.0, thawed at
+    1.25; robot 3 gone at 2.25; robot 4 comes at 2.5; the leader alone at 3.25 (no robot)."""
+    from ringleader.results import Trajectory
+
+    rows = []
+    for k in range(15):
+        t = 0.25 * k
+        rows.append((t, 0, 0))
+        if k == 13:
+            continue
+        for rid in (1, 2, 3, 4):
+            if (rid == 3 and k >= 9) or (rid == 4 and k < 10):
+                continue
+            rows.append((t, rid, 1 if rid == 2 and 2 <= k <= 4 else 0))
+    t, ids, st = (np.array(c) for c in zip(*rows))
+    pos = np.column_stack([ids + t, ids * 2.0])
+    return Trajectory(t=t, ids=ids, pos=pos, vel=np.ones_like(pos), status=st)
+
+
+def _part(tr, k0: int, k1: int):
+    """Samples k0 .. k1 - 1 of ``tr`` as a trajectory of their own."""
+    from ringleader.results import Trajectory
+
+    a, b = int(tr._starts[k0]), int(tr._starts[k1])
+    return Trajectory(t=tr.t[a:b], ids=tr.ids[a:b], pos=tr.pos[a:b], vel=tr.vel[a:b],
+                      status=tr.status[a:b], pose=None if tr.pose is None else tr.pose[a:b])
+
+
+@pytest.mark.parametrize("case", ["scene", "centralized", "unicycle"])
+def test_a_stream_fed_in_parts_writes_the_file_of_the_whole_run(tmp_path, case):
+    """McapStream (what simulate's run.mcap child writes while the run goes on) fed the
+    samples in parts, cut anywhere (one sample, an event's sample, a robot's coming, going,
+    freezing), each event added before the part that holds its sample: the file write_mcap
+    writes of the whole trajectory, byte for byte, scene, deletions and events included."""
+    from ringleader.report.mcap import McapStream, write_mcap
+    from ringleader.scenario import load_scenario
+    from ringleader.sim.central import simulate
+
+    events: list = []
+    network = None
+    if case == "scene":
+        tr, name, obstacles, ra, lead = _scene_trajectory(), "s", [], None, None
+        events = [{"t": 0.5, "action": "freeze", "robot": 2},
+                  {"t": 2.2, "action": "kill", "robot": 3}, {"t": 9.0, "action": "stop"}]
+        cuts = [[1, 2, 3, 9, 10, 11, 13, 14], [5], [2, 10], list(range(1, 15))]
+    else:
+        path = ("paper/scenario3.toml" if case == "centralized"
+                else "robots/scenario3_unicycle.toml")
+        scn = load_scenario(ROOT / "scenarios" / path).with_run(t_end=12.0)
+        res = simulate(scn)
+        tr, name, obstacles = res.traj, scn.name, scn.obstacles
+        ra, lead = (scn.avoidance.ra if scn.avoidance else None), scn.leader is not None
+        events = [{"t": 0.0, "action": "freeze", "robot": 2},
+                  {"t": 5.0005, "action": "kill", "robot": 3},
+                  {"t": 6.0, "action": "add", "robot": 7, "position": [1.0, 2.0]},
+                  {"t": 99.0, "action": "partition", "groups": [[1, 2], [3, 4]]}]
+        network = {"delivery_ratio": 0.9, "offered": 10, "delivered": 9}
+        rng = np.random.default_rng(5)
+        n = tr.n_samples
+        cuts = [sorted(set(rng.integers(1, n, 6).tolist()) | {1, 500, 501, 601}),
+                list(range(1, n, 97))]
+    kw = dict(scenario_name=name, obstacles=obstacles, ra=ra, has_leader=lead)
+    write_mcap(tmp_path / "whole.mcap", tr, events=events, network=network, **kw)
+    want = (tmp_path / "whole.mcap").read_bytes()
+    for j, cut in enumerate(cuts):
+        bounds = [0] + cut + [tr.n_samples]
+        with open(tmp_path / f"parts{j}.mcap", "wb") as f:
+            s = McapStream(f, **kw)
+            known = 0
+            for k0, k1 in zip(bounds, bounds[1:]):
+                last = float(tr.t[int(tr._starts[k1]) - 1])
+                while known < len(events) and events[known]["t"] <= last:
+                    s.add_events([events[known]])
+                    known += 1
+                s.add(_part(tr, k0, k1))
+            s.add_events(events[known:])
+            s.finish(network)
+        assert (tmp_path / f"parts{j}.mcap").read_bytes() == want, cut
+
+
 def test_write_mcap_refuses_an_unknown_writer(tmp_path):
     from ringleader.report.mcap import write_mcap
     from ringleader.results import Trajectory
@@ -295,23 +376,8 @@ def test_the_scene_is_written_when_a_robot_comes_goes_or_freezes_and_once_a_seco
     the first sample of every mission second, and at no other sample; deletions name the robots
     gone since the sample before. Both writers alike (and the same bytes)."""
     from ringleader.report.mcap import write_mcap
-    from ringleader.results import Trajectory
 
-    # samples every 0.25 s from 0 to 3.5: robots 1-3; robot 2 frozen at 0.5 .. 1.0, thawed at
-    # 1.25; robot 3 gone at 2.25; robot 4 comes at 2.5; the leader alone at 3.25 (no robot)
-    rows = []
-    for k in range(15):
-        t = 0.25 * k
-        rows.append((t, 0, 0))
-        if k == 13:
-            continue
-        for rid in (1, 2, 3, 4):
-            if (rid == 3 and k >= 9) or (rid == 4 and k < 10):
-                continue
-            rows.append((t, rid, 1 if rid == 2 and 2 <= k <= 4 else 0))
-    t, ids, st = (np.array(c) for c in zip(*rows))
-    pos = np.column_stack([ids + t, ids * 2.0])
-    tr = Trajectory(t=t, ids=ids, pos=pos, vel=np.ones_like(pos), status=st)
+    tr = _scene_trajectory()
     counts = write_mcap(tmp_path / "s.mcap", tr, scenario_name="s", writer=writer)
     _c, msgs, _s = read_mcap(tmp_path / "s.mcap")
     got = [(round(ns / 1e9, 2), [(e["id"], e["metadata"][0]["value"]) for e in m["entities"]],

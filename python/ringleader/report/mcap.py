@@ -53,7 +53,7 @@ import numpy as np
 from ..results import FROZEN, LEADER_ID, Trajectory
 from .files import atomic_path, finite_json
 
-__all__ = ["TOPICS", "SCHEMAS", "write_mcap", "mission_ns"]
+__all__ = ["McapStream", "TOPICS", "SCHEMAS", "write_mcap", "mission_ns"]
 
 FRAME = "world"
 #: /robots/scene is written again at least once per this much mission time (ns), besides when a
@@ -484,167 +484,228 @@ def _event_json(e: dict, level: int) -> str:
                       separators=(",", ":"), allow_nan=False)
 
 
-def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
-                     obstacles: Iterable = (), ra: Optional[float] = None,
-                     events: Iterable[dict] = (), network: Optional[dict] = None,
-                     has_leader: Optional[bool] = None,
-                     error_series: Optional[tuple] = None) -> dict[str, int]:
-    """:func:`write_mcap`'s default: each channel's messages formatted in C++ from the
-    trajectory's columns (``_core.format_messages``: one call per channel and block of samples,
-    the floats to ten significant digits, as ``repr`` writes them: what ``json.dumps`` writes
-    for the float of trajectory.csv's text),
-    each block's records written from arrays by :class:`.mcap_writer.ChunkedMcapWriter` (which
-    compresses a closed chunk on a second thread meanwhile). The same messages, in the same
-    order, as :func:`_write_mcap_package`: the same file, byte for byte
-    (tests/python/test_mcap.py)."""
-    from .. import _core
-    from .mcap_writer import ChunkedMcapWriter
-    from .metrics import formation_error_series
+class McapStream:
+    """run.mcap written part by part, as a run records its samples (:meth:`add`: consecutive
+    parts of one trajectory, in time order; :meth:`add_events` as they are applied), closed by
+    :meth:`finish`: the file :func:`write_mcap` writes of the whole trajectory, byte for byte,
+    however the samples were cut into parts (a test holds it). ``simulate``'s run.mcap child
+    (:class:`~ringleader.report.output.McapWorker`) writes it this way while the run goes on.
 
-    obstacles = list(obstacles)
-    times, err = (error_series if error_series is not None
-                  else formation_error_series(traj, has_leader))
-    theta = _headings(traj)
-    r = len(traj)
-    t_rows = traj.t
-    starts = (np.flatnonzero(np.r_[True, t_rows[1:] != t_rows[:-1]]) if r
-              else np.zeros(0, np.int64))
-    n_samples = int(starts.size)
-    sample_of_row = np.repeat(np.arange(n_samples), np.diff(np.r_[starts, r]))
-    ts_arr = t_rows[starts]
-    ts = ts_arr.tolist()
-    # mission_ns of each: rint rounds half to even, as round does, the same product
-    ns_arr = np.maximum(0, np.rint(ts_arr * 1e9)).astype(np.int64)
-    sec_arr, nsec_arr = np.divmod(ns_arr, 1_000_000_000)
+    Each channel's messages are formatted in C++ from the trajectory's columns
+    (``_core.format_messages``: one call per channel and block of samples, the floats to ten
+    significant digits, as ``repr`` writes them: what ``json.dumps`` writes for the float of
+    trajectory.csv's text), each block's records written from arrays by
+    :class:`.mcap_writer.ChunkedMcapWriter` (which compresses a closed chunk on a second thread
+    meanwhile). The same messages, in the same order, as :func:`_write_mcap_package`: the same
+    file, byte for byte (tests/python/test_mcap.py).
 
-    evs = sorted((dict(e) for e in events), key=lambda e: float(e.get("t", 0.0)))
-    # each event before the first sample at or after it; those after the last sample at the
-    # end (level 2, as the package path writes them)
-    ev_k = np.searchsorted(np.asarray(ts, dtype=np.float64),
-                           [float(e.get("t", 0.0)) for e in evs], "left").tolist()
-    ev_msgs = [_event_json(e, 3 if k < n_samples and e.get("action") in
-                           ("kill", "stop", "restart", "partition") else 2).encode()
-               for e, k in zip(evs, ev_k)]
-    ev_ns = [mission_ns(float(e.get("t", 0.0))) for e in evs]
-    err_arr = np.asarray(err, dtype=np.float64)  # None -> nan -> null
-    topic_ids = {topic: j + 1 for j, topic in enumerate(TOPICS)}
-    counts = {t: 0 for t in TOPICS}
+    An event goes before the first sample at or after its time: a part takes the events added
+    so far whose time is at most its last sample's (the caller adds an event before the part
+    that holds a sample at or after it); the others go at the end (:meth:`finish`). e(t)
+    (``/formation_error``) is computed part by part, unless :meth:`add` is given it."""
 
-    # The robots (ids >= 1) of every sample; the samples where /robots/scene is written (the
-    # first with robots, those whose robots or statuses differ from the last sample with robots,
-    # the first of each mission second) and its deletions there: the robots that were in the
-    # last sample with robots and are not in this one (a change between consecutive samples
-    # with robots is rare: found with arrays, the deletions then by sets).
-    rrows = np.flatnonzero(traj.ids >= 1)
-    rids_all = traj.ids[rrows]
-    ckey_all = rids_all.astype(np.int64) * 2 + (traj.status[rrows] == FROZEN)
-    r_first = np.searchsorted(sample_of_row[rrows], np.arange(n_samples + 1), "left")
-    n_rob = np.diff(r_first)
-    with_robots = np.flatnonzero(n_rob > 0)
-    deletions: dict[int, str] = {}
-    scene_at = np.zeros(n_samples, dtype=bool)
-    if with_robots.size:
-        g_n = n_rob[with_robots]
-        g_first = r_first[with_robots]
-        changed = np.r_[True, g_n[1:] != g_n[:-1]]
-        same_n = np.flatnonzero(~changed[1:]) + 1  # groups with the previous group's count
-        if same_n.size:
-            reps = g_n[same_n]
-            here = np.repeat(g_first[same_n], reps) + (
-                np.arange(int(reps.sum())) - np.repeat(np.cumsum(reps) - reps, reps))
-            there = here - (g_first[same_n] - g_first[same_n - 1]).repeat(reps)
-            diff_rows = ckey_all[here] != ckey_all[there]
-            if diff_rows.any():
-                changed[np.repeat(same_n, reps)[diff_rows]] = True
-        sec = ns_arr[with_robots] // SCENE_PERIOD_NS
-        scene_at[with_robots[changed | np.r_[True, sec[1:] != sec[:-1]]]] = True
-        for gi in np.flatnonzero(changed[1:]).tolist():
-            k, kp = int(with_robots[gi + 1]), int(with_robots[gi])
-            now = set(rids_all[r_first[k]:r_first[k + 1]].tolist())
-            gone = sorted(set(rids_all[r_first[kp]:r_first[kp + 1]].tolist()) - now)
-            if gone:
-                st = _STAMP_SPACED_PY % (int(sec_arr[k]), int(nsec_arr[k]))
-                deletions[k] = ",".join(_DELETION % (st, g) for g in gone)
+    def __init__(self, f, *, scenario_name: str, obstacles: Iterable = (),
+                 ra: Optional[float] = None, has_leader: Optional[bool] = None) -> None:
+        from .mcap_writer import ChunkedMcapWriter
 
-    def block(k0: int, k1: int) -> list:
-        """(topic, order keys, log times, messages) of samples k0 .. k1 - 1 (and their events):
-        a sample k's messages are keyed 6k + slot, so that a stable sort gives the package
-        path's order (events, robots, tf, scene, leader, e(t))."""
-        r0 = int(starts[k0]) if k0 < n_samples else r
-        r1 = int(starts[k1]) if k1 < n_samples else r
-        ids = traj.ids[r0:r1]
-        # robots: one C++ call per channel for the block's samples with robots
-        a, b = int(r_first[k0]), int(r_first[k1])
-        rows = rrows[a:b]
-        pos, vel = traj.pos[rows], traj.vel[rows]
-        sins, coss = _orientations(vel[:, 0], vel[:, 1],
-                                   None if theta is None else theta[rows])
-        rids = rids_all[a:b]
-        frozen = (traj.status[rows] == FROZEN).astype(np.int64)
-        ckey = rids.astype(np.int64) * 2 + frozen
-        ukeys, cidx = np.unique(ckey, return_inverse=True)
-        colors = [_color_json(int(c) // 2, bool(c % 2)) for c in ukeys.tolist()]
-        ks = with_robots[(with_robots >= k0) & (with_robots < k1)]
-        # the rows of the block's samples with robots (contiguous: the samples between have none)
-        rstarts = np.r_[r_first[ks] - a, b - a] if ks.size else np.zeros(1, np.int64)
-        row_cols = [pos[:, 0], pos[:, 1], np.asarray(sins, np.float64),
-                    np.asarray(coss, np.float64), rids,
-                    (frozen, ["active", "frozen"]), (cidx.reshape(-1), colors)]
-        g_sec, g_nsec = sec_arr[ks], nsec_arr[ks]
-        robots_msgs = _core.format_messages(
-            _ROBOTS_HEAD, _POSE_ROW, "]}", group_columns=[g_sec, g_nsec],
-            row_columns=row_cols[:4], row_starts=rstarts)
-        tf_msgs = _core.format_messages(
-            _TF_HEAD, _TF_ROW, "]}", group_columns=[g_sec, g_nsec],
-            row_columns=row_cols[:5], row_starts=rstarts)
-        # the scene: at its samples only, of their rows
-        sk = np.flatnonzero(scene_at[ks])
-        scene_k = ks[sk].tolist()
-        lens = np.diff(rstarts)[sk]
-        srows = (np.repeat(rstarts[sk], lens)
-                 + np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens))
-        dels = [""] + [deletions[k] for k in scene_k if k in deletions]
-        del_idx = np.zeros(len(scene_k), np.int64)
-        if len(dels) > 1:
-            del_idx[np.isin(scene_k, list(deletions))] = np.arange(1, len(dels))
-        scene_msgs = _core.format_messages(
-            _SCENE_HEAD, _ENTITY_ROW, "]}",
-            group_columns=[g_sec[sk], g_nsec[sk], (del_idx, dels)],
-            row_columns=[c[srows] if isinstance(c, np.ndarray) else (c[0][srows], c[1])
-                         for c in row_cols],
-            row_starts=np.r_[0, np.cumsum(lens)])
-        # the leader (id 0): at most one row per sample
-        lrows = np.flatnonzero(ids == LEADER_ID) + r0
-        lk = sample_of_row[lrows]
-        lsin, lcos = _orientations(traj.vel[lrows, 0], traj.vel[lrows, 1])
-        leader_msgs = _core.format_messages(_LEADER_MSG, group_columns=[
-            sec_arr[lk], nsec_arr[lk], traj.pos[lrows, 0], traj.pos[lrows, 1],
-            np.asarray(lsin, np.float64), np.asarray(lcos, np.float64)])
-        # e(t) per sample, null where undefined
-        error_msgs = _core.format_messages(_ERROR_MSG, group_columns=[
-            ts_arr[k0:k1], err_arr[k0:k1], n_rob[k0:k1]])
-        mine = [j for j, k in enumerate(ev_k) if k0 <= k < k1]
-        return [
-            ("/events", [6 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
-             _joined([ev_msgs[j] for j in mine])),
-            ("/robots", 6 * ks + 1, ns_arr[ks], robots_msgs),
-            ("/tf", 6 * ks + 2, ns_arr[ks], tf_msgs),
-            ("/robots/scene", 6 * ks[sk] + 3, ns_arr[ks[sk]], scene_msgs),
-            ("/leader", 6 * lk + 4, ns_arr[lk], leader_msgs),
-            ("/formation_error", 6 * np.arange(k0, k1) + 5, ns_arr[k0:k1], error_msgs),
-        ]
+        self._has_leader = has_leader
+        self._counts = {t: 0 for t in TOPICS}
+        self._topic_ids = {topic: j + 1 for j, topic in enumerate(TOPICS)}
+        self._events: list[dict] = []  # added, not yet written, in time order
+        # the last sample with robots so far: its (id, frozen) keys, ids and mission second
+        self._prev: Optional[tuple[np.ndarray, np.ndarray, int]] = None
+        self._t_last = 0.0
+        sid = {name: j + 1 for j, name in enumerate(SCHEMAS)}
+        self._w = ChunkedMcapWriter(
+            f, schemas=[(name, "jsonschema", json.dumps(s).encode())
+                        for name, s in SCHEMAS.items()],
+            channels=[(topic, "json", sid[name], {"scenario": scenario_name})
+                      for topic, name in TOPICS.items()],
+            profile="", library="ringleader", compression="zstd")
+        self._put([("/obstacles", [-1], [0],
+                    _joined([json.dumps(_obstacles_update(list(obstacles), ra),
+                                        separators=(",", ":"), allow_nan=False).encode()]))])
 
-    def put(w, per_topic: list) -> None:
+    def add_events(self, events: Iterable[dict]) -> None:
+        """Events applied (dicts with ``t``, ``action``, ``robot``, ...), in any order."""
+        self._events = sorted(self._events + [dict(e) for e in events],
+                              key=lambda e: float(e.get("t", 0.0)))
+
+    def add(self, traj: Trajectory, error_series: Optional[tuple] = None) -> None:
+        """The next samples (a trajectory whose first sample comes after the last one added),
+        with their e(t) if the caller has it (``formation_error_series(traj, has_leader)``)."""
+        from .. import _core
+        from .metrics import formation_error_series
+
+        r = len(traj)
+        if r == 0:
+            return
+        times, err = (error_series if error_series is not None
+                      else formation_error_series(traj, self._has_leader))
+        theta = _headings(traj)
+        t_rows = traj.t
+        starts = traj._starts[:-1]
+        n_samples = int(starts.size)
+        sample_of_row = np.repeat(np.arange(n_samples), np.diff(traj._starts))
+        ts_arr = t_rows[starts]
+        self._t_last = float(ts_arr[-1])
+        # mission_ns of each: rint rounds half to even, as round does, the same product
+        ns_arr = np.maximum(0, np.rint(ts_arr * 1e9)).astype(np.int64)
+        sec_arr, nsec_arr = np.divmod(ns_arr, 1_000_000_000)
+
+        # the events up to this part's last sample, each before the first sample at or after it
+        n_ev = 0
+        while n_ev < len(self._events) and float(self._events[n_ev].get("t", 0.0)) <= ts_arr[-1]:
+            n_ev += 1
+        evs, self._events = self._events[:n_ev], self._events[n_ev:]
+        ev_k = np.searchsorted(ts_arr, [float(e.get("t", 0.0)) for e in evs], "left").tolist()
+        ev_msgs = [_event_json(e, 3 if e.get("action") in
+                               ("kill", "stop", "restart", "partition") else 2).encode()
+                   for e in evs]
+        ev_ns = [mission_ns(float(e.get("t", 0.0))) for e in evs]
+        err_arr = np.asarray(err, dtype=np.float64)  # None -> nan -> null
+
+        # The robots (ids >= 1) of every sample; the samples where /robots/scene is written (the
+        # first with robots, those whose robots or statuses differ from the last sample with
+        # robots, the first of each mission second) and its deletions there: the robots that
+        # were in the last sample with robots and are not in this one (a change between
+        # consecutive samples with robots is rare: found with arrays, the deletions then by
+        # sets). The last sample with robots of the parts before is carried over.
+        rrows = np.flatnonzero(traj.ids >= 1)
+        rids_all = traj.ids[rrows]
+        ckey_all = rids_all.astype(np.int64) * 2 + (traj.status[rrows] == FROZEN)
+        r_first = np.searchsorted(sample_of_row[rrows], np.arange(n_samples + 1), "left")
+        n_rob = np.diff(r_first)
+        with_robots = np.flatnonzero(n_rob > 0)
+        deletions: dict[int, str] = {}
+        scene_at = np.zeros(n_samples, dtype=bool)
+        if with_robots.size:
+            g_n = n_rob[with_robots]
+            g_first = r_first[with_robots]
+            changed = np.r_[True, g_n[1:] != g_n[:-1]]
+            same_n = np.flatnonzero(~changed[1:]) + 1  # groups with the previous group's count
+            if same_n.size:
+                reps = g_n[same_n]
+                here = np.repeat(g_first[same_n], reps) + (
+                    np.arange(int(reps.sum())) - np.repeat(np.cumsum(reps) - reps, reps))
+                there = here - (g_first[same_n] - g_first[same_n - 1]).repeat(reps)
+                diff_rows = ckey_all[here] != ckey_all[there]
+                if diff_rows.any():
+                    changed[np.repeat(same_n, reps)[diff_rows]] = True
+            sec = ns_arr[with_robots] // SCENE_PERIOD_NS
+            new_sec = np.r_[True, sec[1:] != sec[:-1]]
+            k0 = int(with_robots[0])
+            first_ids = rids_all[r_first[k0]:r_first[k0 + 1]]
+            if self._prev is not None:
+                p_key, p_ids, p_sec = self._prev
+                changed[0] = not np.array_equal(p_key, ckey_all[r_first[k0]:r_first[k0 + 1]])
+                new_sec[0] = int(sec[0]) != p_sec
+                gone = sorted(set(p_ids.tolist()) - set(first_ids.tolist()))
+                if changed[0] and gone:
+                    st = _STAMP_SPACED_PY % (int(sec_arr[k0]), int(nsec_arr[k0]))
+                    deletions[k0] = ",".join(_DELETION % (st, g) for g in gone)
+            scene_at[with_robots[changed | new_sec]] = True
+            for gi in np.flatnonzero(changed[1:]).tolist():
+                k, kp = int(with_robots[gi + 1]), int(with_robots[gi])
+                now = set(rids_all[r_first[k]:r_first[k + 1]].tolist())
+                gone = sorted(set(rids_all[r_first[kp]:r_first[kp + 1]].tolist()) - now)
+                if gone:
+                    st = _STAMP_SPACED_PY % (int(sec_arr[k]), int(nsec_arr[k]))
+                    deletions[k] = ",".join(_DELETION % (st, g) for g in gone)
+            kl = int(with_robots[-1])
+            self._prev = (ckey_all[r_first[kl]:r_first[kl + 1]].copy(),
+                          rids_all[r_first[kl]:r_first[kl + 1]].copy(), int(sec[-1]))
+
+        def block(k0: int, k1: int) -> list:
+            """(topic, order keys, log times, messages) of samples k0 .. k1 - 1 (and their
+            events): a sample k's messages are keyed 6k + slot, so that a stable sort gives the
+            package path's order (events, robots, tf, scene, leader, e(t))."""
+            r0 = int(starts[k0]) if k0 < n_samples else r
+            r1 = int(starts[k1]) if k1 < n_samples else r
+            ids = traj.ids[r0:r1]
+            # robots: one C++ call per channel for the block's samples with robots
+            a, b = int(r_first[k0]), int(r_first[k1])
+            rows = rrows[a:b]
+            pos, vel = traj.pos[rows], traj.vel[rows]
+            sins, coss = _orientations(vel[:, 0], vel[:, 1],
+                                       None if theta is None else theta[rows])
+            rids = rids_all[a:b]
+            frozen = (traj.status[rows] == FROZEN).astype(np.int64)
+            ckey = rids.astype(np.int64) * 2 + frozen
+            ukeys, cidx = np.unique(ckey, return_inverse=True)
+            colors = [_color_json(int(c) // 2, bool(c % 2)) for c in ukeys.tolist()]
+            ks = with_robots[(with_robots >= k0) & (with_robots < k1)]
+            # the rows of the block's samples with robots (contiguous: the samples between have
+            # none)
+            rstarts = np.r_[r_first[ks] - a, b - a] if ks.size else np.zeros(1, np.int64)
+            row_cols = [pos[:, 0], pos[:, 1], np.asarray(sins, np.float64),
+                        np.asarray(coss, np.float64), rids,
+                        (frozen, ["active", "frozen"]), (cidx.reshape(-1), colors)]
+            g_sec, g_nsec = sec_arr[ks], nsec_arr[ks]
+            robots_msgs = _core.format_messages(
+                _ROBOTS_HEAD, _POSE_ROW, "]}", group_columns=[g_sec, g_nsec],
+                row_columns=row_cols[:4], row_starts=rstarts)
+            tf_msgs = _core.format_messages(
+                _TF_HEAD, _TF_ROW, "]}", group_columns=[g_sec, g_nsec],
+                row_columns=row_cols[:5], row_starts=rstarts)
+            # the scene: at its samples only, of their rows
+            sk = np.flatnonzero(scene_at[ks])
+            scene_k = ks[sk].tolist()
+            lens = np.diff(rstarts)[sk]
+            srows = (np.repeat(rstarts[sk], lens)
+                     + np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens))
+            dels = [""] + [deletions[k] for k in scene_k if k in deletions]
+            del_idx = np.zeros(len(scene_k), np.int64)
+            if len(dels) > 1:
+                del_idx[np.isin(scene_k, list(deletions))] = np.arange(1, len(dels))
+            scene_msgs = _core.format_messages(
+                _SCENE_HEAD, _ENTITY_ROW, "]}",
+                group_columns=[g_sec[sk], g_nsec[sk], (del_idx, dels)],
+                row_columns=[c[srows] if isinstance(c, np.ndarray) else (c[0][srows], c[1])
+                             for c in row_cols],
+                row_starts=np.r_[0, np.cumsum(lens)])
+            # the leader (id 0): at most one row per sample
+            lrows = np.flatnonzero(ids == LEADER_ID) + r0
+            lk = sample_of_row[lrows]
+            lsin, lcos = _orientations(traj.vel[lrows, 0], traj.vel[lrows, 1])
+            leader_msgs = _core.format_messages(_LEADER_MSG, group_columns=[
+                sec_arr[lk], nsec_arr[lk], traj.pos[lrows, 0], traj.pos[lrows, 1],
+                np.asarray(lsin, np.float64), np.asarray(lcos, np.float64)])
+            # e(t) per sample, null where undefined
+            error_msgs = _core.format_messages(_ERROR_MSG, group_columns=[
+                ts_arr[k0:k1], err_arr[k0:k1], n_rob[k0:k1]])
+            mine = [j for j, k in enumerate(ev_k) if k0 <= k < k1]
+            return [
+                ("/events", [6 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
+                 _joined([ev_msgs[j] for j in mine])),
+                ("/robots", 6 * ks + 1, ns_arr[ks], robots_msgs),
+                ("/tf", 6 * ks + 2, ns_arr[ks], tf_msgs),
+                ("/robots/scene", 6 * ks[sk] + 3, ns_arr[ks[sk]], scene_msgs),
+                ("/leader", 6 * lk + 4, ns_arr[lk], leader_msgs),
+                ("/formation_error", 6 * np.arange(k0, k1) + 5, ns_arr[k0:k1], error_msgs),
+            ]
+
+        # blocks of about _BLOCK_ROWS rows: a closed chunk is compressed on the writer's thread
+        # while the next block is formatted
+        bounds = sorted(set(np.searchsorted(starts, np.arange(0, r, _BLOCK_ROWS),
+                                            "left").tolist()) | {n_samples})
+        for k0, k1 in zip(bounds, bounds[1:]):
+            self._put(block(k0, k1))
+
+    def _put(self, per_topic: list) -> None:
         """Each topic's (order keys, log times, (text, offsets)) as records in key order (one
         C++ call: _core.mcap_records), handed to the writer whole."""
+        from .. import _core
+
         per_topic = [p for p in per_topic if len(p[1])]
         if not per_topic:
             return
+        counts = self._counts
         n = [len(p[1]) for p in per_topic]
         keys = np.concatenate([np.asarray(p[1], dtype=np.int64) for p in per_topic])
         order = np.argsort(keys, kind="stable")
         log = np.concatenate([np.asarray(p[2], dtype=np.int64) for p in per_topic])[order]
-        chan = np.concatenate([np.full(k, topic_ids[p[0]], np.int64)
+        chan = np.concatenate([np.full(k, self._topic_ids[p[0]], np.int64)
                                for p, k in zip(per_topic, n)])[order]
         seq = np.concatenate([np.arange(counts[p[0]], counts[p[0]] + k, dtype=np.int64)
                               for p, k in zip(per_topic, n)])[order]
@@ -655,37 +716,38 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
         records, sizes = _core.mcap_records(
             [p[3][0] for p in per_topic], [p[3][1] for p in per_topic], src=src, idx=idx,
             channels=chan, sequences=seq, log_times=log)
-        w.add_records(records, sizes, chan, log)
+        self._w.add_records(records, sizes, chan, log)
 
-    # blocks of about _BLOCK_ROWS rows: a closed chunk is compressed on the writer's thread
-    # while the next block is formatted
-    bounds = sorted(set(np.searchsorted(starts, np.arange(0, r, _BLOCK_ROWS), "left").tolist())
-                    | {n_samples})
-    sid = {name: j + 1 for j, name in enumerate(SCHEMAS)}
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        w = ChunkedMcapWriter(
-            f, schemas=[(name, "jsonschema", json.dumps(s).encode())
-                        for name, s in SCHEMAS.items()],
-            channels=[(topic, "json", sid[name], {"scenario": scenario_name})
-                      for topic, name in TOPICS.items()],
-            profile="", library="ringleader", compression="zstd")
-        put(w, [("/obstacles", [-1], [0],
-                 _joined([json.dumps(_obstacles_update(obstacles, ra), separators=(",", ":"),
-                                     allow_nan=False).encode()]))])
-        for k0, k1 in zip(bounds, bounds[1:]):
-            put(w, block(k0, k1))
-        t_last = float(times[-1]) if times.size else 0.0
-        tail = [j for j, k in enumerate(ev_k) if k >= n_samples]
-        end = [("/events", [0] * len(tail), [ev_ns[j] for j in tail],
-                _joined([ev_msgs[j] for j in tail]))]
+    def finish(self, network: Optional[dict] = None) -> dict[str, int]:
+        """The events after the last sample (level 2, as the package path writes them), the
+        network's figures (``/network``, at the last sample's time), the summary; returns the
+        messages written per topic."""
+        tail, self._events = self._events, []
+        end = [("/events", [0] * len(tail),
+                [mission_ns(float(e.get("t", 0.0))) for e in tail],
+                _joined([_event_json(e, 2).encode() for e in tail]))]
         if network is not None:
             summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
-            end.append(("/network", [1], [mission_ns(t_last)],
+            end.append(("/network", [1], [mission_ns(self._t_last)],
                         _joined([json.dumps(summary, separators=(",", ":"),
                                             allow_nan=False).encode()])))
-        put(w, end)
-        w.finish()
-    return counts
+        self._put(end)
+        self._w.finish()
+        return dict(self._counts)
+
+
+def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
+                     obstacles: Iterable = (), ra: Optional[float] = None,
+                     events: Iterable[dict] = (), network: Optional[dict] = None,
+                     has_leader: Optional[bool] = None,
+                     error_series: Optional[tuple] = None) -> dict[str, int]:
+    """:func:`write_mcap`'s default: the whole trajectory as one part of a :class:`McapStream`."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        s = McapStream(f, scenario_name=scenario_name, obstacles=obstacles, ra=ra,
+                       has_leader=has_leader)
+        s.add_events(events)
+        s.add(traj, error_series)
+        return s.finish(network)
 
 
 def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,
