@@ -25,7 +25,6 @@ from __future__ import annotations
 import struct
 import zlib
 from collections import deque
-from concurrent.futures import ThreadPoolExecutor
 from typing import Mapping, Optional, Sequence
 
 import numpy as np
@@ -98,10 +97,71 @@ def _compress(data: bytes, compression: str) -> bytes:
     raise ValueError(f"MCAP: unknown compression {compression!r} (zstd, lz4 or '')")
 
 
+def _crc32():
+    """zlib's crc32 as zlib-ng computes it (the same values, about ten times as fast here:
+    0.8 ms against 8.9 ms for run.mcap's 20 MB of chunks); zlib's own without zlib-ng."""
+    try:
+        from zlib_ng.zlib_ng import crc32
+    except ImportError:  # (a dependency: only a broken install lacks it)
+        return zlib.crc32
+    return crc32
+
+
 def _pack(body: bytes, compression: str) -> tuple[int, bytes]:
-    """(uncompressed CRC, compressed bytes): run on the writer's thread (zlib and zstandard
+    """(uncompressed CRC, compressed bytes): run on the writer's thread (zlib-ng and zstandard
     release the GIL, so the next messages are formatted meanwhile)."""
-    return zlib.crc32(body), _compress(body, compression)
+    return _CRC32(body), _compress(body, compression)
+
+
+_CRC32 = _crc32()
+
+
+class _Packer:
+    """One thread that packs chunks (:func:`_pack`) in the order they are given: ``submit``
+    returns a slot whose ``result()`` waits for that chunk (and raises what packing it raised).
+    (A plain thread, not concurrent.futures': that module and the logging it imports cost
+    run.mcap's writer about 9 ms to import.)"""
+
+    class _Slot:
+        def __init__(self) -> None:
+            import threading
+
+            self.done = threading.Event()
+            self.value: tuple[int, bytes] | None = None
+            self.error: BaseException | None = None
+
+        def result(self) -> tuple[int, bytes]:
+            self.done.wait()
+            if self.error is not None:
+                raise self.error
+            assert self.value is not None
+            return self.value
+
+    def __init__(self) -> None:
+        import queue
+        import threading
+
+        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._run, name="mcap-pack", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while (job := self._jobs.get()) is not None:
+            slot, body, compression = job
+            try:
+                slot.value = _pack(body, compression)
+            except BaseException as e:  # noqa: BLE001 - raised by result(), in the writer
+                slot.error = e
+            slot.done.set()
+
+    def submit(self, body: bytes, compression: str) -> _Packer._Slot:
+        slot = self._Slot()
+        self._jobs.put((slot, body, compression))
+        return slot
+
+    def shutdown(self) -> None:
+        self._jobs.put(None)
+        self._thread.join()
 
 
 class ChunkedMcapWriter:
@@ -133,8 +193,8 @@ class ChunkedMcapWriter:
         self._sizes = np.zeros(0, np.int64)
         self._parts: deque = deque()
         self._chunk_indexes: list[bytes] = []
-        self._pool = ThreadPoolExecutor(max_workers=1)
-        self._queue: deque = deque()  # (future, chunk metadata) in file order
+        self._pool = _Packer()
+        self._queue: deque = deque()  # (packed chunk's slot, chunk metadata) in file order
         self._n = 0
         self._first: dict[int, int] = {}  # channel id -> messages (in first-message order)
         self._t_start: Optional[int] = None
@@ -232,7 +292,7 @@ class ChunkedMcapWriter:
         body = b"".join(take)
         starts = (np.cumsum(sizes) - sizes + len(self._prefix)).astype(np.uint64)
         meta = (self._ch[:m], self._log[:m], starts, len(body))
-        self._queue.append((self._pool.submit(_pack, body, self._compression), meta))
+        self._queue.append((self._pool.submit(body, self._compression), meta))
         self._ch, self._log, self._sizes = self._ch[m:], self._log[m:], self._sizes[m:]
         self._prefix = b""
         while len(self._queue) > 2:  # keep at most two chunks in memory
@@ -277,7 +337,7 @@ class ChunkedMcapWriter:
             while self._queue:
                 self._write_chunk()
         finally:
-            self._pool.shutdown(wait=True)
+            self._pool.shutdown()
         data_end = _record(OP_DATA_END, struct.pack("<I", 0))
         self._f.write(data_end)
         summary_start = self._pos + len(data_end)
