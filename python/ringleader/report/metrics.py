@@ -176,40 +176,77 @@ def formation_error_series(traj: Trajectory, has_leader: bool | None = None
     if times.size == 0:
         return times, e
     counts = np.diff(starts)
-    k = 0
     n_s = times.shape[0]
-    while k < n_s:  # runs of samples with the same number of rows
+    cut = np.flatnonzero(counts[1:] != counts[:-1]) + 1  # runs of samples with as many rows
+    for k, j in zip(np.r_[0, cut].tolist(), np.r_[cut, n_s].tolist()):
         c = int(counts[k])
-        j = k + 1
-        while j < n_s and counts[j] == c:
-            j += 1
         r0, r1 = int(starts[k]), int(starts[j])
         ids = traj.ids[r0:r1].reshape(j - k, c)
         st = traj.status[r0:r1].reshape(j - k, c)
-        change = np.flatnonzero(np.any(ids[1:] != ids[:-1], axis=1)
-                                | np.any(st[1:] != st[:-1], axis=1)) + 1
+        change = np.flatnonzero(_rows_differ(ids) | _rows_differ(st)) + 1
         bounds = np.r_[0, change, j - k]
         pos = traj.pos[r0:r1].reshape(j - k, c, 2)
         for a, b in zip(bounds[:-1], bounds[1:]):
             e[k + a:k + b] = _block_error(ids[a], st[a], pos[a:b], has_leader)
-        k = j
     return times, e
 
 
+def _rows_differ(x: np.ndarray) -> np.ndarray:
+    """Row k + 1 of x (S, c) differs from row k, for each k (the rows compared as bytes)."""
+    x = np.ascontiguousarray(x)
+    v = x.view(np.dtype((np.void, x.dtype.itemsize * x.shape[1]))).reshape(-1)
+    return v[1:] != v[:-1]
+
+
+def _fold(op, x: np.ndarray) -> np.ndarray:
+    """op over each row of x (S, n), column by column (exact for max, min, and, or)."""
+    out = x[:, 0].copy()
+    for j in range(1, x.shape[1]):
+        out = op(out, x[:, j])
+    return out
+
+
+def _row_sums(x: np.ndarray) -> np.ndarray:
+    """Each row's sum as ``np.sum(x, axis=1)`` gives it, to the bit: NumPy's pairwise
+    summation (8 partial sums over blocks of up to 128, halves beyond), column by column, which
+    is much faster than NumPy's own for short rows (a row of 4 per sample here)."""
+    n = x.shape[1]
+    if n < 8:
+        out = x[:, 0].copy()
+        for j in range(1, n):
+            out += x[:, j]
+        return out
+    if n <= 128:
+        r = x[:, 0:8].copy()
+        i = 8
+        while i < n - n % 8:
+            r += x[:, i:i + 8]
+            i += 8
+        out = ((r[:, 0] + r[:, 1]) + (r[:, 2] + r[:, 3])) + ((r[:, 4] + r[:, 5])
+                                                             + (r[:, 6] + r[:, 7]))
+        for j in range(i, n):
+            out += x[:, j]
+        return out
+    half = n // 2
+    half -= half % 8
+    return _row_sums(x[:, :half]) + _row_sums(x[:, half:])
+
+
 def _spread_rows(x: np.ndarray) -> np.ndarray:
-    """:func:`_spread` of each row of x (S, n), the same operations row-wise."""
+    """:func:`_spread` of each row of x (S, n), the same operations row-wise (to the bit: max,
+    min and the pairwise sum of np.mean, column by column)."""
     s = x.shape[0]
     if x.shape[1] == 0:
         return np.full(s, np.nan)
     if x.shape[1] == 1:
         return np.zeros(s)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        hi = np.max(x, axis=1)
-        ok = np.isfinite(hi) & (hi > 0.0) & np.all(np.isfinite(x), axis=1)
+        hi = _fold(np.maximum, x)
+        ok = np.isfinite(hi) & (hi > 0.0) & _fold(np.logical_and, np.isfinite(x))
         y = x / np.where(ok, hi, 1.0)[:, None]
-        m = np.mean(y, axis=1)
+        m = _row_sums(y) / x.shape[1]
         ok &= m > 0.0
-        out = (1.0 - np.min(y, axis=1)) / np.where(ok, m, 1.0)
+        out = (1.0 - _fold(np.minimum, y)) / np.where(ok, m, 1.0)
     return np.where(ok, out, np.nan)
 
 
@@ -236,10 +273,12 @@ def _block_error(ids: np.ndarray, st: np.ndarray, pos: np.ndarray,
     ang = np.arctan2(d[:, :, 1], d[:, :, 0])
     ang = np.where(ang >= math.pi, ang - 2.0 * math.pi, ang)
     # rid is increasing (rows are sorted by id): a stable sort by angle breaks ties by id, as
-    # formation_shape's lexsort((rid, ang)) does.
+    # formation_shape's lexsort((rid, ang)) does. (Reordered through flat indices: faster than
+    # take_along_axis.)
     order = np.argsort(ang, axis=1, kind="stable")
-    rpos = np.take_along_axis(rpos, order[:, :, None], axis=1)
-    d = np.take_along_axis(d, order[:, :, None], axis=1)
+    flat = (order + (np.arange(s) * n)[:, None]).reshape(-1)
+    rpos = rpos.reshape(-1, 2)[flat].reshape(s, n, 2)
+    d = d.reshape(-1, 2)[flat].reshape(s, n, 2)
     radii = np.hypot(d[:, :, 0], d[:, :, 1])
     r_spread = _spread_rows(radii)
     if n == 1:
