@@ -366,3 +366,17 @@ def test_a_polygon_obstacles_clearance_is_the_distance_to_the_polygon():
 
     assert want == pytest.approx(min(_core.polygon_clearance([list(v) for v in HEX], p)
                                      for p in tr.pos[tr.ids == 1]), abs=1e-12)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 8, 9, 16, 17, 64, 127, 128, 129, 300])
+def test_row_reductions_column_by_column_are_numpys_to_the_bit(n):
+    """formation_error_series reduces each sample's row column by column (fast for short rows):
+    its sums are np.sum's (NumPy's pairwise order), its max/min np.max's/np.min's, bit for bit,
+    so the series stays formation_shape's sample by sample for a team of any size."""
+    from ringleader.report.metrics import _fold, _row_sums
+
+    rng = np.random.default_rng(n)
+    x = rng.random((500, n)) * 10.0 ** rng.integers(-3, 4, (500, n))
+    np.testing.assert_array_equal(_row_sums(x), np.sum(x, axis=1))
+    np.testing.assert_array_equal(_fold(np.maximum, x), np.max(x, axis=1))
+    np.testing.assert_array_equal(_fold(np.minimum, x), np.min(x, axis=1))
