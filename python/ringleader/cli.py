@@ -37,6 +37,12 @@ from pathlib import Path
 
 __all__ = ["main"]
 
+# NumPy's OpenBLAS starts a thread per core when NumPy is imported, and those threads spin for
+# a while (about 0.06 CPU-s here, measured with `time`) on the core that a run's second process
+# (run.mcap's writer) or a swarm's other robots need; nothing of ours calls BLAS on more than
+# tiny matrices. A value the user set is kept (docs/performance.md, "End to end").
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 EXIT_BAD_INPUT = 2
 EXIT_OS_ERROR = 1
 COMMANDS = ("simulate", "swarm", "agent", "router", "relay", "keys", "demo")
@@ -219,36 +225,44 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
     scn = load_scenario(path)
     if t_end is not None or dt is not None:
         scn = scn.with_run(t_end=t_end, dt=dt)
-    from .report.output import OUTPUT_FILES, PlotWorker, clear_outputs, write_results
+    from .report.output import (OUTPUT_FILES, McapWorker, PlotWorker, clear_outputs,
+                                 write_results)
 
     out_dir = Path(out) if out else Path("out") / scn.name
     # the first signal stops the run (either mode) at its next chance, and what it recorded is
     # written; a second one stops at once
     bar = _Bar(sys.stderr) if sys.stderr.isatty() else None  # a terminal only
     with _Signals() as sigs:
-        worker = None
+        worker = mcap_worker = None
         try:
             clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
             # plot.png's process (--png), forked now: it imports matplotlib while this one
             # simulates
             worker = PlotWorker() if plot and png and hasattr(os, "fork") else None
+            # run.mcap's, forked now too (the centralized stepper): it writes the samples as
+            # the run records them, on the core the run leaves idle
+            if getattr(scn, "network", None) is None and hasattr(os, "fork"):
+                mcap_worker = McapWorker(out_dir / "run.mcap", scn,
+                                         close=[worker._jw] if worker is not None else [])
             from .sim.central import simulate
 
             try:
-                res = simulate(scn, stop=sigs.stop, progress=bar)
+                res = simulate(scn, stop=sigs.stop, progress=bar, sink=mcap_worker)
             finally:
                 if bar is not None:
                     bar.close()
             # (parallel: run.mcap written by a child meanwhile, and plot.png by the worker)
             m = write_results(res, out_dir, plot=plot, png=png,
-                              parallel=worker if worker is not None else True)
+                              parallel=worker if worker is not None else True,
+                              mcap_worker=mcap_worker)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "
                   f"{out_dir} was written", file=sys.stderr)
             return sigs.exit_status
-        finally:
-            if worker is not None:  # (write_results finished it, unless the run failed first)
-                worker.finish(kill=True)
+        finally:  # (write_results finished them, unless the run failed first)
+            for w in (worker, mcap_worker):
+                if w is not None:
+                    w.finish(kill=True)
     print(_summary(m, out_dir, res.wall_s, res.t_end, plot, png))
     if res.stats.get("nonfinite_steps"):
         print(f"ringleader: warning: {res.stats['nonfinite_steps']} steps had a non-finite force "
