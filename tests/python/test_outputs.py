@@ -342,6 +342,16 @@ def test_a_signal_during_simulate_writes_what_was_recorded(sig, status, tmp_path
     assert float(rows[-1].split(",")[0]) == m["time_reached"]
     assert stdout.strip().splitlines()[-1] == m["verdict"]
     assert not (out / "plot.png").exists()
+    # run.mcap (written while the run went on) holds the samples recorded, as the CSV does
+    import mcap.reader as mcap_reader
+
+    with open(out / "run.mcap", "rb") as f:
+        reader = mcap_reader.make_reader(f)
+        topics = {c.id: c.topic for c in reader.get_summary().channels.values()}
+        n = {topics[c]: k for c, k in
+             reader.get_summary().statistics.channel_message_counts.items()}
+    assert n["/formation_error"] == len({r.split(",")[0] for r in rows[1:]})
+    assert not list(out.glob(".*"))
 
 
 @pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -582,6 +592,96 @@ def test_run_mcap_written_by_a_child_reports_its_errors_and_leaves_no_half_file(
     with pytest.raises(OutputError, match="trajectory.csv"):
         output.write_results(res, tmp_path / "slow", parallel=True)
     assert sorted(p.name for p in (tmp_path / "slow").iterdir()) == []
+
+
+@pytest.mark.parametrize("path", ["demo.toml", "paper/scenario2.toml"])
+def test_run_mcap_written_while_the_run_goes_on_is_the_whole_runs_file(path, tmp_path):
+    """simulate's run.mcap child (McapWorker: forked before the run, fed the samples and events
+    as they come) writes what write_mcap writes of the finished run, byte for byte: unicycles,
+    a robot killed and one added (the demo, centralized), a robot frozen (Scenario 2); and it
+    leaves no process."""
+    import dataclasses
+
+    from conftest import ROOT
+    from ringleader.report import mcap, output
+    from ringleader.scenario import load_scenario
+    from ringleader.sim.central import simulate
+
+    scn = dataclasses.replace(load_scenario(ROOT / "scenarios" / path), network=None)
+    if path == "demo.toml":
+        scn = scn.with_run(t_end=85.0)
+    out = tmp_path / "o"
+    out.mkdir()
+    worker = output.McapWorker(out / "run.mcap", scn)
+    res = simulate(scn, sink=worker)
+    assert worker.rows == len(res.traj) and len(res.events) == (2 if path == "demo.toml" else 1)
+    output.write_results(res, out, parallel=True, mcap_worker=worker)
+    mcap.write_mcap(tmp_path / "whole.mcap", res.traj, scenario_name=scn.name,
+                    obstacles=scn.obstacles, ra=scn.avoidance.ra if scn.avoidance else None,
+                    events=res.events, network=None, has_leader=scn.leader is not None)
+    assert (out / "run.mcap").read_bytes() == (tmp_path / "whole.mcap").read_bytes()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(worker.pid, os.WNOHANG)  # reaped
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "plot.svg", "run.mcap",
+                                                     "trajectory.csv"]
+    if path != "demo.toml":  # and so does `ringleader simulate`, which runs it this way
+        r = _run("simulate", str(ROOT / "scenarios" / path), "--out", str(tmp_path / "cli"))
+        assert r.returncode == 0, r.stderr
+        for f in ("run.mcap", "trajectory.csv", "metrics.json"):
+            assert (tmp_path / "cli" / f).read_bytes() == (out / f).read_bytes(), f
+
+
+def test_run_mcaps_child_reports_its_errors_and_is_not_trusted_with_another_run(
+        tmp_path, paper_runs, monkeypatch):
+    """McapWorker: an OS error in its child is the parent's error naming run.mcap (no
+    metrics.json); a parent that fails half-way kills it and no temporary file is left; a
+    worker fed other samples than the result's is ended and run.mcap written without it."""
+    from ringleader.report import mcap, output
+    from ringleader.sim.central import simulate
+
+    res = paper_runs("scenario2")
+    scn = res.scenario
+
+    def full(*_a, **_k):
+        raise OSError(28, "No space left on device")
+
+    out = tmp_path / "full"
+    out.mkdir()
+    with monkeypatch.context() as m:
+        m.setattr(mcap.McapStream, "add", full)
+        worker = output.McapWorker(out / "run.mcap", scn)  # (forked with add failing)
+    fed = simulate(scn.with_run(t_end=5.0), sink=worker)
+    with pytest.raises(output.OutputError) as ei:
+        output.write_results(fed, out, parallel=True, mcap_worker=worker)
+    assert str(ei.value) == f"cannot write {out / 'run.mcap'}: No space left on device"
+    assert not (out / "metrics.json").exists() and not list(out.glob(".run.mcap.*"))
+    # the parent fails while the child writes: the child is killed, its temporary file removed
+    out = tmp_path / "half"
+    out.mkdir()
+    worker = output.McapWorker(out / "run.mcap", scn)
+    short = simulate(scn.with_run(t_end=5.0), sink=worker)
+    _wait_for(lambda: list(out.glob(".run.mcap.*")), 30, "the child to start writing run.mcap")
+
+    def csv_fails(*_a, **_k):
+        raise output.OutputError(out / "trajectory.csv", OSError(28, "No space"))
+
+    with monkeypatch.context() as m:
+        m.setattr(output, "write_trajectory_csv", csv_fails)
+        with pytest.raises(output.OutputError, match="trajectory.csv"):
+            output.write_results(short, out, parallel=True, mcap_worker=worker)
+    assert sorted(p.name for p in out.iterdir()) == []
+    with pytest.raises(ChildProcessError):
+        os.waitpid(worker.pid, os.WNOHANG)
+    # fed a shorter run than the one written: not used (ended), run.mcap is the result's
+    out = tmp_path / "other"
+    out.mkdir()
+    worker = output.McapWorker(out / "run.mcap", scn)
+    simulate(scn.with_run(t_end=2.0), sink=worker)
+    output.write_results(res, out, parallel=True, mcap_worker=worker)
+    output.write_results(res, tmp_path / "seq")
+    assert (out / "run.mcap").read_bytes() == (tmp_path / "seq" / "run.mcap").read_bytes()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(worker.pid, os.WNOHANG)
 
 
 def test_a_plot_worker_forked_before_the_run_draws_the_same_plot_and_leaves_no_child(

@@ -16,6 +16,7 @@ import contextlib
 import json
 import os
 import shutil
+import struct
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Iterator, Sequence
@@ -26,9 +27,9 @@ from ..results import SimResult
 from .files import OutputError, _writing, atomic_path, finite_json, write_json
 from .metrics import compute_metrics, formation_error_series, formation_verdict
 
-__all__ = ["CSV_HEADER", "OUTPUT_FILES", "ForkedWrite", "OutputError", "atomic_path",
-           "clear_outputs", "PlotWorker", "finite_json", "network_figures", "run_metrics", "verdict_line", "write_json", "write_results",
-           "write_trajectory_csv"]
+__all__ = ["CSV_HEADER", "OUTPUT_FILES", "ForkedWrite", "McapWorker", "OutputError",
+           "PlotWorker", "atomic_path", "clear_outputs", "finite_json", "network_figures",
+           "run_metrics", "verdict_line", "write_json", "write_results", "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
 #: unicycle runs (Trajectory.pose): x, y the axle centre, then the heading (rad), v and omega
@@ -214,7 +215,8 @@ def verdict_line(m: dict[str, Any], extra: Sequence[str] = ()) -> str:
 def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = True,
                   png: bool = False, nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
-                  parallel: bool | PlotWorker = False, mcap: bool = True) -> dict[str, Any]:
+                  parallel: bool | PlotWorker = False, mcap: bool = True,
+                  mcap_worker: McapWorker | None = None) -> dict[str, Any]:
     """Write trajectory.csv, plot.svg (unless ``plot`` is false: report/svg.py, no matplotlib),
     plot.png (if ``png`` and ``plot``: the same figure through matplotlib, report/plot.py),
     run.mcap (unless ``mcap`` is false: report/mcap.py, with the run's events and
@@ -229,14 +231,20 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     ``nulled``: if
     given, ``nulled["metrics.json"]`` = how many non-finite values were written as null
     (compute_metrics writes null itself where a value is undefined: 0 is the rule).
-    ``series``: as :func:`run_metrics`. Everything else comes from ``res``, whichever runtime
-    made it.
+    ``series``: as :func:`run_metrics`. ``mcap_worker``: the :class:`McapWorker` that was
+    ``simulate``'s sink for this run; it writes run.mcap (finished here, after the other
+    files), unless what it was sent is not ``res``'s trajectory (then it is ended, and run.mcap
+    written as without it). Everything else comes from ``res``, whichever runtime made it.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
     worker = parallel if isinstance(parallel, PlotWorker) else None
     fork = bool(parallel) and hasattr(os, "fork")
     mcap_child: ForkedWrite | None = None
+    streamed = (mcap and mcap_worker is not None and mcap_worker.rows == len(res.traj)
+                and mcap_worker.path == out / "run.mcap")
     try:
+        if mcap_worker is not None and not streamed:
+            mcap_worker.finish(kill=True)
         clear_outputs(out)
         scn = res.scenario
 
@@ -250,7 +258,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
 
         # run.mcap's child first (the longest to write; before any thread of ours starts): it
         # computes e(t) itself (series None) while this process does the same for the rest
-        if mcap and fork:
+        if mcap and fork and not streamed:
             mcap_child = ForkedWrite(write_run_mcap, out / "run.mcap",
                                      close=[worker._jw] if worker is not None else [])
         if series is None:
@@ -265,7 +273,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                       events=res.events,
                       has_leader=scn.leader is not None, error_series=series,
                       band=m.get("formation_band"), formed_at=m.get("time_to_formation"))
-        if mcap and not fork:
+        if mcap and not fork and not streamed:
             write_run_mcap()
         if plot and png:
             if worker is None and parallel is True and hasattr(os, "fork"):
@@ -279,9 +287,13 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
             _write_svg(out / "plot.svg", res.traj, kw)
         if mcap_child is not None:
             mcap_child.finish()
+        if streamed:
+            mcap_worker.finish(network_figures(res))
     except BaseException:  # a file failed, or a second signal came: the others stop too
         if mcap_child is not None:
             mcap_child.finish(kill=True)
+        if mcap_worker is not None:
+            mcap_worker.finish(kill=True)
         if worker is not None:
             worker.finish(kill=True)
         raise
@@ -381,6 +393,139 @@ class PlotWorker:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         self.finish(kill=exc_type is not None)
+
+
+class McapWorker:
+    """run.mcap written by a child forked before the run, while the run goes on: ``simulate``
+    hands it the samples as it records them and the events as it applies them (it is
+    ``simulate``'s ``sink``: :meth:`samples`, :meth:`event`), a thread of this process sends
+    them through a pipe, and the child writes each part (report/mcap.py's McapStream) as soon as
+    the next one comes (by then every event up to its time is known), on the core the run leaves
+    idle. :meth:`finish` sends the end (the network's figures) and waits for the file; it is
+    what :func:`write_mcap` writes of the whole run, byte for byte (a test holds it).
+
+    The child imports the writer while the parent builds the world, ignores SIGINT and SIGTERM
+    and dies with the parent, as :class:`PlotWorker`'s does; a child that is killed, or fails,
+    leaves no temporary file, and :meth:`finish` raises what it raised (an
+    :class:`OutputError` naming run.mcap). ``rows`` counts the rows sent: write_results writes
+    run.mcap itself when they are not the result's. ``close``: descriptors of this process the
+    child must not hold (a PlotWorker's job pipe, whose reader waits for its end)."""
+
+    def __init__(self, path: str | os.PathLike, scn, close: Sequence[int] = ()) -> None:
+        parent = os.getpid()
+        jr, jw = os.pipe()  # the samples and events: parent -> child
+        er, ew = os.pipe()  # an error: child -> parent
+        pid = os.fork()
+        if pid == 0:  # the child: never returns
+            os.close(jw)
+            for fd in close:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+            _child(parent, er, ew, lambda: _stream_mcap(jr, Path(path), scn))
+        os.close(jr)
+        os.close(ew)
+        self.pid, self._jw, self._er, self.path = pid, jw, er, Path(path)
+        self.rows = 0
+        self._queue = None
+        self._sender = None
+        self._done = False
+
+    def _send(self, kind: bytes, payload: bytes) -> None:
+        if self._sender is None:  # (a thread only now: after every fork of the run's start)
+            import queue
+            import threading
+
+            self._queue = queue.SimpleQueue()
+
+            def send() -> None:
+                try:
+                    with contextlib.suppress(OSError):  # (the child gone: finish reports it)
+                        while (frame := self._queue.get()) is not None:
+                            mv = memoryview(frame)
+                            while mv:
+                                mv = mv[os.write(self._jw, mv):]
+                finally:
+                    os.close(self._jw)
+
+            self._sender = threading.Thread(target=send, name="mcap-samples", daemon=True)
+            self._sender.start()
+        self._queue.put(_FRAME.pack(kind, len(payload)) + payload)
+
+    def samples(self, t: np.ndarray, ids: np.ndarray, data: np.ndarray) -> None:
+        """Rows of the trajectory, in its order: t, id, and data's columns (x, y, vx, vy,
+        status[, theta, v, omega])."""
+        n, c = data.shape
+        self.rows += n
+        self._send(b"S", struct.pack("<QQ", n, c)
+                   + np.ascontiguousarray(t, np.float64).tobytes()
+                   + np.ascontiguousarray(ids, np.int64).tobytes()
+                   + np.ascontiguousarray(data, np.float64).tobytes())
+
+    def event(self, e: dict[str, Any]) -> None:
+        """An event applied (``SimResult.events``' dict)."""
+        self._send(b"E", json.dumps(e).encode())
+
+    def finish(self, network: dict | None = None, kill: bool = False) -> None:
+        """The end (``network``: the run's network figures, run.mcap's ``/network``), then wait
+        for the child and raise what it raised; ``kill``: end it now (a run that failed, or is
+        leaving on a second signal), leaving no file."""
+        if self._done:
+            return
+        self._done = True
+        if not kill:
+            clean, _n = finite_json(network)
+            self._send(b"Z", json.dumps(clean).encode())
+        if self._sender is None:
+            os.close(self._jw)
+        else:
+            self._queue.put(None)
+        _reap(self.pid, self._er, kill, self.path, "run.mcap's", self._sender)
+
+
+_FRAME = struct.Struct("<cQ")  # kind, payload length
+
+
+def _read_exactly(f, n: int) -> bytes:
+    b = f.read(n)
+    if len(b) != n:
+        raise RuntimeError("the run's samples ended before the run did (its process is gone)")
+    return b
+
+
+def _stream_mcap(fd: int, path: Path, scn) -> None:
+    """The body of a :class:`McapWorker`'s child: run.mcap from the frames read on ``fd``
+    (S: samples, E: an event, Z: the end), each part written when the next one comes."""
+    from ..results import Trajectory
+    from .mcap import McapStream
+
+    with os.fdopen(fd, "rb", buffering=1 << 20) as f, atomic_path(path) as tmp, \
+            _writing(path), open(tmp, "wb") as out:
+        s = McapStream(out, scenario_name=scn.name, obstacles=scn.obstacles,
+                       ra=scn.avoidance.ra if scn.avoidance else None,
+                       has_leader=scn.leader is not None)
+        pending = None
+        while True:
+            kind, size = _FRAME.unpack(_read_exactly(f, _FRAME.size))
+            payload = _read_exactly(f, size)
+            if kind == b"S":
+                n, c = struct.unpack_from("<QQ", payload)
+                t = np.frombuffer(payload, np.float64, n, 16)
+                ids = np.frombuffer(payload, np.int64, n, 16 + 8 * n)
+                d = np.frombuffer(payload, np.float64, n * c, 16 + 16 * n).reshape(n, c)
+                if pending is not None:
+                    s.add(pending)
+                pending = Trajectory(t=t, ids=ids, pos=d[:, 0:2], vel=d[:, 2:4],
+                                     status=d[:, 4].astype(np.int8),
+                                     pose=d[:, 5:8] if c == 8 else None)
+            elif kind == b"E":
+                s.add_events([json.loads(payload)])
+            elif kind == b"Z":
+                if pending is not None:
+                    s.add(pending)
+                s.finish(json.loads(payload))
+                return
+            else:
+                raise RuntimeError(f"run.mcap's child: a frame of unknown kind {kind!r}")
 
 
 def _read_all(fd: int) -> bytes:

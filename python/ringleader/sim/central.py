@@ -12,7 +12,7 @@ row at the event time still shows the world before the event).
 from __future__ import annotations
 
 import time as _time
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Optional, Protocol
 
 import numpy as np
 
@@ -31,11 +31,27 @@ CHUNK_PAIR_STEPS = 4_000_000
 PROGRESS_CALLS = 100
 PROGRESS_PAIR_STEPS = 1_000_000
 
+#: With a ``sink``, the core's stepping is split at least every this many samples, so that
+#: whoever writes them (run.mcap's child) has work while the run goes on (Scenario 3: 13 parts).
+SINK_SAMPLES = 1000
+
 #: ``progress(t, t_end)``: the mission time reached and the mission's end, s.
 Progress = Callable[[float, float], None]
 
-__all__ = ["CENTRAL_ACTIONS", "PROGRESS_CALLS", "PROGRESS_PAIR_STEPS", "Progress", "SimResult", "build_world",
-           "simulate"]
+
+class RecordSink(Protocol):
+    """What :func:`simulate` hands the samples to as it records them (``sink``; run.mcap's
+    child, report/output.py's McapWorker): ``samples`` with each part's rows as the trajectory
+    will hold them (t, id and the columns x, y, vx, vy, status, and a unicycle's theta, v,
+    omega), in time order, and ``event`` with each event applied, as ``SimResult.events`` will
+    hold it, after the samples up to its time."""
+
+    def samples(self, t: np.ndarray, ids: np.ndarray, data: np.ndarray) -> None: ...
+
+    def event(self, e: dict[str, Any]) -> None: ...
+
+__all__ = ["CENTRAL_ACTIONS", "PROGRESS_CALLS", "PROGRESS_PAIR_STEPS", "Progress", "RecordSink",
+           "SINK_SAMPLES", "SimResult", "build_world", "simulate"]
 
 
 def _code(e) -> list[tuple[int, float]]:
@@ -115,7 +131,8 @@ class _Collector:
         self.data: list[np.ndarray] = []
         self.columns = columns  # 5, or 8 with a unicycle's theta, v, omega
 
-    def add(self, times: np.ndarray, ids: np.ndarray, samples: np.ndarray) -> None:
+    def add(self, times: np.ndarray, ids: np.ndarray, samples: np.ndarray,
+            sink: Optional[RecordSink] = None) -> None:
         if times.size == 0:
             return
         order = np.argsort(ids, kind="stable")
@@ -123,6 +140,8 @@ class _Collector:
         self.t.append(np.repeat(times, nb))
         self.ids.append(np.tile(ids[order], times.size))
         self.data.append(samples[:, order, :].reshape(-1, self.columns))
+        if sink is not None:
+            sink.samples(self.t[-1], self.ids[-1], self.data[-1])
 
     def trajectory(self) -> Trajectory:
         d = np.concatenate(self.data) if self.data else np.zeros((0, self.columns))
@@ -138,7 +157,8 @@ class _Collector:
 
 def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = None,
              single: bool = False, stop: Optional[Callable[[], bool]] = None,
-             progress: Optional[Progress] = None) -> SimResult:
+             progress: Optional[Progress] = None,
+             sink: Optional[RecordSink] = None) -> SimResult:
     """Run the scenario to t_end (default scn.run.t_end) with step dt (default scn.run.dt).
 
     ``stop``: asked between chunks of the core's stepping, each ending on a sample; when it
@@ -151,6 +171,10 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     (:data:`PROGRESS_CALLS` times, at most once per :data:`PROGRESS_PAIR_STEPS` of compute; the
     core's stepping is split there, which changes no number) and once at the end, with the time
     reached (a progress bar: ``ringleader simulate`` on a terminal).
+
+    ``sink`` (the centralized stepper only; the network mode hands it nothing): given the samples
+    as they are recorded, at least every :data:`SINK_SAMPLES` samples, and each event applied
+    (:class:`RecordSink`), so that run.mcap is written while the run goes on.
 
     With a ``[network]`` section, the network mode (:mod:`ringleader.sim.netsim`): control period,
     sample-and-hold knowledge and impairments, as ``ringleader swarm`` runs it. Without, the
@@ -178,7 +202,7 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
     wall0 = _time.perf_counter()
     world = build_world(scn, dt, single=single)
     col = _Collector(world.columns)
-    col.add(np.array([0.0]), world.ids(), world.snapshot()[None, :, :])
+    col.add(np.array([0.0]), world.ids(), world.snapshot()[None, :, :], sink)
     applied: list[dict[str, Any]] = []
     formation = scn.formation
 
@@ -193,12 +217,14 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
             if report is not None:
                 chunk = min(chunk, every * max(1, max(report, PROGRESS_PAIR_STEPS // (nb * nb))
                                                // every))
+            if sink is not None:
+                chunk = min(chunk, every * SINK_SAMPLES)
             end = min(to_step, (s0 // every) * every + chunk)  # ends on a sample (or to_step)
             ids = world.ids()
             samples = world.run(end - s0, every)
             first = (s0 // every + 1) * every
             steps = np.arange(first, end + 1, every, dtype=np.int64)
-            col.add(steps * dt, ids, samples)
+            col.add(steps * dt, ids, samples, sink)
             if progress is not None and end < n_total:
                 progress(end * dt, t_end)
             if stop is not None and end < n_total and stop():
@@ -213,6 +239,8 @@ def simulate(scn: Scenario, *, t_end: float | None = None, dt: float | None = No
             break
         dispatch(handler, ev, k * dt)
         applied.append({"t": k * dt, "action": ev.action, "robot": ev.robot})
+        if sink is not None:
+            sink.event(applied[-1])
     advance(n_total)
     stats = world.stats()
     traj = col.trajectory()
