@@ -2,6 +2,7 @@
 
 import hashlib
 import json
+import os
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -396,3 +397,19 @@ def test_start_up_loads_no_heavy_module_before_a_command_needs_it():
                            timeout=60)
         assert r.returncode == 0, r.stderr
         assert r.stdout.strip().splitlines()[-1] == "[]", extra
+
+
+def test_the_cli_runs_numpy_with_one_openblas_thread_unless_told_otherwise():
+    """NumPy's OpenBLAS threads spin at start-up on the core a run's second process (run.mcap's
+    writer) or a swarm's other robots need: the CLI sets OPENBLAS_NUM_THREADS=1 before NumPy is
+    imported, and keeps a value the user set (docs/performance.md, "End to end")."""
+    code = ("import os\nfrom ringleader import cli\n"
+            "print(os.environ.get('OPENBLAS_NUM_THREADS'))")
+    for given, want in ((None, "1"), ("3", "3")):
+        env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+        if given is not None:
+            env["OPENBLAS_NUM_THREADS"] = given
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           timeout=60, env=env)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.strip() == want
