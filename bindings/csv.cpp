@@ -77,12 +77,19 @@ py::bytes format_csv(const std::vector<py::array>& cols) {
     view.push_back(col);
   }
   if (n <= 0 || view.empty()) return py::bytes("");
-  std::string out;
+  const std::size_t rows = static_cast<std::size_t>(n);
+  // The text is written straight into a bytes object of the most it can take (no zero fill, no
+  // copy: the pages never written are never touched), then cut to what was written. A
+  // std::string's resize zero-filled 14 MB for Scenario 3's 3.4 MB and copied the text once
+  // more: 0.03 s in a fresh process, where every page of it is a page fault.
+  PyObject* text = PyBytes_FromStringAndSize(
+      nullptr, static_cast<py::ssize_t>(rows * view.size() * (kMaxNumber + 1)));
+  if (!text) throw py::error_already_set();
+  py::object keep = py::reinterpret_steal<py::object>(text);
+  char* const base = PyBytes_AS_STRING(text);
+  char* p = base;
   {
     py::gil_scoped_release release;
-    const std::size_t rows = static_cast<std::size_t>(n);
-    out.resize(rows * view.size() * (kMaxNumber + 1));  // the most a row can take
-    char* p = out.data();
     for (std::size_t r = 0; r < rows; ++r) {
       for (std::size_t j = 0; j < view.size(); ++j) {
         if (j) *p++ = ',';
@@ -90,9 +97,10 @@ py::bytes format_csv(const std::vector<py::array>& cols) {
       }
       *p++ = '\n';
     }
-    out.resize(static_cast<std::size_t>(p - out.data()));
   }
-  return py::bytes(out);
+  keep.release();
+  if (_PyBytes_Resize(&text, static_cast<py::ssize_t>(p - base)) != 0) throw py::error_already_set();
+  return py::reinterpret_steal<py::bytes>(text);
 }
 
 }  // namespace
