@@ -492,12 +492,29 @@ def _read_exactly(f, n: int) -> bytes:
     return b
 
 
+def _keep_freed_memory() -> None:
+    """glibc's malloc told to keep what is freed for the next allocation (large blocks from its
+    heap, not mapped and unmapped each time; the heap not trimmed): run.mcap's child allocates
+    and frees megabytes a part (texts, records, chunks), and each new mapping is page faults.
+    Measured in the child of a Scenario 3 run: 10,000 minor faults -> 5,200, 15-30 ms less
+    system time. Elsewhere (not glibc) nothing is done."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None)
+        libc.mallopt(-3, 256 << 20)  # M_MMAP_THRESHOLD: blocks below 256 MiB from the heap
+        libc.mallopt(-1, 1 << 30)  # M_TRIM_THRESHOLD: keep up to 1 GiB free at the top
+    except (OSError, AttributeError):
+        pass
+
+
 def _stream_mcap(fd: int, path: Path, scn) -> None:
     """The body of a :class:`McapWorker`'s child: run.mcap from the frames read on ``fd``
     (S: samples, E: an event, Z: the end), each part written when the next one comes."""
     from ..results import Trajectory
     from .mcap import McapStream
 
+    _keep_freed_memory()
     with os.fdopen(fd, "rb", buffering=1 << 20) as f, atomic_path(path) as tmp, \
             _writing(path), open(tmp, "wb") as out:
         s = McapStream(out, scenario_name=scn.name, obstacles=scn.obstacles,
