@@ -4,9 +4,13 @@ CLI's start-up (docs/performance.md, "End to end").
 
 In one process (the modules imported), interleaved, median of R rounds, Scenario 3 to t = 120:
   simulate()                       build the world, step, record (the simulation alone)
-  simulate() + write_results(parallel=True)   ... + trajectory.csv, plot.svg, run.mcap (in a
-                                   child forked after the run), metrics.json (what
-                                   `ringleader simulate` does after its start-up)
+  simulate(sink=McapWorker) + write_results(parallel=True, mcap_worker=...)
+                                   ... + trajectory.csv, plot.svg, run.mcap (written by a child
+                                   forked before the run, fed the samples as they come),
+                                   metrics.json (what `ringleader simulate` does after its
+                                   start-up)
+  simulate() + write_results(parallel=True)   ... run.mcap by a child forked after the run
+                                   (session 10's way)
   simulate() + write_results()     ... the same in one process
   simulate() + write_results(png=True, parallel=PlotWorker())   ... and plot.png drawn by
                                    matplotlib in a child forked before the run (`--png`)
@@ -89,7 +93,7 @@ def main() -> int:
 
     from ringleader.report import metrics as metrics_mod
     from ringleader.report.mcap import write_mcap
-    from ringleader.report.output import (PlotWorker, network_figures, run_metrics,
+    from ringleader.report.output import (McapWorker, PlotWorker, network_figures, run_metrics,
                                           write_results, write_trajectory_csv)
     from ringleader.report.plot import plot_run  # noqa: F401 (imported: start-up, not timed)
     from ringleader.report.svg import plot_svg
@@ -103,8 +107,8 @@ def main() -> int:
     has_leader = scn.leader is not None
     steal0 = steal_s()
     load0 = os.getloadavg()
-    names = ["sim", "sim+files", "sim+files-seq", "sim+files-png", "sim+files-no-plot",
-             "csv", "savetxt",
+    names = ["sim", "sim+files", "sim+files-after", "sim+files-seq", "sim+files-png",
+             "sim+files-no-plot", "csv", "savetxt",
              "series", "loop_series", "metrics", "svg", "plot", "mcap", "mcap_package"]
     walls: dict = {k: [] for k in names}
     with tempfile.TemporaryDirectory() as tmp:
@@ -117,15 +121,25 @@ def main() -> int:
                 t0 = time.perf_counter()
                 if k == "sim":
                     simulate(scn)
-                elif k == "sim+files":  # as `simulate`: run.mcap in a child meanwhile
+                elif k == "sim+files":  # as `simulate`: run.mcap written while it runs
+                    os.makedirs(out)
+                    w = McapWorker(os.path.join(out, "run.mcap"), scn)
+                    write_results(simulate(scn, sink=w), out, parallel=True, mcap_worker=w)
+                elif k == "sim+files-after":  # session 10: run.mcap in a child forked after
                     write_results(simulate(scn), out, parallel=True)
                 elif k == "sim+files-seq":
                     write_results(simulate(scn), out)
                 elif k == "sim+files-png":  # as `simulate --png`: the PNG's child forked first
+                    os.makedirs(out)
                     worker = PlotWorker()
-                    write_results(simulate(scn), out, png=True, parallel=worker)
+                    w = McapWorker(os.path.join(out, "run.mcap"), scn, close=[worker._jw])
+                    write_results(simulate(scn, sink=w), out, png=True, parallel=worker,
+                                  mcap_worker=w)
                 elif k == "sim+files-no-plot":
-                    write_results(simulate(scn), out, plot=False, parallel=True)
+                    os.makedirs(out)
+                    w = McapWorker(os.path.join(out, "run.mcap"), scn)
+                    write_results(simulate(scn, sink=w), out, plot=False, parallel=True,
+                                  mcap_worker=w)
                 elif k == "csv":
                     write_trajectory_csv(res, out + ".csv")
                 elif k == "savetxt":
@@ -168,6 +182,7 @@ def main() -> int:
         "imports of simulate": [py, "-c", IMPORTS_SIMULATE + _END],
         "imports of simulate + plot": [py, "-c", IMPORTS_PLOT + _END],
         "ringleader simulate (whole command)": None,
+        "... run.mcap by a child forked after the run": None,
         "... run.mcap written in the same process": None,
         "ringleader simulate --png (whole command)": None,
         "ringleader simulate --no-plot (whole command)": None,
@@ -181,10 +196,16 @@ def main() -> int:
                 g.write(f.read().replace("t_end = 120.0", "t_end = 20.0"))
         cmds["ringleader simulate (whole command)"] = cli + ["simulate", scen, "--out",
                                                               os.path.join(tmp, "o")]
-        # the same command with write_results' run.mcap child turned off (an A/B of the fork)
+        # the same command with run.mcap's child forked after the run (session 10's way: no
+        # McapWorker), and with no child at all (A/Bs of the two)
+        cmds["... run.mcap by a child forked after the run"] = [py, "-c", (
+            "import sys; from ringleader import cli; import ringleader.report.output as o; "
+            "o.McapWorker = lambda *a, **k: None; "
+            f"sys.argv[1:] = ['simulate', {scen!r}, '--out', {os.path.join(tmp, 'a')!r}]; "
+            "cli.console()")]
         cmds["... run.mcap written in the same process"] = [py, "-c", (
             "import sys; from ringleader import cli; import ringleader.report.output as o; "
-            "f = o.write_results; "
+            "o.McapWorker = lambda *a, **k: None; f = o.write_results; "
             "o.write_results = lambda *a, **k: f(*a, **dict(k, parallel=False)); "
             f"sys.argv[1:] = ['simulate', {scen!r}, '--out', {os.path.join(tmp, 's')!r}]; "
             "cli.console()")]
@@ -206,6 +227,9 @@ def main() -> int:
         ["simulate() + files, metrics, plot.svg (ringleader simulate)",
          f"{med['sim+files']:.4f}", f"{t_end / med['sim+files']:.0f}x",
          f"{med['sim+files'] / med['sim']:.2f}"],
+        ["... run.mcap by a child forked after the run (session 10)",
+         f"{med['sim+files-after']:.4f}", f"{t_end / med['sim+files-after']:.0f}x",
+         f"{med['sim+files-after'] / med['sim']:.2f}"],
         ["... all in one process", f"{med['sim+files-seq']:.4f}",
          f"{t_end / med['sim+files-seq']:.0f}x", f"{med['sim+files-seq'] / med['sim']:.2f}"],
         ["... and plot.png drawn in a child (--png)", f"{med['sim+files-png']:.4f}",
@@ -237,6 +261,8 @@ def main() -> int:
     beyond = smed["ringleader simulate --png (whole command)"] - smed["imports of simulate + plot"]
     beyond_no_plot = smed["ringleader simulate --no-plot (whole command)"] - smed["imports of simulate"]
     beyond_one = smed["... run.mcap written in the same process"] - smed["imports of simulate"]
+    beyond_after = (smed["... run.mcap by a child forked after the run"]
+                    - smed["imports of simulate"])
     print(f"{os.path.relpath(args.scenario, REPO)}: t = 0 .. {t_end:g}, {len(res.traj)} rows; "
           f"median of {rounds} rounds; load average {load0[0]:.1f} -> {load1[0]:.1f}")
     print(table(["in one process", "wall s", "x real time", "/ simulate()"], rows))
@@ -249,8 +275,20 @@ def main() -> int:
     print(f"the whole command less the CLI's imports (start-up): {beyond_cli:.3f} s "
           f"({t_end / beyond_cli:.0f}x real time); --no-plot: {beyond_no_plot:.3f} s "
           f"({t_end / beyond_no_plot:.0f}x)")
-    print(f"the same with run.mcap written in the same process: {beyond_one:.3f} s "
-          f"({t_end / beyond_one:.0f}x)")
+    # the same round's runs side by side (the machine drifts between rounds): the median of
+    # the differences, and in how many rounds the command was the faster
+    def paired(k):
+        d = [a - b for a, b in zip(starts["ringleader simulate (whole command)"], starts[k])]
+        return median(d), sum(x < 0 for x in d)
+
+    d_after, n_after = paired("... run.mcap by a child forked after the run")
+    d_one, n_one = paired("... run.mcap written in the same process")
+    print(f"the same with run.mcap by a child forked after the run (session 10): "
+          f"{beyond_after:.3f} s ({t_end / beyond_after:.0f}x); written in the same process: "
+          f"{beyond_one:.3f} s ({t_end / beyond_one:.0f}x)")
+    print(f"round by round, the command less the child forked after the run: {d_after * 1e3:+.1f} ms "
+          f"(faster in {n_after} of {rounds}); less one process: {d_one * 1e3:+.1f} ms "
+          f"(faster in {n_one} of {rounds})")
     print(f"--png, less the imports of simulate and of matplotlib: {beyond:.3f} s "
           f"({t_end / beyond:.0f}x real time)" if beyond > 0 else "")
     out = {"scenario": args.scenario, "t_end": t_end, "rows": len(res.traj), "rounds": rounds,
@@ -266,6 +304,9 @@ def main() -> int:
            "whole_command_less_cli_imports_s": beyond_cli,
            "whole_command_no_plot_less_cli_imports_s": beyond_no_plot,
            "whole_command_one_process_less_cli_imports_s": beyond_one,
+           "whole_command_child_after_the_run_less_cli_imports_s": beyond_after,
+           "paired_whole_minus_child_after_s": d_after, "paired_whole_faster_rounds": n_after,
+           "paired_whole_minus_one_process_s": d_one, "paired_whole_faster_than_one": n_one,
            "load_average_before_after": [load0, load1],
            "cpu_stolen_s": (steal1 - steal0) if steal0 is not None and steal1 is not None
            else None}
