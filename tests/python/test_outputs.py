@@ -624,6 +624,24 @@ def test_run_mcap_written_while_the_run_goes_on_is_the_whole_runs_file(path, tmp
         os.waitpid(worker.pid, os.WNOHANG)  # reaped
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "plot.svg", "run.mcap",
                                                      "trajectory.csv"]
+    # a child far behind (every frame there at once: it writes them as one part) writes the
+    # same file
+    late = output.McapWorker(tmp_path / "late.mcap", scn)
+    frames: list = []
+
+    class _Held:
+        def samples(self, *a):
+            frames.append(("samples", a))
+
+        def event(self, e):
+            frames.append(("event", (e,)))
+
+    again = simulate(scn, sink=_Held())
+    for name, a in frames:
+        getattr(late, name)(*a)
+    late.finish(None)
+    assert len(again.traj) == len(res.traj) and len(frames) > 5
+    assert (tmp_path / "late.mcap").read_bytes() == (tmp_path / "whole.mcap").read_bytes()
     if path != "demo.toml":  # and so does `ringleader simulate`, which runs it this way
         r = _run("simulate", str(ROOT / "scenarios" / path), "--out", str(tmp_path / "cli"))
         assert r.returncode == 0, r.stderr

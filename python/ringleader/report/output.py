@@ -485,13 +485,6 @@ class McapWorker:
 _FRAME = struct.Struct("<cQ")  # kind, payload length
 
 
-def _read_exactly(f, n: int) -> bytes:
-    b = f.read(n)
-    if len(b) != n:
-        raise RuntimeError("the run's samples ended before the run did (its process is gone)")
-    return b
-
-
 def _keep_freed_memory() -> None:
     """glibc's malloc told to keep what is freed for the next allocation (large blocks from its
     heap, not mapped and unmapped each time; the heap not trimmed): run.mcap's child allocates
@@ -510,39 +503,72 @@ def _keep_freed_memory() -> None:
 
 def _stream_mcap(fd: int, path: Path, scn) -> None:
     """The body of a :class:`McapWorker`'s child: run.mcap from the frames read on ``fd``
-    (S: samples, E: an event, Z: the end), each part written when the next one comes."""
-    from ..results import Trajectory
+    (S: samples, E: an event, Z: the end). Whatever has come in when it looks is taken at once:
+    the events added, and the samples of every S frame but the last written as one part (the
+    last waits for the next frame: until then an event at its last sample's time may still
+    come). A child that falls behind so writes fewer, larger parts (about 1 ms of set-up each)."""
     from .mcap import McapStream
 
     _keep_freed_memory()
-    with os.fdopen(fd, "rb", buffering=1 << 20) as f, atomic_path(path) as tmp, \
-            _writing(path), open(tmp, "wb") as out:
+    with atomic_path(path) as tmp, _writing(path), open(tmp, "wb") as out:
         s = McapStream(out, scenario_name=scn.name, obstacles=scn.obstacles,
                        ra=scn.avoidance.ra if scn.avoidance else None,
                        has_leader=scn.leader is not None)
-        pending = None
-        while True:
-            kind, size = _FRAME.unpack(_read_exactly(f, _FRAME.size))
-            payload = _read_exactly(f, size)
-            if kind == b"S":
-                n, c = struct.unpack_from("<QQ", payload)
-                t = np.frombuffer(payload, np.float64, n, 16)
-                ids = np.frombuffer(payload, np.int64, n, 16 + 8 * n)
-                d = np.frombuffer(payload, np.float64, n * c, 16 + 16 * n).reshape(n, c)
-                if pending is not None:
-                    s.add(pending)
-                pending = Trajectory(t=t, ids=ids, pos=d[:, 0:2], vel=d[:, 2:4],
-                                     status=d[:, 4].astype(np.int8),
-                                     pose=d[:, 5:8] if c == 8 else None)
-            elif kind == b"E":
-                s.add_events([json.loads(payload)])
-            elif kind == b"Z":
-                if pending is not None:
-                    s.add(pending)
-                s.finish(json.loads(payload))
-                return
-            else:
-                raise RuntimeError(f"run.mcap's child: a frame of unknown kind {kind!r}")
+        waiting: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # samples not yet written
+        buf, at = bytearray(), 0
+        try:
+            while True:
+                frames = []
+                while len(buf) - at >= _FRAME.size:  # the complete frames come in so far
+                    kind, size = _FRAME.unpack_from(buf, at)
+                    if len(buf) - at - _FRAME.size < size:
+                        break
+                    frames.append((kind, bytes(buf[at + _FRAME.size:at + _FRAME.size + size])))
+                    at += _FRAME.size + size
+                if not frames:
+                    del buf[:at]
+                    at = 0
+                    more = os.read(fd, 1 << 20)
+                    if not more:
+                        raise RuntimeError("the run's samples ended before the run did (its "
+                                           "process is gone)")
+                    buf += more
+                    continue
+                ended, network = False, None
+                for kind, payload in frames:
+                    if kind == b"S":
+                        n, c = struct.unpack_from("<QQ", payload)
+                        waiting.append((np.frombuffer(payload, np.float64, n, 16),
+                                        np.frombuffer(payload, np.int64, n, 16 + 8 * n),
+                                        np.frombuffer(payload, np.float64, n * c,
+                                                      16 + 16 * n).reshape(n, c)))
+                    elif kind == b"E":
+                        s.add_events([json.loads(payload)])
+                    elif kind == b"Z":
+                        ended, network = True, json.loads(payload)
+                    else:
+                        raise RuntimeError(f"run.mcap's child: a frame of unknown kind {kind!r}")
+                if ended:
+                    if waiting:
+                        s.add(_part(waiting))
+                    s.finish(network)
+                    return
+                if len(waiting) > 1:
+                    s.add(_part(waiting[:-1]))
+                    del waiting[:-1]
+        finally:
+            os.close(fd)
+
+
+def _part(pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]):
+    """Consecutive S frames' rows (t, id, data) as one trajectory."""
+    from ..results import Trajectory
+
+    t = np.concatenate([p[0] for p in pieces])
+    ids = np.concatenate([p[1] for p in pieces])
+    d = np.concatenate([p[2] for p in pieces])
+    return Trajectory(t=t, ids=ids, pos=d[:, 0:2], vel=d[:, 2:4], status=d[:, 4].astype(np.int8),
+                      pose=d[:, 5:8] if d.shape[1] == 8 else None)
 
 
 def _read_all(fd: int) -> bytes:
