@@ -447,7 +447,10 @@ _LEADER_MSG = ('{"timestamp":{"sec":{$0},"nsec":{$1}},"frame_id":"' + FRAME + '"
                '{"position":{"x":{$2},"y":{$3},"z":0.0},'
                '"orientation":{"x":0.0,"y":0.0,"z":{$4},"w":{$5}}}}')
 _ERROR_MSG = '{"t":{$0},"error":{$1},"robots":{$2}}'
-_BLOCK_ROWS = 4096  # rows of the trajectory formatted per batch of messages
+# Rows of the trajectory formatted per batch of messages: more than a part of simulate's
+# (SINK_SAMPLES = 1000 samples of 5 bodies), so that a part is one batch. 8192 against 4096:
+# `ringleader simulate` of Scenario 3 8.8 ms faster, median of 30 interleaved pairs (18 of 30).
+_BLOCK_ROWS = 8192
 
 
 def _joined(msgs: list) -> tuple[bytes, np.ndarray]:
