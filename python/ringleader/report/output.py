@@ -430,7 +430,9 @@ class McapWorker:
         self._sender = None
         self._done = False
 
-    def _send(self, kind: bytes, payload: bytes) -> None:
+    def _send(self, kind: bytes, *pieces) -> None:
+        """A frame: its kind, its length, then ``pieces`` (bytes or contiguous arrays, written
+        as they are by the sender thread: no copy in this thread)."""
         if self._sender is None:  # (a thread only now: after every fork of the run's start)
             import queue
             import threading
@@ -441,25 +443,30 @@ class McapWorker:
                 try:
                     with contextlib.suppress(OSError):  # (the child gone: finish reports it)
                         while (frame := self._queue.get()) is not None:
-                            mv = memoryview(frame)
-                            while mv:
-                                mv = mv[os.write(self._jw, mv):]
+                            views = [memoryview(p).cast("B") for p in frame]
+                            while views:
+                                done = os.writev(self._jw, views)
+                                while views and done >= len(views[0]):
+                                    done -= len(views[0])
+                                    views.pop(0)
+                                if views:
+                                    views[0] = views[0][done:]
                 finally:
                     os.close(self._jw)
 
             self._sender = threading.Thread(target=send, name="mcap-samples", daemon=True)
             self._sender.start()
-        self._queue.put(_FRAME.pack(kind, len(payload)) + payload)
+        size = sum(memoryview(p).nbytes for p in pieces)
+        self._queue.put((_FRAME.pack(kind, size),) + pieces)
 
     def samples(self, t: np.ndarray, ids: np.ndarray, data: np.ndarray) -> None:
         """Rows of the trajectory, in its order: t, id, and data's columns (x, y, vx, vy,
-        status[, theta, v, omega])."""
+        status[, theta, v, omega]). The arrays are sent as they are: they must not change
+        afterwards (simulate's collector keeps them as they are)."""
         n, c = data.shape
         self.rows += n
-        self._send(b"S", struct.pack("<QQ", n, c)
-                   + np.ascontiguousarray(t, np.float64).tobytes()
-                   + np.ascontiguousarray(ids, np.int64).tobytes()
-                   + np.ascontiguousarray(data, np.float64).tobytes())
+        self._send(b"S", struct.pack("<QQ", n, c), np.ascontiguousarray(t, np.float64),
+                   np.ascontiguousarray(ids, np.int64), np.ascontiguousarray(data, np.float64))
 
     def event(self, e: dict[str, Any]) -> None:
         """An event applied (``SimResult.events``' dict)."""
