@@ -333,27 +333,17 @@ class PlotWorker:
     pipe. Also a context manager (leaving it finishes, killing the child on an exception)."""
 
     def __init__(self) -> None:
-        parent = os.getpid()
-        jr, jw = os.pipe()  # the job: parent -> child
-        er, ew = os.pipe()  # an error: child -> parent
-        pid = os.fork()
-        if pid == 0:  # the child: never returns
-            os.close(jw)
+        def draw(jr: int) -> None:
+            from . import plot as _plot  # noqa: F401 - matplotlib, while the parent runs
 
-            def draw() -> None:
-                from . import plot as _plot  # noqa: F401 - matplotlib, while the parent runs
+            job = _read_all(jr)
+            if job:
+                import pickle
 
-                job = _read_all(jr)
-                if job:
-                    import pickle
+                path, traj, kw = pickle.loads(job)
+                _write_plot(path, traj, kw)
 
-                    path, traj, kw = pickle.loads(job)
-                    _write_plot(path, traj, kw)
-
-            _child(parent, er, ew, draw)
-        os.close(jr)
-        os.close(ew)
-        self.pid, self._jw, self._er = pid, jw, er
+        self.pid, self._jw, self._er = _fork_writer(draw, job=True)
         self.path: Path | None = None
         self._sender = None
         self._done = False
@@ -412,19 +402,9 @@ class McapWorker:
     child must not hold (a PlotWorker's job pipe, whose reader waits for its end)."""
 
     def __init__(self, path: str | os.PathLike, scn, close: Sequence[int] = ()) -> None:
-        parent = os.getpid()
-        jr, jw = os.pipe()  # the samples and events: parent -> child
-        er, ew = os.pipe()  # an error: child -> parent
-        pid = os.fork()
-        if pid == 0:  # the child: never returns
-            os.close(jw)
-            for fd in close:
-                with contextlib.suppress(OSError):
-                    os.close(fd)
-            _child(parent, er, ew, lambda: _stream_mcap(jr, Path(path), scn))
-        os.close(jr)
-        os.close(ew)
-        self.pid, self._jw, self._er, self.path = pid, jw, er, Path(path)
+        self.path = Path(path)
+        self.pid, self._jw, self._er = _fork_writer(
+            lambda jr: _stream_mcap(jr, self.path, scn), close, job=True)
         self.rows = 0
         self._queue = None
         self._sender = None
@@ -585,6 +565,29 @@ def _read_all(fd: int) -> bytes:
     return b"".join(parts)
 
 
+def _fork_writer(work, close: Sequence[int] = (), job: bool = False) -> tuple[int, int, int]:
+    """Fork a writer child that runs ``work(jr)`` (:func:`_child`: its error reported through a
+    pipe, signals left to the parent, dead with the parent) and never returns; ``job``: with a
+    pipe from this process to it (``jr`` its read end, -1 without); ``close``: descriptors of
+    this process the child must not hold. Returns (pid, the job pipe's write end or -1, the
+    error pipe's read end)."""
+    parent = os.getpid()
+    jr, jw = os.pipe() if job else (-1, -1)  # the job: parent -> child
+    er, ew = os.pipe()  # an error: child -> parent
+    pid = os.fork()
+    if pid == 0:  # the child: never returns
+        if job:
+            os.close(jw)
+        for fd in close:
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        _child(parent, er, ew, lambda: work(jr))
+    if job:
+        os.close(jr)
+    os.close(ew)
+    return pid, jw, er
+
+
 def _child(parent: int, er: int, ew: int, work) -> None:
     """The body of a forked writer: ``work()``, its error (if any) sent to the parent through
     ``ew``; never returns. SIGINT and SIGTERM are ignored (a Ctrl-C, or a SIGTERM to the
@@ -655,16 +658,8 @@ class ForkedWrite:
     the child must not hold (a PlotWorker's job pipe, whose reader waits for its end)."""
 
     def __init__(self, work, path, close: Sequence[int] = ()) -> None:
-        parent = os.getpid()
-        er, ew = os.pipe()
-        pid = os.fork()
-        if pid == 0:
-            for fd in close:
-                with contextlib.suppress(OSError):
-                    os.close(fd)
-            _child(parent, er, ew, work)
-        os.close(ew)
-        self.pid, self._er, self.path = pid, er, Path(path)
+        self.pid, _jw, self._er = _fork_writer(lambda _jr: work(), close)
+        self.path = Path(path)
         self._done = False
 
     def finish(self, kill: bool = False) -> None:
