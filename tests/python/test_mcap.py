@@ -427,3 +427,28 @@ def test_mcap_records_builds_message_records_and_refuses_what_is_out_of_range():
         _core.mcap_records(texts, [np.array([0, 9, 5]), offs[1]], **ok)
     with pytest.raises(ValueError, match="texts"):
         _core.mcap_records(texts, offs[:1], **ok)
+
+
+def test_a_writer_dropped_half_way_leaves_no_thread_behind():
+    """ChunkedMcapWriter packs chunks on a thread of its own; a writer dropped on an error,
+    before finish, is collected and its thread ends (a long-running orchestrator that fails
+    to write run.mcap keeps no thread a failure)."""
+    import gc
+    import io
+    import threading
+    import time
+
+    from ringleader.report.mcap_writer import ChunkedMcapWriter
+
+    def packers():
+        return [t for t in threading.enumerate() if t.name == "mcap-pack"]
+
+    for _ in range(3):
+        w = ChunkedMcapWriter(io.BytesIO(), schemas=[], channels=[("/a", "json", 0, {})])
+        assert packers()
+        del w
+    gc.collect()
+    deadline = time.monotonic() + 10.0
+    while packers() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert packers() == []

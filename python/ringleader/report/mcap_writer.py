@@ -142,11 +142,15 @@ class _Packer:
         import threading
 
         self._jobs: queue.SimpleQueue = queue.SimpleQueue()
-        self._thread = threading.Thread(target=self._run, name="mcap-pack", daemon=True)
+        # (the thread holds the queue, not the packer: a writer dropped half-way, on an error,
+        # is collected and its thread told to end)
+        self._thread = threading.Thread(target=_Packer._run, args=(self._jobs,),
+                                        name="mcap-pack", daemon=True)
         self._thread.start()
 
-    def _run(self) -> None:
-        while (job := self._jobs.get()) is not None:
+    @staticmethod
+    def _run(jobs) -> None:
+        while (job := jobs.get()) is not None:
             slot, body, compression = job
             try:
                 slot.value = _pack(body, compression)
@@ -162,6 +166,9 @@ class _Packer:
     def shutdown(self) -> None:
         self._jobs.put(None)
         self._thread.join()
+
+    def __del__(self) -> None:
+        self._jobs.put(None)  # (after shutdown: one more None, for a thread already gone)
 
 
 class ChunkedMcapWriter:
