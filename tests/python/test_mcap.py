@@ -452,3 +452,16 @@ def test_a_writer_dropped_half_way_leaves_no_thread_behind():
     while packers() and time.monotonic() < deadline:
         time.sleep(0.01)
     assert packers() == []
+
+
+def test_the_colour_codes_are_np_uniques():
+    """mcap._codes (a table of the keys present) gives what np.unique(keys,
+    return_inverse=True) gives, for small keys, large ones (np.unique itself) and none."""
+    from ringleader.report.mcap import _codes
+
+    rng = np.random.default_rng(3)
+    for keys in (rng.integers(0, 300, 5000), rng.integers(0, 1 << 40, 500),
+                 np.array([7, 7, 2]), np.zeros(0, np.int64)):
+        got, want = _codes(keys), np.unique(keys, return_inverse=True)
+        assert got[0].tolist() == want[0].tolist()
+        assert got[1].reshape(-1).tolist() == want[1].reshape(-1).tolist()

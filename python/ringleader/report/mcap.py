@@ -466,6 +466,18 @@ def _headings(traj) -> Optional[np.ndarray]:
     return None if pose is None else np.asarray(pose[:, 0], dtype=float)
 
 
+def _codes(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)`` for non-negative integer keys: through a table
+    of the keys present when they are small (a robot's id times two, plus frozen: a sort per
+    batch saved), else np.unique itself."""
+    if keys.size == 0 or int(keys.max()) >= 1 << 16:
+        return np.unique(keys, return_inverse=True)
+    present = np.flatnonzero(np.bincount(keys))
+    table = np.zeros(int(present[-1]) + 1, np.int64)
+    table[present] = np.arange(present.size)
+    return present, table[keys]
+
+
 def _orientations(vx: np.ndarray, vy: np.ndarray,
                   theta: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
     """(sin(yaw / 2), cos(yaw / 2)) per row, yaw = theta if given (unicycles), else
@@ -635,7 +647,7 @@ class McapStream:
             rids = rids_all[a:b]
             frozen = (traj.status[rows] == FROZEN).astype(np.int64)
             ckey = rids.astype(np.int64) * 2 + frozen
-            ukeys, cidx = np.unique(ckey, return_inverse=True)
+            ukeys, cidx = _codes(ckey)
             colors = [_color_json(int(c) // 2, bool(c % 2)) for c in ukeys.tolist()]
             ks = with_robots[(with_robots >= k0) & (with_robots < k1)]
             # the rows of the block's samples with robots (contiguous: the samples between have

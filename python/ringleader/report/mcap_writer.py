@@ -262,10 +262,13 @@ class ChunkedMcapWriter:
     def _stage(self, ch: np.ndarray, log: np.ndarray, sizes: np.ndarray, records) -> None:
         """Pending records (their bytes in order) into chunks, closing each as it fills."""
         n = ch.shape[0]
-        for c in ch[np.sort(np.unique(ch, return_index=True)[1])].tolist():
-            self._first.setdefault(c, 0)
-        for c, k in zip(*np.unique(ch, return_counts=True)):
-            self._first[int(c)] += int(k)
+        counts = np.bincount(ch, minlength=self._n_channels + 1)  # (ids 1..n_channels: checked)
+        present = np.flatnonzero(counts).tolist()
+        for c in sorted((c for c in present if c not in self._first),
+                        key=lambda c: int(np.argmax(ch == c))):  # in first-message order
+            self._first[c] = 0
+        for c in present:
+            self._first[c] += int(counts[c])
         t0, t1 = int(log.min()), int(log.max())
         self._t_start = t0 if self._t_start is None else min(self._t_start, t0)
         self._t_end = max(self._t_end, t1)
@@ -315,9 +318,9 @@ class ChunkedMcapWriter:
         out = [chunk]
         pos = self._pos + len(chunk)
         # one MessageIndex per channel, in the order the channels first appear in the chunk
-        uniq, first = np.unique(ch, return_index=True)
         offsets, index_len = [], 0
-        for cid in uniq[np.argsort(first, kind="stable")].tolist():
+        for cid in sorted(np.flatnonzero(np.bincount(ch)).tolist(),
+                          key=lambda c: int(np.argmax(ch == c))):
             m = ch == cid
             entries = np.empty(int(m.sum()), _INDEX)
             entries["t"] = log[m]
