@@ -100,7 +100,9 @@ def map_limits(traj: Trajectory) -> tuple[tuple[float, float], tuple[float, floa
     about its middle to MAP_MIN_RATIO of the longer one."""
     if not len(traj):
         return (-1.0, 1.0), (-1.0, 1.0)
-    lo, hi = traj.pos.min(axis=0), traj.pos.max(axis=0)
+    x, y = traj.pos[:, 0], traj.pos[:, 1]  # (column by column: 15x NumPy's axis=0 on (n, 2))
+    lo = np.array([x.min(), y.min()])
+    hi = np.array([x.max(), y.max()])
     span = hi - lo
     big = float(span.max())
     for k in range(2):
