@@ -3,9 +3,7 @@
 ``run.mcap`` holds tens of thousands of small messages; the ``mcap`` package's ``Writer`` builds
 each record in Python (about 20 us a message here), so this module writes the same records
 in bulk: the Message records come whole (:meth:`ChunkedMcapWriter.add_records`, built in C++
-by ``_core.mcap_records``: what run.mcap's writer does) or from arrays (:meth:`~ChunkedMcapWriter.add`:
-each fixed part, opcode, length, channel, sequence, log and publish time, one NumPy structured
-row), a chunk's records one ``bytes.join``, each MessageIndex one array. The layout is the
+by ``_core.mcap_records``), a chunk's records one ``bytes.join``, each MessageIndex one array. The layout is the
 package writer's with its defaults, but zstd's level (:data:`ZSTD_LEVEL`; a test reads both
 back record by record and compares their bytes, the package's compressing at the same level):
 
@@ -29,7 +27,7 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["MAGIC", "ZSTD_LEVEL", "ChunkedMcapWriter", "write_chunked_mcap", "zstd_compress"]
+__all__ = ["MAGIC", "ZSTD_LEVEL", "ChunkedMcapWriter", "zstd_compress"]
 
 #: zstd's level for the chunks. Decision (session 10): 1, not zstandard's default 3. On run.mcap
 #: of Scenario 3 (21.8 MB of JSON in 21 chunks) level 1 took 0.024 s against 0.041 s and came
@@ -43,11 +41,6 @@ OP_CHUNK, OP_MESSAGE_INDEX, OP_CHUNK_INDEX = 0x06, 0x07, 0x08
 OP_ATTACHMENT_INDEX, OP_STATISTICS, OP_METADATA_INDEX = 0x0A, 0x0B, 0x0D
 OP_SUMMARY_OFFSET, OP_DATA_END = 0x0E, 0x0F
 
-# A Message record's fixed part: opcode, record length (bytes after these 9), channel id,
-# sequence, log time (ns), publish time (ns); then the data. Packed (no padding): 31 bytes.
-_MSG = np.dtype([("op", "u1"), ("len", "<u8"), ("channel", "<u2"), ("seq", "<u4"),
-                 ("log", "<u8"), ("pub", "<u8")])
-_MSG_FIXED = _MSG.itemsize  # 31
 _INDEX = np.dtype([("t", "<u8"), ("offset", "<u8")])
 _CHUNK_SIZE = 1024 * 1024  # the package writer's default
 
@@ -172,7 +165,7 @@ class _Packer:
 
 
 class ChunkedMcapWriter:
-    """An MCAP file written message batch by batch (:meth:`add`), closed by :meth:`finish`.
+    """An MCAP file written message batch by batch (:meth:`add_records`), closed by :meth:`finish`.
 
     ``schemas``: (name, encoding, data), ids 1, 2, ... in this order; ``channels``: (topic,
     message encoding, schema id, metadata), ids 1, 2, .... A closed chunk is compressed on a
@@ -206,37 +199,6 @@ class ChunkedMcapWriter:
         self._first: dict[int, int] = {}  # channel id -> messages (in first-message order)
         self._t_start: Optional[int] = None
         self._t_end = 0
-
-    def add(self, channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray,
-            sequences: np.ndarray, data: Sequence[bytes]) -> None:
-        """Messages in file order: ``channel_ids``, ``log_times`` and ``publish_times`` (ns,
-        >= 0), ``sequences`` (arrays of one length) and ``data`` (bytes each)."""
-        n = len(data)
-        ch = np.asarray(channel_ids, dtype=np.uint16).reshape(-1)
-        log = np.asarray(log_times, dtype=np.uint64).reshape(-1)
-        pub = np.asarray(publish_times, dtype=np.uint64).reshape(-1)
-        seq = np.asarray(sequences, dtype=np.uint32).reshape(-1)
-        if not (ch.shape[0] == log.shape[0] == pub.shape[0] == seq.shape[0] == n):
-            raise ValueError(f"MCAP: {n} messages but {ch.shape[0]} channel ids, "
-                             f"{log.shape[0]} log times, {pub.shape[0]} publish times, "
-                             f"{seq.shape[0]} sequences")
-        if n == 0:
-            return
-        if int(ch.min()) < 1 or int(ch.max()) > self._n_channels:
-            raise ValueError(f"MCAP: a message's channel id is not one of "
-                             f"1..{self._n_channels}")
-        lengths = np.fromiter(map(len, data), dtype=np.int64, count=n)
-        fixed = np.empty(n, _MSG)
-        fixed["op"] = OP_MESSAGE
-        fixed["len"] = lengths + (_MSG_FIXED - 9)
-        fixed["channel"] = ch
-        fixed["seq"] = seq
-        fixed["log"] = log
-        fixed["pub"] = pub
-        parts: list = [None] * (2 * n)  # fixed part, data, fixed part, data, ...
-        parts[0::2] = fixed.view(np.dtype((np.void, _MSG_FIXED))).tolist()  # bytes each
-        parts[1::2] = data
-        self._stage(ch, log, lengths + _MSG_FIXED, b"".join(parts))
 
     def add_records(self, records: bytes, sizes: np.ndarray, channel_ids: np.ndarray,
                     log_times: np.ndarray) -> None:
@@ -371,17 +333,3 @@ class ChunkedMcapWriter:
         crc = zlib.crc32(footer_head, zlib.crc32(summary_bytes))
         self._f.write(summary_bytes + footer_head + struct.pack("<I", crc) + MAGIC)
         return summary_start + len(summary_bytes) + len(footer_head) + 4 + len(MAGIC)
-
-
-def write_chunked_mcap(f, *, schemas: Sequence[tuple[str, str, bytes]],
-                       channels: Sequence[tuple[str, str, int, Mapping[str, str]]],
-                       channel_ids: np.ndarray, log_times: np.ndarray,
-                       publish_times: np.ndarray, sequences: np.ndarray,
-                       data: Sequence[bytes], profile: str = "", library: str = "",
-                       compression: str = "zstd", chunk_size: int = _CHUNK_SIZE) -> int:
-    """A whole MCAP file written to the binary stream ``f`` at once (a
-    :class:`ChunkedMcapWriter` given every message in one batch); returns the bytes written."""
-    w = ChunkedMcapWriter(f, schemas=schemas, channels=channels, profile=profile,
-                          library=library, compression=compression, chunk_size=chunk_size)
-    w.add(channel_ids, log_times, publish_times, sequences, data)
-    return w.finish()
