@@ -272,14 +272,41 @@ def json_number(x: float) -> str:
     """repr(float('%.10g' % x)) for a finite float, 'null' otherwise (format_messages' floats)."""
     ...
 
-def mcap_records(texts: Sequence[bytes], offsets: Sequence[npt.ArrayLike], *,
-                 src: npt.ArrayLike, idx: npt.ArrayLike, channels: npt.ArrayLike,
-                 sequences: npt.ArrayLike, log_times: npt.ArrayLike
-                 ) -> tuple[bytes, npt.NDArray[np.int64]]:
-    """MCAP Message records (op 0x05, publish time = log time), record i the message idx[i]
-    of texts[src[i]] (texts[k][offsets[k][j]:offsets[k][j+1]]): (the records' bytes in order,
-    the size of each)."""
-    ...
+class McapChunk:
+    """A closed MCAP chunk: its records uncompressed (buffer protocol: bytes(chunk)), the
+    earliest and latest log time of its messages (ns), its MessageIndex records (one per
+    channel in it, in first-message order) and where each starts in them."""
+    t0: int
+    t1: int
+    indexes: bytes
+    index_at: list[tuple[int, int]]
+    def __len__(self) -> int: ...
+    def __buffer__(self, flags: int) -> memoryview: ...
+
+class McapChunker:
+    """MCAP Message records (op 0x05, publish time = log time) merged from per-channel streams
+    and cut into chunks by the mcap package writer's rule (closed after the record that takes
+    a chunk past chunk_size bytes; the first opens with ``prefix``)."""
+    def __init__(self, prefix: bytes, n_channels: int, chunk_size: int) -> None: ...
+    def add(self, streams: Sequence[tuple[int, npt.ArrayLike, npt.ArrayLike, bytes,
+                                          npt.ArrayLike]]) -> list[McapChunk]:
+        """streams: (channel id, keys, log times, text, offsets) each, message j its text's
+        [offsets[j]:offsets[j+1]]; records in key order (a tie to the stream given first),
+        sequences counting on per channel. Returns the chunks closed."""
+        ...
+    def close(self) -> Optional[McapChunk]:
+        """The records not yet in a chunk as the last chunk (None if there are none)."""
+        ...
+    @property
+    def messages(self) -> int: ...
+    @property
+    def t_start(self) -> int: ...
+    @property
+    def t_end(self) -> int: ...
+    @property
+    def channel_counts(self) -> list[tuple[int, int]]:
+        """(channel id, messages) per channel with a message, in first-message order."""
+        ...
 
 def yaw_halves(vx: npt.ArrayLike, vy: npt.ArrayLike, moving: npt.ArrayLike,
                theta: Optional[npt.ArrayLike] = None

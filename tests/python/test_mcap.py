@@ -399,34 +399,55 @@ def test_the_scene_is_written_when_a_robot_comes_goes_or_freezes_and_once_a_seco
         assert (tmp_path / "s.mcap").read_bytes() == (tmp_path / "p.mcap").read_bytes()
 
 
-def test_mcap_records_builds_message_records_and_refuses_what_is_out_of_range():
-    """_core.mcap_records (bindings/mcap.cpp): record i is message idx[i] of texts[src[i]],
-    with its 31-byte fixed part (op 5, length, channel, sequence, log and publish time); an
-    index, channel or offset out of range is a ValueError, never a read out of bounds."""
+def test_the_chunker_merges_streams_into_records_and_cuts_chunks_by_the_package_rule():
+    """_core.McapChunker (bindings/mcap.cpp): the streams' messages as Message records in key
+    order (a tie to the stream given first), each with its 31-byte fixed part (op 5, length,
+    channel, sequence, log and publish time), sequences counting on per channel from one add to
+    the next; the first chunk opens with the prefix; a chunk closes after the record that takes
+    it past chunk_size; each chunk's MessageIndex records (one per channel, in first-message
+    order) give each message's time and offset; what is out of range is a ValueError, never a
+    read out of bounds."""
     import struct
 
     from ringleader import _core
 
-    texts = [b"abcde", b"XY"]
-    offs = [np.array([0, 2, 5]), np.array([0, 2])]
-    recs, sizes = _core.mcap_records(texts, offs, src=[1, 0, 0], idx=[0, 1, 0],
-                                     channels=[3, 1, 1], sequences=[7, 0, 1],
-                                     log_times=[10, 20, 30])
-    assert sizes.tolist() == [33, 34, 33] and len(recs) == 100
-    want = b""
-    for (data, ch, seq, t) in ((b"XY", 3, 7, 10), (b"cde", 1, 0, 20), (b"ab", 1, 1, 30)):
-        want += struct.pack("<BQHIQQ", 5, 22 + len(data), ch, seq, t, t) + data
-    assert recs == want
-    ok = dict(src=[0], idx=[0], channels=[1], sequences=[0], log_times=[0])
-    for bad in (dict(src=[2]), dict(src=[-1]), dict(idx=[2]), dict(idx=[-1]),
-                dict(channels=[70000]), dict(sequences=[-1]), dict(log_times=[-5]),
-                dict(idx=[0, 1])):
-        with pytest.raises(ValueError, match="mcap_records"):
-            _core.mcap_records(texts, offs, **{**ok, **bad})
-    with pytest.raises(ValueError, match="offsets"):
-        _core.mcap_records(texts, [np.array([0, 9, 5]), offs[1]], **ok)
-    with pytest.raises(ValueError, match="texts"):
-        _core.mcap_records(texts, offs[:1], **ok)
+    def rec(ch, seq, t, data):
+        return struct.pack("<BQHIQQ", 5, 22 + len(data), ch, seq, t, t) + data
+
+    prefix = b"PREFIX"
+    ck = _core.McapChunker(prefix, 3, 100)
+    # stream A (channel 1): keys 0, 2, 2; stream B (channel 3): keys 2, 5
+    closed = ck.add([(1, [0, 2, 2], [10, 30, 31], b"aabbbc", np.array([0, 2, 5, 6])),
+                     (3, np.array([2, 5]), [20, 50], b"XYZ", [0, 2, 3])])
+    want = [rec(1, 0, 10, b"aa"), rec(1, 1, 30, b"bbb"), rec(1, 2, 31, b"c"),
+            rec(3, 0, 20, b"XY"), rec(3, 1, 50, b"Z")]
+    # 6 + 33 + 34 + 32 = 105 > 100 after the third record: the first chunk holds three
+    assert len(closed) == 1
+    c = closed[0]
+    assert bytes(c) == prefix + b"".join(want[:3]) and len(c) == 6 + 33 + 34 + 32
+    assert (c.t0, c.t1) == (10, 31)
+    idx = struct.pack("<BQHI", 7, 6 + 48, 1, 48) + struct.pack("<6Q", 10, 6, 30, 39, 31, 73)
+    assert c.indexes == idx and c.index_at == [(1, 0)]
+    # the rest, and more on channel 3: its sequence counts on
+    assert ck.add([(3, [9], [60], b"W", [0, 1])]) == []
+    last = ck.close()
+    assert bytes(last) == want[3] + want[4] + rec(3, 2, 60, b"W")
+    assert (last.t0, last.t1) == (20, 60) and last.index_at == [(3, 0)]
+    assert ck.close() is None
+    assert (ck.messages, ck.t_start, ck.t_end) == (6, 10, 60)
+    assert ck.channel_counts == [(1, 3), (3, 3)]
+    ok = (1, [0], [0], b"ab", [0, 2])
+    for bad in ((0, [0], [0], b"ab", [0, 2]), (4, [0], [0], b"ab", [0, 2]),
+                (1, [0], [-1], b"ab", [0, 2]), (1, [1, 0], [0, 0], b"ab", [0, 1, 2]),
+                (1, [0], [0], b"ab", [0, 3]), (1, [0, 1], [0, 0], b"ab", [0, 2, 1]),
+                (1, [0], [0, 0], b"ab", [0, 2]), (1, [0], [0], b"ab", [0])):
+        with pytest.raises(ValueError, match="McapChunker"):
+            ck.add([ok, bad])
+    with pytest.raises(TypeError, match="bytes"):
+        ck.add([(1, [0], [0], "ab", [0, 2])])
+    with pytest.raises(TypeError, match="channel id"):
+        ck.add([(1, [0], [0], b"ab")])
+    assert ck.messages == 6  # (a refused add writes nothing)
 
 
 def test_a_writer_dropped_half_way_leaves_no_thread_behind():

@@ -509,9 +509,9 @@ class McapStream:
     Each channel's messages are formatted in C++ from the trajectory's columns
     (``_core.format_messages``: one call per channel and block of samples, the floats to ten
     significant digits, as ``repr`` writes them: what ``json.dumps`` writes for the float of
-    trajectory.csv's text), each block's records written from arrays by
-    :class:`.mcap_writer.ChunkedMcapWriter` (which compresses a closed chunk on a second thread
-    meanwhile). The same messages, in the same order, as :func:`_write_mcap_package`: the same
+    trajectory.csv's text), each block's records and chunks built from those texts by
+    :class:`.mcap_writer.ChunkedMcapWriter` (in C++; it compresses a closed chunk on a second
+    thread meanwhile). The same messages, in the same order, as :func:`_write_mcap_package`: the same
     file, byte for byte (tests/python/test_mcap.py).
 
     An event goes before the first sample at or after its time: a part takes the events added
@@ -708,30 +708,16 @@ class McapStream:
             self._put(block(k0, k1))
 
     def _put(self, per_topic: list) -> None:
-        """Each topic's (order keys, log times, (text, offsets)) as records in key order (one
-        C++ call: _core.mcap_records), handed to the writer whole."""
-        from .. import _core
-
-        per_topic = [p for p in per_topic if len(p[1])]
-        if not per_topic:
-            return
-        counts = self._counts
-        n = [len(p[1]) for p in per_topic]
-        keys = np.concatenate([np.asarray(p[1], dtype=np.int64) for p in per_topic])
-        order = np.argsort(keys, kind="stable")
-        log = np.concatenate([np.asarray(p[2], dtype=np.int64) for p in per_topic])[order]
-        chan = np.concatenate([np.full(k, self._topic_ids[p[0]], np.int64)
-                               for p, k in zip(per_topic, n)])[order]
-        seq = np.concatenate([np.arange(counts[p[0]], counts[p[0]] + k, dtype=np.int64)
-                              for p, k in zip(per_topic, n)])[order]
-        for p, k in zip(per_topic, n):
-            counts[p[0]] += k
-        src = np.repeat(np.arange(len(per_topic), dtype=np.int64), n)[order]
-        idx = np.concatenate([np.arange(k, dtype=np.int64) for k in n])[order]
-        records, sizes = _core.mcap_records(
-            [p[3][0] for p in per_topic], [p[3][1] for p in per_topic], src=src, idx=idx,
-            channels=chan, sequences=seq, log_times=log)
-        self._w.add_records(records, sizes, chan, log)
+        """Each topic's (order keys, log times, (text, offsets)) as records in key order (a tie
+        to the topic given first), written by the writer (records and chunks built in C++:
+        ``_core.McapChunker``)."""
+        streams = []
+        for topic, keys, log, (text, offsets) in per_topic:
+            if len(keys):
+                self._counts[topic] += len(keys)
+                streams.append((self._topic_ids[topic], keys, log, text, offsets))
+        if streams:
+            self._w.add_streams(streams)
 
     def finish(self, network: Optional[dict] = None) -> dict[str, int]:
         """The events after the last sample (level 2, as the package path writes them), the

@@ -2,8 +2,9 @@
 
 ``run.mcap`` holds tens of thousands of small messages; the ``mcap`` package's ``Writer`` builds
 each record in Python (about 20 us a message here), so this module writes the same records
-in bulk: the Message records come whole (:meth:`ChunkedMcapWriter.add_records`, built in C++
-by ``_core.mcap_records``), a chunk's records one ``bytes.join``, each MessageIndex one array. The layout is the
+in bulk: the messages come as one text per channel (:meth:`ChunkedMcapWriter.add_streams`), and
+the Message records, the chunks and their MessageIndex records are built in C++
+(``_core.McapChunker``, bindings/mcap.cpp). The layout is the
 package writer's with its defaults, but zstd's level (:data:`ZSTD_LEVEL`; a test reads both
 back record by record and compares their bytes, the package's compressing at the same level):
 
@@ -25,7 +26,6 @@ import zlib
 from collections import deque
 from typing import Mapping, Optional, Sequence
 
-import numpy as np
 
 __all__ = ["MAGIC", "ZSTD_LEVEL", "ChunkedMcapWriter", "zstd_compress"]
 
@@ -41,7 +41,6 @@ OP_CHUNK, OP_MESSAGE_INDEX, OP_CHUNK_INDEX = 0x06, 0x07, 0x08
 OP_ATTACHMENT_INDEX, OP_STATISTICS, OP_METADATA_INDEX = 0x0A, 0x0B, 0x0D
 OP_SUMMARY_OFFSET, OP_DATA_END = 0x0E, 0x0F
 
-_INDEX = np.dtype([("t", "<u8"), ("offset", "<u8")])
 _CHUNK_SIZE = 1024 * 1024  # the package writer's default
 
 
@@ -165,147 +164,79 @@ class _Packer:
 
 
 class ChunkedMcapWriter:
-    """An MCAP file written message batch by batch (:meth:`add_records`), closed by :meth:`finish`.
+    """An MCAP file written batch by batch of messages (:meth:`add_streams`), closed by
+    :meth:`finish`.
 
     ``schemas``: (name, encoding, data), ids 1, 2, ... in this order; ``channels``: (topic,
-    message encoding, schema id, metadata), ids 1, 2, .... A closed chunk is compressed on a
-    second thread while the caller builds the next batch; chunks are written in order."""
+    message encoding, schema id, metadata), ids 1, 2, .... The records are built and cut into
+    chunks in C++ (``_core.McapChunker``: the package writer's rule, a chunk closed after the
+    record that takes it past ``chunk_size`` bytes); a closed chunk is checksummed and
+    compressed on a second thread while the caller builds the next batch; chunks are written in
+    order."""
 
     def __init__(self, f, *, schemas: Sequence[tuple[str, str, bytes]],
                  channels: Sequence[tuple[str, str, int, Mapping[str, str]]],
                  profile: str = "", library: str = "", compression: str = "zstd",
                  chunk_size: int = _CHUNK_SIZE) -> None:
+        from .. import _core
+
         _compress(b"", compression)  # an unknown compression fails here, before any write
         self._f = f
         self._compression = compression
-        self._chunk_size = int(chunk_size)
         self._n_schemas, self._n_channels = len(schemas), len(channels)
         self._schema_recs = [_schema(k + 1, *s) for k, s in enumerate(schemas)]
         self._channel_recs = [_channel(k + 1, *c) for k, c in enumerate(channels)]
-        self._prefix = b"".join(self._schema_recs + self._channel_recs)  # opens chunk 1
+        # (the Schema and Channel records open chunk 1)
+        self._chunker = _core.McapChunker(b"".join(self._schema_recs + self._channel_recs),
+                                          max(1, len(channels)), int(chunk_size))
         head = MAGIC + _record(OP_HEADER, _string(profile) + _string(library))
         f.write(head)
         self._pos = len(head)
-        # messages not yet in a chunk: channel, log time, record size (arrays) and the records'
-        # bytes (whole records, in order, in one or more pieces)
-        self._ch = np.zeros(0, np.uint16)
-        self._log = np.zeros(0, np.uint64)
-        self._sizes = np.zeros(0, np.int64)
-        self._parts: deque = deque()
         self._chunk_indexes: list[bytes] = []
         self._pool = _Packer()
-        self._queue: deque = deque()  # (packed chunk's slot, chunk metadata) in file order
-        self._n = 0
-        self._first: dict[int, int] = {}  # channel id -> messages (in first-message order)
-        self._t_start: Optional[int] = None
-        self._t_end = 0
+        self._queue: deque = deque()  # (packed chunk's slot, the chunk) in file order
 
-    def add_records(self, records: bytes, sizes: np.ndarray, channel_ids: np.ndarray,
-                    log_times: np.ndarray) -> None:
-        """Messages in file order, as whole Message records already built (``records``, their
-        ``sizes``: ``_core.mcap_records``), with their ``channel_ids`` and ``log_times`` (for
-        the indexes and statistics)."""
-        ch = np.asarray(channel_ids, dtype=np.uint16).reshape(-1)
-        log = np.asarray(log_times, dtype=np.uint64).reshape(-1)
-        sizes = np.asarray(sizes, dtype=np.int64).reshape(-1)
-        if not (ch.shape[0] == log.shape[0] == sizes.shape[0]):
-            raise ValueError(f"MCAP: {sizes.shape[0]} records but {ch.shape[0]} channel ids, "
-                             f"{log.shape[0]} log times")
-        if int(sizes.sum()) != len(records):
-            raise ValueError(f"MCAP: the records' sizes add up to {int(sizes.sum())} bytes, "
-                             f"not their {len(records)}")
-        if ch.shape[0] == 0:
-            return
-        if int(ch.min()) < 1 or int(ch.max()) > self._n_channels:
-            raise ValueError(f"MCAP: a message's channel id is not one of "
-                             f"1..{self._n_channels}")
-        self._stage(ch, log, sizes, records)
+    def add_streams(self, streams: Sequence[tuple]) -> None:
+        """The next messages, one stream per channel: (channel id, order keys, log times (ns),
+        text, offsets), message j of a stream ``text[offsets[j]:offsets[j + 1]]`` (what
+        ``_core.format_messages`` gives), its key ``keys[j]`` (rising within the stream). They
+        are written in key order (a tie to the stream given first), after those added before;
+        each channel's sequence numbers count on."""
+        for chunk in self._chunker.add(list(streams)):
+            self._queue_chunk(chunk)
 
-    def _stage(self, ch: np.ndarray, log: np.ndarray, sizes: np.ndarray, records) -> None:
-        """Pending records (their bytes in order) into chunks, closing each as it fills."""
-        n = ch.shape[0]
-        counts = np.bincount(ch, minlength=self._n_channels + 1)  # (ids 1..n_channels: checked)
-        present = np.flatnonzero(counts).tolist()
-        for c in sorted((c for c in present if c not in self._first),
-                        key=lambda c: int(np.argmax(ch == c))):  # in first-message order
-            self._first[c] = 0
-        for c in present:
-            self._first[c] += int(counts[c])
-        t0, t1 = int(log.min()), int(log.max())
-        self._t_start = t0 if self._t_start is None else min(self._t_start, t0)
-        self._t_end = max(self._t_end, t1)
-        self._n += n
-        self._ch = np.concatenate([self._ch, ch])
-        self._log = np.concatenate([self._log, log])
-        self._sizes = np.concatenate([self._sizes, sizes])
-        self._parts.append(memoryview(records))
-        # the package's rule: a chunk closes after the message that takes it past chunk_size
-        while self._sizes.size:
-            ends = np.cumsum(self._sizes) + len(self._prefix)
-            i1 = int(np.searchsorted(ends, self._chunk_size, side="right"))
-            if i1 >= ends.size:
-                break
-            self._close(i1 + 1)
-
-    def _close(self, m: int) -> None:
-        """The first ``m`` pending messages as a chunk: built here, compressed on the thread."""
-        sizes = self._sizes[:m]
-        left = int(sizes.sum())
-        take = [self._prefix]
-        while left:
-            piece = self._parts[0]
-            if len(piece) <= left:
-                take.append(self._parts.popleft())
-                left -= len(piece)
-            else:
-                take.append(piece[:left])
-                self._parts[0] = piece[left:]
-                left = 0
-        body = b"".join(take)
-        starts = (np.cumsum(sizes) - sizes + len(self._prefix)).astype(np.uint64)
-        meta = (self._ch[:m], self._log[:m], starts, len(body))
-        self._queue.append((self._pool.submit(body, self._compression), meta))
-        self._ch, self._log, self._sizes = self._ch[m:], self._log[m:], self._sizes[m:]
-        self._prefix = b""
+    def _queue_chunk(self, chunk) -> None:
+        self._queue.append((self._pool.submit(memoryview(chunk), self._compression), chunk))
         while len(self._queue) > 2:  # keep at most two chunks in memory
             self._write_chunk()
 
     def _write_chunk(self) -> None:
-        future, (ch, log, starts, size) = self._queue.popleft()
-        crc, packed = future.result()
-        t0, t1 = int(log.min()), int(log.max())
-        chunk = _record(OP_CHUNK, struct.pack("<QQQI", t0, t1, size, crc)
-                        + _string(self._compression) + struct.pack("<Q", len(packed)) + packed)
+        slot, c = self._queue.popleft()
+        crc, packed = slot.result()
+        size = len(c)
+        head = (struct.pack("<QQQI", c.t0, c.t1, size, crc) + _string(self._compression)
+                + struct.pack("<Q", len(packed)))
+        chunk = struct.pack("<BQ", OP_CHUNK, len(head) + len(packed)) + head  # then packed
         chunk_start = self._pos
-        out = [chunk]
-        pos = self._pos + len(chunk)
-        # one MessageIndex per channel, in the order the channels first appear in the chunk
-        offsets, index_len = [], 0
-        for cid in sorted(np.flatnonzero(np.bincount(ch)).tolist(),
-                          key=lambda c: int(np.argmax(ch == c))):
-            m = ch == cid
-            entries = np.empty(int(m.sum()), _INDEX)
-            entries["t"] = log[m]
-            entries["offset"] = starts[m]
-            rec = _record(OP_MESSAGE_INDEX, struct.pack("<HI", cid, entries.nbytes)
-                          + entries.tobytes())
-            offsets.append(struct.pack("<HQ", cid, pos + index_len))
-            out.append(rec)
-            index_len += len(rec)
+        pos = self._pos + len(chunk) + len(packed)
+        indexes = c.indexes  # one MessageIndex per channel, in first-message order
+        offsets = b"".join(struct.pack("<HQ", cid, pos + at) for cid, at in c.index_at)
         self._chunk_indexes.append(_record(
-            OP_CHUNK_INDEX, struct.pack("<QQQQI", t0, t1, chunk_start, len(chunk),
-                                        10 * len(offsets)) + b"".join(offsets)
-            + struct.pack("<Q", index_len) + _string(self._compression)
+            OP_CHUNK_INDEX, struct.pack("<QQQQI", c.t0, c.t1, chunk_start,
+                                        len(chunk) + len(packed), len(offsets))
+            + offsets + struct.pack("<Q", len(indexes)) + _string(self._compression)
             + struct.pack("<QQ", len(packed), size)))
-        for b in out:
-            self._f.write(b)
-        self._pos = pos + index_len
+        self._f.write(chunk)
+        self._f.write(packed)
+        self._f.write(indexes)
+        self._pos = pos + len(indexes)
 
     def finish(self) -> int:
         """The last chunk, DataEnd, the summary and the footer; returns the bytes written."""
         try:
-            if self._sizes.size:
-                self._close(int(self._sizes.size))
+            last = self._chunker.close()
+            if last is not None:
+                self._queue_chunk(last)
             while self._queue:
                 self._write_chunk()
         finally:
@@ -313,10 +244,11 @@ class ChunkedMcapWriter:
         data_end = _record(OP_DATA_END, struct.pack("<I", 0))
         self._f.write(data_end)
         summary_start = self._pos + len(data_end)
-        per_channel = b"".join(struct.pack("<HQ", c, k) for c, k in self._first.items())
+        ck = self._chunker
+        per_channel = b"".join(struct.pack("<HQ", c, k) for c, k in ck.channel_counts)
         statistics = _record(OP_STATISTICS, struct.pack(
-            "<QHIIIIQQI", self._n, self._n_schemas, self._n_channels, 0, 0,
-            len(self._chunk_indexes), self._t_start or 0, self._t_end, len(per_channel))
+            "<QHIIIIQQI", ck.messages, self._n_schemas, self._n_channels, 0, 0,
+            len(self._chunk_indexes), ck.t_start, ck.t_end, len(per_channel))
             + per_channel)
         groups = [(OP_SCHEMA, b"".join(self._schema_recs)),
                   (OP_CHANNEL, b"".join(self._channel_recs)),
