@@ -226,7 +226,7 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
     if t_end is not None or dt is not None:
         scn = scn.with_run(t_end=t_end, dt=dt)
     from .report.output import (OUTPUT_FILES, McapWorker, PlotWorker, clear_outputs,
-                                 write_results)
+                                 remove_files, write_results)
 
     out_dir = Path(out) if out else Path("out") / scn.name
     # the first signal stops the run (either mode) at its next chance, and what it recorded is
@@ -234,8 +234,11 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
     bar = _Bar(sys.stderr) if sys.stderr.isatty() else None  # a terminal only
     with _Signals() as sigs:
         worker = mcap_worker = None
+        trash: list = []
         try:
-            clear_outputs(out_dir, OUTPUT_FILES)  # the folder never mixes two runs' files
+            # the folder never mixes two runs' files: the last run's are moved aside now and
+            # removed once this run's are written (write_results), not on the run's time
+            trash = clear_outputs(out_dir, OUTPUT_FILES, defer=True)
             # plot.png's process (--png), forked now: it imports matplotlib while this one
             # simulates
             worker = PlotWorker() if plot and png and hasattr(os, "fork") else None
@@ -254,7 +257,7 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
             # (parallel: run.mcap written by a child meanwhile, and plot.png by the worker)
             m = write_results(res, out_dir, plot=plot, png=png,
                               parallel=worker if worker is not None else True,
-                              mcap_worker=mcap_worker)
+                              mcap_worker=mcap_worker, trash=trash)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "
                   f"{out_dir} was written", file=sys.stderr)
@@ -263,6 +266,10 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
             for w in (worker, mcap_worker):
                 if w is not None:
                     w.finish(kill=True)
+            try:  # (left by a failed run: the next run removes them)
+                remove_files(trash)
+            except OSError:
+                pass
     print(_summary(m, out_dir, res.wall_s, res.t_end, plot, png))
     if res.stats.get("nonfinite_steps"):
         print(f"ringleader: warning: {res.stats['nonfinite_steps']} steps had a non-finite force "

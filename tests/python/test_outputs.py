@@ -244,11 +244,14 @@ def test_a_reused_folder_holds_the_files_of_the_last_run_only(tmp_path):
     r = _run("simulate", str(PAPER / "example2.toml"), "--out", str(out))
     assert r.returncode == 0, r.stderr
     (out / "notes.txt").write_text("mine\n")
+    # a run killed after it moved the last run's files aside left one (clear_outputs(defer=True))
+    (out / ".trajectory.csv.old-999999").write_text("stale\n")
+    (out / ".notes.txt.old-1").write_text("mine too\n")  # not one of ours
     r = _run("simulate", str(PAPER / "scenario1.toml"), "--out", str(out), "--no-plot",
              "--t-end", "1")
     assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "notes.txt", "run.mcap",
-                                                      "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [".notes.txt.old-1", "metrics.json",
+                                                      "notes.txt", "run.mcap", "trajectory.csv"]
     assert json.loads((out / "metrics.json").read_text())["scenario"] == "scenario1"
     assert (out / "notes.txt").read_text() == "mine\n"  # not ours: left alone
 

@@ -29,7 +29,7 @@ from .metrics import compute_metrics, formation_error_series, formation_verdict
 
 __all__ = ["CSV_HEADER", "OUTPUT_FILES", "ForkedWrite", "McapWorker", "OutputError",
            "PlotWorker", "atomic_path", "clear_outputs", "finite_json", "network_figures",
-           "run_metrics", "verdict_line", "write_json", "write_results", "write_trajectory_csv"]
+           "remove_files", "run_metrics", "verdict_line", "write_json", "write_results", "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
 #: unicycle runs (Trajectory.pose): x, y the axle centre, then the heading (rad), v and omega
@@ -41,22 +41,50 @@ _CSV_CHUNK = 65536  # rows formatted at once (bounded memory for a trajectory of
 
 
 def clear_outputs(out_dir: str | os.PathLike, names: Sequence[str] = OUTPUT_FILES,
-                  folders: Sequence[str] = ()) -> None:
+                  folders: Sequence[str] = (), *, defer: bool = False) -> list[Path]:
     """Remove the files ``names`` (and the folders ``folders``, with what is in them) that an
     earlier run left in ``out_dir``, so that the folder never mixes the files of two runs; any
-    other file in it is left alone. Creates ``out_dir`` if need be."""
+    other file in it is left alone. Creates ``out_dir`` if need be.
+
+    ``defer``: the files are only renamed out of the way, to hidden names (``.NAME.old-PID``),
+    and returned, for the caller to remove (:func:`remove_files`) once the run is written. On
+    ext4 here unlinking the files of a Scenario 3 run takes 8-10 ms, renaming them 0.06 ms:
+    ``simulate`` removes them while it waits for run.mcap's child, not before its run. What a
+    run that died left so (``.NAME.old-*``) is removed now. Returns the files renamed."""
     out = Path(out_dir)
     with _writing(out):
         out.mkdir(parents=True, exist_ok=True)
+    moved: list[Path] = []
     for name in names:
-        with _writing(out / name):
+        path = out / name
+        with _writing(path):
             with contextlib.suppress(FileNotFoundError):
-                (out / name).unlink()
+                if defer:
+                    trash = out / f".{name}.old-{os.getpid()}"
+                    os.replace(path, trash)
+                    moved.append(trash)
+                else:
+                    path.unlink()
+    if defer:  # (a run killed before it removed them)
+        with _writing(out):
+            stale = [out / e.name for e in os.scandir(out)
+                     if e.name.startswith(".") and ".old-" in e.name
+                     and e.name[1:e.name.rindex(".old-")] in names and out / e.name not in moved]
+        remove_files(stale)
     for name in folders:
         d = out / name
         if d.is_dir() and not d.is_symlink():
             with _writing(d):
                 shutil.rmtree(d)
+    return moved
+
+
+def remove_files(paths: Sequence[str | os.PathLike]) -> None:
+    """Unlink ``paths`` (those already gone are skipped); an OS error is an OutputError
+    naming the file."""
+    for p in paths:
+        with _writing(p), contextlib.suppress(FileNotFoundError):
+            os.unlink(p)
 
 
 def write_trajectory_csv(res: SimResult, path: str | os.PathLike) -> None:
@@ -216,7 +244,8 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                   png: bool = False, nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
                   parallel: bool | PlotWorker = False, mcap: bool = True,
-                  mcap_worker: McapWorker | None = None) -> dict[str, Any]:
+                  mcap_worker: McapWorker | None = None,
+                  trash: Sequence[str | os.PathLike] = ()) -> dict[str, Any]:
     """Write trajectory.csv, plot.svg (unless ``plot`` is false: report/svg.py, no matplotlib),
     plot.png (if ``png`` and ``plot``: the same figure through matplotlib, report/plot.py),
     run.mcap (unless ``mcap`` is false: report/mcap.py, with the run's events and
@@ -234,7 +263,9 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     ``series``: as :func:`run_metrics`. ``mcap_worker``: the :class:`McapWorker` that was
     ``simulate``'s sink for this run; it writes run.mcap (finished here, after the other
     files), unless what it was sent is not ``res``'s trajectory (then it is ended, and run.mcap
-    written as without it). Everything else comes from ``res``, whichever runtime made it.
+    written as without it). ``trash``: an earlier run's files that ``clear_outputs(...,
+    defer=True)`` moved aside, removed here once this process's files are written (while
+    run.mcap's child finishes). Everything else comes from ``res``, whichever runtime made it.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
     worker = parallel if isinstance(parallel, PlotWorker) else None
@@ -285,6 +316,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
         write_trajectory_csv(res, out / "trajectory.csv")
         if plot:
             _write_svg(out / "plot.svg", res.traj, kw)
+        remove_files(trash)
         if mcap_child is not None:
             mcap_child.finish()
         if streamed:
