@@ -283,6 +283,7 @@ def test_a_stream_fed_in_parts_writes_the_file_of_the_whole_run(tmp_path, case):
     freezing), each event added before the part that holds its sample: the file write_mcap
     writes of the whole trajectory, byte for byte, scene, deletions and events included."""
     from ringleader.report.mcap import McapStream, write_mcap
+    from ringleader.report.metrics import formation_error_series
     from ringleader.scenario import load_scenario
     from ringleader.sim.central import simulate
 
@@ -324,7 +325,7 @@ def test_a_stream_fed_in_parts_writes_the_file_of_the_whole_run(tmp_path, case):
                     known += 1
                 s.add(_part(tr, k0, k1))
             s.add_events(events[known:])
-            s.finish(network)
+            s.finish(formation_error_series(tr, lead)[1], network)
         assert (tmp_path / f"parts{j}.mcap").read_bytes() == want, cut
 
 

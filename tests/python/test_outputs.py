@@ -607,6 +607,7 @@ def test_run_mcap_written_while_the_run_goes_on_is_the_whole_runs_file(path, tmp
 
     from conftest import ROOT
     from ringleader.report import mcap, output
+    from ringleader.report.metrics import formation_error_series
     from ringleader.scenario import load_scenario
     from ringleader.sim.central import simulate
 
@@ -642,7 +643,7 @@ def test_run_mcap_written_while_the_run_goes_on_is_the_whole_runs_file(path, tmp
     again = simulate(scn, sink=_Held())
     for name, a in frames:
         getattr(late, name)(*a)
-    late.finish(None)
+    late.finish(None, formation_error_series(again.traj, scn.leader is not None)[1])
     assert len(again.traj) == len(res.traj) and len(frames) > 5
     assert (tmp_path / "late.mcap").read_bytes() == (tmp_path / "whole.mcap").read_bytes()
     if path != "demo.toml":  # and so does `ringleader simulate`, which runs it this way

@@ -29,7 +29,8 @@ topic                       schema                       messages
 ``/events``                 foxglove.Log                 one per event applied (faults, steering
                                                          from the page: ``source`` in the text)
 ``/formation_error``        ringleader.FormationError    one per sample: e(t) (nondimensional;
-                                                         null where undefined)
+                                                         null where undefined), after the
+                                                         samples' messages (see below)
 ``/network``                ringleader.NetworkStats      one at the end, if the run had a network
                                                          (network.json's summary figures)
 ==========================  ===========================  ======================================
@@ -38,6 +39,13 @@ Time: mission time in nanoseconds from the mission's start (log and publish time
 a ``simulate`` run and a ``swarm`` run of one scenario line up; positions in the scenario's
 (nondimensional) units, z = 0, frame ``world``. The numbers of the per-sample messages are
 trajectory.csv's: ten significant digits (``%.10g``), so the two files agree number for number.
+
+In the file, each sample's messages come in time order (events, /robots, /tf, /robots/scene,
+/leader); then /formation_error's, one per sample in time order, then the events after the last
+sample and /network. e(t) is written once the run is over: metrics.json's e(t) of the whole
+trajectory (``formation_error_series``), computed once per run instead of a second time, part by
+part, by the process that streams run.mcap (docs/live.md, "MCAP"). A reader sorts the messages
+by log time, as for any MCAP file whose chunks overlap in time.
 """
 
 from __future__ import annotations
@@ -348,6 +356,7 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
         ei = 0
         times, err = (error_series if error_series is not None
                       else formation_error_series(traj, has_leader))
+        n_robots: list[int] = []  # per sample, for /formation_error
         shown: set = set()
         scene_key: Optional[list] = None  # (id, frozen) of each robot at the last scene
         scene_sec = -1  # the mission second of the last scene
@@ -403,9 +412,12 @@ def _write_mcap_package(path: str | os.PathLike, traj: Trajectory, *, scenario_n
                 q = pose["orientation"]
                 q["z"], q["w"] = _ten(q["z"]), _ten(q["w"])
                 put("/leader", ns, {"timestamp": _stamp(ns), "frame_id": FRAME, "pose": pose})
+            n_robots.append(int(robots.sum()))
+        for k, t in enumerate(times.tolist()):  # e(t), after the samples
             e = _num(err[k])
-            put("/formation_error", ns, {"t": _ten(t), "error": None if e is None else _ten(e),
-                                         "robots": int(robots.sum())})
+            put("/formation_error", mission_ns(t), {"t": _ten(t),
+                                                    "error": None if e is None else _ten(e),
+                                                    "robots": n_robots[k]})
         t_last = float(times[-1]) if times.size else 0.0
         for e in evs[ei:]:
             ens = mission_ns(float(e.get("t", 0.0)))
@@ -517,7 +529,8 @@ class McapStream:
     An event goes before the first sample at or after its time: a part takes the events added
     so far whose time is at most its last sample's (the caller adds an event before the part
     that holds a sample at or after it); the others go at the end (:meth:`finish`). e(t)
-    (``/formation_error``) is computed part by part, unless :meth:`add` is given it."""
+    (``/formation_error``) is given to :meth:`finish`, the run's series, and written after the
+    samples' messages (the module's docstring)."""
 
     def __init__(self, f, *, scenario_name: str, obstacles: Iterable = (),
                  ra: Optional[float] = None, has_leader: Optional[bool] = None) -> None:
@@ -530,6 +543,10 @@ class McapStream:
         # the last sample with robots so far: its (id, frozen) keys, ids and mission second
         self._prev: Optional[tuple[np.ndarray, np.ndarray, int]] = None
         self._t_last = 0.0
+        # per sample added: its time (s), mission ns and robots (ids >= 1), for /formation_error
+        self._sample_t: list[np.ndarray] = []
+        self._sample_ns: list[np.ndarray] = []
+        self._sample_robots: list[np.ndarray] = []
         sid = {name: j + 1 for j, name in enumerate(SCHEMAS)}
         self._w = ChunkedMcapWriter(
             f, schemas=[(name, "jsonschema", json.dumps(s).encode())
@@ -546,17 +563,13 @@ class McapStream:
         self._events = sorted(self._events + [dict(e) for e in events],
                               key=lambda e: float(e.get("t", 0.0)))
 
-    def add(self, traj: Trajectory, error_series: Optional[tuple] = None) -> None:
-        """The next samples (a trajectory whose first sample comes after the last one added),
-        with their e(t) if the caller has it (``formation_error_series(traj, has_leader)``)."""
+    def add(self, traj: Trajectory) -> None:
+        """The next samples (a trajectory whose first sample comes after the last one added)."""
         from .. import _core
-        from .metrics import formation_error_series
 
         r = len(traj)
         if r == 0:
             return
-        times, err = (error_series if error_series is not None
-                      else formation_error_series(traj, self._has_leader))
         theta = _headings(traj)
         t_rows = traj.t
         starts = traj._starts[:-1]
@@ -578,7 +591,6 @@ class McapStream:
                                ("kill", "stop", "restart", "partition") else 2).encode()
                    for e in evs]
         ev_ns = [mission_ns(float(e.get("t", 0.0))) for e in evs]
-        err_arr = np.asarray(err, dtype=np.float64)  # None -> nan -> null
 
         # The robots (ids >= 1) of every sample; the samples where /robots/scene is written (the
         # first with robots, those whose robots or statuses differ from the last sample with
@@ -633,8 +645,8 @@ class McapStream:
 
         def block(k0: int, k1: int) -> list:
             """(topic, order keys, log times, messages) of samples k0 .. k1 - 1 (and their
-            events): a sample k's messages are keyed 6k + slot, so that a stable sort gives the
-            package path's order (events, robots, tf, scene, leader, e(t))."""
+            events): a sample k's messages are keyed 5k + slot, so that merged by key they come
+            in the package path's order (events, robots, tf, scene, leader)."""
             r0 = int(starts[k0]) if k0 < n_samples else r
             r1 = int(starts[k1]) if k1 < n_samples else r
             ids = traj.ids[r0:r1]
@@ -686,18 +698,14 @@ class McapStream:
             leader_msgs = _core.format_messages(_LEADER_MSG, group_columns=[
                 sec_arr[lk], nsec_arr[lk], traj.pos[lrows, 0], traj.pos[lrows, 1],
                 np.asarray(lsin, np.float64), np.asarray(lcos, np.float64)])
-            # e(t) per sample, null where undefined
-            error_msgs = _core.format_messages(_ERROR_MSG, group_columns=[
-                ts_arr[k0:k1], err_arr[k0:k1], n_rob[k0:k1]])
             mine = [j for j, k in enumerate(ev_k) if k0 <= k < k1]
             return [
-                ("/events", [6 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
+                ("/events", [5 * ev_k[j] for j in mine], [ev_ns[j] for j in mine],
                  _joined([ev_msgs[j] for j in mine])),
-                ("/robots", 6 * ks + 1, ns_arr[ks], robots_msgs),
-                ("/tf", 6 * ks + 2, ns_arr[ks], tf_msgs),
-                ("/robots/scene", 6 * ks[sk] + 3, ns_arr[ks[sk]], scene_msgs),
-                ("/leader", 6 * lk + 4, ns_arr[lk], leader_msgs),
-                ("/formation_error", 6 * np.arange(k0, k1) + 5, ns_arr[k0:k1], error_msgs),
+                ("/robots", 5 * ks + 1, ns_arr[ks], robots_msgs),
+                ("/tf", 5 * ks + 2, ns_arr[ks], tf_msgs),
+                ("/robots/scene", 5 * ks[sk] + 3, ns_arr[ks[sk]], scene_msgs),
+                ("/leader", 5 * lk + 4, ns_arr[lk], leader_msgs),
             ]
 
         # blocks of about _BLOCK_ROWS rows: a closed chunk is compressed on the writer's thread
@@ -706,6 +714,9 @@ class McapStream:
                                             "left").tolist()) | {n_samples})
         for k0, k1 in zip(bounds, bounds[1:]):
             self._put(block(k0, k1))
+        self._sample_t.append(ts_arr)
+        self._sample_ns.append(ns_arr)
+        self._sample_robots.append(n_rob)
 
     def _put(self, per_topic: list) -> None:
         """Each topic's (order keys, log times, (text, offsets)) as records in key order (a tie
@@ -719,17 +730,31 @@ class McapStream:
         if streams:
             self._w.add_streams(streams)
 
-    def finish(self, network: Optional[dict] = None) -> dict[str, int]:
-        """The events after the last sample (level 2, as the package path writes them), the
-        network's figures (``/network``, at the last sample's time), the summary; returns the
-        messages written per topic."""
+    def finish(self, errors: np.ndarray, network: Optional[dict] = None) -> dict[str, int]:
+        """e(t) of every sample added (``errors``: the run's series, nan where undefined; the
+        second array of ``formation_error_series(traj, has_leader)``), the events after the last
+        sample (level 2, as the package path writes them), the network's figures (``/network``,
+        at the last sample's time), the summary; returns the messages written per topic."""
+        from .. import _core
+
+        ts = np.concatenate(self._sample_t) if self._sample_t else np.zeros(0)
+        errors = np.asarray(errors, dtype=np.float64).reshape(-1)
+        if errors.shape[0] != ts.shape[0]:
+            raise ValueError(f"McapStream.finish: e(t) of {errors.shape[0]} samples for the "
+                             f"{ts.shape[0]} samples added")
+        n = ts.shape[0]
+        end = [("/formation_error", np.arange(n),
+                np.concatenate(self._sample_ns) if n else np.zeros(0, np.int64),
+                _core.format_messages(_ERROR_MSG, group_columns=[
+                    ts, errors, np.concatenate(self._sample_robots) if n
+                    else np.zeros(0, np.int64)]))]
         tail, self._events = self._events, []
-        end = [("/events", [0] * len(tail),
-                [mission_ns(float(e.get("t", 0.0))) for e in tail],
-                _joined([_event_json(e, 2).encode() for e in tail]))]
+        end.append(("/events", [n] * len(tail),
+                    [mission_ns(float(e.get("t", 0.0))) for e in tail],
+                    _joined([_event_json(e, 2).encode() for e in tail])))
         if network is not None:
             summary, _n = finite_json({k: network.get(k) for k in _NETWORK_KEYS})
-            end.append(("/network", [1], [mission_ns(self._t_last)],
+            end.append(("/network", [n + 1], [mission_ns(self._t_last)],
                         _joined([json.dumps(summary, separators=(",", ":"),
                                             allow_nan=False).encode()])))
         self._put(end)
@@ -747,8 +772,12 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
         s = McapStream(f, scenario_name=scenario_name, obstacles=obstacles, ra=ra,
                        has_leader=has_leader)
         s.add_events(events)
-        s.add(traj, error_series)
-        return s.finish(network)
+        s.add(traj)
+        if error_series is None:
+            from .metrics import formation_error_series
+
+            error_series = formation_error_series(traj, has_leader)
+        return s.finish(error_series[1], network)
 
 
 def write_mcap(path: str | os.PathLike, traj: Trajectory, *, scenario_name: str,

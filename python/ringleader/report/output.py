@@ -294,6 +294,8 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                                      close=[worker._jw] if worker is not None else [])
         if series is None:
             series = formation_error_series(res.traj, scn.leader is not None)
+        if streamed:  # (its child finishes run.mcap while this process writes the rest)
+            mcap_worker.end(network_figures(res), series[1])
         m, n_null = finite_json(run_metrics(res, series))
         kw: dict = {}
         if plot:
@@ -320,7 +322,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
         if mcap_child is not None:
             mcap_child.finish()
         if streamed:
-            mcap_worker.finish(network_figures(res))
+            mcap_worker.finish()
     except BaseException:  # a file failed, or a second signal came: the others stop too
         if mcap_child is not None:
             mcap_child.finish(kill=True)
@@ -423,7 +425,8 @@ class McapWorker:
     ``simulate``'s ``sink``: :meth:`samples`, :meth:`event`), a thread of this process sends
     them through a pipe, and the child writes each part (report/mcap.py's McapStream) as soon as
     the next one comes (by then every event up to its time is known), on the core the run leaves
-    idle. :meth:`finish` sends the end (the network's figures) and waits for the file; it is
+    idle. :meth:`finish` sends the end (the run's e(t), which run.mcap writes after the samples,
+    and the network's figures) and waits for the file; it is
     what :func:`write_mcap` writes of the whole run, byte for byte (a test holds it).
 
     The child imports the writer while the parent builds the world, ignores SIGINT and SIGTERM
@@ -440,7 +443,7 @@ class McapWorker:
         self.rows = 0
         self._queue = None
         self._sender = None
-        self._done = False
+        self._ended = self._done = False
 
     def _send(self, kind: bytes, *pieces) -> None:
         """A frame: its kind, its length, then ``pieces`` (bytes or contiguous arrays, written
@@ -484,16 +487,30 @@ class McapWorker:
         """An event applied (``SimResult.events``' dict)."""
         self._send(b"E", json.dumps(e).encode())
 
-    def finish(self, network: dict | None = None, kill: bool = False) -> None:
-        """The end (``network``: the run's network figures, run.mcap's ``/network``), then wait
-        for the child and raise what it raised; ``kill``: end it now (a run that failed, or is
-        leaving on a second signal), leaving no file."""
+    def end(self, network: dict | None, errors: np.ndarray) -> None:
+        """The run's end, sent as soon as it is known (the child writes the rest of the file
+        meanwhile): ``errors``, e(t) of every sample sent (the run's series: run.mcap's
+        ``/formation_error``), and ``network``, the run's network figures (its ``/network``).
+        Nothing more may be sent after it; :meth:`finish` waits for the file."""
+        if self._ended or self._done:
+            return
+        self._ended = True
+        self._send(b"F", np.ascontiguousarray(errors, np.float64))
+        clean, _n = finite_json(network)
+        self._send(b"Z", json.dumps(clean).encode())
+
+    def finish(self, network: dict | None = None, errors: np.ndarray | None = None,
+               kill: bool = False) -> None:
+        """The end (as :meth:`end`, unless it was sent), then wait for the child and raise what
+        it raised; ``kill``: end it now (a run that failed, or is leaving on a second signal),
+        leaving no file."""
         if self._done:
             return
+        if not kill and not self._ended:
+            if errors is None:
+                raise ValueError("McapWorker.finish: the run's e(t) is needed (errors)")
+            self.end(network, errors)
         self._done = True
-        if not kill:
-            clean, _n = finite_json(network)
-            self._send(b"Z", json.dumps(clean).encode())
         if self._sender is None:
             os.close(self._jw)
         else:
@@ -522,7 +539,7 @@ def _keep_freed_memory() -> None:
 
 def _stream_mcap(fd: int, path: Path, scn) -> None:
     """The body of a :class:`McapWorker`'s child: run.mcap from the frames read on ``fd``
-    (S: samples, E: an event, Z: the end). Whatever has come in when it looks is taken at once:
+    (S: samples, E: an event, F: the run's e(t), Z: the end). Whatever has come in when it looks is taken at once:
     the events added, and the samples of every S frame but the last written as one part (the
     last waits for the next frame: until then an event at its last sample's time may still
     come). A child that falls behind so writes fewer, larger parts (about 1 ms of set-up each)."""
@@ -534,6 +551,7 @@ def _stream_mcap(fd: int, path: Path, scn) -> None:
                        ra=scn.avoidance.ra if scn.avoidance else None,
                        has_leader=scn.leader is not None)
         waiting: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # samples not yet written
+        errors = None
         buf, at = bytearray(), 0
         try:
             while True:
@@ -563,6 +581,8 @@ def _stream_mcap(fd: int, path: Path, scn) -> None:
                                                       16 + 16 * n).reshape(n, c)))
                     elif kind == b"E":
                         s.add_events([json.loads(payload)])
+                    elif kind == b"F":
+                        errors = np.frombuffer(payload, np.float64)
                     elif kind == b"Z":
                         ended, network = True, json.loads(payload)
                     else:
@@ -570,7 +590,9 @@ def _stream_mcap(fd: int, path: Path, scn) -> None:
                 if ended:
                     if waiting:
                         s.add(_part(waiting))
-                    s.finish(network)
+                    if errors is None:
+                        raise RuntimeError("run.mcap's child: the run ended without its e(t)")
+                    s.finish(errors, network)
                     return
                 if len(waiting) > 1:
                     s.add(_part(waiting[:-1]))
