@@ -139,10 +139,11 @@ def test_a_polygon_obstacle_is_drawn_as_its_polygon_with_its_ellipses():
 
 def test_any_title_gives_valid_xml_and_the_same_run_the_same_bytes():
     tr, events = run_with_faults()
-    text = svg_text(tr, title='a <b> & "c"', events=events, has_leader=True)
+    title = 'a <b> & "c" \'d\''
+    text = svg_text(tr, title=title, events=events, has_leader=True)
     root, _ = parse(text)
-    assert [t.text for t in root.iter(NS + "text")][0] == 'a <b> & "c"'
-    assert svg_text(tr, title='a <b> & "c"', events=events, has_leader=True) == text
+    assert [t.text for t in root.iter(NS + "text")][0] == title
+    assert svg_text(tr, title=title, events=events, has_leader=True) == text
     assert "nan" not in text and "inf" not in text
 
 

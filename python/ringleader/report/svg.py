@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 import os
-from html import escape
 from typing import Any, Sequence
 
 import numpy as np
@@ -47,6 +46,15 @@ __all__ = ["SVG_SIZE", "plot_svg", "svg_text"]
 
 #: The figure's size in pixels (plot.png's at its 110 dpi).
 SVG_SIZE = (880, 660)
+
+
+def escape(text: str) -> str:
+    """``text`` for an SVG element or attribute (``html.escape``'s five characters: not the
+    html module itself, whose import, with its table of entities, cost plot.svg 1.5 ms)."""
+    return (text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+            .replace('"', "&quot;").replace("'", "&#x27;"))
+
+
 _FONT = "DejaVu Sans, Arial, Helvetica, sans-serif"
 _EDGE = "#4d4d4d"
 _GRID = "#e0e0e0"
