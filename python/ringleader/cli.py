@@ -340,6 +340,72 @@ def _os_error(e: OSError) -> str:
     return f"{where}: {e.strerror or e}" if where else str(e.strerror or e)
 
 
+def _simulate_args(s: argparse.ArgumentParser) -> None:
+    s.add_argument("scenario", help="scenario TOML file (docs/scenarios.md)")
+    s.add_argument("--out", help="output folder (default out/<name>/)")
+    s.add_argument("--t-end", type=_number("--t-end"), help="override run.t_end")
+    s.add_argument("--dt", type=_number("--dt"), help="override run.dt")
+    s.add_argument("--no-plot", action="store_true", help="skip plot.svg (and plot.png)")
+    s.add_argument("--png", action="store_true",
+                   help="also write plot.png, the same figure through matplotlib (about 0.5 s "
+                   "more here)")
+
+
+def _demo_args(d: argparse.ArgumentParser) -> None:
+    d.add_argument("--out", help="output folder (default out/demo/)")
+    d.add_argument("--speed", type=_number("--speed"), default=2.0,
+                   help="mission time / wall time (default 2: about a minute)")
+    d.add_argument("--local", action="store_true",
+                   help="predict the same run in one process (simulate's network mode)")
+    d.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve a page that shows the run as it goes and steers it (HOST default "
+                   "127.0.0.1; docs/live.md)")
+    d.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="serve the run to Foxglove through its WebSocket protocol (needs the "
+                   "foxglove-sdk package; docs/live.md)")
+    d.add_argument("--secure", metavar="DIR",  # (swarm/keys.py's flags, without its imports)
+                   help="mutual TLS and access control (docs/security.md); DIR is made with the "
+                   "demo's certificates if it holds none")
+    d.add_argument("--zenoh-config", metavar="FILE",
+                   help="a Zenoh configuration file (JSON5) merged over ringleader's settings")
+
+
+def _view_args(v: argparse.ArgumentParser) -> None:
+    v.add_argument("out_dir", help="the run's output folder (trajectory.csv, run.mcap, ...)")
+    v.add_argument("--listen", metavar="[HOST:]PORT", default="127.0.0.1:8765",
+                   help="where to serve the page (default 127.0.0.1:8765)")
+
+
+#: Each command's one-line help (``ringleader -h``), in the order listed there.
+_COMMAND_HELP = {
+    "simulate": "run a scenario file in one process (deterministic)",
+    "swarm": "one process per robot over Zenoh (ringleader swarm -h)",
+    "agent": "one robot process (started by swarm; ringleader agent -h)",
+    "router": "a Zenoh router for robots on several machines",
+    "relay": "forwards robots' states in batches (swarm --relays K)",
+    "keys": "a certificate authority and certificates for --secure (ringleader keys -h)",
+    "demo": "the main job: six robot processes over Zenoh form a hexagon, pass an obstacle, "
+            "lose a robot and gain one",
+    "view": "replay a finished run (simulate or swarm) in the live page",
+}
+#: The commands whose flags this module parses (the others parse their own).
+_OWN_ARGS = {"simulate": _simulate_args, "demo": _demo_args, "view": _view_args}
+
+
+def _full_parser() -> argparse.ArgumentParser:
+    """``ringleader``'s parser with every command (for ``-h``, ``--version``, a bare or an
+    unknown command)."""
+    p = _Parser(prog="ringleader", description="Decentralized formation control of mobile robots "
+                "(Rezaee & Abdollahi, IEEE TIE 2014).")
+    p.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = p.add_subparsers(dest="cmd", parser_class=_Parser, metavar="COMMAND")
+    for cmd, text in _COMMAND_HELP.items():
+        c = sub.add_parser(cmd, help=text)
+        if cmd in _OWN_ARGS:
+            _OWN_ARGS[cmd](c)
+    return p
+
+
 def _main(argv: list) -> int:
     if argv and argv[0] == "keys":
         from .swarm.keys import main as keys_main
@@ -361,48 +427,14 @@ def _main(argv: list) -> int:
         from .swarm.router import main as router_main
 
         return router_main(argv[1:])
-    p = _Parser(prog="ringleader", description="Decentralized formation control of mobile robots "
-                "(Rezaee & Abdollahi, IEEE TIE 2014).")
-    p.add_argument("--version", action="store_true", help="print the version and exit")
-    sub = p.add_subparsers(dest="cmd", parser_class=_Parser, metavar="COMMAND")
-    s = sub.add_parser("simulate", help="run a scenario file in one process (deterministic)")
-    s.add_argument("scenario", help="scenario TOML file (docs/scenarios.md)")
-    s.add_argument("--out", help="output folder (default out/<name>/)")
-    s.add_argument("--t-end", type=_number("--t-end"), help="override run.t_end")
-    s.add_argument("--dt", type=_number("--dt"), help="override run.dt")
-    s.add_argument("--no-plot", action="store_true", help="skip plot.svg (and plot.png)")
-    s.add_argument("--png", action="store_true",
-                   help="also write plot.png, the same figure through matplotlib (about 0.5 s "
-                   "more here)")
-    sub.add_parser("swarm", help="one process per robot over Zenoh (ringleader swarm -h)")
-    sub.add_parser("agent", help="one robot process (started by swarm; ringleader agent -h)")
-    sub.add_parser("router", help="a Zenoh router for robots on several machines")
-    sub.add_parser("relay", help="forwards robots' states in batches (swarm --relays K)")
-    sub.add_parser("keys", help="a certificate authority and certificates for --secure "
-                   "(ringleader keys -h)")
-    d = sub.add_parser("demo", help="the main job: six robot processes over Zenoh form a "
-                       "hexagon, pass an obstacle, lose a robot and gain one")
-    d.add_argument("--out", help="output folder (default out/demo/)")
-    d.add_argument("--speed", type=_number("--speed"), default=2.0,
-                   help="mission time / wall time (default 2: about a minute)")
-    d.add_argument("--local", action="store_true",
-                   help="predict the same run in one process (simulate's network mode)")
-    d.add_argument("--live", metavar="[HOST:]PORT",
-                   help="serve a page that shows the run as it goes and steers it (HOST default "
-                   "127.0.0.1; docs/live.md)")
-    d.add_argument("--foxglove", metavar="[HOST:]PORT",
-                   help="serve the run to Foxglove through its WebSocket protocol (needs the "
-                   "foxglove-sdk package; docs/live.md)")
-    d.add_argument("--secure", metavar="DIR",  # (swarm/keys.py's flags, without its imports)
-                   help="mutual TLS and access control (docs/security.md); DIR is made with the "
-                   "demo's certificates if it holds none")
-    d.add_argument("--zenoh-config", metavar="FILE",
-                   help="a Zenoh configuration file (JSON5) merged over ringleader's settings")
-    v = sub.add_parser("view", help="replay a finished run (simulate or swarm) in the live page")
-    v.add_argument("out_dir", help="the run's output folder (trajectory.csv, run.mcap, ...)")
-    v.add_argument("--listen", metavar="[HOST:]PORT", default="127.0.0.1:8765",
-                   help="where to serve the page (default 127.0.0.1:8765)")
-    args = p.parse_args(argv)
+    if argv and argv[0] in _OWN_ARGS:  # one command: its parser alone (the others cost 3 ms)
+        p = _Parser(prog=f"ringleader {argv[0]}", description=_COMMAND_HELP[argv[0]])
+        _OWN_ARGS[argv[0]](p)
+        args = p.parse_args(argv[1:])
+        args.cmd, args.version = argv[0], False
+    else:
+        p = _full_parser()
+        args = p.parse_args(argv)
     if args.version:
         print(_version())
         return 0
