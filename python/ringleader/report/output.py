@@ -539,8 +539,8 @@ def _keep_freed_memory() -> None:
 
 def _stream_mcap(fd: int, path: Path, scn) -> None:
     """The body of a :class:`McapWorker`'s child: run.mcap from the frames read on ``fd``
-    (S: samples, E: an event, F: the run's e(t), Z: the end). Whatever has come in when it looks is taken at once:
-    the events added, and the samples of every S frame but the last written as one part (the
+    (S: samples, E: an event, F: the run's e(t), Z: the end; the samples read straight into
+    their arrays). Whatever has come in when it looks is taken at once: the events added, and the samples of every S frame but the last written as one part (the
     last waits for the next frame: until then an event at its last sample's time may still
     come). A child that falls behind so writes fewer, larger parts (about 1 ms of set-up each)."""
     from .mcap import McapStream
@@ -552,37 +552,19 @@ def _stream_mcap(fd: int, path: Path, scn) -> None:
                        has_leader=scn.leader is not None)
         waiting: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # samples not yet written
         errors = None
-        buf, at = bytearray(), 0
         try:
             while True:
-                frames = []
-                while len(buf) - at >= _FRAME.size:  # the complete frames come in so far
-                    kind, size = _FRAME.unpack_from(buf, at)
-                    if len(buf) - at - _FRAME.size < size:
-                        break
-                    frames.append((kind, bytes(buf[at + _FRAME.size:at + _FRAME.size + size])))
-                    at += _FRAME.size + size
-                if not frames:
-                    del buf[:at]
-                    at = 0
-                    more = os.read(fd, 1 << 20)
-                    if not more:
-                        raise RuntimeError("the run's samples ended before the run did (its "
-                                           "process is gone)")
-                    buf += more
-                    continue
+                frames = [_read_frame(fd)]  # (waits for one)
+                while frames[-1][0] != b"Z" and _readable(fd):  # and those come in meanwhile
+                    frames.append(_read_frame(fd))
                 ended, network = False, None
                 for kind, payload in frames:
                     if kind == b"S":
-                        n, c = struct.unpack_from("<QQ", payload)
-                        waiting.append((np.frombuffer(payload, np.float64, n, 16),
-                                        np.frombuffer(payload, np.int64, n, 16 + 8 * n),
-                                        np.frombuffer(payload, np.float64, n * c,
-                                                      16 + 16 * n).reshape(n, c)))
+                        waiting.append(payload)
                     elif kind == b"E":
                         s.add_events([json.loads(payload)])
                     elif kind == b"F":
-                        errors = np.frombuffer(payload, np.float64)
+                        errors = np.frombuffer(bytes(payload), np.float64)
                     elif kind == b"Z":
                         ended, network = True, json.loads(payload)
                     else:
@@ -601,13 +583,59 @@ def _stream_mcap(fd: int, path: Path, scn) -> None:
             os.close(fd)
 
 
+def _read_into(fd: int, buffers: Sequence) -> None:
+    """Fill ``buffers`` (bytearrays, arrays) from ``fd``, in order, waiting as need be."""
+    views = [v for v in (memoryview(b).cast("B") for b in buffers) if v.nbytes]
+    while views:
+        got = os.readv(fd, views)
+        if got == 0:
+            raise RuntimeError("the run's samples ended before the run did (its process is "
+                               "gone)")
+        while views and got >= len(views[0]):
+            got -= len(views[0])
+            views.pop(0)
+        if views:
+            views[0] = views[0][got:]
+
+
+def _read_frame(fd: int):
+    """The next frame on ``fd``: (kind, payload), an S frame's payload its (t, ids, data)
+    arrays, read into them (no copy of the samples in this process)."""
+    head = bytearray(_FRAME.size)
+    _read_into(fd, [head])
+    kind, size = _FRAME.unpack(head)
+    if kind != b"S":
+        payload = bytearray(size)
+        _read_into(fd, [payload])
+        return kind, payload
+    nc = bytearray(16)
+    _read_into(fd, [nc])
+    n, c = struct.unpack("<QQ", nc)
+    if 16 + 8 * n * (2 + c) != size:
+        raise RuntimeError(f"run.mcap's child: a samples frame of {size} bytes for {n} rows of "
+                           f"{c} columns")
+    t, ids, d = np.empty(n), np.empty(n, np.int64), np.empty((n, c))
+    _read_into(fd, [t, ids, d])
+    return kind, (t, ids, d)
+
+
+def _readable(fd: int) -> bool:
+    """Bytes are waiting on ``fd`` (a frame under way)."""
+    import select
+
+    return bool(select.select([fd], [], [], 0)[0])
+
+
 def _part(pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]):
     """Consecutive S frames' rows (t, id, data) as one trajectory."""
     from ..results import Trajectory
 
-    t = np.concatenate([p[0] for p in pieces])
-    ids = np.concatenate([p[1] for p in pieces])
-    d = np.concatenate([p[2] for p in pieces])
+    if len(pieces) == 1:
+        t, ids, d = pieces[0]
+    else:
+        t = np.concatenate([p[0] for p in pieces])
+        ids = np.concatenate([p[1] for p in pieces])
+        d = np.concatenate([p[2] for p in pieces])
     return Trajectory(t=t, ids=ids, pos=d[:, 0:2], vel=d[:, 2:4], status=d[:, 4].astype(np.int8),
                       pose=d[:, 5:8] if d.shape[1] == 8 else None)
 
