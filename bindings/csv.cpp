@@ -103,9 +103,42 @@ py::bytes format_csv(const std::vector<py::array>& cols) {
   return py::reinterpret_steal<py::bytes>(text);
 }
 
+// "%.1f,%.1f" of each (x, y) joined by spaces: an SVG element's points (report/svg.py), the
+// characters Python's "%.1f" % v writes (std::to_chars(fixed, 1) rounds the exact binary value
+// to nearest, ties to even, as Python's and printf's do; nan, inf, -inf as Python spells them).
+py::str format_points(const F64& xs, const F64& ys) {
+  if (xs.ndim() != 1 || ys.ndim() != 1 || xs.shape(0) != ys.shape(0))
+    throw py::value_error("format_points: xs and ys must be 1-D arrays of one length");
+  const py::ssize_t n = xs.shape(0);
+  const double *x = xs.data(), *y = ys.data();
+  std::string out;
+  out.reserve(static_cast<std::size_t>(n) * 14);
+  char buf[400];  // (the fixed notation of the largest double: 309 digits and ".0")
+  const auto put = [&](double v) {
+    if (std::isnan(v)) {
+      out += "nan";
+    } else if (std::isinf(v)) {
+      out += v < 0 ? "-inf" : "inf";
+    } else {
+      const char* end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, 1).ptr;
+      out.append(buf, static_cast<std::size_t>(end - buf));
+    }
+  };
+  for (py::ssize_t k = 0; k < n; ++k) {
+    if (k) out += ' ';
+    put(x[k]);
+    out += ',';
+    put(y[k]);
+  }
+  return py::str(out);
+}
+
 }  // namespace
 
 void bind_csv(py::module_& m) {
+  m.def("format_points", &format_points, py::arg("xs"), py::arg("ys"),
+        "'x,y x,y ...' with each number as Python's '%.1f' writes it (an SVG element's "
+        "points).");
   m.def("format_csv", &format_csv, py::arg("columns"),
         "Rows of equal-length 1-D columns as CSV text (bytes, one line per row, no header): "
         "float columns as printf's %.10g (nan, inf, -inf as Python spells them), integer and "

@@ -268,6 +268,10 @@ def format_messages(head: str, row: str = "", tail: str = "", *,
     integers as integers, (indices, strings) columns as the strings picked."""
     ...
 
+def format_points(xs: npt.ArrayLike, ys: npt.ArrayLike) -> str:
+    """'x,y x,y ...' with each number as Python's '%.1f' writes it (an SVG element's points)."""
+    ...
+
 def json_number(x: float) -> str:
     """repr(float('%.10g' % x)) for a finite float, 'null' otherwise (format_messages' floats)."""
     ...

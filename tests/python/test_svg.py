@@ -168,3 +168,21 @@ def _inline_run() -> str:
             "tr = Trajectory(t=t, ids=ids, pos=pos, vel=np.zeros_like(pos), "
             "status=np.zeros(100, np.int8))\n"
             "ev = [{'t': 10.0, 'action': 'kill', 'robot': 1}]")
+
+
+def test_the_points_are_written_as_pythons_one_decimal_formatting():
+    """_core.format_points (an SVG element's points, written in C++) gives what Python's
+    '%.1f,%.1f' gives for every pair: ties of the exact binary value, negative zero, values
+    far beyond a figure's pixels, nan and infinities."""
+    from ringleader import _core
+
+    rng = np.random.default_rng(11)
+    xs = np.concatenate([rng.uniform(-1000, 1000, 20000), np.round(rng.uniform(-50, 50, 5000), 2),
+                         [0.05, 0.15, 0.25, -0.05, -0.0, 0.0, 0.04999999999999999, 1e300,
+                          -1e-300, 2.5e15, np.nan, np.inf, -np.inf]])
+    ys = rng.uniform(-1, 1, xs.size)
+    want = " ".join("%.1f,%.1f" % (x, y) for x, y in zip(xs.tolist(), ys.tolist()))
+    assert _core.format_points(xs, ys) == want
+    assert _core.format_points(np.zeros(0), np.zeros(0)) == ""
+    with pytest.raises(ValueError, match="format_points"):
+        _core.format_points(np.zeros(3), np.zeros(2))
