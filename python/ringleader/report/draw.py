@@ -193,7 +193,11 @@ class Paths:
     def __init__(self, traj: Trajectory) -> None:
         self.traj = traj
         self.times = traj.times()
-        order = np.argsort(traj.ids, kind="stable")  # rows by id, in time order within one
+        ids = traj.ids
+        if ids.size and 0 <= int(ids.min()) and int(ids.max()) < 1 << 15:
+            ids = ids.astype(np.int16)  # (the same order: NumPy's stable sort of 16-bit keys is a
+            #                             radix sort, twice as fast as its merge sort of 64-bit)
+        order = np.argsort(ids, kind="stable")  # rows by id, in time order within one
         ids = traj.ids[order]
         cut = np.flatnonzero(np.diff(ids)) + 1
         self.by_id: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
