@@ -74,6 +74,31 @@ def _loop_series(traj, has_leader):
                      for _t, i, p, _v, s in traj.samples()])
 
 
+def _chunks_of(res, scn, path) -> list:
+    """The uncompressed chunks of the run's run.mcap, as its writer hands them to be packed
+    (collected by wrapping report/mcap_writer.py's _pack while one file is written)."""
+    from ringleader.report import mcap_writer
+    from ringleader.report.mcap import write_mcap
+    from ringleader.report.metrics import formation_error_series
+
+    chunks: list = []
+    pack = mcap_writer._pack
+
+    def keep(body, compression):
+        chunks.append(bytes(body))
+        return pack(body, compression)
+
+    mcap_writer._pack = keep
+    try:
+        write_mcap(path, res.traj, scenario_name=scn.name, obstacles=scn.obstacles,
+                   ra=scn.avoidance.ra if scn.avoidance else None, events=res.events,
+                   has_leader=scn.leader is not None,
+                   error_series=formation_error_series(res.traj, scn.leader is not None))
+    finally:
+        mcap_writer._pack = pack
+    return chunks
+
+
 def _wall(cmd, cwd=None) -> float:
     t0 = time.perf_counter()
     r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
@@ -91,8 +116,11 @@ def main() -> int:
     args = ap.parse_args()
     rounds = args.rounds or (3 if args.quick else 9)
 
+    import zstandard
+
     from ringleader.report import metrics as metrics_mod
     from ringleader.report.mcap import write_mcap
+    from ringleader.report.mcap_writer import zstd_compress
     from ringleader.report.output import (McapWorker, PlotWorker, network_figures, run_metrics,
                                           write_results, write_trajectory_csv)
     from ringleader.report.plot import plot_run  # noqa: F401 (imported: start-up, not timed)
@@ -109,10 +137,12 @@ def main() -> int:
     load0 = os.getloadavg()
     names = ["sim", "sim+files", "sim+files-after", "sim+files-seq", "sim+files-png",
              "sim+files-no-plot", "csv", "savetxt",
-             "series", "loop_series", "metrics", "svg", "plot", "mcap", "mcap_package"]
+             "series", "loop_series", "metrics", "svg", "plot", "mcap", "mcap_package",
+             "zstd", "zstd_level1"]
     walls: dict = {k: [] for k in names}
     with tempfile.TemporaryDirectory() as tmp:
         res = simulate(scn)  # warm-up (caches, fonts)
+        chunks = _chunks_of(res, scn, os.path.join(tmp, "chunks.mcap"))
         write_results(res, os.path.join(tmp, "warm"))
         for r in range(rounds):
             order = names[r % len(names):] + names[:r % len(names)]  # rotated
@@ -157,6 +187,10 @@ def main() -> int:
                                events=res.events, network=network_figures(res),
                                has_leader=has_leader,
                                writer="bulk" if k == "mcap" else "package")
+                elif k == "zstd":  # the chunks as run.mcap's writer compresses them
+                    packed = sum(len(zstd_compress(c)) for c in chunks)
+                elif k == "zstd_level1":  # ... and at zstd's plain level 1 (session 10-11)
+                    packed1 = sum(len(zstandard.compress(c, 1)) for c in chunks)
                 elif k in ("plot", "svg"):
                     series = metrics_mod.formation_error_series(res.traj, has_leader)
                     t0 = time.perf_counter()  # (the series apart: timed above)
@@ -251,6 +285,10 @@ def main() -> int:
         ["run.mcap (bulk writer)", f"{med['mcap']:.4f}",
          f"mcap package's Writer {med['mcap_package']:.4f}",
          f"{med['mcap_package'] / med['mcap']:.2f}x"],
+        [f"run.mcap's chunks, zstd ({sum(map(len, chunks)) / 1e6:.1f} MB -> "
+         f"{packed / 1e6:.2f} MB)", f"{med['zstd']:.4f}",
+         f"zstd level 1 {med['zstd_level1']:.4f} (-> {packed1 / 1e6:.2f} MB)",
+         f"{med['zstd_level1'] / med['zstd']:.2f}x"],
     ]
     srows = [[k, f"{v:.3f}"] for k, v in smed.items()]
     whole = smed["ringleader simulate (whole command)"]

@@ -5,7 +5,7 @@ each record in Python (about 20 us a message here), so this module writes the sa
 in bulk: the messages come as one text per channel (:meth:`ChunkedMcapWriter.add_streams`), and
 the Message records, the chunks and their MessageIndex records are built in C++
 (``_core.McapChunker``, bindings/mcap.cpp). The layout is the
-package writer's with its defaults, but zstd's level (:data:`ZSTD_LEVEL`; a test reads both
+package writer's with its defaults, but zstd's settings (:data:`ZSTD_LEVEL`, :data:`ZSTD_PARAMS`; a test reads both
 back record by record and compares their bytes, the package's compressing at the same level):
 
     magic, Header, Chunk (Schemas, Channels, Messages), MessageIndex per channel of the chunk,
@@ -13,7 +13,7 @@ back record by record and compares their bytes, the package's compressing at the
     summary: Schemas, Channels, Statistics, ChunkIndexes, SummaryOffset per group, Footer, magic
 
 A chunk is closed after the message that takes its records past ``chunk_size`` bytes
-(uncompressed), compressed with zstd (at :data:`ZSTD_LEVEL`) or lz4 or not at all; its
+(uncompressed), compressed with zstd (:func:`zstd_compress`) or lz4 or not at all; its
 uncompressed CRC and the summary's CRC are written, the data section's CRC is 0 (as the package
 writes it). The message indexes and the summary's chunk indexes let a reader
 (Foxglove) seek by time without reading the chunks.
@@ -22,17 +22,23 @@ writes it). The message indexes and the summary's chunk indexes let a reader
 from __future__ import annotations
 
 import struct
+import threading
 import zlib
 from collections import deque
-from typing import Mapping, Optional, Sequence
+from typing import Mapping, Sequence
 
 
-__all__ = ["MAGIC", "ZSTD_LEVEL", "ChunkedMcapWriter", "zstd_compress"]
+__all__ = ["MAGIC", "ZSTD_LEVEL", "ZSTD_PARAMS", "ChunkedMcapWriter", "zstd_compress"]
 
 #: zstd's level for the chunks. Decision (session 10): 1, not zstandard's default 3. On run.mcap
 #: of Scenario 3 (21.8 MB of JSON in 21 chunks) level 1 took 0.024 s against 0.041 s and came
 #: out smaller (2.47 MB against 2.83 MB: docs/performance.md, "End to end").
 ZSTD_LEVEL = 1
+#: ... with a smaller match table than level 1 takes for a 1 MiB chunk (2^11 entries, not 2^14;
+#: matches from 6 bytes, not 7): JSON repeats itself at short distances, and the small table stays
+#: in the CPU's first-level cache. Decision (session 12): on Scenario 3's 21 MB of chunks, 18.8 ms
+#: against 23.1 ms at plain level 1, and 2.05 MB against 2.16 MB (docs/performance.md).
+ZSTD_PARAMS = {"window_log": 19, "hash_log": 11, "min_match": 6}
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -70,11 +76,19 @@ def _channel(cid: int, topic: str, message_encoding: str, schema_id: int,
 
 
 def zstd_compress(data: bytes) -> bytes:
-    """A chunk as zstd compresses it at :data:`ZSTD_LEVEL` (what ``zstandard.compress(data,
-    ZSTD_LEVEL)`` gives)."""
-    import zstandard
+    """A chunk as zstd compresses it at :data:`ZSTD_LEVEL` with :data:`ZSTD_PARAMS` (a zstd frame
+    with its content size, as ``zstandard.compress`` writes it; any zstd reader decodes it)."""
+    c = getattr(_ZSTD, "compressor", None)
+    if c is None:  # (one a thread: a compressor is not for two threads at once)
+        import zstandard
 
-    return zstandard.compress(data, ZSTD_LEVEL)
+        c = _ZSTD.compressor = zstandard.ZstdCompressor(
+            compression_params=zstandard.ZstdCompressionParameters.from_level(ZSTD_LEVEL,
+                                                                             **ZSTD_PARAMS))
+    return c.compress(data)
+
+
+_ZSTD = threading.local()  # this thread's compressor (zstd_compress)
 
 
 def _compress(data: bytes, compression: str) -> bytes:
@@ -116,8 +130,6 @@ class _Packer:
 
     class _Slot:
         def __init__(self) -> None:
-            import threading
-
             self.done = threading.Event()
             self.value: tuple[int, bytes] | None = None
             self.error: BaseException | None = None
@@ -131,7 +143,6 @@ class _Packer:
 
     def __init__(self) -> None:
         import queue
-        import threading
 
         self._jobs: queue.SimpleQueue = queue.SimpleQueue()
         # (the thread holds the queue, not the packer: a writer dropped half-way, on an error,
