@@ -523,8 +523,8 @@ class McapStream:
     significant digits, as ``repr`` writes them: what ``json.dumps`` writes for the float of
     trajectory.csv's text), each block's records and chunks built from those texts by
     :class:`.mcap_writer.ChunkedMcapWriter` (in C++; it compresses a closed chunk on a second
-    thread meanwhile). The same messages, in the same order, as :func:`_write_mcap_package`: the same
-    file, byte for byte (tests/python/test_mcap.py).
+    thread meanwhile). The same messages, in the same order, as :func:`_write_mcap_package`:
+    the same file, byte for byte (tests/python/test_mcap.py).
 
     An event goes before the first sample at or after its time: a part takes the events added
     so far whose time is at most its last sample's (the caller adds an event before the part

@@ -4,9 +4,9 @@
 each record in Python (about 20 us a message here), so this module writes the same records
 in bulk: the messages come as one text per channel (:meth:`ChunkedMcapWriter.add_streams`), and
 the Message records, the chunks and their MessageIndex records are built in C++
-(``_core.McapChunker``, bindings/mcap.cpp). The layout is the
-package writer's with its defaults, but zstd's settings (:data:`ZSTD_LEVEL`, :data:`ZSTD_PARAMS`; a test reads both
-back record by record and compares their bytes, the package's compressing at the same level):
+(``_core.McapChunker``, bindings/mcap.cpp). The layout is the package writer's with its
+defaults, but zstd's settings (:data:`ZSTD_LEVEL`, :data:`ZSTD_PARAMS`; a test reads both back
+record by record and compares their bytes, the package's compressing with the same settings):
 
     magic, Header, Chunk (Schemas, Channels, Messages), MessageIndex per channel of the chunk,
     ... more chunks and their indexes ..., DataEnd,

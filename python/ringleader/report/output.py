@@ -29,7 +29,8 @@ from .metrics import compute_metrics, formation_error_series, formation_verdict
 
 __all__ = ["CSV_HEADER", "OUTPUT_FILES", "ForkedWrite", "McapWorker", "OutputError",
            "PlotWorker", "atomic_path", "clear_outputs", "finite_json", "network_figures",
-           "remove_files", "run_metrics", "verdict_line", "write_json", "write_results", "write_trajectory_csv"]
+           "remove_files", "run_metrics", "verdict_line", "write_json", "write_results",
+           "write_trajectory_csv"]
 
 CSV_HEADER = "t,id,x,y,vx,vy,status"
 #: unicycle runs (Trajectory.pose): x, y the axle centre, then the heading (rad), v and omega
@@ -540,9 +541,10 @@ def _keep_freed_memory() -> None:
 def _stream_mcap(fd: int, path: Path, scn) -> None:
     """The body of a :class:`McapWorker`'s child: run.mcap from the frames read on ``fd``
     (S: samples, E: an event, F: the run's e(t), Z: the end; the samples read straight into
-    their arrays). Whatever has come in when it looks is taken at once: the events added, and the samples of every S frame but the last written as one part (the
-    last waits for the next frame: until then an event at its last sample's time may still
-    come). A child that falls behind so writes fewer, larger parts (about 1 ms of set-up each)."""
+    their arrays). Whatever has come in when it looks is taken at once: the events added, and
+    the samples of every S frame but the last written as one part (the last waits for the next
+    frame: until then an event at its last sample's time may still come). A child that falls
+    behind so writes fewer, larger parts (about 1 ms of set-up each)."""
     from .mcap import McapStream
 
     _keep_freed_memory()
