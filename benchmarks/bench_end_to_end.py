@@ -115,6 +115,15 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=None)
     args = ap.parse_args()
     rounds = args.rounds or (3 if args.quick else 9)
+    # The installed package's bytecode compiled first, as `pip install` leaves it: a module
+    # copied over an installed one has stale bytecode, which Python compiles again at every
+    # start where PYTHONDONTWRITEBYTECODE is set (bench_startup.py does the same; session 12's
+    # first run here was slowed so, in the command and in run.mcap's child alike).
+    import compileall
+
+    import ringleader
+
+    compileall.compile_dir(os.path.dirname(ringleader.__file__), quiet=1, force=False)
 
     import zstandard
 
