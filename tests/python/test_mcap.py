@@ -310,8 +310,9 @@ def test_a_stream_fed_in_parts_writes_the_file_of_the_whole_run(tmp_path, case):
         n = tr.n_samples
         cuts = [sorted(set(rng.integers(1, n, 6).tolist()) | {1, 500, 501, 601}),
                 list(range(1, n, 97))]
-    kw = dict(scenario_name=name, obstacles=obstacles, ra=ra, has_leader=lead)
-    write_mcap(tmp_path / "whole.mcap", tr, events=events, network=network, **kw)
+    kw = dict(scenario_name=name, obstacles=obstacles, ra=ra)
+    write_mcap(tmp_path / "whole.mcap", tr, events=events, network=network, has_leader=lead,
+               **kw)
     want = (tmp_path / "whole.mcap").read_bytes()
     for j, cut in enumerate(cuts):
         bounds = [0] + cut + [tr.n_samples]

@@ -533,10 +533,9 @@ class McapStream:
     samples' messages (the module's docstring)."""
 
     def __init__(self, f, *, scenario_name: str, obstacles: Iterable = (),
-                 ra: Optional[float] = None, has_leader: Optional[bool] = None) -> None:
+                 ra: Optional[float] = None) -> None:
         from .mcap_writer import ChunkedMcapWriter
 
-        self._has_leader = has_leader
         self._counts = {t: 0 for t in TOPICS}
         self._topic_ids = {topic: j + 1 for j, topic in enumerate(TOPICS)}
         self._events: list[dict] = []  # added, not yet written, in time order
@@ -737,17 +736,18 @@ class McapStream:
         at the last sample's time), the summary; returns the messages written per topic."""
         from .. import _core
 
-        ts = np.concatenate(self._sample_t) if self._sample_t else np.zeros(0)
+        def joined(parts: list, dtype) -> np.ndarray:
+            return np.concatenate(parts) if parts else np.zeros(0, dtype)
+
+        ts = joined(self._sample_t, np.float64)
         errors = np.asarray(errors, dtype=np.float64).reshape(-1)
         if errors.shape[0] != ts.shape[0]:
             raise ValueError(f"McapStream.finish: e(t) of {errors.shape[0]} samples for the "
                              f"{ts.shape[0]} samples added")
         n = ts.shape[0]
-        end = [("/formation_error", np.arange(n),
-                np.concatenate(self._sample_ns) if n else np.zeros(0, np.int64),
+        end = [("/formation_error", np.arange(n), joined(self._sample_ns, np.int64),
                 _core.format_messages(_ERROR_MSG, group_columns=[
-                    ts, errors, np.concatenate(self._sample_robots) if n
-                    else np.zeros(0, np.int64)]))]
+                    ts, errors, joined(self._sample_robots, np.int64)]))]
         tail, self._events = self._events, []
         end.append(("/events", [n] * len(tail),
                     [mission_ns(float(e.get("t", 0.0))) for e in tail],
@@ -769,8 +769,7 @@ def _write_mcap_bulk(path: str | os.PathLike, traj: Trajectory, *, scenario_name
                      error_series: Optional[tuple] = None) -> dict[str, int]:
     """:func:`write_mcap`'s default: the whole trajectory as one part of a :class:`McapStream`."""
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        s = McapStream(f, scenario_name=scenario_name, obstacles=obstacles, ra=ra,
-                       has_leader=has_leader)
+        s = McapStream(f, scenario_name=scenario_name, obstacles=obstacles, ra=ra)
         s.add_events(events)
         s.add(traj)
         if error_series is None:

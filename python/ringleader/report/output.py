@@ -550,8 +550,7 @@ def _stream_mcap(fd: int, path: Path, scn) -> None:
     _keep_freed_memory()
     with atomic_path(path) as tmp, _writing(path), open(tmp, "wb") as out:
         s = McapStream(out, scenario_name=scn.name, obstacles=scn.obstacles,
-                       ra=scn.avoidance.ra if scn.avoidance else None,
-                       has_leader=scn.leader is not None)
+                       ra=scn.avoidance.ra if scn.avoidance else None)
         waiting: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # samples not yet written
         errors = None
         try:
