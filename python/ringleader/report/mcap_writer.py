@@ -37,7 +37,8 @@ ZSTD_LEVEL = 1
 #: ... with a smaller match table than level 1 takes for a 1 MiB chunk (2^11 entries, not 2^14;
 #: matches from 6 bytes, not 7): JSON repeats itself at short distances, and the small table stays
 #: in the CPU's first-level cache. Decision (session 12): on Scenario 3's 21 MB of chunks, 18.8 ms
-#: against 23.1 ms at plain level 1, and 2.05 MB against 2.16 MB (docs/performance.md).
+#: against 23.1 ms at plain level 1 (least of 5), and 2.05 MB against 2.16 MB
+#: (benchmarks/bench_end_to_end.py times both: docs/performance.md, "End to end").
 ZSTD_PARAMS = {"window_log": 19, "hash_log": 11, "min_match": 6}
 
 MAGIC = b"\x89MCAP0\r\n"
