@@ -237,7 +237,7 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
         trash: list = []
         try:
             # the folder never mixes two runs' files: the last run's are moved aside now and
-            # removed once this run's are written (write_results), not on the run's time
+            # removed by run.mcap's child while the run goes on (else by write_results)
             trash = clear_outputs(out_dir, OUTPUT_FILES, defer=True)
             # plot.png's process (--png), forked now: it imports matplotlib while this one
             # simulates
@@ -246,7 +246,8 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
             # the run records them, on the core the run leaves idle
             if getattr(scn, "network", None) is None and hasattr(os, "fork"):
                 mcap_worker = McapWorker(out_dir / "run.mcap", scn,
-                                         close=[worker._jw] if worker is not None else [])
+                                         close=[worker._jw] if worker is not None else [],
+                                         trash=trash)  # (it removes them meanwhile)
             from .sim.central import simulate
 
             try:

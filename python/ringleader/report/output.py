@@ -50,8 +50,9 @@ def clear_outputs(out_dir: str | os.PathLike, names: Sequence[str] = OUTPUT_FILE
     ``defer``: the files are only renamed out of the way, to hidden names (``.NAME.old-PID``),
     and returned, for the caller to remove (:func:`remove_files`) once the run is written. On
     ext4 here unlinking the files of a Scenario 3 run takes 8-10 ms, renaming them 0.06 ms:
-    ``simulate`` removes them while it waits for run.mcap's child, not before its run. What a
-    run that died left so (``.NAME.old-*``) is removed now. Returns the files renamed."""
+    in ``simulate`` run.mcap's child unlinks them on a thread while the run goes on (nothing
+    else writes then), not the run's process before its run. What a run that died left so
+    (``.NAME.old-*``) is removed now. Returns the files renamed."""
     out = Path(out_dir)
     with _writing(out):
         out.mkdir(parents=True, exist_ok=True)
@@ -265,8 +266,8 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     ``simulate``'s sink for this run; it writes run.mcap (finished here, after the other
     files), unless what it was sent is not ``res``'s trajectory (then it is ended, and run.mcap
     written as without it). ``trash``: an earlier run's files that ``clear_outputs(...,
-    defer=True)`` moved aside, removed here once this process's files are written (while
-    run.mcap's child finishes). Everything else comes from ``res``, whichever runtime made it.
+    defer=True)`` moved aside, removed here once this process's files are written, if they are
+    still there (the McapWorker given them has removed them meanwhile). Everything else comes from ``res``, whichever runtime made it.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
     worker = parallel if isinstance(parallel, PlotWorker) else None
@@ -435,12 +436,16 @@ class McapWorker:
     leaves no temporary file, and :meth:`finish` raises what it raised (an
     :class:`OutputError` naming run.mcap). ``rows`` counts the rows sent: write_results writes
     run.mcap itself when they are not the result's. ``close``: descriptors of this process the
-    child must not hold (a PlotWorker's job pipe, whose reader waits for its end)."""
+    child must not hold (a PlotWorker's job pipe, whose reader waits for its end). ``trash``:
+    an earlier run's files moved aside (``clear_outputs(..., defer=True)``), which the child
+    unlinks on a thread of its own while the run goes on (unlinking is mostly waiting for the
+    file system, and nothing else writes then; what it leaves, the caller removes at the end)."""
 
-    def __init__(self, path: str | os.PathLike, scn, close: Sequence[int] = ()) -> None:
+    def __init__(self, path: str | os.PathLike, scn, close: Sequence[int] = (),
+                 trash: Sequence[str | os.PathLike] = ()) -> None:
         self.path = Path(path)
         self.pid, self._jw, self._er = _fork_writer(
-            lambda jr: _stream_mcap(jr, self.path, scn), close, job=True)
+            lambda jr: _stream_mcap(jr, self.path, scn, list(trash)), close, job=True)
         self.rows = 0
         self._queue = None
         self._sender = None
@@ -538,7 +543,7 @@ def _keep_freed_memory() -> None:
         pass
 
 
-def _stream_mcap(fd: int, path: Path, scn) -> None:
+def _stream_mcap(fd: int, path: Path, scn, trash: Sequence = ()) -> None:
     """The body of a :class:`McapWorker`'s child: run.mcap from the frames read on ``fd``
     (S: samples, E: an event, F: the run's e(t), Z: the end; the samples read straight into
     their arrays). Whatever has come in when it looks is taken at once: the events added, and
@@ -548,6 +553,16 @@ def _stream_mcap(fd: int, path: Path, scn) -> None:
     from .mcap import McapStream
 
     _keep_freed_memory()
+    remover = None
+    if trash:  # (an error here is left to the parent, which removes what is left)
+        import threading
+
+        def remove() -> None:
+            with contextlib.suppress(OSError):
+                remove_files(trash)
+
+        remover = threading.Thread(target=remove, name="remove-old-outputs", daemon=True)
+        remover.start()
     with atomic_path(path) as tmp, _writing(path), open(tmp, "wb") as out:
         s = McapStream(out, scenario_name=scn.name, obstacles=scn.obstacles,
                        ra=scn.avoidance.ra if scn.avoidance else None)
@@ -576,6 +591,8 @@ def _stream_mcap(fd: int, path: Path, scn) -> None:
                     if errors is None:
                         raise RuntimeError("run.mcap's child: the run ended without its e(t)")
                     s.finish(errors, network)
+                    if remover is not None:
+                        remover.join()
                     return
                 if len(waiting) > 1:
                     s.add(_part(waiting[:-1]))
