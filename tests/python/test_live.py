@@ -486,7 +486,11 @@ def test_a_unicycle_swarms_live_frames_have_trajectory_csvs_axle_centres_and_hea
     assert len(frames) > 20
     rows = read_csv(out / "trajectory.csv")
     assert rows.shape[1] == 10  # (a unicycle run's trajectory.csv: theta, v, omega)
-    f = frames[-1]
+    # the last frame of the mission itself: at its end the robots say they are leaving, and a
+    # frame sent then (a race with the end) shows that, not the mission's last sample
+    during = [fr for fr in frames if all(r[5] != "leaving" for r in fr["robots"])]
+    assert len(during) > 20
+    f = during[-1]
     tk = rows[rows[:, 0] <= f["t"] + 1e-9][-1, 0]
     assert abs(tk - f["t"]) < 0.5
     got = {r[0]: r for r in f["robots"]}
