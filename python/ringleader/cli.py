@@ -237,7 +237,7 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
         trash: list = []
         try:
             # the folder never mixes two runs' files: the last run's are moved aside now and
-            # removed by run.mcap's child while the run goes on (else by write_results)
+            # removed by run.mcap's child while the run goes on (what is left, below)
             trash = clear_outputs(out_dir, OUTPUT_FILES, defer=True)
             # plot.png's process (--png), forked now: it imports matplotlib while this one
             # simulates
@@ -258,7 +258,8 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
             # (parallel: run.mcap written by a child meanwhile, and plot.png by the worker)
             m = write_results(res, out_dir, plot=plot, png=png,
                               parallel=worker if worker is not None else True,
-                              mcap_worker=mcap_worker, trash=trash)
+                              mcap_worker=mcap_worker)
+            remove_files(trash)  # (what run.mcap's child has not removed meanwhile)
         except KeyboardInterrupt:
             print(f"ringleader: interrupted again (signal {sigs.signum or signal.SIGINT}) before "
                   f"{out_dir} was written", file=sys.stderr)
@@ -267,7 +268,7 @@ def _simulate(path: str, out: str | None, t_end: float | None, dt: float | None,
             for w in (worker, mcap_worker):
                 if w is not None:
                     w.finish(kill=True)
-            try:  # (left by a failed run: the next run removes them)
+            try:  # (a run that failed: the next run removes what is left)
                 remove_files(trash)
             except OSError:
                 pass

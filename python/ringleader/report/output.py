@@ -246,8 +246,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
                   png: bool = False, nulled: dict | None = None,
                   series: tuple[np.ndarray, np.ndarray] | None = None,
                   parallel: bool | PlotWorker = False, mcap: bool = True,
-                  mcap_worker: McapWorker | None = None,
-                  trash: Sequence[str | os.PathLike] = ()) -> dict[str, Any]:
+                  mcap_worker: McapWorker | None = None) -> dict[str, Any]:
     """Write trajectory.csv, plot.svg (unless ``plot`` is false: report/svg.py, no matplotlib),
     plot.png (if ``png`` and ``plot``: the same figure through matplotlib, report/plot.py),
     run.mcap (unless ``mcap`` is false: report/mcap.py, with the run's events and
@@ -265,9 +264,7 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
     ``series``: as :func:`run_metrics`. ``mcap_worker``: the :class:`McapWorker` that was
     ``simulate``'s sink for this run; it writes run.mcap (finished here, after the other
     files), unless what it was sent is not ``res``'s trajectory (then it is ended, and run.mcap
-    written as without it). ``trash``: an earlier run's files that ``clear_outputs(...,
-    defer=True)`` moved aside, removed here once this process's files are written, if they are
-    still there (the McapWorker given them has removed them meanwhile). Everything else comes from ``res``, whichever runtime made it.
+    written as without it). Everything else comes from ``res``, whichever runtime made it.
     Raises :class:`OutputError` (naming the file) on an operating-system error."""
     out = Path(out_dir)
     worker = parallel if isinstance(parallel, PlotWorker) else None
@@ -320,7 +317,6 @@ def write_results(res: SimResult, out_dir: str | os.PathLike, *, plot: bool = Tr
         write_trajectory_csv(res, out / "trajectory.csv")
         if plot:
             _write_svg(out / "plot.svg", res.traj, kw)
-        remove_files(trash)
         if mcap_child is not None:
             mcap_child.finish()
         if streamed:
