@@ -200,12 +200,15 @@ def test_oversized_payloads_reach_a_robot_as_refusals_not_copies(link_and_peer):
 
     link, peer = link_and_peer
     pre = "ringleader/sz"
-    _until("the peer's link", lambda: peer.put(f"{pre}/state/2", state(2, 1))
-           or link.drain_states())
-    peer.put(f"{pre}/state/2", state(2, 2) + b"x" * 900)
-    peer.put(f"{pre}/batch/1", b"RB" + b"\0" * BATCH_MAX_BYTES)
-    peer.put(f"{pre}/ctl/all", b'{"cmd": "heal", "pad": "' + b"x" * 70000 + b'"}')
-    peer.put(f"{pre}/state/2", state(2, 3))
+
+    def put(key, payload):  # (a put's default, DROP, may lose one behind the 70 kB on a busy
+        peer.put(key, payload, congestion_control=zenoh.CongestionControl.BLOCK)  # machine)
+
+    _until("the peer's link", lambda: put(f"{pre}/state/2", state(2, 1)) or link.drain_states())
+    put(f"{pre}/state/2", state(2, 2) + b"x" * 900)
+    put(f"{pre}/batch/1", b"RB" + b"\0" * BATCH_MAX_BYTES)
+    put(f"{pre}/ctl/all", b'{"cmd": "heal", "pad": "' + b"x" * 70000 + b'"}')
+    put(f"{pre}/state/2", state(2, 3))
     got = []
     _until("the states", lambda: got.extend(codec.decode(p, sid) for sid, p in
                                             link.drain_states()) or

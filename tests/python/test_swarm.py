@@ -79,6 +79,9 @@ def test_add_a_robot_makes_an_n_plus_1_gon(tmp_path):
     r = run_swarm(p, out)
     _ok(r)
     m, n = results(out)
+    # The last sample is the mission's end, with every robot that finished: the goodbyes they
+    # said after their last tick come after it (docs/protocol.md "The goodbye").
+    assert m["final_time"] == 16.0
     assert m["final_robot_ids"] == [1, 2, 3, 4, 5]
     assert m["final_side_spread"] < 0.02  # a pentagon
 

@@ -456,7 +456,10 @@ def _run(args) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:  # say goodbye: peers forget us at once (no wait for liveliness or a timeout)
             rt.leave()
-            link.publish_state(rt.tick(now, advance=False))
+            # Stamped when the state it carries holds: the last tick integrated to now + period.
+            # So the goodbye after the tick at t_end falls after the last sample, where every
+            # robot that finished is recorded (docs/protocol.md "The goodbye").
+            link.publish_state(rt.tick(now + period if n_ticks else now, advance=False))
         except Exception:  # noqa: BLE001 - the session may already be gone
             pass
         links.close()
