@@ -368,6 +368,44 @@ def test_the_router_warns_when_exposed_without_secure_and_not_on_loopback_or_wit
             assert "without --secure" in warned[0] and "0.0.0.0" in warned[0]
 
 
+def test_a_router_relay_or_robot_the_network_refuses_says_so_in_one_line_and_exits_1(tmp_path):
+    # Not bad input (exit 2): the environment refused. Before, each died with Zenoh's traceback.
+    import socket
+
+    from ringleader.transport.zenoh_link import free_port
+
+    nobody = f"tcp/127.0.0.1:{free_port()}"  # a port no router listens on
+    held = socket.socket()
+    held.bind(("127.0.0.1", 0))
+    held.listen()
+    taken = f"tcp/127.0.0.1:{held.getsockname()[1]}"
+    p = scenario(tmp_path, "refused", n=3, t_end=2.0)
+    try:
+        cases = [(("router", "--listen", taken), ("Address already in use", taken)),
+                 (("agent", "--scenario", str(p), "--swarm", "refused", "--id", "1", "--mode",
+                   "client", "--connect", nobody), ("ringleader agent 1:", "Unable to connect",
+                                                    nobody, "router listening")),
+                 (("relay", "--swarm", "refused", "--id", "1", "--mode", "client", "--connect",
+                   nobody), ("ringleader relay:", "Unable to connect", nobody))]
+        for args, words in cases:
+            r = _cli(*args, timeout=60)
+            lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+            assert r.returncode == 1 and len(lines) == 1 and "Traceback" not in r.stderr, \
+                (args, r.returncode, r.stderr)
+            for w in words:
+                assert w in lines[0], (w, lines[0])
+            assert ".rs:" not in lines[0] and "Single(" not in lines[0], lines[0]
+    finally:
+        held.close()
+    # A swarm whose robots find no router: the run's error says why, from the robot's own line.
+    out = tmp_path / "o"
+    r = run_swarm(p, out, "--router", nobody, "--agent-mode", "client", timeout=120)
+    assert r.returncode == 1, r.stderr
+    died = [ln for ln in r.stderr.splitlines() if "exited with status 1" in ln]
+    assert died and all("before the start without being told: ringleader agent" in ln
+                        and "Unable to connect" in ln for ln in died), r.stderr
+
+
 # -- real robot processes ----------------------------------------------------------------------
 
 def _forge(keys, connect: str, swarm: str, stop: threading.Event, report: dict) -> None:

@@ -213,6 +213,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         argv = got
     p = _parser()
     args = p.parse_args(argv)
+    from ..transport.zenoh_link import SessionError
+
     try:
         return _run(args)
     except ScenarioError as e:
@@ -221,6 +223,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ValueError as e:
         print(f"ringleader agent {args.id}: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except SessionError as e:  # the network refused (no router there, a port in use)
+        print(f"ringleader agent {args.id}: {e}", file=sys.stderr)
+        return 1
 
 
 def _run(args) -> int:

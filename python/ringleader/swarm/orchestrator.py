@@ -76,6 +76,20 @@ class _Agent:
     stopped: bool = False
 
 
+def _last_words(log: Path) -> str:
+    """': ' and the last line a dead robot wrote to its log (its own one-line reason, or a
+    traceback's last line), at most 300 characters of it; '' if it wrote nothing."""
+    try:
+        with open(log, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            f.seek(max(0, f.tell() - 4096))
+            tail = f.read().decode("utf-8", "replace")
+    except OSError:
+        return ""
+    lines = [ln.strip() for ln in tail.splitlines() if ln.strip()]
+    return f": {lines[-1][:300]}" if lines else ""
+
+
 # -- processes die with the orchestrator ------------------------------------------------------
 
 def die_with_parent(env: dict) -> dict:
@@ -590,10 +604,12 @@ class Orchestrator(EventHandler):
             if rc is not None and not a.told_to_die:
                 mission_over = self.mission_time() >= self.scn.run.t_end
                 if rc != 0 or not mission_over:
+                    t = self.mission_time()
+                    when = f"at mission time {t:.2f}" if math.isfinite(t) else "before the start"
                     self.unexpected.append(
-                        f"robot {rid} (incarnation {a.incarnation}) exited with status {rc} at "
-                        f"mission time {self.mission_time():.2f} without being told "
-                        f"(log: {a.log})")
+                        f"robot {rid} (incarnation {a.incarnation}) exited with status {rc} "
+                        f"{when} without being told"
+                        f"{_last_words(a.log)} (log: {a.log})")
                 self.agents.pop(rid)
                 self.dead_agents.append(a)
 
@@ -818,7 +834,7 @@ class Orchestrator(EventHandler):
         """Start the robots, run the mission, stop every process. A signal handler setting
         ``stop_signal`` ends the mission early: ``time_reached`` says where (None: before the
         start)."""
-        from ..transport.zenoh_link import LinkConfig, SwarmLink, free_port
+        from ..transport.zenoh_link import LinkConfig, SessionError, SwarmLink, free_port
 
         self.out.mkdir(parents=True, exist_ok=True)
         port = self.port or free_port()
@@ -830,10 +846,15 @@ class Orchestrator(EventHandler):
                 self.router_set.reap()
                 print(f"ringleader swarm: {e}", file=sys.stderr, flush=True)
                 raise SystemExit(1) from None
-        self.link = SwarmLink(self.swarm, None,
-                              LinkConfig(listen=[self.observer_ep], connect=list(self.routers),
-                                         lease_ms=self.lease_ms, security=self.secure,
-                                         user_config=self.zenoh_config))
+        try:
+            self.link = SwarmLink(self.swarm, None,
+                                  LinkConfig(listen=[self.observer_ep],
+                                             connect=list(self.routers), lease_ms=self.lease_ms,
+                                             security=self.secure, user_config=self.zenoh_config))
+        except SessionError:  # (the observer's port in use: no robot started yet)
+            if self.router_set is not None:
+                self.router_set.reap()
+            raise
         try:
             for k in range(self._first_relay, self.relays + 1):
                 self._spawn_relay(k)
@@ -1281,6 +1302,7 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
     written so far are whole: each is written atomically)."""
     from ..report.metrics import formation_error_series
     from ..report.output import atomic_path, finite_json, write_json, write_results
+    from ..transport.zenoh_link import SessionError
 
     def on_signal(signum, frame):
         if orc.stop_signal is None:
@@ -1293,6 +1315,10 @@ def _run_and_write(orc: "Orchestrator", scn, out: Path, summary: bool) -> int:
     try:
         try:
             rc = orc.run()
+        except SessionError as e:  # the observer's session refused (--port in use)
+            orc.reap_all()
+            print(f"ringleader swarm: {e}", file=sys.stderr)
+            return 1
         except KeyboardInterrupt:  # a second signal before the processes were reaped
             orc.reap_all()
             print("ringleader swarm: interrupted; every robot process was stopped, nothing "

@@ -305,7 +305,7 @@ def check_options(flush: str, relay_id: Optional[int], id_flag: str) -> float:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    from ..transport.zenoh_link import LinkConfig, make_config
+    from ..transport.zenoh_link import LinkConfig, SessionError, make_config, open_session
     from .lifeline import hold_on
 
     hold_on()  # (started by an orchestrator: die with it)
@@ -340,9 +340,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     stop: list = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(1))
-    import zenoh
-
-    session = zenoh.open(conf)
+    try:
+        session = open_session(conf)
+    except SessionError as e:  # no router at --connect (client mode), a port in use
+        print(f"ringleader relay: {e}", file=sys.stderr)
+        return 1
     batcher = Batcher(session, args.id, flush=flush, swarm=args.swarm)
     gc.collect()
     gc.freeze()  # the long-lived set-up out of the collector's way (as agent.py does)

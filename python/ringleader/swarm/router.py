@@ -65,7 +65,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = p.parse_args(argv)
     from .relay import Batcher, check_options
     from ..transport.security import router_name
-    from ..transport.zenoh_link import is_loopback, open_router
+    from ..transport.zenoh_link import SessionError, is_loopback, open_router
 
     try:
         flush = check_options(args.flush, args.relay, "--relay")
@@ -97,6 +97,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ValueError as e:
         print(f"ringleader router: {e}", file=sys.stderr)
         return 2
+    except SessionError as e:  # a port in use, an address not of this host
+        print(f"ringleader router: {e}", file=sys.stderr)
+        return 1
     batcher = (Batcher(session, args.relay, flush=flush, split=args.split)
                if args.relay is not None else None)
     print(f"ringleader router: listening on {', '.join(listen)}"

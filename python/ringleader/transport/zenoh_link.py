@@ -44,8 +44,9 @@ from .codec import (BATCH_HEADER, BATCH_MAX, CONTROL_MAX_BYTES, STATE_SIZE, STAT
                     id_from_key)
 from .security import Security, secure_endpoint
 
-__all__ = ["LinkConfig", "SwarmLink", "free_port", "make_config", "open_router",
-           "limit_runtime_threads", "on_zenoh_thread", "read_zenoh_config", "is_loopback"]
+__all__ = ["LinkConfig", "SessionError", "SwarmLink", "free_port", "make_config", "open_router",
+           "open_session", "limit_runtime_threads", "on_zenoh_thread", "read_zenoh_config",
+           "is_loopback"]
 
 
 _TAKEN: set = set()
@@ -176,7 +177,31 @@ def make_config(lc: LinkConfig):
 def _zenoh_reason(e: Exception) -> str:
     """The first line of what Zenoh said, without its source location."""
     msg = str(e).splitlines()[0] if str(e) else type(e).__name__
-    return re.sub(r"\s+at /\S+$", "", msg)[:300]
+    msg = re.sub(r"\s+at /\S+?\.rs:\d+\.?", "", msg)  # (its source locations, inner ones too)
+    msg = re.sub(r"\s+at /\S+$", "", msg)
+    return re.sub(r"Single\(([^()]*)\)", r"\1", msg)[:300]  # [Single(tcp/...)]: the endpoint
+
+
+class SessionError(OSError):
+    """Zenoh could not open a session: an endpoint it cannot bind (the port in use, an address
+    not of this host) or, in client mode, no router listening at any ``connect`` endpoint. What
+    the environment refused, not what the user wrote wrong: the commands say it in one line and
+    exit 1 (bad input exits 2)."""
+
+
+def open_session(conf, what: str = "the Zenoh session"):
+    """``zenoh.open(conf)``; a refusal raised as :class:`SessionError`, Zenoh's first line
+    without its source location, and a hint for a client that found no router."""
+    import zenoh
+
+    try:
+        return zenoh.open(conf)
+    except zenoh.ZError as e:
+        reason = _zenoh_reason(e)
+        hint = ""
+        if reason.startswith("Unable to connect"):
+            hint = " (is a router listening there, and reachable from this host?)"
+        raise SessionError(f"cannot open {what}: {reason}{hint}") from None
 
 
 def read_zenoh_config(path: str) -> dict:
@@ -279,7 +304,7 @@ class SwarmLink:
         self._zenoh = zenoh
         self.prefix = f"ringleader/{swarm}"
         self.robot_id = robot_id
-        self.session = zenoh.open(make_config(lc))
+        self.session = open_session(make_config(lc))
         self._ring = ring
         # payloads larger than the largest valid message of their channel, never copied
         self.oversize = {"state": 0, "batch": 0, "control": 0}
@@ -556,13 +581,12 @@ def open_router(listen: Iterable[str], lease_ms: int = 1000, *,
                 connect: Iterable[str] = (), security: Optional[Security] = None,
                 user_config: Optional[str] = None):
     """A Zenoh session in router mode (``ringleader router``): robots on other hosts connect to
-    it; ``connect``: other routers (redundant routers meet each other)."""
-    import zenoh
-
-    return zenoh.open(make_config(LinkConfig(listen=list(listen), connect=list(connect),
-                                             mode="router", lease_ms=lease_ms,
-                                             extra=dict(ROUTER_EXTRA), security=security,
-                                             user_config=user_config)))
+    it; ``connect``: other routers (redundant routers meet each other). SessionError if Zenoh
+    refuses (a port in use)."""
+    return open_session(make_config(LinkConfig(listen=list(listen), connect=list(connect),
+                                               mode="router", lease_ms=lease_ms,
+                                               extra=dict(ROUTER_EXTRA), security=security,
+                                               user_config=user_config)))
 
 
 def is_loopback(endpoint: str) -> bool:
