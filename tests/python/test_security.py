@@ -395,6 +395,11 @@ def test_a_router_relay_or_robot_the_network_refuses_says_so_in_one_line_and_exi
             for w in words:
                 assert w in lines[0], (w, lines[0])
             assert ".rs:" not in lines[0] and "Single(" not in lines[0], lines[0]
+        # the orchestrator's own port taken: said before any robot starts
+        r = run_swarm(p, tmp_path / "o1", "--port", str(held.getsockname()[1]), timeout=120)
+        lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+        assert r.returncode == 1 and len(lines) == 1 and "Address already in use" in lines[0], \
+            r.stderr
     finally:
         held.close()
     # A swarm whose robots find no router: the run's error says why, from the robot's own line.
