@@ -178,12 +178,16 @@ def _view(out_dir: str, listen: str) -> int:
     import time
 
     from .live.replay import ReplayError, serve
+    from .live.server import ListenError
 
     try:
         server = serve(out_dir, listen)
     except ReplayError as e:
         print(f"ringleader: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except ListenError as e:  # the port in use: the environment's, not bad input
+        print(f"ringleader: {e}", file=sys.stderr)
+        return 1
     print(f"ringleader view: {out_dir} at {server.url} (Ctrl-C to stop)", flush=True)
     try:
         while True:

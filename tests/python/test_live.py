@@ -572,6 +572,35 @@ def test_view_and_live_refuse_bad_input_in_one_line(tmp_path):
         assert "Traceback" not in r.stderr
 
 
+def test_a_page_port_in_use_is_one_line_naming_the_flag_and_exit_1(tmp_path):
+    # The environment refused (as a Zenoh port in use: test_security), not bad input (exit 2).
+    import socket
+
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "ringleader.cli", "simulate",
+                        str(ROOT / "scenarios/paper/example1.toml"), "--out", str(out),
+                        "--no-plot"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    held = socket.socket()
+    held.bind(("127.0.0.1", 0))
+    held.listen()
+    port = held.getsockname()[1]
+    try:
+        cases = [(["view", str(out), "--listen", f"127.0.0.1:{port}"], "--listen"),
+                 (["swarm", str(scenario(tmp_path, "x")), "--live", f"127.0.0.1:{port}"],
+                  "--live"),
+                 (["swarm", str(scenario(tmp_path, "y")), "--foxglove", f"127.0.0.1:{port}"],
+                  "--foxglove")]
+        for argv, flag in cases:
+            r = subprocess.run([sys.executable, "-m", "ringleader.cli", *argv],
+                               capture_output=True, text=True, timeout=60)
+            assert r.returncode == 1, (argv, r.returncode, r.stderr)
+            assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, (argv, r.stderr)
+            assert f"{flag}: cannot listen on 127.0.0.1:{port}" in r.stderr, (argv, r.stderr)
+    finally:
+        held.close()
+
+
 def test_what_a_page_sends_cannot_crash_the_server_and_only_its_own_files_are_served():
     import asyncio
     import urllib.error

@@ -54,10 +54,10 @@ def _reserve_ids(orc, n: int = SPARE_IDS) -> list[int]:
 def attach(orc, listen: str):
     """Serve the live page of orchestrator ``orc`` on ``listen`` (``[HOST:]PORT``): its frames
     are built from what the observer keeps, the page's actions are applied by its loop. Returns
-    the started :class:`~.server.LiveServer` (ValueError for a bad ``listen`` or a port that
-    cannot be had, naming the flag)."""
+    the started :class:`~.server.LiveServer` (ValueError for a bad ``listen``, ListenError
+    for a port that cannot be had, each naming the flag)."""
     from .feed import LiveFeed, scene_info
-    from .server import LiveServer, parse_listen
+    from .server import ListenError, LiveServer, parse_listen
     from .steer import LiveChecker
 
     host, port = parse_listen(listen)
@@ -70,7 +70,8 @@ def attach(orc, listen: str):
     try:
         server.start()
     except OSError as e:
-        raise ValueError(f"--live: cannot listen on {host}:{port}: {e.strerror or e}") from None
+        raise ListenError(f"--live: cannot listen on {host}:{port}: {e.strerror or e}") \
+            from None
     orc.live = server
     return server
 
@@ -79,7 +80,7 @@ def attach_foxglove(orc, listen: str):
     """Serve orchestrator ``orc``'s run to Foxglove on ``listen`` (``[HOST:]PORT``), beside the
     page if there is one: the same frames (live.feed), as Foxglove messages (live.foxglove).
     Returns the started :class:`~.foxglove.FoxgloveBridge` (ValueError naming --foxglove for a
-    bad address, a port that cannot be had, or no foxglove-sdk package)."""
+    bad address or no foxglove-sdk package, ListenError for a port that cannot be had)."""
     from .feed import LiveFeed
     from .foxglove import Tee, start_foxglove
 

@@ -56,7 +56,9 @@ class FoxgloveBridge:
             self.server = foxglove.start_server(name=f"ringleader: {scn.name}", host=host,
                                                 port=port, context=self.ctx)
         except Exception as e:  # noqa: BLE001 - (a RuntimeError from the SDK: port taken, ...)
-            raise ValueError(f"--foxglove: cannot listen on {host}:{port}: {e}") from None
+            from .server import ListenError
+
+            raise ListenError(f"--foxglove: cannot listen on {host}:{port}: {e}") from None
         self.host = host
         self.port = self.server.port
         self.ch = {}

@@ -189,7 +189,7 @@ class Replay:
 
 def serve(out_dir: str | Path, listen: str):
     """Start the replay page of ``out_dir`` on ``listen`` ([HOST:]PORT); returns the server."""
-    from .server import LiveServer, parse_listen
+    from .server import ListenError, LiveServer, parse_listen
 
     rp = Replay(out_dir)
     host, port = parse_listen(listen, "--listen")
@@ -197,6 +197,6 @@ def serve(out_dir: str | Path, listen: str):
     try:
         server.start()
     except OSError as e:
-        raise ReplayError(f"--listen: cannot listen on {host}:{port}: {e.strerror or e}") \
+        raise ListenError(f"--listen: cannot listen on {host}:{port}: {e.strerror or e}") \
             from None
     return server

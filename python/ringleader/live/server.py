@@ -19,7 +19,13 @@ import threading
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-__all__ = ["LiveServer", "parse_listen", "STATIC", "MAX_MESSAGE"]
+__all__ = ["ListenError", "LiveServer", "parse_listen", "STATIC", "MAX_MESSAGE"]
+
+
+class ListenError(OSError):
+    """A page's or Foxglove's port that cannot be had (in use, an address not of this host):
+    the environment refused, so the commands say it in one line naming the flag and exit 1, as
+    for any error of the operating system (bad input exits 2)."""
 
 STATIC = Path(__file__).resolve().parent / "static"
 MAX_MESSAGE = 64 * 1024  # bytes of one message from a page (an action is ~100)

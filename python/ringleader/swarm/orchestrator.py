@@ -1267,9 +1267,12 @@ def run_swarm(args, *, summary: bool = True) -> int:
 
             try:
                 live = attach(orc, args.live)
-            except (ValueError, OSError) as e:
+            except ValueError as e:
                 print(f"ringleader: {e}", file=sys.stderr)
                 return EXIT_BAD_INPUT
+            except OSError as e:  # (live.server.ListenError: the port in use)
+                print(f"ringleader: {e}", file=sys.stderr)
+                return 1
             print(f"[swarm] live page: {live.url}", flush=True)
         if getattr(args, "foxglove", None):
             from ..live import attach_foxglove
@@ -1279,6 +1282,9 @@ def run_swarm(args, *, summary: bool = True) -> int:
             except ValueError as e:
                 print(f"ringleader: {e}", file=sys.stderr)
                 return EXIT_BAD_INPUT
+            except OSError as e:  # (live.server.ListenError: the port in use)
+                print(f"ringleader: {e}", file=sys.stderr)
+                return 1
             print(f"[swarm] Foxglove: {fox.url} (open connection, Foxglove WebSocket)",
                   flush=True)
         return _run_and_write(orc, scn, out, summary)
