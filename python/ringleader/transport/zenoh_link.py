@@ -189,7 +189,7 @@ class SessionError(OSError):
     exit 1 (bad input exits 2)."""
 
 
-def open_session(conf, what: str = "the Zenoh session"):
+def open_session(conf):
     """``zenoh.open(conf)``; a refusal raised as :class:`SessionError`, Zenoh's first line
     without its source location, and a hint for a client that found no router."""
     import zenoh
@@ -201,7 +201,7 @@ def open_session(conf, what: str = "the Zenoh session"):
         hint = ""
         if reason.startswith("Unable to connect"):
             hint = " (is a router listening there, and reachable from this host?)"
-        raise SessionError(f"cannot open {what}: {reason}{hint}") from None
+        raise SessionError(f"cannot open the Zenoh session: {reason}{hint}") from None
 
 
 def read_zenoh_config(path: str) -> dict:
